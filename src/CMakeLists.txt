@@ -1,0 +1,10 @@
+# libdemlab: one static library per module, in dependency order; demlab::core bundles them.
+set(DEMLAB_MODULES spec dem assembly store measure protocol analysis run)
+add_library(demlab_core INTERFACE)
+add_library(demlab::core ALIAS demlab_core)
+foreach(m ${DEMLAB_MODULES})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/CMakeLists.txt)
+    add_subdirectory(${m})
+    target_link_libraries(demlab_core INTERFACE demlab_${m})
+  endif()
+endforeach()
