@@ -30,7 +30,7 @@ add_library(demlab_warnings INTERFACE)
 target_compile_options(demlab_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${DEMLAB_WERROR}>:-Werror>)
 # Boost 1.81 + GCC 12 + C++20: <utility> must precede asio headers (see TOOLCHAIN.md).
-target_compile_options(demlab_warnings INTERFACE -include utility)
+target_compile_options(demlab_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-include utility>)
 if(DEMLAB_NATIVE)
   target_compile_options(demlab_warnings INTERFACE -march=native)
 endif()
