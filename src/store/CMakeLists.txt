@@ -1,0 +1,16 @@
+# demlab_store: HDF5 payload writer/reader (C API only, serialised by one process-wide lock),
+# atomic file writes and the framed checkpoint file.
+add_library(demlab_store STATIC
+  atomic_file.cpp
+  checkpoint_file.cpp
+  hdf5_attributes.cpp
+  hdf5_file.cpp
+  hdf5_handle.cpp
+  object_path.cpp
+  payload_reader.cpp
+  payload_writer.cpp
+)
+target_include_directories(demlab_store PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(demlab_store
+  PUBLIC hdf5::hdf5 nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE demlab_warnings)

@@ -1,0 +1,112 @@
+#include "store/atomic_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+#include "store/error.hpp"
+
+namespace demlab::store {
+namespace {
+
+[[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& path,
+                              int err) {
+    throw Error(codes::io, what + " failed for " + path.string() + ": " + std::strerror(err));
+}
+
+// Closes a POSIX descriptor on scope exit.
+class Fd {
+public:
+    explicit Fd(int fd) : fd_(fd) {}
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+    ~Fd() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    int get() const { return fd_; }
+    /// Closes now and reports the error close(2) gave (NFS reports write errors there).
+    int close_checked() {
+        const int rc = ::close(fd_);
+        fd_ = -1;
+        return rc == 0 ? 0 : errno;
+    }
+
+private:
+    int fd_;
+};
+
+std::filesystem::path parent_dir(const std::filesystem::path& path) {
+    const auto parent = path.parent_path();
+    return parent.empty() ? std::filesystem::path(".") : parent;
+}
+
+}  // namespace
+
+void fsync_file(const std::filesystem::path& path) {
+    Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) throw_errno("open", path, errno);
+    if (::fsync(fd.get()) != 0) throw_errno("fsync", path, errno);
+}
+
+void fsync_directory(const std::filesystem::path& dir) {
+    Fd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if (fd.get() < 0) throw_errno("open directory", dir, errno);
+    if (::fsync(fd.get()) != 0) throw_errno("fsync directory", dir, errno);
+}
+
+void rename_durably(const std::filesystem::path& from, const std::filesystem::path& to) {
+    if (::rename(from.c_str(), to.c_str()) != 0) {
+        throw_errno("rename to " + to.string(), from, errno);
+    }
+    fsync_directory(parent_dir(to));
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> data) {
+    // Unique within the process (counter) and across processes (pid); O_EXCL refuses collisions.
+    static std::atomic<unsigned> counter{0};
+    std::filesystem::path tmp = path;
+    tmp += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+
+    Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
+    if (fd.get() < 0) throw_errno("create", tmp, errno);
+    try {
+        std::size_t done = 0;
+        while (done < data.size()) {
+            const ssize_t n = ::write(fd.get(), data.data() + done, data.size() - done);
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                throw_errno("write", tmp, errno);
+            }
+            done += static_cast<std::size_t>(n);
+        }
+        if (::fsync(fd.get()) != 0) throw_errno("fsync", tmp, errno);
+        if (const int err = fd.close_checked(); err != 0) throw_errno("close", tmp, err);
+        rename_durably(tmp, path);
+    } catch (...) {
+        ::unlink(tmp.c_str());
+        throw;
+    }
+}
+
+std::vector<std::byte> read_file(const std::filesystem::path& path) {
+    Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) throw_errno("open", path, errno);
+    std::vector<std::byte> out;
+    std::byte buf[65536];
+    while (true) {
+        const ssize_t n = ::read(fd.get(), buf, sizeof buf);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            throw_errno("read", path, errno);
+        }
+        if (n == 0) break;
+        out.insert(out.end(), buf, buf + n);
+    }
+    return out;
+}
+
+}  // namespace demlab::store

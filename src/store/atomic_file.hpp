@@ -1,0 +1,28 @@
+#pragma once
+// Whole-file writes that are atomic with respect to crashes: a reader sees either the old file or
+// the complete new one, never a torn mix (write to a temporary in the same directory, fsync,
+// rename over the target, fsync the directory).
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+namespace demlab::store {
+
+/// Replaces `path` with `data` atomically. Throws Error(codes::io) naming the path and errno text.
+void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> data);
+
+/// Reads the whole file. Throws Error(codes::io) when it cannot be opened or read.
+std::vector<std::byte> read_file(const std::filesystem::path& path);
+
+/// fsync of an existing regular file. Throws Error(codes::io).
+void fsync_file(const std::filesystem::path& path);
+
+/// fsync of a directory, so that a rename or create inside it is durable. Throws Error(codes::io).
+void fsync_directory(const std::filesystem::path& dir);
+
+/// rename(2) `from` to `to` (same file system), then fsync of `to`'s directory.
+void rename_durably(const std::filesystem::path& from, const std::filesystem::path& to);
+
+}  // namespace demlab::store
