@@ -246,8 +246,25 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
             throw Error(codes::format, name + " is not marked complete = 0");
         }
 
-        // Tables are the datasets with an unlimited first dimension.
-        for (const auto& info : list_datasets(root, state->ctx())) {
+        // Tables are the datasets with an unlimited first dimension. Check everything before
+        // changing anything, so that a refused reopen leaves the partial file as it was.
+        const auto datasets = list_datasets(root, state->ctx());
+        for (const auto& [path, rows] : row_counts) {
+            auto it = std::find_if(datasets.begin(), datasets.end(),
+                                   [&](const auto& d) { return d.path == path && d.appendable; });
+            if (it == datasets.end()) {
+                throw Error(codes::format, "table " + path + " recorded in the checkpoint (" +
+                                               std::to_string(rows) + " rows) is missing in " +
+                                               name);
+            }
+            if (rows < 0 || static_cast<hsize_t>(rows) > it->dims[0]) {
+                throw Error(codes::format, "table " + path + " in " + name + " holds " +
+                                               std::to_string(it->dims[0]) +
+                                               " rows, the checkpoint recorded " +
+                                               std::to_string(rows));
+            }
+        }
+        for (const auto& info : datasets) {
             if (!info.appendable) continue;
             auto wanted = row_counts.find(info.path);
             if (wanted == row_counts.end()) {
@@ -262,26 +279,14 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
             t.rank = static_cast<int>(info.dims.size());
             t.width = t.rank == 1 ? 1 : info.dims[1];
             t.chunk_rows = chunk_rows_of(t.dataset.get(), state->ctx(info.path));
-            if (wanted->second < 0 || static_cast<hsize_t>(wanted->second) > info.dims[0]) {
-                throw Error(codes::format, "table " + info.path + " in " + name + " holds " +
-                                               std::to_string(info.dims[0]) +
-                                               " rows, the checkpoint recorded " +
-                                               std::to_string(wanted->second));
-            }
             t.rows_on_disk = static_cast<hsize_t>(wanted->second);
             const hsize_t dims[2] = {t.rows_on_disk, t.width};
             check_status(H5Dset_extent(t.dataset.get(), dims), "H5Dset_extent",
                          state->ctx(info.path));
             // Read the kept rows once: a damaged chunk index shows up here, not later.
             verify_readable(t.dataset.get(), state->ctx(info.path));
+            t.buffer.reserve(t.chunk_rows * t.width);
             state->tables.emplace(info.path, std::move(t));
-        }
-        for (const auto& [path, rows] : row_counts) {
-            if (!state->tables.contains(path)) {
-                throw Error(codes::format, "table " + path + " recorded in the checkpoint (" +
-                                               std::to_string(rows) + " rows) is missing in " +
-                                               name);
-            }
         }
         check_status(H5Fflush(root, H5F_SCOPE_LOCAL), "H5Fflush", state->ctx());
     } catch (const Error& e) {

@@ -1,0 +1,66 @@
+#include "store/atomic_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "store/error.hpp"
+#include "temp_dir.hpp"
+
+namespace demlab::store {
+namespace {
+
+std::vector<std::byte> bytes_of(const std::string& s) {
+    std::vector<std::byte> out(s.size());
+    std::memcpy(out.data(), s.data(), s.size());
+    return out;
+}
+
+TEST(AtomicFile, WritesReplacesAndReadsBack) {
+    testing::TempDir dir;
+    const auto file = dir / "a.bin";
+    write_file_atomically(file, bytes_of("first version"));
+    EXPECT_EQ(read_file(file), bytes_of("first version"));
+    write_file_atomically(file, bytes_of("second"));
+    EXPECT_EQ(read_file(file), bytes_of("second"));
+    // No temporary files are left behind.
+    int entries = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+        (void)e;
+        ++entries;
+    }
+    EXPECT_EQ(entries, 1);
+}
+
+TEST(AtomicFile, EmptyAndBinaryContent) {
+    testing::TempDir dir;
+    const auto file = dir / "b.bin";
+    write_file_atomically(file, {});
+    EXPECT_TRUE(read_file(file).empty());
+    std::vector<std::byte> all(70000);
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::byte(i * 31 % 256);
+    write_file_atomically(file, all);
+    EXPECT_EQ(read_file(file), all);
+}
+
+TEST(AtomicFile, ErrorsNameThePath) {
+    testing::TempDir dir;
+    const auto missing = dir / "no" / "such" / "dir" / "f.bin";
+    try {
+        write_file_atomically(missing, bytes_of("x"));
+        ADD_FAILURE() << "write into a missing directory succeeded";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), codes::io);
+        EXPECT_NE(std::string(e.what()).find((dir / "no").string()), std::string::npos);
+    }
+    try {
+        read_file(dir / "absent.bin");
+        ADD_FAILURE() << "read of a missing file succeeded";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), codes::io);
+        EXPECT_NE(std::string(e.what()).find("absent.bin"), std::string::npos);
+    }
+}
+
+}  // namespace
+}  // namespace demlab::store
