@@ -10,9 +10,12 @@
 
 namespace demlab::store::detail {
 
-PlistHandle payload_fapl(const Hdf5Context& ctx) {
+PlistHandle payload_fapl(const Hdf5Context& ctx, bool clear_status_flags) {
     PlistHandle fapl(check_id(H5Pcreate(H5P_FILE_ACCESS), "H5Pcreate", ctx));
-    check_status(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_V18),
+    // The 1.10 format, pinned: checksummed metadata (a damaged file fails loudly instead of
+    // reading wrong) and extensible-array chunk indexes, which never move the entries of rows
+    // already written (a v1 B-tree split does).
+    check_status(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_V110),
                  "H5Pset_libver_bounds", ctx);
     // A strong close degree closes every object of the file with it: no half-closed files.
     check_status(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), "H5Pset_fclose_degree", ctx);
@@ -26,7 +29,24 @@ PlistHandle payload_fapl(const Hdf5Context& ctx) {
     config.decr_mode = H5C_decr__off;
     config.evictions_enabled = false;
     check_status(H5Pset_mdc_config(fapl.get(), &config), "H5Pset_mdc_config", ctx);
+    if (clear_status_flags) {
+        // A 1.10-format file records "open for writing" in its superblock; after a SIGKILL the
+        // flag stays set and H5Fopen refuses the file. This is the library's own property for
+        // clearing it (what h5clear -s uses); where a build lacks it, reopen fails loudly.
+        static const char* kClear = "clear_status_flags";
+        if (check_tri(H5Pexist(fapl.get(), kClear), "H5Pexist(clear_status_flags)", ctx)) {
+            hbool_t clear = 1;
+            check_status(H5Pset(fapl.get(), kClear, &clear), "H5Pset(clear_status_flags)", ctx);
+        }
+    }
     return fapl;
+}
+
+PlistHandle payload_fcpl(const Hdf5Context& ctx) {
+    PlistHandle fcpl(check_id(H5Pcreate(H5P_FILE_CREATE), "H5Pcreate", ctx));
+    check_status(H5Pset_file_space_strategy(fcpl.get(), H5F_FSPACE_STRATEGY_NONE, 0, 1),
+                 "H5Pset_file_space_strategy", ctx);
+    return fcpl;
 }
 
 PlistHandle intermediate_groups_lcpl(const Hdf5Context& ctx) {

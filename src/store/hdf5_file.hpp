@@ -9,9 +9,14 @@
 
 namespace demlab::store::detail {
 
-/// File access properties of every payload: pinned on-disk format (HDF5 1.8-readable) and a
-/// metadata cache that writes nothing between flushes (see payload-format.md, crash safety).
-PlistHandle payload_fapl(const Hdf5Context& ctx);
+/// File access properties of every payload: pinned on-disk format (HDF5 1.10) and a metadata
+/// cache that writes nothing between flushes (see payload-format.md, crash safety).
+/// `clear_status_flags`: open a file whose writer was killed (resume only).
+PlistHandle payload_fapl(const Hdf5Context& ctx, bool clear_status_flags = false);
+
+/// File creation properties: no free-space reuse. Space freed while writing is never handed out
+/// again, so nothing written after a flush can land on bytes the flushed file still refers to.
+PlistHandle payload_fcpl(const Hdf5Context& ctx);
 
 /// Link creation properties that create missing parent groups.
 PlistHandle intermediate_groups_lcpl(const Hdf5Context& ctx);

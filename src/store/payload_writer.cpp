@@ -1,5 +1,6 @@
 #include "store/payload_writer.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -43,6 +44,40 @@ void validate_attribute_name(const std::string& name) {
                             }),
             "attribute name '" + name + "' is invalid (1..64 characters of A-Z a-z 0-9 _)");
 }
+
+// "<partial>.flushing" exists while HDF5 writes metadata to the partial file (flush, close,
+// create, reopen). A kill inside that window can leave the file torn, and HDF5 1.10 may crash
+// (not just fail) reading a torn file, so reopen() refuses any partial with the marker without
+// opening it. Between flushes HDF5 writes no metadata at all (see payload_fapl), which is why
+// the marker is only needed around flushes.
+class FlushMarker {
+public:
+    explicit FlushMarker(const std::filesystem::path& partial) : path_(marker_path(partial)) {
+        const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (fd < 0) {
+            throw Error(codes::io, "cannot create " + path_.string() + ": " + std::strerror(errno));
+        }
+        ::close(fd);
+        const auto dir = path_.parent_path();
+        fsync_directory(dir.empty() ? std::filesystem::path(".") : dir);  // before any write
+    }
+    FlushMarker(const FlushMarker&) = delete;
+    FlushMarker& operator=(const FlushMarker&) = delete;
+    /// Call once the partial file is consistent on disk again (after its fsync).
+    void clear() {
+        if (::unlink(path_.c_str()) != 0 && errno != ENOENT) {
+            throw Error(codes::io, "cannot remove " + path_.string() + ": " + std::strerror(errno));
+        }
+    }
+    static std::filesystem::path marker_path(const std::filesystem::path& partial) {
+        std::filesystem::path p = partial;
+        p += ".flushing";
+        return p;
+    }
+
+private:
+    std::filesystem::path path_;
+};
 
 }  // namespace
 
@@ -184,9 +219,20 @@ PayloadWriter::~PayloadWriter() {
     } catch (...) {
         // Best effort only: rows after the last flush carry no guarantee anyway.
     }
-    Hdf5Lock lock;
-    state_->tables.clear();
-    state_->file.reset();
+    try {
+        FlushMarker marker(state_->partial_path);
+        Hdf5Lock lock;
+        state_->tables.clear();
+        if (state_->file.close()) {
+            fsync_file(state_->partial_path);
+            marker.clear();
+        }
+    } catch (...) {
+        // The marker stays: reopen() will refuse this partial and the run restarts.
+        Hdf5Lock lock;
+        state_->tables.clear();
+        state_->file.reset();
+    }
 }
 
 PayloadWriter PayloadWriter::create(const std::filesystem::path& final_path, const RootInfo& info) {
@@ -199,10 +245,12 @@ PayloadWriter PayloadWriter::create(const std::filesystem::path& final_path, con
     auto state = std::make_unique<State>();
     state->final_path = final_path;
     state->partial_path = partial_path_for(final_path);
+    FlushMarker marker(state->partial_path);
     Hdf5Lock lock;
     PlistHandle fapl = payload_fapl(state->ctx());
+    PlistHandle fcpl = payload_fcpl(state->ctx());
     state->file = FileHandle(check_id(
-        H5Fcreate(state->partial_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+        H5Fcreate(state->partial_path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()),
         "H5Fcreate", state->ctx()));
     const hid_t root = state->file.get();
     const Hdf5Context ctx = state->ctx("/");
@@ -215,6 +263,9 @@ PayloadWriter PayloadWriter::create(const std::filesystem::path& final_path, con
     detail::write_attribute(root, "series", info.series, ctx);
     detail::write_attribute(root, "created_at",
                             info.created_at.empty() ? utc_now_rfc3339() : info.created_at, ctx);
+    check_status(H5Fflush(root, H5F_SCOPE_LOCAL), "H5Fflush", state->ctx());
+    fsync_hdf5_file(root, state->ctx());
+    marker.clear();
     return PayloadWriter(std::move(state));
 }
 
@@ -228,9 +279,17 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
     if (!std::filesystem::is_regular_file(state->partial_path, ec)) {
         throw PartialUnusable("cannot resume: partial payload " + name + " does not exist");
     }
+    if (std::filesystem::exists(FlushMarker::marker_path(state->partial_path), ec)) {
+        throw PartialUnusable("cannot resume: a flush of " + name +
+                              " was interrupted (marker " +
+                              FlushMarker::marker_path(state->partial_path).string() +
+                              " exists), the file may be torn");
+    }
     Hdf5Lock lock;
+    // Set before H5Fopen: opening for writing already rewrites the superblock.
+    FlushMarker marker(state->partial_path);
     try {
-        PlistHandle fapl = payload_fapl(state->ctx());
+        PlistHandle fapl = payload_fapl(state->ctx(), /*clear_status_flags=*/true);
         state->file = FileHandle(
             check_id(H5Fopen(state->partial_path.c_str(), H5F_ACC_RDWR, fapl.get()), "H5Fopen",
                      state->ctx(), codes::format));
@@ -289,9 +348,17 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
             state->tables.emplace(info.path, std::move(t));
         }
         check_status(H5Fflush(root, H5F_SCOPE_LOCAL), "H5Fflush", state->ctx());
+        fsync_hdf5_file(root, state->ctx());
+        marker.clear();
     } catch (const Error& e) {
         state->tables.clear();
-        state->file.reset();
+        // Refused before any change (or HDF5 failed cleanly): a clean close keeps it consistent.
+        if (state->file.close()) {
+            try {
+                marker.clear();
+            } catch (const Error&) {
+            }
+        }
         throw PartialUnusable("cannot resume from " + name + ": " + e.what());
     }
     return PayloadWriter(std::move(state));
@@ -429,9 +496,11 @@ void PayloadWriter::set_attribute(const std::string& path, const std::string& na
 void PayloadWriter::flush() {
     state_->require_open();
     Hdf5Lock lock;
-    state_->write_all_buffers();
+    state_->write_all_buffers();  // raw data only: no marker needed yet
+    FlushMarker marker(state_->partial_path);
     check_status(H5Fflush(state_->file.get(), H5F_SCOPE_LOCAL), "H5Fflush", state_->ctx());
     fsync_hdf5_file(state_->file.get(), state_->ctx());
+    marker.clear();
 }
 
 void PayloadWriter::finalize(double wall_time_s, std::int64_t steps,
@@ -446,6 +515,7 @@ void PayloadWriter::finalize(double wall_time_s, std::int64_t steps,
                           key) == std::end(kReservedRootAttributes),
                 "finalize: root attribute '" + key + "' is reserved");
     }
+    FlushMarker marker(state_->partial_path);
     {
         Hdf5Lock lock;
         const hid_t root = state_->file.get();
@@ -475,6 +545,7 @@ void PayloadWriter::finalize(double wall_time_s, std::int64_t steps,
     }
     fsync_file(state_->partial_path);
     rename_durably(state_->partial_path, state_->final_path);
+    marker.clear();
 }
 
 const std::filesystem::path& PayloadWriter::final_path() const { return state_->final_path; }

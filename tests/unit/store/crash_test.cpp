@@ -1,7 +1,11 @@
-// Crash safety: a child process writes a payload, flushes (a checkpoint), goes on appending,
-// creating datasets and flushing, and is killed with SIGKILL at varying moments. The parent then
-// resumes with the row counts of the checkpoint and must get back exactly the flushed rows.
-// DEMLAB_CRASH_ITERATIONS=N runs N kill points instead of the default few (stress runs).
+// Crash safety: a child process writes a payload, flushes (a checkpoint), goes on appending and
+// creating datasets, and is killed with SIGKILL at varying moments. The parent then resumes with
+// the row counts of the checkpoint.
+//  - Killed between flushes: reopen must succeed and give back exactly the flushed rows.
+//  - Killed while it also flushes again and again (so the kill may land inside a flush): reopen
+//    may refuse the file (PartialUnusable: the caller restarts), but must never hand back rows
+//    that differ from what was written.
+// DEMLAB_CRASH_ITERATIONS=N runs N kill points per test instead of the default few (stress runs).
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -10,8 +14,10 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <iostream>
 #include <thread>
 
+#include "store/error.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
 #include "temp_dir.hpp"
@@ -33,7 +39,7 @@ void append(PayloadWriter& w, int row) {
 }
 
 // Runs in the forked child; never returns.
-[[noreturn]] void child(const std::filesystem::path& final_path, int ready_fd) {
+[[noreturn]] void child(const std::filesystem::path& final_path, int ready_fd, bool keep_flushing) {
     try {
         auto w = PayloadWriter::create(final_path, testing::sample_info());
         w.create_table("/profiles/p", kWidth, {"1", "test profile"});
@@ -50,7 +56,7 @@ void append(PayloadWriter& w, int row) {
                               std::vector<double>(50, row), {50}, {"D50", "x"});
             }
             if (row % 331 == 0) w.create_table("/late/t" + std::to_string(row), 3, {"1", "late"});
-            if (row % 173 == 0) w.flush();
+            if (keep_flushing && row % 173 == 0) w.flush();
         }
         w.flush();
     } catch (...) {
@@ -60,11 +66,32 @@ void append(PayloadWriter& w, int row) {
     ::_exit(0);
 }
 
-TEST(CrashSafety, SigkillWhileAppendingKeepsFlushedRows) {
+void verify(const std::filesystem::path& final_path) {
+    const auto r = PayloadReader::open(final_path);
+    ASSERT_TRUE(r.complete());
+    const auto p = r.read("/profiles/p");
+    ASSERT_EQ(p.dims, (std::vector<hsize_t>{kCheckpointRows + 10, kWidth}));
+    for (int row = 0; row < kCheckpointRows + 10; ++row) {
+        for (int c = 0; c < kWidth; ++c) {
+            ASSERT_EQ(p.data[static_cast<std::size_t>(row * kWidth + c)], value(row, c))
+                << "row " << row << " col " << c;
+        }
+    }
+    const auto t = r.read("/timeseries/t");
+    ASSERT_EQ(t.data.size(), static_cast<std::size_t>(kCheckpointRows + 10));
+    for (int row = 0; row < kCheckpointRows + 10; ++row) {
+        ASSERT_EQ(t.data[static_cast<std::size_t>(row)], value(row, 0));
+    }
+    EXPECT_EQ(r.read("/assembly/x").data, (std::vector<double>{1, 2, 3}));
+}
+
+// Counts in `refused` the iterations that ended in PartialUnusable.
+void run_kills(bool keep_flushing, int& refused) {
     int iterations = 6;
     if (const char* env = std::getenv("DEMLAB_CRASH_ITERATIONS")) iterations = std::atoi(env);
     testing::TempDir dir;
-    for (int it = 0; it < iterations; ++it) {
+    refused = 0;
+    for (int it = 0; it < iterations && !::testing::Test::HasFatalFailure(); ++it) {
         SCOPED_TRACE("iteration " + std::to_string(it));
         const auto final_path = dir / ("crash" + std::to_string(it) + ".h5");
         int fds[2];
@@ -73,7 +100,7 @@ TEST(CrashSafety, SigkillWhileAppendingKeepsFlushedRows) {
         ASSERT_GE(pid, 0);
         if (pid == 0) {
             ::close(fds[0]);
-            child(final_path, fds[1]);
+            child(final_path, fds[1], keep_flushing);
         }
         ::close(fds[1]);
         char ok = 0;
@@ -86,30 +113,34 @@ TEST(CrashSafety, SigkillWhileAppendingKeepsFlushedRows) {
         ASSERT_EQ(::waitpid(pid, &status, 0), pid);
         ASSERT_TRUE(WIFSIGNALED(status)) << "child exited with " << WEXITSTATUS(status);
 
-        auto w = PayloadWriter::reopen(
-            final_path, {{"/profiles/p", kCheckpointRows}, {"/timeseries/t", kCheckpointRows}});
-        ASSERT_EQ(w.rows("/profiles/p"), kCheckpointRows);
-        for (int row = kCheckpointRows; row < kCheckpointRows + 10; ++row) append(w, row);
-        w.finalize(1.0, kCheckpointRows + 10);
-
-        const auto r = PayloadReader::open(final_path);
-        ASSERT_TRUE(r.complete());
-        const auto p = r.read("/profiles/p");
-        ASSERT_EQ(p.dims, (std::vector<hsize_t>{kCheckpointRows + 10, kWidth}));
-        for (int row = 0; row < kCheckpointRows + 10; ++row) {
-            for (int c = 0; c < kWidth; ++c) {
-                ASSERT_EQ(p.data[static_cast<std::size_t>(row * kWidth + c)], value(row, c))
-                    << "row " << row << " col " << c;
-            }
+        try {
+            auto w = PayloadWriter::reopen(final_path, {{"/profiles/p", kCheckpointRows},
+                                                        {"/timeseries/t", kCheckpointRows}});
+            EXPECT_EQ(w.rows("/profiles/p"), kCheckpointRows);
+            for (int row = kCheckpointRows; row < kCheckpointRows + 10; ++row) append(w, row);
+            w.finalize(1.0, kCheckpointRows + 10);
+        } catch (const PartialUnusable& e) {
+            EXPECT_TRUE(keep_flushing) << "a kill between flushes made the partial unusable: "
+                                       << e.what();
+            ++refused;
+            std::filesystem::remove(partial_path_for(final_path));
+            continue;
         }
-        const auto t = r.read("/timeseries/t");
-        ASSERT_EQ(t.data.size(), static_cast<std::size_t>(kCheckpointRows + 10));
-        for (int row = 0; row < kCheckpointRows + 10; ++row) {
-            ASSERT_EQ(t.data[static_cast<std::size_t>(row)], value(row, 0));
-        }
-        EXPECT_EQ(r.read("/assembly/x").data, (std::vector<double>{1, 2, 3}));
+        verify(final_path);
         std::filesystem::remove(final_path);
     }
+}
+
+TEST(CrashSafety, SigkillBetweenFlushesKeepsFlushedRows) {
+    int refused = 0;
+    run_kills(false, refused);
+    EXPECT_EQ(refused, 0);
+}
+
+TEST(CrashSafety, SigkillDuringFlushesNeverGivesWrongRows) {
+    int refused = 0;
+    run_kills(true, refused);
+    std::cout << "[ info     ] partial refused (restart needed) after " << refused << " kills\n";
 }
 
 }  // namespace
