@@ -13,14 +13,13 @@
 namespace demlab::store {
 namespace {
 
-[[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& path,
-                              int err) {
+[[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& path, int err) {
     throw Error(codes::io, what + " failed for " + path.string() + ": " + std::strerror(err));
 }
 
 // Closes a POSIX descriptor on scope exit.
 class Fd {
-public:
+  public:
     explicit Fd(int fd) : fd_(fd) {}
     Fd(const Fd&) = delete;
     Fd& operator=(const Fd&) = delete;
@@ -35,7 +34,7 @@ public:
         return rc == 0 ? 0 : errno;
     }
 
-private:
+  private:
     int fd_;
 };
 

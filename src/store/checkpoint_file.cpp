@@ -27,7 +27,7 @@ constexpr auto kCrcTable = make_crc_table();
 
 // Little-endian encoder.
 class Out {
-public:
+  public:
     void u32(std::uint32_t v) { put(v, 4); }
     void u64(std::uint64_t v) { put(v, 8); }
     void bytes(const void* p, std::size_t n) {
@@ -36,7 +36,7 @@ public:
     }
     std::vector<std::byte>& buffer() { return buf_; }
 
-private:
+  private:
     void put(std::uint64_t v, int n) {
         for (int i = 0; i < n; ++i) buf_.push_back(static_cast<std::byte>((v >> (8 * i)) & 0xFF));
     }
@@ -45,13 +45,14 @@ private:
 
 // Little-endian decoder that reports every overrun as a corrupt checkpoint.
 class In {
-public:
+  public:
     In(const std::byte* p, std::size_t n, const std::string& source)
         : p_(p), n_(n), source_(source) {}
     std::uint64_t get(int width, const char* field) {
         need(static_cast<std::size_t>(width), field);
         std::uint64_t v = 0;
-        for (int i = 0; i < width; ++i) v |= std::uint64_t(std::to_integer<std::uint8_t>(p_[i])) << (8 * i);
+        for (int i = 0; i < width; ++i)
+            v |= std::uint64_t(std::to_integer<std::uint8_t>(p_[i])) << (8 * i);
         advance(static_cast<std::size_t>(width));
         return v;
     }
@@ -69,7 +70,7 @@ public:
     }
     bool at_end() const { return n_ == 0; }
 
-private:
+  private:
     void need(std::size_t len, const char* field) {
         if (len > n_) {
             throw Error(codes::checkpoint_corrupt,
@@ -134,7 +135,8 @@ CheckpointFile decode_checkpoint(const std::vector<std::byte>& bytes, const std:
     const auto frame_version = header.get(4, "frame_version");
     const auto body_size = header.get(8, "body_length");
     if (body_size != bytes.size() - kHeaderSize - kTrailerSize) {
-        corrupt(source, "length field says " + std::to_string(body_size) + " body bytes, file has " +
+        corrupt(source, "length field says " + std::to_string(body_size) +
+                            " body bytes, file has " +
                             std::to_string(bytes.size() - kHeaderSize - kTrailerSize));
     }
     In trailer(bytes.data() + bytes.size() - kTrailerSize, kTrailerSize, source);
@@ -171,7 +173,8 @@ void save_checkpoint(const std::filesystem::path& path, const CheckpointFile& ch
 std::optional<CheckpointFile> load_checkpoint(const std::filesystem::path& path) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) {
-        if (ec) throw Error(codes::io, "cannot stat checkpoint " + path.string() + ": " + ec.message());
+        if (ec)
+            throw Error(codes::io, "cannot stat checkpoint " + path.string() + ": " + ec.message());
         return std::nullopt;
     }
     return decode_checkpoint(read_file(path), path.string());

@@ -1,6 +1,5 @@
 #include "store/hdf5_attributes.hpp"
 
-#include <exception>
 #include <vector>
 
 namespace demlab::store::detail {
@@ -16,9 +15,9 @@ void remove_if_present(hid_t obj, const std::string& name, const Hdf5Context& ct
 void write_raw(hid_t obj, const std::string& name, hid_t file_type, hid_t mem_type, hid_t space,
                const void* data, const Hdf5Context& ctx) {
     remove_if_present(obj, name, ctx);
-    AttributeHandle attr(check_id(H5Acreate2(obj, name.c_str(), file_type, space, H5P_DEFAULT,
-                                             H5P_DEFAULT),
-                                  "H5Acreate2(" + name + ")", ctx));
+    AttributeHandle attr(
+        check_id(H5Acreate2(obj, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT),
+                 "H5Acreate2(" + name + ")", ctx));
     check_status(H5Awrite(attr.get(), mem_type, data), "H5Awrite(" + name + ")", ctx);
 }
 
@@ -87,8 +86,8 @@ void write_attribute(hid_t obj, const std::string& name, std::span<const double>
 }
 
 nlohmann::json read_attribute_json(hid_t obj, const std::string& name, const Hdf5Context& ctx) {
-    AttributeHandle attr(check_id(H5Aopen(obj, name.c_str(), H5P_DEFAULT),
-                                  "H5Aopen(" + name + ")", ctx, codes::format));
+    AttributeHandle attr(check_id(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "H5Aopen(" + name + ")",
+                                  ctx, codes::format));
     TypeHandle type(check_id(H5Aget_type(attr.get()), "H5Aget_type(" + name + ")", ctx));
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls == H5T_STRING) return read_string(attr.get(), type.get(), name, ctx);
@@ -101,13 +100,13 @@ nlohmann::json read_attribute_json(hid_t obj, const std::string& name, const Hdf
     nlohmann::json out = nlohmann::json::array();
     if (cls == H5T_INTEGER) {
         std::vector<std::int64_t> values(static_cast<std::size_t>(n));
-        check_status(H5Aread(attr.get(), H5T_NATIVE_INT64, values.data()),
-                     "H5Aread(" + name + ")", ctx);
+        check_status(H5Aread(attr.get(), H5T_NATIVE_INT64, values.data()), "H5Aread(" + name + ")",
+                     ctx);
         for (auto v : values) out.push_back(v);
     } else {
         std::vector<double> values(static_cast<std::size_t>(n));
-        check_status(H5Aread(attr.get(), H5T_NATIVE_DOUBLE, values.data()),
-                     "H5Aread(" + name + ")", ctx);
+        check_status(H5Aread(attr.get(), H5T_NATIVE_DOUBLE, values.data()), "H5Aread(" + name + ")",
+                     ctx);
         for (auto v : values) out.push_back(v);
     }
     if (rank == 0 && out.size() == 1) return out[0];
@@ -121,8 +120,8 @@ nlohmann::json read_all_attributes(hid_t obj, const Hdf5Context& ctx) {
         return 0;
     };
     hsize_t idx = 0;
-    check_status(H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names),
-                 "H5Aiterate2", ctx);
+    check_status(H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names), "H5Aiterate2",
+                 ctx);
     nlohmann::json out = nlohmann::json::object();
     for (const auto& name : names) out[name] = read_attribute_json(obj, name, ctx);
     return out;

@@ -3,11 +3,10 @@
 // Callers must hold Hdf5Lock.
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "store/hdf5_handle.hpp"
 

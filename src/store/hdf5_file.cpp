@@ -2,11 +2,11 @@
 
 #include <unistd.h>
 
-#include "store/hdf5_attributes.hpp"
-
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+
+#include "store/hdf5_attributes.hpp"
 
 namespace demlab::store::detail {
 
@@ -96,8 +96,8 @@ void walk(hid_t file, const std::string& group, const Hdf5Context& ctx,
     for (const auto& name : links.hard_links) {
         const std::string path = (group == "/" ? "" : group) + "/" + name;
         const Hdf5Context here{ctx.file, path};
-        ObjectHandle obj(check_id(H5Oopen(file, path.c_str(), H5P_DEFAULT), "H5Oopen", here,
-                                  codes::format));
+        ObjectHandle obj(
+            check_id(H5Oopen(file, path.c_str(), H5P_DEFAULT), "H5Oopen", here, codes::format));
         const H5I_type_t type = H5Iget_type(obj.get());
         if (type == H5I_GROUP) {
             walk(file, path, ctx, out, depth + 1);
@@ -148,9 +148,9 @@ void verify_readable(hid_t dataset, const Hdf5Context& ctx) {
     for (hsize_t row = 0; row < dims[0]; row += block) {
         const hsize_t start[2] = {row, 0};
         const hsize_t count[2] = {std::min(block, dims[0] - row), dims[1]};
-        check_status(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count,
-                                         nullptr),
-                     "H5Sselect_hyperslab", ctx);
+        check_status(
+            H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+            "H5Sselect_hyperslab", ctx);
         DataspaceHandle mspace(
             check_id(H5Screate_simple(rank, count, nullptr), "H5Screate_simple", ctx));
         buf.resize(count[0] * count[1]);

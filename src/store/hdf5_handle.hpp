@@ -18,19 +18,19 @@ namespace demlab::store {
 /// Guard of the one process-wide (recursive) HDF5 mutex. Also switches off HDF5's automatic error
 /// printing for the calling thread (the error stack is per thread in thread-safe builds).
 class Hdf5Lock {
-public:
+  public:
     Hdf5Lock();
     Hdf5Lock(const Hdf5Lock&) = delete;
     Hdf5Lock& operator=(const Hdf5Lock&) = delete;
 
-private:
+  private:
     std::unique_lock<std::recursive_mutex> lock_;
 };
 
 /// Move-only owner of one hid_t, closed with `Close` (H5Fclose, H5Dclose, ...).
 template <herr_t (*Close)(hid_t)>
 class Handle {
-public:
+  public:
     Handle() = default;
     explicit Handle(hid_t id) : id_(id) {}
     Handle(const Handle&) = delete;
@@ -63,7 +63,7 @@ public:
         return rc >= 0;
     }
 
-private:
+  private:
     hid_t id_ = H5I_INVALID_HID;
 };
 

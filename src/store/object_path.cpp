@@ -22,7 +22,8 @@ std::string problem(std::string_view path, bool allow_root) {
         if (!allowed_char(c)) {
             char buf[8];
             std::snprintf(buf, sizeof buf, "0x%02x", static_cast<unsigned char>(c));
-            return std::string("character ") + buf + " is not allowed (allowed: A-Z a-z 0-9 _ . / -)";
+            return std::string("character ") + buf +
+                   " is not allowed (allowed: A-Z a-z 0-9 _ . / -)";
         }
     }
     std::string_view rest = path.front() == '/' ? path.substr(1) : path;

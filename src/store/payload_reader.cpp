@@ -21,16 +21,17 @@ struct PayloadReader::State {
 
     // The dataset at a normalised path, or nullptr.
     const DatasetInfo* lookup(const std::string& p) const {
-        auto it = std::lower_bound(
-            datasets.begin(), datasets.end(), p,
-            [](const DatasetInfo& d, const std::string& k) { return d.path < k; });
+        auto it =
+            std::lower_bound(datasets.begin(), datasets.end(), p,
+                             [](const DatasetInfo& d, const std::string& k) { return d.path < k; });
         return it != datasets.end() && it->path == p ? &*it : nullptr;
     }
 
     const DatasetInfo& find(const std::string& raw_path) const {
         const std::string p = normalize_object_path(raw_path);
         const DatasetInfo* info = lookup(p);
-        if (info == nullptr) throw Error(codes::not_found, "no dataset " + p + " in " + path.string());
+        if (info == nullptr)
+            throw Error(codes::not_found, "no dataset " + p + " in " + path.string());
         return *info;
     }
 
@@ -62,9 +63,9 @@ struct PayloadReader::State {
         check_status(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr,
                                          count.data(), nullptr),
                      "H5Sselect_hyperslab", here);
-        DataspaceHandle mspace(check_id(
-            H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
-            "H5Screate_simple", here));
+        DataspaceHandle mspace(
+            check_id(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
+                     "H5Screate_simple", here));
         check_status(H5Dread(ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT,
                              out.data.data()),
                      "H5Dread", here);
@@ -99,10 +100,9 @@ PayloadReader PayloadReader::open(const std::filesystem::path& path) {
     }
     const nlohmann::json version = read_attribute_json(root, "format_version", root_ctx);
     if (version != kFormatVersion) {
-        throw Error(codes::format_version,
-                    "payload format_version " + version.dump() +
-                        " is not supported by this demlab (supports " +
-                        std::to_string(kFormatVersion) + "): " + name);
+        throw Error(codes::format_version, "payload format_version " + version.dump() +
+                                               " is not supported by this demlab (supports " +
+                                               std::to_string(kFormatVersion) + "): " + name);
     }
     for (auto& raw : list_datasets(root, state->ctx())) {
         DatasetInfo info;
@@ -149,8 +149,8 @@ std::string PayloadReader::string_attribute(const std::string& path,
     const nlohmann::json all = attributes(path);
     auto it = all.find(name);
     if (it == all.end()) {
-        throw Error(codes::not_found, "no attribute '" + name + "' on " + path + " in " +
-                                          state_->path.string());
+        throw Error(codes::not_found,
+                    "no attribute '" + name + "' on " + path + " in " + state_->path.string());
     }
     if (!it->is_string()) {
         throw Error(codes::format, "attribute '" + name + "' on " + path + " in " +
@@ -165,9 +165,7 @@ bool PayloadReader::has_dataset(const std::string& path) const {
     return is_valid_object_path(path) && state_->lookup(normalize_object_path(path)) != nullptr;
 }
 
-const DatasetInfo& PayloadReader::info(const std::string& path) const {
-    return state_->find(path);
-}
+const DatasetInfo& PayloadReader::info(const std::string& path) const { return state_->find(path); }
 
 Array PayloadReader::read(const std::string& path) const {
     return state_->read(state_->find(path), {}, {});

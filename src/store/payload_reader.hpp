@@ -3,17 +3,17 @@
 // Object paths given to it are validated (see object_path.hpp) and must name a dataset of the
 // file's own listing, so user-supplied paths cannot reach anything else.
 
+#include <hdf5.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <hdf5.h>
-#include <nlohmann/json.hpp>
 
 namespace demlab::store {
 
@@ -37,7 +37,7 @@ struct Array {
 inline constexpr std::int64_t kToEnd = std::numeric_limits<std::int64_t>::max();
 
 class PayloadReader {
-public:
+  public:
     /// Opens `path` read-only. Throws Error(io) when the file cannot be opened, Error(format)
     /// when it is not HDF5, and Error(format_version) when `format_version` is missing or not
     /// kFormatVersion ("payload format_version 7 is not supported by this demlab (supports 1)").
@@ -86,7 +86,7 @@ public:
 
     const std::filesystem::path& path() const;
 
-private:
+  private:
     struct State;
     explicit PayloadReader(std::unique_ptr<State> state);
     std::unique_ptr<State> state_;

@@ -28,7 +28,7 @@ constexpr hsize_t kMinChunkRows = 8;
 
 // Root attributes the writer owns; finalize() refuses to let extra attributes overwrite them.
 const char* const kReservedRootAttributes[] = {
-    "format_version", "complete", "spec", "spec_hash", "seed",
+    "format_version", "complete", "spec",       "spec_hash",   "seed",
     "code_version",   "series",   "created_at", "wall_time_s", "steps"};
 
 void require(bool ok, const std::string& message) {
@@ -51,7 +51,7 @@ void validate_attribute_name(const std::string& name) {
 // opening it. Between flushes HDF5 writes no metadata at all (see payload_fapl), which is why
 // the marker is only needed around flushes.
 class FlushMarker {
-public:
+  public:
     explicit FlushMarker(const std::filesystem::path& partial) : path_(marker_path(partial)) {
         const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
         if (fd < 0) {
@@ -75,7 +75,7 @@ public:
         return p;
     }
 
-private:
+  private:
     std::filesystem::path path_;
 };
 
@@ -126,8 +126,8 @@ struct PayloadWriter::State {
 
     Table& table(const std::string& path) {
         auto it = tables.find(path);
-        require(it != tables.end(), "no appendable table '" + path + "' in " + partial_path.string() +
-                                        " (create_table first)");
+        require(it != tables.end(), "no appendable table '" + path + "' in " +
+                                        partial_path.string() + " (create_table first)");
         return it->second;
     }
 
@@ -142,7 +142,8 @@ struct PayloadWriter::State {
         require_open();
         const std::string path = normalize_object_path(raw_path);
         require(!meta.description.empty(), "dataset " + path + ": description must not be empty");
-        require(!meta.units.empty(), "dataset " + path + ": units must not be empty (\"1\" = none)");
+        require(!meta.units.empty(),
+                "dataset " + path + ": units must not be empty (\"1\" = none)");
         require(!dims.empty(), "dataset " + path + ": dims must have rank >= 1");
         const hsize_t product =
             std::accumulate(dims.begin(), dims.end(), hsize_t{1}, std::multiplies<>());
@@ -155,9 +156,9 @@ struct PayloadWriter::State {
                     path + " exists and is not a dataset");
             check_status(H5Ldelete(file.get(), path.c_str(), H5P_DEFAULT), "H5Ldelete", ctx(path));
         }
-        DataspaceHandle space(check_id(
-            H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-            "H5Screate_simple", ctx(path)));
+        DataspaceHandle space(
+            check_id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                     "H5Screate_simple", ctx(path)));
         PlistHandle lcpl = intermediate_groups_lcpl(ctx(path));
         DatasetHandle ds(check_id(H5Dcreate2(file.get(), path.c_str(), file_type, space.get(),
                                              lcpl.get(), H5P_DEFAULT, H5P_DEFAULT),
@@ -178,9 +179,9 @@ struct PayloadWriter::State {
         DataspaceHandle fspace(check_id(H5Dget_space(t.dataset.get()), "H5Dget_space", ctx(path)));
         const hsize_t start[2] = {t.rows_on_disk, 0};
         const hsize_t count[2] = {n, t.width};
-        check_status(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count,
-                                         nullptr),
-                     "H5Sselect_hyperslab", ctx(path));
+        check_status(
+            H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+            "H5Sselect_hyperslab", ctx(path));
         DataspaceHandle mspace(
             check_id(H5Screate_simple(t.rank, count, nullptr), "H5Screate_simple", ctx(path)));
         check_status(H5Dwrite(t.dataset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(),
@@ -249,9 +250,9 @@ PayloadWriter PayloadWriter::create(const std::filesystem::path& final_path, con
     Hdf5Lock lock;
     PlistHandle fapl = payload_fapl(state->ctx());
     PlistHandle fcpl = payload_fcpl(state->ctx());
-    state->file = FileHandle(check_id(
-        H5Fcreate(state->partial_path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()),
-        "H5Fcreate", state->ctx()));
+    state->file = FileHandle(
+        check_id(H5Fcreate(state->partial_path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()),
+                 "H5Fcreate", state->ctx()));
     const hid_t root = state->file.get();
     const Hdf5Context ctx = state->ctx("/");
     detail::write_attribute(root, "format_version", kFormatVersion, ctx);
@@ -280,8 +281,7 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
         throw PartialUnusable("cannot resume: partial payload " + name + " does not exist");
     }
     if (std::filesystem::exists(FlushMarker::marker_path(state->partial_path), ec)) {
-        throw PartialUnusable("cannot resume: a flush of " + name +
-                              " was interrupted (marker " +
+        throw PartialUnusable("cannot resume: a flush of " + name + " was interrupted (marker " +
                               FlushMarker::marker_path(state->partial_path).string() +
                               " exists), the file may be torn");
     }
@@ -290,9 +290,9 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
     FlushMarker marker(state->partial_path);
     try {
         PlistHandle fapl = payload_fapl(state->ctx(), /*clear_status_flags=*/true);
-        state->file = FileHandle(
-            check_id(H5Fopen(state->partial_path.c_str(), H5F_ACC_RDWR, fapl.get()), "H5Fopen",
-                     state->ctx(), codes::format));
+        state->file =
+            FileHandle(check_id(H5Fopen(state->partial_path.c_str(), H5F_ACC_RDWR, fapl.get()),
+                                "H5Fopen", state->ctx(), codes::format));
         const hid_t root = state->file.get();
         const nlohmann::json attrs = detail::read_all_attributes(root, state->ctx("/"));
         if (attrs.value("format_version", nlohmann::json()) != kFormatVersion) {
@@ -388,19 +388,18 @@ void PayloadWriter::write_blob(const std::string& path, std::span<const std::byt
                           H5T_NATIVE_UINT8, meta);
 }
 
-void PayloadWriter::create_table(const std::string& raw_path, hsize_t row_width,
-                                 const Meta& meta) {
+void PayloadWriter::create_table(const std::string& raw_path, hsize_t row_width, const Meta& meta) {
     state_->require_open();
     const std::string path = normalize_object_path(raw_path);
-    require(row_width >= 1 && row_width <= 1'000'000,
-            "table " + path + ": row_width " + std::to_string(row_width) +
-                " is outside 1..1000000");
+    require(
+        row_width >= 1 && row_width <= 1'000'000,
+        "table " + path + ": row_width " + std::to_string(row_width) + " is outside 1..1000000");
     require(!meta.description.empty(), "table " + path + ": description must not be empty");
     require(!meta.units.empty(), "table " + path + ": units must not be empty (\"1\" = none)");
     if (auto it = state_->tables.find(path); it != state_->tables.end()) {
-        require(it->second.width == row_width,
-                "table " + path + " exists with row_width " + std::to_string(it->second.width) +
-                    ", not " + std::to_string(row_width));
+        require(it->second.width == row_width, "table " + path + " exists with row_width " +
+                                                   std::to_string(it->second.width) + ", not " +
+                                                   std::to_string(row_width));
         return;
     }
     Hdf5Lock lock;
@@ -418,9 +417,8 @@ void PayloadWriter::create_table(const std::string& raw_path, hsize_t row_width,
     PlistHandle dcpl(check_id(H5Pcreate(H5P_DATASET_CREATE), "H5Pcreate", ctx));
     check_status(H5Pset_chunk(dcpl.get(), t.rank, chunk), "H5Pset_chunk", ctx);
     PlistHandle lcpl = intermediate_groups_lcpl(ctx);
-    t.dataset = DatasetHandle(check_id(H5Dcreate2(state_->file.get(), path.c_str(),
-                                                  H5T_IEEE_F64LE, space.get(), lcpl.get(),
-                                                  dcpl.get(), H5P_DEFAULT),
+    t.dataset = DatasetHandle(check_id(H5Dcreate2(state_->file.get(), path.c_str(), H5T_IEEE_F64LE,
+                                                  space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT),
                                        "H5Dcreate2", ctx));
     state_->write_units_description(t.dataset.get(), path, meta);
     t.buffer.reserve(t.chunk_rows * row_width);
@@ -466,8 +464,7 @@ void PayloadWriter::set_attribute(const std::string& path, const std::string& na
     set_attribute(path, name, std::string(value));
 }
 
-void PayloadWriter::set_attribute(const std::string& path, const std::string& name,
-                                  double value) {
+void PayloadWriter::set_attribute(const std::string& path, const std::string& name, double value) {
     validate_attribute_name(name);
     Hdf5Lock lock;
     ObjectHandle holder;

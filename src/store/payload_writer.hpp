@@ -12,17 +12,17 @@
 // (and readers) on different files may run in different threads: every HDF5 call is serialised
 // through the module's process-wide lock.
 
+#include <hdf5.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <hdf5.h>
-#include <nlohmann/json.hpp>
 
 namespace demlab::store {
 
@@ -50,7 +50,7 @@ struct Meta {
 std::string utc_now_rfc3339();
 
 class PayloadWriter {
-public:
+  public:
     /// Creates `final_path + ".partial"` (replacing an old partial) and writes the root
     /// attributes (format_version, complete = 0, spec, spec_hash, seed, code_version, series,
     /// created_at). Throws Error(invalid_argument) for bad `info`, Error(io) when the file
@@ -65,6 +65,7 @@ public:
     static PayloadWriter reopen(const std::filesystem::path& final_path,
                                 const std::map<std::string, std::int64_t>& row_counts);
 
+    /// Move-only. A moved-from writer may only be destroyed or assigned to.
     PayloadWriter(PayloadWriter&&) noexcept;
     PayloadWriter& operator=(PayloadWriter&&) noexcept;
     PayloadWriter(const PayloadWriter&) = delete;
@@ -126,7 +127,7 @@ public:
     std::filesystem::path partial_path() const;
     bool is_open() const;
 
-private:
+  private:
     struct State;
     explicit PayloadWriter(std::unique_ptr<State> state);
     std::unique_ptr<State> state_;

@@ -114,14 +114,14 @@ void run_kills(bool keep_flushing, int& refused) {
         ASSERT_TRUE(WIFSIGNALED(status)) << "child exited with " << WEXITSTATUS(status);
 
         try {
-            auto w = PayloadWriter::reopen(final_path, {{"/profiles/p", kCheckpointRows},
-                                                        {"/timeseries/t", kCheckpointRows}});
+            auto w = PayloadWriter::reopen(
+                final_path, {{"/profiles/p", kCheckpointRows}, {"/timeseries/t", kCheckpointRows}});
             EXPECT_EQ(w.rows("/profiles/p"), kCheckpointRows);
             for (int row = kCheckpointRows; row < kCheckpointRows + 10; ++row) append(w, row);
             w.finalize(1.0, kCheckpointRows + 10);
         } catch (const PartialUnusable& e) {
-            EXPECT_TRUE(keep_flushing) << "a kill between flushes made the partial unusable: "
-                                       << e.what();
+            EXPECT_TRUE(keep_flushing)
+                << "a kill between flushes made the partial unusable: " << e.what();
             ++refused;
             std::filesystem::remove(partial_path_for(final_path));
             continue;

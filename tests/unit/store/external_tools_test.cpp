@@ -30,7 +30,8 @@ std::filesystem::path make_payload(const testing::TempDir& dir) {
     const auto path = dir / "tools.h5";
     auto w = PayloadWriter::create(path, testing::sample_info());
     w.create_table("/profiles/sigma21", 3, {"p0", "slice shear stress"});
-    for (int r = 0; r < 4; ++r) w.append_row("/profiles/sigma21", std::vector<double>{r + 0.0, r + 0.5, r + 0.75});
+    for (int r = 0; r < 4; ++r)
+        w.append_row("/profiles/sigma21", std::vector<double>{r + 0.0, r + 0.5, r + 0.75});
     w.create_table("/timeseries/gamma", 1, {"1", "cell shear strain"});
     const double g = 0.01;
     w.append_row("/timeseries/gamma", std::span<const double>(&g, 1));

@@ -15,9 +15,9 @@ TEST(ObjectPath, NormalisesLeadingSlash) {
 }
 
 TEST(ObjectPath, RefusesTraversalAndOddCharacters) {
-    for (const char* bad : {"", "/", "..", "/../etc/passwd", "/profiles/../x", "a//b", "a/",
-                            "./a", "/a/./b", "a b", "a\\b", "a%2e%2e", "a\nb", "é", "a:b",
-                            "a;rm", "~user"}) {
+    for (const char* bad :
+         {"", "/", "..", "/../etc/passwd", "/profiles/../x", "a//b", "a/", "./a", "/a/./b", "a b",
+          "a\\b", "a%2e%2e", "a\nb", "é", "a:b", "a;rm", "~user"}) {
         EXPECT_FALSE(is_valid_object_path(bad)) << bad;
         try {
             normalize_object_path(bad);

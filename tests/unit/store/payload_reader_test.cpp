@@ -54,8 +54,8 @@ void write_foreign_file(const std::filesystem::path& path, const long long* vers
     ASSERT_GE(f, 0);
     if (version != nullptr) {
         const hid_t space = H5Screate(H5S_SCALAR);
-        const hid_t a = H5Acreate2(f, "format_version", H5T_STD_I64LE, space, H5P_DEFAULT,
-                                   H5P_DEFAULT);
+        const hid_t a =
+            H5Acreate2(f, "format_version", H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
         H5Awrite(a, H5T_NATIVE_LLONG, version);
         H5Aclose(a);
         H5Sclose(space);
@@ -110,9 +110,9 @@ TEST(PayloadReader, PathTraversalIsRefused) {
     const auto r = PayloadReader::open(make_payload(dir));
     EXPECT_TRUE(r.has_dataset("/profiles/sigma21"));
     EXPECT_TRUE(r.has_dataset("profiles/sigma21"));
-    for (const char* bad : {"/profiles/../profiles/sigma21", "../p.h5", "/profiles", "/",
-                            "/profiles/sigma21/", "/profiles//sigma21", "/etc/passwd",
-                            "/profiles/sigma21\n", "%2e%2e/x", ""}) {
+    for (const char* bad :
+         {"/profiles/../profiles/sigma21", "../p.h5", "/profiles", "/", "/profiles/sigma21/",
+          "/profiles//sigma21", "/etc/passwd", "/profiles/sigma21\n", "%2e%2e/x", ""}) {
         EXPECT_FALSE(r.has_dataset(bad)) << bad;
     }
     error_of(codes::bad_path, [&] { r.read("/profiles/../timeseries/gamma"); });

@@ -65,8 +65,9 @@ TEST(PayloadWriter, RoundTripOfArraysTablesAndAttributes) {
     w.set_attribute("/", "note", "hello");
     w.set_attribute("/profiles/sigma21", "slice_centres", std::vector<double>{0.5, 1.5, 2.5});
     w.set_attribute("/", "note", "replaced");
-    w.finalize(12.5, 4000, {{"peak_sigma21", 0.61}, {"label", "run a"}, {"tags", {1, 2}},
-                            {"nested", {{"k", true}}}});
+    w.finalize(
+        12.5, 4000,
+        {{"peak_sigma21", 0.61}, {"label", "run a"}, {"tags", {1, 2}}, {"nested", {{"k", true}}}});
     EXPECT_FALSE(w.is_open());
     EXPECT_TRUE(std::filesystem::exists(final_path));
     EXPECT_FALSE(std::filesystem::exists(partial_path_for(final_path)));
@@ -120,12 +121,24 @@ TEST(PayloadWriter, EveryDatasetCarriesUnitsAndDescription) {
     TempDir dir;
     auto w = PayloadWriter::create(dir / "p.h5", sample_info());
     const std::vector<double> v{1, 2};
-    expect_error(codes::invalid_argument, [&] { w.write_array("/a", v, {2}, {"1", ""}); },
-                 "description");
-    expect_error(codes::invalid_argument, [&] { w.write_array("/a", v, {2}, {"", "x"}); },
-                 "units");
-    expect_error(codes::invalid_argument, [&] { w.create_table("/t", 2, {"1", ""}); },
-                 "description");
+    expect_error(
+        codes::invalid_argument,
+        [&] {
+            w.write_array("/a", v, {2}, {"1", ""});
+        },
+        "description");
+    expect_error(
+        codes::invalid_argument,
+        [&] {
+            w.write_array("/a", v, {2}, {"", "x"});
+        },
+        "units");
+    expect_error(
+        codes::invalid_argument,
+        [&] {
+            w.create_table("/t", 2, {"1", ""});
+        },
+        "description");
     w.write_array("/assembly/radius", v, {2}, {"D50", "disk radii"});
     w.create_table("/timeseries/p", 1, {"p0", "mean stress"});
     w.write_blob("/assembly/blob", std::vector<std::byte>(3, std::byte{7}), {"1", "opaque"});
@@ -142,33 +155,50 @@ TEST(PayloadWriter, RefusesBadInput) {
     TempDir dir;
     RootInfo bad = sample_info();
     bad.spec = "{not json";
-    expect_error(codes::invalid_argument, [&] { PayloadWriter::create(dir / "x.h5", bad); },
-                 "spec");
+    expect_error(
+        codes::invalid_argument, [&] { PayloadWriter::create(dir / "x.h5", bad); }, "spec");
     bad = sample_info();
     bad.spec_hash.clear();
-    expect_error(codes::invalid_argument, [&] { PayloadWriter::create(dir / "x.h5", bad); },
-                 "spec_hash");
+    expect_error(
+        codes::invalid_argument, [&] { PayloadWriter::create(dir / "x.h5", bad); }, "spec_hash");
 
     auto w = PayloadWriter::create(dir / "p.h5", sample_info());
     const std::vector<double> v{1, 2, 3};
-    expect_error(codes::invalid_argument, [&] { w.write_array("/a", v, {2, 2}, kSigma); },
-                 "4 elements");
+    expect_error(
+        codes::invalid_argument,
+        [&] {
+            w.write_array("/a", v, {2, 2}, kSigma);
+        },
+        "4 elements");
     expect_error(codes::bad_path, [&] { w.write_array("/a/../b", v, {3}, kSigma); });
     w.create_table("/t", 2, kSigma);
-    expect_error(codes::invalid_argument, [&] { w.append_row("/t", v); }, "row_width 2");
-    expect_error(codes::invalid_argument, [&] { w.append_row("/nope", v); }, "/nope");
-    expect_error(codes::invalid_argument, [&] { w.create_table("/t", 3, kSigma); }, "row_width");
-    expect_error(codes::invalid_argument, [&] { w.write_array("/t", v, {3}, kSigma); }, "table");
-    expect_error(codes::invalid_argument, [&] { w.create_table("/u", 0, kSigma); }, "row_width");
-    expect_error(codes::not_found, [&] { w.set_attribute("/missing", "a", 1.0); }, "/missing");
+    expect_error(
+        codes::invalid_argument, [&] { w.append_row("/t", v); }, "row_width 2");
+    expect_error(
+        codes::invalid_argument, [&] { w.append_row("/nope", v); }, "/nope");
+    expect_error(
+        codes::invalid_argument, [&] { w.create_table("/t", 3, kSigma); }, "row_width");
+    expect_error(
+        codes::invalid_argument, [&] { w.write_array("/t", v, {3}, kSigma); }, "table");
+    expect_error(
+        codes::invalid_argument, [&] { w.create_table("/u", 0, kSigma); }, "row_width");
+    expect_error(
+        codes::not_found, [&] { w.set_attribute("/missing", "a", 1.0); }, "/missing");
     expect_error(codes::invalid_argument, [&] { w.set_attribute("/", "bad name", 1.0); });
-    expect_error(codes::invalid_argument, [&] { w.finalize(1.0, 1, {{"complete", 0}}); },
-                 "reserved");
-    expect_error(codes::invalid_argument, [&] { w.finalize(-1.0, 1); }, "wall_time_s");
+    expect_error(
+        codes::invalid_argument,
+        [&] {
+            w.finalize(1.0, 1, {{"complete", 0}});
+        },
+        "reserved");
+    expect_error(
+        codes::invalid_argument, [&] { w.finalize(-1.0, 1); }, "wall_time_s");
     w.create_table("/t", 2, kSigma);  // same width: no-op
     w.finalize(1.0, 1);
-    expect_error(codes::invalid_argument, [&] { w.append_row("/t", v); }, "closed");
-    expect_error(codes::invalid_argument, [&] { w.flush(); }, "closed");
+    expect_error(
+        codes::invalid_argument, [&] { w.append_row("/t", v); }, "closed");
+    expect_error(
+        codes::invalid_argument, [&] { w.flush(); }, "closed");
 }
 
 TEST(PayloadWriter, WriteArrayReplacesAnExistingArray) {
@@ -232,13 +262,13 @@ TEST(PayloadWriter, ReopenTruncatesToTheCheckpointAndContinues) {
         w.create_table("/timeseries/late", 1, kSigma);
         w.flush();
     }
-    EXPECT_EQ(at_checkpoint, (std::map<std::string, std::int64_t>{{"/profiles/u1", 50},
-                                                                   {"/timeseries/e", 50}}));
+    EXPECT_EQ(at_checkpoint,
+              (std::map<std::string, std::int64_t>{{"/profiles/u1", 50}, {"/timeseries/e", 50}}));
     auto w = PayloadWriter::reopen(final_path, at_checkpoint);
     EXPECT_EQ(w.rows("/timeseries/e"), 50);
     EXPECT_EQ(w.row_counts(), at_checkpoint);
-    w.create_table("/profiles/u1", 4, kSigma);       // the resumed run may call it again
-    w.create_table("/timeseries/late", 1, kSigma);   // deleted by reopen, created afresh
+    w.create_table("/profiles/u1", 4, kSigma);      // the resumed run may call it again
+    w.create_table("/timeseries/late", 1, kSigma);  // deleted by reopen, created afresh
     for (int s = 50; s < 60; ++s) {
         const double v = s;
         w.append_row("/timeseries/e", std::span<const double>(&v, 1));
@@ -252,15 +282,16 @@ TEST(PayloadWriter, ReopenTruncatesToTheCheckpointAndContinues) {
     for (int s = 0; s < 60; ++s) EXPECT_EQ(e.data[static_cast<std::size_t>(s)], s);
     const auto u = r.read("/profiles/u1");
     ASSERT_EQ(u.dims, (std::vector<hsize_t>{60, 4}));
-    for (int s = 0; s < 60; ++s) EXPECT_EQ(u.data[static_cast<std::size_t>(s * 4 + 3)], row_of(s, 4)[3]);
+    for (int s = 0; s < 60; ++s)
+        EXPECT_EQ(u.data[static_cast<std::size_t>(s * 4 + 3)], row_of(s, 4)[3]);
     EXPECT_EQ(r.info("/timeseries/late").dims, (std::vector<hsize_t>{0}));
 }
 
 TEST(PayloadWriter, ReopenRefusesUnusablePartials) {
     TempDir dir;
     const auto final_path = dir / "p.h5";
-    expect_error(codes::partial_unusable, [&] { PayloadWriter::reopen(final_path, {}); },
-                 "does not exist");
+    expect_error(
+        codes::partial_unusable, [&] { PayloadWriter::reopen(final_path, {}); }, "does not exist");
 
     {
         auto w = PayloadWriter::create(final_path, sample_info());
@@ -270,18 +301,30 @@ TEST(PayloadWriter, ReopenRefusesUnusablePartials) {
         w.flush();
     }
     // More rows recorded than the file holds, or a table that is not there.
-    expect_error(codes::partial_unusable,
-                 [&] { PayloadWriter::reopen(final_path, {{"/timeseries/e", 2}}); }, "holds 1");
-    expect_error(codes::partial_unusable,
-                 [&] { PayloadWriter::reopen(final_path, {{"/timeseries/x", 0}}); }, "missing");
+    expect_error(
+        codes::partial_unusable,
+        [&] {
+            PayloadWriter::reopen(final_path, {{"/timeseries/e", 2}});
+        },
+        "holds 1");
+    expect_error(
+        codes::partial_unusable,
+        [&] {
+            PayloadWriter::reopen(final_path, {{"/timeseries/x", 0}});
+        },
+        "missing");
     EXPECT_NO_THROW(PayloadWriter::reopen(final_path, {{"/timeseries/e", 1}}));
 
     // Garbage and a truncated HDF5 file.
     const auto partial = partial_path_for(final_path);
     const auto size = std::filesystem::file_size(partial);
     std::filesystem::resize_file(partial, size / 2);
-    expect_error(codes::partial_unusable,
-                 [&] { PayloadWriter::reopen(final_path, {{"/timeseries/e", 1}}); }, "H5Fopen");
+    expect_error(
+        codes::partial_unusable,
+        [&] {
+            PayloadWriter::reopen(final_path, {{"/timeseries/e", 1}});
+        },
+        "H5Fopen");
     std::ofstream(partial, std::ios::trunc) << "this is not an HDF5 file";
     try {
         PayloadWriter::reopen(final_path, {});
@@ -289,6 +332,31 @@ TEST(PayloadWriter, ReopenRefusesUnusablePartials) {
     } catch (const PartialUnusable& e) {
         EXPECT_NE(std::string(e.what()).find(partial.string()), std::string::npos);
     }
+}
+
+TEST(PayloadWriter, InterruptedFlushMarkerMakesReopenRefuse) {
+    TempDir dir;
+    const auto final_path = dir / "p.h5";
+    const auto marker = std::filesystem::path(partial_path_for(final_path).string() + ".flushing");
+    {
+        auto w = PayloadWriter::create(final_path, sample_info());
+        w.create_table("/timeseries/e", 1, kSigma);
+        w.flush();
+        EXPECT_FALSE(std::filesystem::exists(marker));  // only present while HDF5 writes
+    }
+    EXPECT_FALSE(std::filesystem::exists(marker));
+    std::ofstream(marker).put('x');  // as left by a kill inside flush()
+    expect_error(
+        codes::partial_unusable,
+        [&] {
+            PayloadWriter::reopen(final_path, {{"/timeseries/e", 0}});
+        },
+        "interrupted");
+    // Starting afresh clears the stale marker.
+    auto w = PayloadWriter::create(final_path, sample_info());
+    EXPECT_FALSE(std::filesystem::exists(marker));
+    w.finalize(0.0, 0);
+    EXPECT_FALSE(std::filesystem::exists(marker));
 }
 
 TEST(PayloadWriter, DestructorKeepsThePartialForResume) {
