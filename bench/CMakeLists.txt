@@ -1,0 +1,2 @@
+add_executable(assembly_probe assembly_probe.cpp)
+target_link_libraries(assembly_probe PRIVATE demlab_assembly demlab_warnings)

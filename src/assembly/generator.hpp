@@ -1,0 +1,72 @@
+#pragma once
+// Dense isotropic packings like the paper's: N polydisperse disks, compacted isotropically at a
+// reduced friction to the target void ratio, stiffness calibrated to a mean indentation, then
+// friction set to its test value and re-equilibrated. The result is the full DEM state (contact
+// history included), so a cached assembly restarts exactly.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "dem/simulation.hpp"
+
+namespace demlab::assembly {
+
+struct GenerateParams {
+    std::int64_t particles = 10020;
+    double d_min = 0.45;               ///< D50
+    double d_max = 1.40;               ///< D50
+    double aspect = 2.5;               ///< l2 / l1
+    double target_void_ratio = 0.172;  ///< reached within void_ratio_tolerance by tuning friction
+    double void_ratio_tolerance = 0.005;
+    double compaction_friction = 0.0;  ///< starting friction during compaction
+    double compaction_rate = 5e-3;     ///< cap on the isotropic strain rate while compacting
+    double max_unbalanced = 1e-4;      ///< equilibrium criterion at the end of each stage
+    double friction = 0.5;             ///< test friction set after compaction
+    double kt_over_kn = 1.0;
+    double kn_over_p0 = 0.0;           ///< fixed stiffness if > 0 ...
+    double indentation = 0.0011;       ///< ... else mean overlap / D50 to calibrate kn for
+    double time_step_fraction = 0.1;   ///< dt = fraction * sqrt(m_min / max(kn, kt))
+    double skin = 0.1;
+    int threads = 1;
+    std::uint64_t seed = 1;
+    std::int64_t max_steps = 5'000'000;  ///< give up (with an error) beyond this many steps
+};
+
+struct AssemblyStats {
+    std::int64_t particles = 0;
+    double l1 = 0.0, l2 = 0.0;
+    double void_ratio = 0.0;
+    double coordination = 0.0;
+    double coordination_no_rattlers = 0.0;
+    std::int64_t rattlers = 0;
+    double mean_overlap = 0.0;          ///< D50
+    double kn_over_p0 = 0.0;
+    double sigma11 = 0.0, sigma22 = 0.0, sigma21 = 0.0;  ///< p0
+    double unbalanced_force_ratio = 0.0;
+    double compaction_friction = 0.0;   ///< friction the compaction finally used
+    std::int64_t steps = 0;             ///< DEM steps spent making it
+};
+
+struct Assembly {
+    dem::Simulation sim;  ///< at rest, reference set, test friction, sigma = -p0 I
+    AssemblyStats stats;
+};
+
+/// Progress callback: (stage name, steps so far).
+using GenerateProgress = std::function<void(const std::string&, std::int64_t)>;
+
+/// Throws std::invalid_argument naming the field for bad parameters, std::runtime_error when the
+/// packing cannot reach equilibrium within max_steps.
+Assembly generate(const GenerateParams& params, const GenerateProgress& progress = {});
+
+/// Void ratio of a cell: (cell area - solid area) / solid area, overlaps not subtracted.
+double void_ratio(const dem::Simulation& sim);
+
+/// Relaxes at constant stress until |sigma - target| < 1e-3 p0 (both axes) and the unbalanced
+/// force ratio is below max_unbalanced; returns steps used. Throws after max_steps.
+std::int64_t equilibrate(dem::Simulation& sim, double max_unbalanced, std::int64_t max_steps,
+                         const GenerateProgress& progress = {}, const std::string& stage = {});
+
+}  // namespace demlab::assembly

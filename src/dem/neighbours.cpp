@@ -1,0 +1,199 @@
+// Verlet list rebuild: lattice reduction, wrap, spatial sort, cell-grid search, history transfer.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include "dem/simulation.hpp"
+
+namespace demlab::dem {
+
+namespace {
+std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
+    const auto lo = static_cast<std::uint64_t>(std::min(a, b));
+    const auto hi = static_cast<std::uint64_t>(std::max(a, b));
+    return (lo << 32) | hi;
+}
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
+    if (v.empty()) return;
+    std::vector<T> out(v.size());
+    for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[order[k]];
+    v.swap(out);
+}
+
+struct History {
+    std::uint64_t key;
+    double ft;
+    std::uint8_t slide;
+};
+}  // namespace
+
+void Simulation::rebuild_neighbours() {
+    const std::size_t n = size();
+
+    // 1. Keep the basis reduced (|offset| <= l1/2): x = h s is unchanged with s1 += k s2.
+    if (cell_.needs_reduction()) {
+        const long k = cell_.reduce();
+        for (std::size_t i = 0; i < n; ++i) {
+            kin_[i].sx += static_cast<double>(k) * kin_[i].sy;
+            imx_[i] += static_cast<std::int32_t>(k) * imy_[i];
+        }
+    }
+    // 2. Wrap into [0,1)^2, counting images so that unwrapped positions stay continuous.
+    for (std::size_t i = 0; i < n; ++i) {
+        const double fx = std::floor(kin_[i].sx), fy = std::floor(kin_[i].sy);
+        kin_[i].sx -= fx;
+        kin_[i].sy -= fy;
+        if (kin_[i].sx >= 1.0) kin_[i].sx = 0.0;  // -1e-17 wraps to 1.0 in floating point
+        if (kin_[i].sy >= 1.0) kin_[i].sy = 0.0;
+        imx_[i] += static_cast<std::int32_t>(fx);
+        imy_[i] += static_cast<std::int32_t>(fy);
+    }
+
+    // 3. Grid in reduced coordinates. A pair within cut-off c has |ds2| <= c/l2 and
+    //    |ds1| <= c (1 + |offset|/l2) / l1, so cells at least that wide need only 3x3 stencils.
+    const double c = max_cutoff_;
+    const double off = cell_.offset();
+    const double l1 = cell_.l1(), l2 = cell_.l2();
+    const double need1 = c * (1.0 + std::abs(off) / l2);
+    if (l1 < 2.0 * need1 || l2 < 2.0 * c) {
+        throw std::invalid_argument(
+            "cell too small for periodic images: l1 = " + std::to_string(l1) + ", l2 = " +
+            std::to_string(l2) + " must exceed twice the largest pair cut-off " +
+            std::to_string(c) + " (more particles or aspect closer to 1)");
+    }
+    const int n1 = std::max(1, static_cast<int>(std::floor(l1 / need1)));
+    const int n2 = std::max(1, static_cast<int>(std::floor(l2 / c)));
+    const bool brute = n1 < 3 || n2 < 3;
+    std::vector<std::int32_t> cell_of(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const int cx = std::min(n1 - 1, static_cast<int>(kin_[i].sx * n1));
+        const int cy = std::min(n2 - 1, static_cast<int>(kin_[i].sy * n2));
+        cell_of[i] = cy * n1 + cx;
+    }
+    const std::size_t ncells = static_cast<std::size_t>(n1) * n2;
+    std::vector<std::int32_t> cell_start(ncells + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++cell_start[cell_of[i] + 1];
+    std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
+    std::vector<std::int32_t> order(n);
+    {
+        std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
+        for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
+    }
+
+    // 4. Contact history keyed by particle ids (orientation-free: the scalar tangential force on
+    //    the row particle along its tangent is the same seen from either particle).
+    std::vector<History> history;
+    for (std::size_t i = 0; i + 1 < row_start_.size(); ++i) {
+        for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+            if (pair_ft_[p] != 0.0)
+                history.push_back({pair_key(id_[i], id_[pair_j_[p].j]), pair_ft_[p], pair_slide_[p]});
+        }
+    }
+    std::sort(history.begin(), history.end(),
+              [](const History& a, const History& b) { return a.key < b.key; });
+
+    // 5. Spatial sort: every per-particle array follows the new order.
+    permute(kin_, order);
+    permute(mass_, order);
+    permute(fx_, order);
+    permute(fy_, order);
+    permute(tq_, order);
+    permute(theta_, order);
+    permute(id_, order);
+    permute(imx_, order);
+    permute(imy_, order);
+    permute(refx_, order);
+    permute(refy_, order);
+    permute(ref_theta_, order);
+    permute(bx_, order);
+    permute(by_, order);
+    for (std::size_t i = 0; i < n; ++i) {
+        const int cx = std::min(n1 - 1, static_cast<int>(kin_[i].sx * n1));
+        const int cy = std::min(n2 - 1, static_cast<int>(kin_[i].sy * n2));
+        cell_of[i] = cy * n1 + cx;
+    }
+
+    // 6. Candidate pairs: the same cell (j > i) and four forward cells, or all pairs when tiny.
+    row_start_.assign(n + 1, 0);
+    pair_j_.clear();
+    const double skin = numerics_.skin;
+    auto consider = [&](std::size_t i, std::size_t j) {
+        double dsx = kin_[j].sx - kin_[i].sx;
+        double dsy = kin_[j].sy - kin_[i].sy;
+        const double shy = -std::nearbyint(dsy);
+        dsy += shy;
+        const double shx = -std::nearbyint(dsx + off * dsy / l1);
+        dsx += shx;
+        const double dx = l1 * dsx + off * dsy, dy = l2 * dsy;
+        const double cut = kin_[i].r + kin_[j].r + skin;
+        if (dx * dx + dy * dy < cut * cut)
+            pair_j_.push_back({static_cast<std::int32_t>(j), static_cast<std::int16_t>(shx),
+                               static_cast<std::int16_t>(shy)});
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        if (brute) {
+            for (std::size_t j = i + 1; j < n; ++j) consider(i, j);
+        } else {
+            const int cx = cell_of[i] % n1, cy = cell_of[i] / n1;
+            for (std::int32_t j = static_cast<std::int32_t>(i) + 1; j < cell_start[cell_of[i] + 1]; ++j)
+                consider(i, j);
+            static constexpr int kForward[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+            for (const auto& o : kForward) {
+                const int ccx = (cx + o[0] + n1) % n1, ccy = (cy + o[1]) % n2;
+                const int cc = ccy * n1 + ccx;
+                for (std::int32_t j = cell_start[cc]; j < cell_start[cc + 1]; ++j) consider(i, j);
+            }
+        }
+        row_start_[i + 1] = static_cast<std::int32_t>(pair_j_.size());
+    }
+    if (pair_j_.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+        throw std::runtime_error("neighbour list too large");
+
+    // 7. History lookup for the new pairs.
+    const std::size_t np = pair_j_.size();
+    pair_ft_.assign(np, 0.0);
+    pair_slide_.assign(np, 0);
+    if (!history.empty()) {
+        for (std::size_t i = 0; i < n; ++i) {
+            for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+                const std::uint64_t key = pair_key(id_[i], id_[pair_j_[p].j]);
+                auto it = std::lower_bound(
+                    history.begin(), history.end(), key,
+                    [](const History& h, std::uint64_t k) { return h.key < k; });
+                if (it != history.end() && it->key == key) {
+                    pair_ft_[p] = it->ft;
+                    pair_slide_[p] = it->slide;
+                }
+            }
+        }
+    }
+
+    // 8. Partner (transposed) lists for the deterministic gather.
+    partner_.assign(np, {0.0, 0.0, 0.0});
+    partner_start_.assign(n + 1, 0);
+    for (std::size_t p = 0; p < np; ++p) ++partner_start_[pair_j_[p].j + 1];
+    std::partial_sum(partner_start_.begin(), partner_start_.end(), partner_start_.begin());
+    partner_pair_.resize(np);
+    {
+        std::vector<std::int32_t> fill(partner_start_.begin(), partner_start_.end() - 1);
+        for (std::size_t p = 0; p < np; ++p)
+            partner_pair_[fill[pair_j_[p].j]++] = static_cast<std::int32_t>(p);
+    }
+
+    s0x_.resize(n);
+    s0y_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        s0x_[i] = kin_[i].sx;
+        s0y_[i] = kin_[i].sy;
+    }
+    block_sums_.assign(blocks(), BlockSums{});
+    cell_at_rebuild_ = cell_;
+    step_max_disp2_ = 0.0;
+    ++rebuilds_;
+}
+
+}  // namespace demlab::dem

@@ -1,0 +1,286 @@
+#include "dem/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "dem/thread_team.hpp"
+
+namespace demlab::dem {
+
+namespace {
+constexpr std::size_t kBlock = 256;  // particles per force-loop block (fixed: determinism)
+
+double clamp_abs(double v, double cap) { return std::max(-cap, std::min(cap, v)); }
+}  // namespace
+
+Simulation::Simulation(std::span<const Disk> disks, const Cell& cell, const ContactLaw& law,
+                       const Numerics& numerics, double density)
+    : cell_(cell), law_(law), numerics_(numerics), density_(density) {
+    validate_and_init(disks, density);
+    rebuild_neighbours();
+}
+
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+double Simulation::critical_time_step(double m_min, const ContactLaw& law) {
+    const double omega2 = std::max(2.0 * law.kn, 6.0 * law.kt) / m_min;
+    return 2.0 / std::sqrt(omega2);
+}
+
+double Simulation::contact_time() const {
+    double m_min = std::numeric_limits<double>::max();
+    for (double m : mass_) m_min = std::min(m_min, m);
+    return std::sqrt(m_min / std::max(law_.kn, law_.kt));
+}
+
+void Simulation::validate_and_init(std::span<const Disk> disks, double density) {
+    auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
+    if (disks.size() < 2) fail("particles: need at least 2 disks");
+    if (disks.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 4))
+        fail("particles: too many disks");
+    if (!(cell_.l1() > 0.0) || !(cell_.l2() > 0.0)) fail("cell: l1 and l2 must be > 0");
+    if (!(density > 0.0)) fail("density must be > 0");
+    if (!(law_.kn > 0.0) || !(law_.kt > 0.0)) fail("material: kn and kt must be > 0");
+    if (!(law_.friction >= 0.0)) fail("material.friction must be >= 0");
+    if (!(law_.normal_damping >= 0.0 && law_.normal_damping <= 1.0))
+        fail("numerics.viscous_damping must be in [0, 1]");
+    if (!(numerics_.local_damping >= 0.0 && numerics_.local_damping < 1.0))
+        fail("numerics.local_damping must be in [0, 1)");
+    if (!(numerics_.skin > 0.0)) fail("numerics.skin must be > 0");
+    if (numerics_.threads < 1 || numerics_.threads > 256) fail("numerics.threads must be in 1..256");
+
+    const std::size_t n = disks.size();
+    kin_.resize(n);
+    mass_.resize(n);
+    id_.resize(n);
+    theta_.assign(n, 0.0);
+    imx_.assign(n, 0);
+    imy_.assign(n, 0);
+    double m_min = std::numeric_limits<double>::max();
+    r_max_ = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Disk& d = disks[i];
+        if (!(d.r > 0.0) || !std::isfinite(d.x) || !std::isfinite(d.y))
+            fail("particles[" + std::to_string(i) + "]: radius must be > 0 and position finite");
+        const double m = density * M_PI * d.r * d.r;
+        const Vec2 s = cell_.to_reduced(d.x, d.y);
+        kin_[i] = {s.x, s.y, 0.0, 0.0, 0.0, d.r, 1.0 / m, 2.0 / (m * d.r * d.r)};
+        mass_[i] = m;
+        id_[i] = static_cast<std::int32_t>(i);
+        m_min = std::min(m_min, m);
+        r_max_ = std::max(r_max_, d.r);
+    }
+    const double dt_crit = critical_time_step(m_min, law_);
+    if (!(numerics_.dt > 0.0) || numerics_.dt >= dt_crit)
+        fail("numerics.dt = " + std::to_string(numerics_.dt) +
+             " is not in (0, critical step " + std::to_string(dt_crit) +
+             ") of the stiffest, lightest contact: lower time_step_fraction");
+    max_cutoff_ = 2.0 * r_max_ + numerics_.skin;
+    fx_.assign(n, 0.0);
+    fy_.assign(n, 0.0);
+    tq_.assign(n, 0.0);
+    set_reference();
+    team_ = std::make_unique<ThreadTeam>(numerics_.threads);
+}
+
+void Simulation::set_contact_law(const ContactLaw& law) {
+    double m_min = std::numeric_limits<double>::max();
+    for (double m : mass_) m_min = std::min(m_min, m);
+    if (numerics_.dt >= critical_time_step(m_min, law))
+        throw std::invalid_argument("material: new stiffness makes the time step unstable");
+    law_ = law;
+}
+
+void Simulation::enable_body_forces() {
+    if (bx_.empty()) {
+        bx_.assign(size(), 0.0);
+        by_.assign(size(), 0.0);
+    }
+}
+
+Vec2 Simulation::position(std::size_t i) const {
+    const double sx = kin_[i].sx - std::floor(kin_[i].sx);
+    const double sy = kin_[i].sy - std::floor(kin_[i].sy);
+    return cell_.to_real(sx, sy);
+}
+
+double Simulation::height_fraction(std::size_t i) const {
+    return kin_[i].sy - std::floor(kin_[i].sy);
+}
+
+Vec2 Simulation::unwrapped_position(std::size_t i) const {
+    return cell_.to_real(kin_[i].sx + imx_[i], kin_[i].sy + imy_[i]);
+}
+
+void Simulation::set_reference() {
+    const std::size_t n = size();
+    refx_.resize(n);
+    refy_.resize(n);
+    ref_theta_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec2 u = unwrapped_position(i);
+        refx_[i] = u.x;
+        refy_[i] = u.y;
+        ref_theta_[i] = theta_[i];
+    }
+}
+
+Vec2 Simulation::displacement(std::size_t i) const {
+    const Vec2 u = unwrapped_position(i);
+    return {u.x - refx_[i], u.y - refy_[i]};
+}
+
+void Simulation::zero_velocities() {
+    for (auto& k : kin_) k.vx = k.vy = k.w = 0.0;
+}
+
+std::size_t Simulation::blocks() const { return (size() + kBlock - 1) / kBlock; }
+
+void Simulation::update_cell_rates(double& r11, double& r22, double& shear_rate) const {
+    const CellControl& c = control_;
+    const double dt = numerics_.dt;
+    auto servo = [&](double target, double measured, double stiffness) {
+        const double error = target - measured;  // > 0: too compressed -> expand
+        if (stiffness <= 0.0) return error > 0.0 ? c.max_rate : -c.max_rate;
+        return clamp_abs(c.gain * error / (stiffness * dt), c.max_rate);
+    };
+    const BlockSums& k = totals_;
+    // Shear: a servo on sigma21 moves A (sigma21 rises with A), used to prepare a state with no
+    // residual shear stress.
+    shear_rate = c.shear_mode == AxisMode::stress
+                     ? servo(c.target21, stress_.s21, k.k21)
+                     : c.shear_mode == AxisMode::rate ? c.shear_rate : 0.0;
+    if (c.isotropic) {
+        const double rate = servo(0.5 * (c.target11 + c.target22),
+                                  0.5 * (stress_.s11 + stress_.s22), k.kiso);
+        r11 = r22 = rate;
+        return;
+    }
+    r11 = c.mode11 == AxisMode::stress ? servo(c.target11, stress_.s11, k.k11)
+          : c.mode11 == AxisMode::rate ? c.rate11
+                                       : 0.0;
+    r22 = c.mode22 == AxisMode::stress ? servo(c.target22, stress_.s22, k.k22)
+          : c.mode22 == AxisMode::rate ? c.rate22
+                                       : 0.0;
+}
+
+void Simulation::run(std::int64_t n) {
+    const std::size_t nb = blocks();
+    const int threads = team_->size();
+    auto for_my_blocks = [nb, threads](int t, auto&& fn) {
+        const std::size_t b0 = nb * static_cast<std::size_t>(t) / threads;
+        const std::size_t b1 = nb * static_cast<std::size_t>(t + 1) / threads;
+        for (std::size_t b = b0; b < b1; ++b) fn(b);
+    };
+    const double dt = numerics_.dt;
+    for (std::int64_t s = 0; s < n; ++s) {
+        team_->run([&](int t) { for_my_blocks(t, [this](std::size_t b) { pair_pass(b); }); });
+
+        // Reduce block sums in block order (thread-count independent).
+        BlockSums tot{};
+        for (std::size_t b = 0; b < nb; ++b) {
+            const BlockSums& x = block_sums_[b];
+            tot.s11 += x.s11;
+            tot.s12 += x.s12;
+            tot.s21 += x.s21;
+            tot.s22 += x.s22;
+            tot.k11 += x.k11;
+            tot.k22 += x.k22;
+            tot.k21 += x.k21;
+            tot.kiso += x.kiso;
+        }
+        const double inv_area = 1.0 / cell_.area();
+        stress_ = {tot.s11 * inv_area, tot.s12 * inv_area, tot.s21 * inv_area, tot.s22 * inv_area};
+        tot.k11 *= inv_area;
+        tot.k22 *= inv_area;
+        tot.k21 *= inv_area;
+        tot.kiso *= 0.5 * inv_area;
+        totals_ = tot;
+
+        double r11 = 0.0, r22 = 0.0, rs = 0.0;
+        update_cell_rates(r11, r22, rs);
+        const VelocityGradient lnext = cell_.velocity_gradient(r11, r22, rs);
+        if (hook_) hook_(*this);
+        cell_.advance(r11, r22, rs, dt);
+        const double l1n = cell_.l1(), l2n = cell_.l2(), offn = cell_.offset();
+        team_->run([&](int t) {
+            for_my_blocks(t, [&](std::size_t b) { particle_pass(b, l1n, l2n, offn); });
+        });
+        double md2 = 0.0;
+        for (std::size_t b = 0; b < nb; ++b) md2 = std::max(md2, block_sums_[b].max_disp2);
+        step_max_disp2_ = md2;
+        lgrad_ = lnext;
+        ++steps_;
+        time_ += dt;
+        if (needs_rebuild()) rebuild_neighbours();
+    }
+}
+
+void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double offn) {
+    const std::size_t i0 = block * kBlock;
+    const std::size_t i1 = std::min(size(), i0 + kBlock);
+    const double dt = numerics_.dt;
+    const double lambda = numerics_.local_damping;
+    const bool body = !bx_.empty();
+    const double inv_l1 = 1.0 / l1n, inv_l2 = 1.0 / l2n;
+    double max_disp2 = 0.0;
+    for (std::size_t i = i0; i < i1; ++i) {
+        double fx = fx_[i], fy = fy_[i], t = tq_[i];
+        for (std::int32_t q = partner_start_[i]; q < partner_start_[i + 1]; ++q) {
+            const PartnerForce& pf = partner_[partner_pair_[q]];
+            fx += pf.fx;
+            fy += pf.fy;
+            t += pf.t;
+        }
+        if (body) {
+            fx += bx_[i];
+            fy += by_[i];
+        }
+        // The own-row share is consumed: keep the net force instead (unbalanced-force diagnostics).
+        fx_[i] = fx;
+        fy_[i] = fy;
+        tq_[i] = t;
+        Kinematics& k = kin_[i];
+        if (lambda > 0.0) {
+            // Cundall local damping on the net force, judged with the on-step velocity estimate.
+            const double vx = k.vx + 0.5 * dt * fx * k.inv_m;
+            const double vy = k.vy + 0.5 * dt * fy * k.inv_m;
+            const double w = k.w + 0.5 * dt * t * k.inv_i;
+            fx -= lambda * std::abs(fx) * (vx > 0.0 ? 1.0 : vx < 0.0 ? -1.0 : 0.0);
+            fy -= lambda * std::abs(fy) * (vy > 0.0 ? 1.0 : vy < 0.0 ? -1.0 : 0.0);
+            t -= lambda * std::abs(t) * (w > 0.0 ? 1.0 : w < 0.0 ? -1.0 : 0.0);
+        }
+        k.vx += dt * fx * k.inv_m;
+        k.vy += dt * fy * k.inv_m;
+        k.w += dt * t * k.inv_i;
+        const double dsy = k.vy * dt * inv_l2;
+        const double dsx = (k.vx * dt - offn * dsy) * inv_l1;
+        k.sx += dsx;
+        k.sy += dsy;
+        theta_[i] += k.w * dt;
+        const double ux = k.sx - s0x_[i], uy = k.sy - s0y_[i];
+        const double dx = l1n * ux + offn * uy, dy = l2n * uy;
+        max_disp2 = std::max(max_disp2, dx * dx + dy * dy);
+    }
+    block_sums_[block].max_disp2 = max_disp2;
+}
+
+bool Simulation::needs_rebuild() const {
+    if (cell_.needs_reduction()) return true;
+    const Cell& c0 = cell_at_rebuild_;
+    // Frobenius norm of (h h0^-1 - I): bounds the affine change of any listed pair vector.
+    const double a = cell_.l1() / c0.l1() - 1.0;
+    const double b = (cell_.offset() - cell_.l1() * c0.offset() / c0.l1()) / c0.l2();
+    const double d = cell_.l2() / c0.l2() - 1.0;
+    const double strain = std::sqrt(a * a + b * b + d * d);
+    return 2.0 * std::sqrt(step_max_disp2_) + strain * max_cutoff_ >= numerics_.skin;
+}
+
+Vec2 Simulation::net_force(std::size_t i) const { return {fx_[i], fy_[i]}; }
+
+}  // namespace demlab::dem

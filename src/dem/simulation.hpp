@@ -1,0 +1,252 @@
+#pragma once
+// dem::Simulation: frictional disks in a stress-controlled, sheared periodic cell.
+//
+// Integration is leap-frog (velocities at half steps), so the relative displacement of two contact
+// points between steps n-1 and n is exactly v(n-1/2) dt: the tangential spring is incremented with
+// that, which keeps it consistent with the trajectory. Velocities are fluctuations about the cell's
+// affine field (the field itself comes from the cell change, see cell.hpp); local damping acts on
+// the net force of each particle relative to that field.
+//
+// Determinism: the force loop runs over fixed blocks of particles; each block owns the rows of a
+// half neighbour list (pairs stored once), accumulates its own rows' forces in registers and writes
+// the partner's share to a per-pair buffer that a second pass gathers in a fixed order. Block sums
+// (stress) are added in block order. Results are therefore bitwise independent of the thread count.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "dem/cell.hpp"
+#include "dem/contact_law.hpp"
+
+namespace demlab::dem {
+
+class ThreadTeam;
+
+/// Initial description of one disk, real coordinates in D50.
+struct Disk {
+    double x = 0.0;
+    double y = 0.0;
+    double r = 0.5;
+};
+
+/// Symmetric and antisymmetric parts are both kept: s21 = (1/A) sum d2 f1 is the traction on
+/// horizontal planes (what the paper calls sigma21), s12 = (1/A) sum d1 f2. Tension positive.
+struct Stress {
+    double s11 = 0.0, s12 = 0.0, s21 = 0.0, s22 = 0.0;
+    double pressure() const { return -0.5 * (s11 + s22); }
+};
+
+enum class AxisMode {
+    fixed,   ///< length held
+    rate,    ///< prescribed strain rate
+    stress,  ///< servo on the normal stress of that axis
+};
+
+/// How the cell moves each step.
+struct CellControl {
+    AxisMode mode11 = AxisMode::fixed;
+    AxisMode mode22 = AxisMode::stress;
+    /// Servo both axes with one strain rate on the mean stress (isotropic compaction, aspect kept).
+    bool isotropic = false;
+    double target11 = -1.0;     ///< target sigma11 (stress mode), compression negative
+    double target22 = -1.0;     ///< target sigma22 (stress mode)
+    double rate11 = 0.0;        ///< strain rate of l1 (rate mode)
+    double rate22 = 0.0;        ///< strain rate of l2 (rate mode)
+    double shear_rate = 0.0;    ///< dA/dt (shear_mode rate)
+    AxisMode shear_mode = AxisMode::rate;  ///< rate, or stress: servo A on sigma21 -> target21
+    double target21 = 0.0;      ///< target sigma21 (shear_mode stress)
+    double gain = 0.05;         ///< fraction of the deadbeat correction applied per step, (0, 1]
+    double max_rate = 1e-3;     ///< cap on |servo strain rate| (1/time)
+    bool operator==(const CellControl&) const = default;
+};
+
+struct Numerics {
+    double dt = 0.0;             ///< time step (time units); must be below the critical step
+    double local_damping = 0.1;  ///< Cundall local damping coefficient, 0..<1
+    double skin = 0.1;           ///< Verlet skin (D50)
+    int threads = 1;             ///< threads of the force loop (results do not depend on it)
+    bool operator==(const Numerics&) const = default;
+};
+
+/// Diagnostics of the contact network at the current positions.
+struct ContactStats {
+    std::int64_t contacts = 0;        ///< pairs in contact
+    std::int64_t sliding = 0;         ///< contacts at the Coulomb limit
+    double mean_overlap = 0.0;        ///< D50
+    double max_overlap = 0.0;         ///< D50
+    double coordination = 0.0;        ///< 2 C / N over all particles
+    double coordination_no_rattlers = 0.0;  ///< after removing particles with < 2 contacts, repeatedly
+    std::int64_t rattlers = 0;
+    double mean_contact_force = 0.0;
+};
+
+class Simulation {
+public:
+    /// density: mass per unit area of solid (the unit of mass is rho D50^2). Throws
+    /// std::invalid_argument naming the offending parameter (dt above the critical step, cell too
+    /// narrow for the largest pair cut-off, non-positive radius, ...).
+    Simulation(std::span<const Disk> disks, const Cell& cell, const ContactLaw& law,
+               const Numerics& numerics, double density = 1.0);
+    ~Simulation();
+    Simulation(Simulation&&) noexcept;
+    Simulation& operator=(Simulation&&) noexcept;
+
+    /// Critical time step bound of the stiffest, lightest contact: 2 / sqrt(max(2 kn, 6 kt)/m_min)
+    /// (normal mode of two lightest disks; tangential mode including both rotations).
+    static double critical_time_step(double m_min, const ContactLaw& law);
+    /// sqrt(m_min / max(kn, kt)): the time-step unit the spec's time_step_fraction multiplies.
+    double contact_time() const;
+
+    /// Advances n steps. Calls the pre-integration hook every step when one is set.
+    void run(std::int64_t n);
+    void step() { run(1); }
+
+    // ---- control -------------------------------------------------------------------------
+    CellControl& control() { return control_; }
+    const CellControl& control() const { return control_; }
+    void set_contact_law(const ContactLaw& law);
+    const ContactLaw& contact_law() const { return law_; }
+    const Numerics& numerics() const { return numerics_; }
+    void set_local_damping(double lambda) { numerics_.local_damping = lambda; }
+    /// Body forces: allocates per-particle arrays (zero) that the hook fills each step.
+    void enable_body_forces();
+    bool body_forces_enabled() const { return !bx_.empty(); }
+    std::span<double> body_force_x() { return bx_; }
+    std::span<double> body_force_y() { return by_; }
+    /// Called every step after the contact forces and before the integration, with the state at
+    /// the start of the step (positions n, velocities n-1/2). Used by the body-force controller.
+    void set_pre_integration_hook(std::function<void(Simulation&)> hook) { hook_ = std::move(hook); }
+
+    // ---- state ---------------------------------------------------------------------------
+    std::size_t size() const { return kin_.size(); }
+    const Cell& cell() const { return cell_; }
+    std::int64_t steps() const { return steps_; }
+    double time() const { return time_; }
+    double dt() const { return numerics_.dt; }
+    /// Particle order changes at neighbour-list rebuilds (spatial sort); ids are stable (input order).
+    std::span<const std::int32_t> ids() const { return id_; }
+    double radius(std::size_t i) const { return kin_[i].r; }
+    double mass(std::size_t i) const { return mass_[i]; }
+    /// Wrapped real position (inside the reduced cell).
+    Vec2 position(std::size_t i) const;
+    /// Reduced coordinate s2 in [0,1) (normalised height) of particle i, wrapped.
+    double height_fraction(std::size_t i) const;
+    /// Unwrapped real position (continuous across periodic images).
+    Vec2 unwrapped_position(std::size_t i) const;
+    /// Fluctuation velocity (relative to the affine field) at the last half step.
+    Vec2 velocity(std::size_t i) const { return {kin_[i].vx, kin_[i].vy}; }
+    double spin(std::size_t i) const { return kin_[i].w; }
+    double rotation(std::size_t i) const { return theta_[i]; }
+    /// Sets the reference state (gamma = 0): displacements and rotations are measured from here.
+    void set_reference();
+    Vec2 displacement(std::size_t i) const;
+    double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
+    /// Sets all velocities and spins to zero (used between preparation stages).
+    void zero_velocities();
+    /// Velocity gradient of the affine field used in the last step.
+    const VelocityGradient& velocity_gradient() const { return lgrad_; }
+
+    // ---- observables ---------------------------------------------------------------------
+    /// Contact stress (Love–Weber, branch vectors) at the start of the last step.
+    const Stress& contact_stress() const { return stress_; }
+    /// Kinetic part -(1/A) sum m v v of the fluctuation velocities.
+    Stress kinetic_stress() const;
+    Stress total_stress() const;
+    double kinetic_energy() const;   ///< translational + rotational, fluctuation velocities
+    double elastic_energy() const;   ///< normal + tangential springs at the current positions
+    /// mean |net force| / mean contact force, from the last force evaluation (body forces included).
+    double unbalanced_force_ratio() const;
+    ContactStats contact_stats() const;
+    std::int64_t neighbour_rebuilds() const { return rebuilds_; }
+    std::size_t neighbour_pairs() const { return pair_j_.size(); }
+    /// Contact force on particle id_i from id_j for every pair in contact (for snapshots).
+    struct ContactForce {
+        std::int32_t id_i, id_j;
+        double fn, ft, nx, ny;
+    };
+    std::vector<ContactForce> contact_forces() const;
+    /// Net force of the last step on particle i (contacts + body force, before damping).
+    Vec2 net_force(std::size_t i) const;
+
+    // ---- checkpoint ----------------------------------------------------------------------
+    /// Complete state (particles, cell, controls, neighbour list with contact history): a run of
+    /// 2N steps equals N steps, save, restore (in a new Simulation), N steps — to the bit.
+    std::vector<std::byte> save_state() const;
+    /// threads > 0 overrides the saved thread count.
+    static Simulation restore_state(std::span<const std::byte> bytes, int threads = 0);
+
+    /// Bytes of memory the simulation holds per particle (arrays and neighbour list).
+    double bytes_per_particle() const;
+
+private:
+    template <class IO, class Sim>
+    friend void checkpoint_fields(IO& io, Sim& s);
+    Simulation() = default;
+    struct Kinematics {  // the hot per-particle record, one cache line
+        double sx, sy, vx, vy, w, r, inv_m, inv_i;
+    };
+    struct PairTopo {
+        std::int32_t j;
+        std::int16_t shx, shy;  // image shift added to s_j - s_i
+    };
+    struct PartnerForce {
+        double fx, fy, t;
+    };
+    struct BlockSums {
+        double s11, s12, s21, s22, k11, k22, k21, kiso, max_disp2;
+    };
+
+    void validate_and_init(std::span<const Disk> disks, double density);
+    void rebuild_neighbours();
+    void pair_pass(std::size_t block);
+    void particle_pass(std::size_t block, double l1n, double l2n, double offn);
+    void update_cell_rates(double& r11, double& r22, double& shear_rate) const;
+    bool needs_rebuild() const;
+    std::size_t blocks() const;
+
+    Cell cell_;
+    ContactLaw law_;
+    Numerics numerics_;
+    CellControl control_;
+    double density_ = 1.0;
+
+    std::vector<Kinematics> kin_;
+    std::vector<double> mass_;
+    std::vector<double> fx_, fy_, tq_;      // own-row share of the contact forces
+    std::vector<double> theta_;
+    std::vector<std::int32_t> id_;
+    std::vector<std::int32_t> imx_, imy_;   // image counters (unwrapped = h (s + im))
+    std::vector<double> s0x_, s0y_;         // reduced coordinates at the last rebuild
+    std::vector<double> refx_, refy_, ref_theta_;
+    std::vector<double> bx_, by_;
+
+    // half neighbour list, CSR by row owner; partner lists transposed for the gather
+    std::vector<std::int32_t> row_start_;
+    std::vector<PairTopo> pair_j_;
+    std::vector<double> pair_ft_;           // contact history: tangential force on the row particle
+    std::vector<std::uint8_t> pair_slide_;  // 1 while at the Coulomb limit (diagnostics)
+    std::vector<PartnerForce> partner_;
+    std::vector<std::int32_t> partner_start_;
+    std::vector<std::int32_t> partner_pair_;
+
+    std::vector<BlockSums> block_sums_;
+    BlockSums totals_{};  // stress and stiffness sums of the last force evaluation
+    Stress stress_;
+    VelocityGradient lgrad_;
+    Cell cell_at_rebuild_;
+    double max_cutoff_ = 0.0;
+    double r_max_ = 0.0;
+    double step_max_disp2_ = 0.0;
+    std::int64_t steps_ = 0;
+    double time_ = 0.0;
+    std::int64_t rebuilds_ = 0;
+
+    std::function<void(Simulation&)> hook_;
+    std::unique_ptr<ThreadTeam> team_;
+};
+
+}  // namespace demlab::dem
