@@ -1,2 +1,6 @@
 add_executable(assembly_probe assembly_probe.cpp)
 target_link_libraries(assembly_probe PRIVATE demlab_assembly demlab_warnings)
+add_executable(core_speed core_speed.cpp)
+target_include_directories(core_speed PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(core_speed PRIVATE demlab_assembly CLI11::CLI11 demlab_warnings)
+target_include_directories(assembly_probe PRIVATE ${PROJECT_SOURCE_DIR})

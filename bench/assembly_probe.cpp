@@ -13,16 +13,19 @@ int main(int argc, char** argv) {
     if (argc > 3) p.threads = std::atoi(argv[3]);
     const auto t0 = std::chrono::steady_clock::now();
     auto a = demlab::assembly::generate(p, [](const std::string& stage, std::int64_t steps) {
-        if (steps % 20000 == 0) std::fprintf(stderr, "  %s: %lld steps\n", stage.c_str(), (long long)steps);
+        if (steps % 20000 == 0)
+            std::fprintf(stderr, "  %s: %lld steps\n", stage.c_str(), (long long)steps);
     });
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto& s = a.stats;
     std::printf("particles %lld  l1 %.3f l2 %.3f  e %.4f  z %.3f  z_nr %.3f (rattlers %lld)\n",
                 (long long)s.particles, s.l1, s.l2, s.void_ratio, s.coordination,
                 s.coordination_no_rattlers, (long long)s.rattlers);
-    std::printf("mean overlap %.5f  kn/p0 %.1f  s11 %.5f s22 %.5f s21 %.2e  unbalanced %.2e  mu_c %.3f\n",
-                s.mean_overlap, s.kn_over_p0, s.sigma11, s.sigma22, s.sigma21,
-                s.unbalanced_force_ratio, s.compaction_friction);
+    std::printf(
+        "mean overlap %.5f  kn/p0 %.1f  s11 %.5f s22 %.5f s21 %.2e  unbalanced %.2e  mu_c %.3f\n",
+        s.mean_overlap, s.kn_over_p0, s.sigma11, s.sigma22, s.sigma21, s.unbalanced_force_ratio,
+        s.compaction_friction);
     std::printf("steps %lld  wall %.2f s  (%.1f ns/particle-step)\n", (long long)s.steps, wall,
                 wall * 1e9 / (double(s.steps) * double(s.particles)));
 }

@@ -10,7 +10,7 @@
 namespace demlab::assembly {
 
 namespace {
-constexpr double kStartPacking = 0.40;   // random placement without overlaps (far below RSA jamming)
+constexpr double kStartPacking = 0.40;  // random placement without overlaps (far below RSA jamming)
 constexpr double kCompactionDamping = 0.7;
 constexpr int kCheckInterval = 200;
 
@@ -103,8 +103,8 @@ AssemblyStats measure(const dem::Simulation& sim) {
 
 // One compaction at a given friction: returns the equilibrated frictional-stage simulation.
 struct Attempt {
-    double friction;      // during compaction
-    double rate;          // cap on the isotropic compaction strain rate
+    double friction;  // during compaction
+    double rate;      // cap on the isotropic compaction strain rate
     std::uint64_t placement_seed;
 };
 
@@ -193,7 +193,8 @@ std::int64_t equilibrate(dem::Simulation& sim, double max_unbalanced, std::int64
         auto near = [](dem::AxisMode m, double v, double t) {
             return m != dem::AxisMode::stress || std::abs(v - t) < 1e-3;
         };
-        const bool stress_ok = near(c.mode11, s.s11, c.target11) && near(c.mode22, s.s22, c.target22) &&
+        const bool stress_ok = near(c.mode11, s.s11, c.target11) &&
+                               near(c.mode22, s.s22, c.target22) &&
                                near(c.shear_mode, s.s21, c.target21);
         if (progress) progress(stage, sim.steps());
         if (stress_ok && sim.unbalanced_force_ratio() < max_unbalanced) break;
@@ -236,8 +237,8 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
         if (k == kMaxAttempts)
             throw std::runtime_error(
                 "assembly: void ratio " + std::to_string(e) + " misses target_void_ratio " +
-                std::to_string(p.target_void_ratio) + " +- " + std::to_string(p.void_ratio_tolerance) +
-                " after " + std::to_string(kMaxAttempts) +
+                std::to_string(p.target_void_ratio) + " +- " +
+                std::to_string(p.void_ratio_tolerance) + " after " + std::to_string(kMaxAttempts) +
                 " compactions (frictionless random packings of these sizes reach e ~ 0.17-0.18)");
         if (e < p.target_void_ratio) {
             lo = attempt.friction;
@@ -246,7 +247,8 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
             hi = attempt.friction;
             attempt.friction = 0.5 * (lo + hi);
         } else {
-            attempt.placement_seed = attempt.placement_seed * 6364136223846793005ULL + 1442695040888963407ULL;
+            attempt.placement_seed =
+                attempt.placement_seed * 6364136223846793005ULL + 1442695040888963407ULL;
             attempt.rate *= 0.5;
         }
     }

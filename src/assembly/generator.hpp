@@ -25,9 +25,9 @@ struct GenerateParams {
     double max_unbalanced = 1e-4;      ///< equilibrium criterion at the end of each stage
     double friction = 0.5;             ///< test friction set after compaction
     double kt_over_kn = 1.0;
-    double kn_over_p0 = 0.0;           ///< fixed stiffness if > 0 ...
-    double indentation = 0.0011;       ///< ... else mean overlap / D50 to calibrate kn for
-    double time_step_fraction = 0.1;   ///< dt = fraction * sqrt(m_min / max(kn, kt))
+    double kn_over_p0 = 0.0;          ///< fixed stiffness if > 0 ...
+    double indentation = 0.0011;      ///< ... else mean overlap / D50 to calibrate kn for
+    double time_step_fraction = 0.1;  ///< dt = fraction * sqrt(m_min / max(kn, kt))
     double skin = 0.1;
     int threads = 1;
     std::uint64_t seed = 1;
@@ -41,12 +41,12 @@ struct AssemblyStats {
     double coordination = 0.0;
     double coordination_no_rattlers = 0.0;
     std::int64_t rattlers = 0;
-    double mean_overlap = 0.0;          ///< D50
+    double mean_overlap = 0.0;  ///< D50
     double kn_over_p0 = 0.0;
     double sigma11 = 0.0, sigma22 = 0.0, sigma21 = 0.0;  ///< p0
     double unbalanced_force_ratio = 0.0;
-    double compaction_friction = 0.0;   ///< friction the compaction finally used
-    std::int64_t steps = 0;             ///< DEM steps spent making it
+    double compaction_friction = 0.0;  ///< friction the compaction finally used
+    std::int64_t steps = 0;            ///< DEM steps spent making it
 };
 
 struct Assembly {

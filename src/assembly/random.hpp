@@ -8,7 +8,7 @@
 namespace demlab::assembly {
 
 class Random {
-public:
+  public:
     explicit Random(std::uint64_t seed) {
         for (auto& s : s_) {
             seed += 0x9e3779b97f4a7c15ULL;
@@ -33,7 +33,7 @@ public:
     double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
     double uniform(double a, double b) { return a + (b - a) * uniform(); }
 
-private:
+  private:
     static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
     std::uint64_t s_[4]{};
 };

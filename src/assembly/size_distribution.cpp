@@ -44,7 +44,8 @@ double area_weighted_median(std::vector<double> d) {
     return d.back();
 }
 
-std::vector<double> sample_diameters(std::size_t n, double d_min, double d_max, std::uint64_t seed) {
+std::vector<double> sample_diameters(std::size_t n, double d_min, double d_max,
+                                     std::uint64_t seed) {
     const double k = area_median_exponent(d_min, d_max);
     Random rng(seed);
     std::vector<double> d(n);

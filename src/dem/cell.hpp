@@ -22,7 +22,7 @@ struct VelocityGradient {
 };
 
 class Cell {
-public:
+  public:
     Cell() = default;
     /// l1, l2 > 0 in D50; shear = A (the cell's total engineering shear strain).
     Cell(double l1, double l2, double shear = 0.0) : l1_(l1), l2_(l2), shear_(shear) { reduce(); }
@@ -73,7 +73,7 @@ public:
 
     bool operator==(const Cell&) const = default;
 
-private:
+  private:
     double l1_ = 1.0;
     double l2_ = 1.0;
     double shear_ = 0.0;

@@ -14,7 +14,7 @@ constexpr std::uint64_t kMagic = 0x31544b43'4d454444ULL;  // "DDEMCKT1"
 constexpr std::uint32_t kVersion = 1;
 
 class Writer {
-public:
+  public:
     template <class T>
     void pod(const T& v) {
         static_assert(std::is_trivially_copyable_v<T>);
@@ -29,12 +29,12 @@ public:
     }
     std::vector<std::byte> take() { return std::move(out_); }
 
-private:
+  private:
     std::vector<std::byte> out_;
 };
 
 class Reader {
-public:
+  public:
     explicit Reader(std::span<const std::byte> in) : in_(in) {}
     template <class T>
     void pod(T& v) {
@@ -53,7 +53,7 @@ public:
     }
     bool done() const { return pos_ == in_.size(); }
 
-private:
+  private:
     void need(std::size_t k) {
         if (in_.size() - pos_ < k) throw std::runtime_error("checkpoint truncated");
     }
@@ -103,6 +103,7 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.pod(s.steps_);
     io.pod(s.time_);
     io.pod(s.rebuilds_);
+    io.pod(s.rebuild_pending_);
 }
 
 std::vector<std::byte> Simulation::save_state() const {

@@ -20,7 +20,11 @@ inline void contact_force(const LawConstants& c, double overlap, double vn, doub
     fn = fn_spring;
     if constexpr (Damped) {
         const double meff = 1.0 / inv_meff_sum;
-        fn -= 2.0 * c.zeta * std::sqrt(c.kn * meff) * vn;
+        if constexpr (Lammps) {
+            fn -= c.zeta * meff * vn;  // LAMMPS: gamma_n per unit effective mass
+        } else {
+            fn -= 2.0 * c.zeta * std::sqrt(c.kn * meff) * vn;
+        }
     }
     double cap;
     if constexpr (Lammps) {
@@ -49,16 +53,29 @@ void Simulation::pair_pass(std::size_t block) {
     const LawConstants c{law_.kn, law_.kt, law_.friction, numerics_.dt, law_.normal_damping};
     const bool damped = law_.normal_damping > 0.0;
     const bool lammps = law_.lammps_conventions;
+    // Raw pointers and local accumulators: the stress sums must live in registers, which they
+    // cannot if the compiler has to assume the per-pair stores might alias them.
+    const Kinematics* __restrict kin = kin_.data();
+    const std::int32_t* __restrict row = row_start_.data();
+    const PairTopo* __restrict topo = pair_j_.data();
+    double* __restrict hist = pair_ft_.data();
+    std::uint8_t* __restrict slide_flag = pair_slide_.data();
+    PartnerForce* __restrict partner = partner_.data();
+    double* __restrict fxo = fx_.data();
+    double* __restrict fyo = fy_.data();
+    double* __restrict tqo = tq_.data();
     BlockSums sums{};
 
     auto loop = [&]<bool Damped, bool Lammps>() {
+        double s11 = 0.0, s12 = 0.0, s21 = 0.0, s22 = 0.0, k11 = 0.0, k22 = 0.0, k21 = 0.0,
+               kiso = 0.0;
         for (std::size_t i = i0; i < i1; ++i) {
-            const Kinematics ki = kin_[i];
+            const Kinematics ki = kin[i];
             double fxi = 0.0, fyi = 0.0, ti = 0.0;
-            const std::int32_t p1 = row_start_[i + 1];
-            for (std::int32_t p = row_start_[i]; p < p1; ++p) {
-                const PairTopo pt = pair_j_[p];
-                const Kinematics& kj = kin_[pt.j];
+            const std::int32_t p1 = row[i + 1];
+            for (std::int32_t p = row[i]; p < p1; ++p) {
+                const PairTopo pt = topo[p];
+                const Kinematics& kj = kin[pt.j];
                 const double dsx = kj.sx - ki.sx + pt.shx;
                 const double dsy = kj.sy - ki.sy + pt.shy;
                 const double dx = l1 * dsx + off * dsy;
@@ -66,9 +83,9 @@ void Simulation::pair_pass(std::size_t block) {
                 const double rsum = ki.r + kj.r;
                 const double d2 = dx * dx + dy * dy;
                 if (d2 >= rsum * rsum) {
-                    pair_ft_[p] = 0.0;  // contact lost: history ends
-                    pair_slide_[p] = 0;
-                    partner_[p] = {0.0, 0.0, 0.0};
+                    hist[p] = 0.0;  // contact lost: history ends
+                    slide_flag[p] = 0;
+                    partner[p] = {0.0, 0.0, 0.0};
                     continue;
                 }
                 const double dist = std::sqrt(d2);
@@ -83,32 +100,33 @@ void Simulation::pair_pass(std::size_t block) {
                 const double vt = dvy * nx - dvx * ny - (li * ki.w + lj * kj.w);
                 double fn, ft;
                 bool slide;
-                contact_force<Damped, Lammps>(c, overlap, vn, vt, ki.inv_m + kj.inv_m, pair_ft_[p],
-                                              fn, ft, slide);
-                pair_ft_[p] = ft;
-                pair_slide_[p] = slide;
+                contact_force<Damped, Lammps>(c, overlap, vn, vt, ki.inv_m + kj.inv_m, hist[p], fn,
+                                              ft, slide);
+                hist[p] = ft;
+                slide_flag[p] = slide;
                 // Force on i: normal push away from j, tangential along t = (-ny, nx).
                 const double fx = -fn * nx - ft * ny;
                 const double fy = -fn * ny + ft * nx;
                 fxi += fx;
                 fyi += fy;
                 ti += li * ft;
-                partner_[p] = {-fx, -fy, lj * ft};
-                sums.s11 += dx * fx;
-                sums.s12 += dx * fy;
-                sums.s21 += dy * fx;
-                sums.s22 += dy * fy;
+                partner[p] = {-fx, -fy, lj * ft};
+                s11 += dx * fx;
+                s12 += dx * fy;
+                s21 += dy * fx;
+                s22 += dy * fy;
                 // Affine stiffness of the cell axes (servo gain scale).
                 const double ny2 = ny * ny, nx2 = nx * nx;
-                sums.k11 += dx * dx * (c.kn * nx2 + c.kt * ny2);
-                sums.k22 += dy * dy * (c.kn * ny2 + c.kt * nx2);
-                sums.k21 += dy * dy * (c.kn * nx2 + c.kt * ny2);
-                sums.kiso += c.kn * d2;
+                k11 += dx * dx * (c.kn * nx2 + c.kt * ny2);
+                k22 += dy * dy * (c.kn * ny2 + c.kt * nx2);
+                k21 += dy * dy * (c.kn * nx2 + c.kt * ny2);
+                kiso += c.kn * d2;
             }
-            fx_[i] = fxi;
-            fy_[i] = fyi;
-            tq_[i] = ti;
+            fxo[i] = fxi;
+            fyo[i] = fyi;
+            tqo[i] = ti;
         }
+        sums = {s11, s12, s21, s22, k11, k22, k21, kiso, 0.0};
     };
     if (damped) {
         lammps ? loop.template operator()<true, true>() : loop.template operator()<true, false>();

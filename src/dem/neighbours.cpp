@@ -61,8 +61,8 @@ void Simulation::rebuild_neighbours() {
     const double need1 = c * (1.0 + std::abs(off) / l2);
     if (l1 < 2.0 * need1 || l2 < 2.0 * c) {
         throw std::invalid_argument(
-            "cell too small for periodic images: l1 = " + std::to_string(l1) + ", l2 = " +
-            std::to_string(l2) + " must exceed twice the largest pair cut-off " +
+            "cell too small for periodic images: l1 = " + std::to_string(l1) +
+            ", l2 = " + std::to_string(l2) + " must exceed twice the largest pair cut-off " +
             std::to_string(c) + " (more particles or aspect closer to 1)");
     }
     const int n1 = std::max(1, static_cast<int>(std::floor(l1 / need1)));
@@ -81,7 +81,8 @@ void Simulation::rebuild_neighbours() {
     std::vector<std::int32_t> order(n);
     {
         std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
-        for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
+        for (std::size_t i = 0; i < n; ++i)
+            order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
     }
 
     // 4. Contact history keyed by particle ids (orientation-free: the scalar tangential force on
@@ -90,7 +91,8 @@ void Simulation::rebuild_neighbours() {
     for (std::size_t i = 0; i + 1 < row_start_.size(); ++i) {
         for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
             if (pair_ft_[p] != 0.0)
-                history.push_back({pair_key(id_[i], id_[pair_j_[p].j]), pair_ft_[p], pair_slide_[p]});
+                history.push_back(
+                    {pair_key(id_[i], id_[pair_j_[p].j]), pair_ft_[p], pair_slide_[p]});
         }
     }
     std::sort(history.begin(), history.end(),
@@ -139,7 +141,8 @@ void Simulation::rebuild_neighbours() {
             for (std::size_t j = i + 1; j < n; ++j) consider(i, j);
         } else {
             const int cx = cell_of[i] % n1, cy = cell_of[i] / n1;
-            for (std::int32_t j = static_cast<std::int32_t>(i) + 1; j < cell_start[cell_of[i] + 1]; ++j)
+            for (std::int32_t j = static_cast<std::int32_t>(i) + 1; j < cell_start[cell_of[i] + 1];
+                 ++j)
                 consider(i, j);
             static constexpr int kForward[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
             for (const auto& o : kForward) {
@@ -161,9 +164,9 @@ void Simulation::rebuild_neighbours() {
         for (std::size_t i = 0; i < n; ++i) {
             for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
                 const std::uint64_t key = pair_key(id_[i], id_[pair_j_[p].j]);
-                auto it = std::lower_bound(
-                    history.begin(), history.end(), key,
-                    [](const History& h, std::uint64_t k) { return h.key < k; });
+                auto it =
+                    std::lower_bound(history.begin(), history.end(), key,
+                                     [](const History& h, std::uint64_t k) { return h.key < k; });
                 if (it != history.end() && it->key == key) {
                     pair_ft_[p] = it->ft;
                     pair_slide_[p] = it->slide;

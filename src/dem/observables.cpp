@@ -76,17 +76,19 @@ ContactStats Simulation::contact_stats() const {
             st.sliding += pair_slide_[p];
             sum_overlap += overlap;
             st.max_overlap = std::max(st.max_overlap, overlap);
-            const double fn = law_.kn * overlap;
-            sum_force += std::sqrt(fn * fn + pair_ft_[p] * pair_ft_[p]);
             ++degree[i];
             ++degree[pt.j];
             edges.emplace_back(static_cast<std::int32_t>(i), pt.j);
         }
     }
-    if (st.contacts > 0) {
-        st.mean_overlap = sum_overlap / static_cast<double>(st.contacts);
-        st.mean_contact_force = sum_force / static_cast<double>(st.contacts);
+    if (st.contacts > 0) st.mean_overlap = sum_overlap / static_cast<double>(st.contacts);
+    std::int64_t loaded = 0;
+    for (const PartnerForce& f : partner_) {
+        if (f.fx == 0.0 && f.fy == 0.0) continue;
+        sum_force += std::hypot(f.fx, f.fy);
+        ++loaded;
     }
+    if (loaded > 0) st.mean_contact_force = sum_force / static_cast<double>(loaded);
     st.coordination = 2.0 * static_cast<double>(st.contacts) / static_cast<double>(n);
     // Rattlers: remove particles with fewer than 2 contacts until none is left (a removal lowers
     // its neighbours' counts). Adjacency in CSR for the peeling.
@@ -124,13 +126,15 @@ ContactStats Simulation::contact_stats() const {
     }
     const auto backbone = static_cast<std::int64_t>(n) - st.rattlers;
     st.coordination_no_rattlers =
-        backbone > 0 ? 2.0 * static_cast<double>(live_contacts) / static_cast<double>(backbone) : 0.0;
+        backbone > 0 ? 2.0 * static_cast<double>(live_contacts) / static_cast<double>(backbone)
+                     : 0.0;
     return st;
 }
 
 double Simulation::unbalanced_force_ratio() const {
     const ContactStats st = contact_stats();
-    if (st.contacts == 0 || st.mean_contact_force <= 0.0) return std::numeric_limits<double>::infinity();
+    if (st.contacts == 0 || st.mean_contact_force <= 0.0)
+        return std::numeric_limits<double>::infinity();
     double sum = 0.0;
     for (std::size_t i = 0; i < size(); ++i) sum += std::hypot(fx_[i], fy_[i]);
     return sum / static_cast<double>(size()) / st.mean_contact_force;
@@ -141,14 +145,16 @@ std::vector<Simulation::ContactForce> Simulation::contact_forces() const {
     const double l1 = cell_.l1(), l2 = cell_.l2(), off = cell_.offset();
     for (std::size_t i = 0; i < size(); ++i) {
         for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+            const PartnerForce& f = partner_[p];  // force on j = -(force on i)
+            if (f.fx == 0.0 && f.fy == 0.0) continue;
             const PairTopo pt = pair_j_[p];
             const double dsx = kin_[pt.j].sx - kin_[i].sx + pt.shx;
             const double dsy = kin_[pt.j].sy - kin_[i].sy + pt.shy;
             const double dx = l1 * dsx + off * dsy, dy = l2 * dsy;
             const double dist = std::sqrt(dx * dx + dy * dy);
-            const double overlap = kin_[i].r + kin_[pt.j].r - dist;
-            if (overlap <= 0.0) continue;
-            out.push_back({id_[i], id_[pt.j], law_.kn * overlap, pair_ft_[p], dx / dist, dy / dist});
+            const double ft = pair_ft_[p];
+            const double fn = std::sqrt(std::max(0.0, f.fx * f.fx + f.fy * f.fy - ft * ft));
+            out.push_back({id_[i], id_[pt.j], fn, ft, dx / dist, dy / dist});
         }
     }
     std::sort(out.begin(), out.end(), [](const ContactForce& a, const ContactForce& b) {
@@ -159,8 +165,8 @@ std::vector<Simulation::ContactForce> Simulation::contact_forces() const {
 
 double Simulation::bytes_per_particle() const {
     const double n = static_cast<double>(size());
-    const double per_particle = sizeof(Kinematics) + 8.0 * 13 + 4.0 * 3 + 4.0 * 2 +
-                                (bx_.empty() ? 0.0 : 16.0);
+    const double per_particle =
+        sizeof(Kinematics) + 8.0 * 13 + 4.0 * 3 + 4.0 * 2 + (bx_.empty() ? 0.0 : 16.0);
     const double pairs = static_cast<double>(pair_j_.size());
     const double per_pair = sizeof(PairTopo) + 8.0 + 1.0 + sizeof(PartnerForce) + 4.0;
     return per_particle + pairs * per_pair / n;

@@ -47,12 +47,13 @@ void Simulation::validate_and_init(std::span<const Disk> disks, double density) 
     if (!(density > 0.0)) fail("density must be > 0");
     if (!(law_.kn > 0.0) || !(law_.kt > 0.0)) fail("material: kn and kt must be > 0");
     if (!(law_.friction >= 0.0)) fail("material.friction must be >= 0");
-    if (!(law_.normal_damping >= 0.0 && law_.normal_damping <= 1.0))
-        fail("numerics.viscous_damping must be in [0, 1]");
+    if (!(law_.normal_damping >= 0.0) || (!law_.lammps_conventions && law_.normal_damping > 1.0))
+        fail("numerics.viscous_damping must be in [0, 1] (fraction of critical)");
     if (!(numerics_.local_damping >= 0.0 && numerics_.local_damping < 1.0))
         fail("numerics.local_damping must be in [0, 1)");
     if (!(numerics_.skin > 0.0)) fail("numerics.skin must be > 0");
-    if (numerics_.threads < 1 || numerics_.threads > 256) fail("numerics.threads must be in 1..256");
+    if (numerics_.threads < 1 || numerics_.threads > 256)
+        fail("numerics.threads must be in 1..256");
 
     const std::size_t n = disks.size();
     kin_.resize(n);
@@ -77,8 +78,8 @@ void Simulation::validate_and_init(std::span<const Disk> disks, double density) 
     }
     const double dt_crit = critical_time_step(m_min, law_);
     if (!(numerics_.dt > 0.0) || numerics_.dt >= dt_crit)
-        fail("numerics.dt = " + std::to_string(numerics_.dt) +
-             " is not in (0, critical step " + std::to_string(dt_crit) +
+        fail("numerics.dt = " + std::to_string(numerics_.dt) + " is not in (0, critical step " +
+             std::to_string(dt_crit) +
              ") of the stiffest, lightest contact: lower time_step_fraction");
     max_cutoff_ = 2.0 * r_max_ + numerics_.skin;
     fx_.assign(n, 0.0);
@@ -152,12 +153,12 @@ void Simulation::update_cell_rates(double& r11, double& r22, double& shear_rate)
     const BlockSums& k = totals_;
     // Shear: a servo on sigma21 moves A (sigma21 rises with A), used to prepare a state with no
     // residual shear stress.
-    shear_rate = c.shear_mode == AxisMode::stress
-                     ? servo(c.target21, stress_.s21, k.k21)
-                     : c.shear_mode == AxisMode::rate ? c.shear_rate : 0.0;
+    shear_rate = c.shear_mode == AxisMode::stress ? servo(c.target21, stress_.s21, k.k21)
+                 : c.shear_mode == AxisMode::rate ? c.shear_rate
+                                                  : 0.0;
     if (c.isotropic) {
-        const double rate = servo(0.5 * (c.target11 + c.target22),
-                                  0.5 * (stress_.s11 + stress_.s22), k.kiso);
+        const double rate =
+            servo(0.5 * (c.target11 + c.target22), 0.5 * (stress_.s11 + stress_.s22), k.kiso);
         r11 = r22 = rate;
         return;
     }
@@ -179,6 +180,9 @@ void Simulation::run(std::int64_t n) {
     };
     const double dt = numerics_.dt;
     for (std::int64_t s = 0; s < n; ++s) {
+        // Rebuilds happen at the start of a step, so that between steps the neighbour list and the
+        // per-pair force buffer describe the last force evaluation (contact diagnostics use them).
+        if (rebuild_pending_) rebuild_neighbours();
         team_->run([&](int t) { for_my_blocks(t, [this](std::size_t b) { pair_pass(b); }); });
 
         // Reduce block sums in block order (thread-count independent).
@@ -217,7 +221,7 @@ void Simulation::run(std::int64_t n) {
         lgrad_ = lnext;
         ++steps_;
         time_ += dt;
-        if (needs_rebuild()) rebuild_neighbours();
+        rebuild_pending_ = needs_rebuild();
     }
 }
 
@@ -228,11 +232,23 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
     const double lambda = numerics_.local_damping;
     const bool body = !bx_.empty();
     const double inv_l1 = 1.0 / l1n, inv_l2 = 1.0 / l2n;
+    Kinematics* __restrict kin = kin_.data();
+    double* __restrict fxa = fx_.data();
+    double* __restrict fya = fy_.data();
+    double* __restrict tqa = tq_.data();
+    double* __restrict theta = theta_.data();
+    const double* __restrict s0x = s0x_.data();
+    const double* __restrict s0y = s0y_.data();
+    const std::int32_t* __restrict pstart = partner_start_.data();
+    const std::int32_t* __restrict ppair = partner_pair_.data();
+    const PartnerForce* __restrict partner = partner_.data();
+    // sign(a*b) as -1, 0, +1 without branches.
+    auto sgn = [](double a) { return static_cast<double>((a > 0.0) - (a < 0.0)); };
     double max_disp2 = 0.0;
     for (std::size_t i = i0; i < i1; ++i) {
-        double fx = fx_[i], fy = fy_[i], t = tq_[i];
-        for (std::int32_t q = partner_start_[i]; q < partner_start_[i + 1]; ++q) {
-            const PartnerForce& pf = partner_[partner_pair_[q]];
+        double fx = fxa[i], fy = fya[i], t = tqa[i];
+        for (std::int32_t q = pstart[i]; q < pstart[i + 1]; ++q) {
+            const PartnerForce& pf = partner[ppair[q]];
             fx += pf.fx;
             fy += pf.fy;
             t += pf.t;
@@ -242,18 +258,19 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
             fy += by_[i];
         }
         // The own-row share is consumed: keep the net force instead (unbalanced-force diagnostics).
-        fx_[i] = fx;
-        fy_[i] = fy;
-        tq_[i] = t;
-        Kinematics& k = kin_[i];
+        fxa[i] = fx;
+        fya[i] = fy;
+        tqa[i] = t;
+        Kinematics& k = kin[i];
         if (lambda > 0.0) {
-            // Cundall local damping on the net force, judged with the on-step velocity estimate.
+            // Cundall local damping on the net force, judged with the on-step velocity estimate:
+            // F - lambda |F| sgn(v) = F (1 - lambda sgn(F v)).
             const double vx = k.vx + 0.5 * dt * fx * k.inv_m;
             const double vy = k.vy + 0.5 * dt * fy * k.inv_m;
             const double w = k.w + 0.5 * dt * t * k.inv_i;
-            fx -= lambda * std::abs(fx) * (vx > 0.0 ? 1.0 : vx < 0.0 ? -1.0 : 0.0);
-            fy -= lambda * std::abs(fy) * (vy > 0.0 ? 1.0 : vy < 0.0 ? -1.0 : 0.0);
-            t -= lambda * std::abs(t) * (w > 0.0 ? 1.0 : w < 0.0 ? -1.0 : 0.0);
+            fx *= 1.0 - lambda * sgn(fx * vx);
+            fy *= 1.0 - lambda * sgn(fy * vy);
+            t *= 1.0 - lambda * sgn(t * w);
         }
         k.vx += dt * fx * k.inv_m;
         k.vy += dt * fy * k.inv_m;
@@ -262,8 +279,8 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
         const double dsx = (k.vx * dt - offn * dsy) * inv_l1;
         k.sx += dsx;
         k.sy += dsy;
-        theta_[i] += k.w * dt;
-        const double ux = k.sx - s0x_[i], uy = k.sy - s0y_[i];
+        theta[i] += k.w * dt;
+        const double ux = k.sx - s0x[i], uy = k.sy - s0y[i];
         const double dx = l1n * ux + offn * uy, dy = l2n * uy;
         max_disp2 = std::max(max_disp2, dx * dx + dy * dy);
     }

@@ -52,15 +52,15 @@ struct CellControl {
     AxisMode mode22 = AxisMode::stress;
     /// Servo both axes with one strain rate on the mean stress (isotropic compaction, aspect kept).
     bool isotropic = false;
-    double target11 = -1.0;     ///< target sigma11 (stress mode), compression negative
-    double target22 = -1.0;     ///< target sigma22 (stress mode)
-    double rate11 = 0.0;        ///< strain rate of l1 (rate mode)
-    double rate22 = 0.0;        ///< strain rate of l2 (rate mode)
-    double shear_rate = 0.0;    ///< dA/dt (shear_mode rate)
+    double target11 = -1.0;                ///< target sigma11 (stress mode), compression negative
+    double target22 = -1.0;                ///< target sigma22 (stress mode)
+    double rate11 = 0.0;                   ///< strain rate of l1 (rate mode)
+    double rate22 = 0.0;                   ///< strain rate of l2 (rate mode)
+    double shear_rate = 0.0;               ///< dA/dt (shear_mode rate)
     AxisMode shear_mode = AxisMode::rate;  ///< rate, or stress: servo A on sigma21 -> target21
-    double target21 = 0.0;      ///< target sigma21 (shear_mode stress)
-    double gain = 0.05;         ///< fraction of the deadbeat correction applied per step, (0, 1]
-    double max_rate = 1e-3;     ///< cap on |servo strain rate| (1/time)
+    double target21 = 0.0;                 ///< target sigma21 (shear_mode stress)
+    double gain = 0.05;      ///< fraction of the deadbeat correction applied per step, (0, 1]
+    double max_rate = 1e-3;  ///< cap on |servo strain rate| (1/time)
     bool operator==(const CellControl&) const = default;
 };
 
@@ -72,20 +72,22 @@ struct Numerics {
     bool operator==(const Numerics&) const = default;
 };
 
-/// Diagnostics of the contact network at the current positions.
+/// Diagnostics of the contact network: geometry at the current positions; forces and sliding as
+/// applied in the last step.
 struct ContactStats {
-    std::int64_t contacts = 0;        ///< pairs in contact
-    std::int64_t sliding = 0;         ///< contacts at the Coulomb limit
-    double mean_overlap = 0.0;        ///< D50
-    double max_overlap = 0.0;         ///< D50
-    double coordination = 0.0;        ///< 2 C / N over all particles
-    double coordination_no_rattlers = 0.0;  ///< after removing particles with < 2 contacts, repeatedly
+    std::int64_t contacts = 0;  ///< pairs in contact
+    std::int64_t sliding = 0;   ///< contacts at the Coulomb limit
+    double mean_overlap = 0.0;  ///< D50
+    double max_overlap = 0.0;   ///< D50
+    double coordination = 0.0;  ///< 2 C / N over all particles
+    double coordination_no_rattlers =
+        0.0;  ///< after removing particles with < 2 contacts, repeatedly
     std::int64_t rattlers = 0;
     double mean_contact_force = 0.0;
 };
 
 class Simulation {
-public:
+  public:
     /// density: mass per unit area of solid (the unit of mass is rho D50^2). Throws
     /// std::invalid_argument naming the offending parameter (dt above the critical step, cell too
     /// narrow for the largest pair cut-off, non-positive radius, ...).
@@ -119,7 +121,9 @@ public:
     std::span<double> body_force_y() { return by_; }
     /// Called every step after the contact forces and before the integration, with the state at
     /// the start of the step (positions n, velocities n-1/2). Used by the body-force controller.
-    void set_pre_integration_hook(std::function<void(Simulation&)> hook) { hook_ = std::move(hook); }
+    void set_pre_integration_hook(std::function<void(Simulation&)> hook) {
+        hook_ = std::move(hook);
+    }
 
     // ---- state ---------------------------------------------------------------------------
     std::size_t size() const { return kin_.size(); }
@@ -127,7 +131,8 @@ public:
     std::int64_t steps() const { return steps_; }
     double time() const { return time_; }
     double dt() const { return numerics_.dt; }
-    /// Particle order changes at neighbour-list rebuilds (spatial sort); ids are stable (input order).
+    /// Particle order changes at neighbour-list rebuilds (spatial sort); ids are stable (input
+    /// order).
     std::span<const std::int32_t> ids() const { return id_; }
     double radius(std::size_t i) const { return kin_[i].r; }
     double mass(std::size_t i) const { return mass_[i]; }
@@ -147,6 +152,12 @@ public:
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
     /// Sets all velocities and spins to zero (used between preparation stages).
     void zero_velocities();
+    /// Sets the fluctuation velocity and spin of particle i (tests, initial conditions).
+    void set_velocity(std::size_t i, Vec2 v, double spin) {
+        kin_[i].vx = v.x;
+        kin_[i].vy = v.y;
+        kin_[i].w = spin;
+    }
     /// Velocity gradient of the affine field used in the last step.
     const VelocityGradient& velocity_gradient() const { return lgrad_; }
 
@@ -156,14 +167,17 @@ public:
     /// Kinetic part -(1/A) sum m v v of the fluctuation velocities.
     Stress kinetic_stress() const;
     Stress total_stress() const;
-    double kinetic_energy() const;   ///< translational + rotational, fluctuation velocities
-    double elastic_energy() const;   ///< normal + tangential springs at the current positions
-    /// mean |net force| / mean contact force, from the last force evaluation (body forces included).
+    double kinetic_energy() const;  ///< translational + rotational, fluctuation velocities
+    double elastic_energy() const;  ///< normal + tangential springs at the current positions
+    /// mean |net force| / mean contact force, from the last force evaluation (body forces
+    /// included).
     double unbalanced_force_ratio() const;
     ContactStats contact_stats() const;
     std::int64_t neighbour_rebuilds() const { return rebuilds_; }
     std::size_t neighbour_pairs() const { return pair_j_.size(); }
-    /// Contact force on particle id_i from id_j for every pair in contact (for snapshots).
+    /// Contact force on particle id_i from id_j as applied in the last step, for every pair that
+    /// carried force: normal and tangential magnitudes (on id_i along -n and t = (-ny, nx)) and the
+    /// unit normal from id_i to id_j at the current positions.
     struct ContactForce {
         std::int32_t id_i, id_j;
         double fn, ft, nx, ny;
@@ -182,7 +196,7 @@ public:
     /// Bytes of memory the simulation holds per particle (arrays and neighbour list).
     double bytes_per_particle() const;
 
-private:
+  private:
     template <class IO, class Sim>
     friend void checkpoint_fields(IO& io, Sim& s);
     Simulation() = default;
@@ -216,11 +230,11 @@ private:
 
     std::vector<Kinematics> kin_;
     std::vector<double> mass_;
-    std::vector<double> fx_, fy_, tq_;      // own-row share of the contact forces
+    std::vector<double> fx_, fy_, tq_;  // own-row share of the contact forces
     std::vector<double> theta_;
     std::vector<std::int32_t> id_;
-    std::vector<std::int32_t> imx_, imy_;   // image counters (unwrapped = h (s + im))
-    std::vector<double> s0x_, s0y_;         // reduced coordinates at the last rebuild
+    std::vector<std::int32_t> imx_, imy_;  // image counters (unwrapped = h (s + im))
+    std::vector<double> s0x_, s0y_;        // reduced coordinates at the last rebuild
     std::vector<double> refx_, refy_, ref_theta_;
     std::vector<double> bx_, by_;
 
@@ -244,6 +258,7 @@ private:
     std::int64_t steps_ = 0;
     double time_ = 0.0;
     std::int64_t rebuilds_ = 0;
+    bool rebuild_pending_ = false;
 
     std::function<void(Simulation&)> hook_;
     std::unique_ptr<ThreadTeam> team_;

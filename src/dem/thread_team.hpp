@@ -12,7 +12,7 @@
 namespace demlab::dem {
 
 class ThreadTeam {
-public:
+  public:
     explicit ThreadTeam(int threads);
     ~ThreadTeam();
     ThreadTeam(const ThreadTeam&) = delete;
@@ -22,7 +22,7 @@ public:
     /// Runs task(thread_index) on every thread of the team (index 0 on the caller) and waits.
     void run(const std::function<void(int)>& task);
 
-private:
+  private:
     void worker_loop(int index);
 
     int threads_;

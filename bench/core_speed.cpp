@@ -1,0 +1,75 @@
+// ns per particle-step of the uniform-shear stage at constant sigma22 (the paper's scene).
+// Usage: core_speed [--particles 2000,10020] [--threads 1,2] [--steps 4000] [--repeats 5]
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <sstream>
+
+#include "bench/bench_common.hpp"
+
+namespace {
+double cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"demlab core speed: uniform shear at constant sigma22"};
+    std::vector<std::int64_t> sizes{2000, 10020};
+    std::vector<int> threads{1, 2};
+    std::int64_t steps = 4000;
+    int repeats = 5;
+    double inertial = 1e-4;
+    std::string cache = "build/bench-cache";
+    app.add_option("--particles", sizes, "assembly sizes")->delimiter(',');
+    app.add_option("--threads", threads, "thread counts")->delimiter(',');
+    app.add_option("--steps", steps, "timed steps per run");
+    app.add_option("--repeats", repeats, "runs per setting (median reported)");
+    app.add_option("--inertial", inertial, "inertial number of the shear");
+    app.add_option("--cache", cache, "assembly cache directory");
+    CLI11_PARSE(app, argc, argv);
+
+    std::printf("# command: core_speed --particles");
+    for (auto n : sizes) std::printf(" %lld", static_cast<long long>(n));
+    std::printf(" --threads");
+    for (int t : threads) std::printf(" %d", t);
+    std::printf(" --steps %lld --repeats %d\n", static_cast<long long>(steps), repeats);
+    std::printf("%8s %7s %12s %12s %12s %10s %8s\n", "disks", "threads", "ns/p-step", "min",
+                "cpu-ns/p-st", "B/particle", "rebuilds");
+    for (std::int64_t n : sizes) {
+        const auto base = demlab::bench::cached_assembly(n, 1, cache, 1).save_state();
+        for (int t : threads) {
+            std::vector<double> wall, cpu;
+            double bytes = 0.0;
+            std::int64_t rebuilds = 0;
+            for (int r = 0; r < repeats; ++r) {
+                auto sim = demlab::dem::Simulation::restore_state(base, t);
+                demlab::bench::uniform_shear(sim, inertial);
+                sim.run(200);  // warm caches and the team
+                const auto r0 = sim.neighbour_rebuilds();
+                const double c0 = cpu_seconds();
+                const auto w0 = std::chrono::steady_clock::now();
+                sim.run(steps);
+                const double w =
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+                const double c = cpu_seconds() - c0;
+                wall.push_back(w * 1e9 / (static_cast<double>(steps) * static_cast<double>(n)));
+                cpu.push_back(c * 1e9 / (static_cast<double>(steps) * static_cast<double>(n)) / t);
+                bytes = sim.bytes_per_particle();
+                rebuilds = sim.neighbour_rebuilds() - r0;
+            }
+            std::printf("%8lld %7d %12.2f %12.2f %12.2f %10.0f %8lld\n", static_cast<long long>(n),
+                        t, median(wall), *std::min_element(wall.begin(), wall.end()), median(cpu),
+                        bytes, static_cast<long long>(rebuilds));
+            std::fflush(stdout);
+        }
+    }
+}

@@ -1,0 +1,112 @@
+// Determinism: thread-count independence, checkpoint/restore equivalence, golden regression.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "assembly/random.hpp"
+#include "dem/simulation.hpp"
+#include "support/test_assembly.hpp"
+
+using namespace demlab::dem;
+
+namespace {
+void expect_same_state(const Simulation& a, const Simulation& b) {
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a.ids()[i], b.ids()[i]);
+        ASSERT_EQ(a.unwrapped_position(i).x, b.unwrapped_position(i).x) << i;
+        ASSERT_EQ(a.unwrapped_position(i).y, b.unwrapped_position(i).y) << i;
+        ASSERT_EQ(a.velocity(i).x, b.velocity(i).x) << i;
+        ASSERT_EQ(a.spin(i), b.spin(i)) << i;
+        ASSERT_EQ(a.net_force(i).x, b.net_force(i).x) << i;
+    }
+    EXPECT_EQ(a.contact_stress().s21, b.contact_stress().s21);
+    EXPECT_EQ(a.cell().l2(), b.cell().l2());
+}
+}  // namespace
+
+TEST(Determinism, ResultsDoNotDependOnTheThreadCount) {
+    // 600 disks: three force-loop blocks, so threads really split the work. A fast shear makes
+    // the run cross several neighbour-list rebuilds (spatial re-sorts).
+    auto one = demlab::test::small_assembly(600, 5, 1);
+    demlab::test::shear_at_constant_sigma22(one, 1e-2);
+    const auto start = one.save_state();
+    const auto rebuilds0 = one.neighbour_rebuilds();
+    one.run(3000);
+    for (int threads : {2, 3}) {
+        auto many = Simulation::restore_state(start, threads);
+        many.run(3000);
+        expect_same_state(one, many);
+    }
+    EXPECT_GT(one.neighbour_rebuilds() - rebuilds0, 2);
+}
+
+TEST(Checkpoint, RunningTwoNEqualsNThenSaveRestoreN) {
+    auto a = demlab::test::small_assembly();
+    demlab::test::shear_at_constant_sigma22(a, 1e-3);
+    auto b = Simulation::restore_state(a.save_state());
+    a.run(3000);
+    b.run(1500);
+    const auto mid = b.save_state();
+    auto c = Simulation::restore_state(mid);
+    c.run(1500);
+    EXPECT_EQ(a.save_state(), c.save_state());
+    EXPECT_NE(mid, c.save_state());
+}
+
+TEST(Checkpoint, RejectsForeignOrTruncatedBytes) {
+    auto a = demlab::test::small_assembly();
+    auto bytes = a.save_state();
+    bytes.resize(bytes.size() / 2);
+    EXPECT_THROW(Simulation::restore_state(bytes), std::runtime_error);
+    std::vector<std::byte> junk(64, std::byte{7});
+    EXPECT_THROW(Simulation::restore_state(junk), std::runtime_error);
+}
+
+// Golden regression: a fixed, seeded 100-disk packing sheared for 2000 steps. The expected
+// numbers live in tests/golden/shear_100.json; DEMLAB_REGENERATE_GOLDEN=1 rewrites it.
+TEST(Golden, SeededPackingReproducesStoredForcesAndStress) {
+    demlab::assembly::Random rng(2024);
+    std::vector<Disk> disks;
+    for (int j = 0; j < 20; ++j)
+        for (int i = 0; i < 5; ++i)
+            disks.push_back({1.0 * i + 0.5 + rng.uniform(-0.04, 0.04),
+                             1.0 * j + 0.5 + rng.uniform(-0.04, 0.04), rng.uniform(0.48, 0.53)});
+    ContactLaw law{800.0, 800.0, 0.5, 0.0, false};
+    Numerics num;
+    num.dt = 0.1 * std::sqrt(M_PI * 0.48 * 0.48 / 800.0);
+    Simulation sim(disks, Cell(5.0, 20.0), law, num);
+    demlab::test::shear_at_constant_sigma22(sim, 1e-3);
+    sim.run(2000);
+    nlohmann::json got;
+    got["sigma"] = {sim.contact_stress().s11, sim.contact_stress().s12, sim.contact_stress().s21,
+                    sim.contact_stress().s22};
+    got["l2"] = sim.cell().l2();
+    std::vector<std::array<double, 3>> f(sim.size());
+    for (std::size_t i = 0; i < sim.size(); ++i) {
+        const Vec2 u = sim.displacement(i);
+        f[sim.ids()[i]] = {sim.net_force(i).x, u.x, u.y};
+    }
+    got["particles"] = f;
+    const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/tests/golden/shear_100.json";
+    if (std::getenv("DEMLAB_REGENERATE_GOLDEN")) {
+        std::ofstream(path) << got.dump(1) << '\n';
+        GTEST_SKIP() << "regenerated " << path;
+    }
+    std::ifstream in(path);
+    ASSERT_TRUE(in) << "missing " << path << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
+    const nlohmann::json want = nlohmann::json::parse(in);
+    for (int k = 0; k < 4; ++k)
+        EXPECT_NEAR(got["sigma"][k].get<double>(), want["sigma"][k].get<double>(), 1e-10);
+    EXPECT_NEAR(got["l2"].get<double>(), want["l2"].get<double>(), 1e-12);
+    ASSERT_EQ(got["particles"].size(), want["particles"].size());
+    for (std::size_t i = 0; i < f.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+            EXPECT_NEAR(got["particles"][i][k].get<double>(), want["particles"][i][k].get<double>(),
+                        1e-9)
+                << "particle " << i << " component " << k;
+}
