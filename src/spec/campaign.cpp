@@ -20,7 +20,8 @@ std::vector<std::string> split_path(const std::string& dotted) {
     std::size_t start = 0;
     while (true) {
         const std::size_t dot = dotted.find('.', start);
-        parts.push_back(dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+        parts.push_back(
+            dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
         if (dot == std::string::npos) break;
         start = dot + 1;
     }
@@ -79,8 +80,8 @@ std::vector<json> expand_campaign(const json& request, std::vector<Problem>& err
         for (const auto& [key, values] : sweep.items()) {
             if (values.size() == first_values.size()) continue;
             const std::string p = "/campaign/sweep/" + detail::escape_token(key);
-            const std::string allowed = std::to_string(first_values.size()) + " values (as " +
-                                        first_key + ")";
+            const std::string allowed =
+                std::to_string(first_values.size()) + " values (as " + first_key + ")";
             errors.push_back(make_problem(codes::campaign_zip_lengths, p,
                                           p + ": " + std::to_string(values.size()) +
                                               " values, but mode zip needs every list as long as " +
@@ -92,11 +93,11 @@ std::vector<json> expand_campaign(const json& request, std::vector<Problem>& err
     const std::size_t count = campaign_size(request);
     if (count > max_campaign_members) {
         const std::string allowed = "1.." + std::to_string(max_campaign_members) + " members";
-        errors.push_back(make_problem(
-            codes::campaign_too_large, "/campaign/sweep",
-            "/campaign/sweep: expands to more than " + std::to_string(max_campaign_members) +
-                " experiments (allowed " + allowed + ")",
-            nullptr, allowed));
+        errors.push_back(make_problem(codes::campaign_too_large, "/campaign/sweep",
+                                      "/campaign/sweep: expands to more than " +
+                                          std::to_string(max_campaign_members) +
+                                          " experiments (allowed " + allowed + ")",
+                                      nullptr, allowed));
         return {};
     }
 
@@ -128,8 +129,10 @@ std::vector<json> expand_campaign(const json& request, std::vector<Problem>& err
                 const std::string allowed = "a dotted path through objects of the experiment";
                 errors.push_back(make_problem(
                     codes::campaign_sweep_path, p,
-                    p + ": cannot be set because part of the path in campaign.base is not an "
-                        "object (allowed " + allowed + ")",
+                    p +
+                        ": cannot be set because part of the path in campaign.base is not an "
+                        "object (allowed " +
+                        allowed + ")",
                     json(keys[k]), allowed));
                 return {};
             }
@@ -141,10 +144,10 @@ std::vector<json> expand_campaign(const json& request, std::vector<Problem>& err
         }
         const Problem& first = problems.front();
         const std::string p = "/campaign/members/" + std::to_string(index) + first.pointer;
-        Problem wrapped = make_problem(codes::campaign_member_invalid, p,
-                                       "campaign member " + std::to_string(index) + " (" +
-                                           assignment + "): " + first.detail,
-                                       first.value, first.allowed);
+        Problem wrapped = make_problem(
+            codes::campaign_member_invalid, p,
+            "campaign member " + std::to_string(index) + " (" + assignment + "): " + first.detail,
+            first.value, first.allowed);
         wrapped.errors = std::move(problems);
         errors.push_back(std::move(wrapped));
         if (++invalid == k_max_reported_members) break;

@@ -3,9 +3,8 @@
 // fields, expanded into one canonical experiment per combination.
 
 #include <cstddef>
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "spec/problem.hpp"
 

@@ -13,9 +13,10 @@
 // - keys are sorted by byte value: nlohmann::json's object type is a std::map<std::string, ...>,
 //   so every nlohmann::json object is kept sorted (do not pass nlohmann::ordered_json).
 
+#include <nlohmann/json.hpp>
 #include <string>
 
-#include <nlohmann/json.hpp>
+#include "spec/problem.hpp"
 
 namespace demlab::spec {
 

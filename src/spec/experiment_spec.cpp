@@ -21,9 +21,9 @@ Series series_from(const std::string& s) {
     if (s == "II") return Series::II;
     if (s == "III") return Series::III;
     if (s == "IV") return Series::IV;
-    throw SpecError({make_problem(codes::value_not_allowed, "/series",
-                                  "/series: \"" + s + "\" is not a series", s,
-                                  "one of \"I\", \"II\", \"III\", \"IV\"")});
+    throw SpecError(
+        {make_problem(codes::value_not_allowed, "/series", "/series: \"" + s + "\" is not a series",
+                      s, "one of \"I\", \"II\", \"III\", \"IV\"")});
 }
 
 Assembly assembly_from(const json& a) {
@@ -44,8 +44,8 @@ Assembly assembly_from(const json& a) {
     } else {
         const json& i = a.at("import");
         out.kind = AssemblyKind::imported;
-        out.import_format =
-            i.at("format").get<std::string>() == "xyr" ? ImportFormat::xyr : ImportFormat::lammps_data;
+        out.import_format = i.at("format").get<std::string>() == "xyr" ? ImportFormat::xyr
+                                                                       : ImportFormat::lammps_data;
         out.import_content = i.at("content").get<std::string>();
     }
     return out;
@@ -113,7 +113,8 @@ ExperimentSpec parse_unchecked(const json& c) {
     s.numerics.body_force.zeta = b.at("zeta").get<double>();
     s.numerics.body_force.integral = b.at("integral").get<double>();
 
-    if (c.contains("accuracy")) s.accuracy = Accuracy{c.at("accuracy").at("sigma21_abs").get<double>()};
+    if (c.contains("accuracy"))
+        s.accuracy = Accuracy{c.at("accuracy").at("sigma21_abs").get<double>()};
     return s;
 }
 
@@ -121,10 +122,14 @@ ExperimentSpec parse_unchecked(const json& c) {
 
 std::string_view to_string(Series s) {
     switch (s) {
-        case Series::I: return "I";
-        case Series::II: return "II";
-        case Series::III: return "III";
-        case Series::IV: return "IV";
+        case Series::I:
+            return "I";
+        case Series::II:
+            return "II";
+        case Series::III:
+            return "III";
+        case Series::IV:
+            return "IV";
     }
     return "?";
 }

@@ -4,12 +4,11 @@
 // D50*sqrt(rho/p0), angles in radians.
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "spec/problem.hpp"
 
@@ -22,13 +21,13 @@ std::string_view to_string(Series s);
 
 /// /assembly/generate: a generated, isotropically compacted assembly.
 struct GenerateParams {
-    std::int64_t particles = 10020;   ///< number of disks, 16..200000
-    double d_min = 0.45;              ///< smallest diameter / D50, [0.1, 1)
-    double d_max = 1.40;              ///< largest diameter / D50, (1, 10]
-    double aspect = 2.5;              ///< cell l2 / l1, 0.2..10
-    double target_void_ratio = 0.172; ///< 0.1..0.5
-    double compaction_friction = 0.0; ///< friction while compacting, 0..1
-    double max_unbalanced = 1e-4;     ///< compaction stop criterion, 1e-7..0.1
+    std::int64_t particles = 10020;    ///< number of disks, 16..200000
+    double d_min = 0.45;               ///< smallest diameter / D50, [0.1, 1)
+    double d_max = 1.40;               ///< largest diameter / D50, (1, 10]
+    double aspect = 2.5;               ///< cell l2 / l1, 0.2..10
+    double target_void_ratio = 0.172;  ///< 0.1..0.5
+    double compaction_friction = 0.0;  ///< friction while compacting, 0..1
+    double max_unbalanced = 1e-4;      ///< compaction stop criterion, 1e-7..0.1
 };
 
 enum class AssemblyKind { generate, stored, imported };
@@ -37,16 +36,16 @@ enum class ImportFormat { xyr, lammps_data };
 /// /assembly: exactly one source; only the members of `kind` are meaningful.
 struct Assembly {
     AssemblyKind kind = AssemblyKind::generate;
-    GenerateParams generate;                     ///< kind == generate
-    std::string stored_id;                       ///< kind == stored: 64 hex chars
+    GenerateParams generate;                         ///< kind == generate
+    std::string stored_id;                           ///< kind == stored: 64 hex chars
     ImportFormat import_format = ImportFormat::xyr;  ///< kind == imported
-    std::string import_content;                  ///< kind == imported: the file text
+    std::string import_content;                      ///< kind == imported: the file text
 };
 
 /// /material: exactly one of kn_over_p0 and indentation is set.
 struct Material {
-    double friction = 0.5;    ///< 0..10
-    double kt_over_kn = 1.0;  ///< (0, 10]
+    double friction = 0.5;              ///< 0..10
+    double kt_over_kn = 1.0;            ///< (0, 10]
     std::optional<double> kn_over_p0;   ///< 10..1e7
     std::optional<double> indentation;  ///< mean overlap at p0 / D50, 1e-5..0.05
 };

@@ -2,12 +2,11 @@
 // A problem found in a request, shaped for RFC 9457 problem+json (see proto/schemas/
 // problem.schema.json and the codes of proto/problems.md).
 
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace demlab::spec {
 
@@ -19,9 +18,9 @@ struct Problem {
     std::string pointer;
     std::string title;
     std::string detail;
-    nlohmann::json value;      ///< the offending value (null when the field is missing)
+    nlohmann::json value;  ///< the offending value (null when the field is missing)
     std::string allowed;
-    int status = 422;          ///< HTTP status
+    int status = 422;             ///< HTTP status
     std::vector<Problem> errors;  ///< nested problems (a campaign member's own problems)
 };
 
@@ -41,11 +40,11 @@ nlohmann::json problems_to_json(const std::vector<Problem>& problems);
 /// Thrown by functions that require a valid spec (canonicalize_experiment, parse_experiment)
 /// when given an invalid one.
 class SpecError : public std::invalid_argument {
-public:
+  public:
     explicit SpecError(std::vector<Problem> problems);
     const std::vector<Problem>& problems() const { return problems_; }
 
-private:
+  private:
     std::vector<Problem> problems_;
 };
 

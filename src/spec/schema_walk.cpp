@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <regex>
 
 #include "spec/codes.hpp"
@@ -47,7 +48,8 @@ std::string join_keys(const json& object_or_array, std::string_view sep = ", ") 
 /// The keys a oneOf chooses between (each branch requires one key).
 std::vector<std::string> choice_keys(const json& one_of) {
     std::vector<std::string> keys;
-    for (const auto& branch : one_of) keys.push_back(branch.at("required").at(0).get<std::string>());
+    for (const auto& branch : one_of)
+        keys.push_back(branch.at("required").at(0).get<std::string>());
     return keys;
 }
 
@@ -74,6 +76,9 @@ void add(std::vector<Problem>& out, std::string_view code, const std::string& po
     out.push_back(make_problem(code, pointer, std::move(detail), value_for_problem(value),
                                std::move(allowed)));
 }
+
+bool allowed_in_context(const json& ps, const WalkContext& ctx);
+bool omitted_by_unless(const json& ps, const WalkContext& ctx);
 
 void check_range(const json& schema, const json& value, const std::string& pointer,
                  std::vector<Problem>& out) {
@@ -115,23 +120,23 @@ void check_string(const json& schema, const json& value, const std::string& poin
     if (schema.contains("minLength") && length < schema["minLength"].get<std::size_t>()) {
         add(out, codes::string_length, pointer,
             where(pointer) + ": the string has " + std::to_string(length) +
-                " characters, fewer than the minimum " + schema["minLength"].dump() +
-                " (allowed " + expected + ")",
+                " characters, fewer than the minimum " + schema["minLength"].dump() + " (allowed " +
+                expected + ")",
             value, expected);
     }
     if (schema.contains("maxLength") && length > schema["maxLength"].get<std::size_t>()) {
         add(out, codes::string_length, pointer,
             where(pointer) + ": the string has " + std::to_string(length) +
-                " characters, more than the maximum " + schema["maxLength"].dump() +
-                " (allowed " + expected + ")",
+                " characters, more than the maximum " + schema["maxLength"].dump() + " (allowed " +
+                expected + ")",
             value, expected);
     }
     if (schema.contains("pattern")) {
         const std::regex re(schema["pattern"].get<std::string>(), std::regex::ECMAScript);
         if (!std::regex_search(s, re)) {
             add(out, codes::string_format, pointer,
-                where(pointer) + ": " + value_text(value) + " does not have the required form (allowed " +
-                    expected + ")",
+                where(pointer) + ": " + value_text(value) +
+                    " does not have the required form (allowed " + expected + ")",
                 value, expected);
         }
     }
@@ -203,19 +208,29 @@ void check_object(const json& schema, const json& value, const std::string& poin
             if (!list_contains(ps["x-required-series"], *ctx.series)) continue;
             const std::string p = pointer + "/" + escape_token(key);
             add(out, codes::field_required_for_series, p,
-                p + ": required for Series " + *ctx.series + " (allowed " +
-                    expectation_text(ps) + ")",
+                p + ": required for Series " + *ctx.series + " (allowed " + expectation_text(ps) +
+                    ")",
                 nullptr, expectation_text(ps));
         }
     }
-    if (schema.contains("minProperties") && value.size() < schema["minProperties"].get<std::size_t>()) {
+    if (schema.contains("minProperties") &&
+        value.size() < schema["minProperties"].get<std::size_t>()) {
         add(out, codes::item_count, pointer,
             where(pointer) + ": " + std::to_string(value.size()) +
                 " members, fewer than the minimum " + schema["minProperties"].dump(),
             json(value.size()), "at least " + schema["minProperties"].dump() + " members");
     }
 
-    const json* additional = schema.contains("additionalProperties") ? &schema["additionalProperties"] : nullptr;
+    // An absent object member with a default is checked as its default: a series rule inside it
+    // (x-required-series) must fire even when the whole object is left out.
+    for (const auto& [key, ps] : props.items()) {
+        if (value.contains(key) || !ps.contains("default") || !ps["default"].is_object()) continue;
+        if (!allowed_in_context(ps, ctx) || omitted_by_unless(ps, ctx)) continue;
+        check(ps, ps["default"], pointer + "/" + escape_token(key), ctx, out);
+    }
+
+    const json* additional =
+        schema.contains("additionalProperties") ? &schema["additionalProperties"] : nullptr;
     for (const auto& [key, member] : value.items()) {
         const std::string p = pointer + "/" + escape_token(key);
         if (schema.contains("propertyNames")) {
@@ -225,7 +240,8 @@ void check_object(const json& schema, const json& value, const std::string& poin
         }
         if (props.contains(key)) {
             const json& ps = props[key];
-            if (ps.contains("x-series") && ctx.series && !list_contains(ps["x-series"], *ctx.series)) {
+            if (ps.contains("x-series") && ctx.series &&
+                !list_contains(ps["x-series"], *ctx.series)) {
                 const std::string allowed = "only with Series " + join_keys(ps["x-series"], "/");
                 add(out, codes::field_not_for_series, p,
                     p + ": not used by Series " + *ctx.series + " (allowed " + allowed + ")",
@@ -237,8 +253,8 @@ void check_object(const json& schema, const json& value, const std::string& poin
                 const std::string allowed =
                     "only with loading.condition " + join_keys(ps["x-conditions"], " or ");
                 add(out, codes::field_not_for_condition, p,
-                    p + ": not used by condition " + std::to_string(*ctx.condition) +
-                        " (allowed " + allowed + ")",
+                    p + ": not used by condition " + std::to_string(*ctx.condition) + " (allowed " +
+                        allowed + ")",
                     member, allowed);
                 continue;
             }
@@ -338,14 +354,16 @@ void check(const json& schema, const json& value, const std::string& pointer,
     if (schema.contains("const") && value != schema["const"]) {
         const std::string expected = expectation_text(schema);
         add(out, codes::value_not_allowed, pointer,
-            where(pointer) + ": " + value_text(value) + " is not allowed (allowed " + expected + ")",
+            where(pointer) + ": " + value_text(value) + " is not allowed (allowed " + expected +
+                ")",
             value, expected);
         return;
     }
     if (schema.contains("enum") && !list_contains(schema["enum"], value)) {
         const std::string expected = expectation_text(schema);
         add(out, codes::value_not_allowed, pointer,
-            where(pointer) + ": " + value_text(value) + " is not allowed (allowed " + expected + ")",
+            where(pointer) + ": " + value_text(value) + " is not allowed (allowed " + expected +
+                ")",
             value, expected);
         return;
     }
@@ -412,7 +430,11 @@ std::string escape_token(std::string_view token) {
 
 std::string format_number(double x) {
     char buf[64];
-    const auto result = std::to_chars(buf, buf + sizeof(buf), x);
+    // Integral values below 1e15 in plain digits ("200000", not "2e+05"); otherwise the shortest
+    // round-trip form. Both read back to the same double.
+    const bool plain = x == std::trunc(x) && std::fabs(x) < 1e15;
+    const auto result = plain ? std::to_chars(buf, buf + sizeof(buf), x, std::chars_format::fixed)
+                              : std::to_chars(buf, buf + sizeof(buf), x);
     return std::string(buf, result.ptr);
 }
 
@@ -434,7 +456,8 @@ std::string range_text(const json& schema) {
     if (!lo.empty() && !hi.empty() && lo_inclusive && hi_inclusive) return lo + ".." + hi;
     std::string s;
     if (!lo.empty()) s += (lo_inclusive ? ">= " : "> ") + lo;
-    if (!hi.empty()) s += (s.empty() ? "" : " and ") + std::string(hi_inclusive ? "<= " : "< ") + hi;
+    if (!hi.empty())
+        s += (s.empty() ? "" : " and ") + std::string(hi_inclusive ? "<= " : "< ") + hi;
     return s;
 }
 
@@ -490,8 +513,9 @@ std::string utf8_prefix(const std::string& s, std::size_t max_bytes) {
 }
 
 std::string value_text(const json& value) {
-    if (value.is_string()) return json(utf8_prefix(value.get_ref<const std::string&>(), 60))
-        .dump(-1, ' ', false, json::error_handler_t::replace);
+    if (value.is_string())
+        return json(utf8_prefix(value.get_ref<const std::string&>(), 60))
+            .dump(-1, ' ', false, json::error_handler_t::replace);
     return utf8_prefix(value.dump(-1, ' ', false, json::error_handler_t::replace), 120);
 }
 

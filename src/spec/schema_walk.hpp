@@ -10,12 +10,11 @@
 // walker only explains (validate.cpp cross-checks the two).
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "spec/problem.hpp"
 

@@ -1,9 +1,8 @@
 #pragma once
 // The JSON Schemas of proto/schemas/, embedded into the library at build time.
 
-#include <string_view>
-
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 namespace demlab::spec {
 

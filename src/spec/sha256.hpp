@@ -12,7 +12,7 @@ namespace demlab::spec {
 /// Streaming SHA-256: update() any number of times, then final() once. After final() the object
 /// is reset and can hash a new message.
 class Sha256 {
-public:
+  public:
     Sha256();
     /// Appends bytes to the message.
     void update(const void* data, std::size_t size);
@@ -22,14 +22,14 @@ public:
     /// Finishes the message and returns the digest as 64 lower-case hex characters; resets.
     std::string final_hex();
 
-private:
+  private:
     void reset();
     void compress(const std::uint8_t* block);
 
     std::array<std::uint32_t, 8> h_{};
     std::array<std::uint8_t, 64> buffer_{};
-    std::size_t buffered_ = 0;        ///< bytes waiting in buffer_
-    std::uint64_t total_bytes_ = 0;   ///< message length so far
+    std::size_t buffered_ = 0;       ///< bytes waiting in buffer_
+    std::uint64_t total_bytes_ = 0;  ///< message length so far
 };
 
 /// SHA-256 of bytes as 64 lower-case hex characters.

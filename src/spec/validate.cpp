@@ -21,7 +21,8 @@ json effective_value(const json& document, const json& schema, const std::string
     std::string rest = pointer;
     while (!rest.empty()) {
         const std::size_t next = rest.find('/', 1);
-        const std::string token = rest.substr(1, next == std::string::npos ? std::string::npos : next - 1);
+        const std::string token =
+            rest.substr(1, next == std::string::npos ? std::string::npos : next - 1);
         rest = next == std::string::npos ? "" : rest.substr(next);
         const json* found = nullptr;
         if (node->contains("properties") && (*node)["properties"].contains(token)) {
@@ -116,6 +117,18 @@ std::vector<Problem> validate_experiment(const json& request) {
         check_snapshots(request, schema, ctx, problems);
     }
     return problems;
+}
+
+std::optional<json> parse_request(std::string_view text, std::vector<Problem>& problems) {
+    try {
+        return json::parse(text);
+    } catch (const json::parse_error& e) {
+        problems.push_back(make_problem(
+            codes::malformed_json, "",
+            "request: malformed JSON at byte " + std::to_string(e.byte) + ": " + e.what(), nullptr,
+            "a JSON document (RFC 8259)"));
+        return std::nullopt;
+    }
 }
 
 }  // namespace demlab::spec

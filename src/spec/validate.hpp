@@ -2,9 +2,10 @@
 // Validation of experiment requests against proto/schemas/experiment.schema.json plus the rules
 // between fields that a schema cannot say.
 
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string_view>
+#include <vector>
 
 #include "spec/problem.hpp"
 
@@ -20,5 +21,9 @@ namespace demlab::spec {
 /// and increment.gradient_ratio only with 4/5, d_min < d_max, and every snapshot within the
 /// loading (<= gamma_max, or <= gamma_o + increment.size for Series IV). Thread-safe.
 std::vector<Problem> validate_experiment(const nlohmann::json& request);
+
+/// Parses request text as JSON. On failure returns nullopt and appends demlab.request.001
+/// (pointer "", detail with the byte offset and the parser's reason) to `problems`.
+std::optional<nlohmann::json> parse_request(std::string_view text, std::vector<Problem>& problems);
 
 }  // namespace demlab::spec

@@ -2,13 +2,12 @@
 
 #include <map>
 #include <mutex>
-#include <vector>
-
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>
 #include <valijson/schema_parser.hpp>
 #include <valijson/validation_results.hpp>
 #include <valijson/validator.hpp>
+#include <vector>
 
 #include "spec/schema_walk.hpp"
 #include "spec/schemas.hpp"

@@ -3,12 +3,11 @@
 // types). Kept in its own translation unit: its headers are slow to compile and trip a GCC 12
 // -Wrestrict false positive (see CMakeLists.txt).
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 namespace demlab::spec::detail {
 

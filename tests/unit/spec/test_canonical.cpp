@@ -1,0 +1,172 @@
+// Canonical form: defaults, number rule, key order, idempotence; the hash follows meaning only.
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "spec/canonical.hpp"
+#include "spec/codes.hpp"
+#include "spec/problem.hpp"
+#include "spec/sha256.hpp"
+
+namespace demlab::spec {
+namespace {
+
+using nlohmann::json;
+using ptr = json::json_pointer;
+
+json minimal(const std::string& series = "I") { return {{"series", series}, {"seed", 3}}; }
+
+TEST(Canonical, DefaultsAreFilledAtEveryLevel) {
+    const json c = canonicalize_experiment(minimal());
+    EXPECT_EQ(c.at("schema_version"), 1);
+    EXPECT_EQ(c.at(ptr("/assembly/generate/particles")), 10020);
+    EXPECT_EQ(c.at(ptr("/assembly/generate/d_min")), 0.45);
+    EXPECT_EQ(c.at(ptr("/assembly/generate/max_unbalanced")), 1e-4);
+    EXPECT_EQ(c.at(ptr("/material/friction")), 0.5);
+    EXPECT_EQ(c.at(ptr("/material/stiffness")), (json{{"indentation", 0.0011}}));
+    EXPECT_EQ(c.at(ptr("/loading/rate")), (json{{"inertial_number", 1e-4}}));
+    EXPECT_EQ(c.at(ptr("/loading/sigma22")), -1.0);
+    EXPECT_EQ(c.at(ptr("/loading/gamma_max")), 0.05);
+    EXPECT_EQ(c.at(ptr("/outputs/snapshots")), json::array());
+    EXPECT_EQ(c.at(ptr("/outputs/body_forces")), true);
+    EXPECT_EQ(c.at(ptr("/numerics/time_step_fraction")), 0.1);
+    EXPECT_EQ(c.at(ptr("/numerics/checkpoint_interval")), 20000);
+    EXPECT_EQ(c.at(ptr("/numerics/body_force/zeta")), 0.8);
+    EXPECT_FALSE(c.contains("label"));
+    EXPECT_FALSE(c.contains("accuracy"));
+    // Series I does not use the sinusoid or the increment.
+    for (const char* key : {"n", "phi", "gamma_o", "condition", "increment"}) {
+        EXPECT_FALSE(c.at("loading").contains(key)) << key;
+    }
+}
+
+TEST(Canonical, DefaultsFollowSeriesAndCondition) {
+    json iii = minimal("III");
+    iii["loading"]["n"] = 4;
+    json c = canonicalize_experiment(iii);
+    EXPECT_EQ(c.at(ptr("/loading/phi")), 0.0);
+    EXPECT_TRUE(c.at(ptr("/loading/phi")).is_number_float());
+    EXPECT_FALSE(c.at("loading").contains("increment"));
+
+    auto iv = [](int condition) {
+        json r = {{"series", "IV"}, {"seed", 1}};
+        r["loading"] = {{"n", 2}, {"gamma_o", 0.01}, {"condition", condition}};
+        return canonicalize_experiment(r);
+    };
+    c = iv(1);
+    EXPECT_FALSE(c.at("loading").contains("gamma_max"));
+    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"sign", 1}, {"size", 1e-3}}));
+    c = iv(2);
+    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"size", 1e-3}}));
+    c = iv(5);
+    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"gradient_ratio", 0.4}, {"size", 1e-3}}));
+}
+
+TEST(Canonical, AccuracyLeavesRateAndTimeStepToTheRunner) {
+    json r = minimal();
+    r["accuracy"] = {{"sigma21_abs", 0.01}};
+    const json c = canonicalize_experiment(r);
+    EXPECT_FALSE(c.at("loading").contains("rate"));
+    EXPECT_FALSE(c.at("numerics").contains("time_step_fraction"));
+    EXPECT_TRUE(c.at("numerics").contains("skin"));
+}
+
+TEST(Canonical, OtherAssemblyChoicesGetNoGenerateDefaults) {
+    json r = minimal();
+    r["assembly"] = {{"stored", {{"id", std::string(64, 'f')}}}};
+    const json c = canonicalize_experiment(r);
+    EXPECT_EQ(c.at("assembly"), r.at("assembly"));
+}
+
+TEST(Canonical, NumberFieldsAreDoublesAndIntegerFieldsIntegers) {
+    json r = minimal();
+    r["material"]["friction"] = 1;
+    r["assembly"]["generate"]["particles"] = 400u;
+    const json c = canonicalize_experiment(r);
+    EXPECT_TRUE(c.at(ptr("/material/friction")).is_number_float());
+    EXPECT_TRUE(c.at(ptr("/assembly/generate/particles")).is_number_integer());
+    EXPECT_TRUE(c.at("seed").is_number_integer());
+    const std::string text = canonical_dump(c);
+    EXPECT_NE(text.find("\"friction\":1.0"), std::string::npos) << text;
+    EXPECT_NE(text.find("\"particles\":400,"), std::string::npos) << text;
+}
+
+TEST(Canonical, DumpIsCompactSortedAndShortest) {
+    const json j = json::parse(R"({"b": 1.0, "a": [1, 2.5, 1e-5, 0.1, 100000000000000000000.0],
+                                   "c": {"z": true, "y": null, "x": "é\n"}})");
+    EXPECT_EQ(
+        canonical_dump(j),
+        "{\"a\":[1,2.5,1e-05,0.1,1e+20],\"b\":1.0,\"c\":{\"x\":\"é\\n\",\"y\":null,\"z\":true}}");
+    EXPECT_EQ(spec_hash(j), sha256_hex(canonical_dump(j)));
+}
+
+TEST(Canonical, InvalidRequestThrowsSpecErrorWithProblems) {
+    json r = minimal();
+    r["loading"]["n"] = 2;
+    try {
+        (void)canonicalize_experiment(r);
+        FAIL() << "expected SpecError";
+    } catch (const SpecError& e) {
+        ASSERT_EQ(e.problems().size(), 1u);
+        EXPECT_EQ(e.problems()[0].code, codes::field_not_for_series);
+        EXPECT_NE(std::string(e.what()).find("/loading/n"), std::string::npos);
+    }
+}
+
+TEST(Hash, IgnoresKeyOrderWhitespaceAndSpelledOutDefaults) {
+    const json a =
+        json::parse(R"({"series":"II","seed":5,"material":{"friction":0.3,"kt_over_kn":1}})");
+    const json b = json::parse(R"(
+        { "material" : { "kt_over_kn" : 1.0 ,
+                         "friction" : 0.30 },
+          "seed" : 5, "series" : "II",
+          "assembly": {"generate": {"particles": 10020}},
+          "outputs": {"snapshots": []}, "schema_version": 1 })");
+    EXPECT_EQ(spec_hash(canonicalize_experiment(a)), spec_hash(canonicalize_experiment(b)));
+}
+
+TEST(Hash, SignedZeroAndSnapshotOrderDoNotMatter) {
+    json a = {{"series", "III"}, {"seed", 1}, {"loading", {{"n", 2}, {"phi", 0}}}};
+    json b = {{"series", "III"}, {"seed", 1}, {"loading", {{"n", 2}, {"phi", -0.0}}}};
+    a["outputs"]["snapshots"] = {0.01, 0.002};
+    b["outputs"]["snapshots"] = {0.002, 0.01};
+    EXPECT_EQ(spec_hash(canonicalize_experiment(a)), spec_hash(canonicalize_experiment(b)));
+}
+
+TEST(Hash, ChangesWhenAnySingleValueChanges) {
+    json base = {{"series", "III"}, {"seed", 1}, {"loading", {{"n", 4}}}};
+    const std::string base_hash = spec_hash(canonicalize_experiment(base));
+    const std::vector<std::pair<std::string, json>> changes = {
+        {"/seed", 2},
+        {"/label", "x"},
+        {"/loading/n", 5},
+        {"/loading/phi", 0.5},                    // default-filled
+        {"/loading/gamma_max", 0.0500001},        // default-filled, tiny change
+        {"/assembly/generate/particles", 10021},  // nested default-filled
+        {"/material/stiffness", json{{"indentation", 0.0012}}},
+        {"/numerics/body_force/zeta", 0.9},  // two levels of defaults
+        {"/outputs/contact_forces", true},
+        {"/outputs/snapshots", json::array({0.01})},
+    };
+    std::set<std::string> hashes{base_hash};
+    for (const auto& [pointer, value] : changes) {
+        json changed = base;
+        changed[ptr(pointer)] = value;
+        const std::string h = spec_hash(canonicalize_experiment(changed));
+        EXPECT_NE(h, base_hash) << pointer;
+        hashes.insert(h);
+    }
+    EXPECT_EQ(hashes.size(), changes.size() + 1);
+}
+
+TEST(Hash, IsSha256OfTheCanonicalText) {
+    const json c = canonicalize_experiment(minimal());
+    const std::string h = spec_hash(c);
+    EXPECT_EQ(h.size(), 64u);
+    EXPECT_EQ(h, sha256_hex(canonical_dump(c)));
+    EXPECT_EQ(h, spec_hash(canonicalize_experiment(c)));
+}
+
+}  // namespace
+}  // namespace demlab::spec
