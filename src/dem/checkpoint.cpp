@@ -104,6 +104,7 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.pod(s.time_);
     io.pod(s.rebuilds_);
     io.pod(s.rebuild_pending_);
+    io.pod(s.ref_cell_);
 }
 
 std::vector<std::byte> Simulation::save_state() const {

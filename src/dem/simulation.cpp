@@ -97,6 +97,17 @@ void Simulation::set_contact_law(const ContactLaw& law) {
     law_ = law;
 }
 
+void Simulation::set_time_step(double dt) {
+    double m_min = std::numeric_limits<double>::max();
+    for (double m : mass_) m_min = std::min(m_min, m);
+    const double crit = critical_time_step(m_min, law_);
+    if (!(dt > 0.0) || dt >= crit)
+        throw std::invalid_argument("numerics: time step " + std::to_string(dt) +
+                                    " is not below the critical step " + std::to_string(crit) +
+                                    ": lower time_step_fraction");
+    numerics_.dt = dt;
+}
+
 void Simulation::enable_body_forces() {
     if (bx_.empty()) {
         bx_.assign(size(), 0.0);
@@ -129,6 +140,16 @@ void Simulation::set_reference() {
         refy_[i] = u.y;
         ref_theta_[i] = theta_[i];
     }
+    ref_cell_ = cell_;
+}
+
+Vec2 Simulation::fluctuation_displacement(std::size_t i) const {
+    const Cell& r = ref_cell_;
+    const double f11 = cell_.l1() / r.l1();
+    const double f22 = cell_.l2() / r.l2();
+    const double f12 = (cell_.shear() * cell_.l2() - f11 * r.shear() * r.l2()) / r.l2();
+    const Vec2 u = unwrapped_position(i);
+    return {u.x - (f11 * refx_[i] + f12 * refy_[i]), u.y - f22 * refy_[i]};
 }
 
 Vec2 Simulation::displacement(std::size_t i) const {

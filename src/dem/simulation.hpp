@@ -12,6 +12,7 @@
 // the partner's share to a per-pair buffer that a second pass gathers in a fixed order. Block sums
 // (stress) are added in block order. Results are therefore bitwise independent of the thread count.
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -114,11 +115,14 @@ class Simulation {
     const ContactLaw& contact_law() const { return law_; }
     const Numerics& numerics() const { return numerics_; }
     void set_local_damping(double lambda) { numerics_.local_damping = lambda; }
+    /// Changes the time step; throws std::invalid_argument at or above the critical step.
+    void set_time_step(double dt);
     /// Body forces: allocates per-particle arrays (zero) that the hook fills each step.
     void enable_body_forces();
     bool body_forces_enabled() const { return !bx_.empty(); }
     std::span<double> body_force_x() { return bx_; }
     std::span<double> body_force_y() { return by_; }
+    std::span<const double> body_force_x() const { return bx_; }
     /// Called every step after the contact forces and before the integration, with the state at
     /// the start of the step (positions n, velocities n-1/2). Used by the body-force controller.
     void set_pre_integration_hook(std::function<void(Simulation&)> hook) {
@@ -149,6 +153,11 @@ class Simulation {
     /// Sets the reference state (gamma = 0): displacements and rotations are measured from here.
     void set_reference();
     Vec2 displacement(std::size_t i) const;
+    /// Displacement relative to the affine map of the cell since the reference:
+    /// x(t) - F X_ref with F = h(t) h_ref^-1 (shear counted in total, not reduced).
+    Vec2 fluctuation_displacement(std::size_t i) const;
+    /// The cell when set_reference() was called (gamma = 0 of the experiment).
+    const Cell& reference_cell() const { return ref_cell_; }
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
     /// Sets all velocities and spins to zero (used between preparation stages).
     void zero_velocities();
@@ -183,6 +192,15 @@ class Simulation {
         double fn, ft, nx, ny;
     };
     std::vector<ContactForce> contact_forces() const;
+    /// One loaded contact as applied in the last step, with geometry at the current positions:
+    /// i, j are current indices, (dx, dy) = x_j - x_i (nearest image), li, lj the lever arms to
+    /// the contact point along n and -n, (fx, fy) the force on i from j.
+    struct ContactVisit {
+        std::size_t i, j;
+        double dx, dy, li, lj, fx, fy;
+    };
+    template <class F>
+    void visit_contacts(F&& visit) const;
     /// Net force of the last step on particle i (contacts + body force, before damping).
     Vec2 net_force(std::size_t i) const;
 
@@ -236,6 +254,7 @@ class Simulation {
     std::vector<std::int32_t> imx_, imy_;  // image counters (unwrapped = h (s + im))
     std::vector<double> s0x_, s0y_;        // reduced coordinates at the last rebuild
     std::vector<double> refx_, refy_, ref_theta_;
+    Cell ref_cell_;
     std::vector<double> bx_, by_;
 
     // half neighbour list, CSR by row owner; partner lists transposed for the gather
@@ -263,5 +282,24 @@ class Simulation {
     std::function<void(Simulation&)> hook_;
     std::unique_ptr<ThreadTeam> team_;
 };
+
+template <class F>
+void Simulation::visit_contacts(F&& visit) const {
+    const double l1 = cell_.l1(), l2 = cell_.l2(), off = cell_.offset();
+    for (std::size_t i = 0; i < size(); ++i) {
+        for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+            const PartnerForce& f = partner_[p];
+            if (f.fx == 0.0 && f.fy == 0.0) continue;
+            const PairTopo pt = pair_j_[p];
+            const double dsx = kin_[pt.j].sx - kin_[i].sx + pt.shx;
+            const double dsy = kin_[pt.j].sy - kin_[i].sy + pt.shy;
+            const double dx = l1 * dsx + off * dsy, dy = l2 * dsy;
+            const double dist = std::sqrt(dx * dx + dy * dy);
+            const double half_overlap = 0.5 * (kin_[i].r + kin_[pt.j].r - dist);
+            visit(ContactVisit{i, static_cast<std::size_t>(pt.j), dx, dy, kin_[i].r - half_overlap,
+                               kin_[pt.j].r - half_overlap, -f.fx, -f.fy});
+        }
+    }
+}
 
 }  // namespace demlab::dem

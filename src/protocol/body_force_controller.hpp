@@ -1,0 +1,62 @@
+#pragma once
+// Body-force constraint of Series II–IV (METHOD §1.3, algorithm A): horizontal body forces make the
+// *mean* horizontal displacement follow U1(x2) = A x2 + B cos(2 pi n s - phi), s = x2 / l2, while each
+// particle stays free to fluctuate. The A x2 part is carried by the cell shear, so the controller
+// works on the displacement relative to it.
+//
+// Each step: mass-weighted means of u1 and of the fluctuation velocity at M nodes in s (linear hat
+// weights, spacing ~1 D50, so every wavelength longer than ~2 D50 is held and neither shear bands
+// nor microbands can form); a PID command per node a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt;
+// particle force b = m sum_j w_j a_j, minus its mass-weighted mean so that the net force is zero.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "dem/simulation.hpp"
+
+namespace demlab::protocol {
+
+struct ControllerParams {
+    double node_spacing = 1.0;  ///< D50, >= 0.25
+    double omega_c = 0.05;      ///< angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
+    double zeta = 0.8;          ///< damping ratio
+    double integral = 0.1;      ///< integral gain as a fraction of omega_c
+};
+
+class BodyForceController {
+public:
+    /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the gains.
+    BodyForceController(const ControllerParams& params, double t_c, double l2);
+
+    /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
+    void set_profile(int n, double phi) {
+        n_ = n;
+        phi_ = phi;
+    }
+    /// Computes and writes the body forces of this step into sim (enables them on first use).
+    void apply(dem::Simulation& sim, double B, double B_rate);
+
+    /// Worst node error |e_j| of the last application (D50).
+    double max_node_error() const { return max_error_; }
+    /// Sum of the body forces applied (zero up to round-off by construction).
+    double net_force() const { return net_force_; }
+    int nodes() const { return static_cast<int>(integral_.size()); }
+
+    std::vector<double> save() const;
+    void restore(std::span<const double> state);
+
+private:
+    ControllerParams params_;
+    double omega_ = 0.0;  // 1/time
+    int n_ = 0;
+    double phi_ = 0.0;
+    std::vector<double> integral_;  // int e dt per node
+    std::vector<double> sum_m_, sum_mu_, sum_mv_, accel_;
+    std::vector<std::int32_t> node_of_;
+    std::vector<double> weight_;
+    double max_error_ = 0.0;
+    double net_force_ = 0.0;
+};
+
+}  // namespace demlab::protocol

@@ -1,0 +1,88 @@
+#pragma once
+// The loading paths of Series I–IV as a schedule of the cell shear A(t) and the profile amplitude
+// B(t), with the driving measure lambda that outputs and progress are indexed by.
+//
+//  I    A advances at the rate, no body forces (free localisation).
+//  II   as I, plus the body-force constraint with B = 0 (uniform, no bands or microbands).
+//  III  A held, B = -Gamma l2 / (2 pi n) with the peak strain Gamma advancing: the ratios
+//       gamma'/gamma and gamma''/gamma stay fixed at every level (proportional loading).
+//  IV   as II to gamma_o, then a small increment (dA, dB) of one of Table 1's conditions, chosen so
+//       that the other measures stay stationary at the levels where the response is read.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace demlab::protocol {
+
+enum class Series { I, II, III, IV };
+
+struct LoadingParams {
+    Series series = Series::I;
+    double rate = 1e-4;         ///< driving strain rate (1/time)
+    double gamma_max = 0.05;    ///< I–III: end of the driving measure
+    int n = 1;                  ///< III/IV: wave number
+    double phi = 0.0;           ///< III/IV: phase (rad)
+    double gamma_o = 0.0;       ///< IV: strain of the uniform stage
+    int condition = 1;          ///< IV: 1..5
+    int sign = 1;               ///< IV: conditions 1 and 3
+    double size = 1e-3;         ///< IV: driving increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
+    double gradient_ratio = 0.4;///< IV: |dgamma'| D50 / dgamma for conditions 4 and 5
+};
+
+/// Increments (dA, dB) of a Series IV condition for wave number k = 2 pi n / l2.
+struct Increment {
+    double dA = 0.0, dB = 0.0;
+    /// Where the response is read: phase theta = k x2 - phi with sin(theta) = sin_theta
+    /// (conditions 2, 4, 5: sin = 0; condition 3: sin = +1; condition 1: everywhere).
+    double sin_theta = 0.0;
+};
+Increment series_iv_increment(const LoadingParams& p, double k);
+
+class Loading {
+public:
+    /// l2_start: cell height at gamma = 0 (sets B from Gamma for Series III).
+    Loading(const LoadingParams& params, double l2_start);
+
+    const LoadingParams& params() const { return params_; }
+    bool constrained() const { return params_.series != Series::I; }
+    /// Stage: 0 = main (I–III) or uniform stage of IV, 1 = the increment of IV.
+    int stage() const { return stage_; }
+    bool done() const { return done_; }
+    /// Driving measure: gamma (I, II, IV stage 0), Gamma (III), fraction of the increment (IV, 1).
+    double lambda() const { return lambda_; }
+    double lambda_end() const;
+    /// Fraction of the whole schedule done, 0..1.
+    double fraction() const;
+    /// Total time the schedule takes (for step planning).
+    double duration() const;
+
+    /// Rates for the next step: dA/dt and the target B and dB/dt.
+    double shear_rate() const { return shear_rate_; }
+    double B() const { return B_; }
+    double B_rate() const { return B_rate_; }
+    /// Imposed shear of the cell relative to the reference (A - A_ref).
+    double A() const { return A_; }
+    /// Advances the schedule by dt (after a step); moves to the next stage when one ends.
+    void advance(double dt, double l2_now);
+
+    std::vector<double> save() const;
+    void restore(std::span<const double> state);
+
+private:
+    void enter_stage(int stage);
+
+    LoadingParams params_;
+    double l2_start_;
+    int stage_ = 0;
+    bool done_ = false;
+    double lambda_ = 0.0;
+    double A_ = 0.0, B_ = 0.0;
+    double shear_rate_ = 0.0, B_rate_ = 0.0;
+    double stage_time_ = 0.0, stage_duration_ = 0.0;
+    Increment inc_{};
+    double A_at_stage_ = 0.0, B_at_stage_ = 0.0;
+};
+
+}  // namespace demlab::protocol

@@ -1,0 +1,194 @@
+#include "run/assembly_source.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <optional>
+
+#include "assembly/io.hpp"
+#include "run/runner.hpp"
+#include "spec/codes.hpp"
+#include "spec/sha256.hpp"
+#include "store/atomic_file.hpp"
+#include "store/payload_reader.hpp"
+#include "store/payload_writer.hpp"
+
+namespace demlab::run {
+
+namespace {
+// Bump when the generator or the DEM state layout changes: old cache entries then miss.
+constexpr int kAssemblyRecipe = 1;
+
+nlohmann::json stats_json(const assembly::AssemblyStats& s) {
+    return {{"particles", s.particles},
+            {"l1", s.l1},
+            {"l2", s.l2},
+            {"void_ratio", s.void_ratio},
+            {"coordination", s.coordination},
+            {"coordination_no_rattlers", s.coordination_no_rattlers},
+            {"rattlers", s.rattlers},
+            {"mean_overlap", s.mean_overlap},
+            {"kn_over_p0", s.kn_over_p0},
+            {"sigma11", s.sigma11},
+            {"sigma22", s.sigma22},
+            {"sigma21", s.sigma21},
+            {"unbalanced_force_ratio", s.unbalanced_force_ratio},
+            {"compaction_friction", s.compaction_friction},
+            {"steps", s.steps}};
+}
+
+assembly::GenerateParams generate_params(const spec::ExperimentSpec& spec, int threads) {
+    const auto& g = spec.assembly.generate;
+    assembly::GenerateParams p;
+    p.particles = g.particles;
+    p.d_min = g.d_min;
+    p.d_max = g.d_max;
+    p.aspect = g.aspect;
+    p.target_void_ratio = g.target_void_ratio;
+    p.compaction_friction = g.compaction_friction;
+    p.max_unbalanced = g.max_unbalanced;
+    p.friction = spec.material.friction;
+    p.kt_over_kn = spec.material.kt_over_kn;
+    p.kn_over_p0 = spec.material.kn_over_p0.value_or(0.0);
+    p.indentation = spec.material.indentation.value_or(0.0011);
+    p.skin = spec.numerics.skin;
+    p.threads = threads;
+    p.seed = spec.seed;
+    return p;
+}
+
+std::vector<std::byte> as_bytes(const std::vector<double>& v) {
+    const auto* p = reinterpret_cast<const std::byte*>(v.data());
+    return {p, p + v.size() * sizeof(double)};
+}
+
+void store_in_cache(const std::filesystem::path& cache, const std::string& id,
+                    const dem::Simulation& sim, const nlohmann::json& meta) {
+    std::filesystem::create_directories(cache);
+    const auto h5 = cache / (id + ".h5");
+    store::RootInfo info{meta.dump(), id, static_cast<std::int64_t>(meta.value("seed", 0)),
+                         DEMLAB_CODE_VERSION, "assembly", ""};
+    auto w = store::PayloadWriter::create(h5, info);
+    const std::size_t n = sim.size();
+    std::vector<double> x(n), y(n), r(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto id_i = static_cast<std::size_t>(sim.ids()[i]);
+        const dem::Vec2 p = sim.position(i);
+        x[id_i] = p.x;
+        y[id_i] = p.y;
+        r[id_i] = sim.radius(i);
+    }
+    w.write_array("/assembly/x", x, {n}, {"D50", "x1 of each disk centre, by particle id"});
+    w.write_array("/assembly/y", y, {n}, {"D50", "x2 of each disk centre, by particle id"});
+    w.write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
+    const auto state = sim.save_state();
+    w.write_blob("/assembly/dem_state", state, {"1", "complete DEM state (demlab checkpoint v1)"});
+    w.finalize(0.0, meta.value("steps", std::int64_t{0}), {{"l1", sim.cell().l1()}, {"l2", sim.cell().l2()}});
+    const std::string text = meta.dump(2);
+    store::write_file_atomically(cache / (id + ".json"),
+                                 std::span(reinterpret_cast<const std::byte*>(text.data()), text.size()));
+}
+
+std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cache,
+                                                const std::string& id, int threads) {
+    const auto h5 = cache / (id + ".h5");
+    if (cache.empty() || !std::filesystem::exists(h5)) return std::nullopt;
+    try {
+        auto reader = store::PayloadReader::open(h5);
+        const auto blob = reader.read_blob("/assembly/dem_state");
+        nlohmann::json meta = nlohmann::json::parse(reader.string_attribute("/", "spec"));
+        return PreparedAssembly{dem::Simulation::restore_state(blob, threads), id, meta, true};
+    } catch (const std::exception&) {
+        return std::nullopt;  // unreadable or older recipe: make it again
+    }
+}
+
+// Imported packings are equilibrated at p0 with the spec's material before the test starts.
+PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) {
+    assembly::ImportedAssembly a;
+    try {
+        a = spec.assembly.import_format == spec::ImportFormat::xyr
+                ? assembly::from_xyr(spec.assembly.import_content)
+                : assembly::from_lammps_data(spec.assembly.import_content);
+    } catch (const std::invalid_argument& e) {
+        throw RunError(std::string(spec::codes::import_unreadable),
+                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
+    }
+    double r_min = 1e300;
+    for (const auto& d : a.disks) r_min = std::min(r_min, d.r);
+    const double kn = spec.material.kn_over_p0.value_or(0.82 / spec.material.indentation.value_or(0.0011));
+    dem::ContactLaw law{kn, kn * spec.material.kt_over_kn, spec.material.friction, 0.0, false};
+    dem::Numerics num;
+    num.dt = spec.numerics.time_step_fraction.value_or(0.1) *
+             std::sqrt(M_PI * r_min * r_min / std::max(law.kn, law.kt));
+    num.local_damping = 0.7;
+    num.skin = spec.numerics.skin;
+    num.threads = threads;
+    dem::Simulation sim(a.disks, a.cell, law, num);
+    dem::CellControl& c = sim.control();
+    c.mode11 = c.mode22 = dem::AxisMode::stress;
+    c.shear_mode = dem::AxisMode::stress;
+    c.target11 = c.target22 = -1.0;
+    c.target21 = 0.0;
+    c.max_rate = 5e-3;
+    assembly::equilibrate(sim, 1e-4, 5'000'000, {}, "import");
+    sim.zero_velocities();
+    sim.set_reference();
+    const std::string id = spec::sha256_hex(spec.assembly.import_content);
+    nlohmann::json meta = {{"source", "import"}, {"particles", sim.size()},
+                           {"void_ratio", assembly::void_ratio(sim)}, {"kn_over_p0", kn}};
+    return {std::move(sim), id, meta, false};
+}
+}  // namespace
+
+std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
+    const auto p = generate_params(spec, 1);
+    const nlohmann::json key = {{"recipe", kAssemblyRecipe},   {"particles", p.particles},
+                                {"d_min", p.d_min},            {"d_max", p.d_max},
+                                {"aspect", p.aspect},          {"target_void_ratio", p.target_void_ratio},
+                                {"compaction_friction", p.compaction_friction},
+                                {"max_unbalanced", p.max_unbalanced}, {"friction", p.friction},
+                                {"kt_over_kn", p.kt_over_kn},  {"kn_over_p0", p.kn_over_p0},
+                                {"indentation", p.indentation}, {"skin", p.skin},
+                                {"seed", p.seed}};
+    return spec::sha256_hex(key.dump());
+}
+
+PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec, const std::filesystem::path& cache,
+                                  int threads,
+                                  const std::function<void(const std::string&, std::int64_t)>& progress) {
+    switch (spec.assembly.kind) {
+        case spec::AssemblyKind::stored: {
+            auto a = load_from_cache(cache, spec.assembly.stored_id, threads);
+            if (!a)
+                throw RunError(std::string(spec::codes::stored_assembly_unknown),
+                               "/assembly/stored/id: no stored assembly " + spec.assembly.stored_id,
+                               ErrorKind::user);
+            dem::ContactLaw law = a->sim.contact_law();
+            law.friction = spec.material.friction;
+            a->sim.set_contact_law(law);
+            return std::move(*a);
+        }
+        case spec::AssemblyKind::imported:
+            return import_assembly(spec, threads);
+        case spec::AssemblyKind::generate:
+            break;
+    }
+    const std::string id = generated_assembly_id(spec);
+    if (auto a = load_from_cache(cache, id, threads)) return std::move(*a);
+    std::optional<assembly::Assembly> made;
+    try {
+        made.emplace(assembly::generate(generate_params(spec, threads), progress));
+    } catch (const std::invalid_argument& e) {
+        throw RunError(std::string(spec::codes::schema_violation), e.what(), ErrorKind::user);
+    } catch (const std::runtime_error& e) {
+        throw RunError(std::string(spec::codes::compaction_failed), e.what(), ErrorKind::user);
+    }
+    nlohmann::json meta = stats_json(made->stats);
+    meta["id"] = id;
+    meta["seed"] = spec.seed;
+    meta["source"] = "generate";
+    if (!cache.empty()) store_in_cache(cache, id, made->sim, meta);
+    return {std::move(made->sim), id, meta, false};
+}
+
+}  // namespace demlab::run

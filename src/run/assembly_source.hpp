@@ -1,0 +1,32 @@
+#pragma once
+// Where a run's initial packing comes from: generated (and cached by content hash, so the
+// 10,020-disk packing is made once per parameter set), a stored one by id, or an imported file.
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "assembly/generator.hpp"
+#include "spec/experiment_spec.hpp"
+
+namespace demlab::run {
+
+struct PreparedAssembly {
+    dem::Simulation sim;       ///< at rest at p0, reference set, the spec's friction
+    std::string id;            ///< content hash (64 hex) of what made it
+    nlohmann::json metadata;   ///< stats: particles, void ratio, coordination, kn/p0, ...
+    bool from_cache = false;
+};
+
+/// Content hash of the parameters that determine a generated assembly.
+std::string generated_assembly_id(const spec::ExperimentSpec& spec);
+
+/// Builds, loads or imports the assembly of `spec`. The cache directory (may be empty: no cache)
+/// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata). Throws RunError.
+PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec,
+                                  const std::filesystem::path& cache, int threads,
+                                  const std::function<void(const std::string&, std::int64_t)>& progress);
+
+}  // namespace demlab::run

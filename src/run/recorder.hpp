@@ -1,0 +1,76 @@
+#pragma once
+// What a run writes into its payload, and when: global time series every timeseries_interval of
+// the driving measure, per-slice profiles every profile_interval, snapshots at listed values.
+// Only the requested outputs are computed.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "dem/simulation.hpp"
+#include "protocol/body_force_controller.hpp"
+#include "protocol/loading.hpp"
+#include "spec/experiment_spec.hpp"
+#include "store/payload_writer.hpp"
+
+namespace demlab::run {
+
+/// Scalars shared by the outputs of one instant.
+struct Instant {
+    std::int64_t step = 0;
+    double time = 0.0;
+    double gamma = 0.0;   ///< cell shear since the reference (A - A_ref)
+    double lambda = 0.0;  ///< driving measure of the loading
+    int stage = 0;
+    double A = 0.0, B = 0.0;
+    int n = 0;
+    double phi = 0.0;
+};
+
+class Recorder {
+public:
+    Recorder(const spec::ExperimentSpec& spec, store::PayloadWriter& writer);
+    /// Creates the tables (idempotent: a resumed payload keeps its rows).
+    void create_tables();
+
+    /// Writes the outputs that are due at this instant; returns true if any was written.
+    bool record_due(const dem::Simulation& sim, const Instant& now,
+                    const protocol::BodyForceController* controller, bool force_profile = false);
+    void write_profile(const dem::Simulation& sim, const Instant& now,
+                       const protocol::BodyForceController* controller);
+    void write_snapshot(const dem::Simulation& sim, const Instant& now, int index);
+
+    /// Peak sigma21 of the time series so far and where it was, for the summary.
+    double peak_sigma21() const { return peak_sigma21_; }
+    double gamma_at_peak() const { return gamma_at_peak_; }
+    double max_tracking_error() const { return max_tracking_error_; }
+    double max_slab_residual() const { return max_slab_residual_; }
+    /// Series IV: mean sigma21 over the reading levels in the last profile.
+    double last_reading_sigma21() const { return last_reading_sigma21_; }
+    void set_reading_levels(double sin_theta, bool all) {
+        reading_sin_ = sin_theta;
+        reading_all_ = all;
+    }
+
+    std::vector<double> save() const;
+    void restore(std::span<const double> state);
+
+private:
+    void write_timeseries(const dem::Simulation& sim, const Instant& now,
+                          const protocol::BodyForceController* controller);
+
+    const spec::ExperimentSpec& spec_;
+    store::PayloadWriter& w_;
+    double next_timeseries_ = 0.0;
+    double next_profile_ = 0.0;
+    int last_stage_ = 0;
+    std::size_t next_snapshot_ = 0;
+    double peak_sigma21_ = -1e300, gamma_at_peak_ = 0.0;
+    double max_tracking_error_ = 0.0, max_slab_residual_ = 0.0;
+    double last_reading_sigma21_ = 0.0;
+    double reading_sin_ = 0.0;
+    bool reading_all_ = true;
+};
+
+}  // namespace demlab::run

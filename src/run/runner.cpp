@@ -1,0 +1,431 @@
+#include "run/runner.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+#include "protocol/body_force_controller.hpp"
+#include "protocol/loading.hpp"
+#include "run/assembly_source.hpp"
+#include "run/recorder.hpp"
+#include "spec/codes.hpp"
+#include "spec/experiment_spec.hpp"
+#include "spec/sha256.hpp"
+#include "store/checkpoint_file.hpp"
+#include "store/error.hpp"
+#include "store/payload_writer.hpp"
+
+namespace demlab::run {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr std::uint32_t kStateVersion = 1;
+constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
+
+// Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
+std::vector<std::byte> pack(const std::vector<std::byte>& dem, const std::vector<std::vector<double>>& parts) {
+    std::vector<std::byte> out;
+    auto put_u64 = [&](std::uint64_t v) {
+        const auto* p = reinterpret_cast<const std::byte*>(&v);
+        out.insert(out.end(), p, p + 8);
+    };
+    put_u64(dem.size());
+    out.insert(out.end(), dem.begin(), dem.end());
+    put_u64(parts.size());
+    for (const auto& v : parts) {
+        put_u64(v.size());
+        const auto* p = reinterpret_cast<const std::byte*>(v.data());
+        out.insert(out.end(), p, p + v.size() * sizeof(double));
+    }
+    return out;
+}
+
+struct Unpacked {
+    std::vector<std::byte> dem;
+    std::vector<std::vector<double>> parts;
+};
+
+Unpacked unpack(const std::vector<std::byte>& in) {
+    std::size_t pos = 0;
+    auto get_u64 = [&] {
+        if (in.size() - pos < 8) throw std::runtime_error("checkpoint state truncated");
+        std::uint64_t v;
+        std::memcpy(&v, in.data() + pos, 8);
+        pos += 8;
+        return v;
+    };
+    Unpacked u;
+    const auto n = get_u64();
+    if (in.size() - pos < n) throw std::runtime_error("checkpoint state truncated");
+    u.dem.assign(in.begin() + static_cast<std::ptrdiff_t>(pos), in.begin() + static_cast<std::ptrdiff_t>(pos + n));
+    pos += n;
+    const auto parts = get_u64();
+    for (std::uint64_t k = 0; k < parts; ++k) {
+        const auto len = get_u64();
+        if ((in.size() - pos) / sizeof(double) < len) throw std::runtime_error("checkpoint state truncated");
+        std::vector<double> v(len);
+        std::memcpy(v.data(), in.data() + pos, len * sizeof(double));
+        pos += len * sizeof(double);
+        u.parts.push_back(std::move(v));
+    }
+    return u;
+}
+
+protocol::Series to_protocol(spec::Series s) {
+    switch (s) {
+        case spec::Series::I: return protocol::Series::I;
+        case spec::Series::II: return protocol::Series::II;
+        case spec::Series::III: return protocol::Series::III;
+        case spec::Series::IV: return protocol::Series::IV;
+    }
+    return protocol::Series::I;
+}
+
+protocol::LoadingParams loading_params(const spec::ExperimentSpec& spec, double rate) {
+    protocol::LoadingParams p;
+    p.series = to_protocol(spec.series);
+    p.rate = rate;
+    p.gamma_max = spec.loading.gamma_max.value_or(0.0);
+    p.n = spec.loading.n.value_or(1);
+    p.phi = spec.loading.phi.value_or(0.0);
+    p.gamma_o = spec.loading.gamma_o.value_or(0.0);
+    p.condition = spec.loading.condition.value_or(1);
+    if (spec.loading.increment) {
+        p.sign = spec.loading.increment->sign.value_or(1);
+        p.size = spec.loading.increment->size;
+        p.gradient_ratio = spec.loading.increment->gradient_ratio.value_or(0.4);
+    }
+    return p;
+}
+
+// Series IV branches from a stored uniform stage: the key is the spec without the increment.
+std::string prefix_key(const nlohmann::json& canonical) {
+    nlohmann::json c = canonical;
+    c["loading"].erase("condition");
+    c["loading"].erase("increment");
+    c.erase("label");
+    c["numerics"].erase("threads");
+    return spec::sha256_hex("series-iv-prefix-1:" + c.dump());
+}
+
+double now_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+}  // namespace
+
+Result execute(const nlohmann::json& canonical_spec, const Options& options, Control& control) {
+    const auto t0 = Clock::now();
+    spec::ExperimentSpec spec;
+    try {
+        spec = spec::parse_experiment(canonical_spec);
+    } catch (const std::exception& e) {
+        throw RunError(std::string(spec::codes::schema_violation), e.what(), ErrorKind::user);
+    }
+    const std::string hash = spec::sha256_hex(canonical_spec.dump());
+    const int threads = std::max(1, options.threads > 0 ? options.threads : spec.numerics.threads);
+    const std::filesystem::path payload = options.payload;
+    const std::filesystem::path ckpt_path =
+        options.checkpoint.empty() ? std::filesystem::path(payload.string() + ".ckpt") : options.checkpoint;
+    if (options.max_particles > 0 && spec.assembly.kind == spec::AssemblyKind::generate &&
+        spec.assembly.generate.particles > options.max_particles)
+        throw RunError(std::string(spec::codes::too_many_particles),
+                       "/assembly/generate/particles: " + std::to_string(spec.assembly.generate.particles) +
+                           " exceeds this server's limit of " + std::to_string(options.max_particles),
+                       ErrorKind::user);
+
+    auto report = [&](const std::string& stage, double fraction, double strain, std::int64_t step,
+                      std::int64_t planned, double rate_ps) {
+        Progress p;
+        p.stage = stage;
+        p.fraction = fraction;
+        p.strain = strain;
+        p.step = step;
+        p.planned_steps = planned;
+        const double elapsed = now_s(t0);
+        p.eta_s = fraction > 1e-6 ? elapsed * (1.0 - fraction) / fraction : 0.0;
+        p.particle_steps_per_s = rate_ps;
+        control.on_progress(p);
+    };
+
+    // ---- initial state: a matching checkpoint, a stored Series IV prefix, or a fresh start ----
+    std::optional<store::CheckpointFile> resume;
+    if (options.resume) {
+        try {
+            resume = store::load_checkpoint(ckpt_path);
+            if (resume && (resume->spec_hash != hash || resume->version != kStateVersion)) resume.reset();
+        } catch (const store::Error&) {
+            resume.reset();  // torn or corrupt: start again
+        }
+    }
+    bool prefix_reused = false;
+    const std::string prefix = spec.series == spec::Series::IV ? prefix_key(canonical_spec) : "";
+    const auto prefix_ckpt = options.assembly_cache / ("prefix-" + prefix + ".ckpt");
+    const auto prefix_h5 = options.assembly_cache / ("prefix-" + prefix + ".h5");
+    if (!resume && !prefix.empty() && !options.assembly_cache.empty() &&
+        std::filesystem::exists(prefix_ckpt) && std::filesystem::exists(store::partial_path_for(prefix_h5))) {
+        try {
+            resume = store::load_checkpoint(prefix_ckpt);
+            std::filesystem::copy_file(store::partial_path_for(prefix_h5), store::partial_path_for(payload),
+                                       std::filesystem::copy_options::overwrite_existing);
+            prefix_reused = resume.has_value();
+        } catch (const std::exception&) {
+            resume.reset();
+        }
+    }
+
+    std::optional<PreparedAssembly> prepared;
+    std::optional<dem::Simulation> sim_holder;
+    std::optional<store::PayloadWriter> writer;
+    std::string assembly_id;
+    nlohmann::json assembly_meta;
+    Unpacked state;
+    if (resume) {
+        try {
+            writer.emplace(store::PayloadWriter::reopen(payload, resume->row_counts));
+            state = unpack(resume->state);
+            sim_holder.emplace(dem::Simulation::restore_state(state.dem, threads));
+        } catch (const std::exception&) {
+            writer.reset();
+            sim_holder.reset();
+            resume.reset();
+            prefix_reused = false;
+        }
+    }
+    if (!resume) {
+        prepared.emplace(prepare_assembly(spec, options.assembly_cache, threads,
+                                          [&](const std::string& stage, std::int64_t steps) {
+                                              if (steps % 2000 == 0) report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
+                                              if (control.cancel_requested()) throw Cancelled();
+                                          }));
+        assembly_id = prepared->id;
+        assembly_meta = prepared->metadata;
+        sim_holder.emplace(std::move(prepared->sim));
+    }
+    dem::Simulation& sim = *sim_holder;
+
+    // ---- numerics and controls of the test ----
+    const double p0 = 1.0;
+    const double sigma22 = spec.loading.sigma22 * p0;
+    const double rate = spec.loading.strain_rate ? *spec.loading.strain_rate
+                                                 : spec.loading.inertial_number.value_or(1e-4) *
+                                                       std::sqrt(std::abs(sigma22));  // d = rho = 1
+    const double m_d50 = M_PI * 0.25;
+    const double t_c = std::sqrt(m_d50 / sim.contact_law().kn);
+    if (!resume) {
+        dem::ContactLaw law = sim.contact_law();
+        law.friction = spec.material.friction;
+        law.normal_damping = spec.numerics.viscous_damping;
+        law.lammps_conventions = false;
+        sim.set_contact_law(law);
+        sim.set_local_damping(spec.numerics.local_damping);
+        const double tsf = spec.numerics.time_step_fraction.value_or(0.1);
+        try {
+            sim.set_time_step(tsf * sim.contact_time());
+        } catch (const std::invalid_argument& e) {
+            throw RunError(std::string(spec::codes::unstable_time_step),
+                           std::string("/numerics/time_step_fraction: ") + e.what(), ErrorKind::user);
+        }
+        dem::CellControl& c = sim.control();
+        c.isotropic = false;
+        c.mode11 = dem::AxisMode::fixed;
+        c.mode22 = dem::AxisMode::stress;
+        c.target22 = sigma22;
+        c.shear_mode = dem::AxisMode::rate;
+        c.shear_rate = 0.0;
+        c.gain = spec.numerics.servo_gain;
+        c.max_rate = 10.0 * rate;
+    }
+    protocol::Loading loading(loading_params(spec, rate), sim.reference_cell().l2());
+    std::optional<protocol::BodyForceController> controller;
+    if (loading.constrained()) {
+        const auto& bf = spec.numerics.body_force;
+        controller.emplace(protocol::ControllerParams{bf.node_spacing, bf.omega_c, bf.zeta, bf.integral}, t_c,
+                           sim.reference_cell().l2());
+        controller->set_profile(loading.params().n, loading.params().phi);
+    }
+    const std::int64_t planned = static_cast<std::int64_t>(std::ceil(loading.duration() / sim.dt()));
+    if (options.max_steps > 0 && planned > options.max_steps)
+        throw RunError(std::string(spec::codes::too_many_steps),
+                       "/loading: the run needs about " + std::to_string(planned) +
+                           " steps, above this server's limit of " + std::to_string(options.max_steps),
+                       ErrorKind::user);
+
+    if (!writer) {
+        store::RootInfo info{canonical_spec.dump(), hash, static_cast<std::int64_t>(spec.seed),
+                             DEMLAB_CODE_VERSION, std::string(spec::to_string(spec.series)), ""};
+        writer.emplace(store::PayloadWriter::create(payload, info));
+    } else if (prefix_reused) {
+        writer->set_attribute("/", "spec", canonical_spec.dump());
+        writer->set_attribute("/", "spec_hash", hash);
+    }
+    Recorder recorder(spec, *writer);
+    recorder.create_tables();
+    if (resume) {
+        if (state.parts.size() != 4) throw RunError(std::string(spec::codes::checkpoint_invalid),
+                                                    "checkpoint state is malformed", ErrorKind::system);
+        loading.restore(state.parts[0]);
+        if (controller && !state.parts[1].empty()) controller->restore(state.parts[1]);
+        recorder.restore(state.parts[2]);
+        if (!state.parts[3].empty()) {
+            assembly_meta = nlohmann::json::parse(std::string(state.parts[3].begin(), state.parts[3].end()));
+            assembly_id = assembly_meta.value("id", "");
+        }
+    } else {
+        // The initial packing, by particle id.
+        const std::size_t n = sim.size();
+        std::vector<double> x(n), y(n), r(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto k = static_cast<std::size_t>(sim.ids()[i]);
+            x[k] = sim.position(i).x;
+            y[k] = sim.position(i).y;
+            r[k] = sim.radius(i);
+        }
+        writer->write_array("/assembly/x", x, {n}, {"D50", "initial x1 of each disk centre, by particle id"});
+        writer->write_array("/assembly/y", y, {n}, {"D50", "initial x2 of each disk centre, by particle id"});
+        writer->write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
+        writer->set_attribute("/assembly", "id", assembly_id);
+        writer->set_attribute("/assembly", "metadata", assembly_meta.dump());
+        writer->set_attribute("/assembly", "l1", sim.cell().l1());
+        writer->set_attribute("/assembly", "l2", sim.cell().l2());
+    }
+    const std::string meta_text = assembly_meta.dump();
+    const std::vector<double> meta_part(meta_text.begin(), meta_text.end());
+
+    const double a_ref = sim.reference_cell().shear();
+    auto instant = [&] {
+        Instant in;
+        in.step = sim.steps();
+        in.time = sim.time();
+        in.gamma = sim.cell().shear() - a_ref;
+        in.lambda = loading.lambda();
+        in.stage = loading.stage();
+        in.A = loading.A();
+        in.B = loading.B();
+        in.n = loading.params().n;
+        in.phi = loading.params().phi;
+        return in;
+    };
+    if (controller) {
+        sim.set_pre_integration_hook([&](dem::Simulation& s) { controller->apply(s, loading.B(), loading.B_rate()); });
+        // Series IV conditions read the response at particular levels (Table 1).
+        if (spec.series == spec::Series::IV) {
+            const double k = 2.0 * M_PI * loading.params().n / sim.reference_cell().l2();
+            const auto inc = protocol::series_iv_increment(loading.params(), k);
+            recorder.set_reading_levels(inc.sin_theta, loading.params().condition == 1);
+        }
+    }
+    auto checkpoint_to = [&](const std::filesystem::path& where) {
+        writer->flush();
+        store::CheckpointFile f;
+        f.version = kStateVersion;
+        f.spec_hash = hash;
+        f.row_counts = writer->row_counts();
+        f.state = pack(sim.save_state(), {loading.save(), controller ? controller->save() : std::vector<double>{},
+                                          recorder.save(), meta_part});
+        store::save_checkpoint(where, f);
+    };
+
+    if (!resume) recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
+    const std::int64_t start_steps = sim.steps();
+    std::int64_t last_ckpt = sim.steps();
+    double baseline_sigma21 = std::nan("");
+    int stage_before = loading.stage();
+    auto last_report = Clock::now();
+    std::int64_t last_report_step = sim.steps();
+    const auto n_particles = static_cast<double>(sim.size());
+    const std::int64_t ckpt_every = spec.numerics.checkpoint_interval;
+    const double ke_limit = 1e3 * n_particles;  // p0 D50^2: far above any quasi-static state
+    std::int64_t done_steps = 0;
+
+    while (!loading.done()) {
+        sim.control().shear_rate = loading.shear_rate();
+        sim.step();
+        ++done_steps;
+        loading.advance(sim.dt(), sim.cell().l2());
+        if (loading.stage() != stage_before) {
+            // End of Series IV's uniform stage: the baseline profile, and a prefix for later branches.
+            Instant end0 = instant();
+            end0.stage = 0;
+            end0.lambda = loading.params().gamma_o;
+            recorder.write_profile(sim, end0, controller ? &*controller : nullptr);
+            baseline_sigma21 = recorder.last_reading_sigma21();
+            writer->set_attribute("/", "baseline_reading_sigma21", baseline_sigma21);
+            if (!prefix.empty() && !options.assembly_cache.empty() && !prefix_reused) {
+                checkpoint_to(prefix_ckpt);
+                std::filesystem::copy_file(writer->partial_path(), store::partial_path_for(prefix_h5),
+                                           std::filesystem::copy_options::overwrite_existing);
+            }
+            stage_before = loading.stage();
+        }
+        recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
+        if (sim.steps() % kPollInterval == 0) {
+            const dem::Stress& s = sim.contact_stress();
+            if (!std::isfinite(s.s21) || !std::isfinite(s.s22) || sim.kinetic_energy() > ke_limit)
+                throw RunError(std::string(spec::codes::blow_up),
+                               "the packing blew up at step " + std::to_string(sim.steps()) +
+                                   " (kinetic energy " + std::to_string(sim.kinetic_energy()) +
+                                   "): lower numerics.time_step_fraction or the loading rate",
+                               ErrorKind::user);
+            const double dt_wall = std::chrono::duration<double>(Clock::now() - last_report).count();
+            const double rate_ps = dt_wall > 0 ? n_particles * static_cast<double>(sim.steps() - last_report_step) / dt_wall : 0.0;
+            last_report = Clock::now();
+            last_report_step = sim.steps();
+            report(loading.stage() == 0 ? "shear" : "increment", loading.fraction(), loading.lambda(),
+                   sim.steps() - start_steps, planned, rate_ps);
+            if (control.cancel_requested()) {
+                checkpoint_to(ckpt_path);
+                throw Cancelled();
+            }
+        }
+        if (ckpt_every > 0 && sim.steps() - last_ckpt >= ckpt_every) {
+            checkpoint_to(ckpt_path);
+            last_ckpt = sim.steps();
+        }
+    }
+    // The final state is always recorded.
+    recorder.write_profile(sim, instant(), controller ? &*controller : nullptr);
+
+    const double wall = now_s(t0);
+    const dem::Stress& s = sim.contact_stress();
+    nlohmann::json summary = {
+        {"series", std::string(spec::to_string(spec.series))},
+        {"particles", sim.size()},
+        {"steps", sim.steps() - start_steps + (resume ? 0 : 0)},
+        {"steps_this_attempt", done_steps},
+        {"wall_time_s", wall},
+        {"dt", sim.dt()},
+        {"kn_over_p0", sim.contact_law().kn},
+        {"gamma_final", sim.cell().shear() - a_ref},
+        {"lambda_final", loading.lambda()},
+        {"sigma21_final", s.s21},
+        {"sigma22_final", s.s22},
+        {"peak_sigma21", recorder.peak_sigma21()},
+        {"gamma_at_peak", recorder.gamma_at_peak()},
+        {"volumetric_strain_final", std::log(sim.cell().area() / sim.reference_cell().area())},
+        {"max_tracking_error", recorder.max_tracking_error()},
+        {"max_slab_residual", recorder.max_slab_residual()},
+        {"assembly_id", assembly_id},
+        {"assembly", assembly_meta},
+        {"resumed", resume.has_value() && !prefix_reused},
+        {"series_iv_prefix_reused", prefix_reused},
+        {"code_version", DEMLAB_CODE_VERSION},
+        {"spec_hash", hash},
+    };
+    if (spec.series == spec::Series::IV) {
+        const double after = recorder.last_reading_sigma21();
+        summary["reading_sigma21_after"] = after;
+        if (std::isfinite(baseline_sigma21)) {
+            summary["reading_sigma21_baseline"] = baseline_sigma21;
+            summary["dsigma21"] = after - baseline_sigma21;
+        }
+    }
+    writer->finalize(wall, sim.steps(), {{"summary", summary.dump()}});
+    std::error_code ec;
+    std::filesystem::remove(ckpt_path, ec);
+    Result r;
+    r.summary = summary;
+    r.payload = payload;
+    r.steps = sim.steps();
+    r.wall_time_s = wall;
+    return r;
+}
+
+}  // namespace demlab::run
