@@ -20,6 +20,7 @@ add_library(demlab_spec STATIC
   codes.cpp
   problem.cpp
   schema_walk.cpp
+  pattern.cpp
   validate.cpp
   valijson_check.cpp
   canonical.cpp
@@ -27,7 +28,10 @@ add_library(demlab_spec STATIC
   experiment_spec.cpp
 )
 target_include_directories(demlab_spec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-# GCC 12 reports a -Wrestrict false positive inside valijson's json_pointer (std::string::replace
-# inlined); only this file includes valijson.
-set_source_files_properties(valijson_check.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
+# GCC 12 false positives in system headers, kept out of the other files: -Wrestrict inside
+# valijson's json_pointer (std::string::replace inlined), and -Wmaybe-uninitialized inside
+# <regex> (std::function in the NFA) under the sanitizers. Only these two files include them.
+set_source_files_properties(valijson_check.cpp PROPERTIES COMPILE_OPTIONS
+                            "-Wno-restrict;-Wno-maybe-uninitialized")
+set_source_files_properties(pattern.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 target_link_libraries(demlab_spec PUBLIC nlohmann_json::nlohmann_json PRIVATE valijson demlab_warnings)

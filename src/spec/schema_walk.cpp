@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <regex>
 
 #include "spec/codes.hpp"
+#include "spec/pattern.hpp"
 
 namespace demlab::spec::detail {
 namespace {
@@ -132,8 +132,7 @@ void check_string(const json& schema, const json& value, const std::string& poin
             value, expected);
     }
     if (schema.contains("pattern")) {
-        const std::regex re(schema["pattern"].get<std::string>(), std::regex::ECMAScript);
-        if (!std::regex_search(s, re)) {
+        if (!matches_pattern(schema["pattern"].get<std::string>(), s)) {
             add(out, codes::string_format, pointer,
                 where(pointer) + ": " + value_text(value) +
                     " does not have the required form (allowed " + expected + ")",
