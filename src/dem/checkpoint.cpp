@@ -105,6 +105,7 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.pod(s.rebuilds_);
     io.pod(s.rebuild_pending_);
     io.pod(s.ref_cell_);
+    io.vec(s.partner_);  // forces of the last evaluation: diagnostics right after a restore
 }
 
 std::vector<std::byte> Simulation::save_state() const {
@@ -128,7 +129,6 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
     Simulation s;
     checkpoint_fields(r, s);
     if (!r.done()) throw std::runtime_error("checkpoint has trailing bytes");
-    s.partner_.assign(s.pair_j_.size(), {0.0, 0.0, 0.0});
     s.block_sums_.assign(s.blocks(), BlockSums{});
     if (threads > 0) s.numerics_.threads = threads;  // results do not depend on it
     s.team_ = std::make_unique<ThreadTeam>(s.numerics_.threads);

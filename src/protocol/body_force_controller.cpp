@@ -44,13 +44,23 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     }
     const double dt = sim.dt();
     const double w2 = omega_ * omega_;
+    // A rigid translation of the whole periodic packing (local damping does not conserve momentum)
+    // is not part of the profile and could not be corrected by forces that sum to zero: measure
+    // displacements and velocities relative to the packing's mean.
+    double tm = 0.0, tu = 0.0, tv = 0.0;
+    for (int j = 0; j < m; ++j) {
+        tm += sum_m_[j];
+        tu += sum_mu_[j];
+        tv += sum_mv_[j];
+    }
+    const double mean_u = tu / tm, mean_v = tv / tm;
     max_error_ = 0.0;
     for (int j = 0; j < m; ++j) {
         if (sum_m_[j] <= 0.0) continue;
         const double sj = (j + 0.5) / m;
         const double c = std::cos(2.0 * M_PI * n_ * sj - phi_);
-        const double e = B * c - sum_mu_[j] / sum_m_[j];
-        const double de = B_rate * c - sum_mv_[j] / sum_m_[j];
+        const double e = B * c - (sum_mu_[j] / sum_m_[j] - mean_u);
+        const double de = B_rate * c - (sum_mv_[j] / sum_m_[j] - mean_v);
         integral_[j] += e * dt;
         accel_[j] = w2 * e + 2.0 * params_.zeta * omega_ * de +
                     params_.integral * omega_ * w2 * integral_[j];

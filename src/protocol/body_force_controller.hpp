@@ -19,9 +19,9 @@ namespace demlab::protocol {
 
 struct ControllerParams {
     double node_spacing = 1.0;  ///< D50, >= 0.25
-    double omega_c = 0.05;      ///< angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
+    double omega_c = 0.5;       ///< angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;          ///< damping ratio
-    double integral = 0.1;      ///< integral gain as a fraction of omega_c
+    double integral = 0.5;      ///< integral gain as a fraction of omega_c
 };
 
 class BodyForceController {

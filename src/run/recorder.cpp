@@ -122,12 +122,22 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
     if (controller) {
         const measure::SliceProfiles p = measure::measure_slices(sim, spec_.outputs.slices);
         const double amp = std::abs(now.A) * sim.cell().l2() + std::abs(now.B);
+        // Relative to the packing's mean displacement: a rigid translation is not an error.
+        double mass = 0.0, mean = 0.0;
+        for (int k = 0; k < p.slices; ++k) {
+            mass += p.count[k];
+            mean += p.count[k] * p.u1_fluct[k];
+        }
+        mean /= mass;
         double worst = 0.0;
         for (int k = 0; k < p.slices; ++k)
-            worst = std::max(worst, std::abs(p.u1_fluct[k] - imposed_u(now.B, now.n, now.phi,
-                                                                       p.centre[k] / p.l2)));
+            worst = std::max(worst, std::abs(p.u1_fluct[k] - mean -
+                                             imposed_u(now.B, now.n, now.phi, p.centre[k] / p.l2)));
         tracking = amp > 0.0 ? worst / amp : 0.0;
-        if (now.lambda > 1e-3) max_tracking_error_ = std::max(max_tracking_error_, tracking);
+        // Judged once the amplitude has grown beyond the particle-scale noise of an RVE mean
+        // (the last 80% of each stage's driving measure).
+        if (now.lambda >= 0.2 * lambda_end_) max_tracking_error_ = std::max(max_tracking_error_, tracking);
+        last_tracking_error_ = tracking;
     }
     const double values[] = {
         static_cast<double>(now.step),

@@ -45,6 +45,9 @@ public:
     double peak_sigma21() const { return peak_sigma21_; }
     double gamma_at_peak() const { return gamma_at_peak_; }
     double max_tracking_error() const { return max_tracking_error_; }
+    double last_tracking_error() const { return last_tracking_error_; }
+    /// End of the current stage's driving measure (tracking is judged over its last 80%).
+    void set_lambda_end(double v) { lambda_end_ = v; }
     double max_slab_residual() const { return max_slab_residual_; }
     /// Series IV: mean sigma21 over the reading levels in the last profile.
     double last_reading_sigma21() const { return last_reading_sigma21_; }
@@ -67,7 +70,8 @@ private:
     int last_stage_ = 0;
     std::size_t next_snapshot_ = 0;
     double peak_sigma21_ = -1e300, gamma_at_peak_ = 0.0;
-    double max_tracking_error_ = 0.0, max_slab_residual_ = 0.0;
+    double max_tracking_error_ = 0.0, max_slab_residual_ = 0.0, last_tracking_error_ = 0.0;
+    double lambda_end_ = 0.0;
     double last_reading_sigma21_ = 0.0;
     double reading_sin_ = 0.0;
     bool reading_all_ = true;

@@ -8,6 +8,7 @@
 #include "protocol/loading.hpp"
 #include "run/assembly_source.hpp"
 #include "run/recorder.hpp"
+#include "spec/canonical.hpp"
 #include "spec/codes.hpp"
 #include "spec/experiment_spec.hpp"
 #include "spec/sha256.hpp"
@@ -119,7 +120,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     } catch (const std::exception& e) {
         throw RunError(std::string(spec::codes::schema_violation), e.what(), ErrorKind::user);
     }
-    const std::string hash = spec::sha256_hex(canonical_spec.dump());
+    const std::string hash = spec::spec_hash(canonical_spec);
     const int threads = std::max(1, options.threads > 0 ? options.threads : spec.numerics.threads);
     const std::filesystem::path payload = options.payload;
     const std::filesystem::path ckpt_path =
@@ -355,6 +356,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             }
             stage_before = loading.stage();
         }
+        recorder.set_lambda_end(loading.lambda_end());
         recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
         if (sim.steps() % kPollInterval == 0) {
             const dem::Stress& s = sim.contact_stress();
@@ -401,6 +403,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"gamma_at_peak", recorder.gamma_at_peak()},
         {"volumetric_strain_final", std::log(sim.cell().area() / sim.reference_cell().area())},
         {"max_tracking_error", recorder.max_tracking_error()},
+        {"final_tracking_error", recorder.last_tracking_error()},
         {"max_slab_residual", recorder.max_slab_residual()},
         {"assembly_id", assembly_id},
         {"assembly", assembly_meta},

@@ -84,9 +84,9 @@ struct Outputs {
 /// /numerics/body_force.
 struct BodyForce {
     double node_spacing = 1.0;  ///< D50
-    double omega_c = 0.05;      ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
+    double omega_c = 0.5;      ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;
-    double integral = 0.1;
+    double integral = 0.5;
 };
 
 /// /numerics.

@@ -153,7 +153,7 @@ TEST(Campaign, SweepCreatesMissingObjects) {
     ASSERT_TRUE(errors.empty());
     ASSERT_EQ(members.size(), 2u);
     EXPECT_EQ(members[1].at(ptr("/numerics/body_force/zeta")), 1.5);
-    EXPECT_EQ(members[1].at(ptr("/numerics/body_force/omega_c")), 0.05);
+    EXPECT_EQ(members[1].at(ptr("/numerics/body_force/omega_c")), 0.5);
 }
 
 }  // namespace

@@ -37,7 +37,7 @@ TEST(ExperimentSpec, SeriesIIIExample) {
     EXPECT_FALSE(s.material.kn_over_p0);
     EXPECT_EQ(s.outputs.slices, 32);
     EXPECT_EQ(s.numerics.time_step_fraction, 0.1);
-    EXPECT_EQ(s.numerics.body_force.omega_c, 0.05);
+    EXPECT_EQ(s.numerics.body_force.omega_c, 0.5);
     EXPECT_FALSE(s.accuracy);
     EXPECT_EQ(r.hash, spec_hash(r.canonical));
 }

@@ -1,0 +1,83 @@
+// Every series of proto/examples runs end to end, and its payload holds what the format promises.
+#include <cmath>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "store/payload_reader.hpp"
+#include "support/run_support.hpp"
+
+using namespace demlab;
+
+namespace {
+void expect_payload_basics(const std::filesystem::path& path, const std::string& series) {
+    auto r = store::PayloadReader::open(path);
+    EXPECT_TRUE(r.complete());
+    const auto attrs = r.root_attributes();
+    EXPECT_EQ(attrs["series"], series);
+    EXPECT_EQ(attrs["format_version"], 1);
+    for (const auto& d : r.list()) {
+        EXPECT_FALSE(d.units.empty()) << d.path;
+        EXPECT_FALSE(d.description.empty()) << d.path;
+    }
+    const auto s21 = r.read("/timeseries/sigma21");
+    ASSERT_GT(s21.data.size(), 3u);
+    for (double v : s21.data) EXPECT_TRUE(std::isfinite(v));
+    const auto s22 = r.read("/timeseries/sigma22");
+    for (std::size_t k = 1; k < s22.data.size(); ++k) EXPECT_NEAR(s22.data[k], -1.0, 0.02) << "row " << k;
+}
+}  // namespace
+
+TEST(SeriesRuns, SeriesIShearsFreelyAtConstantSigma22) {
+    test::QuietControl c;
+    const auto p = test::scratch("series_I");
+    const auto r = test::run_spec(test::canonical(test::example("series_I")), p, c);
+    expect_payload_basics(p, "I");
+    EXPECT_GT(r.summary["peak_sigma21"].get<double>(), 0.1);
+    EXPECT_GT(c.reports, 0);
+    EXPECT_FALSE(std::filesystem::exists(p.string() + ".partial"));
+}
+
+TEST(SeriesRuns, SeriesIIHoldsAUniformProfileWithZeroNetBodyForce) {
+    test::QuietControl c;
+    const auto p = test::scratch("series_II");
+    const auto r = test::run_spec(test::canonical(test::example("series_II")), p, c);
+    expect_payload_basics(p, "II");
+    // 400 disks: slice means of ~25 particles carry particle-scale noise; the end state is judged.
+    EXPECT_LT(r.summary["final_tracking_error"].get<double>(), 0.10);
+    auto rd = store::PayloadReader::open(p);
+    for (double v : rd.read("/timeseries/body_force_net").data) EXPECT_NEAR(v, 0.0, 1e-9);
+}
+
+TEST(SeriesRuns, SeriesIIIFollowsTheSinusoidAndBalancesSlabs) {
+    test::QuietControl c;
+    const auto p = test::scratch("series_III");
+    // n = 2 on 400 disks: a wavelength of ~13 D50 carried by ~25 particles per slice (the n = 8
+    // example's 0.002 D50 amplitude is below the particle-scale noise of so small a packing).
+    auto spec = test::example("series_III_n8");
+    spec["loading"]["n"] = 2;
+    spec["loading"]["gamma_max"] = 0.01;
+    spec["outputs"]["slices"] = 16;
+    const auto r = test::run_spec(test::canonical(spec), p, c);
+    expect_payload_basics(p, "III");
+    // Slab balance with the measured body forces: an identity of the force bookkeeping.
+    EXPECT_LT(r.summary["max_slab_residual"].get<double>(), 1e-12);
+    // Mean displacement of each slice follows the target within 10% of the amplitude here (the
+    // 10,020-disk figure is in the closing note / bench).
+    EXPECT_LT(r.summary["final_tracking_error"].get<double>(), 0.10);
+    // The body force profile is what drives the sinusoid: it must not vanish.
+    auto rd = store::PayloadReader::open(p);
+    const auto bf = rd.read("/profiles/body_force");
+    double worst = 0.0;
+    for (double v : bf.data) worst = std::max(worst, std::abs(v));
+    EXPECT_GT(worst, 0.01);
+}
+
+TEST(SeriesRuns, SeriesIVRunsAnIncrementAfterTheUniformStage) {
+    test::QuietControl c;
+    const auto p = test::scratch("series_IV");
+    const auto r = test::run_spec(test::canonical(test::example("series_IV_condition1_unloading")), p, c);
+    expect_payload_basics(p, "IV");
+    EXPECT_TRUE(r.summary.contains("dsigma21"));
+    EXPECT_LT(r.summary["dsigma21"].get<double>(), 0.0);  // unloading lowers the stress
+}
