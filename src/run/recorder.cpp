@@ -283,11 +283,11 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
 std::vector<double> Recorder::save() const {
     return {next_timeseries_, next_profile_, static_cast<double>(last_stage_),
             static_cast<double>(next_snapshot_), peak_sigma21_, gamma_at_peak_, max_tracking_error_,
-            max_slab_residual_, last_reading_sigma21_};
+            max_slab_residual_, last_reading_sigma21_, baseline_sigma21_};
 }
 
 void Recorder::restore(std::span<const double> s) {
-    if (s.size() != 9) throw std::runtime_error("recorder checkpoint has the wrong size");
+    if (s.size() != 10) throw std::runtime_error("recorder checkpoint has the wrong size");
     next_timeseries_ = s[0];
     next_profile_ = s[1];
     last_stage_ = static_cast<int>(s[2]);
@@ -297,6 +297,7 @@ void Recorder::restore(std::span<const double> s) {
     max_tracking_error_ = s[6];
     max_slab_residual_ = s[7];
     last_reading_sigma21_ = s[8];
+    baseline_sigma21_ = s[9];
 }
 
 }  // namespace demlab::run

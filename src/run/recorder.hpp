@@ -4,6 +4,7 @@
 // Only the requested outputs are computed.
 
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -51,6 +52,9 @@ public:
     double max_slab_residual() const { return max_slab_residual_; }
     /// Series IV: mean sigma21 over the reading levels in the last profile.
     double last_reading_sigma21() const { return last_reading_sigma21_; }
+    /// Series IV: the reading-level sigma21 at the end of the uniform stage (NaN before).
+    double baseline_sigma21() const { return baseline_sigma21_; }
+    void set_baseline_sigma21(double v) { baseline_sigma21_ = v; }
     void set_reading_levels(double sin_theta, bool all) {
         reading_sin_ = sin_theta;
         reading_all_ = all;
@@ -73,6 +77,7 @@ private:
     double max_tracking_error_ = 0.0, max_slab_residual_ = 0.0, last_tracking_error_ = 0.0;
     double lambda_end_ = 0.0;
     double last_reading_sigma21_ = 0.0;
+    double baseline_sigma21_ = std::numeric_limits<double>::quiet_NaN();
     double reading_sin_ = 0.0;
     bool reading_all_ = true;
 };

@@ -327,7 +327,6 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     if (!resume) recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
     const std::int64_t start_steps = sim.steps();
     std::int64_t last_ckpt = sim.steps();
-    double baseline_sigma21 = std::nan("");
     int stage_before = loading.stage();
     auto last_report = Clock::now();
     std::int64_t last_report_step = sim.steps();
@@ -347,8 +346,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             end0.stage = 0;
             end0.lambda = loading.params().gamma_o;
             recorder.write_profile(sim, end0, controller ? &*controller : nullptr);
-            baseline_sigma21 = recorder.last_reading_sigma21();
-            writer->set_attribute("/", "baseline_reading_sigma21", baseline_sigma21);
+            recorder.set_baseline_sigma21(recorder.last_reading_sigma21());
             if (!prefix.empty() && !options.assembly_cache.empty() && !prefix_reused) {
                 checkpoint_to(prefix_ckpt);
                 std::filesystem::copy_file(writer->partial_path(), store::partial_path_for(prefix_h5),
@@ -415,9 +413,10 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     if (spec.series == spec::Series::IV) {
         const double after = recorder.last_reading_sigma21();
         summary["reading_sigma21_after"] = after;
-        if (std::isfinite(baseline_sigma21)) {
-            summary["reading_sigma21_baseline"] = baseline_sigma21;
-            summary["dsigma21"] = after - baseline_sigma21;
+        const double baseline = recorder.baseline_sigma21();
+        if (std::isfinite(baseline)) {
+            summary["reading_sigma21_baseline"] = baseline;
+            summary["dsigma21"] = after - baseline;
         }
     }
     writer->finalize(wall, sim.steps(), {{"summary", summary.dump()}});
