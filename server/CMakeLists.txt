@@ -1,0 +1,52 @@
+# demlabd: the HTTP job daemon. Modules of src/ are optional at configure time so the service
+# builds before they land: each present one is linked and announced by DEMLAB_HAVE_<M>=1.
+foreach(m spec run store)
+  string(TOUPPER ${m} M)
+  if(TARGET demlab_${m})
+    set(DEMLAB_HAVE_${M} 1)
+  else()
+    set(DEMLAB_HAVE_${M} 0)
+  endif()
+endforeach()
+set(DEMLAB_HAVE_SPEC ${DEMLAB_HAVE_SPEC} PARENT_SCOPE)
+set(DEMLAB_HAVE_RUN ${DEMLAB_HAVE_RUN} PARENT_SCOPE)
+set(DEMLAB_HAVE_STORE ${DEMLAB_HAVE_STORE} PARENT_SCOPE)
+message(STATUS "demlabd: spec=${DEMLAB_HAVE_SPEC} run=${DEMLAB_HAVE_RUN} store=${DEMLAB_HAVE_STORE}")
+
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(_openapi_cpp ${CMAKE_CURRENT_BINARY_DIR}/openapi_json.cpp)
+add_custom_command(
+  OUTPUT ${_openapi_cpp}
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_openapi.py
+          ${DEMLAB_SOURCE_DIR}/proto/openapi.yaml ${_openapi_cpp}
+  DEPENDS ${DEMLAB_SOURCE_DIR}/proto/openapi.yaml ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_openapi.py
+  COMMENT "Embedding proto/openapi.yaml")
+
+# Everything but Beast: catalog, queue, workers, router and endpoints (unit-testable).
+add_library(demlab_server_core STATIC
+  common/sha256.cpp common/util.cpp
+  catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog.cpp
+  jobs/spec_gateway.cpp jobs/job_runner.cpp jobs/worker_pool.cpp
+  metrics/metrics.cpp
+  api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp
+  api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/payload_access.cpp
+  ${_openapi_cpp})
+target_include_directories(demlab_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${DEMLAB_SOURCE_DIR}/src)
+target_link_libraries(demlab_server_core PUBLIC nlohmann_json::nlohmann_json SQLite::SQLite3
+                      Threads::Threads PRIVATE demlab_warnings)
+target_compile_definitions(demlab_server_core PUBLIC DEMLAB_HAVE_SPEC=${DEMLAB_HAVE_SPEC}
+                           DEMLAB_HAVE_RUN=${DEMLAB_HAVE_RUN} DEMLAB_HAVE_STORE=${DEMLAB_HAVE_STORE})
+foreach(m spec run store)
+  if(TARGET demlab_${m})
+    target_link_libraries(demlab_server_core PUBLIC demlab_${m})
+  endif()
+endforeach()
+
+# The only Beast translation unit of the daemon.
+add_library(demlab_server_http STATIC http/server.cpp)
+target_link_libraries(demlab_server_http PUBLIC demlab_server_core Boost::headers PRIVATE demlab_warnings)
+
+add_executable(demlabd main.cpp daemon.cpp)
+target_link_libraries(demlabd PRIVATE demlab_server_http CLI11::CLI11 demlab_warnings)
+target_compile_definitions(demlabd PRIVATE DEMLAB_CODE_VERSION="${DEMLAB_CODE_VERSION}")

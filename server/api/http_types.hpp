@@ -1,0 +1,58 @@
+#pragma once
+// Transport-neutral request/response used by the router, so routing and every endpoint can be
+// tested without sockets. The Beast session (http/server.cpp) converts to and from these.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace demlab::server::api {
+
+struct ci_less {
+    bool operator()(const std::string& a, const std::string& b) const;
+};
+
+struct Request {
+    std::string method;  ///< "GET", "POST", ...
+    std::string target;  ///< raw request target, e.g. "/v1/jobs?state=queued"
+    std::map<std::string, std::string, ci_less> headers;
+    std::string body;
+    std::string remote;  ///< peer address (logging only)
+
+    std::string header(const std::string& name) const;
+};
+
+/// After the head, the session streams server-sent events for this job.
+struct SseStream {
+    std::string job_id;
+    std::int64_t last_event_id = 0;
+};
+
+struct Response {
+    int status = 200;
+    std::vector<std::pair<std::string, std::string>> headers;
+    std::string body;
+    std::optional<SseStream> sse;
+    std::string route;  ///< route template for metrics, e.g. "/v1/jobs/{id}"
+
+    Response& set(std::string name, std::string value);
+    std::string header(const std::string& name) const;
+};
+
+/// Path and decoded query parameters of a target ("a=1&a=2" keeps both, in order).
+struct Target {
+    std::string path;
+    std::vector<std::pair<std::string, std::string>> query;
+    std::optional<std::string> get(const std::string& key) const;
+    std::vector<std::string> all(const std::string& key) const;
+};
+
+/// Splits and percent-decodes a request target. Returns nullopt on invalid escapes.
+std::optional<Target> parse_target(std::string_view target);
+std::optional<std::string> percent_decode(std::string_view s, bool plus_is_space);
+
+}  // namespace demlab::server::api

@@ -1,0 +1,42 @@
+#pragma once
+// Read access to result payloads (HDF5) for the data endpoint. Implemented over
+// demlab::store::PayloadReader when src/store is linked; null otherwise (the endpoint then
+// answers 501).
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace demlab::server::api {
+
+struct DatasetInfo {
+    std::string path;
+    std::vector<std::uint64_t> dims;
+    std::string dtype, units, description;
+};
+
+/// A 1-D or 2-D block of numbers (row-major), after slicing.
+struct Block {
+    std::vector<std::uint64_t> dims;  ///< 1 or 2 entries
+    std::vector<double> values;
+};
+
+class PayloadAccess {
+public:
+    virtual ~PayloadAccess() = default;
+    virtual std::vector<DatasetInfo> list(const std::filesystem::path& file) = 0;
+    /// rows/cols are half-open [begin, end) ranges already validated against dims.
+    virtual Block read(const std::filesystem::path& file, const std::string& dataset,
+                       std::uint64_t row_begin, std::uint64_t row_end, std::uint64_t col_begin,
+                       std::uint64_t col_end) = 0;
+};
+
+/// The store-backed implementation, or nullptr when this build lacks src/store.
+std::unique_ptr<PayloadAccess> make_payload_access();
+
+}  // namespace demlab::server::api

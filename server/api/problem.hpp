@@ -1,0 +1,24 @@
+#pragma once
+// RFC 9457 problem+json replies with the stable service codes of proto/problems.md
+// ("Service" section). Details never contain stack traces or server paths.
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "api/http_types.hpp"
+
+namespace demlab::server::api {
+
+/// Builds an application/problem+json response. `extra` members are merged into the body.
+Response problem(int status, const std::string& code, const std::string& title,
+                 const std::string& detail, const nlohmann::json& extra = nlohmann::json::object());
+
+/// Problem for a list of validation problems from demlab::spec (status 422 unless the first
+/// problem says otherwise).
+Response validation_problem(const nlohmann::json& problems);
+
+/// A JSON reply with Content-Type application/json.
+Response json_reply(int status, const nlohmann::json& body);
+
+}  // namespace demlab::server::api

@@ -1,0 +1,124 @@
+#pragma once
+// The durable state of demlabd: jobs, attempts with leases, events, campaigns, users,
+// idempotency keys and result summaries in one SQLite file. Writes go through the single
+// group-committing Writer; reads use pooled read-only connections.
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "catalog/types.hpp"
+#include "catalog/writer.hpp"
+
+namespace demlab::server::catalog {
+
+struct StoredResponse {
+    int status = 0;
+    std::string body;
+    std::string location;
+};
+
+struct SubmitRequest {
+    std::string owner;
+    std::vector<NewJob> jobs;
+    std::optional<std::string> campaign_name;  ///< set for campaigns
+    nlohmann::json campaign_body;
+    std::optional<std::string> idempotency_key;
+    std::string body_sha256;  ///< of the raw request body (idempotency comparison)
+    bool force = false;       ///< skip the "already succeeded" shortcut
+    bool dedupe_any_owner = true;
+    int max_queued_per_user = 0;  ///< 0 = unlimited
+    /// Builds the reply once ids are known (stored with the idempotency key).
+    std::function<StoredResponse(const std::vector<std::string>& job_ids,
+                                 const std::optional<std::string>& campaign_id,
+                                 const std::optional<std::string>& existing_job)>
+        make_response;
+};
+
+struct SubmitOutcome {
+    enum class Kind { created, replayed, existing, idempotency_conflict, queue_full };
+    Kind kind = Kind::created;
+    StoredResponse response;
+    std::vector<std::string> job_ids;
+    std::int64_t queued_now = 0;  ///< queued jobs of the owner (for queue_full)
+};
+
+enum class CancelOutcome { not_found, forbidden, conflict, cancelled, cancelling, already };
+
+/// What a claimed job carries to the worker.
+struct Claim {
+    JobRow job;
+    int attempt = 0;
+};
+
+struct RecoveryReport {
+    int requeued = 0, cancelled = 0, failed = 0;
+};
+
+class Catalog {
+public:
+    Catalog(const std::filesystem::path& db_file, WriterOptions options);
+
+    // --- jobs ---
+    SubmitOutcome submit(const SubmitRequest& req);
+    std::optional<JobRow> get_job(const std::string& id);
+    std::vector<JobRow> list_jobs(const JobFilter& f);
+    CancelOutcome request_cancel(const std::string& id, const std::string& requester, bool admin);
+    /// Claims the next queued job: round-robin over owners, then priority, then age.
+    std::optional<Claim> claim_next(const std::string& boot_id, std::int64_t lease_ms);
+    void post_progress(const std::string& id, int attempt, const ProgressRow& p, bool event);
+    void renew_lease(const std::string& id, int attempt, std::int64_t lease_ms);
+    /// Fenced by attempt: a stale attempt cannot finish a job. Returns false if fenced out.
+    bool finish_success(const std::string& id, int attempt, const ResultRow& r);
+    /// retry=true requeues when attempts < max_attempts (system errors), else fails.
+    bool finish_failure(const std::string& id, int attempt, const std::string& code,
+                        const std::string& kind, const std::string& message, bool retry,
+                        int max_attempts);
+    bool finish_cancelled(const std::string& id, int attempt);
+    /// Drain: the runner checkpointed; the job goes back to the queue (or cancelled if a cancel
+    /// was recorded meanwhile).
+    bool requeue_interrupted(const std::string& id, int attempt, const std::string& reason);
+    std::vector<std::string> cancelling_job_ids();
+    void flag_integrity(const std::string& id);
+    /// Startup reconciliation of work left by an earlier boot (see docs/api.md, "Recovery").
+    RecoveryReport recover(const std::string& boot_id, int max_attempts);
+
+    // --- events ---
+    std::vector<EventRow> events_after(const std::string& job_id, std::int64_t after_id,
+                                       int limit);
+
+    // --- results, campaigns ---
+    std::optional<ResultRow> get_result(const std::string& job_id);
+    std::optional<CampaignRow> get_campaign(const std::string& id);
+    std::vector<std::pair<std::string, std::int64_t>> campaign_state_counts(const std::string& id);
+
+    // --- users ---
+    void add_user(const std::string& name, const std::string& token_sha256,
+                  const std::string& role);
+    bool revoke_user(const std::string& name);
+    std::vector<UserRow> list_users();
+    std::optional<UserRow> user_by_token_hash(const std::string& token_sha256);
+    std::int64_t active_user_count();
+
+    // --- metrics / misc ---
+    std::vector<std::pair<std::string, std::int64_t>> state_counts();
+    /// A random per-catalog secret (created on first use) that signs page cursors.
+    std::string cursor_secret();
+
+    Writer& writer() { return writer_; }
+
+private:
+    Writer writer_;
+    ReadPool readers_;
+    std::mutex rr_mu_;
+    std::string last_owner_;  // round-robin position over owners (writer thread only)
+    std::string secret_;
+};
+
+nlohmann::json job_to_json(const JobRow& j);
+
+}  // namespace demlab::server::catalog

@@ -1,0 +1,107 @@
+#pragma once
+// Rows of the catalog as plain structs (no SQLite, no HTTP).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace demlab::server::catalog {
+
+/// Job states; terminal ones (succeeded, failed, cancelled) are never left.
+inline constexpr const char* k_states[] = {"queued",    "running",    "succeeded",
+                                           "failed",    "cancelling", "cancelled"};
+bool is_state(const std::string& s);
+bool is_terminal(const std::string& state);
+
+/// Fields of a spec that listings filter on (extracted at submission).
+struct IndexFields {
+    std::optional<std::string> series;
+    std::optional<std::int64_t> n;
+    std::optional<double> phi;
+    std::optional<double> gamma_o;
+    std::optional<std::string> condition;
+    std::optional<std::int64_t> seed;
+};
+
+/// A job to insert.
+struct NewJob {
+    nlohmann::json canonical_spec;
+    std::string spec_hash;
+    IndexFields index;
+    int priority = 0;
+};
+
+struct JobRow {
+    std::string id, owner, state;
+    int priority = 0;
+    std::string spec, spec_hash;
+    std::optional<std::string> campaign_id;
+    IndexFields index;
+    std::int64_t created_at = 0, updated_at = 0;
+    std::optional<std::int64_t> started_at, finished_at;
+    double progress = 0;
+    std::optional<double> strain, eta_s, particle_steps_per_s;
+    std::optional<std::int64_t> step, planned_steps;
+    std::optional<std::string> stage;
+    int attempts = 0;
+    bool cancel_requested = false;
+    std::optional<std::string> error_code, error_kind, error_message;
+    bool integrity_flag = false;
+    std::int64_t revision = 0;
+};
+
+struct ResultRow {
+    std::string job_id;
+    nlohmann::json summary;
+    std::string payload_path;
+    std::int64_t payload_size = 0;
+    std::string payload_sha256;
+    std::int64_t steps = 0;
+    double wall_time_s = 0;
+    std::string code_version;
+    std::int64_t created_at = 0;
+};
+
+struct UserRow {
+    std::string name, role;
+    std::int64_t created_at = 0;
+    std::optional<std::int64_t> revoked_at;
+};
+
+struct EventRow {
+    std::int64_t id = 0;
+    std::string job_id, type, data;
+    std::int64_t created_at = 0;
+};
+
+struct CampaignRow {
+    std::string id, owner;
+    std::optional<std::string> name;
+    nlohmann::json body;
+    std::int64_t job_count = 0, created_at = 0;
+};
+
+/// Listing filters (all optional; AND-ed).
+struct JobFilter {
+    std::vector<std::string> states;  ///< OR-ed
+    std::optional<std::string> owner, series, condition, campaign;
+    std::optional<std::int64_t> n;
+    std::optional<double> phi, gamma_o;
+    std::optional<std::int64_t> created_after, created_before;  ///< ms, exclusive bounds
+    bool ascending = false;
+    /// Continue after this (created_at, id) in the sort order.
+    std::optional<std::pair<std::int64_t, std::string>> after;
+    int limit = 50;
+};
+
+/// Progress as written by a worker.
+struct ProgressRow {
+    double fraction = 0, strain = 0, eta_s = 0, particle_steps_per_s = 0;
+    std::int64_t step = 0, planned_steps = 0;
+    std::string stage;
+};
+
+}  // namespace demlab::server::catalog

@@ -1,0 +1,126 @@
+#include "catalog/writer.hpp"
+
+#include <cstdio>
+
+#include "catalog/migrations.hpp"
+
+namespace demlab::server::catalog {
+
+Writer::Writer(const std::filesystem::path& file, WriterOptions options)
+    : db_(std::make_unique<Db>(file, Db::Mode::read_write, options.busy_timeout_ms,
+                               options.synchronous)),
+      max_batch_(options.max_batch) {
+    migrate(*db_);
+    thread_ = std::thread([this] { loop(); });
+}
+
+Writer::~Writer() {
+    {
+        std::lock_guard lk(mu_);
+        stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+}
+
+void Writer::enqueue(std::function<void(Db&)> fn, std::shared_ptr<std::promise<void>> done) {
+    {
+        std::lock_guard lk(mu_);
+        queue_.push_back(Task{std::move(fn), std::move(done)});
+    }
+    cv_.notify_one();
+}
+
+void Writer::post(std::function<void(Db&)> fn) { enqueue(std::move(fn), nullptr); }
+
+std::uint64_t Writer::transactions() const {
+    std::lock_guard lk(mu_);
+    return transactions_;
+}
+std::uint64_t Writer::tasks() const {
+    std::lock_guard lk(mu_);
+    return tasks_;
+}
+
+void Writer::loop() {
+    for (;;) {
+        std::vector<Task> batch;
+        {
+            std::unique_lock lk(mu_);
+            cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
+            if (queue_.empty() && stop_) return;
+            while (!queue_.empty() && batch.size() < max_batch_) {
+                batch.push_back(std::move(queue_.front()));
+                queue_.pop_front();
+            }
+        }
+        std::vector<std::exception_ptr> errors(batch.size());
+        std::exception_ptr commit_error;
+        try {
+            db_->exec("BEGIN IMMEDIATE");
+            for (std::size_t i = 0; i < batch.size(); ++i) {
+                db_->exec("SAVEPOINT task");
+                try {
+                    batch[i].fn(*db_);
+                    db_->exec("RELEASE task");
+                } catch (...) {
+                    errors[i] = std::current_exception();
+                    db_->exec("ROLLBACK TO task");
+                    db_->exec("RELEASE task");
+                }
+            }
+            db_->exec("COMMIT");
+        } catch (...) {
+            commit_error = std::current_exception();
+            try {
+                db_->exec("ROLLBACK");
+            } catch (...) {
+            }
+        }
+        {
+            std::lock_guard lk(mu_);
+            ++transactions_;
+            tasks_ += batch.size();
+        }
+        for (std::size_t i = 0; i < batch.size(); ++i) {
+            std::exception_ptr e = commit_error ? commit_error : errors[i];
+            if (batch[i].done) {
+                if (e) {
+                    batch[i].done->set_exception(e);
+                } else {
+                    batch[i].done->set_value();
+                }
+            } else if (e) {
+                try {
+                    std::rethrow_exception(e);
+                } catch (const std::exception& ex) {
+                    std::fprintf(stderr, "demlabd: catalog background write failed: %s\n",
+                                 ex.what());
+                }
+            }
+        }
+    }
+}
+
+ReadPool::ReadPool(std::filesystem::path file, int busy_timeout_ms)
+    : file_(std::move(file)), busy_timeout_ms_(busy_timeout_ms) {}
+
+ReadPool::Lease ReadPool::acquire() {
+    {
+        std::lock_guard lk(mu_);
+        if (!free_.empty()) {
+            auto db = std::move(free_.back());
+            free_.pop_back();
+            return Lease(*this, std::move(db));
+        }
+    }
+    return Lease(*this, std::make_unique<Db>(file_, Db::Mode::read_only, busy_timeout_ms_));
+}
+
+ReadPool::Lease::~Lease() {
+    if (!db_) return;
+    std::lock_guard lk(pool_.mu_);
+    if (pool_.free_.size() < 64) pool_.free_.push_back(std::move(db_));
+}
+
+}  // namespace demlab::server::catalog

@@ -1,0 +1,101 @@
+#include "jobs/job_runner.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <stdexcept>
+#include <thread>
+
+namespace demlab::server::jobs {
+
+namespace {
+
+#if DEMLAB_HAVE_RUN
+class RealRunner final : public JobRunner {
+public:
+    run::Result execute(const nlohmann::json& spec, const run::Options& options,
+                        run::Control& control) override {
+        return run::execute(spec, options, control);
+    }
+    std::string name() const override { return "demlab::run::execute"; }
+};
+#endif
+
+class FakeRunner final : public JobRunner {
+public:
+    explicit FakeRunner(FakeRunnerOptions o) : o_(o) {}
+
+    run::Result execute(const nlohmann::json& spec, const run::Options& options,
+                        run::Control& control) override {
+        auto t0 = std::chrono::steady_clock::now();
+        std::filesystem::path ckpt =
+            options.checkpoint.empty() ? std::filesystem::path(options.payload.string() + ".ckpt")
+                                       : options.checkpoint;
+        std::string key = spec.dump();
+        int start = 0;
+        if (options.resume) {
+            std::ifstream in(ckpt);
+            std::string saved_key;
+            int saved_step = 0;
+            if (in >> saved_step && in.ignore() && std::getline(in, saved_key) && saved_key == key) {
+                start = saved_step;
+            }
+        }
+        auto save = [&](int step) {
+            std::ofstream out(ckpt, std::ios::trunc);
+            out << step << '\n' << key << '\n';
+        };
+        for (int step = start; step < o_.steps; ++step) {
+            if (control.cancel_requested()) {
+                save(step);
+                throw run::Cancelled();
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(o_.step_ms));
+            run::Progress p;
+            p.step = step + 1;
+            p.planned_steps = o_.steps;
+            p.fraction = double(step + 1) / o_.steps;
+            p.strain = 0.002 * p.fraction;
+            p.eta_s = (o_.steps - step - 1) * o_.step_ms / 1000.0;
+            p.particle_steps_per_s = 64.0 * 1000.0 / std::max(1, o_.step_ms);
+            p.stage = "shear";
+            control.on_progress(p);
+        }
+        std::filesystem::path partial = options.payload.string() + ".partial";
+        {
+            std::ofstream out(partial, std::ios::binary | std::ios::trunc);
+            out << "demlab fake payload\n" << key << '\n' << o_.steps << '\n';
+        }
+        std::filesystem::rename(partial, options.payload);
+        std::error_code ec;
+        std::filesystem::remove(ckpt, ec);
+        run::Result r;
+        r.payload = options.payload;
+        r.steps = o_.steps;
+        r.wall_time_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        r.summary = {{"runner", "fake"}, {"steps", o_.steps}, {"resumed_from_step", start}};
+        return r;
+    }
+    std::string name() const override { return "fake"; }
+
+private:
+    FakeRunnerOptions o_;
+};
+
+}  // namespace
+
+bool have_real_runner() { return DEMLAB_HAVE_RUN != 0; }
+
+std::unique_ptr<JobRunner> make_real_runner() {
+#if DEMLAB_HAVE_RUN
+    return std::make_unique<RealRunner>();
+#else
+    throw std::logic_error("this build of demlabd does not include src/run");
+#endif
+}
+
+std::unique_ptr<JobRunner> make_fake_runner(FakeRunnerOptions options) {
+    return std::make_unique<FakeRunner>(options);
+}
+
+}  // namespace demlab::server::jobs

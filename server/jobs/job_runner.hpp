@@ -1,0 +1,37 @@
+#pragma once
+// How a worker runs one experiment. The daemon uses demlab::run::execute (RealRunner) whenever
+// src/run is linked. FakeRunner is a test double selected only by `--runner fake`: it sleeps
+// through a fixed number of steps, reports progress, honours cancel with a checkpoint and
+// resume, and writes a small deterministic payload, so service tests can exercise cancel,
+// drain and recovery with exact timing without running physics.
+
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "run/runner.hpp"
+
+namespace demlab::server::jobs {
+
+class JobRunner {
+public:
+    virtual ~JobRunner() = default;
+    virtual run::Result execute(const nlohmann::json& canonical_spec, const run::Options& options,
+                                run::Control& control) = 0;
+    virtual std::string name() const = 0;
+};
+
+/// True when this build links src/run.
+bool have_real_runner();
+
+/// demlab::run::execute; throws std::logic_error when the build lacks src/run.
+std::unique_ptr<JobRunner> make_real_runner();
+
+struct FakeRunnerOptions {
+    int steps = 20;       ///< steps per job
+    int step_ms = 50;     ///< sleep per step
+};
+std::unique_ptr<JobRunner> make_fake_runner(FakeRunnerOptions options);
+
+}  // namespace demlab::server::jobs

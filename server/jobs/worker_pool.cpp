@@ -1,0 +1,227 @@
+#include "jobs/worker_pool.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+#include "common/sha256.hpp"
+#include "common/util.hpp"
+
+namespace demlab::server::jobs {
+
+using Clock = std::chrono::steady_clock;
+
+struct WorkerPool::Running {
+    std::string job_id;
+    int attempt = 0;
+    std::atomic<bool> cancel{false};
+    std::atomic<bool> drain{false};
+    std::atomic<bool> wall_exceeded{false};
+    Clock::time_point started = Clock::now();
+    std::atomic<double> pss{0};
+};
+
+class WorkerPool::Control final : public run::Control {
+public:
+    Control(WorkerPool& pool, std::shared_ptr<Running> r) : pool_(pool), r_(std::move(r)) {}
+
+    void on_progress(const run::Progress& p) override {
+        r_->pss = p.particle_steps_per_s;
+        auto now = Clock::now();
+        // Throttle: the catalog row and the event log get at most one write per interval, plus
+        // the final 100 % report.
+        bool last = p.fraction >= 1.0;
+        if (!last && now - last_write_ < std::chrono::milliseconds(pool_.options_.progress_event_ms)) {
+            return;
+        }
+        last_write_ = now;
+        catalog::ProgressRow row{p.fraction, p.strain, p.eta_s, p.particle_steps_per_s,
+                                 p.step,     p.planned_steps, p.stage};
+        pool_.catalog_.post_progress(r_->job_id, r_->attempt, row, true);
+    }
+    bool cancel_requested() const override {
+        return r_->cancel.load() || r_->drain.load() || r_->wall_exceeded.load();
+    }
+
+private:
+    WorkerPool& pool_;
+    std::shared_ptr<Running> r_;
+    Clock::time_point last_write_{};
+};
+
+WorkerPool::WorkerPool(catalog::Catalog& catalog, JobRunner& runner, metrics::Registry& metrics,
+                       WorkerOptions options)
+    : catalog_(catalog), runner_(runner), metrics_(metrics), options_(std::move(options)) {
+    std::filesystem::create_directories(options_.data_dir / "payloads");
+    std::filesystem::create_directories(options_.data_dir / "checkpoints");
+}
+
+WorkerPool::~WorkerPool() {
+    drain();
+    join();
+}
+
+void WorkerPool::start() {
+    for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this, i] { worker_loop(i); });
+    monitor_ = std::thread([this] { monitor_loop(); });
+}
+
+void WorkerPool::notify_new_work() {
+    {
+        std::lock_guard lk(mu_);
+        ++wake_;
+    }
+    cv_.notify_all();
+}
+
+void WorkerPool::cancel(const std::string& job_id) {
+    std::lock_guard lk(mu_);
+    auto it = running_.find(job_id);
+    if (it != running_.end()) it->second->cancel = true;
+}
+
+int WorkerPool::busy_workers() const {
+    std::lock_guard lk(mu_);
+    return static_cast<int>(running_.size());
+}
+
+void WorkerPool::drain() {
+    std::lock_guard lk(mu_);
+    stop_ = true;
+    for (auto& [id, r] : running_) r->drain = true;
+    cv_.notify_all();
+}
+
+void WorkerPool::join() {
+    for (auto& t : threads_) {
+        if (t.joinable()) t.join();
+    }
+    threads_.clear();
+    if (monitor_.joinable()) monitor_.join();
+}
+
+void WorkerPool::worker_loop(int /*index*/) {
+    for (;;) {
+        std::uint64_t seen;
+        {
+            std::lock_guard lk(mu_);
+            if (stop_) return;
+            seen = wake_;
+        }
+        std::optional<catalog::Claim> claim;
+        try {
+            claim = catalog_.claim_next(options_.boot_id, options_.lease_ms);
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "demlabd: claim failed: %s\n", e.what());
+        }
+        if (claim) {
+            run_one(std::move(*claim));
+            continue;
+        }
+        std::unique_lock lk(mu_);
+        // Poll every second as a fallback to notifications (e.g. work requeued by retry).
+        cv_.wait_for(lk, std::chrono::seconds(1), [&] { return stop_ || wake_ != seen; });
+    }
+}
+
+void WorkerPool::run_one(catalog::Claim claim) {
+    auto r = std::make_shared<Running>();
+    r->job_id = claim.job.id;
+    r->attempt = claim.attempt;
+    {
+        std::lock_guard lk(mu_);
+        if (stop_) r->drain = true;
+        if (claim.job.cancel_requested) r->cancel = true;
+        running_[r->job_id] = r;
+    }
+    run::Options opt;
+    opt.payload = options_.data_dir / "payloads" / (claim.job.id + ".h5");
+    opt.checkpoint = options_.data_dir / "checkpoints" / (claim.job.id + ".ckpt");
+    opt.assembly_cache = options_.assembly_cache;
+    opt.threads = options_.runner_threads;
+    opt.resume = true;
+    opt.max_steps = options_.max_steps;
+    opt.max_particles = options_.max_particles;
+    Control control(*this, r);
+    auto t0 = Clock::now();
+    std::string final_state;
+    auto spec = nlohmann::json::parse(claim.job.spec);
+    try {
+        run::Result res = runner_.execute(spec, opt, control);
+        catalog::ResultRow row;
+        row.job_id = claim.job.id;
+        row.summary = res.summary;
+        row.payload_path = (std::filesystem::path("payloads") / (claim.job.id + ".h5")).string();
+        row.payload_size = static_cast<std::int64_t>(std::filesystem::file_size(opt.payload));
+        row.payload_sha256 = sha256_file_hex(opt.payload);
+        row.steps = res.steps;
+        row.wall_time_s = res.wall_time_s;
+        row.code_version = options_.code_version;
+        catalog_.finish_success(claim.job.id, claim.attempt, row);
+        final_state = "succeeded";
+    } catch (const run::Cancelled&) {
+        if (r->cancel) {
+            catalog_.finish_cancelled(claim.job.id, claim.attempt);
+            final_state = "cancelled";
+        } else if (r->wall_exceeded) {
+            catalog_.finish_failure(claim.job.id, claim.attempt, "demlab.service.wall_time_exceeded",
+                                    "user",
+                                    "the job ran longer than the per-job wall-time limit of " +
+                                        std::to_string(options_.max_wall_time_s) + " s",
+                                    false, options_.max_attempts);
+            final_state = "failed";
+        } else {
+            catalog_.requeue_interrupted(claim.job.id, claim.attempt, "daemon shutdown");
+            final_state = "interrupted";
+        }
+    } catch (const run::RunError& e) {
+        bool system = e.kind() == run::ErrorKind::system;
+        catalog_.finish_failure(claim.job.id, claim.attempt, e.code(), system ? "system" : "user",
+                                e.what(), system, options_.max_attempts);
+        final_state = "failed";
+    } catch (const std::exception& e) {
+        catalog_.finish_failure(claim.job.id, claim.attempt, "demlab.system.internal", "system",
+                                e.what(), true, options_.max_attempts);
+        final_state = "failed";
+    }
+    metrics_.observe_job(final_state,
+                         std::chrono::duration<double>(Clock::now() - t0).count());
+    std::lock_guard lk(mu_);
+    running_.erase(claim.job.id);
+}
+
+void WorkerPool::monitor_loop() {
+    auto last_renew = Clock::now();
+    for (;;) {
+        {
+            std::unique_lock lk(mu_);
+            cv_.wait_for(lk, std::chrono::milliseconds(200), [&] { return stop_ && running_.empty(); });
+            if (stop_ && running_.empty()) return;
+        }
+        // Cancels recorded by any path (HTTP, a previous boot) reach the runner from here.
+        std::vector<std::string> cancelling;
+        try {
+            cancelling = catalog_.cancelling_job_ids();
+        } catch (const std::exception&) {
+        }
+        bool renew = Clock::now() - last_renew > std::chrono::milliseconds(options_.lease_ms / 3);
+        if (renew) last_renew = Clock::now();
+        double pss = 0;
+        std::lock_guard lk(mu_);
+        for (const auto& id : cancelling) {
+            auto it = running_.find(id);
+            if (it != running_.end()) it->second->cancel = true;
+        }
+        for (auto& [id, r] : running_) {
+            pss += r->pss;
+            if (options_.max_wall_time_s > 0 &&
+                std::chrono::duration<double>(Clock::now() - r->started).count() >
+                    options_.max_wall_time_s) {
+                r->wall_exceeded = true;
+            }
+            if (renew) catalog_.renew_lease(id, r->attempt, options_.lease_ms);
+        }
+        metrics_.set_particle_steps_per_s(pss);
+    }
+}
+
+}  // namespace demlab::server::jobs

@@ -1,0 +1,85 @@
+#pragma once
+// N worker threads that claim jobs from the catalog and run them through a JobRunner. Workers
+// never hold SQLite handles: every change goes through the catalog's writer. A monitor thread
+// renews leases, propagates cancels recorded in the catalog to running jobs, and enforces the
+// per-job wall-time limit.
+
+#include <atomic>
+#include <condition_variable>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "catalog/catalog.hpp"
+#include "jobs/job_runner.hpp"
+#include "metrics/metrics.hpp"
+
+namespace demlab::server::jobs {
+
+struct WorkerOptions {
+    int workers = 1;
+    std::filesystem::path data_dir;        ///< payloads/ and checkpoints/ live here
+    std::filesystem::path assembly_cache;  ///< passed to the runner
+    std::string boot_id;
+    int max_attempts = 3;            ///< system errors retried until this many attempts
+    std::int64_t lease_ms = 30000;   ///< attempt lease, renewed every lease/3
+    std::int64_t max_steps = 0;      ///< per-job limit passed to the runner (0 = none)
+    std::int64_t max_particles = 0;  ///< per-job limit passed to the runner (0 = none)
+    double max_wall_time_s = 0;      ///< per-job wall-time limit (0 = none)
+    int runner_threads = 1;          ///< force-loop threads per job
+    int progress_event_ms = 500;     ///< at most one progress event per job per this interval
+    std::string code_version;
+};
+
+/// What the HTTP layer may ask of the workers.
+class JobControl {
+public:
+    virtual ~JobControl() = default;
+    virtual void notify_new_work() = 0;
+    virtual void cancel(const std::string& job_id) = 0;
+    virtual int busy_workers() const = 0;
+    virtual int worker_count() const = 0;
+};
+
+class WorkerPool final : public JobControl {
+public:
+    WorkerPool(catalog::Catalog& catalog, JobRunner& runner, metrics::Registry& metrics,
+               WorkerOptions options);
+    ~WorkerPool();
+
+    void start();
+    void notify_new_work() override;
+    void cancel(const std::string& job_id) override;
+    int busy_workers() const override;
+    int worker_count() const override { return options_.workers; }
+
+    /// SIGTERM: running jobs checkpoint and go back to the queue; no new claims.
+    void drain();
+    /// Waits for workers (after drain) and joins every thread.
+    void join();
+
+private:
+    struct Running;
+    class Control;
+    void worker_loop(int index);
+    void monitor_loop();
+    void run_one(catalog::Claim claim);
+
+    catalog::Catalog& catalog_;
+    JobRunner& runner_;
+    metrics::Registry& metrics_;
+    WorkerOptions options_;
+    mutable std::mutex mu_;
+    std::condition_variable cv_;
+    bool stop_ = false;
+    std::uint64_t wake_ = 0;
+    std::map<std::string, std::shared_ptr<Running>> running_;
+    std::vector<std::thread> threads_;
+    std::thread monitor_;
+};
+
+}  // namespace demlab::server::jobs

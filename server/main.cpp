@@ -1,0 +1,152 @@
+// demlabd: the demlab job daemon. `demlabd [options]` serves; `demlabd user ...` manages users.
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "daemon.hpp"
+
+#ifndef DEMLAB_CODE_VERSION
+#define DEMLAB_CODE_VERSION "unknown"
+#endif
+
+int main(int argc, char** argv) {
+    using demlab::server::DaemonConfig;
+    DaemonConfig cfg;
+    cfg.workers.workers = std::max(1u, std::thread::hardware_concurrency());
+    cfg.workers.code_version = DEMLAB_CODE_VERSION;
+    cfg.service.code_version = DEMLAB_CODE_VERSION;
+    std::string data = "data";
+    std::string visibility = "lab";
+    std::string assembly_cache;
+
+    CLI::App app{"demlabd " DEMLAB_CODE_VERSION
+                 " - the demlab experiment daemon (HTTP API under /v1, see docs/api.md).\n"
+                 "Precedence: command line > environment (DEMLAB_*) > config file."};
+    app.set_config("--config", "", "config file of 'key = value' lines (keys = long option names)");
+    app.add_option("--data", data, "data directory (catalog, payloads, checkpoints)")
+        ->envname("DEMLAB_DATA")
+        ->capture_default_str();
+    app.add_option("--address", cfg.http.address, "bind address (non-loopback needs users)")
+        ->envname("DEMLAB_ADDRESS")
+        ->capture_default_str();
+    app.add_option("--port", cfg.http.port, "TCP port; 0 picks a free one (written to DATA/demlabd.port)")
+        ->envname("DEMLAB_PORT")
+        ->capture_default_str();
+    app.add_option("--workers", cfg.workers.workers, "worker threads running jobs")
+        ->envname("DEMLAB_WORKERS")
+        ->check(CLI::Range(1, 1024))
+        ->capture_default_str();
+    app.add_option("--io-threads", cfg.http.io_threads, "HTTP I/O threads")
+        ->envname("DEMLAB_IO_THREADS")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
+    app.add_option("--handler-threads", cfg.http.handler_threads, "request handler threads")
+        ->envname("DEMLAB_HANDLER_THREADS")
+        ->check(CLI::Range(1, 1024))
+        ->capture_default_str();
+    app.add_option("--max-body", cfg.http.max_body_bytes, "largest request body in bytes")
+        ->envname("DEMLAB_MAX_BODY")
+        ->check(CLI::Range(std::size_t(1024), std::size_t(1) << 32))
+        ->capture_default_str();
+    app.add_option("--max-header", cfg.http.max_header_bytes, "largest request header in bytes")
+        ->envname("DEMLAB_MAX_HEADER")
+        ->check(CLI::Range(std::size_t(1024), std::size_t(1) << 20))
+        ->capture_default_str();
+    app.add_option("--read-timeout-ms", cfg.http.read_timeout_ms, "time to receive a whole request")
+        ->envname("DEMLAB_READ_TIMEOUT_MS")
+        ->check(CLI::Range(50, 3600000))
+        ->capture_default_str();
+    app.add_option("--idle-timeout-ms", cfg.http.idle_timeout_ms, "keep-alive idle limit")
+        ->envname("DEMLAB_IDLE_TIMEOUT_MS")
+        ->check(CLI::Range(50, 3600000))
+        ->capture_default_str();
+    app.add_option("--max-connections", cfg.http.max_connections, "concurrent connections")
+        ->envname("DEMLAB_MAX_CONNECTIONS")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    app.add_option("--max-queued-per-user", cfg.service.max_queued_per_user, "queued jobs per user")
+        ->envname("DEMLAB_MAX_QUEUED_PER_USER")
+        ->check(CLI::Range(1, 10000000))
+        ->capture_default_str();
+    app.add_option("--max-attempts", cfg.workers.max_attempts, "attempts for system errors")
+        ->envname("DEMLAB_MAX_ATTEMPTS")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
+    app.add_option("--max-steps", cfg.workers.max_steps, "per-job step limit (0 = none)")
+        ->envname("DEMLAB_MAX_STEPS")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--max-particles", cfg.workers.max_particles, "per-job particle limit (0 = none)")
+        ->envname("DEMLAB_MAX_PARTICLES")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--max-wall-time-s", cfg.workers.max_wall_time_s, "per-job wall time (0 = none)")
+        ->envname("DEMLAB_MAX_WALL_TIME_S")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_option("--runner-threads", cfg.workers.runner_threads, "force-loop threads per job")
+        ->envname("DEMLAB_RUNNER_THREADS")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
+    app.add_option("--assembly-cache", assembly_cache, "assembly cache dir (default DATA/assemblies)")
+        ->envname("DEMLAB_ASSEMBLY_CACHE");
+    app.add_option("--visibility", visibility, "lab: users see all jobs; own: only theirs")
+        ->envname("DEMLAB_VISIBILITY")
+        ->check(CLI::IsMember({"lab", "own"}))
+        ->capture_default_str();
+    app.add_option("--sqlite-synchronous", cfg.sqlite_synchronous, "FULL or NORMAL (docs/api.md)")
+        ->envname("DEMLAB_SQLITE_SYNCHRONOUS")
+        ->check(CLI::IsMember({"FULL", "NORMAL"}))
+        ->capture_default_str();
+    app.add_option("--lease-ms", cfg.workers.lease_ms, "attempt lease length")
+        ->envname("DEMLAB_LEASE_MS")
+        ->check(CLI::Range(1000, 3600000))
+        ->capture_default_str();
+    app.add_option("--progress-interval-ms", cfg.workers.progress_event_ms,
+                   "at most one progress event per job per interval")
+        ->envname("DEMLAB_PROGRESS_INTERVAL_MS")
+        ->check(CLI::Range(10, 600000))
+        ->capture_default_str();
+    app.add_option("--sse-keepalive-ms", cfg.service.sse_keepalive_ms, "SSE keep-alive comment period")
+        ->envname("DEMLAB_SSE_KEEPALIVE_MS")
+        ->check(CLI::Range(100, 600000))
+        ->capture_default_str();
+    app.add_option("--runner", cfg.runner, "real (demlab::run::execute) or fake (service tests only)")
+        ->envname("DEMLAB_RUNNER")
+        ->check(CLI::IsMember({"real", "fake"}))
+        ->capture_default_str();
+    app.add_option("--fake-steps", cfg.fake.steps, "fake runner: steps per job")
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
+    app.add_option("--fake-step-ms", cfg.fake.step_ms, "fake runner: milliseconds per step")
+        ->check(CLI::Range(0, 60000))
+        ->capture_default_str();
+
+    auto* user = app.add_subcommand("user", "manage users and bearer tokens in DATA's catalog");
+    user->require_subcommand(1);
+    std::string uname;
+    bool admin = false;
+    auto* add = user->add_subcommand("add", "add a user (or re-issue its token); prints the token once");
+    add->add_option("name", uname, "user name")->required();
+    add->add_flag("--admin", admin, "give the admin role");
+    user->add_subcommand("list", "list users");
+    auto* revoke = user->add_subcommand("revoke", "revoke a user's token");
+    revoke->add_option("name", uname, "user name")->required();
+
+    CLI11_PARSE(app, argc, argv);
+    cfg.data_dir = data;
+    cfg.service.visibility_own = visibility == "own";
+    cfg.workers.assembly_cache =
+        assembly_cache.empty() ? cfg.data_dir / "assemblies" : std::filesystem::path(assembly_cache);
+    try {
+        if (user->parsed()) {
+            if (add->parsed()) return demlab::server::user_add(cfg.data_dir, uname, admin);
+            if (revoke->parsed()) return demlab::server::user_revoke(cfg.data_dir, uname);
+            return demlab::server::user_list(cfg.data_dir);
+        }
+        return demlab::server::run_daemon(std::move(cfg));
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "demlabd: %s\n", e.what());
+        return 3;
+    }
+}
