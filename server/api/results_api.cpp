@@ -210,6 +210,26 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
     return r;
 }
 
+Response handle_data_list(const std::string& id, Services& svc, const Caller& who) {
+    auto f = find_result(id, svc, who);
+    if (auto* r = std::get_if<Response>(&f)) return *r;
+    if (!svc.payloads) {
+        return problem(501, "demlab.service.not_implemented", "Dataset access unavailable",
+                       "this build of demlabd has no payload reader (src/store); download the "
+                       "payload instead");
+    }
+    auto& res = std::get<Found>(f).result;
+    json items = json::array();
+    for (const auto& d : svc.payloads->list(svc.config.data_dir / res.payload_path)) {
+        items.push_back({{"path", d.path},
+                         {"dims", d.dims},
+                         {"dtype", d.dtype},
+                         {"units", d.units},
+                         {"description", d.description}});
+    }
+    return json_reply(200, {{"job_id", id}, {"datasets", items}});
+}
+
 Response handle_data(const Request& req, const Target& t, const std::string& id,
                      const std::string& dataset, Services& svc, const Caller& who) {
     if (!safe_dataset_path(dataset)) {

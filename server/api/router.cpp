@@ -113,6 +113,11 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
         return m == "GET" || m == "HEAD" ? handle_payload(req, seg[2], svc, *who)
                                          : method_not_allowed("GET, HEAD");
     }
+    if ((seg.size() == 4 || (seg.size() == 5 && seg[4].empty())) && seg[1] == "results" &&
+        seg[3] == "data") {
+        route_name = "/v1/results/{id}/data";
+        return m == "GET" ? handle_data_list(seg[2], svc, *who) : method_not_allowed("GET");
+    }
     if (seg.size() >= 5 && seg[1] == "results" && seg[3] == "data") {
         route_name = "/v1/results/{id}/data/{dataset}";
         std::string dataset;

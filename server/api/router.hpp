@@ -26,6 +26,7 @@ Response handle_events(const Request& req, const Target& t, const std::string& i
 Response handle_result(const std::string& id, Services& svc, const Caller& who);
 Response handle_data(const Request& req, const Target& t, const std::string& id,
                      const std::string& dataset, Services& svc, const Caller& who);
+Response handle_data_list(const std::string& id, Services& svc, const Caller& who);
 Response handle_payload(const Request& req, const std::string& id, Services& svc,
                         const Caller& who);
 Response handle_campaign(const std::string& id, Services& svc, const Caller& who);

@@ -1,6 +1,7 @@
 #include "common/util.hpp"
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -104,9 +105,13 @@ std::string random_hex(std::size_t n) {
 }
 
 std::string new_id(std::string_view prefix) {
-    char buf[16];
-    std::snprintf(buf, sizeof buf, "%012llx", static_cast<unsigned long long>(now_ms()));
-    return std::string(prefix) + buf + random_hex(4);
+    // ms time, then a per-process counter (ids created in the same millisecond keep their
+    // creation order), then randomness (ids from different processes do not collide).
+    static std::atomic<unsigned> counter{0};
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%012llx%04x", static_cast<unsigned long long>(now_ms()),
+                  counter.fetch_add(1) & 0xffffu);
+    return std::string(prefix) + buf + random_hex(2);
 }
 
 namespace {

@@ -1,0 +1,285 @@
+// The real demlabd over loopback: submit -> progress -> result -> payload; campaigns; filters;
+// cancel (queued, running, while the daemon is down); crash recovery; drain; SSE resume.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <thread>
+
+#include "common/sha256.hpp"
+#include "harness.hpp"
+#include "test_util.hpp"
+
+using namespace demlab::test;
+using nlohmann::json;
+
+namespace {
+
+std::vector<std::string> fake(int steps, int step_ms, int workers = 2) {
+    return {"--runner", "fake", "--fake-steps", std::to_string(steps), "--fake-step-ms",
+            std::to_string(step_ms), "--workers", std::to_string(workers),
+            "--progress-interval-ms", "20", "--sse-keepalive-ms", "300"};
+}
+
+std::string submit(std::uint16_t port, const json& spec, const std::string& query = "") {
+    auto r = http(port, "POST", "/v1/jobs" + query, spec.dump());
+    EXPECT_EQ(r.status, 202) << r.body;
+    return r.json().value("id", "");
+}
+
+}  // namespace
+
+TEST(ServiceCore, SubmitProgressResultPayloadVerifiedByHash) {
+    TempDir d;
+    Daemon dm(d.path(), fake(10, 30));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    auto r = http(dm.port(), "POST", "/v1/jobs", tiny_spec(1).dump());
+    ASSERT_EQ(r.status, 202) << r.body;
+    std::string id = r.json()["id"];
+    EXPECT_EQ(r.header("location"), "/v1/jobs/" + id);
+    // The event stream carries progress and ends after the terminal state.
+    std::string events = read_events(dm.port(), "/v1/jobs/" + id + "/events", "", 20000);
+    EXPECT_NE(events.find("event: progress"), std::string::npos) << events;
+    EXPECT_NE(events.find("\"state\":\"running\""), std::string::npos);
+    EXPECT_NE(events.find("\"state\":\"succeeded\""), std::string::npos) << events;
+    auto job = http(dm.port(), "GET", "/v1/jobs/" + id).json();
+    EXPECT_EQ(job["state"], "succeeded");
+    EXPECT_DOUBLE_EQ(job["progress"].get<double>(), 1.0);
+    EXPECT_EQ(job["attempts"], 1);
+    auto res = http(dm.port(), "GET", "/v1/results/" + id);
+    ASSERT_EQ(res.status, 200) << res.body;
+    auto rj = res.json();
+    std::string sha = rj["payload"]["sha256"];
+    EXPECT_EQ(rj["provenance"]["spec_hash"], job["spec_hash"]);
+    EXPECT_EQ(rj["provenance"]["seed"], 1);
+    auto p = http(dm.port(), "GET", "/v1/results/" + id + "/payload");
+    ASSERT_EQ(p.status, 200);
+    EXPECT_EQ(demlab::server::sha256_hex(p.body), sha);
+    EXPECT_EQ(p.header("etag"), "\"" + sha + "\"");
+    EXPECT_EQ(std::stoul(p.header("content-length")), p.body.size());
+    auto part = http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=2-5"}});
+    EXPECT_EQ(part.status, 206);
+    EXPECT_EQ(part.body, p.body.substr(2, 4));
+    EXPECT_EQ(part.header("content-range"), "bytes 2-5/" + std::to_string(p.body.size()));
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=9999-"}}).status,
+              416);
+    // Tampering with the file on disk is caught before serving, and the job is flagged.
+    {
+        std::ofstream f(d.path() / "payloads" / (id + ".h5"), std::ios::app);
+        f << "x";
+    }
+    auto bad = http(dm.port(), "GET", "/v1/results/" + id + "/payload");
+    EXPECT_EQ(bad.status, 500);
+    EXPECT_EQ(bad.json()["code"], "demlab.system.integrity");
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs/" + id).json()["integrity_flag"], true);
+    EXPECT_EQ(dm.terminate(), 0) << dm.log();
+}
+
+TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
+    TempDir d;
+    Daemon dm(d.path(), fake(5, 20));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string url = "http://127.0.0.1:" + std::to_string(dm.port());
+    std::string cli = std::string(DEMLAB_CLI_PATH) + " --server " + url;
+    {
+        std::ofstream f(d.path() / "spec.json");
+        f << tiny_spec(7).dump();
+    }
+    auto [rc, out] = run_command(cli + " submit " + (d.path() / "spec.json").string() + " --wait -q");
+    EXPECT_EQ(rc, 0) << out;
+    std::string id = out.substr(0, out.find('\n'));
+    auto [rc2, out2] = run_command(cli + " fetch " + id + " -o " + (d.path() / "x.h5").string());
+    EXPECT_EQ(rc2, 0);
+    EXPECT_TRUE(std::filesystem::exists(d.path() / "x.h5"));
+    auto [rc3, out3] = run_command(cli + " status doesnotexist 2>/dev/null");
+    EXPECT_EQ(rc3, 1);
+    auto [rc4, out4] = run_command(std::string(DEMLAB_CLI_PATH) +
+                                   " --server http://127.0.0.1:1 status x 2>/dev/null");
+    EXPECT_EQ(rc4, 3);
+    auto [rc5, out5] = run_command(cli + " list --json --state succeeded");
+    EXPECT_EQ(rc5, 0);
+    EXPECT_NE(out5.find(id), std::string::npos);
+}
+
+TEST(ServiceCore, CampaignFiltersAndPagination) {
+    TempDir d;
+    Daemon dm(d.path(), fake(2, 5));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    json exps = json::array();
+    for (int i = 0; i < 4; ++i) exps.push_back(tiny_spec(i, i < 2 ? "III" : "IV", 8 + i));
+    auto r = http(dm.port(), "POST", "/v1/jobs",
+                  json{{"campaign", {{"name", "sweep"}, {"experiments", exps}}}}.dump());
+    ASSERT_EQ(r.status, 202) << r.body;
+    std::string cid = r.json()["id"];
+    for (const auto& id : r.json()["job_ids"]) wait_state(dm.port(), id, {"succeeded"}, 20000);
+    auto c = http(dm.port(), "GET", "/v1/campaigns/" + cid).json();
+    EXPECT_EQ(c["states"]["succeeded"], 4);
+    EXPECT_EQ(c["done"], true);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=IV").json()["count"], 2);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=9").json()["count"], 1);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?campaign=" + cid + "&state=succeeded").json()["count"], 4);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?created_after=2999-01-01T00:00:00Z").json()["count"], 0);
+    auto p1 = http(dm.port(), "GET", "/v1/jobs?limit=3").json();
+    ASSERT_EQ(p1["count"], 3);
+    auto p2 = http(dm.port(), "GET", "/v1/jobs?limit=3&cursor=" + p1["next_cursor"].get<std::string>()).json();
+    EXPECT_EQ(p2["count"], 1);
+    EXPECT_TRUE(p2["next_cursor"].is_null());
+}
+
+TEST(ServiceCore, CancelQueuedAndRunning) {
+    TempDir d;
+    Daemon dm(d.path(), fake(100, 20, /*workers=*/1));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string a = submit(dm.port(), tiny_spec(1));
+    std::string b = submit(dm.port(), tiny_spec(2));
+    ASSERT_EQ(wait_state(dm.port(), a, {"running"}, 10000), "running");
+    auto cb = http(dm.port(), "DELETE", "/v1/jobs/" + b);
+    EXPECT_EQ(cb.status, 200);
+    EXPECT_EQ(cb.json()["state"], "cancelled");
+    auto ca = http(dm.port(), "DELETE", "/v1/jobs/" + a);
+    EXPECT_EQ(ca.status, 202);
+    EXPECT_EQ(ca.json()["state"], "cancelling");
+    EXPECT_EQ(wait_state(dm.port(), a, {"cancelled"}, 10000), "cancelled");
+    auto again = http(dm.port(), "DELETE", "/v1/jobs/" + a);
+    EXPECT_EQ(again.status, 200);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs/" + b).json()["attempts"], 0);  // never ran
+    EXPECT_EQ(dm.terminate(), 0);
+}
+
+TEST(ServiceCore, CancelSurvivesKillBeforeTheWorkerNoticed) {
+    TempDir d;
+    // 3 s steps: the runner polls cancel only between steps, so the daemon is killed before
+    // the worker acts on the cancel.
+    Daemon dm(d.path(), fake(3, 3000, 1));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string a = submit(dm.port(), tiny_spec(1));
+    ASSERT_EQ(wait_state(dm.port(), a, {"running"}, 10000), "running");
+    EXPECT_EQ(http(dm.port(), "DELETE", "/v1/jobs/" + a).status, 202);
+    dm.kill9();
+    Daemon dm2(d.path(), fake(3, 50, 1));
+    ASSERT_TRUE(dm2.start()) << dm2.log();
+    auto j = http(dm2.port(), "GET", "/v1/jobs/" + a).json();
+    EXPECT_EQ(j["state"], "cancelled");
+    EXPECT_FALSE(std::filesystem::exists(d.path() / "payloads" / (a + ".h5")));
+}
+
+TEST(ServiceCore, KillDuringRunResumesAndEqualsUninterruptedRun) {
+    TempDir d;
+    Daemon dm(d.path(), fake(30, 40, 1));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string a = submit(dm.port(), tiny_spec(1));
+    ASSERT_EQ(wait_state(dm.port(), a, {"running"}, 10000), "running");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    dm.kill9();
+    Daemon dm2(d.path(), fake(30, 10, 1));
+    ASSERT_TRUE(dm2.start()) << dm2.log();
+    ASSERT_EQ(wait_state(dm2.port(), a, {"succeeded", "failed"}, 20000), "succeeded") << dm2.log();
+    auto j = http(dm2.port(), "GET", "/v1/jobs/" + a).json();
+    EXPECT_EQ(j["attempts"], 2);
+    auto res = http(dm2.port(), "GET", "/v1/results/" + a).json();
+    EXPECT_GT(res["summary"]["resumed_from_step"].get<int>(), 0) << "did not resume from checkpoint";
+    // The same spec run without interruption gives the same payload bytes.
+    std::string b = submit(dm2.port(), tiny_spec(1), "?force=true");
+    ASSERT_EQ(wait_state(dm2.port(), b, {"succeeded"}, 20000), "succeeded");
+    auto pa = http(dm2.port(), "GET", "/v1/results/" + a + "/payload");
+    auto pb = http(dm2.port(), "GET", "/v1/results/" + b + "/payload");
+    EXPECT_EQ(pa.body, pb.body);
+    // Exactly one successful attempt per job in the event log.
+    std::string ev = read_events(dm2.port(), "/v1/jobs/" + a + "/events", "", 5000);
+    std::size_t n = 0;
+    for (auto p = ev.find("\"state\":\"succeeded\""); p != std::string::npos;
+         p = ev.find("\"state\":\"succeeded\"", p + 1)) {
+        ++n;
+    }
+    EXPECT_EQ(n, 1u);
+}
+
+TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
+#if !DEMLAB_HAVE_RUN
+    GTEST_SKIP() << "src/run (demlab::run::execute) is not in this build yet; this test runs "
+                    "the real runner through kill -9 and compares payload datasets";
+#else
+    TempDir d;
+    Daemon dm(d.path(), {"--workers", "1", "--progress-interval-ms", "20"});
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string a = submit(dm.port(), tiny_spec(1));
+    ASSERT_EQ(wait_state(dm.port(), a, {"running", "succeeded"}, 20000), "running");
+    // Wait for some progress so a checkpoint exists, then crash.
+    for (int i = 0; i < 200; ++i) {
+        auto j = http(dm.port(), "GET", "/v1/jobs/" + a).json();
+        if (j.value("progress", 0.0) > 0.3 || j["state"] != "running") break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    dm.kill9();
+    Daemon dm2(d.path(), {"--workers", "1"});
+    ASSERT_TRUE(dm2.start()) << dm2.log();
+    ASSERT_EQ(wait_state(dm2.port(), a, {"succeeded", "failed"}, 120000), "succeeded") << dm2.log();
+    std::string b = submit(dm2.port(), tiny_spec(1), "?force=true");
+    ASSERT_EQ(wait_state(dm2.port(), b, {"succeeded", "failed"}, 120000), "succeeded");
+    auto la = http(dm2.port(), "GET", "/v1/results/" + a).json();
+    auto lb = http(dm2.port(), "GET", "/v1/results/" + b).json();
+    EXPECT_EQ(la["summary"], lb["summary"]);
+    // Dataset-by-dataset equality through the data endpoint.
+    auto list_a = http(dm2.port(), "GET", "/v1/results/" + a + "/data").json();
+    auto list_b = http(dm2.port(), "GET", "/v1/results/" + b + "/data").json();
+    ASSERT_TRUE(list_a["datasets"].is_array()) << list_a.dump();
+    ASSERT_EQ(list_a["datasets"].size(), list_b["datasets"].size());
+    ASSERT_FALSE(list_a["datasets"].empty());
+    for (const auto& ds : list_a["datasets"]) {
+        std::string path = ds["path"];
+        if (!path.empty() && path[0] == '/') path.erase(0, 1);
+        auto da = http(dm2.port(), "GET", "/v1/results/" + a + "/data/" + path).json();
+        auto db = http(dm2.port(), "GET", "/v1/results/" + b + "/data/" + path).json();
+        EXPECT_EQ(da["data"], db["data"]) << path;
+    }
+#endif
+}
+
+TEST(ServiceCore, SigtermDrainsRequeuesAndRestartCompletes) {
+    TempDir d;
+    Daemon dm(d.path(), fake(20, 200, 1));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string a = submit(dm.port(), tiny_spec(1));
+    ASSERT_EQ(wait_state(dm.port(), a, {"running"}, 10000), "running");
+    std::thread t([&] { EXPECT_EQ(dm.terminate(), 0); });
+    // While draining, submissions get 503 (the runner is mid-step for up to 200 ms).
+    bool saw_503 = false;
+    for (int i = 0; i < 40 && !saw_503; ++i) {
+        auto r = http(dm.port(), "POST", "/v1/jobs", tiny_spec(2).dump());
+        if (r.status == 503) {
+            saw_503 = true;
+            EXPECT_EQ(r.json()["code"], "demlab.service.draining");
+        }
+        if (r.status == 0) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    t.join();
+    EXPECT_TRUE(saw_503);
+    Daemon dm2(d.path(), fake(20, 5, 1));
+    ASSERT_TRUE(dm2.start()) << dm2.log();
+    ASSERT_EQ(wait_state(dm2.port(), a, {"succeeded"}, 20000), "succeeded");
+    auto res = http(dm2.port(), "GET", "/v1/results/" + a).json();
+    EXPECT_GT(res["summary"]["resumed_from_step"].get<int>(), 0);
+}
+
+TEST(ServiceCore, EventsResumeFromLastEventIdAndSurviveRestart) {
+    TempDir d;
+    Daemon dm(d.path(), fake(5, 20));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string a = submit(dm.port(), tiny_spec(1));
+    std::string all = read_events(dm.port(), "/v1/jobs/" + a + "/events", "", 10000);
+    ASSERT_NE(all.find("\"state\":\"succeeded\""), std::string::npos);
+    // Take the id of the second event, then resume after it.
+    std::vector<long> ids;
+    for (auto p = all.find("id: "); p != std::string::npos; p = all.find("id: ", p + 1)) {
+        ids.push_back(std::stol(all.substr(p + 4)));
+    }
+    ASSERT_GE(ids.size(), 3u);
+    EXPECT_TRUE(std::is_sorted(ids.begin(), ids.end()));
+    dm.terminate();
+    Daemon dm2(d.path(), fake(5, 20));
+    ASSERT_TRUE(dm2.start());
+    std::string rest = read_events(dm2.port(), "/v1/jobs/" + a + "/events", std::to_string(ids[1]), 10000);
+    EXPECT_EQ(rest.find("id: " + std::to_string(ids[1]) + "\n"), std::string::npos);
+    EXPECT_NE(rest.find("id: " + std::to_string(ids[2]) + "\n"), std::string::npos);
+    EXPECT_NE(rest.find("\"state\":\"succeeded\""), std::string::npos);
+}

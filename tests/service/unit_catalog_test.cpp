@@ -1,0 +1,268 @@
+// The catalog: migrations, submission, claims (fair share, priority), fencing, recovery,
+// cancel, group commit.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "catalog/catalog.hpp"
+#include "catalog/db.hpp"
+#include "catalog/migrations.hpp"
+#include "common/sha256.hpp"
+#include "jobs/spec_gateway.hpp"
+#include "test_util.hpp"
+
+using namespace demlab::server;
+using demlab::test::TempDir;
+using demlab::test::tiny_spec;
+
+namespace {
+
+catalog::SubmitRequest one_job(const std::string& owner, int seed, int priority = 0) {
+    catalog::SubmitRequest r;
+    r.owner = owner;
+    catalog::NewJob j;
+    j.canonical_spec = tiny_spec(seed);
+    j.spec_hash = sha256_hex(j.canonical_spec.dump());
+    j.index = jobs::index_fields(j.canonical_spec);
+    j.priority = priority;
+    r.jobs.push_back(j);
+    r.body_sha256 = j.spec_hash;
+    r.make_response = [](const std::vector<std::string>& ids, const std::optional<std::string>&,
+                         const std::optional<std::string>& existing) {
+        return catalog::StoredResponse{existing ? 200 : 202, existing ? *existing : ids.at(0),
+                                       "/v1/jobs/" + (existing ? *existing : ids.at(0))};
+    };
+    return r;
+}
+
+std::string submit(catalog::Catalog& c, const std::string& owner, int seed, int priority = 0) {
+    auto out = c.submit(one_job(owner, seed, priority));
+    EXPECT_EQ(out.kind, catalog::SubmitOutcome::Kind::created);
+    return out.job_ids.at(0);
+}
+
+}  // namespace
+
+TEST(Migrations, CreateCurrentSchemaAndAreIdempotent) {
+    TempDir d;
+    catalog::Db db(d.path() / "c.sqlite", catalog::Db::Mode::read_write, 1000);
+    EXPECT_EQ(catalog::schema_version(db), 0);
+    int v = catalog::migrate(db);
+    EXPECT_EQ(v, static_cast<int>(catalog::migrations().size()));
+    EXPECT_EQ(catalog::schema_version(db), v);
+    EXPECT_EQ(catalog::migrate(db), v);  // re-running applies nothing
+    auto s = db.prepare("SELECT count(*) FROM sqlite_master WHERE type='table' AND name IN "
+                        "('jobs','attempts','events','campaigns','users','idempotency','results',"
+                        "'assemblies','meta')");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.i64(0), 9);
+    auto wal = db.prepare("PRAGMA journal_mode");
+    ASSERT_TRUE(wal.step());
+    EXPECT_EQ(wal.text(0), "wal");
+}
+
+TEST(Migrations, RefuseNewerSchema) {
+    TempDir d;
+    catalog::Db db(d.path() / "c.sqlite", catalog::Db::Mode::read_write, 1000);
+    catalog::migrate(db);
+    db.exec("UPDATE schema_version SET version=999");
+    EXPECT_THROW(catalog::migrate(db), catalog::DbError);
+}
+
+TEST(Catalog, SubmitCommitsRowWithIndexFields) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string id = submit(c, "alice", 1);
+    auto j = c.get_job(id);
+    ASSERT_TRUE(j);
+    EXPECT_EQ(j->state, "queued");
+    EXPECT_EQ(j->owner, "alice");
+    EXPECT_EQ(j->index.series, "III");
+    EXPECT_EQ(j->index.n, 8);
+    EXPECT_EQ(j->index.seed, 1);
+    auto ev = c.events_after(id, 0, 10);
+    ASSERT_EQ(ev.size(), 1u);
+    EXPECT_EQ(ev[0].type, "state");
+}
+
+TEST(Catalog, IdempotencyReplayAndConflict) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    auto req = one_job("alice", 1);
+    req.idempotency_key = "k1";
+    auto first = c.submit(req);
+    ASSERT_EQ(first.kind, catalog::SubmitOutcome::Kind::created);
+    auto again = c.submit(req);
+    EXPECT_EQ(again.kind, catalog::SubmitOutcome::Kind::replayed);
+    EXPECT_EQ(again.response.body, first.response.body);
+    EXPECT_EQ(again.response.status, first.response.status);
+    auto other = one_job("alice", 2);
+    other.idempotency_key = "k1";
+    EXPECT_EQ(c.submit(other).kind, catalog::SubmitOutcome::Kind::idempotency_conflict);
+    // Keys are scoped per owner.
+    auto bob = one_job("bob", 2);
+    bob.idempotency_key = "k1";
+    EXPECT_EQ(c.submit(bob).kind, catalog::SubmitOutcome::Kind::created);
+    EXPECT_EQ(c.list_jobs({}).size(), 2u);
+}
+
+TEST(Catalog, QueueCapPerUser) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    for (int i = 0; i < 3; ++i) {
+        auto r = one_job("alice", i);
+        r.max_queued_per_user = 3;
+        EXPECT_EQ(c.submit(r).kind, catalog::SubmitOutcome::Kind::created);
+    }
+    auto r = one_job("alice", 9);
+    r.max_queued_per_user = 3;
+    auto out = c.submit(r);
+    EXPECT_EQ(out.kind, catalog::SubmitOutcome::Kind::queue_full);
+    EXPECT_EQ(out.queued_now, 3);
+    auto b = one_job("bob", 9);
+    b.max_queued_per_user = 3;
+    EXPECT_EQ(c.submit(b).kind, catalog::SubmitOutcome::Kind::created);
+}
+
+TEST(Catalog, FairShareRoundRobinThenPriority) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string a1 = submit(c, "alice", 1);
+    std::string a2 = submit(c, "alice", 2);
+    std::string a3 = submit(c, "alice", 3, /*priority=*/5);
+    std::string b1 = submit(c, "bob", 4);
+    std::vector<std::string> order;
+    while (auto cl = c.claim_next("boot", 10000)) order.push_back(cl->job.id);
+    // alice (her priority-5 job first), bob, then alice's remaining jobs by age.
+    EXPECT_EQ(order, (std::vector<std::string>{a3, b1, a1, a2}));
+}
+
+TEST(Catalog, FencingStopsStaleAttempts) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string id = submit(c, "alice", 1);
+    auto cl = c.claim_next("boot1", 10000);
+    ASSERT_TRUE(cl);
+    EXPECT_EQ(cl->attempt, 1);
+    // The daemon dies; the next boot requeues; a second attempt starts.
+    auto rep = c.recover("boot2", 3);
+    EXPECT_EQ(rep.requeued, 1);
+    auto cl2 = c.claim_next("boot2", 10000);
+    ASSERT_TRUE(cl2);
+    EXPECT_EQ(cl2->attempt, 2);
+    catalog::ResultRow r;
+    r.payload_path = "payloads/x.h5";
+    r.payload_sha256 = "00";
+    EXPECT_FALSE(c.finish_success(id, 1, r));  // the stale attempt cannot finish the job
+    EXPECT_TRUE(c.finish_success(id, 2, r));
+    EXPECT_FALSE(c.finish_success(id, 2, r));  // and nothing runs twice to completion
+    auto j = c.get_job(id);
+    EXPECT_EQ(j->state, "succeeded");
+    EXPECT_EQ(j->attempts, 2);
+}
+
+TEST(Catalog, RecoveryCancelsCancellingAndFailsAfterMaxAttempts) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string a = submit(c, "alice", 1);
+    std::string b = submit(c, "bob", 2);
+    ASSERT_TRUE(c.claim_next("boot1", 1000));
+    ASSERT_TRUE(c.claim_next("boot1", 1000));
+    EXPECT_EQ(c.request_cancel(a, "alice", false), catalog::CancelOutcome::cancelling);
+    auto rep = c.recover("boot2", /*max_attempts=*/1);
+    EXPECT_EQ(rep.cancelled, 1);
+    EXPECT_EQ(rep.failed, 1);
+    EXPECT_EQ(c.get_job(a)->state, "cancelled");
+    auto jb = c.get_job(b);
+    EXPECT_EQ(jb->state, "failed");
+    EXPECT_EQ(jb->error_code, "demlab.system.daemon_restart");
+    EXPECT_EQ(jb->error_kind, "system");
+}
+
+TEST(Catalog, CancelRules) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string a = submit(c, "alice", 1);
+    EXPECT_EQ(c.request_cancel(a, "bob", false), catalog::CancelOutcome::forbidden);
+    EXPECT_EQ(c.request_cancel("nope", "bob", false), catalog::CancelOutcome::not_found);
+    EXPECT_EQ(c.request_cancel(a, "alice", false), catalog::CancelOutcome::cancelled);
+    EXPECT_EQ(c.request_cancel(a, "alice", false), catalog::CancelOutcome::already);
+    EXPECT_FALSE(c.claim_next("boot", 1000));  // a cancelled job never runs
+    std::string b = submit(c, "bob", 2);
+    auto cl = c.claim_next("boot", 1000);
+    catalog::ResultRow r;
+    r.payload_path = "p";
+    r.payload_sha256 = "0";
+    ASSERT_TRUE(c.finish_success(b, cl->attempt, r));
+    EXPECT_EQ(c.request_cancel(b, "admin", true), catalog::CancelOutcome::conflict);
+}
+
+TEST(Catalog, SystemErrorsRetryUserErrorsDoNot) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string id = submit(c, "alice", 1);
+    for (int attempt = 1; attempt <= 2; ++attempt) {
+        auto cl = c.claim_next("boot", 1000);
+        ASSERT_TRUE(cl);
+        EXPECT_TRUE(c.finish_failure(id, cl->attempt, "demlab.system.io", "system", "disk", true, 3));
+        EXPECT_EQ(c.get_job(id)->state, "queued");
+    }
+    auto cl = c.claim_next("boot", 1000);
+    EXPECT_TRUE(c.finish_failure(id, cl->attempt, "demlab.system.io", "system", "disk", true, 3));
+    EXPECT_EQ(c.get_job(id)->state, "failed");  // third attempt was the last
+    EXPECT_EQ(c.get_job(id)->attempts, 3);
+
+    std::string u = submit(c, "alice", 2);
+    auto cu = c.claim_next("boot", 1000);
+    EXPECT_TRUE(c.finish_failure(u, cu->attempt, "demlab.run.unstable", "user", "NaN", false, 3));
+    EXPECT_EQ(c.get_job(u)->state, "failed");
+    EXPECT_EQ(c.get_job(u)->attempts, 1);
+}
+
+TEST(Catalog, GroupCommitBatchesConcurrentSubmissions) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    auto tx0 = c.writer().transactions();
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 16; ++t) {
+        threads.emplace_back([&, t] {
+            for (int i = 0; i < 20; ++i) submit(c, "u" + std::to_string(t), t * 100 + i);
+        });
+    }
+    for (auto& th : threads) th.join();
+    catalog::JobFilter all;
+    all.limit = 1000;
+    EXPECT_EQ(c.list_jobs(all).size(), 320u);
+    auto tx = c.writer().transactions() - tx0;
+    EXPECT_LT(tx, 320u) << "submissions were not grouped into shared transactions";
+}
+
+TEST(Catalog, ListFiltersAndKeysetOrder) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::vector<std::string> ids;
+    for (int i = 0; i < 6; ++i) {
+        auto r = one_job("alice", i);
+        r.jobs[0].canonical_spec = tiny_spec(i, i % 2 ? "IV" : "III", 4 + i);
+        r.jobs[0].index = jobs::index_fields(r.jobs[0].canonical_spec);
+        ids.push_back(c.submit(r).job_ids[0]);
+    }
+    catalog::JobFilter f;
+    f.series = "IV";
+    EXPECT_EQ(c.list_jobs(f).size(), 3u);
+    f = {};
+    f.n = 6;
+    auto one = c.list_jobs(f);
+    ASSERT_EQ(one.size(), 1u);
+    EXPECT_EQ(one[0].id, ids[2]);
+    f = {};
+    f.ascending = true;
+    f.limit = 2;
+    auto p1 = c.list_jobs(f);
+    ASSERT_EQ(p1.size(), 2u);
+    f.after = std::make_pair(p1[1].created_at, p1[1].id);
+    auto p2 = c.list_jobs(f);
+    ASSERT_EQ(p2.size(), 2u);
+    EXPECT_EQ(p1[0].id, ids[0]);
+    EXPECT_EQ(p2[0].id, ids[2]);
+}

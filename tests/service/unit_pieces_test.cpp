@@ -1,0 +1,152 @@
+// Small pure pieces: SHA-256, cursors, SSE framing, metrics text, problems, targets, times.
+#include <gtest/gtest.h>
+
+#include "api/cursor.hpp"
+#include "api/http_types.hpp"
+#include "api/problem.hpp"
+#include "api/sse.hpp"
+#include "common/sha256.hpp"
+#include "common/util.hpp"
+#include "metrics/metrics.hpp"
+
+using namespace demlab::server;
+
+TEST(Sha256, KnownVectors) {
+    EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+    EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    std::string million(1000000, 'a');
+    EXPECT_EQ(sha256_hex(million),
+              "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+    Sha256Stream s;  // streaming in odd pieces equals one shot
+    for (std::size_t i = 0; i < million.size(); i += 977) {
+        s.update(million.data() + i, std::min<std::size_t>(977, million.size() - i));
+    }
+    EXPECT_EQ(s.final_hex(), sha256_hex(million));
+}
+
+TEST(Cursor, RoundTripAndTamperDetection) {
+    api::CursorPosition p{1765500000123, "j0123abc", true, "ffee"};
+    std::string c = api::encode_cursor(p, "secret-1");
+    auto back = api::decode_cursor(c, "secret-1");
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->created_at, p.created_at);
+    EXPECT_EQ(back->id, p.id);
+    EXPECT_EQ(back->ascending, true);
+    EXPECT_EQ(back->filter_hash, "ffee");
+    EXPECT_FALSE(api::decode_cursor(c, "secret-2"));  // other daemon's secret
+    for (std::size_t i = 0; i < c.size(); i += 3) {   // any flipped character is caught
+        std::string t = c;
+        t[i] = t[i] == 'A' ? 'B' : 'A';
+        if (t == c) continue;
+        EXPECT_FALSE(api::decode_cursor(t, "secret-1")) << "position " << i;
+    }
+    // A forged payload with a recomputed-looking but wrong MAC is refused.
+    std::string forged = base64url_encode(R"({"a":true,"c":1,"f":"ffee","i":"x"})") + "." +
+                         std::string(32, '0');
+    EXPECT_FALSE(api::decode_cursor(forged, "secret-1"));
+    EXPECT_FALSE(api::decode_cursor("garbage", "secret-1"));
+}
+
+TEST(Sse, FramingSplitsMultilineData) {
+    EXPECT_EQ(api::sse_frame(7, "state", R"({"state":"running"})"),
+              "id: 7\nevent: state\ndata: {\"state\":\"running\"}\n\n");
+    EXPECT_EQ(api::sse_frame(8, "log", "a\nb"), "id: 8\nevent: log\ndata: a\ndata: b\n\n");
+    EXPECT_EQ(api::sse_keepalive().front(), ':');
+    EXPECT_EQ(api::sse_retry(2000), "retry: 2000\n\n");
+}
+
+TEST(Metrics, HistogramIsCumulativeAndCountsMatch) {
+    metrics::Registry r;
+    r.observe_request("/v1/jobs", "POST", 202, 0.0007);
+    r.observe_request("/v1/jobs", "POST", 202, 0.003);
+    r.observe_request("/v1/jobs", "POST", 422, 7.0);
+    r.observe_job("succeeded", 2.0);
+    r.set_particle_steps_per_s(1234.5);
+    metrics::Registry::Snapshot s;
+    s.jobs_by_state = {{"queued", 4}, {"running", 1}};
+    s.workers = 2;
+    s.running_workers = 1;
+    std::string text = r.render(s);
+    EXPECT_NE(text.find("demlab_queue_depth 4\n"), std::string::npos);
+    EXPECT_NE(text.find("demlab_jobs{state=\"running\"} 1\n"), std::string::npos);
+    EXPECT_NE(text.find("demlab_jobs{state=\"failed\"} 0\n"), std::string::npos);
+    EXPECT_NE(text.find("# TYPE demlab_http_request_duration_seconds histogram"), std::string::npos);
+    EXPECT_NE(text.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"0.001\"} 1\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"0.005\"} 2\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"+Inf\"} 3\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_http_request_duration_seconds_count{route=\"/v1/jobs\"} 3\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_http_requests_total{route=\"/v1/jobs\",method=\"POST\",code=\"422\"} 1"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_particle_steps_per_second 1234.5\n"), std::string::npos);
+    EXPECT_NE(text.find("demlab_job_duration_seconds_count{state=\"succeeded\"} 1\n"),
+              std::string::npos);
+    // Every non-comment line is "name{labels} value" or "name value".
+    std::size_t start = 0;
+    while (start < text.size()) {
+        auto nl = text.find('\n', start);
+        std::string line = text.substr(start, nl - start);
+        start = nl + 1;
+        if (line.empty() || line[0] == '#') continue;
+        auto sp = line.rfind(' ');
+        ASSERT_NE(sp, std::string::npos) << line;
+        EXPECT_NO_THROW((void)std::stod(line.substr(sp + 1))) << line;
+    }
+    EXPECT_EQ(metrics::label_escape("a\"b\\c\nd"), "a\\\"b\\\\c\\nd");
+}
+
+TEST(Problem, CarriesStableCodeAndMediaType) {
+    auto r = api::problem(404, "demlab.service.job_not_found", "Job not found", "no job 'x'");
+    EXPECT_EQ(r.status, 404);
+    EXPECT_EQ(r.header("Content-Type"), "application/problem+json");
+    auto j = nlohmann::json::parse(r.body);
+    EXPECT_EQ(j["code"], "demlab.service.job_not_found");
+    EXPECT_EQ(j["status"], 404);
+    EXPECT_EQ(j["type"], "urn:demlab:problem:demlab.service.job_not_found");
+    auto v = api::validation_problem(nlohmann::json::array(
+        {{{"code", "demlab.validation.range"}, {"status", 422}, {"pointer", "/n"}, {"detail", "n out of range"}}}));
+    EXPECT_EQ(v.status, 422);
+    auto vj = nlohmann::json::parse(v.body);
+    EXPECT_EQ(vj["code"], "demlab.validation.range");
+    EXPECT_EQ(vj["errors"][0]["pointer"], "/n");
+    // A bogus status in a problem never escapes the 4xx range.
+    auto w = api::validation_problem(nlohmann::json::array({{{"status", 200}}}));
+    EXPECT_EQ(w.status, 422);
+}
+
+TEST(Target, DecodesQueryAndRejectsBadEscapes) {
+    auto t = api::parse_target("/v1/jobs?state=queued&state=running&series=III%20b&x=a+b");
+    ASSERT_TRUE(t);
+    EXPECT_EQ(t->path, "/v1/jobs");
+    EXPECT_EQ(t->all("state"), (std::vector<std::string>{"queued", "running"}));
+    EXPECT_EQ(*t->get("series"), "III b");
+    EXPECT_EQ(*t->get("x"), "a b");
+    EXPECT_FALSE(t->get("nope"));
+    EXPECT_FALSE(api::parse_target("/v1/jobs?x=%zz"));
+    EXPECT_FALSE(api::parse_target("/v1/jobs%2"));
+    EXPECT_EQ(api::parse_target("/v1/results/a/data/%2e%2e/x")->path, "/v1/results/a/data/../x");
+}
+
+TEST(Time, Rfc3339RoundTrip) {
+    std::int64_t ms = 1765517410123;
+    std::string s = rfc3339(ms);
+    EXPECT_EQ(s, "2025-12-12T05:30:10.123Z");
+    EXPECT_EQ(parse_rfc3339(s), ms);
+    EXPECT_EQ(parse_rfc3339("2025-12-12T06:30:10.123+01:00"), ms);
+    EXPECT_EQ(parse_rfc3339("2025-12-12"), 1765497600000);
+    EXPECT_FALSE(parse_rfc3339("2025-13-12"));
+    EXPECT_FALSE(parse_rfc3339("yesterday"));
+    EXPECT_FALSE(parse_rfc3339("2025-12-12T05:30:10"));  // no zone
+}
+
+TEST(Ids, TimeSortableAndUnique) {
+    std::string a = new_id("j");
+    std::string b = new_id("j");
+    EXPECT_NE(a, b);
+    EXPECT_EQ(a.size(), 21u);
+    EXPECT_LE(a.substr(0, 13), b.substr(0, 13));
+    EXPECT_EQ(random_hex(32).size(), 64u);
+}
