@@ -59,6 +59,8 @@ public:
             p.particle_steps_per_s = 64.0 * 1000.0 / std::max(1, o_.step_ms);
             p.stage = "shear";
             control.on_progress(p);
+            // Periodic checkpoints, like the real runner: a crash resumes from here.
+            if ((step + 1) % 5 == 0) save(step + 1);
         }
         std::filesystem::path partial = options.payload.string() + ".partial";
         {

@@ -109,8 +109,11 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
     auto r = http(dm.port(), "POST", "/v1/jobs",
                   json{{"campaign", {{"name", "sweep"}, {"experiments", exps}}}}.dump());
     ASSERT_EQ(r.status, 202) << r.body;
-    std::string cid = r.json()["id"];
-    for (const auto& id : r.json()["job_ids"]) wait_state(dm.port(), id, {"succeeded"}, 20000);
+    json accepted = r.json();
+    std::string cid = accepted["id"];
+    for (const auto& id : accepted["job_ids"]) {
+        EXPECT_EQ(wait_state(dm.port(), id, {"succeeded"}, 20000), "succeeded");
+    }
     auto c = http(dm.port(), "GET", "/v1/campaigns/" + cid).json();
     EXPECT_EQ(c["states"]["succeeded"], 4);
     EXPECT_EQ(c["done"], true);

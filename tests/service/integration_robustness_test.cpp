@@ -27,9 +27,12 @@ Reply from_raw(const std::string& raw) {
     auto end = raw.find("\r\n\r\n");
     if (raw.size() < 12 || end == std::string::npos) return r;
     r.status = std::atoi(raw.substr(9, 3).c_str());
-    auto ct = raw.find("Content-Type: ");
+    const std::string key = "Content-Type: ";
+    auto ct = raw.find(key);
     if (ct != std::string::npos && ct < end) {
-        r.headers["content-type"] = raw.substr(ct + 14, raw.find("\r\n", ct) - ct - 14);
+        auto stop = raw.find('\r', ct);
+        r.headers["content-type"] = std::string(raw.begin() + static_cast<long>(ct + key.size()),
+                                                raw.begin() + static_cast<long>(stop));
     }
     r.body = raw.substr(end + 4);
     return r;
@@ -143,8 +146,9 @@ TEST(ServiceRobustness, FiftyConcurrentClientsSubmitAndQuery) {
     for (int c = 0; c < 50; ++c) {
         clients.emplace_back([&, c] {
             for (int i = 0; i < 4; ++i) {
+                std::string key = std::to_string(c * 100 + i) + "-key";
                 auto r = http(dm.port(), "POST", "/v1/jobs", tiny_spec(c * 100 + i).dump(),
-                              {{"Idempotency-Key", "c" + std::to_string(c) + "-" + std::to_string(i)}});
+                              {{"Idempotency-Key", key}});
                 if (r.status != 202) {
                     ++errors;
                     continue;
