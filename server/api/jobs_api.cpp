@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "api/cursor.hpp"
+#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
@@ -15,7 +16,7 @@ using nlohmann::json;
 namespace {
 
 Response bad_param(const std::string& name, const std::string& value, const std::string& allowed) {
-    return problem(400, "demlab.service.bad_parameter", "Invalid query parameter",
+    return problem(400, codes::bad_parameter, "Invalid query parameter",
                    "parameter '" + name + "' = '" + value + "' is invalid; allowed: " + allowed,
                    {{"parameter", name}, {"value", value}, {"allowed", allowed}});
 }
@@ -57,7 +58,7 @@ bool valid_idempotency_key(const std::string& k) {
 
 Response handle_submit(const Request& req, const Target& t, Services& svc, const Caller& who) {
     if (svc.draining) {
-        auto r = problem(503, "demlab.service.draining", "Shutting down",
+        auto r = problem(503, codes::unavailable, "Shutting down",
                          "the daemon is draining for shutdown and accepts no submissions; retry "
                          "after it restarts");
         r.set("Retry-After", "5");
@@ -66,20 +67,20 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     std::string ctype = req.header("Content-Type");
     if (!ctype.empty() && ctype.find("application/json") == std::string::npos &&
         ctype.find("+json") == std::string::npos) {
-        return problem(415, "demlab.service.unsupported_media_type", "Unsupported media type",
+        return problem(415, codes::unsupported_media, "Unsupported media type",
                        "POST /v1/jobs takes application/json, not '" + ctype + "'");
     }
     json body;
     try {
         body = json::parse(req.body);
     } catch (const json::parse_error& e) {
-        return problem(400, "demlab.service.malformed_json", "Malformed JSON",
+        return problem(400, codes::malformed_json, "Malformed JSON",
                        "the request body is not valid JSON (error at byte " +
                            std::to_string(e.byte) + ")",
                        {{"byte", e.byte}});
     }
     if (!body.is_object()) {
-        return problem(422, "demlab.validation.type", "Invalid experiment",
+        return problem(422, "demlab.validation.101", "Invalid experiment",
                        "the request body must be a JSON object (an experiment or a campaign)",
                        {{"pointer", ""}});
     }
@@ -100,7 +101,7 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     std::optional<std::string> idem;
     if (std::string k = req.header("Idempotency-Key"); !k.empty()) {
         if (!valid_idempotency_key(k)) {
-            return problem(400, "demlab.service.bad_idempotency_key", "Invalid Idempotency-Key",
+            return problem(400, codes::bad_parameter, "Invalid Idempotency-Key",
                            "Idempotency-Key must be 1-200 printable ASCII characters");
         }
         idem = k;
@@ -121,11 +122,11 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
         raws = svc.spec.expand_campaign(body, problems);
         if (!problems.empty()) return validation_problem(problems);
         if (raws.empty()) {
-            return problem(422, "demlab.validation.campaign_empty", "Empty campaign",
+            return problem(422, "demlab.validation.111", "Empty campaign",
                            "the campaign expands to no experiments", {{"pointer", "/campaign"}});
         }
         if (static_cast<int>(raws.size()) > svc.config.max_campaign_jobs) {
-            return problem(422, "demlab.service.campaign_too_large", "Campaign too large",
+            return problem(422, codes::campaign_too_large, "Campaign too large",
                            "the campaign expands to " + std::to_string(raws.size()) +
                                " experiments; the limit is " +
                                std::to_string(svc.config.max_campaign_jobs),
@@ -189,10 +190,10 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     using K = catalog::SubmitOutcome::Kind;
     switch (out.kind) {
         case K::idempotency_conflict:
-            return problem(422, "demlab.service.idempotency_conflict", "Idempotency-Key reused",
+            return problem(422, codes::idempotency_conflict, "Idempotency-Key reused",
                            "this Idempotency-Key was already used with a different request body");
         case K::queue_full: {
-            auto r = problem(429, "demlab.service.queue_full", "Too many queued jobs",
+            auto r = problem(429, codes::quota, "Too many queued jobs",
                              "user '" + who.name + "' has " + std::to_string(out.queued_now) +
                                  " queued jobs; the limit is " +
                                  std::to_string(svc.config.max_queued_per_user),
@@ -215,14 +216,14 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
             return r;
         }
     }
-    return problem(500, "demlab.system.internal", "Internal error", "unexpected submit outcome");
+    return problem(500, codes::internal, "Internal error", "unexpected submit outcome");
 }
 
 Response handle_get_job(const Request& req, const std::string& id, Services& svc,
                         const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, "demlab.service.job_not_found", "Job not found",
+        return problem(404, codes::not_found, "Job not found",
                        "no job with id '" + id + "'");
     }
     std::string etag = "\"r" + std::to_string(job->revision) + "\"";
@@ -258,7 +259,7 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     f.owner = t.get("owner");
     if (svc.config.visibility_own && !who.admin) {
         if (f.owner && *f.owner != who.name) {
-            return problem(403, "demlab.service.forbidden", "Forbidden",
+            return problem(403, codes::forbidden, "Forbidden",
                            "visibility is 'own': you may list only your own jobs");
         }
         f.owner = who.name;
@@ -315,11 +316,11 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     if (auto c = t.get("cursor")) {
         auto pos = decode_cursor(*c, secret);
         if (!pos) {
-            return problem(400, "demlab.service.bad_cursor", "Invalid cursor",
+            return problem(400, codes::bad_parameter, "Invalid cursor",
                            "the cursor is malformed or was altered; restart from the first page");
         }
         if (pos->filter_hash != fhash || pos->ascending != f.ascending) {
-            return problem(400, "demlab.service.bad_cursor", "Cursor does not match the query",
+            return problem(400, codes::bad_parameter, "Cursor does not match the query",
                            "a cursor must be used with the same filters and sort it came from");
         }
         f.after = std::make_pair(pos->created_at, pos->id);
@@ -356,21 +357,21 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
 Response handle_cancel(const std::string& id, Services& svc, const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, "demlab.service.job_not_found", "Job not found",
+        return problem(404, codes::not_found, "Job not found",
                        "no job with id '" + id + "'");
     }
     using C = catalog::CancelOutcome;
     C out = svc.catalog.request_cancel(id, who.name, who.admin);
     switch (out) {
         case C::not_found:
-            return problem(404, "demlab.service.job_not_found", "Job not found",
+            return problem(404, codes::not_found, "Job not found",
                            "no job with id '" + id + "'");
         case C::forbidden:
-            return problem(403, "demlab.service.forbidden", "Forbidden",
+            return problem(403, codes::forbidden, "Forbidden",
                            "job '" + id + "' belongs to '" + job->owner +
                                "'; only its owner or an admin may cancel it");
         case C::conflict:
-            return problem(409, "demlab.service.conflict", "Job already finished",
+            return problem(409, codes::conflict, "Job already finished",
                            "job '" + id + "' is " + job->state + " and can no longer be cancelled",
                            {{"state", job->state}});
         case C::cancelling:
@@ -382,14 +383,14 @@ Response handle_cancel(const std::string& id, Services& svc, const Caller& who) 
             return json_reply(out == C::cancelling ? 202 : 200, catalog::job_to_json(*now));
         }
     }
-    return problem(500, "demlab.system.internal", "Internal error", "unexpected cancel outcome");
+    return problem(500, codes::internal, "Internal error", "unexpected cancel outcome");
 }
 
 Response handle_events(const Request& req, const Target& t, const std::string& id, Services& svc,
                        const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, "demlab.service.job_not_found", "Job not found",
+        return problem(404, codes::not_found, "Job not found",
                        "no job with id '" + id + "'");
     }
     std::int64_t last = 0;

@@ -2,6 +2,7 @@
 #include <fstream>
 
 #include "api/problem.hpp"
+#include "api/codes.hpp"
 #include "api/router.hpp"
 #include "common/util.hpp"
 
@@ -12,7 +13,7 @@ using nlohmann::json;
 Response handle_campaign(const std::string& id, Services& svc, const Caller& who) {
     auto c = svc.catalog.get_campaign(id);
     if (!c || !may_read(svc, who, c->owner)) {
-        return problem(404, "demlab.service.campaign_not_found", "Campaign not found",
+        return problem(404, codes::not_found, "Campaign not found",
                        "no campaign with id '" + id + "'");
     }
     json states = json::object();

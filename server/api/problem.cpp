@@ -19,7 +19,7 @@ Response problem(int status, const std::string& code, const std::string& title,
 
 Response validation_problem(const nlohmann::json& problems) {
     int status = 422;
-    std::string code = "demlab.validation.invalid";
+    std::string code = "demlab.validation.119";
     std::string detail = "the experiment does not satisfy the schema";
     if (!problems.empty() && problems[0].is_object()) {
         status = problems[0].value("status", 422);

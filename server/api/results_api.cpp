@@ -5,6 +5,7 @@
 #include <variant>
 
 #include "api/problem.hpp"
+#include "api/codes.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
@@ -25,17 +26,17 @@ std::variant<Found, Response> find_result(const std::string& id, Services& svc,
                                           const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, "demlab.service.job_not_found", "Job not found",
+        return problem(404, codes::not_found, "Job not found",
                        "no job with id '" + id + "'");
     }
     if (job->state != "succeeded") {
-        return problem(409, "demlab.service.result_not_ready", "No result",
+        return problem(409, codes::conflict, "No result",
                        "job '" + id + "' is " + job->state + "; results exist only for "
                        "succeeded jobs", {{"state", job->state}});
     }
     auto res = svc.catalog.get_result(id);
     if (!res) {
-        return problem(500, "demlab.system.integrity", "Result missing",
+        return problem(500, codes::integrity, "Result missing",
                        "the catalog has no result row for succeeded job '" + id + "'");
     }
     return Found{*job, *res};
@@ -119,7 +120,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
     auto size = std::filesystem::file_size(file, ec);
     if (ec) {
         svc.catalog.flag_integrity(id);
-        return problem(500, "demlab.system.integrity", "Payload missing",
+        return problem(500, codes::integrity, "Payload missing",
                        "the payload of job '" + id + "' is missing from the data directory; "
                        "the job has been flagged");
     }
@@ -137,7 +138,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
         std::string actual = sha256_file_hex(file);
         if (actual != res.payload_sha256 || static_cast<std::int64_t>(size) != res.payload_size) {
             svc.catalog.flag_integrity(id);
-            return problem(500, "demlab.system.integrity", "Payload integrity check failed",
+            return problem(500, codes::integrity, "Payload integrity check failed",
                            "the payload of job '" + id + "' does not match the SHA-256 in the "
                            "catalog; the job has been flagged",
                            {{"expected_sha256", res.payload_sha256}});
@@ -158,7 +159,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
     std::string range = req.header("Range");
     if (!range.empty()) {
         auto bad = [&] {
-            auto r = problem(416, "demlab.service.range_not_satisfiable", "Range not satisfiable",
+            auto r = problem(416, codes::range_not_satisfiable, "Range not satisfiable",
                              "only one byte range within the " + std::to_string(size) +
                                  "-byte payload is supported, e.g. 'bytes=0-1023'");
             r.set("Content-Range", "bytes */" + std::to_string(size));
@@ -214,7 +215,7 @@ Response handle_data_list(const std::string& id, Services& svc, const Caller& wh
     auto f = find_result(id, svc, who);
     if (auto* r = std::get_if<Response>(&f)) return *r;
     if (!svc.payloads) {
-        return problem(501, "demlab.service.not_implemented", "Dataset access unavailable",
+        return problem(501, codes::not_implemented, "Dataset access unavailable",
                        "this build of demlabd has no payload reader (src/store); download the "
                        "payload instead");
     }
@@ -233,7 +234,7 @@ Response handle_data_list(const std::string& id, Services& svc, const Caller& wh
 Response handle_data(const Request& req, const Target& t, const std::string& id,
                      const std::string& dataset, Services& svc, const Caller& who) {
     if (!safe_dataset_path(dataset)) {
-        return problem(400, "demlab.service.bad_dataset_path", "Invalid dataset path",
+        return problem(400, codes::bad_parameter, "Invalid dataset path",
                        "dataset paths are '/'-separated names of [A-Za-z0-9_.-] without '.' or "
                        "'..' segments",
                        {{"pointer", "/dataset"}});
@@ -241,7 +242,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     auto f = find_result(id, svc, who);
     if (auto* r = std::get_if<Response>(&f)) return *r;
     if (!svc.payloads) {
-        return problem(501, "demlab.service.not_implemented", "Dataset access unavailable",
+        return problem(501, codes::not_implemented, "Dataset access unavailable",
                        "this build of demlabd has no payload reader (src/store); download the "
                        "payload instead");
     }
@@ -257,7 +258,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     if (!info) {
         json names = json::array();
         for (const auto& d : listing) names.push_back(d.path);
-        return problem(404, "demlab.service.dataset_not_found", "Dataset not found",
+        return problem(404, codes::not_found, "Dataset not found",
                        "the payload of job '" + id + "' has no dataset '" + dataset + "'",
                        {{"available", names}});
     }
@@ -268,7 +269,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
         if (auto v = t.get(name)) {
             auto p = parse_range(*v);
             if (!p || p->second > total) {
-                return problem(400, "demlab.service.bad_parameter", "Invalid slice",
+                return problem(400, codes::bad_parameter, "Invalid slice",
                                std::string("'") + name + "=" + *v + "' is outside the dataset; "
                                "allowed: a:b with 0 <= a < b <= " + std::to_string(total),
                                {{"parameter", name}, {"allowed", "0:" + std::to_string(total)}});

@@ -1,4 +1,5 @@
 #include "api/router.hpp"
+#include "api/codes.hpp"
 
 #include <chrono>
 #include <vector>
@@ -29,14 +30,14 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
     std::string auth = req.header("Authorization");
     const std::string prefix = "Bearer ";
     if (auth.size() <= prefix.size() || !iequals(auth.substr(0, prefix.size()), prefix)) {
-        err = problem(401, "demlab.service.unauthorized", "Authentication required",
+        err = problem(401, codes::credentials_missing, "Authentication required",
                       "send 'Authorization: Bearer <token>' (tokens come from 'demlabd user add')");
         err.set("WWW-Authenticate", "Bearer realm=\"demlab\"");
         return std::nullopt;
     }
     auto user = svc.catalog.user_by_token_hash(sha256_hex(auth.substr(prefix.size())));
     if (!user) {
-        err = problem(401, "demlab.service.unauthorized", "Invalid token",
+        err = problem(401, codes::credentials_invalid, "Invalid token",
                       "the bearer token is unknown or revoked");
         err.set("WWW-Authenticate", "Bearer realm=\"demlab\", error=\"invalid_token\"");
         return std::nullopt;
@@ -45,12 +46,12 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
 }
 
 Response not_found(const std::string& path) {
-    return problem(404, "demlab.service.not_found", "Not found",
+    return problem(404, codes::not_found, "Not found",
                    "no resource at '" + path + "'");
 }
 
 Response method_not_allowed(const std::string& allowed) {
-    auto r = problem(405, "demlab.service.method_not_allowed", "Method not allowed",
+    auto r = problem(405, codes::method_not_allowed, "Method not allowed",
                      "allowed methods: " + allowed);
     r.set("Allow", allowed);
     return r;
@@ -60,7 +61,7 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
     auto t = parse_target(req.target);
     if (!t) {
         route_name = "invalid";
-        return problem(400, "demlab.service.bad_request", "Bad request target",
+        return problem(400, codes::bad_http, "Bad request target",
                        "the request target has an invalid percent-encoding");
     }
     auto seg = split_path(t->path);
@@ -153,7 +154,7 @@ Response route(const Request& req, Services& svc) {
         // Never leak internals: log the detail, answer with a stable code.
         std::fprintf(stderr, "demlabd: internal error on %s %s: %s\n", req.method.c_str(),
                      route_name.c_str(), e.what());
-        r = problem(500, "demlab.system.internal", "Internal error",
+        r = problem(500, codes::internal, "Internal error",
                     "the server could not complete the request; see the daemon log");
     }
     r.route = route_name;

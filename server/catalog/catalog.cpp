@@ -1,4 +1,5 @@
 #include "catalog/catalog.hpp"
+#include "api/codes.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -512,7 +513,7 @@ void Catalog::flag_integrity(const std::string& id) {
             .bind(1, now_ms())
             .bind(2, id)
             .run();
-        add_event(db, id, "integrity", {{"job_id", id}, {"code", "demlab.system.integrity"}});
+        add_event(db, id, "integrity", {{"job_id", id}, {"code", codes::integrity}});
     });
 }
 
@@ -534,7 +535,7 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
             // Only one daemon holds the data directory (lock file), so every active attempt
             // from another boot belongs to a dead process: its lease is void now.
             db.prepare("UPDATE attempts SET ended_at=?, outcome='lost', error_code="
-                       "'demlab.system.daemon_restart' WHERE job_id=? AND ended_at IS NULL AND "
+                       "'demlab.system.006' WHERE job_id=? AND ended_at IS NULL AND "
                        "boot_id<>?")
                 .bind(1, now)
                 .bind(2, r.id)
@@ -550,7 +551,7 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
                 state_event(db, r.id, "cancelled", {{"reason", "cancel recorded before restart"}});
                 ++rep.cancelled;
             } else if (r.attempts >= max_attempts) {
-                db.prepare("UPDATE jobs SET state='failed', error_code='demlab.system.daemon_restart',"
+                db.prepare("UPDATE jobs SET state='failed', error_code='demlab.system.006',"
                            " error_kind='system', error_message='the daemon stopped during every "
                            "attempt', finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
                     .bind(1, now)
@@ -558,7 +559,7 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
                     .bind(3, r.id)
                     .run();
                 state_event(db, r.id, "failed",
-                            {{"error", {{"code", "demlab.system.daemon_restart"}}}});
+                            {{"error", {{"code", "demlab.system.006"}}}});
                 ++rep.failed;
             } else {
                 db.prepare("UPDATE jobs SET state='queued', updated_at=?, revision=revision+1 "

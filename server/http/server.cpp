@@ -1,4 +1,5 @@
 #include "http/server.hpp"
+#include "api/codes.hpp"
 
 #include <atomic>
 #include <chrono>
@@ -80,25 +81,25 @@ private:
             // Nothing received at all on an idle keep-alive connection: just close it.
             if (buffer_.size() == 0 && !parser_->got_some()) return close();
             return reply_and_close(api::problem(
-                408, "demlab.service.request_timeout", "Request timeout",
+                408, codes::request_timeout, "Request timeout",
                 "the request did not arrive completely within " +
                     std::to_string(sh_.opt.read_timeout_ms) + " ms"));
         }
         if (ec == bhttp::error::body_limit) {
             return reply_and_close(api::problem(
-                413, "demlab.service.body_too_large", "Request body too large",
+                413, codes::body_too_large, "Request body too large",
                 "the body exceeds the limit of " + std::to_string(sh_.opt.max_body_bytes) +
                     " bytes", {{"limit", sh_.opt.max_body_bytes}}));
         }
         if (ec == bhttp::error::header_limit) {
             return reply_and_close(api::problem(
-                431, "demlab.service.header_too_large", "Request header too large",
+                431, codes::header_too_large, "Request header too large",
                 "the header exceeds the limit of " + std::to_string(sh_.opt.max_header_bytes) +
                     " bytes"));
         }
         if (ec) {
             if (ec == asio::error::operation_aborted || ec == asio::error::eof) return close();
-            return reply_and_close(api::problem(400, "demlab.service.bad_request",
+            return reply_and_close(api::problem(400, codes::bad_http,
                                                 "Malformed HTTP request",
                                                 "the request could not be parsed as HTTP/1.1"));
         }
@@ -279,8 +280,8 @@ struct HttpServer::impl {
             if (shared.connections.load() >= shared.opt.max_connections) {
                 // Over the connection cap: a short 503 and close, without a session.
                 static const std::string body =
-                    "{\"type\":\"urn:demlab:problem:demlab.service.busy\",\"title\":\"Too many "
-                    "connections\",\"status\":503,\"code\":\"demlab.service.busy\"}";
+                    "{\"type\":\"urn:demlab:problem:demlab.limits.006\",\"title\":\"Too many "
+                    "connections\",\"status\":503,\"code\":\"demlab.limits.006\"}";
                 static const std::string busy =
                     "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/problem+json\r\n"
                     "Retry-After: 1\r\nConnection: close\r\nContent-Length: " +

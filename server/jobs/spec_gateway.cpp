@@ -6,6 +6,7 @@
 
 #if DEMLAB_HAVE_SPEC
 #include "spec/campaign.hpp"
+#include "spec/canonical.hpp"
 #include "spec/problem.hpp"
 #include "spec/validate.hpp"
 #endif
@@ -34,12 +35,18 @@ const nlohmann::json* find_key(const nlohmann::json& root, const std::string& ke
 class RealGateway final : public SpecGateway {
 public:
     SpecCheck load_experiment(const nlohmann::json& raw) override {
-        auto r = demlab::spec::load_experiment(raw);
         SpecCheck out;
-        for (const auto& p : r.problems) out.problems.push_back(demlab::spec::to_json(p));
-        if (r.problems.empty()) {
-            out.canonical = r.canonical;
-            out.hash = r.hash;
+        auto problems = demlab::spec::validate_experiment(raw);
+        if (!problems.empty()) {
+            out.problems = demlab::spec::problems_to_json(problems);
+            return out;
+        }
+        try {
+            out.canonical = demlab::spec::canonicalize_experiment(raw);
+            out.hash = demlab::spec::spec_hash(*out.canonical);
+        } catch (const demlab::spec::SpecError& e) {
+            out.canonical.reset();
+            out.problems = demlab::spec::problems_to_json(e.problems());
         }
         return out;
     }
@@ -47,12 +54,39 @@ public:
                                                 nlohmann::json& problems) override {
         std::vector<demlab::spec::Problem> errors;
         auto specs = demlab::spec::expand_campaign(raw, errors);
-        for (const auto& p : errors) problems.push_back(demlab::spec::to_json(p));
+        if (!errors.empty()) {
+            for (auto& p : demlab::spec::problems_to_json(errors)) problems.push_back(p);
+            return {};
+        }
         return specs;
     }
     bool is_real() const override { return true; }
 };
 #endif
+
+nlohmann::json standin_problem(const std::string& code, const std::string& pointer,
+                               const std::string& detail) {
+    return {{"type", "urn:demlab:problem:" + code}, {"code", code},     {"title", "Invalid request"},
+            {"status", 422},                        {"pointer", pointer}, {"detail", detail}};
+}
+
+/// Sets a dotted path ("loading.n") inside `j`, creating objects on the way.
+bool set_dotted(nlohmann::json& j, const std::string& path, const nlohmann::json& v) {
+    nlohmann::json* cur = &j;
+    std::size_t start = 0;
+    for (;;) {
+        auto dot = path.find('.', start);
+        std::string key = path.substr(start, dot == std::string::npos ? dot : dot - start);
+        if (!cur->is_object()) return false;
+        if (dot == std::string::npos) {
+            (*cur)[key] = v;
+            return true;
+        }
+        cur = &(*cur)[key];
+        if (cur->is_null()) *cur = nlohmann::json::object();
+        start = dot + 1;
+    }
+}
 
 /// Stand-in: any object is valid; canonical = the parsed object (nlohmann sorts keys).
 class StandInGateway final : public SpecGateway {
@@ -60,33 +94,52 @@ public:
     SpecCheck load_experiment(const nlohmann::json& raw) override {
         SpecCheck out;
         if (!raw.is_object()) {
-            out.problems.push_back({{"type", "urn:demlab:problem:demlab.validation.type"},
-                                    {"code", "demlab.validation.type"},
-                                    {"title", "Wrong type"},
-                                    {"status", 422},
-                                    {"pointer", ""},
-                                    {"detail", "an experiment must be a JSON object"}});
+            out.problems.push_back(
+                standin_problem("demlab.validation.101", "", "an experiment must be a JSON object"));
             return out;
         }
         out.canonical = raw;
         out.hash = sha256_hex(raw.dump());
         return out;
     }
-    /// Stand-in campaign form: {"campaign": {"name": ..., "experiments": [spec, ...]}}.
+    /// Stand-in campaign forms: {"campaign": {"name", "base", "sweep": {"a.b": [..]}}} expanded
+    /// as a product (the schema's default mode), or {"campaign": {"experiments": [...]}}.
     std::vector<nlohmann::json> expand_campaign(const nlohmann::json& raw,
                                                 nlohmann::json& problems) override {
         const auto& c = raw.at("campaign");
-        if (!c.is_object() || !c.contains("experiments") || !c["experiments"].is_array() ||
-            c["experiments"].empty()) {
-            problems.push_back({{"type", "urn:demlab:problem:demlab.validation.required"},
-                                {"code", "demlab.validation.required"},
-                                {"title", "Missing field"},
-                                {"status", 422},
-                                {"pointer", "/campaign/experiments"},
-                                {"detail", "a campaign needs a non-empty experiments array"}});
+        if (c.is_object() && c.contains("experiments") && c["experiments"].is_array() &&
+            !c["experiments"].empty()) {
+            return std::vector<nlohmann::json>(c["experiments"].begin(), c["experiments"].end());
+        }
+        if (!c.is_object() || !c.contains("base") || !c["base"].is_object() ||
+            !c.contains("sweep") || !c["sweep"].is_object() || c["sweep"].empty()) {
+            problems.push_back(standin_problem("demlab.validation.102", "/campaign",
+                                               "a campaign needs base and a non-empty sweep"));
             return {};
         }
-        return std::vector<nlohmann::json>(c["experiments"].begin(), c["experiments"].end());
+        std::vector<nlohmann::json> out{c["base"]};
+        for (const auto& [path, values] : c["sweep"].items()) {
+            if (!values.is_array() || values.empty()) {
+                problems.push_back(standin_problem("demlab.validation.111", "/campaign/sweep/" + path,
+                                                   "a sweep list must be a non-empty array"));
+                return {};
+            }
+            std::vector<nlohmann::json> next;
+            for (const auto& base : out) {
+                for (const auto& v : values) {
+                    nlohmann::json e = base;
+                    if (!set_dotted(e, path, v)) {
+                        problems.push_back(standin_problem("demlab.validation.304",
+                                                           "/campaign/sweep/" + path,
+                                                           "the sweep path runs through a scalar"));
+                        return {};
+                    }
+                    next.push_back(std::move(e));
+                }
+            }
+            out = std::move(next);
+        }
+        return out;
     }
     bool is_real() const override { return false; }
 };

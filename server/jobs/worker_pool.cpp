@@ -1,4 +1,5 @@
 #include "jobs/worker_pool.hpp"
+#include "api/codes.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -163,7 +164,7 @@ void WorkerPool::run_one(catalog::Claim claim) {
             catalog_.finish_cancelled(claim.job.id, claim.attempt);
             final_state = "cancelled";
         } else if (r->wall_exceeded) {
-            catalog_.finish_failure(claim.job.id, claim.attempt, "demlab.service.wall_time_exceeded",
+            catalog_.finish_failure(claim.job.id, claim.attempt, codes::wall_time_exceeded,
                                     "user",
                                     "the job ran longer than the per-job wall-time limit of " +
                                         std::to_string(options_.max_wall_time_s) + " s",
@@ -179,7 +180,7 @@ void WorkerPool::run_one(catalog::Claim claim) {
                                 e.what(), system, options_.max_attempts);
         final_state = "failed";
     } catch (const std::exception& e) {
-        catalog_.finish_failure(claim.job.id, claim.attempt, "demlab.system.internal", "system",
+        catalog_.finish_failure(claim.job.id, claim.attempt, codes::internal, "system",
                                 e.what(), true, options_.max_attempts);
         final_state = "failed";
     }

@@ -104,10 +104,7 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
     TempDir d;
     Daemon dm(d.path(), fake(2, 5));
     ASSERT_TRUE(dm.start()) << dm.log();
-    json exps = json::array();
-    for (int i = 0; i < 4; ++i) exps.push_back(tiny_spec(i, i < 2 ? "III" : "IV", 8 + i));
-    auto r = http(dm.port(), "POST", "/v1/jobs",
-                  json{{"campaign", {{"name", "sweep"}, {"experiments", exps}}}}.dump());
+    auto r = http(dm.port(), "POST", "/v1/jobs", tiny_campaign("sweep", {2, 4, 8, 16}, 3).dump());
     ASSERT_EQ(r.status, 202) << r.body;
     json accepted = r.json();
     std::string cid = accepted["id"];
@@ -117,14 +114,18 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
     auto c = http(dm.port(), "GET", "/v1/campaigns/" + cid).json();
     EXPECT_EQ(c["states"]["succeeded"], 4);
     EXPECT_EQ(c["done"], true);
-    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=IV").json()["count"], 2);
-    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=9").json()["count"], 1);
+    std::string other = submit(dm.port(), tiny_spec(99, "III", 32));
+    EXPECT_EQ(wait_state(dm.port(), other, {"succeeded"}, 20000), "succeeded");
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=III").json()["count"], 5);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=II").json()["count"], 0);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=4").json()["count"], 1);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=32&phi=0").json()["count"], 1);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?campaign=" + cid + "&state=succeeded").json()["count"], 4);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?created_after=2999-01-01T00:00:00Z").json()["count"], 0);
     auto p1 = http(dm.port(), "GET", "/v1/jobs?limit=3").json();
     ASSERT_EQ(p1["count"], 3);
     auto p2 = http(dm.port(), "GET", "/v1/jobs?limit=3&cursor=" + p1["next_cursor"].get<std::string>()).json();
-    EXPECT_EQ(p2["count"], 1);
+    EXPECT_EQ(p2["count"], 2);
     EXPECT_TRUE(p2["next_cursor"].is_null());
 }
 
@@ -250,7 +251,7 @@ TEST(ServiceCore, SigtermDrainsRequeuesAndRestartCompletes) {
         auto r = http(dm.port(), "POST", "/v1/jobs", tiny_spec(2).dump());
         if (r.status == 503) {
             saw_503 = true;
-            EXPECT_EQ(r.json()["code"], "demlab.service.draining");
+            EXPECT_EQ(r.json()["code"], "demlab.system.003");
         }
         if (r.status == 0) break;
         std::this_thread::sleep_for(std::chrono::milliseconds(5));

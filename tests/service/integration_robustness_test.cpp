@@ -51,8 +51,8 @@ TEST(ServiceRobustness, BadRequestsGetProblemsAndTheDaemonStaysUp) {
     Daemon dm(d.path(), base_args());
     ASSERT_TRUE(dm.start()) << dm.log();
     auto port = dm.port();
-    expect_problem(http(port, "POST", "/v1/jobs", "{\"series\": "), 400, "demlab.service.malformed_json");
-    expect_problem(http(port, "POST", "/v1/jobs", "[1,2,3]"), 422, "demlab.validation.type");
+    expect_problem(http(port, "POST", "/v1/jobs", "{\"series\": "), 400, "demlab.request.001");
+    expect_problem(http(port, "POST", "/v1/jobs", "[1,2,3]"), 422, "demlab.validation.101");
     auto health = http(port, "GET", "/v1/health").json();
     if (health["spec_validation"] == "demlab::spec") {
         auto r = http(port, "POST", "/v1/jobs", R"({"series": 42, "n": -1})");
@@ -64,25 +64,25 @@ TEST(ServiceRobustness, BadRequestsGetProblemsAndTheDaemonStaysUp) {
     std::string big(8192, ' ');
     big[0] = '{';
     big[big.size() - 1] = '}';
-    expect_problem(http(port, "POST", "/v1/jobs", big), 413, "demlab.service.body_too_large");
+    expect_problem(http(port, "POST", "/v1/jobs", big), 413, "demlab.request.003");
     // Oversized header.
     expect_problem(http(port, "GET", "/v1/jobs", "", {{"X-Junk", std::string(4096, 'a')}}), 431,
-                   "demlab.service.header_too_large");
+                   "demlab.request.008");
     // A slow client sends half a header and stalls: 408, then the connection is dropped.
     auto t0 = std::chrono::steady_clock::now();
     std::string raw = raw_exchange(port, "GET /v1/jobs HTTP/1.1\r\nHost: x\r\nX-Half", 5000);
     auto dt = std::chrono::steady_clock::now() - t0;
-    expect_problem(from_raw(raw), 408, "demlab.service.request_timeout");
+    expect_problem(from_raw(raw), 408, "demlab.request.007");
     EXPECT_LT(dt, std::chrono::milliseconds(4000)) << "connection not dropped";
     // A slow body (declared 100 bytes, sends 10) also times out.
     raw = raw_exchange(port, "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{\"a\": 1, ", 5000);
-    expect_problem(from_raw(raw), 408, "demlab.service.request_timeout");
+    expect_problem(from_raw(raw), 408, "demlab.request.007");
     // Garbage that is not HTTP.
     raw = raw_exchange(port, "\x01\x02 hello\r\n\r\n", 3000);
-    expect_problem(from_raw(raw), 400, "demlab.service.bad_request");
+    expect_problem(from_raw(raw), 400, "demlab.request.010");
     // Unknown routes, methods.
-    expect_problem(http(port, "GET", "/v2/jobs"), 404, "demlab.service.not_found");
-    expect_problem(http(port, "PATCH", "/v1/jobs/x"), 405, "demlab.service.method_not_allowed");
+    expect_problem(http(port, "GET", "/v2/jobs"), 404, "demlab.resource.001");
+    expect_problem(http(port, "PATCH", "/v1/jobs/x"), 405, "demlab.request.005");
     // Still healthy.
     EXPECT_EQ(http(port, "GET", "/v1/health").status, 200);
     EXPECT_EQ(http(port, "POST", "/v1/jobs", tiny_spec(1).dump()).status, 202);
@@ -109,17 +109,17 @@ TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
     ASSERT_TRUE(dm.start()) << dm.log();
     auto port = dm.port();
     auto as = [](const std::string& t) { return std::map<std::string, std::string>{{"Authorization", "Bearer " + t}}; };
-    expect_problem(http(port, "GET", "/v1/jobs"), 401, "demlab.service.unauthorized");
-    expect_problem(http(port, "GET", "/v1/jobs", "", as("0000")), 401, "demlab.service.unauthorized");
+    expect_problem(http(port, "GET", "/v1/jobs"), 401, "demlab.auth.001");
+    expect_problem(http(port, "GET", "/v1/jobs", "", as("0000")), 401, "demlab.auth.002");
     auto sub = http(port, "POST", "/v1/jobs", tiny_spec(1).dump(), as(alice));
     ASSERT_EQ(sub.status, 202);
     std::string id = sub.json()["id"];
     EXPECT_EQ(http(port, "GET", "/v1/jobs/" + id, "", as(bob)).json()["owner"], "alice");
-    expect_problem(http(port, "DELETE", "/v1/jobs/" + id, "", as(bob)), 403, "demlab.service.forbidden");
+    expect_problem(http(port, "DELETE", "/v1/jobs/" + id, "", as(bob)), 403, "demlab.auth.003");
     auto [rc, out] = run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() +
                                  " user revoke alice 2>/dev/null");
     EXPECT_EQ(rc, 0);
-    expect_problem(http(port, "GET", "/v1/jobs", "", as(alice)), 401, "demlab.service.unauthorized");
+    expect_problem(http(port, "GET", "/v1/jobs", "", as(alice)), 401, "demlab.auth.002");
     auto [rc2, list] = run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() + " user list");
     EXPECT_NE(list.find("alice\tuser"), std::string::npos);
     EXPECT_NE(list.find("root\tadmin"), std::string::npos);

@@ -29,8 +29,23 @@ private:
 
 /// A very small experiment (the service never runs physics in unit tests; the integration
 /// tests use the same shape). Distinct seeds give distinct spec hashes.
+/// Shape of proto/schemas/experiment.schema.json (Series III: 64 disks, gamma_max 0.002).
 inline nlohmann::json tiny_spec(int seed, const std::string& series = "III", int n = 8) {
-    return {{"series", series}, {"n", n}, {"seed", seed}, {"particles", 64}, {"gamma_max", 0.002}};
+    return {{"schema_version", 1},
+            {"series", series},
+            {"seed", seed},
+            {"assembly", {{"generate", {{"particles", 64}}}}},
+            {"loading",
+             {{"gamma_max", 0.002}, {"n", n}, {"phi", 0.0}, {"rate", {{"inertial_number", 1e-3}}}}},
+            {"outputs", {{"profile_interval", 0.001}, {"timeseries_interval", 0.0005}, {"slices", 8}}}};
+}
+
+/// A Series III campaign over loading.n (product sweep), in the schema's campaign shape.
+inline nlohmann::json tiny_campaign(const std::string& name, const std::vector<int>& ns, int seed) {
+    nlohmann::json base = tiny_spec(seed);
+    base["loading"].erase("n");
+    return {{"schema_version", 1},
+            {"campaign", {{"name", name}, {"base", base}, {"sweep", {{"loading.n", ns}}}, {"mode", "product"}}}};
 }
 
 }  // namespace demlab::test

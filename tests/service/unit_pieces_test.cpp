@@ -99,18 +99,18 @@ TEST(Metrics, HistogramIsCumulativeAndCountsMatch) {
 }
 
 TEST(Problem, CarriesStableCodeAndMediaType) {
-    auto r = api::problem(404, "demlab.service.job_not_found", "Job not found", "no job 'x'");
+    auto r = api::problem(404, "demlab.resource.001", "Job not found", "no job 'x'");
     EXPECT_EQ(r.status, 404);
     EXPECT_EQ(r.header("Content-Type"), "application/problem+json");
     auto j = nlohmann::json::parse(r.body);
-    EXPECT_EQ(j["code"], "demlab.service.job_not_found");
+    EXPECT_EQ(j["code"], "demlab.resource.001");
     EXPECT_EQ(j["status"], 404);
-    EXPECT_EQ(j["type"], "urn:demlab:problem:demlab.service.job_not_found");
+    EXPECT_EQ(j["type"], "urn:demlab:problem:demlab.resource.001");
     auto v = api::validation_problem(nlohmann::json::array(
-        {{{"code", "demlab.validation.range"}, {"status", 422}, {"pointer", "/n"}, {"detail", "n out of range"}}}));
+        {{{"code", "demlab.validation.104"}, {"status", 422}, {"pointer", "/n"}, {"detail", "n out of range"}}}));
     EXPECT_EQ(v.status, 422);
     auto vj = nlohmann::json::parse(v.body);
-    EXPECT_EQ(vj["code"], "demlab.validation.range");
+    EXPECT_EQ(vj["code"], "demlab.validation.104");
     EXPECT_EQ(vj["errors"][0]["pointer"], "/n");
     // A bogus status in a problem never escapes the 4xx range.
     auto w = api::validation_problem(nlohmann::json::array({{{"status", 200}}}));

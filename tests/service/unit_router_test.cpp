@@ -17,11 +17,12 @@ class FakeSpec final : public jobs::SpecGateway {
 public:
     jobs::SpecCheck load_experiment(const json& raw) override {
         jobs::SpecCheck c;
-        if (!raw.is_object() || !raw.contains("n") || !raw["n"].is_number_integer() ||
-            raw["n"].get<int>() < 1 || raw["n"].get<int>() > 64) {
-            c.problems.push_back({{"code", "demlab.validation.range"},
+        auto ptr = json::json_pointer("/loading/n");
+        if (!raw.is_object() || !raw.contains(ptr) || !raw[ptr].is_number_integer() ||
+            raw[ptr].get<int>() < 1 || raw[ptr].get<int>() > 64) {
+            c.problems.push_back({{"code", "demlab.validation.104"},
                                   {"status", 422},
-                                  {"pointer", "/n"},
+                                  {"pointer", "/loading/n"},
                                   {"detail", "n must be an integer in [1, 64]"}});
             return c;
         }
@@ -31,7 +32,7 @@ public:
     }
     std::vector<json> expand_campaign(const json& raw, json& problems) override {
         if (!raw["campaign"].contains("experiments")) {
-            problems.push_back({{"code", "demlab.validation.required"}, {"status", 422}});
+            problems.push_back({{"code", "demlab.validation.102"}, {"status", 422}});
             return {};
         }
         return raw["campaign"]["experiments"].get<std::vector<json>>();
@@ -95,20 +96,20 @@ TEST_F(RouterTest, ErrorsAreProblemJsonWithStableCodes) {
         std::string code;
     };
     std::vector<Case> cases = {
-        {"POST", "/v1/jobs", "{not json", 400, "demlab.service.malformed_json"},
-        {"POST", "/v1/jobs", "[1,2]", 422, "demlab.validation.type"},
-        {"POST", "/v1/jobs", R"({"n": 1000})", 422, "demlab.validation.range"},
-        {"POST", "/v1/jobs", R"({"campaign": {}})", 422, "demlab.validation.required"},
-        {"GET", "/v1/jobs/doesnotexist", "", 404, "demlab.service.job_not_found"},
-        {"GET", "/v1/nothing", "", 404, "demlab.service.not_found"},
-        {"PUT", "/v1/jobs", "", 405, "demlab.service.method_not_allowed"},
-        {"GET", "/v1/jobs?limit=0", "", 400, "demlab.service.bad_parameter"},
-        {"GET", "/v1/jobs?limit=1001", "", 400, "demlab.service.bad_parameter"},
-        {"GET", "/v1/jobs?state=pending", "", 400, "demlab.service.bad_parameter"},
-        {"GET", "/v1/jobs?created_after=yesterday", "", 400, "demlab.service.bad_parameter"},
-        {"GET", "/v1/jobs?cursor=abc.def", "", 400, "demlab.service.bad_cursor"},
-        {"GET", "/v1/results/x/data/../catalog.sqlite", "", 400, "demlab.service.bad_dataset_path"},
-        {"POST", "/v1/jobs?priority=99", tiny_spec(1).dump(), 400, "demlab.service.bad_parameter"},
+        {"POST", "/v1/jobs", "{not json", 400, "demlab.request.001"},
+        {"POST", "/v1/jobs", "[1,2]", 422, "demlab.validation.101"},
+        {"POST", "/v1/jobs", R"({"loading": {"n": 1000}})", 422, "demlab.validation.104"},
+        {"POST", "/v1/jobs", R"({"campaign": {}})", 422, "demlab.validation.102"},
+        {"GET", "/v1/jobs/doesnotexist", "", 404, "demlab.resource.001"},
+        {"GET", "/v1/nothing", "", 404, "demlab.resource.001"},
+        {"PUT", "/v1/jobs", "", 405, "demlab.request.005"},
+        {"GET", "/v1/jobs?limit=0", "", 400, "demlab.request.004"},
+        {"GET", "/v1/jobs?limit=1001", "", 400, "demlab.request.004"},
+        {"GET", "/v1/jobs?state=pending", "", 400, "demlab.request.004"},
+        {"GET", "/v1/jobs?created_after=yesterday", "", 400, "demlab.request.004"},
+        {"GET", "/v1/jobs?cursor=abc.def", "", 400, "demlab.request.004"},
+        {"GET", "/v1/results/x/data/../catalog.sqlite", "", 400, "demlab.request.004"},
+        {"POST", "/v1/jobs?priority=99", tiny_spec(1).dump(), 400, "demlab.request.004"},
     };
     for (const auto& c : cases) {
         auto r = call(c.method, c.target, c.body);
@@ -137,7 +138,7 @@ TEST_F(RouterTest, IdempotencyKeyReplaysOrConflicts) {
     EXPECT_EQ(c.body, a.body);
     auto d = call("POST", "/v1/jobs", tiny_spec(2).dump(), {{"Idempotency-Key", "abc"}});
     EXPECT_EQ(d.status, 422);
-    EXPECT_EQ(j(d)["code"], "demlab.service.idempotency_conflict");
+    EXPECT_EQ(j(d)["code"], "demlab.resource.005");
     EXPECT_EQ(cat.list_jobs({}).size(), 1u);
 }
 
@@ -198,7 +199,7 @@ TEST_F(RouterTest, PaginationCursorIsBoundToItsQuery) {
     std::string c = first["next_cursor"];
     auto other = call("GET", "/v1/jobs?limit=3&sort=created_at:asc&series=IV&cursor=" + c);
     EXPECT_EQ(other.status, 400);
-    EXPECT_EQ(j(other)["code"], "demlab.service.bad_cursor");
+    EXPECT_EQ(j(other)["code"], "demlab.request.004");
     std::string bad = c;
     bad[2] = bad[2] == 'x' ? 'y' : 'x';
     EXPECT_EQ(call("GET", "/v1/jobs?limit=3&sort=created_at:asc&cursor=" + bad).status, 400);
@@ -212,14 +213,14 @@ TEST_F(RouterTest, QueueCapAnd429) {
     auto r = call("POST", "/v1/jobs", tiny_spec(99).dump());
     EXPECT_EQ(r.status, 429);
     EXPECT_FALSE(r.header("Retry-After").empty());
-    EXPECT_EQ(j(r)["code"], "demlab.service.queue_full");
+    EXPECT_EQ(j(r)["code"], "demlab.limits.005");
 }
 
 TEST_F(RouterTest, DrainingRefusesSubmissionsButServesReads) {
     svc.draining = true;
     auto r = call("POST", "/v1/jobs", tiny_spec(1).dump());
     EXPECT_EQ(r.status, 503);
-    EXPECT_EQ(j(r)["code"], "demlab.service.draining");
+    EXPECT_EQ(j(r)["code"], "demlab.system.003");
     EXPECT_EQ(call("GET", "/v1/jobs").status, 200);
     EXPECT_EQ(j(call("GET", "/v1/health"))["status"], "draining");
 }
@@ -236,7 +237,7 @@ TEST_F(RouterTest, CampaignExpandsIntoJobs) {
     EXPECT_EQ(c["states"]["queued"], 2);
     EXPECT_EQ(j(call("GET", "/v1/jobs?campaign=" + cid))["count"], 2);
     // One bad member rejects the whole campaign, naming the member.
-    json bad = {{"campaign", {{"experiments", {tiny_spec(1), {{"n", 0}}}}}}};
+    json bad = {{"campaign", {{"experiments", {tiny_spec(1), tiny_spec(2, "III", 0)}}}}};
     auto b = call("POST", "/v1/jobs", bad.dump());
     EXPECT_EQ(b.status, 422);
     EXPECT_EQ(j(b)["errors"][0]["experiment_index"], 1);
@@ -256,7 +257,7 @@ TEST_F(RouterTest, AuthTokensOwnershipAndRoles) {
               "alice");  // lab visibility: bob may read
     auto forbid = call("DELETE", "/v1/jobs/" + id, "", {{"Authorization", "Bearer tok-b"}});
     EXPECT_EQ(forbid.status, 403);
-    EXPECT_EQ(j(forbid)["code"], "demlab.service.forbidden");
+    EXPECT_EQ(j(forbid)["code"], "demlab.auth.003");
     EXPECT_EQ(call("DELETE", "/v1/jobs/" + id, "", {{"Authorization", "Bearer tok-r"}}).status, 200);
     cat.revoke_user("bob");
     EXPECT_EQ(call("GET", "/v1/jobs", "", {{"Authorization", "Bearer tok-b"}}).status, 401);
@@ -291,7 +292,7 @@ TEST_F(RouterTest, ResultEndpointsBeforeSuccessAndOpenApi) {
     std::string id = j(call("POST", "/v1/jobs", tiny_spec(1).dump()))["id"];
     auto r = call("GET", "/v1/results/" + id);
     EXPECT_EQ(r.status, 409);
-    EXPECT_EQ(j(r)["code"], "demlab.service.result_not_ready");
+    EXPECT_EQ(j(r)["code"], "demlab.resource.002");
     auto o = call("GET", "/v1/openapi.json");
     EXPECT_EQ(o.status, 200);
     auto doc = json::parse(o.body);
