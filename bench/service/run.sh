@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Service benchmark on loopback: submission and query latency (p50/p99) and throughput with 50
+# concurrent clients, the profile-slice query p99, and demlabd's RSS with 10,000 catalogued jobs
+# while two run. Uses the Release build in build/ (scripts/build) and the fake runner for the
+# queue load (the figures are about the service, not the physics).
+#   bench/service/run.sh [CLIENTS] [REQUESTS_PER_CLIENT]
+set -euo pipefail
+here=$(cd "$(dirname "$0")/../.." && pwd)
+clients=${1:-50}
+per=${2:-100}
+demlabd="$here/build/server/demlabd"
+[ -x "$demlabd" ] || { echo "run scripts/build first (needs $demlabd)" >&2; exit 2; }
+cmake -S "$here/bench/service" -B "$here/build-bench-service" >/dev/null
+cmake --build "$here/build-bench-service" >/dev/null
+lg="$here/build-bench-service/demlab-loadgen"
+data=$(mktemp -d)
+cleanup() { [ -n "${pid:-}" ] && kill "$pid" 2>/dev/null; wait 2>/dev/null; rm -rf "$data"; }
+trap cleanup EXIT
+sync_mode=${DEMLAB_SQLITE_SYNCHRONOUS:-FULL}
+"$demlabd" --data "$data" --port 0 --runner fake --fake-steps 100000 --fake-step-ms 50 \
+  --workers 2 --handler-threads 64 --io-threads 4 --max-queued-per-user 1000000 \
+  --sqlite-synchronous "$sync_mode" >"$data/log" 2>&1 &
+pid=$!
+for _ in $(seq 100); do [ -s "$data/demlabd.port" ] && break; sleep 0.05; done
+port=$(cat "$data/demlabd.port")
+echo "# demlabd pid $pid port $port, sqlite synchronous=$sync_mode, $(nproc) cores"
+"$lg" "$port" submit "$clients" "$per" 1 2>"$data/first"
+id=$(sed -n 's/first_id=//p' "$data/first")
+"$lg" "$port" get "$clients" "$per" "/v1/jobs/$id"
+"$lg" "$port" list "$clients" "$((per / 4 > 0 ? per / 4 : 1))"
+# Top up to 10,000 catalogued jobs, then measure RSS with two jobs running.
+have=$((clients * per))
+if [ "$have" -lt 10000 ]; then "$lg" "$port" submit 10 $(((10000 - have + 9) / 10)) 5000000 >/dev/null 2>&1 || true; fi
+running=$(curl -s "http://127.0.0.1:$port/v1/jobs?state=running&limit=10" | python3 -c 'import json,sys;print(json.load(sys.stdin)["count"])')
+total=$(curl -s "http://127.0.0.1:$port/v1/metrics" | awk '/^demlab_jobs\{/ {s+=$2} END {print s}')
+rss=$(awk '/VmRSS/ {print $2, $3}' /proc/$pid/status)
+echo "rss     catalogued_jobs=$total running=$running VmRSS=$rss"
+# Profile-slice query: needs a real payload (real runner + store) with a 50 x 96 profile dataset.
+if curl -s "http://127.0.0.1:$port/v1/health" | grep -q '"payload_reader":true' && [ -n "${DEMLAB_BENCH_RESULT_ID:-}" ]; then
+  "$lg" "$port" get "$clients" "$per" "/v1/results/$DEMLAB_BENCH_RESULT_ID/data/${DEMLAB_BENCH_DATASET:-profiles/sigma21}?rows=0:50&cols=0:96"
+else
+  echo "slice   skipped: set DEMLAB_BENCH_RESULT_ID (a succeeded job with a 50x96 profile dataset) on a daemon built with src/store"
+fi
+echo "# reproduce: bench/service/run.sh $clients $per   (DEMLAB_SQLITE_SYNCHRONOUS=NORMAL to compare)"
