@@ -17,7 +17,9 @@ namespace demlab::server {
 
 namespace {
 
-std::filesystem::path catalog_file(const std::filesystem::path& data) { return data / "catalog.sqlite"; }
+std::filesystem::path catalog_file(const std::filesystem::path& data) {
+    return data / "catalog.sqlite";
+}
 
 bool valid_user_name(const std::string& n) {
     if (n.empty() || n.size() > 64) return false;
@@ -82,7 +84,8 @@ int run_daemon(DaemonConfig cfg) {
     std::filesystem::create_directories(cfg.data_dir);
     // One daemon per data directory: the catalog's single-writer rule and the recovery
     // reasoning (every running attempt of an older boot is dead) depend on it.
-    int lock_fd = ::open((cfg.data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    int lock_fd =
+        ::open((cfg.data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
         std::cerr << "demlabd: another demlabd is using data directory " << cfg.data_dir << "\n";
         return 3;

@@ -1,7 +1,6 @@
 // demlabd: the demlab job daemon. `demlabd [options]` serves; `demlabd user ...` manages users.
-#include <thread>
-
 #include <CLI/CLI.hpp>
+#include <thread>
 
 #include "daemon.hpp"
 
@@ -29,7 +28,8 @@ int main(int argc, char** argv) {
     app.add_option("--address", cfg.http.address, "bind address (non-loopback needs users)")
         ->envname("DEMLAB_ADDRESS")
         ->capture_default_str();
-    app.add_option("--port", cfg.http.port, "TCP port; 0 picks a free one (written to DATA/demlabd.port)")
+    app.add_option("--port", cfg.http.port,
+                   "TCP port; 0 picks a free one (written to DATA/demlabd.port)")
         ->envname("DEMLAB_PORT")
         ->capture_default_str();
     app.add_option("--workers", cfg.workers.workers, "worker threads running jobs")
@@ -76,7 +76,8 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_MAX_STEPS")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
-    app.add_option("--max-particles", cfg.workers.max_particles, "per-job particle limit (0 = none)")
+    app.add_option("--max-particles", cfg.workers.max_particles,
+                   "per-job particle limit (0 = none)")
         ->envname("DEMLAB_MAX_PARTICLES")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
@@ -88,7 +89,8 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_RUNNER_THREADS")
         ->check(CLI::Range(1, 256))
         ->capture_default_str();
-    app.add_option("--assembly-cache", assembly_cache, "assembly cache dir (default DATA/assemblies)")
+    app.add_option("--assembly-cache", assembly_cache,
+                   "assembly cache dir (default DATA/assemblies)")
         ->envname("DEMLAB_ASSEMBLY_CACHE");
     app.add_option("--visibility", visibility, "lab: users see all jobs; own: only theirs")
         ->envname("DEMLAB_VISIBILITY")
@@ -107,11 +109,13 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_PROGRESS_INTERVAL_MS")
         ->check(CLI::Range(10, 600000))
         ->capture_default_str();
-    app.add_option("--sse-keepalive-ms", cfg.service.sse_keepalive_ms, "SSE keep-alive comment period")
+    app.add_option("--sse-keepalive-ms", cfg.service.sse_keepalive_ms,
+                   "SSE keep-alive comment period")
         ->envname("DEMLAB_SSE_KEEPALIVE_MS")
         ->check(CLI::Range(100, 600000))
         ->capture_default_str();
-    app.add_option("--runner", cfg.runner, "real (demlab::run::execute) or fake (service tests only)")
+    app.add_option("--runner", cfg.runner,
+                   "real (demlab::run::execute) or fake (service tests only)")
         ->envname("DEMLAB_RUNNER")
         ->check(CLI::IsMember({"real", "fake"}))
         ->capture_default_str();
@@ -126,7 +130,8 @@ int main(int argc, char** argv) {
     user->require_subcommand(1);
     std::string uname;
     bool admin = false;
-    auto* add = user->add_subcommand("add", "add a user (or re-issue its token); prints the token once");
+    auto* add =
+        user->add_subcommand("add", "add a user (or re-issue its token); prints the token once");
     add->add_option("name", uname, "user name")->required();
     add->add_flag("--admin", admin, "give the admin role");
     user->add_subcommand("list", "list users");
@@ -136,8 +141,8 @@ int main(int argc, char** argv) {
     CLI11_PARSE(app, argc, argv);
     cfg.data_dir = data;
     cfg.service.visibility_own = visibility == "own";
-    cfg.workers.assembly_cache =
-        assembly_cache.empty() ? cfg.data_dir / "assemblies" : std::filesystem::path(assembly_cache);
+    cfg.workers.assembly_cache = assembly_cache.empty() ? cfg.data_dir / "assemblies"
+                                                        : std::filesystem::path(assembly_cache);
     try {
         if (user->parsed()) {
             if (add->parsed()) return demlab::server::user_add(cfg.data_dir, uname, admin);

@@ -3,8 +3,8 @@
 //
 //   demlab-loadgen PORT MODE CLIENTS REQUESTS_PER_CLIENT [ARG]
 //   MODE submit : POST /v1/jobs with distinct tiny specs (ARG: seed offset)
-//        get    : GET ARG (a path, e.g. /v1/jobs/ID or /v1/results/ID/data/profiles/sigma21?rows=0:50)
-//        list   : GET /v1/jobs?limit=50
+//        get    : GET ARG (a path, e.g. /v1/jobs/ID or
+//        /v1/results/ID/data/profiles/sigma21?rows=0:50) list   : GET /v1/jobs?limit=50
 // Prints one line: mode clients requests ok errors throughput_per_s p50_ms p99_ms max_ms; and the
 // first submitted job id on stderr when MODE=submit.
 #include <arpa/inet.h>
@@ -54,7 +54,8 @@ int exchange(int fd, const std::string& req, std::string& buf, std::string* body
         if (end != std::string::npos) {
             std::size_t len = 0;
             auto cl = buf.find("Content-Length: ");
-            if (cl != std::string::npos && cl < end) len = std::strtoul(buf.c_str() + cl + 16, nullptr, 10);
+            if (cl != std::string::npos && cl < end)
+                len = std::strtoul(buf.c_str() + cl + 16, nullptr, 10);
             while (buf.size() < end + 4 + len) {
                 ssize_t n = ::recv(fd, tmp, sizeof tmp, 0);
                 if (n <= 0) return -1;
@@ -102,21 +103,27 @@ int main(int argc, char** argv) {
                 std::string req;
                 if (mode == "submit") {
                     long seed = seed0 + static_cast<long>(c) * per + i;
-                    std::string spec = "{\"schema_version\":1,\"series\":\"III\",\"seed\":" +
-                                       std::to_string(seed) +
-                                       ",\"assembly\":{\"generate\":{\"particles\":64}},\"loading\":"
-                                       "{\"gamma_max\":0.002,\"n\":8,\"phi\":0.0,\"rate\":{"
-                                       "\"inertial_number\":0.001}},\"outputs\":{\"profile_interval\":"
-                                       "0.001,\"timeseries_interval\":0.0005,\"slices\":8}}";
-                    req = "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-                          "Content-Length: " + std::to_string(spec.size()) + "\r\n\r\n" + spec;
+                    std::string spec =
+                        "{\"schema_version\":1,\"series\":\"III\",\"seed\":" +
+                        std::to_string(seed) +
+                        ",\"assembly\":{\"generate\":{\"particles\":64}},\"loading\":"
+                        "{\"gamma_max\":0.002,\"n\":8,\"phi\":0.0,\"rate\":{"
+                        "\"inertial_number\":0.001}},\"outputs\":{\"profile_interval\":"
+                        "0.001,\"timeseries_interval\":0.0005,\"slices\":8}}";
+                    req =
+                        "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                        "Content-Length: " +
+                        std::to_string(spec.size()) + "\r\n\r\n" + spec;
                 } else {
                     std::string target = mode == "list" ? "/v1/jobs?limit=50" : arg;
                     req = "GET " + target + " HTTP/1.1\r\nHost: x\r\n\r\n";
                 }
                 auto a = std::chrono::steady_clock::now();
-                int st = exchange(fd, req, buf, mode == "submit" && c == 0 && i == 0 ? &body : nullptr);
-                double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+                int st =
+                    exchange(fd, req, buf, mode == "submit" && c == 0 && i == 0 ? &body : nullptr);
+                double ms =
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a)
+                        .count();
                 if (st >= 200 && st < 300) {
                     ++ok;
                     lat[static_cast<std::size_t>(c)].push_back(ms);
@@ -127,7 +134,8 @@ int main(int argc, char** argv) {
                 if (!body.empty()) {
                     auto p = body.find("\"id\":\"");
                     std::lock_guard lk(first_mu);
-                    if (p != std::string::npos) first_id = body.substr(p + 6, body.find('"', p + 6) - p - 6);
+                    if (p != std::string::npos)
+                        first_id = body.substr(p + 6, body.find('"', p + 6) - p - 6);
                     body.clear();
                 }
             }
@@ -140,11 +148,15 @@ int main(int argc, char** argv) {
     for (auto& v : lat) all.insert(all.end(), v.begin(), v.end());
     std::sort(all.begin(), all.end());
     auto pct = [&](double q) {
-        return all.empty() ? 0.0 : all[std::min(all.size() - 1, static_cast<std::size_t>(q * all.size()))];
+        return all.empty()
+                   ? 0.0
+                   : all[std::min(all.size() - 1, static_cast<std::size_t>(q * all.size()))];
     };
-    std::printf("%-7s clients=%d requests=%d ok=%d errors=%d throughput=%.0f/s p50=%.3fms p99=%.3fms max=%.3fms\n",
-                mode.c_str(), clients, clients * per, ok.load(), errors.load(), ok / secs, pct(0.50),
-                pct(0.99), all.empty() ? 0.0 : all.back());
+    std::printf(
+        "%-7s clients=%d requests=%d ok=%d errors=%d throughput=%.0f/s p50=%.3fms p99=%.3fms "
+        "max=%.3fms\n",
+        mode.c_str(), clients, clients * per, ok.load(), errors.load(), ok / secs, pct(0.50),
+        pct(0.99), all.empty() ? 0.0 : all.back());
     if (!first_id.empty()) std::fprintf(stderr, "first_id=%s\n", first_id.c_str());
     return errors.load() == 0 ? 0 : 1;
 }

@@ -73,7 +73,8 @@ HttpResult HttpClient::request(const std::string& method, const std::string& tar
         auto res = parser.release();
         HttpResult out;
         out.status = static_cast<int>(res.result_int());
-        for (const auto& f : res) out.headers[lower(std::string(f.name_string()))] = std::string(f.value());
+        for (const auto& f : res)
+            out.headers[lower(std::string(f.name_string()))] = std::string(f.value());
         out.body = std::move(res.body());
         beast::error_code ec;
         stream.socket().shutdown(tcp::socket::shutdown_both, ec);

@@ -10,7 +10,7 @@ namespace demlab::client {
 
 /// Connection-level failure (DNS, refused, reset, timeout): CLI exit code 3.
 class ConnectionError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
@@ -26,7 +26,7 @@ struct SseEvent {
 };
 
 class HttpClient {
-public:
+  public:
     /// `base_url` like "http://127.0.0.1:8080"; `token` may be empty (quickstart mode).
     HttpClient(const std::string& base_url, std::string token, int timeout_ms = 30000);
 
@@ -41,7 +41,7 @@ public:
 
     const std::string& base_url() const { return base_; }
 
-private:
+  private:
     std::string base_, host_, port_, token_;
     int timeout_ms_;
 };

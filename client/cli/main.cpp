@@ -1,26 +1,25 @@
 // demlab: command-line client of demlabd, plus `demlab run` (in-process, no server).
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "cli/http_client.hpp"
 #include "common/sha256.hpp"
 #include "jobs/job_runner.hpp"
 #include "jobs/spec_gateway.hpp"
 
-using nlohmann::json;
 using demlab::client::ConnectionError;
 using demlab::client::HttpClient;
 using demlab::client::HttpResult;
+using nlohmann::json;
 
 namespace {
 
@@ -104,7 +103,7 @@ std::string url_encode(const std::string& s) {
 }
 
 class Progress {
-public:
+  public:
     explicit Progress(bool tty) : tty_(tty) {}
     void update(double frac, double strain, double eta, const std::string& stage) {
         if (tty_) {
@@ -130,7 +129,7 @@ public:
         if (dirty_) std::fprintf(stderr, "\n");
     }
 
-private:
+  private:
     static std::string fmt_eta(double s) {
         if (s <= 0) return "-";
         char buf[32];
@@ -192,31 +191,30 @@ int wait_job(HttpClient& c, const std::string& id, bool quiet) {
 }
 
 void print_table(const json& items) {
-    std::printf("%-22s %-10s %-8s %6s %5s %7s %6s %-10s %s\n", "ID", "STATE", "OWNER", "SERIES", "N",
-                "GAMMA_O", "PROG", "ATTEMPTS", "CREATED");
+    std::printf("%-22s %-10s %-8s %6s %5s %7s %6s %-10s %s\n", "ID", "STATE", "OWNER", "SERIES",
+                "N", "GAMMA_O", "PROG", "ATTEMPTS", "CREATED");
     for (const auto& j : items) {
         const auto& idx = j["index"];
         auto s = [&](const char* k) {
             if (!idx.contains(k)) return std::string("-");
             return idx[k].is_string() ? idx[k].get<std::string>() : idx[k].dump();
         };
-        std::printf("%-22s %-10s %-8s %6s %5s %7s %5.0f%% %-10d %s\n",
-                    j.value("id", "").c_str(), j.value("state", "").c_str(),
-                    j.value("owner", "").c_str(), s("series").c_str(), s("n").c_str(),
-                    s("gamma_o").c_str(), 100 * j.value("progress", 0.0), j.value("attempts", 0),
-                    j.value("created_at", "").c_str());
+        std::printf("%-22s %-10s %-8s %6s %5s %7s %5.0f%% %-10d %s\n", j.value("id", "").c_str(),
+                    j.value("state", "").c_str(), j.value("owner", "").c_str(), s("series").c_str(),
+                    s("n").c_str(), s("gamma_o").c_str(), 100 * j.value("progress", 0.0),
+                    j.value("attempts", 0), j.value("created_at", "").c_str());
     }
 }
 
 class CliControl final : public demlab::run::Control {
-public:
+  public:
     explicit CliControl(bool tty) : bar_(tty) {}
     void on_progress(const demlab::run::Progress& p) override {
         bar_.update(p.fraction, p.strain, p.eta_s, p.stage);
     }
     bool cancel_requested() const override { return false; }
 
-private:
+  private:
     Progress bar_;
 };
 
@@ -253,8 +251,8 @@ int main(int argc, char** argv) {
     waitc->add_flag("-q,--quiet", quiet, "no progress output");
 
     auto* list = app.add_subcommand("list", "list jobs");
-    for (const char* f : {"state", "owner", "series", "n", "phi", "gamma_o", "condition", "campaign",
-                          "created_after", "created_before", "sort"}) {
+    for (const char* f : {"state", "owner", "series", "n", "phi", "gamma_o", "condition",
+                          "campaign", "created_after", "created_before", "sort"}) {
         list->add_option(std::string("--") + f, filters[f], std::string("filter: ") + f);
     }
     list->add_option("--limit", limit, "rows per page (1..1000)")->check(CLI::Range(1, 1000));
@@ -344,7 +342,8 @@ int main(int argc, char** argv) {
             std::string target = "/v1/jobs";
             std::string q;
             if (force) q += "force=true";
-            if (priority != 0) q += (q.empty() ? "" : "&") + std::string("priority=") + std::to_string(priority);
+            if (priority != 0)
+                q += (q.empty() ? "" : "&") + std::string("priority=") + std::to_string(priority);
             if (!q.empty()) target += "?" + q;
             auto r = c.request("POST", target, body, h);
             if (r.status != 202 && r.status != 200) return report_error(r);
@@ -377,8 +376,10 @@ int main(int argc, char** argv) {
                 std::printf("id        %s\nstate     %s\nowner     %s\nprogress  %.1f%%\n",
                             j.value("id", "").c_str(), j.value("state", "").c_str(),
                             j.value("owner", "").c_str(), 100 * j.value("progress", 0.0));
-                if (!j["strain"].is_null()) std::printf("strain    %g\n", j["strain"].get<double>());
-                if (!j["eta_s"].is_null()) std::printf("eta       %.0f s\n", j["eta_s"].get<double>());
+                if (!j["strain"].is_null())
+                    std::printf("strain    %g\n", j["strain"].get<double>());
+                if (!j["eta_s"].is_null())
+                    std::printf("eta       %.0f s\n", j["eta_s"].get<double>());
                 std::printf("attempts  %d\ncreated   %s\n", j.value("attempts", 0),
                             j.value("created_at", "").c_str());
                 if (j["error"].is_object()) {
@@ -397,7 +398,8 @@ int main(int argc, char** argv) {
             std::string cursor;
             json all_items = json::array();
             do {
-                auto r = c.request("GET", "/v1/jobs?" + q + (cursor.empty() ? "" : "&cursor=" + cursor));
+                auto r =
+                    c.request("GET", "/v1/jobs?" + q + (cursor.empty() ? "" : "&cursor=" + cursor));
                 if (r.status != 200) return report_error(r);
                 auto j = json::parse(r.body);
                 for (auto& it : j["items"]) all_items.push_back(it);
@@ -426,7 +428,8 @@ int main(int argc, char** argv) {
         if (data->parsed()) {
             std::string q;
             if (!rows.empty()) q += "rows=" + url_encode(rows);
-            if (!cols.empty()) q += (q.empty() ? "" : "&") + std::string("cols=") + url_encode(cols);
+            if (!cols.empty())
+                q += (q.empty() ? "" : "&") + std::string("cols=") + url_encode(cols);
             if (csv) q += (q.empty() ? "" : "&") + std::string("format=csv");
             auto r = c.request("GET", "/v1/results/" + url_encode(id) + "/data/" + dataset +
                                           (q.empty() ? "" : "?" + q));
@@ -457,8 +460,8 @@ int main(int argc, char** argv) {
                 }
             }
             std::filesystem::rename(tmp, out_path);
-            std::cerr << "demlab: wrote " << out_path << " (" << r.body.size()
-                      << " bytes, sha256 " << got << " verified)\n";
+            std::cerr << "demlab: wrote " << out_path << " (" << r.body.size() << " bytes, sha256 "
+                      << got << " verified)\n";
             return k_ok;
         }
     } catch (const ConnectionError& e) {

@@ -2,8 +2,8 @@
 #include <charconv>
 #include <cmath>
 
-#include "api/cursor.hpp"
 #include "api/codes.hpp"
+#include "api/cursor.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
@@ -74,10 +74,10 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     try {
         body = json::parse(req.body);
     } catch (const json::parse_error& e) {
-        return problem(400, codes::malformed_json, "Malformed JSON",
-                       "the request body is not valid JSON (error at byte " +
-                           std::to_string(e.byte) + ")",
-                       {{"byte", e.byte}});
+        return problem(
+            400, codes::malformed_json, "Malformed JSON",
+            "the request body is not valid JSON (error at byte " + std::to_string(e.byte) + ")",
+            {{"byte", e.byte}});
     }
     if (!body.is_object()) {
         return problem(422, "demlab.validation.101", "Invalid experiment",
@@ -165,8 +165,9 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
             r.body = json{{"id", *existing},
                           {"state", "succeeded"},
                           {"existing", true},
-                          {"detail", "an identical experiment (same spec hash) already succeeded; "
-                                     "submit with ?force=true to run it again"},
+                          {"detail",
+                           "an identical experiment (same spec hash) already succeeded; "
+                           "submit with ?force=true to run it again"},
                           {"links", job_link(*existing)}}
                          .dump();
         } else if (campaign_id) {
@@ -181,8 +182,8 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
         } else {
             r.status = 202;
             r.location = "/v1/jobs/" + ids.at(0);
-            r.body = json{{"id", ids.at(0)}, {"state", "queued"}, {"links", job_link(ids.at(0))}}
-                         .dump();
+            r.body =
+                json{{"id", ids.at(0)}, {"state", "queued"}, {"links", job_link(ids.at(0))}}.dump();
         }
         return r;
     };
@@ -223,8 +224,7 @@ Response handle_get_job(const Request& req, const std::string& id, Services& svc
                         const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found",
-                       "no job with id '" + id + "'");
+        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     std::string etag = "\"r" + std::to_string(job->revision) + "\"";
     std::string inm = req.header("If-None-Match");
@@ -305,11 +305,16 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
         limit = static_cast<int>(*n);
     }
     // The filter hash binds a cursor to the query it came from.
-    json fj = {{"states", f.states},        {"owner", f.owner.value_or("")},
-               {"series", f.series.value_or("")}, {"condition", f.condition.value_or("")},
-               {"campaign", f.campaign.value_or("")}, {"n", f.n ? *f.n : -1},
-               {"phi", f.phi ? *f.phi : -1.0},     {"gamma_o", f.gamma_o ? *f.gamma_o : -1.0},
-               {"ca", f.created_after.value_or(-1)}, {"cb", f.created_before.value_or(-1)},
+    json fj = {{"states", f.states},
+               {"owner", f.owner.value_or("")},
+               {"series", f.series.value_or("")},
+               {"condition", f.condition.value_or("")},
+               {"campaign", f.campaign.value_or("")},
+               {"n", f.n ? *f.n : -1},
+               {"phi", f.phi ? *f.phi : -1.0},
+               {"gamma_o", f.gamma_o ? *f.gamma_o : -1.0},
+               {"ca", f.created_after.value_or(-1)},
+               {"cb", f.created_before.value_or(-1)},
                {"asc", f.ascending}};
     std::string fhash = sha256_hex(fj.dump()).substr(0, 16);
     std::string secret = svc.catalog.cursor_secret();
@@ -334,8 +339,8 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     json body = {{"items", items}, {"count", items.size()}};
     Response r;
     if (more) {
-        std::string next = encode_cursor({rows.back().created_at, rows.back().id, f.ascending, fhash},
-                                         secret);
+        std::string next =
+            encode_cursor({rows.back().created_at, rows.back().id, f.ascending, fhash}, secret);
         body["next_cursor"] = next;
         // Rebuild the query for the Link header with the new cursor.
         std::string q;
@@ -357,15 +362,13 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
 Response handle_cancel(const std::string& id, Services& svc, const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found",
-                       "no job with id '" + id + "'");
+        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     using C = catalog::CancelOutcome;
     C out = svc.catalog.request_cancel(id, who.name, who.admin);
     switch (out) {
         case C::not_found:
-            return problem(404, codes::not_found, "Job not found",
-                           "no job with id '" + id + "'");
+            return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
         case C::forbidden:
             return problem(403, codes::forbidden, "Forbidden",
                            "job '" + id + "' belongs to '" + job->owner +
@@ -390,8 +393,7 @@ Response handle_events(const Request& req, const Target& t, const std::string& i
                        const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found",
-                       "no job with id '" + id + "'");
+        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     std::int64_t last = 0;
     std::string lei = req.header("Last-Event-ID");

@@ -1,8 +1,8 @@
 // Campaigns, assemblies, health, metrics, OpenAPI.
 #include <fstream>
 
-#include "api/problem.hpp"
 #include "api/codes.hpp"
+#include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/util.hpp"
 
@@ -22,17 +22,16 @@ Response handle_campaign(const std::string& id, Services& svc, const Caller& who
         states[st] = n;
         if (catalog::is_terminal(st)) done += n;
     }
-    return json_reply(200, {{"id", c->id},
-                            {"owner", c->owner},
-                            {"name", c->name.value_or("")},
-                            {"job_count", c->job_count},
-                            {"states", states},
-                            {"done", done == c->job_count},
-                            {"created_at", rfc3339(c->created_at)},
-                            {"campaign", c->body.contains("campaign") ? c->body["campaign"] : c->body},
-                            {"links",
-                             {{"self", "/v1/campaigns/" + id},
-                              {"jobs", "/v1/jobs?campaign=" + id}}}});
+    return json_reply(
+        200, {{"id", c->id},
+              {"owner", c->owner},
+              {"name", c->name.value_or("")},
+              {"job_count", c->job_count},
+              {"states", states},
+              {"done", done == c->job_count},
+              {"created_at", rfc3339(c->created_at)},
+              {"campaign", c->body.contains("campaign") ? c->body["campaign"] : c->body},
+              {"links", {{"self", "/v1/campaigns/" + id}, {"jobs", "/v1/jobs?campaign=" + id}}}});
 }
 
 Response handle_assemblies(Services& svc) {

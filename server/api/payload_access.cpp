@@ -13,7 +13,7 @@ namespace {
 std::mutex g_hdf5_mu;
 
 class StorePayloads final : public PayloadAccess {
-public:
+  public:
     std::vector<DatasetInfo> list(const std::filesystem::path& file) override {
         std::lock_guard lk(g_hdf5_mu);
         auto reader = demlab::store::PayloadReader::open(file);

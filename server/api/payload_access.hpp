@@ -6,11 +6,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace demlab::server::api {
 
@@ -27,7 +26,7 @@ struct Block {
 };
 
 class PayloadAccess {
-public:
+  public:
     virtual ~PayloadAccess() = default;
     virtual std::vector<DatasetInfo> list(const std::filesystem::path& file) = 0;
     /// rows/cols are half-open [begin, end) ranges already validated against dims.

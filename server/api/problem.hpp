@@ -2,9 +2,8 @@
 // RFC 9457 problem+json replies with the stable service codes of proto/problems.md
 // ("Service" section). Details never contain stack traces or server paths.
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "api/http_types.hpp"
 

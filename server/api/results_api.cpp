@@ -4,8 +4,8 @@
 #include <sstream>
 #include <variant>
 
-#include "api/problem.hpp"
 #include "api/codes.hpp"
+#include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
@@ -22,17 +22,17 @@ struct Found {
 };
 
 /// The job and its result, or the problem reply explaining why there is none.
-std::variant<Found, Response> find_result(const std::string& id, Services& svc,
-                                          const Caller& who) {
+std::variant<Found, Response> find_result(const std::string& id, Services& svc, const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found",
-                       "no job with id '" + id + "'");
+        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     if (job->state != "succeeded") {
         return problem(409, codes::conflict, "No result",
-                       "job '" + id + "' is " + job->state + "; results exist only for "
-                       "succeeded jobs", {{"state", job->state}});
+                       "job '" + id + "' is " + job->state +
+                           "; results exist only for "
+                           "succeeded jobs",
+                       {{"state", job->state}});
     }
     auto res = svc.catalog.get_result(id);
     if (!res) {
@@ -86,25 +86,24 @@ Response handle_result(const std::string& id, Services& svc, const Caller& who) 
     auto f = find_result(id, svc, who);
     if (auto* r = std::get_if<Response>(&f)) return *r;
     auto& [job, res] = std::get<Found>(f);
-    json body = {
-        {"job_id", id},
-        {"summary", res.summary},
-        {"payload",
-         {{"size_bytes", res.payload_size},
-          {"sha256", res.payload_sha256},
-          {"href", "/v1/results/" + id + "/payload"}}},
-        {"provenance",
-         {{"code_version", res.code_version},
-          {"spec_hash", job.spec_hash},
-          {"seed", job.index.seed ? json(*job.index.seed) : json(nullptr)},
-          {"wall_time_s", res.wall_time_s},
-          {"steps", res.steps},
-          {"attempts", job.attempts}}},
-        {"spec", json::parse(job.spec, nullptr, false)},
-        {"links",
-         {{"job", "/v1/jobs/" + id},
-          {"payload", "/v1/results/" + id + "/payload"},
-          {"data", "/v1/results/" + id + "/data/"}}}};
+    json body = {{"job_id", id},
+                 {"summary", res.summary},
+                 {"payload",
+                  {{"size_bytes", res.payload_size},
+                   {"sha256", res.payload_sha256},
+                   {"href", "/v1/results/" + id + "/payload"}}},
+                 {"provenance",
+                  {{"code_version", res.code_version},
+                   {"spec_hash", job.spec_hash},
+                   {"seed", job.index.seed ? json(*job.index.seed) : json(nullptr)},
+                   {"wall_time_s", res.wall_time_s},
+                   {"steps", res.steps},
+                   {"attempts", job.attempts}}},
+                 {"spec", json::parse(job.spec, nullptr, false)},
+                 {"links",
+                  {{"job", "/v1/jobs/" + id},
+                   {"payload", "/v1/results/" + id + "/payload"},
+                   {"data", "/v1/results/" + id + "/data/"}}}};
     auto r = json_reply(200, body);
     r.set("ETag", "\"" + res.payload_sha256 + "\"");
     return r;
@@ -121,8 +120,9 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
     if (ec) {
         svc.catalog.flag_integrity(id);
         return problem(500, codes::integrity, "Payload missing",
-                       "the payload of job '" + id + "' is missing from the data directory; "
-                       "the job has been flagged");
+                       "the payload of job '" + id +
+                           "' is missing from the data directory; "
+                           "the job has been flagged");
     }
     // Verify the SHA-256 against the catalog before serving; remember files already verified
     // (same size and mtime) so repeated range requests do not rehash.
@@ -139,8 +139,9 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
         if (actual != res.payload_sha256 || static_cast<std::int64_t>(size) != res.payload_size) {
             svc.catalog.flag_integrity(id);
             return problem(500, codes::integrity, "Payload integrity check failed",
-                           "the payload of job '" + id + "' does not match the SHA-256 in the "
-                           "catalog; the job has been flagged",
+                           "the payload of job '" + id +
+                               "' does not match the SHA-256 in the "
+                               "catalog; the job has been flagged",
                            {{"expected_sha256", res.payload_sha256}});
         }
         std::lock_guard lk(svc.verified_mu);
@@ -270,8 +271,10 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
             auto p = parse_range(*v);
             if (!p || p->second > total) {
                 return problem(400, codes::bad_parameter, "Invalid slice",
-                               std::string("'") + name + "=" + *v + "' is outside the dataset; "
-                               "allowed: a:b with 0 <= a < b <= " + std::to_string(total),
+                               std::string("'") + name + "=" + *v +
+                                   "' is outside the dataset; "
+                                   "allowed: a:b with 0 <= a < b <= " +
+                                   std::to_string(total),
                                {{"parameter", name}, {"allowed", "0:" + std::to_string(total)}});
             }
             *out = *p;

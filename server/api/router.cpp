@@ -1,9 +1,9 @@
 #include "api/router.hpp"
-#include "api/codes.hpp"
 
 #include <chrono>
 #include <vector>
 
+#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
@@ -46,8 +46,7 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
 }
 
 Response not_found(const std::string& path) {
-    return problem(404, codes::not_found, "Not found",
-                   "no resource at '" + path + "'");
+    return problem(404, codes::not_found, "Not found", "no resource at '" + path + "'");
 }
 
 Response method_not_allowed(const std::string& allowed) {

@@ -1,9 +1,9 @@
 #include "catalog/catalog.hpp"
-#include "api/codes.hpp"
 
 #include <algorithm>
 #include <cmath>
 
+#include "api/codes.hpp"
 #include "common/util.hpp"
 
 namespace demlab::server::catalog {
@@ -88,8 +88,9 @@ std::optional<std::string> job_state(Db& db, const std::string& id) {
 
 void close_attempt(Db& db, const std::string& id, int attempt, const std::string& outcome,
                    const std::optional<std::string>& code) {
-    db.prepare("UPDATE attempts SET ended_at=?, outcome=?, error_code=? WHERE job_id=? AND n=? "
-               "AND ended_at IS NULL")
+    db.prepare(
+          "UPDATE attempts SET ended_at=?, outcome=?, error_code=? WHERE job_id=? AND n=? "
+          "AND ended_at IS NULL")
         .bind(1, now_ms())
         .bind(2, outcome)
         .bind(3, code)
@@ -132,8 +133,9 @@ SubmitOutcome Catalog::submit(const SubmitRequest& req) {
         }
         auto remember = [&](const StoredResponse& r) {
             if (!req.idempotency_key) return;
-            db.prepare("INSERT INTO idempotency(owner, key, body_sha256, status, response, "
-                       "location, created_at) VALUES (?,?,?,?,?,?,?)")
+            db.prepare(
+                  "INSERT INTO idempotency(owner, key, body_sha256, status, response, "
+                  "location, created_at) VALUES (?,?,?,?,?,?,?)")
                 .bind(1, req.owner)
                 .bind(2, *req.idempotency_key)
                 .bind(3, req.body_sha256)
@@ -176,8 +178,9 @@ SubmitOutcome Catalog::submit(const SubmitRequest& req) {
         std::optional<std::string> campaign_id;
         if (req.campaign_name) {
             campaign_id = new_id("c");
-            db.prepare("INSERT INTO campaigns(id, owner, name, body, job_count, created_at) "
-                       "VALUES (?,?,?,?,?,?)")
+            db.prepare(
+                  "INSERT INTO campaigns(id, owner, name, body, job_count, created_at) "
+                  "VALUES (?,?,?,?,?,?)")
                 .bind(1, *campaign_id)
                 .bind(2, req.owner)
                 .bind(3, *req.campaign_name)
@@ -282,8 +285,9 @@ CancelOutcome Catalog::request_cancel(const std::string& id, const std::string& 
         if (!admin && owner != requester) return CancelOutcome::forbidden;
         std::int64_t now = now_ms();
         if (state == "queued") {
-            db.prepare("UPDATE jobs SET state='cancelled', cancel_requested=1, finished_at=?, "
-                       "updated_at=?, revision=revision+1 WHERE id=?")
+            db.prepare(
+                  "UPDATE jobs SET state='cancelled', cancel_requested=1, finished_at=?, "
+                  "updated_at=?, revision=revision+1 WHERE id=?")
                 .bind(1, now)
                 .bind(2, now)
                 .bind(3, id)
@@ -292,8 +296,9 @@ CancelOutcome Catalog::request_cancel(const std::string& id, const std::string& 
             return CancelOutcome::cancelled;
         }
         if (state == "running") {
-            db.prepare("UPDATE jobs SET state='cancelling', cancel_requested=1, updated_at=?, "
-                       "revision=revision+1 WHERE id=?")
+            db.prepare(
+                  "UPDATE jobs SET state='cancelling', cancel_requested=1, updated_at=?, "
+                  "revision=revision+1 WHERE id=?")
                 .bind(1, now)
                 .bind(2, id)
                 .run();
@@ -309,7 +314,8 @@ std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_
     return writer_.run([&](Db& db) -> std::optional<Claim> {
         std::vector<std::string> owners;
         {
-            auto s = db.prepare("SELECT DISTINCT owner FROM jobs WHERE state='queued' ORDER BY owner");
+            auto s =
+                db.prepare("SELECT DISTINCT owner FROM jobs WHERE state='queued' ORDER BY owner");
             while (s.step()) owners.push_back(s.text(0));
         }
         if (owners.empty()) return std::nullopt;
@@ -329,15 +335,17 @@ std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_
         JobRow job = read_job(s);
         std::int64_t now = now_ms();
         int attempt = job.attempts + 1;
-        db.prepare("UPDATE jobs SET state='running', attempts=?, started_at=coalesce(started_at,?), "
-                   "updated_at=?, revision=revision+1 WHERE id=? AND state='queued'")
+        db.prepare(
+              "UPDATE jobs SET state='running', attempts=?, started_at=coalesce(started_at,?), "
+              "updated_at=?, revision=revision+1 WHERE id=? AND state='queued'")
             .bind(1, attempt)
             .bind(2, now)
             .bind(3, now)
             .bind(4, job.id)
             .run();
-        db.prepare("INSERT INTO attempts(job_id, n, boot_id, lease_expires_at, started_at) "
-                   "VALUES (?,?,?,?,?)")
+        db.prepare(
+              "INSERT INTO attempts(job_id, n, boot_id, lease_expires_at, started_at) "
+              "VALUES (?,?,?,?,?)")
             .bind(1, job.id)
             .bind(2, attempt)
             .bind(3, boot_id)
@@ -354,9 +362,10 @@ std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_
 
 void Catalog::post_progress(const std::string& id, int attempt, const ProgressRow& p, bool event) {
     writer_.post([=](Db& db) {
-        db.prepare("UPDATE jobs SET progress=?, strain=?, eta_s=?, particle_steps_per_s=?, step=?, "
-                   "planned_steps=?, stage=?, updated_at=?, revision=revision+1 WHERE id=? AND "
-                   "attempts=? AND state IN ('running','cancelling')")
+        db.prepare(
+              "UPDATE jobs SET progress=?, strain=?, eta_s=?, particle_steps_per_s=?, step=?, "
+              "planned_steps=?, stage=?, updated_at=?, revision=revision+1 WHERE id=? AND "
+              "attempts=? AND state IN ('running','cancelling')")
             .bind(1, std::clamp(p.fraction, 0.0, 1.0))
             .bind(2, p.strain)
             .bind(3, p.eta_s)
@@ -383,8 +392,9 @@ void Catalog::post_progress(const std::string& id, int attempt, const ProgressRo
 
 void Catalog::renew_lease(const std::string& id, int attempt, std::int64_t lease_ms) {
     writer_.post([=](Db& db) {
-        db.prepare("UPDATE attempts SET lease_expires_at=? WHERE job_id=? AND n=? AND ended_at "
-                   "IS NULL")
+        db.prepare(
+              "UPDATE attempts SET lease_expires_at=? WHERE job_id=? AND n=? AND ended_at "
+              "IS NULL")
             .bind(1, now_ms() + lease_ms)
             .bind(2, id)
             .bind(3, attempt)
@@ -396,9 +406,10 @@ bool Catalog::finish_success(const std::string& id, int attempt, const ResultRow
     return writer_.run([&](Db& db) {
         if (!fenced_ok(db, id, attempt)) return false;
         std::int64_t now = now_ms();
-        db.prepare("INSERT OR REPLACE INTO results(job_id, summary, payload_path, payload_size, "
-                   "payload_sha256, steps, wall_time_s, code_version, created_at) VALUES "
-                   "(?,?,?,?,?,?,?,?,?)")
+        db.prepare(
+              "INSERT OR REPLACE INTO results(job_id, summary, payload_path, payload_size, "
+              "payload_sha256, steps, wall_time_s, code_version, created_at) VALUES "
+              "(?,?,?,?,?,?,?,?,?)")
             .bind(1, id)
             .bind(2, r.summary.dump())
             .bind(3, r.payload_path)
@@ -410,8 +421,9 @@ bool Catalog::finish_success(const std::string& id, int attempt, const ResultRow
             .bind(9, now)
             .run();
         // A cancel that raced with the last step loses: the work is done and durable.
-        db.prepare("UPDATE jobs SET state='succeeded', progress=1, eta_s=0, finished_at=?, "
-                   "updated_at=?, revision=revision+1 WHERE id=?")
+        db.prepare(
+              "UPDATE jobs SET state='succeeded', progress=1, eta_s=0, finished_at=?, "
+              "updated_at=?, revision=revision+1 WHERE id=?")
             .bind(1, now)
             .bind(2, now)
             .bind(3, id)
@@ -432,8 +444,9 @@ bool Catalog::finish_failure(const std::string& id, int attempt, const std::stri
         auto st = job_state(db, id);
         bool cancel_pending = st && *st == "cancelling";
         if (retry && attempt < max_attempts && !cancel_pending) {
-            db.prepare("UPDATE jobs SET state='queued', error_code=?, error_kind=?, "
-                       "error_message=?, updated_at=?, revision=revision+1 WHERE id=?")
+            db.prepare(
+                  "UPDATE jobs SET state='queued', error_code=?, error_kind=?, "
+                  "error_message=?, updated_at=?, revision=revision+1 WHERE id=?")
                 .bind(1, code)
                 .bind(2, kind)
                 .bind(3, message)
@@ -443,8 +456,9 @@ bool Catalog::finish_failure(const std::string& id, int attempt, const std::stri
             state_event(db, id, "queued", {{"retry_after_error", code}});
             return true;
         }
-        db.prepare("UPDATE jobs SET state='failed', error_code=?, error_kind=?, error_message=?, "
-                   "finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
+        db.prepare(
+              "UPDATE jobs SET state='failed', error_code=?, error_kind=?, error_message=?, "
+              "finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
             .bind(1, code)
             .bind(2, kind)
             .bind(3, message)
@@ -462,8 +476,9 @@ bool Catalog::finish_cancelled(const std::string& id, int attempt) {
         if (!fenced_ok(db, id, attempt)) return false;
         std::int64_t now = now_ms();
         close_attempt(db, id, attempt, "cancelled", std::nullopt);
-        db.prepare("UPDATE jobs SET state='cancelled', finished_at=?, updated_at=?, "
-                   "revision=revision+1 WHERE id=?")
+        db.prepare(
+              "UPDATE jobs SET state='cancelled', finished_at=?, updated_at=?, "
+              "revision=revision+1 WHERE id=?")
             .bind(1, now)
             .bind(2, now)
             .bind(3, id)
@@ -480,16 +495,18 @@ bool Catalog::requeue_interrupted(const std::string& id, int attempt, const std:
         close_attempt(db, id, attempt, "interrupted", reason);
         auto st = job_state(db, id);
         if (st && *st == "cancelling") {
-            db.prepare("UPDATE jobs SET state='cancelled', finished_at=?, updated_at=?, "
-                       "revision=revision+1 WHERE id=?")
+            db.prepare(
+                  "UPDATE jobs SET state='cancelled', finished_at=?, updated_at=?, "
+                  "revision=revision+1 WHERE id=?")
                 .bind(1, now)
                 .bind(2, now)
                 .bind(3, id)
                 .run();
             state_event(db, id, "cancelled");
         } else {
-            db.prepare("UPDATE jobs SET state='queued', updated_at=?, revision=revision+1 WHERE "
-                       "id=?")
+            db.prepare(
+                  "UPDATE jobs SET state='queued', updated_at=?, revision=revision+1 WHERE "
+                  "id=?")
                 .bind(1, now)
                 .bind(2, id)
                 .run();
@@ -534,16 +551,18 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
         for (const auto& r : rows) {
             // Only one daemon holds the data directory (lock file), so every active attempt
             // from another boot belongs to a dead process: its lease is void now.
-            db.prepare("UPDATE attempts SET ended_at=?, outcome='lost', error_code="
-                       "'demlab.system.006' WHERE job_id=? AND ended_at IS NULL AND "
-                       "boot_id<>?")
+            db.prepare(
+                  "UPDATE attempts SET ended_at=?, outcome='lost', error_code="
+                  "'demlab.system.006' WHERE job_id=? AND ended_at IS NULL AND "
+                  "boot_id<>?")
                 .bind(1, now)
                 .bind(2, r.id)
                 .bind(3, boot_id)
                 .run();
             if (r.state == "cancelling") {
-                db.prepare("UPDATE jobs SET state='cancelled', finished_at=?, updated_at=?, "
-                           "revision=revision+1 WHERE id=?")
+                db.prepare(
+                      "UPDATE jobs SET state='cancelled', finished_at=?, updated_at=?, "
+                      "revision=revision+1 WHERE id=?")
                     .bind(1, now)
                     .bind(2, now)
                     .bind(3, r.id)
@@ -551,19 +570,20 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
                 state_event(db, r.id, "cancelled", {{"reason", "cancel recorded before restart"}});
                 ++rep.cancelled;
             } else if (r.attempts >= max_attempts) {
-                db.prepare("UPDATE jobs SET state='failed', error_code='demlab.system.006',"
-                           " error_kind='system', error_message='the daemon stopped during every "
-                           "attempt', finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
+                db.prepare(
+                      "UPDATE jobs SET state='failed', error_code='demlab.system.006',"
+                      " error_kind='system', error_message='the daemon stopped during every "
+                      "attempt', finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
                     .bind(1, now)
                     .bind(2, now)
                     .bind(3, r.id)
                     .run();
-                state_event(db, r.id, "failed",
-                            {{"error", {{"code", "demlab.system.006"}}}});
+                state_event(db, r.id, "failed", {{"error", {{"code", "demlab.system.006"}}}});
                 ++rep.failed;
             } else {
-                db.prepare("UPDATE jobs SET state='queued', updated_at=?, revision=revision+1 "
-                           "WHERE id=?")
+                db.prepare(
+                      "UPDATE jobs SET state='queued', updated_at=?, revision=revision+1 "
+                      "WHERE id=?")
                     .bind(1, now)
                     .bind(2, r.id)
                     .run();
@@ -636,9 +656,10 @@ std::vector<std::pair<std::string, std::int64_t>> Catalog::campaign_state_counts
 void Catalog::add_user(const std::string& name, const std::string& token_sha256,
                        const std::string& role) {
     writer_.run([&](Db& db) {
-        db.prepare("INSERT INTO users(name, token_sha256, role, created_at) VALUES (?,?,?,?) ON "
-                   "CONFLICT(name) DO UPDATE SET token_sha256=excluded.token_sha256, "
-                   "role=excluded.role, revoked_at=NULL")
+        db.prepare(
+              "INSERT INTO users(name, token_sha256, role, created_at) VALUES (?,?,?,?) ON "
+              "CONFLICT(name) DO UPDATE SET token_sha256=excluded.token_sha256, "
+              "role=excluded.role, revoked_at=NULL")
             .bind(1, name)
             .bind(2, token_sha256)
             .bind(3, role)

@@ -60,7 +60,7 @@ struct RecoveryReport {
 };
 
 class Catalog {
-public:
+  public:
     Catalog(const std::filesystem::path& db_file, WriterOptions options);
 
     // --- jobs ---
@@ -88,8 +88,7 @@ public:
     RecoveryReport recover(const std::string& boot_id, int max_attempts);
 
     // --- events ---
-    std::vector<EventRow> events_after(const std::string& job_id, std::int64_t after_id,
-                                       int limit);
+    std::vector<EventRow> events_after(const std::string& job_id, std::int64_t after_id, int limit);
 
     // --- results, campaigns ---
     std::optional<ResultRow> get_result(const std::string& job_id);
@@ -111,7 +110,7 @@ public:
 
     Writer& writer() { return writer_; }
 
-private:
+  private:
     Writer writer_;
     ReadPool readers_;
     std::mutex rr_mu_;

@@ -15,11 +15,11 @@ struct sqlite3_stmt;
 namespace demlab::server::catalog {
 
 class DbError : public std::runtime_error {
-public:
+  public:
     DbError(int rc, const std::string& what) : std::runtime_error(what), rc_(rc) {}
     int rc() const { return rc_; }
 
-private:
+  private:
     int rc_;
 };
 
@@ -28,7 +28,7 @@ class Stmt;
 /// One connection. Not thread-safe: each thread uses its own (the writer owns the only
 /// writing connection; readers borrow read-only ones from ReadPool).
 class Db {
-public:
+  public:
     enum class Mode { read_write, read_only };
     Db(const std::filesystem::path& file, Mode mode, int busy_timeout_ms,
        const std::string& synchronous = "FULL");
@@ -41,13 +41,13 @@ public:
     std::int64_t changes() const;
     sqlite3* raw() { return db_; }
 
-private:
+  private:
     sqlite3* db_ = nullptr;
 };
 
 /// A prepared statement: bind 1-based parameters, step, read columns.
 class Stmt {
-public:
+  public:
     Stmt(sqlite3* db, std::string_view sql);
     ~Stmt();
     Stmt(Stmt&& o) noexcept : db_(o.db_), st_(o.st_) { o.st_ = nullptr; }
@@ -79,7 +79,7 @@ public:
     std::optional<double> opt_f64(int col) const;
     std::optional<std::string> opt_text(int col) const;
 
-private:
+  private:
     sqlite3* db_;
     sqlite3_stmt* st_ = nullptr;
 };

@@ -102,8 +102,8 @@ int migrate(Db& db) {
     const auto& all = migrations();
     if (v > static_cast<int>(all.size())) {
         throw DbError(0, "catalog schema version " + std::to_string(v) +
-                             " is newer than this demlabd supports (" +
-                             std::to_string(all.size()) + ")");
+                             " is newer than this demlabd supports (" + std::to_string(all.size()) +
+                             ")");
     }
     for (int next = v + 1; next <= static_cast<int>(all.size()); ++next) {
         db.exec("BEGIN IMMEDIATE");

@@ -2,17 +2,16 @@
 // Rows of the catalog as plain structs (no SQLite, no HTTP).
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 namespace demlab::server::catalog {
 
 /// Job states; terminal ones (succeeded, failed, cancelled) are never left.
-inline constexpr const char* k_states[] = {"queued",    "running",    "succeeded",
-                                           "failed",    "cancelling", "cancelled"};
+inline constexpr const char* k_states[] = {"queued", "running",    "succeeded",
+                                           "failed", "cancelling", "cancelled"};
 bool is_state(const std::string& s);
 bool is_terminal(const std::string& state);
 

@@ -26,7 +26,7 @@ struct WriterOptions {
 };
 
 class Writer {
-public:
+  public:
     Writer(const std::filesystem::path& file, WriterOptions options);
     ~Writer();  ///< drains the queue, then joins the thread
     Writer(const Writer&) = delete;
@@ -57,7 +57,7 @@ public:
     std::uint64_t transactions() const;
     std::uint64_t tasks() const;
 
-private:
+  private:
     struct Task {
         std::function<void(Db&)> fn;
         std::shared_ptr<std::promise<void>> done;  // null for post()
@@ -78,23 +78,23 @@ private:
 
 /// A small pool of read-only connections for HTTP handlers.
 class ReadPool {
-public:
+  public:
     ReadPool(std::filesystem::path file, int busy_timeout_ms);
     class Lease {
-    public:
+      public:
         Lease(ReadPool& pool, std::unique_ptr<Db> db) : pool_(pool), db_(std::move(db)) {}
         ~Lease();
         Lease(const Lease&) = delete;
         Db& operator*() { return *db_; }
         Db* operator->() { return db_.get(); }
 
-    private:
+      private:
         ReadPool& pool_;
         std::unique_ptr<Db> db_;
     };
     Lease acquire();
 
-private:
+  private:
     std::filesystem::path file_;
     int busy_timeout_ms_;
     std::mutex mu_;

@@ -17,7 +17,7 @@ std::string sha256_hex(std::string_view data);
 
 /// Streaming SHA-256 (update any number of times, then final_hex once).
 class Sha256Stream {
-public:
+  public:
     Sha256Stream();
     ~Sha256Stream();
     Sha256Stream(const Sha256Stream&) = delete;
@@ -25,7 +25,7 @@ public:
     void update(const void* data, std::size_t size);
     std::string final_hex();
 
-private:
+  private:
     struct impl;
     std::unique_ptr<impl> impl_;
 };

@@ -53,7 +53,8 @@ std::optional<std::int64_t> parse_rfc3339(std::string_view s) {
     int offset_min = 0;
     if (pos < str.size()) {
         if (!(lit('T') || lit('t') || lit(' '))) return std::nullopt;
-        if (!num(2, h) || !lit(':') || !num(2, mi) || !lit(':') || !num(2, sec)) return std::nullopt;
+        if (!num(2, h) || !lit(':') || !num(2, mi) || !lit(':') || !num(2, sec))
+            return std::nullopt;
         if (lit('.')) {
             int digits = 0;
             while (pos < str.size() && str[pos] >= '0' && str[pos] <= '9') {

@@ -20,7 +20,8 @@ std::optional<std::int64_t> parse_rfc3339(std::string_view s);
 /// `n` random bytes from /dev/urandom, hex-encoded (2n characters). Throws if unavailable.
 std::string random_hex(std::size_t n);
 
-/// A new time-sortable job/campaign id: prefix + 12 hex digits of ms time + 4 of a process counter + 4 random.
+/// A new time-sortable job/campaign id: prefix + 12 hex digits of ms time + 4 of a process counter
+/// + 4 random.
 std::string new_id(std::string_view prefix);
 
 std::string base64url_encode(std::string_view in);

@@ -1,15 +1,14 @@
 #include "http/server.hpp"
-#include "api/codes.hpp"
 
 #include <atomic>
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
 #include <chrono>
 #include <cstdio>
 #include <thread>
 
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
-
+#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "api/sse.hpp"
@@ -31,11 +30,13 @@ struct Shared {
     std::atomic<int> connections{0};
     std::atomic<bool> stopping{false};
     Shared(HttpOptions o, api::Services& s)
-        : opt(std::move(o)), svc(s), handlers(static_cast<std::size_t>(std::max(1, opt.handler_threads))) {}
+        : opt(std::move(o)),
+          svc(s),
+          handlers(static_cast<std::size_t>(std::max(1, opt.handler_threads))) {}
 };
 
 class Session : public std::enable_shared_from_this<Session> {
-public:
+  public:
     Session(tcp::socket socket, Shared& sh)
         : stream_(std::move(socket)), timer_(stream_.get_executor()), sh_(sh) {
         ++sh_.connections;
@@ -43,10 +44,11 @@ public:
     ~Session() { --sh_.connections; }
 
     void start() {
-        asio::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->do_read(true); });
+        asio::dispatch(stream_.get_executor(),
+                       [self = shared_from_this()] { self->do_read(true); });
     }
 
-private:
+  private:
     void do_read(bool first) {
         parser_.emplace();
         parser_->header_limit(static_cast<std::uint32_t>(sh_.opt.max_header_bytes));
@@ -56,10 +58,9 @@ private:
         // it must complete within read_timeout (slow clients get 408).
         int ms = first ? sh_.opt.read_timeout_ms : sh_.opt.idle_timeout_ms;
         arm_timer(ms);
-        bhttp::async_read(stream_, buffer_, *parser_,
-                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                              self->on_read(ec);
-                          });
+        bhttp::async_read(
+            stream_, buffer_, *parser_,
+            [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
     }
 
     void arm_timer(int ms) {
@@ -80,27 +81,27 @@ private:
         if (timed_out_) {
             // Nothing received at all on an idle keep-alive connection: just close it.
             if (buffer_.size() == 0 && !parser_->got_some()) return close();
-            return reply_and_close(api::problem(
-                408, codes::request_timeout, "Request timeout",
-                "the request did not arrive completely within " +
-                    std::to_string(sh_.opt.read_timeout_ms) + " ms"));
+            return reply_and_close(api::problem(408, codes::request_timeout, "Request timeout",
+                                                "the request did not arrive completely within " +
+                                                    std::to_string(sh_.opt.read_timeout_ms) +
+                                                    " ms"));
         }
         if (ec == bhttp::error::body_limit) {
-            return reply_and_close(api::problem(
-                413, codes::body_too_large, "Request body too large",
-                "the body exceeds the limit of " + std::to_string(sh_.opt.max_body_bytes) +
-                    " bytes", {{"limit", sh_.opt.max_body_bytes}}));
+            return reply_and_close(
+                api::problem(413, codes::body_too_large, "Request body too large",
+                             "the body exceeds the limit of " +
+                                 std::to_string(sh_.opt.max_body_bytes) + " bytes",
+                             {{"limit", sh_.opt.max_body_bytes}}));
         }
         if (ec == bhttp::error::header_limit) {
-            return reply_and_close(api::problem(
-                431, codes::header_too_large, "Request header too large",
-                "the header exceeds the limit of " + std::to_string(sh_.opt.max_header_bytes) +
-                    " bytes"));
+            return reply_and_close(
+                api::problem(431, codes::header_too_large, "Request header too large",
+                             "the header exceeds the limit of " +
+                                 std::to_string(sh_.opt.max_header_bytes) + " bytes"));
         }
         if (ec) {
             if (ec == asio::error::operation_aborted || ec == asio::error::eof) return close();
-            return reply_and_close(api::problem(400, codes::bad_http,
-                                                "Malformed HTTP request",
+            return reply_and_close(api::problem(400, codes::bad_http, "Malformed HTTP request",
                                                 "the request could not be parsed as HTTP/1.1"));
         }
         auto msg = parser_->release();
@@ -108,7 +109,8 @@ private:
         auto req = std::make_shared<api::Request>();
         req->method = std::string(msg.method_string());
         req->target = std::string(msg.target());
-        for (const auto& f : msg) req->headers[std::string(f.name_string())] = std::string(f.value());
+        for (const auto& f : msg)
+            req->headers[std::string(f.name_string())] = std::string(f.value());
         req->body = std::move(msg.body());
         beast::error_code ep_ec;
         auto ep = stream_.socket().remote_endpoint(ep_ec);
@@ -138,12 +140,13 @@ private:
             res->content_length(body_size);
         }
         stream_.expires_after(std::chrono::milliseconds(sh_.opt.write_timeout_ms));
-        bhttp::async_write(stream_, *res,
-                           [self = shared_from_this(), res, keep](beast::error_code ec, std::size_t) {
-                               self->stream_.expires_never();
-                               if (ec || !keep) return self->close_after_write();
-                               self->do_read(false);
-                           });
+        bhttp::async_write(
+            stream_, *res,
+            [self = shared_from_this(), res, keep](beast::error_code ec, std::size_t) {
+                self->stream_.expires_never();
+                if (ec || !keep) return self->close_after_write();
+                self->do_read(false);
+            });
     }
 
     void reply_and_close(api::Response r) {
@@ -165,7 +168,8 @@ private:
 
     void drain() {
         stream_.socket().async_read_some(
-            asio::buffer(*drain_buf_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+            asio::buffer(*drain_buf_),
+            [self = shared_from_this()](beast::error_code ec, std::size_t) {
                 if (ec || self->timed_out_) return self->close();
                 self->drain();
             });
@@ -192,17 +196,19 @@ private:
     void send_raw(std::string data, Next next) {
         auto buf = std::make_shared<std::string>(std::move(data));
         stream_.expires_after(std::chrono::milliseconds(sh_.opt.write_timeout_ms));
-        asio::async_write(stream_, asio::buffer(*buf),
-                          [self = shared_from_this(), buf, next](beast::error_code ec, std::size_t) {
-                              self->stream_.expires_never();
-                              if (ec) return self->close();
-                              next(*self);
-                          });
+        asio::async_write(
+            stream_, asio::buffer(*buf),
+            [self = shared_from_this(), buf, next](beast::error_code ec, std::size_t) {
+                self->stream_.expires_never();
+                if (ec) return self->close();
+                next(*self);
+            });
     }
 
     void sse_poll() {
         if (sh_.stopping) return close();
-        timer_.expires_after(std::chrono::milliseconds(sse_first_ ? 0 : sh_.svc.config.sse_poll_ms));
+        timer_.expires_after(
+            std::chrono::milliseconds(sse_first_ ? 0 : sh_.svc.config.sse_poll_ms));
         sse_first_ = false;
         timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
             if (ec) return self->close();
@@ -211,7 +217,7 @@ private:
                 bool finished = false;
                 try {
                     auto events = self->sh_.svc.catalog.events_after(self->sse_.job_id,
-                                                                      self->sse_.last_event_id, 200);
+                                                                     self->sse_.last_event_id, 200);
                     for (const auto& e : events) {
                         out += api::sse_frame(e.id, e.type, e.data);
                         self->sse_.last_event_id = e.id;
@@ -234,7 +240,8 @@ private:
 
     void sse_deliver(std::string out, bool finished) {
         auto now = std::chrono::steady_clock::now();
-        if (out.empty() && now - last_sent_ >= std::chrono::milliseconds(sh_.svc.config.sse_keepalive_ms)) {
+        if (out.empty() &&
+            now - last_sent_ >= std::chrono::milliseconds(sh_.svc.config.sse_keepalive_ms)) {
             out = api::sse_keepalive();
         }
         if (out.empty()) return sse_poll();
@@ -272,7 +279,8 @@ struct HttpServer::impl {
     impl(HttpOptions o, api::Services& s) : shared(std::move(o), s) {}
 
     void accept() {
-        acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket sock) {
+        acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec,
+                                                             tcp::socket sock) {
             if (ec) {
                 if (!shared.stopping) accept();
                 return;

@@ -12,19 +12,19 @@ namespace demlab::server::http {
 
 struct HttpOptions {
     std::string address = "127.0.0.1";
-    std::uint16_t port = 8080;          ///< 0 picks a free port (see port())
-    int io_threads = 2;                 ///< Asio threads (socket I/O only)
-    int handler_threads = 16;           ///< threads that run the router (may block on commits)
+    std::uint16_t port = 8080;  ///< 0 picks a free port (see port())
+    int io_threads = 2;         ///< Asio threads (socket I/O only)
+    int handler_threads = 16;   ///< threads that run the router (may block on commits)
     std::size_t max_body_bytes = 32u << 20;
     std::size_t max_header_bytes = 16u << 10;
-    int read_timeout_ms = 10000;        ///< a whole request (head + body) must arrive within this
-    int idle_timeout_ms = 60000;        ///< keep-alive connections idle longer are closed
+    int read_timeout_ms = 10000;  ///< a whole request (head + body) must arrive within this
+    int idle_timeout_ms = 60000;  ///< keep-alive connections idle longer are closed
     int write_timeout_ms = 30000;
     int max_connections = 1024;
 };
 
 class HttpServer {
-public:
+  public:
     HttpServer(HttpOptions options, api::Services& services);
     ~HttpServer();
     /// Binds and starts the I/O and handler threads; returns once listening.
@@ -34,7 +34,7 @@ public:
     /// Stops accepting, closes connections and joins every thread.
     void stop();
 
-private:
+  private:
     struct impl;
     std::unique_ptr<impl> impl_;
 };

@@ -11,7 +11,7 @@ namespace {
 
 #if DEMLAB_HAVE_RUN
 class RealRunner final : public JobRunner {
-public:
+  public:
     run::Result execute(const nlohmann::json& spec, const run::Options& options,
                         run::Control& control) override {
         return run::execute(spec, options, control);
@@ -21,22 +21,23 @@ public:
 #endif
 
 class FakeRunner final : public JobRunner {
-public:
+  public:
     explicit FakeRunner(FakeRunnerOptions o) : o_(o) {}
 
     run::Result execute(const nlohmann::json& spec, const run::Options& options,
                         run::Control& control) override {
         auto t0 = std::chrono::steady_clock::now();
-        std::filesystem::path ckpt =
-            options.checkpoint.empty() ? std::filesystem::path(options.payload.string() + ".ckpt")
-                                       : options.checkpoint;
+        std::filesystem::path ckpt = options.checkpoint.empty()
+                                         ? std::filesystem::path(options.payload.string() + ".ckpt")
+                                         : options.checkpoint;
         std::string key = spec.dump();
         int start = 0;
         if (options.resume) {
             std::ifstream in(ckpt);
             std::string saved_key;
             int saved_step = 0;
-            if (in >> saved_step && in.ignore() && std::getline(in, saved_key) && saved_key == key) {
+            if (in >> saved_step && in.ignore() && std::getline(in, saved_key) &&
+                saved_key == key) {
                 start = saved_step;
             }
         }
@@ -80,7 +81,7 @@ public:
     }
     std::string name() const override { return "fake"; }
 
-private:
+  private:
     FakeRunnerOptions o_;
 };
 

@@ -6,16 +6,15 @@
 // drain and recovery with exact timing without running physics.
 
 #include <memory>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "run/runner.hpp"
 
 namespace demlab::server::jobs {
 
 class JobRunner {
-public:
+  public:
     virtual ~JobRunner() = default;
     virtual run::Result execute(const nlohmann::json& canonical_spec, const run::Options& options,
                                 run::Control& control) = 0;
@@ -29,8 +28,8 @@ bool have_real_runner();
 std::unique_ptr<JobRunner> make_real_runner();
 
 struct FakeRunnerOptions {
-    int steps = 20;       ///< steps per job
-    int step_ms = 50;     ///< sleep per step
+    int steps = 20;    ///< steps per job
+    int step_ms = 50;  ///< sleep per step
 };
 std::unique_ptr<JobRunner> make_fake_runner(FakeRunnerOptions options);
 

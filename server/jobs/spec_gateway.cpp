@@ -33,7 +33,7 @@ const nlohmann::json* find_key(const nlohmann::json& root, const std::string& ke
 
 #if DEMLAB_HAVE_SPEC
 class RealGateway final : public SpecGateway {
-public:
+  public:
     SpecCheck load_experiment(const nlohmann::json& raw) override {
         SpecCheck out;
         auto problems = demlab::spec::validate_experiment(raw);
@@ -66,8 +66,12 @@ public:
 
 nlohmann::json standin_problem(const std::string& code, const std::string& pointer,
                                const std::string& detail) {
-    return {{"type", "urn:demlab:problem:" + code}, {"code", code},     {"title", "Invalid request"},
-            {"status", 422},                        {"pointer", pointer}, {"detail", detail}};
+    return {{"type", "urn:demlab:problem:" + code},
+            {"code", code},
+            {"title", "Invalid request"},
+            {"status", 422},
+            {"pointer", pointer},
+            {"detail", detail}};
 }
 
 /// Sets a dotted path ("loading.n") inside `j`, creating objects on the way.
@@ -90,12 +94,12 @@ bool set_dotted(nlohmann::json& j, const std::string& path, const nlohmann::json
 
 /// Stand-in: any object is valid; canonical = the parsed object (nlohmann sorts keys).
 class StandInGateway final : public SpecGateway {
-public:
+  public:
     SpecCheck load_experiment(const nlohmann::json& raw) override {
         SpecCheck out;
         if (!raw.is_object()) {
-            out.problems.push_back(
-                standin_problem("demlab.validation.101", "", "an experiment must be a JSON object"));
+            out.problems.push_back(standin_problem("demlab.validation.101", "",
+                                                   "an experiment must be a JSON object"));
             return out;
         }
         out.canonical = raw;
@@ -120,7 +124,8 @@ public:
         std::vector<nlohmann::json> out{c["base"]};
         for (const auto& [path, values] : c["sweep"].items()) {
             if (!values.is_array() || values.empty()) {
-                problems.push_back(standin_problem("demlab.validation.111", "/campaign/sweep/" + path,
+                problems.push_back(standin_problem("demlab.validation.111",
+                                                   "/campaign/sweep/" + path,
                                                    "a sweep list must be a non-empty array"));
                 return {};
             }
@@ -160,7 +165,8 @@ catalog::IndexFields index_fields(const nlohmann::json& canonical) {
         if (v->is_string()) f.series = v->get<std::string>();
         if (v->is_number_integer()) f.series = std::to_string(v->get<std::int64_t>());
     }
-    if (auto* v = find_key(canonical, "n"); v && v->is_number_integer()) f.n = v->get<std::int64_t>();
+    if (auto* v = find_key(canonical, "n"); v && v->is_number_integer())
+        f.n = v->get<std::int64_t>();
     if (auto* v = find_key(canonical, "phi"); v && v->is_number()) f.phi = v->get<double>();
     if (auto* v = find_key(canonical, "gamma_o"); v && v->is_number()) {
         f.gamma_o = v->get<double>();

@@ -4,24 +4,23 @@
 // builds without that module (it accepts any JSON object and hashes its sorted dump).
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "catalog/types.hpp"
 
 namespace demlab::server::jobs {
 
 struct SpecCheck {
-    std::optional<nlohmann::json> canonical;  ///< set when valid
-    std::string hash;                         ///< SHA-256 of the canonical form
+    std::optional<nlohmann::json> canonical;            ///< set when valid
+    std::string hash;                                   ///< SHA-256 of the canonical form
     nlohmann::json problems = nlohmann::json::array();  ///< RFC 9457 objects
 };
 
 class SpecGateway {
-public:
+  public:
     virtual ~SpecGateway() = default;
     virtual SpecCheck load_experiment(const nlohmann::json& raw) = 0;
     /// Expands {"campaign": ...} into raw experiment specs; problems appended on error.

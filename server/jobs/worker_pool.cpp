@@ -1,9 +1,9 @@
 #include "jobs/worker_pool.hpp"
-#include "api/codes.hpp"
 
 #include <chrono>
 #include <cstdio>
 
+#include "api/codes.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 
@@ -22,7 +22,7 @@ struct WorkerPool::Running {
 };
 
 class WorkerPool::Control final : public run::Control {
-public:
+  public:
     Control(WorkerPool& pool, std::shared_ptr<Running> r) : pool_(pool), r_(std::move(r)) {}
 
     void on_progress(const run::Progress& p) override {
@@ -31,11 +31,12 @@ public:
         // Throttle: the catalog row and the event log get at most one write per interval, plus
         // the final 100 % report.
         bool last = p.fraction >= 1.0;
-        if (!last && now - last_write_ < std::chrono::milliseconds(pool_.options_.progress_event_ms)) {
+        if (!last &&
+            now - last_write_ < std::chrono::milliseconds(pool_.options_.progress_event_ms)) {
             return;
         }
         last_write_ = now;
-        catalog::ProgressRow row{p.fraction, p.strain, p.eta_s, p.particle_steps_per_s,
+        catalog::ProgressRow row{p.fraction, p.strain,        p.eta_s, p.particle_steps_per_s,
                                  p.step,     p.planned_steps, p.stage};
         pool_.catalog_.post_progress(r_->job_id, r_->attempt, row, true);
     }
@@ -43,7 +44,7 @@ public:
         return r_->cancel.load() || r_->drain.load() || r_->wall_exceeded.load();
     }
 
-private:
+  private:
     WorkerPool& pool_;
     std::shared_ptr<Running> r_;
     Clock::time_point last_write_{};
@@ -164,8 +165,7 @@ void WorkerPool::run_one(catalog::Claim claim) {
             catalog_.finish_cancelled(claim.job.id, claim.attempt);
             final_state = "cancelled";
         } else if (r->wall_exceeded) {
-            catalog_.finish_failure(claim.job.id, claim.attempt, codes::wall_time_exceeded,
-                                    "user",
+            catalog_.finish_failure(claim.job.id, claim.attempt, codes::wall_time_exceeded, "user",
                                     "the job ran longer than the per-job wall-time limit of " +
                                         std::to_string(options_.max_wall_time_s) + " s",
                                     false, options_.max_attempts);
@@ -180,12 +180,11 @@ void WorkerPool::run_one(catalog::Claim claim) {
                                 e.what(), system, options_.max_attempts);
         final_state = "failed";
     } catch (const std::exception& e) {
-        catalog_.finish_failure(claim.job.id, claim.attempt, codes::internal, "system",
-                                e.what(), true, options_.max_attempts);
+        catalog_.finish_failure(claim.job.id, claim.attempt, codes::internal, "system", e.what(),
+                                true, options_.max_attempts);
         final_state = "failed";
     }
-    metrics_.observe_job(final_state,
-                         std::chrono::duration<double>(Clock::now() - t0).count());
+    metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
     std::lock_guard lk(mu_);
     running_.erase(claim.job.id);
 }
@@ -195,7 +194,8 @@ void WorkerPool::monitor_loop() {
     for (;;) {
         {
             std::unique_lock lk(mu_);
-            cv_.wait_for(lk, std::chrono::milliseconds(200), [&] { return stop_ && running_.empty(); });
+            cv_.wait_for(lk, std::chrono::milliseconds(200),
+                         [&] { return stop_ && running_.empty(); });
             if (stop_ && running_.empty()) return;
         }
         // Cancels recorded by any path (HTTP, a previous boot) reach the runner from here.

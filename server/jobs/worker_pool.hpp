@@ -37,7 +37,7 @@ struct WorkerOptions {
 
 /// What the HTTP layer may ask of the workers.
 class JobControl {
-public:
+  public:
     virtual ~JobControl() = default;
     virtual void notify_new_work() = 0;
     virtual void cancel(const std::string& job_id) = 0;
@@ -46,7 +46,7 @@ public:
 };
 
 class WorkerPool final : public JobControl {
-public:
+  public:
     WorkerPool(catalog::Catalog& catalog, JobRunner& runner, metrics::Registry& metrics,
                WorkerOptions options);
     ~WorkerPool();
@@ -62,7 +62,7 @@ public:
     /// Waits for workers (after drain) and joins every thread.
     void join();
 
-private:
+  private:
     struct Running;
     class Control;
     void worker_loop(int index);

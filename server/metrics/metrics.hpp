@@ -14,13 +14,13 @@ namespace demlab::server::metrics {
 
 /// Cumulative histogram with fixed upper bounds (seconds).
 class Histogram {
-public:
+  public:
     explicit Histogram(std::vector<double> bounds);
     void observe(double v);
     /// Appends `name_bucket{labels,le=..}`, `name_sum`, `name_count` lines.
     void render(std::string& out, const std::string& name, const std::string& labels) const;
 
-private:
+  private:
     std::vector<double> bounds_;
     mutable std::mutex mu_;
     std::vector<std::uint64_t> counts_;  // per bucket, non-cumulative; last = +Inf
@@ -29,7 +29,7 @@ private:
 };
 
 class Registry {
-public:
+  public:
     Registry();
     void observe_request(const std::string& route, const std::string& method, int status,
                          double seconds);
@@ -44,7 +44,7 @@ public:
     };
     std::string render(const Snapshot& s) const;
 
-private:
+  private:
     mutable std::mutex mu_;
     std::map<std::string, Histogram> request_latency_;  // by route
     std::map<std::string, std::uint64_t> requests_;     // "route|method|code"

@@ -90,10 +90,13 @@ Reply http(std::uint16_t port, const std::string& method, const std::string& tar
            const std::string& body, std::map<std::string, std::string> headers, int timeout_ms) {
     int fd = connect_to(port);
     if (fd < 0) return {};
-    std::string req = method + " " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n";
-    if (!body.empty() && !headers.count("Content-Type")) headers["Content-Type"] = "application/json";
+    std::string req =
+        method + " " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n";
+    if (!body.empty() && !headers.count("Content-Type"))
+        headers["Content-Type"] = "application/json";
     for (const auto& [k, v] : headers) req += k + ": " + v + "\r\n";
-    if (!body.empty() || method == "POST") req += "Content-Length: " + std::to_string(body.size()) + "\r\n";
+    if (!body.empty() || method == "POST")
+        req += "Content-Length: " + std::to_string(body.size()) + "\r\n";
     req += "\r\n" + body;
     send_all(fd, req);
     std::string raw = read_until_close(fd, timeout_ms);
@@ -111,7 +114,8 @@ std::string raw_exchange(std::uint16_t port, const std::string& bytes, int timeo
 }
 
 std::string read_events(std::uint16_t port, const std::string& target,
-                        const std::string& last_event_id, int timeout_ms, const std::string& token) {
+                        const std::string& last_event_id, int timeout_ms,
+                        const std::string& token) {
     int fd = connect_to(port);
     if (fd < 0) return {};
     std::string req = "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n";

@@ -6,10 +6,9 @@
 #include <chrono>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace demlab::test {
 
@@ -39,7 +38,7 @@ std::string read_events(std::uint16_t port, const std::string& target,
                         const std::string& token = {});
 
 class Daemon {
-public:
+  public:
     Daemon(std::filesystem::path data_dir, std::vector<std::string> args);
     ~Daemon();
     /// Starts demlabd and waits until it has written its port file. Returns false on failure.
@@ -53,7 +52,7 @@ public:
     std::string log() const;
     const std::filesystem::path& data() const { return data_; }
 
-private:
+  private:
     std::filesystem::path data_;
     std::vector<std::string> args_;
     pid_t pid_ = -1;

@@ -15,9 +15,18 @@ using nlohmann::json;
 namespace {
 
 std::vector<std::string> fake(int steps, int step_ms, int workers = 2) {
-    return {"--runner", "fake", "--fake-steps", std::to_string(steps), "--fake-step-ms",
-            std::to_string(step_ms), "--workers", std::to_string(workers),
-            "--progress-interval-ms", "20", "--sse-keepalive-ms", "300"};
+    return {"--runner",
+            "fake",
+            "--fake-steps",
+            std::to_string(steps),
+            "--fake-step-ms",
+            std::to_string(step_ms),
+            "--workers",
+            std::to_string(workers),
+            "--progress-interval-ms",
+            "20",
+            "--sse-keepalive-ms",
+            "300"};
 }
 
 std::string submit(std::uint16_t port, const json& spec, const std::string& query = "") {
@@ -56,12 +65,15 @@ TEST(ServiceCore, SubmitProgressResultPayloadVerifiedByHash) {
     EXPECT_EQ(demlab::server::sha256_hex(p.body), sha);
     EXPECT_EQ(p.header("etag"), "\"" + sha + "\"");
     EXPECT_EQ(std::stoul(p.header("content-length")), p.body.size());
-    auto part = http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=2-5"}});
+    auto part =
+        http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=2-5"}});
     EXPECT_EQ(part.status, 206);
     EXPECT_EQ(part.body, p.body.substr(2, 4));
     EXPECT_EQ(part.header("content-range"), "bytes 2-5/" + std::to_string(p.body.size()));
-    EXPECT_EQ(http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=9999-"}}).status,
-              416);
+    EXPECT_EQ(
+        http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=9999-"}})
+            .status,
+        416);
     // Tampering with the file on disk is caught before serving, and the job is flagged.
     {
         std::ofstream f(d.path() / "payloads" / (id + ".h5"), std::ios::app);
@@ -84,7 +96,8 @@ TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
         std::ofstream f(d.path() / "spec.json");
         f << tiny_spec(7).dump();
     }
-    auto [rc, out] = run_command(cli + " submit " + (d.path() / "spec.json").string() + " --wait -q");
+    auto [rc, out] =
+        run_command(cli + " submit " + (d.path() / "spec.json").string() + " --wait -q");
     EXPECT_EQ(rc, 0) << out;
     std::string id = out.substr(0, out.find('\n'));
     auto [rc2, out2] = run_command(cli + " fetch " + id + " -o " + (d.path() / "x.h5").string());
@@ -120,11 +133,15 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=II").json()["count"], 0);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=4").json()["count"], 1);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=32&phi=0").json()["count"], 1);
-    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?campaign=" + cid + "&state=succeeded").json()["count"], 4);
-    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?created_after=2999-01-01T00:00:00Z").json()["count"], 0);
+    EXPECT_EQ(
+        http(dm.port(), "GET", "/v1/jobs?campaign=" + cid + "&state=succeeded").json()["count"], 4);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?created_after=2999-01-01T00:00:00Z").json()["count"],
+              0);
     auto p1 = http(dm.port(), "GET", "/v1/jobs?limit=3").json();
     ASSERT_EQ(p1["count"], 3);
-    auto p2 = http(dm.port(), "GET", "/v1/jobs?limit=3&cursor=" + p1["next_cursor"].get<std::string>()).json();
+    auto p2 =
+        http(dm.port(), "GET", "/v1/jobs?limit=3&cursor=" + p1["next_cursor"].get<std::string>())
+            .json();
     EXPECT_EQ(p2["count"], 2);
     EXPECT_TRUE(p2["next_cursor"].is_null());
 }
@@ -180,7 +197,8 @@ TEST(ServiceCore, KillDuringRunResumesAndEqualsUninterruptedRun) {
     auto j = http(dm2.port(), "GET", "/v1/jobs/" + a).json();
     EXPECT_EQ(j["attempts"], 2);
     auto res = http(dm2.port(), "GET", "/v1/results/" + a).json();
-    EXPECT_GT(res["summary"]["resumed_from_step"].get<int>(), 0) << "did not resume from checkpoint";
+    EXPECT_GT(res["summary"]["resumed_from_step"].get<int>(), 0)
+        << "did not resume from checkpoint";
     // The same spec run without interruption gives the same payload bytes.
     std::string b = submit(dm2.port(), tiny_spec(1), "?force=true");
     ASSERT_EQ(wait_state(dm2.port(), b, {"succeeded"}, 20000), "succeeded");
@@ -282,7 +300,8 @@ TEST(ServiceCore, EventsResumeFromLastEventIdAndSurviveRestart) {
     dm.terminate();
     Daemon dm2(d.path(), fake(5, 20));
     ASSERT_TRUE(dm2.start());
-    std::string rest = read_events(dm2.port(), "/v1/jobs/" + a + "/events", std::to_string(ids[1]), 10000);
+    std::string rest =
+        read_events(dm2.port(), "/v1/jobs/" + a + "/events", std::to_string(ids[1]), 10000);
     EXPECT_EQ(rest.find("id: " + std::to_string(ids[1]) + "\n"), std::string::npos);
     EXPECT_NE(rest.find("id: " + std::to_string(ids[2]) + "\n"), std::string::npos);
     EXPECT_NE(rest.find("\"state\":\"succeeded\""), std::string::npos);

@@ -39,9 +39,9 @@ Reply from_raw(const std::string& raw) {
 }
 
 std::vector<std::string> base_args() {
-    return {"--runner", "fake", "--fake-steps", "3", "--fake-step-ms", "5", "--workers", "2",
-            "--max-body", "4096", "--max-header", "2048", "--read-timeout-ms", "600",
-            "--idle-timeout-ms", "2000"};
+    return {"--runner",          "fake", "--fake-steps",      "3",    "--fake-step-ms", "5",
+            "--workers",         "2",    "--max-body",        "4096", "--max-header",   "2048",
+            "--read-timeout-ms", "600",  "--idle-timeout-ms", "2000"};
 }
 
 }  // namespace
@@ -75,7 +75,8 @@ TEST(ServiceRobustness, BadRequestsGetProblemsAndTheDaemonStaysUp) {
     expect_problem(from_raw(raw), 408, "demlab.request.007");
     EXPECT_LT(dt, std::chrono::milliseconds(4000)) << "connection not dropped";
     // A slow body (declared 100 bytes, sends 10) also times out.
-    raw = raw_exchange(port, "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{\"a\": 1, ", 5000);
+    raw = raw_exchange(
+        port, "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{\"a\": 1, ", 5000);
     expect_problem(from_raw(raw), 408, "demlab.request.007");
     // Garbage that is not HTTP.
     raw = raw_exchange(port, "\x01\x02 hello\r\n\r\n", 3000);
@@ -98,8 +99,9 @@ TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
     Daemon open(d.path(), {"--runner", "fake", "--address", "0.0.0.0"});
     EXPECT_FALSE(open.start(5000));
     auto add = [&](const std::string& name, bool admin) {
-        auto [rc, out] = run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() +
-                                     " user add " + name + (admin ? " --admin" : "") + " 2>/dev/null");
+        auto [rc, out] =
+            run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() + " user add " +
+                        name + (admin ? " --admin" : "") + " 2>/dev/null");
         EXPECT_EQ(rc, 0);
         return out.substr(0, out.find('\n'));
     };
@@ -108,7 +110,9 @@ TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
     Daemon dm(d.path(), base_args());
     ASSERT_TRUE(dm.start()) << dm.log();
     auto port = dm.port();
-    auto as = [](const std::string& t) { return std::map<std::string, std::string>{{"Authorization", "Bearer " + t}}; };
+    auto as = [](const std::string& t) {
+        return std::map<std::string, std::string>{{"Authorization", "Bearer " + t}};
+    };
     expect_problem(http(port, "GET", "/v1/jobs"), 401, "demlab.auth.001");
     expect_problem(http(port, "GET", "/v1/jobs", "", as("0000")), 401, "demlab.auth.002");
     auto sub = http(port, "POST", "/v1/jobs", tiny_spec(1).dump(), as(alice));
@@ -120,14 +124,16 @@ TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
                                  " user revoke alice 2>/dev/null");
     EXPECT_EQ(rc, 0);
     expect_problem(http(port, "GET", "/v1/jobs", "", as(alice)), 401, "demlab.auth.002");
-    auto [rc2, list] = run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() + " user list");
+    auto [rc2, list] =
+        run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() + " user list");
     EXPECT_NE(list.find("alice\tuser"), std::string::npos);
     EXPECT_NE(list.find("root\tadmin"), std::string::npos);
     EXPECT_EQ(list.find(alice), std::string::npos) << "token stored or printed in clear";
     auto st = wait_state(port, id, {"succeeded"}, 10000, root);
     EXPECT_EQ(st, "succeeded");
     // Dataset paths are validated: traversal is refused, whatever the encoding.
-    for (const char* p : {"../catalog.sqlite", "%2e%2e/%2e%2e/etc/passwd", "a/../../x", "/etc/passwd"}) {
+    for (const char* p :
+         {"../catalog.sqlite", "%2e%2e/%2e%2e/etc/passwd", "a/../../x", "/etc/passwd"}) {
         auto r = http(port, "GET", "/v1/results/" + id + "/data/" + std::string(p), "", as(root));
         EXPECT_TRUE(r.status == 400 || r.status == 404) << p << " -> " << r.status;
         EXPECT_EQ(r.header("content-type"), "application/problem+json") << p;

@@ -1,16 +1,15 @@
 #pragma once
 // Shared helpers of the service unit tests: temp directories and tiny specs.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace demlab::test {
 
 /// A fresh directory under the system temp dir, removed at scope exit.
 class TempDir {
-public:
+  public:
     TempDir() {
         std::random_device rd;
         path_ = std::filesystem::temp_directory_path() /
@@ -23,7 +22,7 @@ public:
     }
     const std::filesystem::path& path() const { return path_; }
 
-private:
+  private:
     std::filesystem::path path_;
 };
 
@@ -31,21 +30,24 @@ private:
 /// tests use the same shape). Distinct seeds give distinct spec hashes.
 /// Shape of proto/schemas/experiment.schema.json (Series III: 64 disks, gamma_max 0.002).
 inline nlohmann::json tiny_spec(int seed, const std::string& series = "III", int n = 8) {
-    return {{"schema_version", 1},
-            {"series", series},
-            {"seed", seed},
-            {"assembly", {{"generate", {{"particles", 64}}}}},
-            {"loading",
-             {{"gamma_max", 0.002}, {"n", n}, {"phi", 0.0}, {"rate", {{"inertial_number", 1e-3}}}}},
-            {"outputs", {{"profile_interval", 0.001}, {"timeseries_interval", 0.0005}, {"slices", 8}}}};
+    return {
+        {"schema_version", 1},
+        {"series", series},
+        {"seed", seed},
+        {"assembly", {{"generate", {{"particles", 64}}}}},
+        {"loading",
+         {{"gamma_max", 0.002}, {"n", n}, {"phi", 0.0}, {"rate", {{"inertial_number", 1e-3}}}}},
+        {"outputs", {{"profile_interval", 0.001}, {"timeseries_interval", 0.0005}, {"slices", 8}}}};
 }
 
 /// A Series III campaign over loading.n (product sweep), in the schema's campaign shape.
 inline nlohmann::json tiny_campaign(const std::string& name, const std::vector<int>& ns, int seed) {
     nlohmann::json base = tiny_spec(seed);
     base["loading"].erase("n");
-    return {{"schema_version", 1},
-            {"campaign", {{"name", name}, {"base", base}, {"sweep", {{"loading.n", ns}}}, {"mode", "product"}}}};
+    return {
+        {"schema_version", 1},
+        {"campaign",
+         {{"name", name}, {"base", base}, {"sweep", {{"loading.n", ns}}}, {"mode", "product"}}}};
 }
 
 }  // namespace demlab::test

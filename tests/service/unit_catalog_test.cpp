@@ -51,9 +51,10 @@ TEST(Migrations, CreateCurrentSchemaAndAreIdempotent) {
     EXPECT_EQ(v, static_cast<int>(catalog::migrations().size()));
     EXPECT_EQ(catalog::schema_version(db), v);
     EXPECT_EQ(catalog::migrate(db), v);  // re-running applies nothing
-    auto s = db.prepare("SELECT count(*) FROM sqlite_master WHERE type='table' AND name IN "
-                        "('jobs','attempts','events','campaigns','users','idempotency','results',"
-                        "'assemblies','meta')");
+    auto s = db.prepare(
+        "SELECT count(*) FROM sqlite_master WHERE type='table' AND name IN "
+        "('jobs','attempts','events','campaigns','users','idempotency','results',"
+        "'assemblies','meta')");
     ASSERT_TRUE(s.step());
     EXPECT_EQ(s.i64(0), 9);
     auto wal = db.prepare("PRAGMA journal_mode");
@@ -204,7 +205,8 @@ TEST(Catalog, SystemErrorsRetryUserErrorsDoNot) {
     for (int attempt = 1; attempt <= 2; ++attempt) {
         auto cl = c.claim_next("boot", 1000);
         ASSERT_TRUE(cl);
-        EXPECT_TRUE(c.finish_failure(id, cl->attempt, "demlab.system.io", "system", "disk", true, 3));
+        EXPECT_TRUE(
+            c.finish_failure(id, cl->attempt, "demlab.system.io", "system", "disk", true, 3));
         EXPECT_EQ(c.get_job(id)->state, "queued");
     }
     auto cl = c.claim_next("boot", 1000);

@@ -13,7 +13,8 @@ using namespace demlab::server;
 
 TEST(Sha256, KnownVectors) {
     EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-    EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    EXPECT_EQ(sha256_hex("abc"),
+              "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
     std::string million(1000000, 'a');
     EXPECT_EQ(sha256_hex(million),
               "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
@@ -41,8 +42,8 @@ TEST(Cursor, RoundTripAndTamperDetection) {
         EXPECT_FALSE(api::decode_cursor(t, "secret-1")) << "position " << i;
     }
     // A forged payload with a recomputed-looking but wrong MAC is refused.
-    std::string forged = base64url_encode(R"({"a":true,"c":1,"f":"ffee","i":"x"})") + "." +
-                         std::string(32, '0');
+    std::string forged =
+        base64url_encode(R"({"a":true,"c":1,"f":"ffee","i":"x"})") + "." + std::string(32, '0');
     EXPECT_FALSE(api::decode_cursor(forged, "secret-1"));
     EXPECT_FALSE(api::decode_cursor("garbage", "secret-1"));
 }
@@ -70,17 +71,25 @@ TEST(Metrics, HistogramIsCumulativeAndCountsMatch) {
     EXPECT_NE(text.find("demlab_queue_depth 4\n"), std::string::npos);
     EXPECT_NE(text.find("demlab_jobs{state=\"running\"} 1\n"), std::string::npos);
     EXPECT_NE(text.find("demlab_jobs{state=\"failed\"} 0\n"), std::string::npos);
-    EXPECT_NE(text.find("# TYPE demlab_http_request_duration_seconds histogram"), std::string::npos);
-    EXPECT_NE(text.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"0.001\"} 1\n"),
+    EXPECT_NE(text.find("# TYPE demlab_http_request_duration_seconds histogram"),
               std::string::npos);
-    EXPECT_NE(text.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"0.005\"} 2\n"),
-              std::string::npos);
-    EXPECT_NE(text.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"+Inf\"} 3\n"),
-              std::string::npos);
+    EXPECT_NE(
+        text.find(
+            "demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"0.001\"} 1\n"),
+        std::string::npos);
+    EXPECT_NE(
+        text.find(
+            "demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"0.005\"} 2\n"),
+        std::string::npos);
+    EXPECT_NE(
+        text.find(
+            "demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\",le=\"+Inf\"} 3\n"),
+        std::string::npos);
     EXPECT_NE(text.find("demlab_http_request_duration_seconds_count{route=\"/v1/jobs\"} 3\n"),
               std::string::npos);
-    EXPECT_NE(text.find("demlab_http_requests_total{route=\"/v1/jobs\",method=\"POST\",code=\"422\"} 1"),
-              std::string::npos);
+    EXPECT_NE(
+        text.find("demlab_http_requests_total{route=\"/v1/jobs\",method=\"POST\",code=\"422\"} 1"),
+        std::string::npos);
     EXPECT_NE(text.find("demlab_particle_steps_per_second 1234.5\n"), std::string::npos);
     EXPECT_NE(text.find("demlab_job_duration_seconds_count{state=\"succeeded\"} 1\n"),
               std::string::npos);
@@ -106,8 +115,10 @@ TEST(Problem, CarriesStableCodeAndMediaType) {
     EXPECT_EQ(j["code"], "demlab.resource.001");
     EXPECT_EQ(j["status"], 404);
     EXPECT_EQ(j["type"], "urn:demlab:problem:demlab.resource.001");
-    auto v = api::validation_problem(nlohmann::json::array(
-        {{{"code", "demlab.validation.104"}, {"status", 422}, {"pointer", "/n"}, {"detail", "n out of range"}}}));
+    auto v = api::validation_problem(nlohmann::json::array({{{"code", "demlab.validation.104"},
+                                                             {"status", 422},
+                                                             {"pointer", "/n"},
+                                                             {"detail", "n out of range"}}}));
     EXPECT_EQ(v.status, 422);
     auto vj = nlohmann::json::parse(v.body);
     EXPECT_EQ(vj["code"], "demlab.validation.104");

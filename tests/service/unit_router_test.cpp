@@ -14,7 +14,7 @@ namespace {
 
 /// Accepts objects whose "n" is an integer 1..64; canonical = the object.
 class FakeSpec final : public jobs::SpecGateway {
-public:
+  public:
     jobs::SpecCheck load_experiment(const json& raw) override {
         jobs::SpecCheck c;
         auto ptr = json::json_pointer("/loading/n");
@@ -41,7 +41,7 @@ public:
 };
 
 class FakeJobs final : public jobs::JobControl {
-public:
+  public:
     void notify_new_work() override { ++notified; }
     void cancel(const std::string& id) override { cancelled.push_back(id); }
     int busy_workers() const override { return 0; }
@@ -51,7 +51,7 @@ public:
 };
 
 class RouterTest : public ::testing::Test {
-protected:
+  protected:
     RouterTest()
         : cat(dir.path() / "c.sqlite", {}),
           svc(cat, spec, jobs_, reg, nullptr, api::ServiceConfig{dir.path(), {}, false, 5}) {}
@@ -209,7 +209,8 @@ TEST_F(RouterTest, PaginationCursorIsBoundToItsQuery) {
 }
 
 TEST_F(RouterTest, QueueCapAnd429) {
-    for (int i = 0; i < 5; ++i) EXPECT_EQ(call("POST", "/v1/jobs", tiny_spec(i).dump()).status, 202);
+    for (int i = 0; i < 5; ++i)
+        EXPECT_EQ(call("POST", "/v1/jobs", tiny_spec(i).dump()).status, 202);
     auto r = call("POST", "/v1/jobs", tiny_spec(99).dump());
     EXPECT_EQ(r.status, 429);
     EXPECT_FALSE(r.header("Retry-After").empty());
@@ -258,7 +259,8 @@ TEST_F(RouterTest, AuthTokensOwnershipAndRoles) {
     auto forbid = call("DELETE", "/v1/jobs/" + id, "", {{"Authorization", "Bearer tok-b"}});
     EXPECT_EQ(forbid.status, 403);
     EXPECT_EQ(j(forbid)["code"], "demlab.auth.003");
-    EXPECT_EQ(call("DELETE", "/v1/jobs/" + id, "", {{"Authorization", "Bearer tok-r"}}).status, 200);
+    EXPECT_EQ(call("DELETE", "/v1/jobs/" + id, "", {{"Authorization", "Bearer tok-r"}}).status,
+              200);
     cat.revoke_user("bob");
     EXPECT_EQ(call("GET", "/v1/jobs", "", {{"Authorization", "Bearer tok-b"}}).status, 401);
     // visibility = own: bob cannot see alice's jobs at all.
