@@ -306,3 +306,16 @@ TEST(ServiceCore, EventsResumeFromLastEventIdAndSurviveRestart) {
     EXPECT_NE(rest.find("id: " + std::to_string(ids[2]) + "\n"), std::string::npos);
     EXPECT_NE(rest.find("\"state\":\"succeeded\""), std::string::npos);
 }
+
+TEST(ServiceCore, PythonClientSubmitWaitListFetch) {
+    if (!std::filesystem::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+    TempDir d;
+    Daemon dm(d.path(), fake(5, 20));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    std::string src = DEMLAB_SOURCE_DIR;
+    auto [rc, out] = run_command("DEMLAB_SERVER=http://127.0.0.1:" + std::to_string(dm.port()) +
+                                 " /usr/bin/python3 " + src + "/tests/service/python_client_check.py " +
+                                 src + "/client/python " + d.path().string() + " 2>&1");
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("python client ok"), std::string::npos) << out;
+}
