@@ -1,5 +1,7 @@
 #include "api/payload_access.hpp"
 
+#include <mutex>
+
 #if DEMLAB_HAVE_STORE
 #include "store/payload_reader.hpp"
 #endif
@@ -28,10 +30,12 @@ class StorePayloads final : public PayloadAccess {
                std::uint64_t r1, std::uint64_t c0, std::uint64_t c1) override {
         std::lock_guard lk(g_hdf5_mu);
         auto reader = demlab::store::PayloadReader::open(file);
-        auto d = reader.read_slice(dataset, r0, r1, c0, c1);
+        auto d = reader.read_slice(dataset, static_cast<std::int64_t>(r0),
+                                   static_cast<std::int64_t>(r1), static_cast<std::int64_t>(c0),
+                                   static_cast<std::int64_t>(c1));
         Block b;
         b.dims = std::vector<std::uint64_t>(d.dims.begin(), d.dims.end());
-        b.values = std::vector<double>(d.values.begin(), d.values.end());
+        b.values = std::move(d.data);
         return b;
     }
 };

@@ -263,6 +263,12 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
                        "the payload of job '" + id + "' has no dataset '" + dataset + "'",
                        {{"available", names}});
     }
+    if (info->dims.size() > 2) {
+        return problem(406, "demlab.request.006", "Not acceptable",
+                       "dataset '" + dataset + "' has " + std::to_string(info->dims.size()) +
+                           " dimensions; only 1-D and 2-D datasets are served as JSON/CSV, "
+                           "download the payload for the rest");
+    }
     std::uint64_t rows = info->dims.empty() ? 1 : info->dims[0];
     std::uint64_t cols = info->dims.size() >= 2 ? info->dims[1] : 1;
     std::pair<std::uint64_t, std::uint64_t> rr{0, rows}, cr{0, cols};
