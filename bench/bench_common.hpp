@@ -7,33 +7,21 @@
 #include <vector>
 
 #include "assembly/generator.hpp"
+#include "run/assembly_source.hpp"
+#include "spec/canonical.hpp"
 #include "dem/simulation.hpp"
 
 namespace demlab::bench {
 
-/// Loads the assembly for (particles, seed) from `cache`, generating and storing it if missing.
+/// The assembly a default spec with `particles` and `seed` would use, from the runner's cache
+/// (generated and stored there on first use, exactly as `demlab run` would).
 inline dem::Simulation cached_assembly(std::int64_t particles, std::uint64_t seed,
                                        const std::filesystem::path& cache, int threads) {
-    std::filesystem::create_directories(cache);
-    const auto file =
-        cache / ("assembly-" + std::to_string(particles) + "-" + std::to_string(seed) + ".ckpt");
-    if (std::filesystem::exists(file)) {
-        std::ifstream in(file, std::ios::binary);
-        std::vector<char> raw((std::istreambuf_iterator<char>(in)),
-                              std::istreambuf_iterator<char>());
-        return dem::Simulation::restore_state(
-            std::span(reinterpret_cast<const std::byte*>(raw.data()), raw.size()), threads);
-    }
-    assembly::GenerateParams p;
-    p.particles = particles;
-    p.seed = seed;
-    p.threads = threads;
-    auto a = assembly::generate(p);
-    const auto bytes = a.sim.save_state();
-    std::ofstream out(file, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-    return std::move(a.sim);
+    nlohmann::json raw = {{"series", "I"}, {"seed", seed},
+                          {"assembly", {{"generate", {{"particles", particles}}}}},
+                          {"loading", {{"gamma_max", 0.01}}}};
+    const auto spec = spec::parse_experiment(spec::canonicalize_experiment(raw));
+    return run::prepare_assembly(spec, cache, threads, {}).sim;
 }
 
 /// The paper's scene: l1 fixed, sigma22 = -p0 servo, shear at inertial number I (d = rho = p = 1).

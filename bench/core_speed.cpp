@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
     std::int64_t steps = 4000;
     int repeats = 5;
     double inertial = 1e-4;
-    std::string cache = "build/bench-cache";
+    std::string cache = "build/assembly-cache";
     app.add_option("--particles", sizes, "assembly sizes")->delimiter(',');
     app.add_option("--threads", threads, "thread counts")->delimiter(',');
     app.add_option("--steps", steps, "timed steps per run");

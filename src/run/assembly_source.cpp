@@ -56,11 +56,6 @@ assembly::GenerateParams generate_params(const spec::ExperimentSpec& spec, int t
     return p;
 }
 
-std::vector<std::byte> as_bytes(const std::vector<double>& v) {
-    const auto* p = reinterpret_cast<const std::byte*>(v.data());
-    return {p, p + v.size() * sizeof(double)};
-}
-
 void store_in_cache(const std::filesystem::path& cache, const std::string& id,
                     const dem::Simulation& sim, const nlohmann::json& meta) {
     std::filesystem::create_directories(cache);
