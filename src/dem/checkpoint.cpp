@@ -1,6 +1,7 @@
 // Binary checkpoint of the complete simulation state. Everything that influences later steps is
 // saved, the neighbour list included, so that a restored run continues bit for bit.
 #include <cstring>
+#include <string>
 #include <stdexcept>
 #include <type_traits>
 
@@ -11,7 +12,7 @@ namespace demlab::dem {
 
 namespace {
 constexpr std::uint64_t kMagic = 0x31544b43'4d454444ULL;  // "DDEMCKT1"
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 
 class Writer {
   public:
@@ -27,6 +28,9 @@ class Writer {
         const auto* p = reinterpret_cast<const std::byte*>(v.data());
         out_.insert(out_.end(), p, p + v.size() * sizeof(T));
     }
+    // bool and enums travel as bytes: a reader must be able to refuse values they cannot hold.
+    void flag(const bool& b) { pod(static_cast<std::uint8_t>(b ? 1 : 0)); }
+    void mode(const AxisMode& m) { pod(static_cast<std::uint8_t>(m)); }
     std::vector<std::byte> take() { return std::move(out_); }
 
   private:
@@ -51,6 +55,19 @@ class Reader {
         std::memcpy(v.data(), in_.data() + pos_, n * sizeof(T));
         pos_ += n * sizeof(T);
     }
+    void flag(bool& b) {
+        std::uint8_t v = 0;
+        pod(v);
+        if (v > 1) throw std::runtime_error("checkpoint corrupt: bad flag");
+        b = v == 1;
+    }
+    void mode(AxisMode& m) {
+        std::uint8_t v = 0;
+        pod(v);
+        if (v > static_cast<std::uint8_t>(AxisMode::stress))
+            throw std::runtime_error("checkpoint corrupt: bad axis mode");
+        m = static_cast<AxisMode>(v);
+    }
     bool done() const { return pos_ == in_.size(); }
 
   private:
@@ -67,9 +84,28 @@ template <class IO, class Sim>
 void checkpoint_fields(IO& io, Sim& s) {
     // The order is the format: append new fields at the end and bump kVersion.
     io.pod(s.cell_);
-    io.pod(s.law_);
-    io.pod(s.numerics_);
-    io.pod(s.control_);
+    io.pod(s.law_.kn);
+    io.pod(s.law_.kt);
+    io.pod(s.law_.friction);
+    io.pod(s.law_.normal_damping);
+    io.flag(s.law_.lammps_conventions);
+    io.pod(s.numerics_.dt);
+    io.pod(s.numerics_.local_damping);
+    io.pod(s.numerics_.skin);
+    io.pod(s.numerics_.threads);
+    auto& c = s.control_;
+    io.mode(c.mode11);
+    io.mode(c.mode22);
+    io.flag(c.isotropic);
+    io.pod(c.target11);
+    io.pod(c.target22);
+    io.pod(c.rate11);
+    io.pod(c.rate22);
+    io.pod(c.shear_rate);
+    io.mode(c.shear_mode);
+    io.pod(c.target21);
+    io.pod(c.gain);
+    io.pod(c.max_rate);
     io.pod(s.density_);
     io.vec(s.kin_);
     io.vec(s.mass_);
@@ -103,7 +139,7 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.pod(s.steps_);
     io.pod(s.time_);
     io.pod(s.rebuilds_);
-    io.pod(s.rebuild_pending_);
+    io.flag(s.rebuild_pending_);
     io.pod(s.ref_cell_);
     io.vec(s.partner_);  // forces of the last evaluation: diagnostics right after a restore
 }
@@ -129,6 +165,29 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
     Simulation s;
     checkpoint_fields(r, s);
     if (!r.done()) throw std::runtime_error("checkpoint has trailing bytes");
+    // Structural checks: a corrupt file must be refused, not indexed out of bounds.
+    const std::size_t n = s.kin_.size();
+    auto bad = [](const char* what) { throw std::runtime_error(std::string("checkpoint corrupt: ") + what); };
+    for (const auto* v : {&s.mass_, &s.fx_, &s.fy_, &s.tq_, &s.theta_, &s.s0x_, &s.s0y_, &s.refx_,
+                          &s.refy_, &s.ref_theta_})
+        if (v->size() != n) bad("per-particle array size");
+    if (s.id_.size() != n || s.imx_.size() != n || s.imy_.size() != n) bad("per-particle array size");
+    if (!s.bx_.empty() && (s.bx_.size() != n || s.by_.size() != n)) bad("body force size");
+    if (s.row_start_.size() != n + 1 || s.partner_start_.size() != n + 1) bad("neighbour list size");
+    const std::size_t np = s.pair_j_.size();
+    if (s.pair_ft_.size() != np || s.pair_slide_.size() != np || s.partner_pair_.size() != np ||
+        s.partner_.size() != np)
+        bad("pair array size");
+    for (std::size_t i = 0; i < n; ++i)
+        if (s.row_start_[i] > s.row_start_[i + 1] || s.partner_start_[i] > s.partner_start_[i + 1]) bad("list order");
+    if (static_cast<std::size_t>(s.row_start_[n]) != np || static_cast<std::size_t>(s.partner_start_[n]) != np ||
+        s.row_start_[0] != 0 || s.partner_start_[0] != 0)
+        bad("list bounds");
+    for (const auto& pt : s.pair_j_)
+        if (pt.j < 0 || static_cast<std::size_t>(pt.j) >= n) bad("pair index");
+    for (auto q : s.partner_pair_)
+        if (q < 0 || static_cast<std::size_t>(q) >= np) bad("partner index");
+    if (s.numerics_.threads < 1 || s.numerics_.threads > 256) bad("thread count");
     s.block_sums_.assign(s.blocks(), BlockSums{});
     if (threads > 0) s.numerics_.threads = threads;  // results do not depend on it
     s.team_ = std::make_unique<ThreadTeam>(s.numerics_.threads);
