@@ -161,7 +161,7 @@ class Client:
                                    timeout=max(self.timeout, 300))
         got = hashlib.sha256(body).hexdigest()
         if got != want:
-            raise DemlabError(0, "demlab.system.integrity",
+            raise DemlabError(0, "demlab.system.006",
                               f"downloaded SHA-256 {got} differs from the catalog's {want}")
         tmp = path + ".partial"
         with open(tmp, "wb") as f:

@@ -1,6 +1,6 @@
 #pragma once
 // Stable problem codes used by demlabd (proto/problems.md: groups request, auth, resource,
-// limits, system; the service additions are listed in docs/api.md until merged there).
+// limits, system; the daemon's additions are marked).
 
 namespace demlab::server::codes {
 
@@ -18,7 +18,7 @@ inline constexpr const char* credentials_invalid = "demlab.auth.002";       // 4
 inline constexpr const char* forbidden = "demlab.auth.003";                 // 403
 inline constexpr const char* not_found = "demlab.resource.001";             // 404
 inline constexpr const char* conflict = "demlab.resource.002";              // 409
-inline constexpr const char* idempotency_conflict = "demlab.resource.005";  // 422 (see docs)
+inline constexpr const char* idempotency_conflict = "demlab.resource.005";  // 422
 inline constexpr const char* quota = "demlab.limits.005";                   // 429
 inline constexpr const char* too_many_connections = "demlab.limits.006";    // 503 (addition)
 inline constexpr const char* wall_time_exceeded = "demlab.limits.007";      // job error (addition)

@@ -553,7 +553,7 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
             // from another boot belongs to a dead process: its lease is void now.
             db.prepare(
                   "UPDATE attempts SET ended_at=?, outcome='lost', error_code="
-                  "'demlab.system.006' WHERE job_id=? AND ended_at IS NULL AND "
+                  "'demlab.system.007' WHERE job_id=? AND ended_at IS NULL AND "
                   "boot_id<>?")
                 .bind(1, now)
                 .bind(2, r.id)
@@ -571,14 +571,14 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
                 ++rep.cancelled;
             } else if (r.attempts >= max_attempts) {
                 db.prepare(
-                      "UPDATE jobs SET state='failed', error_code='demlab.system.006',"
+                      "UPDATE jobs SET state='failed', error_code='demlab.system.007',"
                       " error_kind='system', error_message='the daemon stopped during every "
                       "attempt', finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
                     .bind(1, now)
                     .bind(2, now)
                     .bind(3, r.id)
                     .run();
-                state_event(db, r.id, "failed", {{"error", {{"code", "demlab.system.006"}}}});
+                state_event(db, r.id, "failed", {{"error", {{"code", "demlab.system.007"}}}});
                 ++rep.failed;
             } else {
                 db.prepare(

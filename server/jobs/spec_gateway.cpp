@@ -171,8 +171,9 @@ catalog::IndexFields index_fields(const nlohmann::json& canonical) {
     if (auto* v = find_key(canonical, "gamma_o"); v && v->is_number()) {
         f.gamma_o = v->get<double>();
     }
-    if (auto* v = find_key(canonical, "condition"); v && v->is_string()) {
-        f.condition = v->get<std::string>();
+    if (auto* v = find_key(canonical, "condition")) {  // Series IV: an integer 1..5
+        if (v->is_string()) f.condition = v->get<std::string>();
+        if (v->is_number_integer()) f.condition = std::to_string(v->get<std::int64_t>());
     }
     if (auto* v = find_key(canonical, "seed"); v && v->is_number_integer()) {
         f.seed = v->get<std::int64_t>();

@@ -12,6 +12,10 @@ constexpr std::array k_catalogue = {
     CodeInfo{bad_query_parameter, 400, "Bad query parameter"},
     CodeInfo{method_not_allowed, 405, "Method not allowed"},
     CodeInfo{not_acceptable, 406, "Not acceptable"},
+    CodeInfo{request_timeout, 408, "Request timeout"},
+    CodeInfo{header_too_large, 431, "Request header too large"},
+    CodeInfo{range_not_satisfiable, 416, "Range not satisfiable"},
+    CodeInfo{malformed_http, 400, "Malformed HTTP request"},
 
     CodeInfo{wrong_type, 422, "Wrong type"},
     CodeInfo{required_missing, 422, "Required field missing"},
@@ -45,12 +49,14 @@ constexpr std::array k_catalogue = {
     CodeInfo{conflict, 409, "Conflict with the resource state"},
     CodeInfo{gone, 410, "Gone"},
     CodeInfo{precondition_failed, 412, "Precondition failed"},
-    CodeInfo{idempotency_key_reused, 409, "Idempotency key reused with another request"},
+    CodeInfo{idempotency_key_reused, 422, "Idempotency key reused with another request"},
     CodeInfo{queue_full, 503, "Queue full"},
     CodeInfo{too_many_particles, 422, "Too many particles"},
     CodeInfo{too_many_steps, 422, "Too many steps"},
     CodeInfo{rate_limited, 429, "Too many requests"},
     CodeInfo{quota_exceeded, 429, "Quota exceeded"},
+    CodeInfo{too_many_connections, 503, "Too many connections"},
+    CodeInfo{wall_time_exceeded, 422, "Wall time exceeded"},
 
     CodeInfo{unstable_time_step, 422, "Unstable time step"},
     CodeInfo{servo_failure, 422, "Stress servo failed"},
@@ -63,6 +69,9 @@ constexpr std::array k_catalogue = {
     CodeInfo{unavailable, 503, "Service unavailable"},
     CodeInfo{checkpoint_invalid, 500, "Checkpoint invalid"},
     CodeInfo{out_of_memory, 500, "Out of memory"},
+    CodeInfo{payload_integrity, 500, "Payload integrity check failed"},
+    CodeInfo{lost_in_restarts, 500, "Lost in daemon restarts"},
+    CodeInfo{not_in_build, 501, "Not available in this build"},
 };
 
 }  // namespace

@@ -81,7 +81,7 @@ TEST(ServiceCore, SubmitProgressResultPayloadVerifiedByHash) {
     }
     auto bad = http(dm.port(), "GET", "/v1/results/" + id + "/payload");
     EXPECT_EQ(bad.status, 500);
-    EXPECT_EQ(bad.json()["code"], "demlab.system.integrity");
+    EXPECT_EQ(bad.json()["code"], "demlab.system.006");
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs/" + id).json()["integrity_flag"], true);
     EXPECT_EQ(dm.terminate(), 0) << dm.log();
 }

@@ -176,7 +176,7 @@ TEST(Catalog, RecoveryCancelsCancellingAndFailsAfterMaxAttempts) {
     EXPECT_EQ(c.get_job(a)->state, "cancelled");
     auto jb = c.get_job(b);
     EXPECT_EQ(jb->state, "failed");
-    EXPECT_EQ(jb->error_code, "demlab.system.006");
+    EXPECT_EQ(jb->error_code, "demlab.system.007");
     EXPECT_EQ(jb->error_kind, "system");
 }
 
