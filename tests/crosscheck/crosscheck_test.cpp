@@ -7,7 +7,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+
+#include "assembly/generator.hpp"
+#include "assembly/io.hpp"
 
 #include "lammps_log.hpp"
 #include "shear_scene.hpp"
@@ -32,6 +37,39 @@ struct ScratchDir {
         std::filesystem::remove_all(path, ec);
     }
 };
+
+// The seeded small packing of the physics tests (test::small_params), cached here as positions,
+// radii, kn and dt in text. Not test::small_assembly(): it goes through
+// Simulation::restore_state, whose Reader::vec calls memcpy(nullptr, ..., 0) for the empty
+// body-force arrays, which UBSan (the CI build) aborts on (src/dem/checkpoint.cpp:51). The scene
+// uses only positions, radii, kn and dt and starts without contact history anyway.
+dem::Simulation seeded_packing(std::int64_t particles, std::uint64_t seed) {
+    const std::filesystem::path dir(DEMLAB_TEST_CACHE);
+    std::filesystem::create_directories(dir);
+    const auto file = dir / ("crosscheck-" + std::to_string(particles) + "-" +
+                             std::to_string(seed) + ".xyr");
+    if (!std::filesystem::exists(file)) {
+        const auto a = assembly::generate(test::small_params(particles, seed));
+        std::ostringstream os;
+        os.precision(17);
+        os << "# kn " << a.sim.contact_law().kn << "\n# dt " << a.sim.dt() << "\n"
+           << assembly::to_xyr(a.sim);
+        const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
+        std::ofstream(tmp) << os.str();
+        std::filesystem::rename(tmp, file);  // atomic: parallel tests may both write it
+    }
+    const std::string text = read_text_file(file.string());
+    double kn = 0.0, dt = 0.0;
+    std::istringstream head(text);
+    std::string hash, key;
+    head >> hash >> key >> kn >> hash >> key >> dt;
+    if (!(kn > 0.0 && dt > 0.0)) throw std::runtime_error("bad cache file " + file.string());
+    const auto imported = assembly::from_xyr(text);
+    dem::ContactLaw law;
+    law.kn = law.kt = kn;
+    return dem::Simulation(imported.disks, imported.cell, law,
+                           {dt, 0.0, test::small_params(particles, seed).skin, 1}, 1.0);
+}
 
 #define SKIP_WITHOUT_LAMMPS()                                                                  \
     if (!std::filesystem::exists(kLmp))                                                         \
@@ -86,7 +124,7 @@ TEST(CrossCheckLammps, ObliqueCollisionMatches) {
 TEST(CrossCheckLammps, ShortShearAgrees) {
     SKIP_WITHOUT_LAMMPS();
     ScratchDir dir("shear");
-    const dem::Simulation packing = test::small_assembly(400, 7);
+    const dem::Simulation packing = seeded_packing(400, 7);
     SceneOptions o;
     o.shear_rate = 1e-3;  // I = 1e-3: the servo holds sigma22 to ~0.3 %
     o.gamma_max = 0.003;
