@@ -61,16 +61,18 @@ int main(int argc, char** argv) {
         const auto packing = demlab::bench::cached_assembly(particles, seed, cache, 1);
         const cc::ShearScene scene = cc::make_shear_scene(packing, opt);
         const auto n = static_cast<double>(scene.disks.size());
-        std::printf("# command: lammps_compare --particles %lld --seed %llu --steps %lld "
-                    "--inertial %g --gamma-n %.6g --gain %g --threads %d --repeats %d\n",
-                    static_cast<long long>(particles), static_cast<unsigned long long>(seed),
-                    static_cast<long long>(scene.steps), scene.shear_rate,
-                    scene.law.normal_damping, scene.gain, threads, repeats);
-        std::printf("# scene: %zu disks, l1 %.4f l2 %.4f, kn/p0 %.2f, dt %.6g, skin %.3g, "
-                    "K22/p0 %.2f, sample every %lld steps (dgamma %.3g)\n",
-                    scene.disks.size(), scene.cell.l1(), scene.cell.l2(), scene.law.kn, scene.dt,
-                    scene.skin, scene.stiffness22, static_cast<long long>(scene.sample_every),
-                    scene.shear_rate * scene.dt * static_cast<double>(scene.sample_every));
+        std::printf(
+            "# command: lammps_compare --particles %lld --seed %llu --steps %lld "
+            "--inertial %g --gamma-n %.6g --gain %g --threads %d --repeats %d\n",
+            static_cast<long long>(particles), static_cast<unsigned long long>(seed),
+            static_cast<long long>(scene.steps), scene.shear_rate, scene.law.normal_damping,
+            scene.gain, threads, repeats);
+        std::printf(
+            "# scene: %zu disks, l1 %.4f l2 %.4f, kn/p0 %.2f, dt %.6g, skin %.3g, "
+            "K22/p0 %.2f, sample every %lld steps (dgamma %.3g)\n",
+            scene.disks.size(), scene.cell.l1(), scene.cell.l2(), scene.law.kn, scene.dt,
+            scene.skin, scene.stiffness22, static_cast<long long>(scene.sample_every),
+            scene.shear_rate * scene.dt * static_cast<double>(scene.sample_every));
         std::fflush(stdout);
 
         const double ps = n * static_cast<double>(scene.steps);
@@ -95,10 +97,10 @@ int main(int argc, char** argv) {
             lpc.push_back(l.process_cpu_s);
             lpair.push_back(l.pair_s / l.loop_s);
             lmod.push_back(l.modify_s / l.loop_s);
-            std::printf("# repeat %d: demlab loop %.3f s (cpu %.3f); LAMMPS loop %.3f s (cpu %.3f), "
-                        "whole child %.3f s (cpu %.3f)\n",
-                        r + 1, d.loop_s, d.cpu_s, l.loop_s, l.cpu_s, l.process_wall_s,
-                        l.process_cpu_s);
+            std::printf(
+                "# repeat %d: demlab loop %.3f s (cpu %.3f); LAMMPS loop %.3f s (cpu %.3f), "
+                "whole child %.3f s (cpu %.3f)\n",
+                r + 1, d.loop_s, d.cpu_s, l.loop_s, l.cpu_s, l.process_wall_s, l.process_cpu_s);
             std::fflush(stdout);
             if (r == 0) {
                 first_d = d;
@@ -116,11 +118,11 @@ int main(int argc, char** argv) {
         std::printf("%-8s %7zu %7d %10.3f %11.2f %11.2f %12.2f %12.2f\n", "LAMMPS",
                     scene.disks.size(), 1, median(lw) * ps * 1e-9, median(lw), median(lc),
                     median(lw) / median(dw), median(lc) / median(dc));
-        std::printf("# medians of %d interleaved runs; ratio = LAMMPS / demlab per particle-step. "
-                    "LAMMPS loop: Pair %.0f%%, Modify (integrate, deform, servo) %.0f%%; whole "
-                    "child incl. start-up %.3f s wall, %.3f s cpu\n",
-                    repeats, 100.0 * median(lpair), 100.0 * median(lmod), median(lpw),
-                    median(lpc));
+        std::printf(
+            "# medians of %d interleaved runs; ratio = LAMMPS / demlab per particle-step. "
+            "LAMMPS loop: Pair %.0f%%, Modify (integrate, deform, servo) %.0f%%; whole "
+            "child incl. start-up %.3f s wall, %.3f s cpu\n",
+            repeats, 100.0 * median(lpair), 100.0 * median(lmod), median(lpw), median(lpc));
         if (repeats > 1)
             std::printf("# repeated runs %s\n",
                         reproducible ? "gave identical stresses" : "DIFFERED (non-deterministic)");
@@ -136,16 +138,17 @@ int main(int argc, char** argv) {
                 if (it == first_l.samples.end()) continue;
                 std::printf("%10.4f %12.6f %12.6f %12.6f %12.5f %12.6f %12.6f\n", 100.0 * x.gamma,
                             x.s21, x.s12, it->s12,
-                            a.peak_s12 > 0 ? (x.s12 - it->s12) / a.peak_s12 : 0.0, x.s22,
-                            it->s22);
+                            a.peak_s12 > 0 ? (x.s12 - it->s12) / a.peak_s12 : 0.0, x.s22, it->s22);
             }
         }
-        std::printf("\n# agreement over 0..%.3g%% strain (%zu samples): max |s12 dem - s12 lmp| / "
-                    "peak |s12| = %.4f (peak %.5f p0); max |s22 dem - s22 lmp| = %.5f p0\n",
-                    100.0 * gmax, a.samples, a.relative_s12(), a.peak_s12, a.max_diff_s22);
-        std::printf("# servo: max |s22/p0 + 1| demlab %.5f, LAMMPS %.5f; demlab max |s21 - s12| = "
-                    "%.2e p0\n",
-                    a.servo_demlab, a.servo_lammps, a.max_asym);
+        std::printf(
+            "\n# agreement over 0..%.3g%% strain (%zu samples): max |s12 dem - s12 lmp| / "
+            "peak |s12| = %.4f (peak %.5f p0); max |s22 dem - s22 lmp| = %.5f p0\n",
+            100.0 * gmax, a.samples, a.relative_s12(), a.peak_s12, a.max_diff_s22);
+        std::printf(
+            "# servo: max |s22/p0 + 1| demlab %.5f, LAMMPS %.5f; demlab max |s21 - s12| = "
+            "%.2e p0\n",
+            a.servo_demlab, a.servo_lammps, a.max_asym);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "lammps_compare: %s\n", e.what());
         return 1;

@@ -10,14 +10,14 @@
 namespace demlab::crosscheck {
 
 struct LammpsLog {
-    std::vector<std::string> columns;         ///< thermo header ("Step", "c_p[4]", ...)
-    std::vector<std::vector<double>> rows;    ///< thermo rows, one per output step
-    double loop_seconds = -1.0;               ///< "Loop time of T on P procs for N steps"
+    std::vector<std::string> columns;       ///< thermo header ("Step", "c_p[4]", ...)
+    std::vector<std::vector<double>> rows;  ///< thermo rows, one per output step
+    double loop_seconds = -1.0;             ///< "Loop time of T on P procs for N steps"
     std::int64_t loop_steps = -1;
     int procs = 0;
-    double cpu_percent = -1.0;                ///< "P% CPU use with ..." (loop CPU / loop wall)
+    double cpu_percent = -1.0;  ///< "P% CPU use with ..." (loop CPU / loop wall)
     std::map<std::string, double> section_seconds;  ///< timing breakdown: Pair, Neigh, Comm, ...
-    std::map<std::string, double> values;     ///< from lines "DEMLAB key value"
+    std::map<std::string, double> values;           ///< from lines "DEMLAB key value"
 
     /// Index of a thermo column; throws std::runtime_error naming it when absent.
     std::size_t column(std::string_view name) const;

@@ -19,28 +19,28 @@
 namespace demlab::crosscheck {
 
 struct SceneOptions {
-    double shear_rate = 1e-3;   ///< dA/dt (1/time); the inertial number for d = rho = p0 = 1
-    double gamma_n = -1.0;      ///< LAMMPS gamma_n (1/time); < 0: half of critical for two D50 disks
-    double gamma_max = 0.02;    ///< strain of the run (ignored when steps > 0)
-    double dgamma = 0.001;      ///< strain between samples
-    std::int64_t steps = 0;     ///< > 0: run exactly this many steps instead of to gamma_max
-    double gain = 0.05;         ///< servo: fraction of the deadbeat correction applied per step
+    double shear_rate = 1e-3;  ///< dA/dt (1/time); the inertial number for d = rho = p0 = 1
+    double gamma_n = -1.0;     ///< LAMMPS gamma_n (1/time); < 0: half of critical for two D50 disks
+    double gamma_max = 0.02;   ///< strain of the run (ignored when steps > 0)
+    double dgamma = 0.001;     ///< strain between samples
+    std::int64_t steps = 0;    ///< > 0: run exactly this many steps instead of to gamma_max
+    double gain = 0.05;        ///< servo: fraction of the deadbeat correction applied per step
     double max_rate_factor = 10.0;  ///< servo strain-rate cap = factor * shear_rate
 };
 
 struct ShearScene {
-    std::string lammps_data;        ///< the exported packing (to_lammps_data)
-    std::vector<dem::Disk> disks;   ///< read back from lammps_data: both codes start from it
+    std::string lammps_data;       ///< the exported packing (to_lammps_data)
+    std::vector<dem::Disk> disks;  ///< read back from lammps_data: both codes start from it
     dem::Cell cell;
-    double density = 1.0;           ///< mass per unit area of the disks
-    dem::ContactLaw law;            ///< kn, kt = kn, mu, gamma_n, lammps_conventions = true
+    double density = 1.0;  ///< mass per unit area of the disks
+    dem::ContactLaw law;   ///< kn, kt = kn, mu, gamma_n, lammps_conventions = true
     double dt = 0.0;
     double skin = 0.1;
-    double p0 = 1.0;                ///< servo target: sigma22 = -p0
+    double p0 = 1.0;  ///< servo target: sigma22 = -p0
     double shear_rate = 0.0;
     double gain = 0.05;
     double max_rate = 0.0;
-    double stiffness22 = 0.0;       ///< K22 (stress per unit strain) of the initial contacts
+    double stiffness22 = 0.0;  ///< K22 (stress per unit strain) of the initial contacts
     double total_mass = 0.0;
     std::int64_t steps = 0;
     std::int64_t sample_every = 0;
@@ -84,12 +84,12 @@ CodeRun run_lammps(const ShearScene& scene, const std::filesystem::path& lmp,
 
 struct Agreement {
     std::size_t samples = 0;
-    double peak_s12 = 0.0;        ///< max |s12| of demlab over the compared samples
-    double max_diff_s12 = 0.0;    ///< max |s12 demlab - s12 LAMMPS|
-    double max_diff_s22 = 0.0;    ///< max |s22 demlab - s22 LAMMPS|
-    double max_asym = 0.0;        ///< max |s21 - s12| of demlab
-    double servo_demlab = 0.0;    ///< max |s22 / p0 + 1| of demlab
-    double servo_lammps = 0.0;    ///< max |s22 / p0 + 1| of LAMMPS
+    double peak_s12 = 0.0;      ///< max |s12| of demlab over the compared samples
+    double max_diff_s12 = 0.0;  ///< max |s12 demlab - s12 LAMMPS|
+    double max_diff_s22 = 0.0;  ///< max |s22 demlab - s22 LAMMPS|
+    double max_asym = 0.0;      ///< max |s21 - s12| of demlab
+    double servo_demlab = 0.0;  ///< max |s22 / p0 + 1| of demlab
+    double servo_lammps = 0.0;  ///< max |s22 / p0 + 1| of LAMMPS
     double relative_s12() const { return peak_s12 > 0.0 ? max_diff_s12 / peak_s12 : 0.0; }
 };
 

@@ -37,7 +37,8 @@ ChildResult run_child(const std::vector<std::string>& argv, const std::filesyste
 
     const auto t0 = std::chrono::steady_clock::now();
     const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error(std::string("run_child: fork failed: ") + strerror(errno));
+    if (pid < 0)
+        throw std::runtime_error(std::string("run_child: fork failed: ") + strerror(errno));
     if (pid == 0) {
         const int in = open("/dev/null", O_RDONLY);
         const int fd = open(out.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);

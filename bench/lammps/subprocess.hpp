@@ -8,10 +8,10 @@
 namespace demlab::crosscheck {
 
 struct ChildResult {
-    int exit_code = -1;     ///< exit status, or 128 + signal number when killed by a signal
-    double wall_s = 0.0;    ///< seconds from fork to reap
-    double cpu_s = 0.0;     ///< user + system CPU seconds of the child (getrusage via wait4)
-    double user_s = 0.0;    ///< user CPU seconds of the child
+    int exit_code = -1;   ///< exit status, or 128 + signal number when killed by a signal
+    double wall_s = 0.0;  ///< seconds from fork to reap
+    double cpu_s = 0.0;   ///< user + system CPU seconds of the child (getrusage via wait4)
+    double user_s = 0.0;  ///< user CPU seconds of the child
 };
 
 /// Runs argv[0] (a path, not searched in PATH) with argv in `workdir`, stdin from /dev/null, stdout

@@ -51,7 +51,8 @@ double collision_dt(const CollisionParams& p) {
     if (!(p.radius > 0.0 && p.density > 0.0 && p.kn > 0.0 && p.gamma_n >= 0.0 && p.speed > 0.0 &&
           p.gap > 0.0 && p.dt_fraction > 0.0 && p.dt_fraction < 0.5))
         throw std::invalid_argument(
-            "collision: radius, density, kn, speed, gap > 0, gamma_n >= 0, dt_fraction in (0, 0.5)");
+            "collision: radius, density, kn, speed, gap > 0, gamma_n >= 0, dt_fraction in (0, "
+            "0.5)");
     return p.dt_fraction * std::sqrt(disk_mass(p) / p.kn);
 }
 
@@ -104,8 +105,8 @@ CollisionResult collide_lammps(const CollisionParams& p, const std::filesystem::
            << "timestep " << fmt(dt) << "\n"
            << "fix integrate all nve/sphere disc\nfix plane all enforce2d\n"
            << "set atom 1 vx " << fmt(0.5 * p.speed) << " vy " << fmt(0.5 * p.tangential_speed)
-           << "\nset atom 2 vx " << fmt(-0.5 * p.speed) << " vy "
-           << fmt(-0.5 * p.tangential_speed) << "\ncompute p all pressure NULL virial\n"
+           << "\nset atom 2 vx " << fmt(-0.5 * p.speed) << " vy " << fmt(-0.5 * p.tangential_speed)
+           << "\ncompute p all pressure NULL virial\n"
            << "variable v1 equal vx[1]\nvariable v2 equal vx[2]\n"
            << "variable u1 equal vy[1]\nvariable u2 equal vy[2]\n"
            // omega is not an atom value a variable can name; both disks spin alike, so sum / 2
@@ -115,9 +116,9 @@ CollisionResult collide_lammps(const CollisionParams& p, const std::filesystem::
            << "run " << collision_steps(p) << "\n";
     }
     std::filesystem::remove(workdir / "log.pair");
-    const ChildResult child =
-        run_child({lmp.string(), "-in", "in.pair", "-log", "log.pair", "-screen", "none", "-nocite"},
-                  workdir, workdir / "screen.txt", {"OMP_NUM_THREADS=1"});
+    const ChildResult child = run_child(
+        {lmp.string(), "-in", "in.pair", "-log", "log.pair", "-screen", "none", "-nocite"}, workdir,
+        workdir / "screen.txt", {"OMP_NUM_THREADS=1"});
     const LammpsLog log = parse_lammps_log(read_text_file((workdir / "log.pair").string()));
     if (child.exit_code != 0)
         throw std::runtime_error("LAMMPS exited with code " + std::to_string(child.exit_code));

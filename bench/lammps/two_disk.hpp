@@ -14,23 +14,22 @@ struct CollisionParams {
     double radius = 0.5;
     double density = 1.0;
     double kn = 1000.0;
-    double gamma_n = 20.0;   ///< 1/time
-    double speed = 0.1;      ///< approach speed (relative), D50 per time
+    double gamma_n = 20.0;  ///< 1/time
+    double speed = 0.1;     ///< approach speed (relative), D50 per time
     /// Relative tangential speed (oblique impact): disk 1 moves +y/2, disk 2 -y/2. With friction
     /// this spins both disks, which tests the moment of inertia and the tangential spring.
     double tangential_speed = 0.0;
-    double gap = 0.01;       ///< initial surface gap
+    double gap = 0.01;          ///< initial surface gap
     double dt_fraction = 0.02;  ///< dt = fraction * sqrt(m / kn), m the mass of one disk
 };
 
 struct CollisionResult {
-    double restitution = 0.0;    ///< -(relative normal velocity after) / (before)
-    double contact_time = 0.0;   ///< steps with a non-zero contact stress, times dt
+    double restitution = 0.0;   ///< -(relative normal velocity after) / (before)
+    double contact_time = 0.0;  ///< steps with a non-zero contact stress, times dt
     std::int64_t contact_steps = 0;
     double dt = 0.0;
-    double spin = 0.0;       ///< of each disk after the impact (both get the same)
-    double tangential = 0.0; ///< -(relative tangential velocity after) / (before), or 0
-
+    double spin = 0.0;        ///< of each disk after the impact (both get the same)
+    double tangential = 0.0;  ///< -(relative tangential velocity after) / (before), or 0
 };
 
 double collision_dt(const CollisionParams& p);

@@ -13,7 +13,6 @@
 
 #include "assembly/generator.hpp"
 #include "assembly/io.hpp"
-
 #include "lammps_log.hpp"
 #include "shear_scene.hpp"
 #include "support/test_assembly.hpp"
@@ -46,8 +45,8 @@ struct ScratchDir {
 dem::Simulation seeded_packing(std::int64_t particles, std::uint64_t seed) {
     const std::filesystem::path dir(DEMLAB_TEST_CACHE);
     std::filesystem::create_directories(dir);
-    const auto file = dir / ("crosscheck-" + std::to_string(particles) + "-" +
-                             std::to_string(seed) + ".xyr");
+    const auto file =
+        dir / ("crosscheck-" + std::to_string(particles) + "-" + std::to_string(seed) + ".xyr");
     if (!std::filesystem::exists(file)) {
         const auto a = assembly::generate(test::small_params(particles, seed));
         std::ostringstream os;
@@ -71,10 +70,11 @@ dem::Simulation seeded_packing(std::int64_t particles, std::uint64_t seed) {
                            {dt, 0.0, test::small_params(particles, seed).skin, 1}, 1.0);
 }
 
-#define SKIP_WITHOUT_LAMMPS()                                                                  \
-    if (!std::filesystem::exists(kLmp))                                                         \
-    GTEST_SKIP() << kLmp << " not found: install the Debian package 'lammps' to run the "     \
-                            "cross-check"
+#define SKIP_WITHOUT_LAMMPS()                                                     \
+    if (!std::filesystem::exists(kLmp))                                           \
+    GTEST_SKIP() << kLmp                                                          \
+                 << " not found: install the Debian package 'lammps' to run the " \
+                    "cross-check"
 
 TEST(CrossCheckLammps, TwoDiskCollisionMatches) {
     SKIP_WITHOUT_LAMMPS();
@@ -92,11 +92,11 @@ TEST(CrossCheckLammps, TwoDiskCollisionMatches) {
     EXPECT_NEAR(d.contact_time, theory.contact_time, 1.01 * d.dt);
     EXPECT_NEAR(d.restitution, theory.restitution, 0.01);
     EXPECT_GT(d.contact_steps, 50);  // resolved: ~80 steps
-    std::printf("two disks: contact steps demlab %lld LAMMPS %lld theory %.2f; e demlab %.12f "
-                "LAMMPS %.12f theory %.6f\n",
-                static_cast<long long>(d.contact_steps), static_cast<long long>(l.contact_steps),
-                theory.contact_time / theory.dt, d.restitution, l.restitution,
-                theory.restitution);
+    std::printf(
+        "two disks: contact steps demlab %lld LAMMPS %lld theory %.2f; e demlab %.12f "
+        "LAMMPS %.12f theory %.6f\n",
+        static_cast<long long>(d.contact_steps), static_cast<long long>(l.contact_steps),
+        theory.contact_time / theory.dt, d.restitution, l.restitution, theory.restitution);
 }
 
 TEST(CrossCheckLammps, ObliqueCollisionMatches) {
@@ -109,9 +109,10 @@ TEST(CrossCheckLammps, ObliqueCollisionMatches) {
     p.tangential_speed = 0.01;
     const CollisionResult d = collide_demlab(p);
     const CollisionResult l = collide_lammps(p, kLmp, dir.path);
-    std::printf("oblique: spin demlab %.9f LAMMPS %.9f; tangential ratio demlab %.9f LAMMPS %.9f; "
-                "e demlab %.9f LAMMPS %.9f\n",
-                d.spin, l.spin, d.tangential, l.tangential, d.restitution, l.restitution);
+    std::printf(
+        "oblique: spin demlab %.9f LAMMPS %.9f; tangential ratio demlab %.9f LAMMPS %.9f; "
+        "e demlab %.9f LAMMPS %.9f\n",
+        d.spin, l.spin, d.tangential, l.tangential, d.restitution, l.restitution);
     ASSERT_GT(std::abs(d.spin), 0.2 * p.tangential_speed / p.radius);  // the disks do spin up
     // LAMMPS' lever arm is the radius, demlab's r - overlap/2 (so that rigid rotation does not
     // slip); that shifts the tangential response by about the overlap ratio (0.18 % at speed
@@ -135,10 +136,11 @@ TEST(CrossCheckLammps, ShortShearAgrees) {
     const Agreement a = compare_runs(d, l, o.gamma_max);
     ASSERT_GE(a.samples, 5u);
     const double final_s21 = std::abs(d.samples.back().s21);
-    std::printf("shear: %zu samples, final sigma21 %.5f p0, max |ds12| %.2e p0 (%.3f %%), max "
-                "|ds22| %.2e p0, servo demlab %.2e LAMMPS %.2e, asym %.2e\n",
-                a.samples, final_s21, a.max_diff_s12, 100.0 * a.max_diff_s12 / final_s21,
-                a.max_diff_s22, a.servo_demlab, a.servo_lammps, a.max_asym);
+    std::printf(
+        "shear: %zu samples, final sigma21 %.5f p0, max |ds12| %.2e p0 (%.3f %%), max "
+        "|ds22| %.2e p0, servo demlab %.2e LAMMPS %.2e, asym %.2e\n",
+        a.samples, final_s21, a.max_diff_s12, 100.0 * a.max_diff_s12 / final_s21, a.max_diff_s22,
+        a.servo_demlab, a.servo_lammps, a.max_asym);
     ASSERT_GT(final_s21, 0.2);  // the packing did carry shear (about 0.35 p0 at 0.3 %)
     // Tolerance: the codes differ by modelling details that each shift sigma21 by well under
     // 0.5 % over this horizon (lever arm r vs r - overlap/2, LAMMPS' servo with the initial K22
