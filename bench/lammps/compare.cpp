@@ -62,11 +62,11 @@ int main(int argc, char** argv) {
         const cc::ShearScene scene = cc::make_shear_scene(packing, opt);
         const auto n = static_cast<double>(scene.disks.size());
         std::printf(
-            "# command: lammps_compare --particles %lld --seed %llu --steps %lld "
-            "--inertial %g --gamma-n %.6g --gain %g --threads %d --repeats %d\n",
+            "# command: lammps_compare --particles %lld --seed %llu --steps %lld --dgamma %.17g "
+            "--inertial %.17g --gamma-n %.17g --gain %.17g --threads %d --repeats %d\n",
             static_cast<long long>(particles), static_cast<unsigned long long>(seed),
-            static_cast<long long>(scene.steps), scene.shear_rate, scene.law.normal_damping,
-            scene.gain, threads, repeats);
+            static_cast<long long>(scene.steps), opt.dgamma, scene.shear_rate,
+            scene.law.normal_damping, scene.gain, threads, repeats);
         std::printf(
             "# scene: %zu disks, l1 %.4f l2 %.4f, kn/p0 %.2f, dt %.6g, skin %.3g, "
             "K22/p0 %.2f, sample every %lld steps (dgamma %.3g)\n",
