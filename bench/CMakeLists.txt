@@ -6,3 +6,4 @@ target_link_libraries(core_speed PRIVATE demlab_run CLI11::CLI11 demlab_warnings
 target_include_directories(assembly_probe PRIVATE ${PROJECT_SOURCE_DIR})
 add_executable(run_probe run_probe.cpp)
 target_link_libraries(run_probe PRIVATE demlab_run demlab_warnings)
+add_subdirectory(lammps)
