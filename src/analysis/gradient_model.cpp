@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 
 namespace demlab::analysis {
@@ -112,8 +113,35 @@ GradientModelParams model2_params() {
     return p;
 }
 
+GradientModelParams with_prior_band(GradientModelParams params, double amplitude, double width) {
+    if (!(width > 0.0) || !std::isfinite(amplitude) || !(params.L > 0.0)) {
+        throw std::invalid_argument("with_prior_band: need width > 0, finite amplitude, L > 0");
+    }
+    const int n = std::max(4, static_cast<int>(std::ceil(4.0 * params.L)));
+    const double h = params.L / n;
+    PiecewiseLinear prof;
+    double mean = 0.0;
+    for (int i = 0; i <= n; ++i) {
+        const double xi = i * h;
+        prof.x.push_back(xi);
+        prof.y.push_back(std::exp(-(xi / width) * (xi / width)));
+        mean += (i == 0 || i == n ? 0.5 : 1.0) * prof.y.back() * h;
+    }
+    mean /= params.L;
+    for (double& v : prof.y) {
+        v = params.gamma_o + amplitude * (v - mean);
+        if (v < 0.0) throw std::invalid_argument("with_prior_band: gamma_o(x2) would be < 0");
+    }
+    params.gamma_o_profile = std::move(prof);
+    params.name += " + prior band";
+    return params;
+}
+
 std::vector<double> band_seed(const GradientModelParams& params, int intervals, double amplitude,
                               double width) {
+    if (!(width > 0.0) || !std::isfinite(width) || !std::isfinite(amplitude)) {
+        throw std::invalid_argument("band_seed: need width > 0 and a finite amplitude");
+    }
     const int n = std::max(intervals, 1);
     const double h = params.L / n;
     std::vector<double> phi(static_cast<std::size_t>(n) + 1);
@@ -175,11 +203,12 @@ struct Problem {
     const GradientModelParams& p;
     int n = 0;  // intervals
     double h = 0.0;
-    double strain_scale = 0.0;   // |dγ̄|
-    double modulus_scale = 0.0;  // p0
-    std::vector<char> weak;      // node in the weak zone
-    std::vector<double> source;  // s(x_i)
-    std::vector<double> weight;  // trapezoid weights (times h)
+    double strain_scale = 0.0;    // |dγ̄|
+    double modulus_scale = 0.0;   // p0
+    std::vector<char> weak;       // node in the weak zone
+    std::vector<double> gamma_o;  // accumulated strain at the node
+    std::vector<double> source;   // s(x_i)
+    std::vector<double> weight;   // trapezoid weights (times h)
 
     [[nodiscard]] int size() const { return n + 2; }
 
@@ -188,7 +217,8 @@ struct Problem {
         if (weak[static_cast<std::size_t>(i)]) {
             return {p.weak_zone.G_plus * m, p.weak_zone.G_plus};
         }
-        return {p.G_plus.integral(p.gamma_o, p.gamma_o + m), p.G_plus.value(p.gamma_o + m)};
+        const double go = gamma_o[static_cast<std::size_t>(i)];
+        return {p.G_plus.integral(go, go + m), p.G_plus.value(go + m)};
     }
 
     // F(z) with z = (dγ_0..dγ_N, dσ21); fills J when asked.
@@ -312,6 +342,14 @@ std::string validate(const GradientModelParams& p, const SolverOptions& o) {
     auto finite = [](double v) { return std::isfinite(v); };
     if (!finite(p.L) || !(p.L > 0.0)) return "L must be finite and > 0";
     if (!finite(p.gamma_o) || p.gamma_o < 0.0) return "gamma_o must be finite and >= 0";
+    if (!p.gamma_o_profile.x.empty() || !p.gamma_o_profile.y.empty()) {
+        if (!well_formed(p.gamma_o_profile)) {
+            return "gamma_o_profile must be finite with x increasing";
+        }
+        for (double v : p.gamma_o_profile.y) {
+            if (v < 0.0) return "gamma_o_profile values must be >= 0";
+        }
+    }
     if (!finite(p.dgamma_bar)) return "dgamma_bar must be finite";
     if (!finite(p.G_minus)) return "G_minus must be finite";
     if (!finite(p.B2_plus) || !finite(p.B2_minus)) return "B2_plus and B2_minus must be finite";
@@ -328,8 +366,11 @@ std::string validate(const GradientModelParams& p, const SolverOptions& o) {
         !finite(o.eps_start) || !finite(o.eps_min)) {
         return "smoothing schedule needs eps_start > 0, eps_min > 0, 0 < eps_factor < 1";
     }
-    if (!(o.tolerance > 0.0) || !(o.rcond_min >= 0.0)) return "tolerance must be > 0";
-    if (o.max_newton_per_stage < 1 || o.max_exact_iterations < 1 || o.max_full_steps < 0) {
+    if (!(o.tolerance > 0.0) || !(o.rcond_min >= 0.0)) {
+        return "tolerance must be > 0 and rcond_min >= 0";
+    }
+    if (o.max_newton_per_stage < 1 || o.max_exact_iterations < 1 || o.max_full_steps < 0 ||
+        o.continuation_retries < 0) {
         return "iteration caps must be >= 1 (max_full_steps >= 0)";
     }
     if (!o.initial_dgamma.empty()) {
@@ -365,6 +406,7 @@ GradientSolution solve_gradient_model(const GradientModelParams& params,
     pb.modulus_scale = ms > 0.0 ? ms : 1.0;
     const auto nodes = static_cast<std::size_t>(pb.n) + 1;
     pb.weak.assign(nodes, 0);
+    pb.gamma_o.assign(nodes, params.gamma_o);
     pb.source.assign(nodes, 0.0);
     pb.weight.assign(nodes, pb.h);
     pb.weight.front() = pb.weight.back() = 0.5 * pb.h;
@@ -373,6 +415,7 @@ GradientSolution solve_gradient_model(const GradientModelParams& params,
         if (params.has_weak_zone) {
             pb.weak[i] = xi >= params.weak_zone.x_begin && xi <= params.weak_zone.x_end ? 1 : 0;
         }
+        if (!params.gamma_o_profile.x.empty()) pb.gamma_o[i] = params.gamma_o_profile.value(xi);
         if (options.source) {
             pb.source[i] = options.source(xi);
             if (!std::isfinite(pb.source[i])) {
@@ -487,25 +530,43 @@ GradientSolution solve_gradient_model(const GradientModelParams& params,
         return false;
     };
 
+    // Continuation ε -> 0, then the exact stage. A path that ends in a failed line search or an
+    // iteration limit is retried from the start with a gentler schedule (factor^(1/2) each time);
+    // a hard failure (singular or ill-conditioned Jacobian, non-finite value) is final.
+    auto soft = [](const std::string& why) {
+        return why.rfind("iteration limit", 0) == 0 || why.rfind("line search", 0) == 0;
+    };
+    const Vec z_start = z;
     std::string stage_note;
-    bool ok = true;
-    for (double eps = options.eps_start; eps >= options.eps_min * (1.0 - 1e-12);
-         eps *= options.eps_factor) {
-        if (!newton(eps, options.max_newton_per_stage, tol_stage, false)) {
-            // A smoothed stage only guides the iterate; a hard failure (singular, non-finite)
-            // ends the solve, a slow stage is passed on to the next one.
-            if (failure.rfind("iteration limit", 0) != 0 && failure.rfind("line search", 0) != 0) {
-                stage_note = " at smoothing eps = " + fmt(eps) + " |dgamma_bar|";
-                ok = false;
-                break;
-            }
-        }
+    bool ok = false;
+    int attempts = 0;
+    double factor = options.eps_factor;
+    for (int attempt = 0; attempt <= options.continuation_retries; ++attempt) {
+        ++attempts;
+        z = z_start;
         failure.clear();
+        stage_note.clear();
+        ok = true;
+        for (double eps = options.eps_start; eps >= options.eps_min * (1.0 - 1e-12);
+             eps *= factor) {
+            if (!newton(eps, options.max_newton_per_stage, tol_stage, false)) {
+                // A smoothed stage only guides the iterate: a slow one is passed on to the next.
+                if (!soft(failure)) {
+                    stage_note = " at smoothing eps = " + fmt(eps) + " |dgamma_bar|";
+                    ok = false;
+                    break;
+                }
+            }
+            failure.clear();
+        }
+        if (ok) {
+            ok = newton(0.0, options.max_exact_iterations, tol_exact, true);
+            if (!ok) stage_note = " in the exact (non-smooth) stage";
+        }
+        if (ok || !soft(failure) || attempt == options.continuation_retries) break;
+        factor = std::sqrt(factor);
     }
-    if (ok) {
-        ok = newton(0.0, options.max_exact_iterations, tol_exact, true);
-        if (!ok) stage_note = " in the exact (non-smooth) stage";
-    }
+    out.continuation_attempts = attempts;
     if (ok) {
         // A root whose Jacobian is singular is not isolated (a bifurcation point, or a continuum
         // of solutions): report it rather than pass one of them off as the answer.
@@ -570,7 +631,9 @@ GradientSolution solve_gradient_model(const GradientModelParams& params,
             head += "residual above tolerance" + stage_note;
         }
     }
-    out.diagnostic = head + "; " + std::to_string(out.newton_iterations) + " Newton steps (" +
+    out.diagnostic = head + "; " + std::to_string(out.continuation_attempts) +
+                     " continuation attempt(s), last eps factor " + fmt(factor) + ", " +
+                     std::to_string(out.newton_iterations) + " Newton steps (" +
                      std::to_string(out.exact_iterations) + " exact), " +
                      std::to_string(out.active_set_changes) + " active-set changes, residual " +
                      fmt(out.residual_norm) + " p0 (tolerance " + fmt(tol_exact) + "), rcond " +

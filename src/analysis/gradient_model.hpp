@@ -47,8 +47,11 @@ struct WeakZone {
 
 struct GradientModelParams {
     std::string name = "custom";
-    double L = 67.0;            ///< half-height of the assembly (D50)
-    double gamma_o = 0.0;       ///< accumulated strain before the increment (>= 0)
+    double L = 67.0;       ///< half-height of the assembly (D50)
+    double gamma_o = 0.0;  ///< accumulated strain before the increment (>= 0)
+    /// Optional accumulated strain against x2 (a band formed earlier, as band C at 2 %): when it
+    /// has points it replaces the uniform gamma_o; values must be >= 0.
+    PiecewiseLinear gamma_o_profile{{}, {}};
     double dgamma_bar = 0.005;  ///< mean strain increment: du1(L) = dgamma_bar L
     /// Loading modulus G^ep,+ against the accumulated local strain γ = γo + dγ (p0). The loading
     /// part of the stress increment is ∫_{γo}^{γo+dγ} G^ep,+(s) ds (= G^ep,+ dγ when constant).
@@ -78,6 +81,12 @@ GradientModelParams model1_params();
 /// As model1_params() with the band-inferred Model 2 values B2^ep,+ = -30, B2^ep,- = -6 D50² p0.
 GradientModelParams model2_params();
 
+/// A copy of `params` whose accumulated strain carries an earlier band at x2 = 0:
+/// γo(x2) = γo + amplitude (exp(-(x2/width)²) - mean), so that its mean stays γo (sampled every
+/// D50/4). With Model 1/2 this puts the band centre past the softening strain, as in band C.
+/// Throws std::invalid_argument when γo(x2) would be negative or width <= 0.
+GradientModelParams with_prior_band(GradientModelParams params, double amplitude, double width);
+
 struct SolverOptions {
     int intervals = 268;             ///< N (h = L/N)
     double eps_start = 1.0;          ///< first smoothing width, relative to |dγ̄| (per D50^k)
@@ -85,6 +94,7 @@ struct SolverOptions {
     double eps_min = 1e-6;           ///< last smoothed stage (relative), then the exact stage
     int max_newton_per_stage = 60;   ///< Newton iterations for each ε
     int max_exact_iterations = 200;  ///< semismooth/active-set iterations at ε = 0
+    int continuation_retries = 2;    ///< restarts with factor^(1/2) after a soft failure
     int max_full_steps = 10;         ///< full steps allowed per stage when backtracking fails
     double tolerance = 1e-10;        ///< ‖F‖∞ ≤ tolerance · modulus_scale · |dγ̄|
     double rcond_min = 1e-12;        ///< smaller estimated reciprocal condition number: failure
@@ -103,8 +113,9 @@ struct GradientSolution {
     int newton_iterations = 0;  ///< all Newton steps, smoothed and exact stages
     int exact_iterations = 0;   ///< steps of the final (non-smooth) stage
     int active_set_changes = 0;
-    double residual_norm = 0.0;  ///< ‖F‖∞ of the exact equations (p0)
-    double rcond = 0.0;          ///< reciprocal 1-norm condition estimate of the last Jacobian
+    int continuation_attempts = 0;  ///< smoothing schedules tried (see continuation_retries)
+    double residual_norm = 0.0;     ///< ‖F‖∞ of the exact equations (p0)
+    double rcond = 0.0;             ///< reciprocal 1-norm condition estimate of the last Jacobian
     /// max dγ / mean dγ (1 for the uniform solution); 0 when not converged.
     [[nodiscard]] double peak_to_mean() const;
 };
@@ -116,7 +127,8 @@ GradientSolution solve_gradient_model(const GradientModelParams& params,
                                       const SolverOptions& options = {});
 
 /// A band-like initial guess: dγ̄ (1 + amplitude (φ(x) - mean φ)), φ = exp(-(x/width)²), so that
-/// ∫ dγ = dγ̄ L holds exactly under the trapezoid rule.
+/// ∫ dγ = dγ̄ L holds exactly under the trapezoid rule. Throws std::invalid_argument for
+/// width <= 0 or a non-finite amplitude.
 std::vector<double> band_seed(const GradientModelParams& params, int intervals, double amplitude,
                               double width);
 

@@ -39,6 +39,15 @@ double model_stress(const GradientModelParams& p, double x, double g, double gp,
     return t_g + b1 + t_b2;
 }
 
+// Same with an accumulated strain γo given at the point (no weak zone).
+double model_stress_profile(const GradientModelParams& p, double go, double g, double gp,
+                            double gpp) {
+    GradientModelParams local = p;
+    local.gamma_o = go;
+    local.has_weak_zone = false;
+    return model_stress(local, 0.0, g, gp, gpp);
+}
+
 // Table 2 moduli with a uniformly positive loading modulus (no weak zone).
 GradientModelParams hardening_params() {
     GradientModelParams p = band_initiation_params();
@@ -201,6 +210,47 @@ TEST(GradientModel, WeakZoneGivesABandLikeSolution) {
     const GradientSolution uniform = solve_gradient_model(hardening_params(), SolverOptions{});
     ASSERT_TRUE(uniform.converged) << uniform.diagnostic;
     EXPECT_NEAR(uniform.peak_to_mean(), 1.0, 1e-8);
+}
+
+// Fig. profiles_vs_theory(b): the increment 2.0 % -> 2.5 % across an earlier band (accumulated
+// strain 4 % at its centre, mean 2 %). Both parameter sets localise; the centre softens
+// (γ past 2.7 %), the flanks still harden, the far field unloads; Model 1 (Series IV B2) gives a
+// thicker band than Model 2 (B2 inferred from band C), as the paper reports.
+TEST(GradientModel, PersistentBandModel1IsThickerThanModel2) {
+    double extent[2] = {0.0, 0.0};
+    double fwhm[2] = {0.0, 0.0};
+    int k = 0;
+    for (const GradientModelParams& base : {model1_params(), model2_params()}) {
+        const GradientModelParams p = with_prior_band(base, 0.02, 5.0);
+        ASSERT_NEAR(p.gamma_o_profile.value(0.0), 0.02 + 0.02 * (1.0 - 0.0661), 1e-3);
+        const GradientSolution s = solve_gradient_model(p, SolverOptions{});
+        ASSERT_TRUE(s.converged) << p.name << ": " << s.diagnostic;
+        EXPECT_GT(s.peak_to_mean(), 5.0) << p.name;
+        EXPECT_LT(s.dsigma21, 0.0);
+        EXPECT_EQ(s.loading.back(), -1);
+        bool softening = false, hardening = false;
+        for (std::size_t i = 0; i < s.x2.size(); ++i) {
+            const double go = p.gamma_o_profile.value(s.x2[i]);
+            const double rhs =
+                model_stress_profile(p, go, s.dgamma[i], s.dgamma_p[i], s.dgamma_pp[i]);
+            EXPECT_NEAR(rhs, s.dsigma21, 1e-9 * p.G_minus * p.dgamma_bar) << "x2 = " << s.x2[i];
+            if (s.loading[i] == 1) {
+                const double tangent = p.G_plus.value(go + s.dgamma[i]);
+                softening = softening || tangent < 0.0;
+                hardening = hardening || tangent > 0.0;
+                extent[k] = s.x2[i];
+            }
+            if (s.dgamma[i] > 0.5 * s.dgamma.front()) fwhm[k] = 2.0 * s.x2[i];
+        }
+        EXPECT_TRUE(softening && hardening) << p.name;
+        std::printf(
+            "  %s: peak/mean %.3f, dsigma21 %.4e p0, loading zone to x2 = %.2f, "
+            "FWHM %.2f D50\n",
+            p.name.c_str(), s.peak_to_mean(), s.dsigma21, extent[k], fwhm[k]);
+        ++k;
+    }
+    EXPECT_GT(fwhm[0], 1.2 * fwhm[1]);
+    EXPECT_GT(extent[0], 1.2 * extent[1]);
 }
 
 // A linear model (no switches, B1 = 0) whose Jacobian is exactly singular: mode k of the
