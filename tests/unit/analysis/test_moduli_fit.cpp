@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -100,6 +101,8 @@ TEST(LineFit, ConfidenceIntervalsCoverAtTheNominalRate) {
     }
     const double rate_a = static_cast<double>(cover_a) / trials;
     const double rate_b = static_cast<double>(cover_b) / trials;
+    std::printf("  coverage of the 95 %% CI over %d replicates: a %.4f, b %.4f\n", trials, rate_a,
+                rate_b);
     EXPECT_NEAR(rate_a, 0.95, 0.02);
     EXPECT_NEAR(rate_b, 0.95, 0.02);
     const double mean_b = sum_b / trials;
