@@ -105,10 +105,15 @@ int run_daemon(DaemonConfig cfg) {
         std::cerr << "demlabd: recovery: " << rep.requeued << " requeued, " << rep.cancelled
                   << " cancelled, " << rep.failed << " failed\n";
     }
-    // Stray partial payloads belong to attempts that just ended.
+    // A partial payload with a checkpoint is the state a requeued job resumes from; one without
+    // belongs to an attempt that cannot resume, and is removed.
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(cfg.data_dir / "payloads", ec)) {
-        if (e.path().extension() == ".partial") std::filesystem::remove(e.path(), ec);
+        if (e.path().extension() != ".partial") continue;
+        const auto job_id = e.path().stem().stem().string();  // <id>.h5.partial
+        if (!std::filesystem::exists(cfg.data_dir / "checkpoints" / (job_id + ".ckpt"), ec)) {
+            std::filesystem::remove(e.path(), ec);
+        }
     }
 
     std::unique_ptr<jobs::JobRunner> runner;

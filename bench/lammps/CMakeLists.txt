@@ -2,4 +2,4 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/crosscheck_lib.cmake)
 add_executable(lammps_compare compare.cpp)
 target_include_directories(lammps_compare PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(lammps_compare PRIVATE demlab_lammps_crosscheck CLI11::CLI11 demlab_warnings)
+target_link_libraries(lammps_compare PRIVATE demlab_lammps_crosscheck demlab_run CLI11::CLI11 demlab_warnings)

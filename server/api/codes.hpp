@@ -25,8 +25,8 @@ inline constexpr const char* wall_time_exceeded = "demlab.limits.007";      // j
 inline constexpr const char* campaign_too_large = "demlab.validation.301";  // 422
 inline constexpr const char* internal = "demlab.system.002";                // 500
 inline constexpr const char* unavailable = "demlab.system.003";             // 503 draining
-inline constexpr const char* integrity = "demlab.system.integrity";         // 500 (addition)
-inline constexpr const char* daemon_restart = "demlab.system.006";          // job error (addition)
-inline constexpr const char* not_implemented = "demlab.system.007";         // 501 (addition)
+inline constexpr const char* integrity = "demlab.system.006";               // 500 (addition)
+inline constexpr const char* daemon_restart = "demlab.system.007";          // job error (addition)
+inline constexpr const char* not_implemented = "demlab.system.008";         // 501 (addition)
 
 }  // namespace demlab::server::codes

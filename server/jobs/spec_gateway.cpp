@@ -32,13 +32,20 @@ const nlohmann::json* find_key(const nlohmann::json& root, const std::string& ke
 }
 
 #if DEMLAB_HAVE_SPEC
+/// The gateway's contract is a JSON array of RFC 9457 problem objects, one per problem.
+nlohmann::json as_array(const std::vector<demlab::spec::Problem>& problems) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& p : problems) out.push_back(p);
+    return out;
+}
+
 class RealGateway final : public SpecGateway {
   public:
     SpecCheck load_experiment(const nlohmann::json& raw) override {
         SpecCheck out;
         auto problems = demlab::spec::validate_experiment(raw);
         if (!problems.empty()) {
-            out.problems = demlab::spec::problems_to_json(problems);
+            out.problems = as_array(problems);
             return out;
         }
         try {
@@ -46,7 +53,7 @@ class RealGateway final : public SpecGateway {
             out.hash = demlab::spec::spec_hash(*out.canonical);
         } catch (const demlab::spec::SpecError& e) {
             out.canonical.reset();
-            out.problems = demlab::spec::problems_to_json(e.problems());
+            out.problems = as_array(e.problems());
         }
         return out;
     }
@@ -55,7 +62,7 @@ class RealGateway final : public SpecGateway {
         std::vector<demlab::spec::Problem> errors;
         auto specs = demlab::spec::expand_campaign(raw, errors);
         if (!errors.empty()) {
-            for (auto& p : demlab::spec::problems_to_json(errors)) problems.push_back(p);
+            for (auto& p : as_array(errors)) problems.push_back(std::move(p));
             return {};
         }
         return specs;

@@ -135,7 +135,7 @@ ImportedAssembly from_lammps_data(std::string_view text) {
         const std::string_view line = trim(lines[k]);
         if (line.empty() || line.front() == '#') continue;
         if (line.ends_with("atoms")) {
-            natoms = static_cast<long>(numbers(line, k + 1, 1)[0]);
+            natoms = static_cast<long>(numbers(line.substr(0, line.find("atoms")), k + 1, 1)[0]);
         } else if (line.find("xlo xhi") != std::string_view::npos) {
             const auto v = numbers(line.substr(0, line.find("xlo")), k + 1, 2);
             xlo = v[0];

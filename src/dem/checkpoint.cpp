@@ -52,7 +52,7 @@ class Reader {
         pod(n);
         if (n > (in_.size() - pos_) / sizeof(T)) throw std::runtime_error("checkpoint truncated");
         v.resize(n);
-        std::memcpy(v.data(), in_.data() + pos_, n * sizeof(T));
+        if (n != 0) std::memcpy(v.data(), in_.data() + pos_, n * sizeof(T));  // data() may be null
         pos_ += n * sizeof(T);
     }
     void flag(bool& b) {

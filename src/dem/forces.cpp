@@ -11,19 +11,23 @@ struct LawConstants {
     double kn, kt, mu, dt, zeta;
 };
 
-// Force of one contact. Damped / LAMMPS variants are template flags so that the default law
-// (undamped, elastic-only Coulomb cap) carries no dead branches in the inner loop.
+// Force of one listed pair; `on` is 1 for a contact and 0 for a pair that is only listed. The
+// pair loop is branch-free: about half of the listed pairs touch, so a contact test would be a
+// coin flip for the branch predictor. For a contact every operation is the one a branchy
+// version would do, so results are bitwise the same; for a non-contact fn = ft = 0 exactly.
+// Damped / LAMMPS variants are template flags so that the default law (undamped, elastic-only
+// Coulomb cap) carries no dead operations in the inner loop.
 template <bool Damped, bool Lammps>
-inline void contact_force(const LawConstants& c, double overlap, double vn, double vt,
+inline void contact_force(const LawConstants& c, double on, double overlap, double vn, double vt,
                           double inv_meff_sum, double ft_old, double& fn, double& ft, bool& slide) {
-    double fn_spring = c.kn * overlap;
+    const double fn_spring = on * (c.kn * overlap);
     fn = fn_spring;
     if constexpr (Damped) {
         const double meff = 1.0 / inv_meff_sum;
         if constexpr (Lammps) {
-            fn -= c.zeta * meff * vn;  // LAMMPS: gamma_n per unit effective mass
+            fn -= on * (c.zeta * meff * vn);  // LAMMPS: gamma_n per unit effective mass
         } else {
-            fn -= 2.0 * c.zeta * std::sqrt(c.kn * meff) * vn;
+            fn -= on * (2.0 * c.zeta * std::sqrt(c.kn * meff) * vn);
         }
     }
     double cap;
@@ -33,15 +37,9 @@ inline void contact_force(const LawConstants& c, double overlap, double vn, doub
         fn = std::max(fn, 0.0);
         cap = c.mu * fn_spring;
     }
-    ft = ft_old + c.kt * vt * c.dt;
-    slide = false;
-    if (ft > cap) {
-        ft = cap;
-        slide = true;
-    } else if (ft < -cap) {
-        ft = -cap;
-        slide = true;
-    }
+    const double trial = on * (ft_old + c.kt * vt * c.dt);
+    ft = std::min(std::max(trial, -cap), cap);
+    slide = (trial > cap) | (trial < -cap);
 }
 }  // namespace
 
@@ -82,12 +80,8 @@ void Simulation::pair_pass(std::size_t block) {
                 const double dy = l2 * dsy;
                 const double rsum = ki.r + kj.r;
                 const double d2 = dx * dx + dy * dy;
-                if (d2 >= rsum * rsum) {
-                    hist[p] = 0.0;  // contact lost: history ends
-                    slide_flag[p] = 0;
-                    partner[p] = {0.0, 0.0, 0.0};
-                    continue;
-                }
+                // A pair that does not touch gets zero force, and its history ends.
+                const double on = d2 < rsum * rsum ? 1.0 : 0.0;
                 const double dist = std::sqrt(d2);
                 const double inv = 1.0 / dist;
                 const double nx = dx * inv, ny = dy * inv;
@@ -100,8 +94,8 @@ void Simulation::pair_pass(std::size_t block) {
                 const double vt = dvy * nx - dvx * ny - (li * ki.w + lj * kj.w);
                 double fn, ft;
                 bool slide;
-                contact_force<Damped, Lammps>(c, overlap, vn, vt, ki.inv_m + kj.inv_m, hist[p], fn,
-                                              ft, slide);
+                contact_force<Damped, Lammps>(c, on, overlap, vn, vt, ki.inv_m + kj.inv_m, hist[p],
+                                              fn, ft, slide);
                 hist[p] = ft;
                 slide_flag[p] = slide;
                 // Force on i: normal push away from j, tangential along t = (-ny, nx).
@@ -117,10 +111,10 @@ void Simulation::pair_pass(std::size_t block) {
                 s22 += dy * fy;
                 // Affine stiffness of the cell axes (servo gain scale).
                 const double ny2 = ny * ny, nx2 = nx * nx;
-                k11 += dx * dx * (c.kn * nx2 + c.kt * ny2);
-                k22 += dy * dy * (c.kn * ny2 + c.kt * nx2);
-                k21 += dy * dy * (c.kn * nx2 + c.kt * ny2);
-                kiso += c.kn * d2;
+                k11 += on * (dx * dx * (c.kn * nx2 + c.kt * ny2));
+                k22 += on * (dy * dy * (c.kn * ny2 + c.kt * nx2));
+                k21 += on * (dy * dy * (c.kn * nx2 + c.kt * ny2));
+                kiso += on * (c.kn * d2);
             }
             fxo[i] = fxi;
             fyo[i] = fyi;

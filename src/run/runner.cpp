@@ -20,7 +20,7 @@ namespace demlab::run {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-constexpr std::uint32_t kStateVersion = 1;
+constexpr std::uint32_t kStateVersion = 2;  // v2: the experiment's first step travels with the state
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
@@ -183,7 +183,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             writer.emplace(store::PayloadWriter::reopen(payload, resume->row_counts));
             state = unpack(resume->state);
             sim_holder.emplace(dem::Simulation::restore_state(state.dem, threads));
-        } catch (const std::exception&) {
+        } catch (const std::exception& e) {
+            control.on_notice(std::string("checkpoint not used, starting again: ") + e.what());
             writer.reset();
             sim_holder.reset();
             resume.reset();
@@ -259,8 +260,11 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     }
     Recorder recorder(spec, *writer);
     recorder.create_tables();
+    // Step count of the packing when the experiment began: summaries and progress count from it,
+    // so a resumed run reports what an uninterrupted one does.
+    std::int64_t experiment_start = sim.steps();
     if (resume) {
-        if (state.parts.size() != 4) throw RunError(std::string(spec::codes::checkpoint_invalid),
+        if (state.parts.size() != 5 || state.parts[4].size() != 1) throw RunError(std::string(spec::codes::checkpoint_invalid),
                                                     "checkpoint state is malformed", ErrorKind::system);
         loading.restore(state.parts[0]);
         if (controller && !state.parts[1].empty()) controller->restore(state.parts[1]);
@@ -269,6 +273,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             assembly_meta = nlohmann::json::parse(std::string(state.parts[3].begin(), state.parts[3].end()));
             assembly_id = assembly_meta.value("id", "");
         }
+        experiment_start = static_cast<std::int64_t>(state.parts[4][0]);
     } else {
         // The initial packing, by particle id.
         const std::size_t n = sim.size();
@@ -320,12 +325,12 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         f.spec_hash = hash;
         f.row_counts = writer->row_counts();
         f.state = pack(sim.save_state(), {loading.save(), controller ? controller->save() : std::vector<double>{},
-                                          recorder.save(), meta_part});
+                                          recorder.save(), meta_part,
+                                          {static_cast<double>(experiment_start)}});
         store::save_checkpoint(where, f);
     };
 
     if (!resume) recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
-    const std::int64_t start_steps = sim.steps();
     std::int64_t last_ckpt = sim.steps();
     int stage_before = loading.stage();
     auto last_report = Clock::now();
@@ -369,7 +374,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             last_report = Clock::now();
             last_report_step = sim.steps();
             report(loading.stage() == 0 ? "shear" : "increment", loading.fraction(), loading.lambda(),
-                   sim.steps() - start_steps, planned, rate_ps);
+                   sim.steps() - experiment_start, planned, rate_ps);
             if (control.cancel_requested()) {
                 checkpoint_to(ckpt_path);
                 throw Cancelled();
@@ -388,7 +393,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     nlohmann::json summary = {
         {"series", std::string(spec::to_string(spec.series))},
         {"particles", sim.size()},
-        {"steps", sim.steps() - start_steps + (resume ? 0 : 0)},
+        {"steps", sim.steps() - experiment_start},
         {"steps_this_attempt", done_steps},
         {"wall_time_s", wall},
         {"dt", sim.dt()},

@@ -29,6 +29,9 @@ public:
     virtual void on_progress(const Progress& p) = 0;
     /// Polled every few hundred steps; when true the runner checkpoints and throws Cancelled.
     virtual bool cancel_requested() const = 0;
+    /// Something the operator should know that does not stop the run (a checkpoint refused, so
+    /// the run starts again from scratch). Default: ignored.
+    virtual void on_notice(const std::string& message) { (void)message; }
 };
 
 /// Why a run stopped early. `user` errors (bad spec, unstable numerics, limits) must not be

@@ -220,26 +220,58 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     GTEST_SKIP() << "src/run (demlab::run::execute) is not in this build yet; this test runs "
                     "the real runner through kill -9 and compares payload datasets";
 #else
+    // Long enough to be caught mid-run (~32,000 steps, a few seconds), with checkpoints every
+    // 8,000 steps: a flush of the payload (fsync) takes a few ms, a checkpoint interval ~0.5 s.
+    nlohmann::json spec = tiny_spec(1);
+    spec["loading"]["gamma_max"] = 0.01;
+    spec["loading"]["rate"]["inertial_number"] = 2e-4;
+    spec["numerics"]["checkpoint_interval"] = 8000;
+    // kill -9 lands after a checkpoint and outside a flush of the partial payload (a crash inside
+    // one makes the runner start again, by design, since the file may be torn). The window is
+    // narrow but racy, so the crash is tried up to three times.
     TempDir d;
-    Daemon dm(d.path(), {"--workers", "1", "--progress-interval-ms", "20"});
-    ASSERT_TRUE(dm.start()) << dm.log();
-    std::string a = submit(dm.port(), tiny_spec(1));
-    ASSERT_EQ(wait_state(dm.port(), a, {"running", "succeeded"}, 20000), "running");
-    // Wait for some progress so a checkpoint exists, then crash.
-    for (int i = 0; i < 200; ++i) {
-        auto j = http(dm.port(), "GET", "/v1/jobs/" + a).json();
-        if (j.value("progress", 0.0) > 0.3 || j["state"] != "running") break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::string a;
+    auto ckpt_ready = [&](const std::string& id) {
+        const auto partial = d.path() / "payloads" / (id + ".h5.partial");
+        return std::filesystem::exists(d.path() / "checkpoints" / (id + ".ckpt")) &&
+               !std::filesystem::exists(partial.string() + ".flushing");
+    };
+    bool interrupted = false;
+    for (int attempt = 0; attempt < 3 && !interrupted; ++attempt) {
+        Daemon dm(d.path(), {"--workers", "1", "--progress-interval-ms", "20"});
+        ASSERT_TRUE(dm.start()) << dm.log();
+        spec["seed"] = 1 + attempt;
+        a = submit(dm.port(), spec);
+        ASSERT_EQ(wait_state(dm.port(), a, {"running", "succeeded"}, 60000), "running");
+        for (int i = 0; i < 20000; ++i) {
+            if (ckpt_ready(a)) {
+                dm.kill9();
+                interrupted = true;
+                break;
+            }
+            if (i % 50 == 0 && http(dm.port(), "GET", "/v1/jobs/" + a).json()["state"] != "running")
+                break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
     }
-    dm.kill9();
+    ASSERT_TRUE(interrupted) << "the job always finished before the crash: no resume was seen";
     Daemon dm2(d.path(), {"--workers", "1"});
     ASSERT_TRUE(dm2.start()) << dm2.log();
     ASSERT_EQ(wait_state(dm2.port(), a, {"succeeded", "failed"}, 120000), "succeeded") << dm2.log();
-    std::string b = submit(dm2.port(), tiny_spec(1), "?force=true");
+    std::string b = submit(dm2.port(), spec, "?force=true");
     ASSERT_EQ(wait_state(dm2.port(), b, {"succeeded", "failed"}, 120000), "succeeded");
     auto la = http(dm2.port(), "GET", "/v1/results/" + a).json();
     auto lb = http(dm2.port(), "GET", "/v1/results/" + b).json();
-    EXPECT_EQ(la["summary"], lb["summary"]);
+    // Wall time and the per-attempt counters describe the attempt, not the result.
+    auto physics_of = [](nlohmann::json s) {
+        for (const char* k : {"wall_time_s", "steps_this_attempt", "resumed"}) s.erase(k);
+        return s;
+    };
+    EXPECT_TRUE(la["summary"].value("resumed", false)) << la.dump();
+    EXPECT_LT(la["summary"]["steps_this_attempt"].get<std::int64_t>(),
+              la["summary"]["steps"].get<std::int64_t>());
+    EXPECT_EQ(la["summary"]["steps"], lb["summary"]["steps"]);
+    EXPECT_EQ(physics_of(la["summary"]), physics_of(lb["summary"]));
     // Dataset-by-dataset equality through the data endpoint.
     auto list_a = http(dm2.port(), "GET", "/v1/results/" + a + "/data").json();
     auto list_b = http(dm2.port(), "GET", "/v1/results/" + b + "/data").json();

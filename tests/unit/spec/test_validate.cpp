@@ -235,6 +235,21 @@ TEST(Validate, NonObjectRequest) {
     EXPECT_EQ(problems[0].detail, "request: expected an object, got array [1,2]");
 }
 
+TEST(Validate, WrongTypesAtTheTopAreProblemsNotExceptions) {
+    // A request the service once answered with 500: series of the wrong type, unknown member.
+    std::vector<Problem> problems;
+    ASSERT_NO_THROW(problems = validate_experiment(json{{"series", 42}, {"n", -1}}));
+    EXPECT_TRUE(has(problems, codes::wrong_type, "/series")) << problems.size();
+    EXPECT_FALSE(problems.empty());
+    for (const json& bad : {json{{"series", nullptr}}, json{{"series", "II"}, {"loading", 5}},
+                            json{{"series", "IV"}, {"loading", {{"condition", "x"}}}},
+                            json{{"series", "I"}, {"outputs", {{"snapshots", "all"}}}},
+                            json{{"series", "I"}, {"assembly", {{"generate", {{"d_min", "a"}}}}}}}) {
+        EXPECT_NO_THROW(problems = validate_experiment(bad)) << bad.dump();
+        EXPECT_FALSE(problems.empty()) << bad.dump();
+    }
+}
+
 TEST(Validate, ParseRequestReportsMalformedJson) {
     std::vector<Problem> problems;
     EXPECT_TRUE(parse_request(R"({"series": "I"})", problems).has_value());

@@ -1,0 +1,125 @@
+// The packing generator and the assembly file formats: the properties issue 3 asks of a packing
+// (measured on a small one), the size law, determinism, and lossless import/export.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "assembly/generator.hpp"
+#include "assembly/io.hpp"
+#include "assembly/size_distribution.hpp"
+#include "support/test_assembly.hpp"
+
+namespace demlab::assembly {
+namespace {
+
+TEST(SizeDistribution, DiametersStayInRangeAndTheAreaMedianIsTheUnit) {
+    const auto d = sample_diameters(10020, 0.45, 1.40, 3);
+    ASSERT_EQ(d.size(), 10020u);
+    const auto [lo, hi] = std::minmax_element(d.begin(), d.end());
+    // Rescaled so that the sample's own area median is 1: the bounds move by that factor only.
+    EXPECT_GT(*lo, 0.45 * 0.97);
+    EXPECT_LT(*hi, 1.40 * 1.03);
+    EXPECT_NEAR(area_weighted_median(d), 1.0, 1e-12);
+    // The law itself: its area median is 1 before any rescaling.
+    const double k = area_median_exponent(0.45, 1.40);
+    EXPECT_NEAR(k, -1.38, 0.05);
+    const auto a = [k](double x) { return std::pow(x, k + 3.0); };  // area CDF up to a constant
+    EXPECT_NEAR((a(1.0) - a(0.45)) / (a(1.40) - a(0.45)), 0.5, 1e-9);
+}
+
+TEST(SizeDistribution, RefusesBoundsThatCannotHaveMedianOne) {
+    EXPECT_THROW(area_median_exponent(1.1, 1.4), std::invalid_argument);
+    EXPECT_THROW(area_median_exponent(0.5, 0.9), std::invalid_argument);
+}
+
+TEST(Generator, SmallPackingIsDenseIsotropicCalibratedAndInEquilibrium) {
+    auto params = test::small_params(400, 7);
+    const Assembly a = generate(params);
+    const AssemblyStats& s = a.stats;
+    EXPECT_EQ(s.particles, 400);
+    EXPECT_NEAR(s.void_ratio, params.target_void_ratio, params.void_ratio_tolerance);
+    EXPECT_NEAR(s.void_ratio, void_ratio(a.sim), 1e-12);
+    // Compaction keeps the aspect; the final equilibrium servos each axis on its own stress, which
+    // moves it by a few per cent in a packing this small (2.1 % for this seed).
+    EXPECT_NEAR(s.l2 / s.l1, params.aspect, 0.04 * params.aspect);
+    // p0 = 1, isotropic to 1 % of p0, shear stress negligible.
+    EXPECT_NEAR(s.sigma11, -1.0, 0.01);
+    EXPECT_NEAR(s.sigma22, -1.0, 0.01);
+    EXPECT_LT(std::abs(s.sigma11 - s.sigma22), 0.01);
+    EXPECT_LT(std::abs(s.sigma21), 0.01);
+    EXPECT_LT(s.unbalanced_force_ratio, params.max_unbalanced);
+    // Stiffness calibrated to the paper's indentation, 0.11 % D50 within 10 %.
+    EXPECT_NEAR(s.mean_overlap, params.indentation, 0.1 * params.indentation);
+    // A jammed frictional packing: coordination between isostatic-frictional 3 and frictionless 4.
+    EXPECT_GT(s.coordination_no_rattlers, 3.0);
+    EXPECT_LT(s.coordination_no_rattlers, 4.6);
+    EXPECT_GE(s.coordination_no_rattlers, s.coordination);
+    EXPECT_EQ(a.sim.contact_law().friction, params.friction);
+}
+
+TEST(Generator, SameSeedSameBitsOtherSeedOtherPacking) {
+    auto p = test::small_params(120, 11);
+    const auto a = generate(p);
+    const auto b = generate(p);
+    EXPECT_EQ(a.sim.save_state(), b.sim.save_state());
+    p.seed = 12;
+    const auto c = generate(p);
+    EXPECT_NE(a.sim.position(0).x, c.sim.position(0).x);
+}
+
+TEST(Generator, BadParametersNameTheField) {
+    GenerateParams p;
+    p.particles = 1;
+    try {
+        generate(p);
+        FAIL() << "accepted particles = 1";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("particles"), std::string::npos) << e.what();
+    }
+}
+
+// Positions of a packing compared with an import, as the cell's reduced coordinates wrap.
+void expect_same_disks(const dem::Simulation& sim, const ImportedAssembly& in, double tol) {
+    ASSERT_EQ(in.disks.size(), sim.size());
+    EXPECT_NEAR(in.cell.l1(), sim.cell().l1(), tol);
+    EXPECT_NEAR(in.cell.l2(), sim.cell().l2(), tol);
+    for (std::size_t k = 0; k < sim.size(); ++k) {
+        // Files list disks by id.
+        std::size_t i = 0;
+        while (sim.ids()[i] != static_cast<std::int32_t>(k)) ++i;
+        EXPECT_NEAR(in.disks[k].r, sim.radius(i), tol);
+        // Same point modulo the lattice: compare reduced coordinates mod 1.
+        const auto s_file = in.cell.to_reduced(in.disks[k].x, in.disks[k].y);
+        const auto s_sim = sim.cell().to_reduced(sim.position(i).x, sim.position(i).y);
+        for (double d : {s_file.x - s_sim.x, s_file.y - s_sim.y}) {
+            EXPECT_NEAR(d - std::round(d), 0.0, tol) << "disk " << k;
+        }
+    }
+}
+
+TEST(AssemblyIo, XyrRoundTripIsExactToPrintedPrecision) {
+    auto sim = test::small_assembly(400, 7);
+    const auto text = to_xyr(sim);
+    expect_same_disks(sim, from_xyr(text), 1e-12);
+}
+
+TEST(AssemblyIo, LammpsDataRoundTripsAndWritesDiskMassDensity) {
+    auto sim = test::small_assembly(400, 7);
+    const auto text = to_lammps_data(sim, 1.0);
+    EXPECT_NE(text.find("400 atoms"), std::string::npos);
+    expect_same_disks(sim, from_lammps_data(text), 1e-9);
+}
+
+TEST(AssemblyIo, BrokenFilesNameTheLine) {
+    try {
+        from_xyr("# demlab xyr 1\nbox 10 25 0\nparticles 2\n1 2 0.5\n");
+        FAIL() << "accepted a truncated file";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("particles"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(from_lammps_data("LAMMPS data\n\n3 atoms\n"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace demlab::assembly
