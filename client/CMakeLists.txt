@@ -4,3 +4,5 @@ target_include_directories(demlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # demlab_server_core supplies the spec gateway, the runner adapter (`demlab run`) and SHA-256;
 # it contains no HTTP code.
 target_link_libraries(demlab PRIVATE demlab_server_core CLI11::CLI11 Boost::headers demlab_warnings)
+
+install(TARGETS demlab RUNTIME DESTINATION bin)

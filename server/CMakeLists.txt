@@ -24,7 +24,8 @@ add_custom_command(
 
 # Everything but Beast: catalog, queue, workers, router and endpoints (unit-testable).
 add_library(demlab_server_core STATIC
-  common/sha256.cpp common/util.cpp
+  common/sha256.cpp common/util.cpp common/log.cpp
+  ops/backup.cpp ops/retention.cpp
   catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog.cpp
   jobs/spec_gateway.cpp jobs/job_runner.cpp jobs/worker_pool.cpp
   metrics/metrics.cpp
@@ -50,3 +51,6 @@ target_link_libraries(demlab_server_http PUBLIC demlab_server_core Boost::header
 add_executable(demlabd main.cpp daemon.cpp)
 target_link_libraries(demlabd PRIVATE demlab_server_http CLI11::CLI11 demlab_warnings)
 target_compile_definitions(demlabd PRIVATE DEMLAB_CODE_VERSION="${DEMLAB_CODE_VERSION}")
+
+# `cmake --install build --prefix /usr/local` puts demlabd in bin/ (docs/operations.md).
+install(TARGETS demlabd RUNTIME DESTINATION bin)

@@ -10,8 +10,11 @@
 #include <fstream>
 #include <iostream>
 
+#include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "ops/backup.hpp"
+#include "ops/retention.hpp"
 
 namespace demlab::server {
 
@@ -72,6 +75,54 @@ int user_revoke(const std::filesystem::path& data_dir, const std::string& name) 
     return 0;
 }
 
+int backup_cmd(const std::filesystem::path& data_dir, const std::filesystem::path& dir,
+               const std::string& code_version) {
+    try {
+        auto rep = ops::backup(data_dir, dir, code_version);
+        std::cout << "backup of " << data_dir.string() << " in " << dir.string()
+                  << ": catalog (schema v" << rep.schema_version << ") + " << rep.payloads
+                  << " payloads, " << rep.bytes << " bytes; manifest " << (dir / "manifest.json")
+                  << "\n";
+        if (rep.purged_meanwhile > 0) {
+            std::cout << rep.purged_meanwhile
+                      << " payloads were deleted by retention while the backup ran (marked "
+                         "purged in the copy)\n";
+        }
+        for (const auto& p : rep.problems) std::cerr << "demlabd backup: " << p << "\n";
+        if (!rep.problems.empty()) {
+            std::cerr << "demlabd backup: " << rep.problems.size()
+                      << " payloads left out (listed under 'problems' in manifest.json)\n";
+            return 1;
+        }
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "demlabd backup: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+int restore_cmd(const std::filesystem::path& dir, const std::filesystem::path& data_dir) {
+    try {
+        auto rep = ops::restore(dir, data_dir);
+        std::cout << "restored " << dir.string() << " into " << data_dir.string()
+                  << ": catalog (schema v" << rep.schema_version << ") + " << rep.payloads
+                  << " payloads, " << rep.bytes << " bytes, all SHA-256 verified; start it with "
+                  << "'demlabd --data " << data_dir.string() << "'\n";
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "demlabd restore: refused: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+int verify_backup_cmd(const std::filesystem::path& dir) {
+    auto problems = ops::verify_backup(dir);
+    for (const auto& p : problems) std::cerr << "demlabd verify-backup: " << p << "\n";
+    if (!problems.empty()) return 1;
+    std::cout << dir.string() << ": manifest and catalog verify\n";
+    return 0;
+}
+
 int run_daemon(DaemonConfig cfg) {
     // Signals are taken synchronously by the main thread; block them before any thread starts.
     sigset_t sigs;
@@ -87,7 +138,8 @@ int run_daemon(DaemonConfig cfg) {
     int lock_fd =
         ::open((cfg.data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
     if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
-        std::cerr << "demlabd: another demlabd is using data directory " << cfg.data_dir << "\n";
+        log::error("daemon.locked",
+                   "another demlabd is using data directory " + cfg.data_dir.string());
         return 3;
     }
     std::string boot_id = new_id("b");
@@ -95,15 +147,17 @@ int run_daemon(DaemonConfig cfg) {
     wo.synchronous = cfg.sqlite_synchronous;
     catalog::Catalog cat(catalog_file(cfg.data_dir), wo);
     if (cat.active_user_count() == 0 && !is_loopback(cfg.http.address)) {
-        std::cerr << "demlabd: refusing to bind " << cfg.http.address
-                  << " with no users configured (quickstart mode is loopback-only); add one with "
-                     "'demlabd user add NAME --data DIR'\n";
+        log::error("daemon.refused", "refusing to bind " + cfg.http.address +
+                                         " with no users configured (quickstart mode is "
+                                         "loopback-only); add one with 'demlabd user add NAME "
+                                         "--data DIR'");
         return 3;
     }
     auto rep = cat.recover(boot_id, cfg.workers.max_attempts);
     if (rep.requeued + rep.cancelled + rep.failed > 0) {
-        std::cerr << "demlabd: recovery: " << rep.requeued << " requeued, " << rep.cancelled
-                  << " cancelled, " << rep.failed << " failed\n";
+        log::warn(
+            "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},
+            {{"requeued", rep.requeued}, {"cancelled", rep.cancelled}, {"failed", rep.failed}});
     }
     // Stray partial payloads belong to attempts that just ended.
     std::error_code ec;
@@ -117,8 +171,9 @@ int run_daemon(DaemonConfig cfg) {
     } else if (jobs::have_real_runner()) {
         runner = jobs::make_real_runner();
     } else {
-        std::cerr << "demlabd: this build has no experiment runner (src/run); only '--runner fake' "
-                     "(for tests) is available\n";
+        log::error("daemon.no_runner",
+                   "this build has no experiment runner (src/run); only '--runner fake' (for "
+                   "tests) is available");
         return 3;
     }
     metrics::Registry reg;
@@ -132,12 +187,15 @@ int run_daemon(DaemonConfig cfg) {
     cfg.service.runner_name = runner->name();
     api::Services svc{cat, *spec, pool, reg, payloads.get(), cfg.service};
     pool.start();
+    ops::RetentionTask retention(cat, cfg.data_dir, cfg.retention, cfg.retention_interval_ms, reg);
+    retention.start();
     http::HttpServer server(cfg.http, svc);
     try {
         server.start();
     } catch (const std::exception& e) {
-        std::cerr << "demlabd: cannot listen on " << cfg.http.address << ":" << cfg.http.port
-                  << ": " << e.what() << "\n";
+        log::error("daemon.listen_failed", "cannot listen on " + cfg.http.address + ":" +
+                                               std::to_string(cfg.http.port) + ": " + e.what());
+        retention.stop();
         pool.drain();
         pool.join();
         return 3;
@@ -148,21 +206,34 @@ int run_daemon(DaemonConfig cfg) {
     }
     std::filesystem::rename(cfg.data_dir / "demlabd.port.tmp", cfg.data_dir / "demlabd.port");
     std::cout << "demlabd listening on " << cfg.http.address << ":" << server.port() << std::endl;
-    std::cerr << "demlabd: runner=" << runner->name() << " workers=" << cfg.workers.workers
-              << " spec=" << (spec->is_real() ? "demlab::spec" : "stand-in")
-              << (cat.active_user_count() == 0 ? " auth=quickstart(local)" : " auth=bearer")
-              << std::endl;
+    auto days = [](const std::optional<std::int64_t>& ms) -> nlohmann::json {
+        if (!ms) return "keep";
+        return static_cast<double>(*ms) / 86400000.0;
+    };
+    log::info("daemon.started", "listening", {}, {},
+              {{"address", cfg.http.address},
+               {"port", server.port()},
+               {"data", cfg.data_dir.string()},
+               {"code_version", cfg.service.code_version},
+               {"runner", runner->name()},
+               {"workers", cfg.workers.workers},
+               {"spec", spec->is_real() ? "demlab::spec" : "stand-in"},
+               {"auth", cat.active_user_count() == 0 ? "quickstart(local)" : "bearer"},
+               {"retention_failed_days", days(cfg.retention.failed_ms)},
+               {"retention_succeeded_days", days(cfg.retention.succeeded_ms)}});
 
     int sig = 0;
     sigwait(&sigs, &sig);
     // Drain: refuse submissions (503), let running jobs checkpoint and requeue, then exit.
-    std::cerr << "demlabd: signal " << sig << ", draining" << std::endl;
+    log::info("daemon.draining", "signal " + std::to_string(sig) +
+                                     ": refusing submissions, checkpointing running jobs");
     svc.draining = true;
+    retention.stop();
     pool.drain();
     pool.join();
     server.stop();
     std::filesystem::remove(cfg.data_dir / "demlabd.port", ec);
-    std::cerr << "demlabd: stopped" << std::endl;
+    log::info("daemon.stopped", "drained and stopped");
     return 0;
 }
 

@@ -20,6 +20,8 @@ struct DaemonConfig {
     std::string sqlite_synchronous = "FULL";
     std::string runner = "real";  ///< "real" (demlab::run::execute) or "fake" (tests only)
     jobs::FakeRunnerOptions fake;
+    catalog::RetentionPolicy retention;            ///< default: keep everything
+    std::int64_t retention_interval_ms = 3600000;  ///< how often the policy runs
 };
 
 /// Runs the daemon until SIGTERM/SIGINT; returns the process exit code.
@@ -29,6 +31,12 @@ int run_daemon(DaemonConfig cfg);
 int user_add(const std::filesystem::path& data_dir, const std::string& name, bool admin);
 int user_list(const std::filesystem::path& data_dir);
 int user_revoke(const std::filesystem::path& data_dir, const std::string& name);
+
+/// `demlabd backup|restore|verify-backup` (docs/operations.md). Return exit codes.
+int backup_cmd(const std::filesystem::path& data_dir, const std::filesystem::path& dir,
+               const std::string& code_version);
+int restore_cmd(const std::filesystem::path& dir, const std::filesystem::path& data_dir);
+int verify_backup_cmd(const std::filesystem::path& dir);
 
 /// True for 127.0.0.0/8, ::1 and "localhost".
 bool is_loopback(const std::string& address);

@@ -2,7 +2,9 @@
 #include <CLI/CLI.hpp>
 #include <thread>
 
+#include "common/log.hpp"
 #include "daemon.hpp"
+#include "ops/retention.hpp"
 
 #ifndef DEMLAB_CODE_VERSION
 #define DEMLAB_CODE_VERSION "unknown"
@@ -22,6 +24,8 @@ int main(int argc, char** argv) {
                  " - the demlab experiment daemon (HTTP API under /v1, see docs/api.md).\n"
                  "Precedence: command line > environment (DEMLAB_*) > config file."};
     app.set_config("--config", "", "config file of 'key = value' lines (keys = long option names)");
+    // Options of the daemon may follow a subcommand: 'demlabd backup --data DATA DIR'.
+    app.fallthrough();
     app.add_option("--data", data, "data directory (catalog, payloads, checkpoints)")
         ->envname("DEMLAB_DATA")
         ->capture_default_str();
@@ -126,6 +130,47 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0, 60000))
         ->capture_default_str();
 
+    std::string log_level = "info", log_format = "auto";
+    app.add_option("--log-level", log_level, "least severe event logged: debug, info, warn, error")
+        ->envname("DEMLAB_LOG_LEVEL")
+        ->check(CLI::IsMember({"debug", "info", "warn", "error"}))
+        ->capture_default_str();
+    app.add_option("--log-format", log_format,
+                   "stderr log lines: json (one object per event), text, or auto (json unless "
+                   "stderr is a terminal)")
+        ->envname("DEMLAB_LOG_FORMAT")
+        ->check(CLI::IsMember({"auto", "json", "text"}))
+        ->capture_default_str();
+    std::string retain_failed = "keep", retain_succeeded = "keep";
+    app.add_option("--retention-failed-days", retain_failed,
+                   "delete the files (partial payload, checkpoint) of failed and cancelled jobs "
+                   "this many days after they finished; 'keep' = never")
+        ->envname("DEMLAB_RETENTION_FAILED_DAYS")
+        ->capture_default_str();
+    app.add_option("--retention-succeeded-days", retain_succeeded,
+                   "delete the payloads of succeeded jobs this many days after they finished "
+                   "(summaries stay); 'keep' = never")
+        ->envname("DEMLAB_RETENTION_SUCCEEDED_DAYS")
+        ->capture_default_str();
+    double retention_interval_s = 3600;
+    app.add_option("--retention-interval-s", retention_interval_s,
+                   "how often the retention policy runs")
+        ->envname("DEMLAB_RETENTION_INTERVAL_S")
+        ->check(CLI::Range(0.05, 604800.0))
+        ->capture_default_str();
+
+    std::string backup_dir;
+    auto* backup = app.add_subcommand(
+        "backup",
+        "consistent copy of DATA (catalog + finished payloads + manifest.json) into DIR; "
+        "safe while the daemon runs");
+    backup->add_option("dir", backup_dir, "new or empty backup directory")->required();
+    auto* restore = app.add_subcommand(
+        "restore", "verify the backup DIR and restore it into --data (new or empty)");
+    restore->add_option("dir", backup_dir, "backup directory")->required();
+    auto* verify = app.add_subcommand("verify-backup", "verify the backup DIR without restoring");
+    verify->add_option("dir", backup_dir, "backup directory")->required();
+
     auto* user = app.add_subcommand("user", "manage users and bearer tokens in DATA's catalog");
     user->require_subcommand(1);
     std::string uname;
@@ -139,11 +184,36 @@ int main(int argc, char** argv) {
     revoke->add_option("name", uname, "user name")->required();
 
     CLI11_PARSE(app, argc, argv);
+    demlab::server::log::configure(*demlab::server::log::parse_level(log_level),
+                                   *demlab::server::log::parse_format(log_format));
+    try {
+        cfg.retention.failed_ms =
+            demlab::server::ops::parse_retention_days("--retention-failed-days", retain_failed);
+        cfg.retention.succeeded_ms = demlab::server::ops::parse_retention_days(
+            "--retention-succeeded-days", retain_succeeded);
+    } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "demlabd: %s\n", e.what());
+        return 2;
+    }
+    cfg.retention_interval_ms = static_cast<std::int64_t>(retention_interval_s * 1000.0);
     cfg.data_dir = data;
     cfg.service.visibility_own = visibility == "own";
     cfg.workers.assembly_cache = assembly_cache.empty() ? cfg.data_dir / "assemblies"
                                                         : std::filesystem::path(assembly_cache);
     try {
+        if (backup->parsed()) {
+            return demlab::server::backup_cmd(cfg.data_dir, backup_dir, DEMLAB_CODE_VERSION);
+        }
+        if (restore->parsed()) {
+            if (app["--data"]->count() == 0) {
+                std::fprintf(stderr,
+                             "demlabd restore: --data NEWDATA is required (the new, empty data "
+                             "directory to restore into)\n");
+                return 2;
+            }
+            return demlab::server::restore_cmd(backup_dir, cfg.data_dir);
+        }
+        if (verify->parsed()) return demlab::server::verify_backup_cmd(backup_dir);
         if (user->parsed()) {
             if (add->parsed()) return demlab::server::user_add(cfg.data_dir, uname, admin);
             if (revoke->parsed()) return demlab::server::user_revoke(cfg.data_dir, uname);

@@ -18,6 +18,7 @@ inline constexpr const char* credentials_invalid = "demlab.auth.002";       // 4
 inline constexpr const char* forbidden = "demlab.auth.003";                 // 403
 inline constexpr const char* not_found = "demlab.resource.001";             // 404
 inline constexpr const char* conflict = "demlab.resource.002";              // 409
+inline constexpr const char* gone = "demlab.resource.003";                  // 410
 inline constexpr const char* idempotency_conflict = "demlab.resource.005";  // 422
 inline constexpr const char* quota = "demlab.limits.005";                   // 429
 inline constexpr const char* too_many_connections = "demlab.limits.006";    // 503 (addition)
@@ -25,8 +26,9 @@ inline constexpr const char* wall_time_exceeded = "demlab.limits.007";      // j
 inline constexpr const char* campaign_too_large = "demlab.validation.301";  // 422
 inline constexpr const char* internal = "demlab.system.002";                // 500
 inline constexpr const char* unavailable = "demlab.system.003";             // 503 draining
-inline constexpr const char* integrity = "demlab.system.integrity";         // 500 (addition)
-inline constexpr const char* daemon_restart = "demlab.system.006";          // job error (addition)
-inline constexpr const char* not_implemented = "demlab.system.007";         // 501 (addition)
+inline constexpr const char* io_error = "demlab.system.001";                // 500
+inline constexpr const char* integrity = "demlab.system.006";        // 500 payload check (addition)
+inline constexpr const char* daemon_restart = "demlab.system.007";   // job error (addition)
+inline constexpr const char* not_implemented = "demlab.system.008";  // 501 (addition)
 
 }  // namespace demlab::server::codes

@@ -389,6 +389,37 @@ Response handle_cancel(const std::string& id, Services& svc, const Caller& who) 
     return problem(500, codes::internal, "Internal error", "unexpected cancel outcome");
 }
 
+Response handle_pin(const std::string& id, bool pin, Services& svc, const Caller& who) {
+    auto job = svc.catalog.get_job(id);
+    if (!job || !may_read(svc, who, job->owner)) {
+        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+    }
+    using P = catalog::PinOutcome;
+    switch (svc.catalog.set_pin(id, who.name, pin)) {
+        case P::not_found:
+            return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+        case P::forbidden:
+            return problem(403, codes::forbidden, "Forbidden",
+                           "job '" + id + "' belongs to '" + job->owner +
+                               "'; only its owner may pin or unpin it");
+        case P::purged: {
+            auto cur = svc.catalog.get_job(id);
+            std::int64_t at = cur && cur->purged_at ? *cur->purged_at : now_ms();
+            return problem(409, codes::conflict, "Job already purged",
+                           "the files of job '" + id +
+                               "' were already deleted by the retention policy; there is "
+                               "nothing left to pin",
+                           {{"purged_at", rfc3339(at)}});
+        }
+        case P::changed:
+        case P::unchanged: {
+            auto now = svc.catalog.get_job(id);
+            return json_reply(200, catalog::job_to_json(*now));
+        }
+    }
+    return problem(500, codes::internal, "Internal error", "unexpected pin outcome");
+}
+
 Response handle_events(const Request& req, const Target& t, const std::string& id, Services& svc,
                        const Caller& who) {
     auto job = svc.catalog.get_job(id);

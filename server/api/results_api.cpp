@@ -22,7 +22,9 @@ struct Found {
 };
 
 /// The job and its result, or the problem reply explaining why there is none.
-std::variant<Found, Response> find_result(const std::string& id, Services& svc, const Caller& who) {
+/// `need_payload`: the endpoint reads the payload file, which retention may have deleted (410).
+std::variant<Found, Response> find_result(const std::string& id, Services& svc, const Caller& who,
+                                          bool need_payload = true) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
         return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
@@ -33,6 +35,12 @@ std::variant<Found, Response> find_result(const std::string& id, Services& svc, 
                            "; results exist only for "
                            "succeeded jobs",
                        {{"state", job->state}});
+    }
+    if (need_payload && job->purged_at) {
+        return problem(410, codes::gone, "Gone",
+                       "the payload of job '" + id + "' was deleted by the retention policy at " +
+                           rfc3339(*job->purged_at) + "; its summary is still at /v1/results/" + id,
+                       {{"purged_at", rfc3339(*job->purged_at)}});
     }
     auto res = svc.catalog.get_result(id);
     if (!res) {
@@ -83,7 +91,7 @@ std::string fmt_num(double v) {
 }  // namespace
 
 Response handle_result(const std::string& id, Services& svc, const Caller& who) {
-    auto f = find_result(id, svc, who);
+    auto f = find_result(id, svc, who, false);
     if (auto* r = std::get_if<Response>(&f)) return *r;
     auto& [job, res] = std::get<Found>(f);
     json body = {{"job_id", id},
@@ -91,7 +99,8 @@ Response handle_result(const std::string& id, Services& svc, const Caller& who) 
                  {"payload",
                   {{"size_bytes", res.payload_size},
                    {"sha256", res.payload_sha256},
-                   {"href", "/v1/results/" + id + "/payload"}}},
+                   {"href", "/v1/results/" + id + "/payload"},
+                   {"purged_at", job.purged_at ? json(rfc3339(*job.purged_at)) : json(nullptr)}}},
                  {"provenance",
                   {{"code_version", res.code_version},
                    {"spec_hash", job.spec_hash},

@@ -5,6 +5,7 @@
 
 #include "api/codes.hpp"
 #include "api/problem.hpp"
+#include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 
@@ -100,6 +101,11 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
         if (m == "DELETE") return handle_cancel(seg[2], svc, *who);
         return method_not_allowed("GET, DELETE");
     }
+    if (seg.size() == 4 && seg[1] == "jobs" && seg[3] == "pin") {
+        route_name = "/v1/jobs/{id}/pin";
+        if (m == "POST" || m == "DELETE") return handle_pin(seg[2], m == "POST", svc, *who);
+        return method_not_allowed("POST, DELETE");
+    }
     if (seg.size() == 4 && seg[1] == "jobs" && seg[3] == "events") {
         route_name = "/v1/jobs/{id}/events";
         return m == "GET" ? handle_events(req, *t, seg[2], svc, *who) : method_not_allowed("GET");
@@ -151,14 +157,21 @@ Response route(const Request& req, Services& svc) {
         r = dispatch(req, svc, route_name);
     } catch (const std::exception& e) {
         // Never leak internals: log the detail, answer with a stable code.
-        std::fprintf(stderr, "demlabd: internal error on %s %s: %s\n", req.method.c_str(),
-                     route_name.c_str(), e.what());
+        log::error("http.internal_error", e.what(), {}, codes::internal,
+                   {{"method", req.method}, {"route", route_name}});
         r = problem(500, codes::internal, "Internal error",
                     "the server could not complete the request; see the daemon log");
     }
     r.route = route_name;
     double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     svc.metrics.observe_request(route_name, req.method, r.status, dt);
+    if (log::enabled(log::Level::debug)) {
+        log::debug("http.request", "", {}, {},
+                   {{"method", req.method},
+                    {"route", route_name},
+                    {"status", r.status},
+                    {"duration_s", dt}});
+    }
     return r;
 }
 

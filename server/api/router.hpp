@@ -21,6 +21,8 @@ Response handle_list_jobs(const Request& req, const Target& t, Services& svc, co
 Response handle_get_job(const Request& req, const std::string& id, Services& svc,
                         const Caller& who);
 Response handle_cancel(const std::string& id, Services& svc, const Caller& who);
+/// POST (pin=true) / DELETE /v1/jobs/{id}/pin: owner only.
+Response handle_pin(const std::string& id, bool pin, Services& svc, const Caller& who);
 Response handle_events(const Request& req, const Target& t, const std::string& id, Services& svc,
                        const Caller& who);
 Response handle_result(const std::string& id, Services& svc, const Caller& who);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "api/codes.hpp"
+#include "common/log.hpp"
 #include "common/util.hpp"
 
 namespace demlab::server::catalog {
@@ -23,7 +24,7 @@ constexpr const char* k_job_cols =
     "id, owner, state, priority, spec, spec_hash, campaign_id, series, n, phi, gamma_o, "
     "condition, seed, created_at, updated_at, started_at, finished_at, progress, strain, eta_s, "
     "particle_steps_per_s, step, planned_steps, stage, attempts, cancel_requested, error_code, "
-    "error_kind, error_message, integrity_flag, revision";
+    "error_kind, error_message, integrity_flag, revision, pinned_by, pinned_at, purged_at";
 
 JobRow read_job(const Stmt& s) {
     JobRow j;
@@ -58,6 +59,9 @@ JobRow read_job(const Stmt& s) {
     j.error_message = s.opt_text(28);
     j.integrity_flag = s.i64(29) != 0;
     j.revision = s.i64(30);
+    j.pinned_by = s.opt_text(31);
+    j.pinned_at = s.opt_i64(32);
+    j.purged_at = s.opt_i64(33);
     return j;
 }
 
@@ -149,9 +153,11 @@ SubmitOutcome Catalog::submit(const SubmitRequest& req) {
         if (!req.force && !req.campaign_name && req.jobs.size() == 1) {
             auto s = db.prepare(req.dedupe_any_owner
                                     ? "SELECT id FROM jobs WHERE spec_hash=? AND "
-                                      "state='succeeded' ORDER BY created_at LIMIT 1"
+                                      "state='succeeded' AND purged_at IS NULL ORDER BY "
+                                      "created_at LIMIT 1"
                                     : "SELECT id FROM jobs WHERE spec_hash=? AND "
-                                      "state='succeeded' AND owner=? ORDER BY created_at LIMIT 1");
+                                      "state='succeeded' AND purged_at IS NULL AND owner=? "
+                                      "ORDER BY created_at LIMIT 1");
             s.bind(1, req.jobs[0].spec_hash);
             if (!req.dedupe_any_owner) s.bind(2, req.owner);
             if (s.step()) {
@@ -532,6 +538,10 @@ void Catalog::flag_integrity(const std::string& id) {
             .run();
         add_event(db, id, "integrity", {{"job_id", id}, {"code", codes::integrity}});
     });
+    log::error("payload.integrity",
+               "payload missing or its SHA-256 differs from the catalog; "
+               "job flagged",
+               id, codes::integrity);
 }
 
 RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
@@ -711,6 +721,71 @@ std::vector<std::pair<std::string, std::int64_t>> Catalog::state_counts() {
     return out;
 }
 
+PinOutcome Catalog::set_pin(const std::string& id, const std::string& requester, bool pin) {
+    return writer_.run([&](Db& db) {
+        auto s = db.prepare("SELECT owner, purged_at, pinned_at FROM jobs WHERE id=?");
+        s.bind(1, id);
+        if (!s.step()) return PinOutcome::not_found;
+        if (s.text(0) != requester) return PinOutcome::forbidden;
+        if (pin && !s.is_null(1)) return PinOutcome::purged;
+        bool pinned = !s.is_null(2);
+        if (pin == pinned) return PinOutcome::unchanged;
+        std::int64_t now = now_ms();
+        if (pin) {
+            db.prepare(
+                  "UPDATE jobs SET pinned_by=?, pinned_at=?, updated_at=?, revision=revision+1 "
+                  "WHERE id=?")
+                .bind(1, requester)
+                .bind(2, now)
+                .bind(3, now)
+                .bind(4, id)
+                .run();
+        } else {
+            db.prepare(
+                  "UPDATE jobs SET pinned_by=NULL, pinned_at=NULL, updated_at=?, "
+                  "revision=revision+1 WHERE id=?")
+                .bind(1, now)
+                .bind(2, id)
+                .run();
+        }
+        add_event(db, id, pin ? "pinned" : "unpinned", {{"job_id", id}, {"by", requester}});
+        return PinOutcome::changed;
+    });
+}
+
+std::vector<PurgedJob> Catalog::mark_expired(const RetentionPolicy& p, std::int64_t now,
+                                             int limit) {
+    if (!p.active()) return {};
+    return writer_.run([&](Db& db) {
+        std::vector<PurgedJob> out;
+        auto pick = [&](const char* states, std::int64_t age_ms) {
+            auto s = db.prepare(std::string("SELECT j.id, j.state, r.payload_path FROM jobs j "
+                                            "LEFT JOIN results r ON r.job_id=j.id WHERE "
+                                            "j.state IN ") +
+                                states +
+                                " AND j.pinned_at IS NULL AND j.purged_at IS NULL AND "
+                                "j.finished_at IS NOT NULL AND j.finished_at <= ? ORDER BY "
+                                "j.finished_at LIMIT ?");
+            s.bind(1, now - age_ms).bind(2, limit - static_cast<int>(out.size()));
+            while (s.step()) out.push_back({s.text(0), s.text(1), s.opt_text(2)});
+        };
+        if (p.failed_ms) pick("('failed','cancelled')", *p.failed_ms);
+        if (p.succeeded_ms && static_cast<int>(out.size()) < limit) {
+            pick("('succeeded')", *p.succeeded_ms);
+        }
+        // Marked in the same transaction that chose them: a pin that commits later sees
+        // purged_at and is refused, one that committed earlier kept the job out of the list.
+        auto mark =
+            db.prepare("UPDATE jobs SET purged_at=?, updated_at=?, revision=revision+1 WHERE id=?");
+        for (const auto& j : out) {
+            mark.reset();
+            mark.bind(1, now).bind(2, now_ms()).bind(3, j.id).run();
+            add_event(db, j.id, "purged", {{"job_id", j.id}, {"state", j.state}});
+        }
+        return out;
+    });
+}
+
 std::string Catalog::cursor_secret() {
     std::lock_guard lk(rr_mu_);
     if (!secret_.empty()) return secret_;
@@ -761,6 +836,12 @@ nlohmann::json job_to_json(const JobRow& j) {
         o["error"] = nullptr;
     }
     if (j.integrity_flag) o["integrity_flag"] = true;
+    o["pinned"] = j.pinned_at.has_value();
+    if (j.pinned_at) {
+        o["pinned_by"] = j.pinned_by.value_or("");
+        o["pinned_at"] = rfc3339(*j.pinned_at);
+    }
+    o["purged_at"] = j.purged_at ? json(rfc3339(*j.purged_at)) : json(nullptr);
     o["links"] = {{"self", "/v1/jobs/" + j.id},
                   {"events", "/v1/jobs/" + j.id + "/events"},
                   {"result", "/v1/results/" + j.id}};

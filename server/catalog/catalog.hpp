@@ -48,6 +48,7 @@ struct SubmitOutcome {
 };
 
 enum class CancelOutcome { not_found, forbidden, conflict, cancelled, cancelling, already };
+enum class PinOutcome { not_found, forbidden, purged, changed, unchanged };
 
 /// What a claimed job carries to the worker.
 struct Claim {
@@ -86,6 +87,14 @@ class Catalog {
     void flag_integrity(const std::string& id);
     /// Startup reconciliation of work left by an earlier boot (see docs/api.md, "Recovery").
     RecoveryReport recover(const std::string& boot_id, int max_attempts);
+
+    // --- pins and retention ---
+    /// Pins (pin=true) or unpins a job; only its owner may. Pinning a purged job is refused.
+    PinOutcome set_pin(const std::string& id, const std::string& requester, bool pin);
+    /// Chooses up to `limit` unpinned, unpurged terminal jobs whose age at `now` (ms) exceeds
+    /// the policy, marks them purged and returns them; the caller then deletes their files.
+    std::vector<PurgedJob> mark_expired(const RetentionPolicy& policy, std::int64_t now,
+                                        int limit = 500);
 
     // --- events ---
     std::vector<EventRow> events_after(const std::string& job_id, std::int64_t after_id, int limit);

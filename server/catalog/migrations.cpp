@@ -87,6 +87,15 @@ CREATE TABLE assemblies(
   seen_at INTEGER NOT NULL);
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
 )sql",
+        // 2: pins and retention. pinned_by/pinned_at: a user's pin (retention never touches a
+        // pinned job); purged_at: when retention deleted the job's files (payload, checkpoint).
+        R"sql(
+ALTER TABLE jobs ADD COLUMN pinned_by TEXT;
+ALTER TABLE jobs ADD COLUMN pinned_at INTEGER;
+ALTER TABLE jobs ADD COLUMN purged_at INTEGER;
+CREATE INDEX jobs_retention ON jobs(state, finished_at)
+  WHERE pinned_at IS NULL AND purged_at IS NULL;
+)sql",
     };
     return all;
 }

@@ -50,6 +50,8 @@ struct JobRow {
     std::optional<std::string> error_code, error_kind, error_message;
     bool integrity_flag = false;
     std::int64_t revision = 0;
+    std::optional<std::string> pinned_by;  ///< set while a user's pin protects the job
+    std::optional<std::int64_t> pinned_at, purged_at;
 };
 
 struct ResultRow {
@@ -94,6 +96,20 @@ struct JobFilter {
     /// Continue after this (created_at, id) in the sort order.
     std::optional<std::pair<std::int64_t, std::string>> after;
     int limit = 50;
+};
+
+/// Retention policy: files of terminal jobs older than these ages (by finished_at) are deleted;
+/// an unset age keeps those jobs' files forever. Pinned jobs are never touched.
+struct RetentionPolicy {
+    std::optional<std::int64_t> failed_ms;     ///< failed and cancelled jobs
+    std::optional<std::int64_t> succeeded_ms;  ///< succeeded jobs (payload; summary stays)
+    bool active() const { return failed_ms || succeeded_ms; }
+};
+
+/// A job whose files retention just released (already marked purged in the catalog).
+struct PurgedJob {
+    std::string id, state;
+    std::optional<std::string> payload_path;  ///< from the result row (succeeded jobs)
 };
 
 /// Progress as written by a worker.

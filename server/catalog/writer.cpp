@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "catalog/migrations.hpp"
+#include "common/log.hpp"
 
 namespace demlab::server::catalog {
 
@@ -94,8 +95,7 @@ void Writer::loop() {
                 try {
                     std::rethrow_exception(e);
                 } catch (const std::exception& ex) {
-                    std::fprintf(stderr, "demlabd: catalog background write failed: %s\n",
-                                 ex.what());
+                    log::error("catalog.write_failed", ex.what(), {}, "demlab.system.001");
                 }
             }
         }

@@ -32,13 +32,25 @@ const nlohmann::json* find_key(const nlohmann::json& root, const std::string& ke
 }
 
 #if DEMLAB_HAVE_SPEC
+/// The gateway's contract is an array of problem objects (the router puts the first at the top
+/// level and all under "errors"); spec::problems_to_json builds a whole body instead.
+nlohmann::json problem_array(const std::vector<demlab::spec::Problem>& problems) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& p : problems) {
+        nlohmann::json j;
+        demlab::spec::to_json(j, p);
+        out.push_back(std::move(j));
+    }
+    return out;
+}
+
 class RealGateway final : public SpecGateway {
   public:
     SpecCheck load_experiment(const nlohmann::json& raw) override {
         SpecCheck out;
         auto problems = demlab::spec::validate_experiment(raw);
         if (!problems.empty()) {
-            out.problems = demlab::spec::problems_to_json(problems);
+            out.problems = problem_array(problems);
             return out;
         }
         try {
@@ -46,7 +58,7 @@ class RealGateway final : public SpecGateway {
             out.hash = demlab::spec::spec_hash(*out.canonical);
         } catch (const demlab::spec::SpecError& e) {
             out.canonical.reset();
-            out.problems = demlab::spec::problems_to_json(e.problems());
+            out.problems = problem_array(e.problems());
         }
         return out;
     }
@@ -55,7 +67,7 @@ class RealGateway final : public SpecGateway {
         std::vector<demlab::spec::Problem> errors;
         auto specs = demlab::spec::expand_campaign(raw, errors);
         if (!errors.empty()) {
-            for (auto& p : demlab::spec::problems_to_json(errors)) problems.push_back(p);
+            for (auto& p : problem_array(errors)) problems.push_back(p);
             return {};
         }
         return specs;

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "api/codes.hpp"
+#include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 
@@ -113,7 +114,7 @@ void WorkerPool::worker_loop(int /*index*/) {
         try {
             claim = catalog_.claim_next(options_.boot_id, options_.lease_ms);
         } catch (const std::exception& e) {
-            std::fprintf(stderr, "demlabd: claim failed: %s\n", e.what());
+            log::error("job.claim_failed", e.what(), {}, codes::internal);
         }
         if (claim) {
             run_one(std::move(*claim));
@@ -145,6 +146,8 @@ void WorkerPool::run_one(catalog::Claim claim) {
     opt.max_particles = options_.max_particles;
     Control control(*this, r);
     auto t0 = Clock::now();
+    log::info("job.started", "attempt started", claim.job.id, {},
+              {{"attempt", claim.attempt}, {"owner", claim.job.owner}});
     std::string final_state;
     auto spec = nlohmann::json::parse(claim.job.spec);
     try {
@@ -158,31 +161,51 @@ void WorkerPool::run_one(catalog::Claim claim) {
         row.steps = res.steps;
         row.wall_time_s = res.wall_time_s;
         row.code_version = options_.code_version;
-        catalog_.finish_success(claim.job.id, claim.attempt, row);
+        bool ok = catalog_.finish_success(claim.job.id, claim.attempt, row);
         final_state = "succeeded";
+        log::write(ok ? log::Level::info : log::Level::warn, "job.succeeded",
+                   ok ? "payload stored" : "finished, but a newer attempt owns the job (fenced)",
+                   claim.job.id, {},
+                   {{"attempt", claim.attempt},
+                    {"steps", res.steps},
+                    {"wall_time_s", res.wall_time_s},
+                    {"payload_bytes", row.payload_size},
+                    {"sha256", row.payload_sha256}});
     } catch (const run::Cancelled&) {
         if (r->cancel) {
             catalog_.finish_cancelled(claim.job.id, claim.attempt);
             final_state = "cancelled";
+            log::info("job.cancelled", "cancelled at a checkpoint", claim.job.id, {},
+                      {{"attempt", claim.attempt}});
         } else if (r->wall_exceeded) {
             catalog_.finish_failure(claim.job.id, claim.attempt, codes::wall_time_exceeded, "user",
                                     "the job ran longer than the per-job wall-time limit of " +
                                         std::to_string(options_.max_wall_time_s) + " s",
                                     false, options_.max_attempts);
             final_state = "failed";
+            log::warn("job.failed", "wall-time limit exceeded", claim.job.id,
+                      codes::wall_time_exceeded, {{"attempt", claim.attempt}, {"kind", "user"}});
         } else {
             catalog_.requeue_interrupted(claim.job.id, claim.attempt, "daemon shutdown");
             final_state = "interrupted";
+            log::info("job.requeued", "checkpointed for shutdown; resumes after restart",
+                      claim.job.id, {}, {{"attempt", claim.attempt}});
         }
     } catch (const run::RunError& e) {
         bool system = e.kind() == run::ErrorKind::system;
         catalog_.finish_failure(claim.job.id, claim.attempt, e.code(), system ? "system" : "user",
                                 e.what(), system, options_.max_attempts);
         final_state = "failed";
+        bool retried = system && claim.attempt < options_.max_attempts;
+        log::write(system ? log::Level::error : log::Level::warn,
+                   retried ? "job.retry" : "job.failed", e.what(), claim.job.id, e.code(),
+                   {{"attempt", claim.attempt}, {"kind", system ? "system" : "user"}});
     } catch (const std::exception& e) {
         catalog_.finish_failure(claim.job.id, claim.attempt, codes::internal, "system", e.what(),
                                 true, options_.max_attempts);
         final_state = "failed";
+        log::error(claim.attempt < options_.max_attempts ? "job.retry" : "job.failed", e.what(),
+                   claim.job.id, codes::internal, {{"attempt", claim.attempt}, {"kind", "system"}});
     }
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
     std::lock_guard lk(mu_);

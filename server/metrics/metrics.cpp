@@ -99,6 +99,18 @@ std::string Registry::render(const Snapshot& s) const {
     out += "# HELP demlab_particle_steps_per_second Particle-steps per second over running jobs.\n";
     out += "# TYPE demlab_particle_steps_per_second gauge\n";
     out += "demlab_particle_steps_per_second " + num(pss_.load()) + "\n";
+    out += "# HELP demlab_retention_purged_jobs_total Jobs whose files retention deleted.\n";
+    out += "# TYPE demlab_retention_purged_jobs_total counter\n";
+    out += "demlab_retention_purged_jobs_total " + std::to_string(purged_jobs_.load()) + "\n";
+    out += "# HELP demlab_retention_purged_bytes_total Bytes retention deleted.\n";
+    out += "# TYPE demlab_retention_purged_bytes_total counter\n";
+    out += "demlab_retention_purged_bytes_total " + std::to_string(purged_bytes_.load()) + "\n";
+    out +=
+        "# HELP demlab_retention_last_sweep_timestamp_seconds End of the last retention "
+        "sweep (0 = none yet).\n";
+    out += "# TYPE demlab_retention_last_sweep_timestamp_seconds gauge\n";
+    out += "demlab_retention_last_sweep_timestamp_seconds " +
+           num(static_cast<double>(last_sweep_ms_.load()) / 1000.0) + "\n";
     std::lock_guard lk(mu_);
     out += "# HELP demlab_jobs_finished_total Jobs that reached a final state since start.\n";
     out += "# TYPE demlab_jobs_finished_total counter\n";

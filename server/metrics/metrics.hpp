@@ -35,6 +35,12 @@ class Registry {
                          double seconds);
     void observe_job(const std::string& final_state, double seconds);
     void count_submitted(std::uint64_t n) { submitted_ += n; }
+    /// Retention sweeps: jobs and bytes released, time of the last sweep (ms since epoch).
+    void count_purged(std::uint64_t jobs, std::uint64_t bytes, std::int64_t sweep_ms) {
+        purged_jobs_ += jobs;
+        purged_bytes_ += bytes;
+        last_sweep_ms_ = sweep_ms;
+    }
     /// Sum of particle-steps/s over running jobs, set by the worker pool.
     void set_particle_steps_per_s(double v) { pss_.store(v); }
 
@@ -52,6 +58,8 @@ class Registry {
     std::map<std::string, std::uint64_t> finished_;
     std::atomic<std::uint64_t> submitted_{0};
     std::atomic<double> pss_{0};
+    std::atomic<std::uint64_t> purged_jobs_{0}, purged_bytes_{0};
+    std::atomic<std::int64_t> last_sweep_ms_{0};
 };
 
 /// Escapes a label value (backslash, quote, newline).

@@ -4,11 +4,12 @@ if(NOT TARGET demlabd)
   return()
 endif()
 demlab_add_test(service_unit_tests
-  SOURCES unit_catalog_test.cpp unit_router_test.cpp unit_pieces_test.cpp
+  SOURCES unit_catalog_test.cpp unit_router_test.cpp unit_pieces_test.cpp unit_ops_test.cpp
   LIBS demlab_server_core
   LABELS service)
 demlab_add_test(service_integration_tests
   SOURCES harness.cpp integration_core_test.cpp integration_robustness_test.cpp
+          integration_ops_test.cpp
   LIBS demlab_server_core
   LABELS service)
 target_compile_definitions(service_integration_tests PRIVATE

@@ -228,7 +228,10 @@ TEST(Catalog, GroupCommitBatchesConcurrentSubmissions) {
     std::vector<std::thread> threads;
     for (int t = 0; t < 16; ++t) {
         threads.emplace_back([&, t] {
-            for (int i = 0; i < 20; ++i) submit(c, "u" + std::to_string(t), t * 100 + i);
+            // (Not "u" + to_string(t): GCC 12 -O2 reports a false -Wrestrict on it.)
+            std::string owner = std::to_string(t);
+            owner.insert(0, 1, 'u');
+            for (int i = 0; i < 20; ++i) submit(c, owner, t * 100 + i);
         });
     }
     for (auto& th : threads) th.join();
