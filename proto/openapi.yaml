@@ -69,6 +69,21 @@ paths:
         "403": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/pin:
+    parameters: [{$ref: "#/components/parameters/Id"}]
+    post:
+      summary: Pin the job (owner only); retention never deletes a pinned job's files
+      responses:
+        "200": {description: the job, content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}}
+        "403": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+    delete:
+      summary: Unpin the job (owner only)
+      responses:
+        "200": {description: the job, content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}}
+        "403": {$ref: "#/components/responses/Problem"}
+        "404": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/events:
     parameters: [{$ref: "#/components/parameters/Id"}]
     get:
@@ -106,6 +121,7 @@ paths:
       responses:
         "200": {description: file, content: {application/x-hdf5: {schema: {type: string, format: binary}}}}
         "206": {description: partial content}
+        "410": {$ref: "#/components/responses/Problem"}
         "416": {$ref: "#/components/responses/Problem"}
         "500": {$ref: "#/components/responses/Problem"}
   /v1/campaigns/{id}:
@@ -197,6 +213,10 @@ components:
         finished_at: {type: [string, "null"], format: date-time}
         updated_at: {type: string, format: date-time}
         revision: {type: integer}
+        pinned: {type: boolean, description: "a pinned job's files are never deleted by retention"}
+        pinned_by: {type: string}
+        pinned_at: {type: string, format: date-time}
+        purged_at: {type: [string, "null"], format: date-time, description: "when retention deleted the job's files"}
         links: {type: object}
     JobPage:
       type: object
@@ -215,6 +235,7 @@ components:
             size_bytes: {type: integer}
             sha256: {type: string}
             href: {type: string}
+            purged_at: {type: [string, "null"], format: date-time}
         provenance:
           type: object
           properties:
