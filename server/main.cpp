@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
 
     CLI::App app{"demlabd " DEMLAB_CODE_VERSION
                  " - the demlab experiment daemon (HTTP API under /v1, see docs/api.md).\n"
-                 "Precedence: command line > environment (DEMLAB_*) > config file."};
+                 "Precedence: command line > config file > environment (DEMLAB_*)."};
     app.set_config("--config", "", "config file of 'key = value' lines (keys = long option names)");
     // Options of the daemon may follow a subcommand: 'demlabd backup --data DATA DIR'.
     app.fallthrough();
