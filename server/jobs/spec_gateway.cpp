@@ -32,10 +32,15 @@ const nlohmann::json* find_key(const nlohmann::json& root, const std::string& ke
 }
 
 #if DEMLAB_HAVE_SPEC
-/// The gateway's contract is a JSON array of RFC 9457 problem objects, one per problem.
-nlohmann::json as_array(const std::vector<demlab::spec::Problem>& problems) {
+/// The gateway's contract is an array of problem objects (the router puts the first at the top
+/// level and all under "errors"); spec::problems_to_json builds a whole body instead.
+nlohmann::json problem_array(const std::vector<demlab::spec::Problem>& problems) {
     nlohmann::json out = nlohmann::json::array();
-    for (const auto& p : problems) out.push_back(p);
+    for (const auto& p : problems) {
+        nlohmann::json j;
+        demlab::spec::to_json(j, p);
+        out.push_back(std::move(j));
+    }
     return out;
 }
 
@@ -45,7 +50,7 @@ class RealGateway final : public SpecGateway {
         SpecCheck out;
         auto problems = demlab::spec::validate_experiment(raw);
         if (!problems.empty()) {
-            out.problems = as_array(problems);
+            out.problems = problem_array(problems);
             return out;
         }
         try {
@@ -53,7 +58,7 @@ class RealGateway final : public SpecGateway {
             out.hash = demlab::spec::spec_hash(*out.canonical);
         } catch (const demlab::spec::SpecError& e) {
             out.canonical.reset();
-            out.problems = as_array(e.problems());
+            out.problems = problem_array(e.problems());
         }
         return out;
     }
@@ -62,7 +67,7 @@ class RealGateway final : public SpecGateway {
         std::vector<demlab::spec::Problem> errors;
         auto specs = demlab::spec::expand_campaign(raw, errors);
         if (!errors.empty()) {
-            for (auto& p : as_array(errors)) problems.push_back(std::move(p));
+            for (auto& p : problem_array(errors)) problems.push_back(p);
             return {};
         }
         return specs;
