@@ -45,7 +45,7 @@ class WorkerPool::Control final : public run::Control {
         return r_->cancel.load() || r_->drain.load() || r_->wall_exceeded.load();
     }
     void on_notice(const std::string& message) override {
-        std::fprintf(stderr, "demlabd: job %s: %s\n", r_->job_id.c_str(), message.c_str());
+        log::warn("job.notice", message, r_->job_id);
     }
 
   private:

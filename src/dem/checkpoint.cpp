@@ -1,8 +1,8 @@
 // Binary checkpoint of the complete simulation state. Everything that influences later steps is
 // saved, the neighbour list included, so that a restored run continues bit for bit.
 #include <cstring>
-#include <string>
 #include <stdexcept>
+#include <string>
 #include <type_traits>
 
 #include "dem/simulation.hpp"
@@ -167,27 +167,34 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
     if (!r.done()) throw std::runtime_error("checkpoint has trailing bytes");
     // Structural checks: a corrupt file must be refused, not indexed out of bounds.
     const std::size_t n = s.kin_.size();
-    auto bad = [](const char* what) { throw std::runtime_error(std::string("checkpoint corrupt: ") + what); };
+    auto bad = [](const char* what) {
+        throw std::runtime_error(std::string("checkpoint corrupt: ") + what);
+    };
     for (const auto* v : {&s.mass_, &s.fx_, &s.fy_, &s.tq_, &s.theta_, &s.s0x_, &s.s0y_, &s.refx_,
                           &s.refy_, &s.ref_theta_})
         if (v->size() != n) bad("per-particle array size");
-    if (s.id_.size() != n || s.imx_.size() != n || s.imy_.size() != n) bad("per-particle array size");
+    if (s.id_.size() != n || s.imx_.size() != n || s.imy_.size() != n)
+        bad("per-particle array size");
     if (!s.bx_.empty() && (s.bx_.size() != n || s.by_.size() != n)) bad("body force size");
-    if (s.row_start_.size() != n + 1 || s.partner_start_.size() != n + 1) bad("neighbour list size");
+    if (s.row_start_.size() != n + 1 || s.partner_start_.size() != n + 1)
+        bad("neighbour list size");
     const std::size_t np = s.pair_j_.size();
     if (s.pair_ft_.size() != np || s.pair_slide_.size() != np || s.partner_pair_.size() != np ||
         s.partner_.size() != np)
         bad("pair array size");
     for (std::size_t i = 0; i < n; ++i)
-        if (s.row_start_[i] > s.row_start_[i + 1] || s.partner_start_[i] > s.partner_start_[i + 1]) bad("list order");
-    if (static_cast<std::size_t>(s.row_start_[n]) != np || static_cast<std::size_t>(s.partner_start_[n]) != np ||
-        s.row_start_[0] != 0 || s.partner_start_[0] != 0)
+        if (s.row_start_[i] > s.row_start_[i + 1] || s.partner_start_[i] > s.partner_start_[i + 1])
+            bad("list order");
+    if (static_cast<std::size_t>(s.row_start_[n]) != np ||
+        static_cast<std::size_t>(s.partner_start_[n]) != np || s.row_start_[0] != 0 ||
+        s.partner_start_[0] != 0)
         bad("list bounds");
     for (const auto& pt : s.pair_j_)
         if (pt.j < 0 || static_cast<std::size_t>(pt.j) >= n) bad("pair index");
     for (auto q : s.partner_pair_)
         if (q < 0 || static_cast<std::size_t>(q) >= np) bad("partner index");
     if (s.numerics_.threads < 1 || s.numerics_.threads > 256) bad("thread count");
+    s.index_partner_rows();
     s.block_sums_.assign(s.blocks(), BlockSums{});
     if (threads > 0) s.numerics_.threads = threads;  // results do not depend on it
     s.team_ = std::make_unique<ThreadTeam>(s.numerics_.threads);

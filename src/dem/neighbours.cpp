@@ -186,6 +186,7 @@ void Simulation::rebuild_neighbours() {
         for (std::size_t p = 0; p < np; ++p)
             partner_pair_[fill[pair_j_[p].j]++] = static_cast<std::int32_t>(p);
     }
+    index_partner_rows();
 
     s0x_.resize(n);
     s0y_.resize(n);
@@ -197,6 +198,19 @@ void Simulation::rebuild_neighbours() {
     cell_at_rebuild_ = cell_;
     step_max_disp2_ = 0.0;
     ++rebuilds_;
+}
+
+void Simulation::index_partner_rows() {
+    const std::size_t n = size();
+    partner_split_.assign(n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+        // Entries are in pair order, hence in row order: rows <= k first. A pair's row is i with
+        // row_start_[i] <= p < row_start_[i + 1].
+        std::int32_t q = partner_start_[k];
+        const std::int32_t end = partner_start_[k + 1];
+        while (q < end && partner_pair_[q] < row_start_[k + 1]) ++q;
+        partner_split_[k] = q;
+    }
 }
 
 }  // namespace demlab::dem

@@ -200,11 +200,22 @@ void Simulation::run(std::int64_t n) {
         for (std::size_t b = b0; b < b1; ++b) fn(b);
     };
     const double dt = numerics_.dt;
+    // One thread scatters reactions directly (no per-pair buffer to gather); several threads
+    // gather them afterwards in the same order, so the bits do not depend on the thread count.
+    const bool scatter = threads == 1;
     for (std::int64_t s = 0; s < n; ++s) {
         // Rebuilds happen at the start of a step, so that between steps the neighbour list and the
         // per-pair force buffer describe the last force evaluation (contact diagnostics use them).
         if (rebuild_pending_) rebuild_neighbours();
-        team_->run([&](int t) { for_my_blocks(t, [this](std::size_t b) { pair_pass(b); }); });
+        if (scatter) {
+            std::fill(fx_.begin(), fx_.end(), 0.0);
+            std::fill(fy_.begin(), fy_.end(), 0.0);
+            std::fill(tq_.begin(), tq_.end(), 0.0);
+            for (std::size_t b = 0; b < nb; ++b) pair_pass(b, true);
+        } else {
+            team_->run(
+                [&](int t) { for_my_blocks(t, [this](std::size_t b) { pair_pass(b, false); }); });
+        }
 
         // Reduce block sums in block order (thread-count independent).
         BlockSums tot{};
@@ -234,7 +245,7 @@ void Simulation::run(std::int64_t n) {
         cell_.advance(r11, r22, rs, dt);
         const double l1n = cell_.l1(), l2n = cell_.l2(), offn = cell_.offset();
         team_->run([&](int t) {
-            for_my_blocks(t, [&](std::size_t b) { particle_pass(b, l1n, l2n, offn); });
+            for_my_blocks(t, [&](std::size_t b) { particle_pass(b, l1n, l2n, offn, !scatter); });
         });
         double md2 = 0.0;
         for (std::size_t b = 0; b < nb; ++b) md2 = std::max(md2, block_sums_[b].max_disp2);
@@ -246,7 +257,8 @@ void Simulation::run(std::int64_t n) {
     }
 }
 
-void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double offn) {
+void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double offn,
+                               bool gather) {
     const std::size_t i0 = block * kBlock;
     const std::size_t i1 = std::min(size(), i0 + kBlock);
     const double dt = numerics_.dt;
@@ -261,6 +273,7 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
     const double* __restrict s0x = s0x_.data();
     const double* __restrict s0y = s0y_.data();
     const std::int32_t* __restrict pstart = partner_start_.data();
+    const std::int32_t* __restrict psplit = partner_split_.data();
     const std::int32_t* __restrict ppair = partner_pair_.data();
     const PartnerForce* __restrict partner = partner_.data();
     // sign(a*b) as -1, 0, +1 without branches.
@@ -268,11 +281,23 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
     double max_disp2 = 0.0;
     for (std::size_t i = i0; i < i1; ++i) {
         double fx = fxa[i], fy = fya[i], t = tqa[i];
-        for (std::int32_t q = pstart[i]; q < pstart[i + 1]; ++q) {
-            const PartnerForce& pf = partner[ppair[q]];
-            fx += pf.fx;
-            fy += pf.fy;
-            t += pf.t;
+        if (gather) {
+            // The one-thread scatter's order: reactions from earlier rows, own row, later rows.
+            const double own_x = fx, own_y = fy, own_t = t;
+            fx = fy = t = 0.0;
+            auto add = [&](std::int32_t q0, std::int32_t q1) {
+                for (std::int32_t q = q0; q < q1; ++q) {
+                    const PartnerForce& pf = partner[ppair[q]];
+                    fx += pf.fx;
+                    fy += pf.fy;
+                    t += pf.t;
+                }
+            };
+            add(pstart[i], psplit[i]);
+            fx += own_x;
+            fy += own_y;
+            t += own_t;
+            add(psplit[i], pstart[i + 1]);
         }
         if (body) {
             fx += bx_[i];

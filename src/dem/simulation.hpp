@@ -234,8 +234,11 @@ class Simulation {
 
     void validate_and_init(std::span<const Disk> disks, double density);
     void rebuild_neighbours();
-    void pair_pass(std::size_t block);
-    void particle_pass(std::size_t block, double l1n, double l2n, double offn);
+    /// `scatter`: one thread adds each pair's reaction straight onto j (fx_ etc. zeroed first);
+    /// otherwise reactions go to partner_ and particle_pass gathers them in the same order.
+    void pair_pass(std::size_t block, bool scatter);
+    void particle_pass(std::size_t block, double l1n, double l2n, double offn, bool gather);
+    void index_partner_rows();
     void update_cell_rates(double& r11, double& r22, double& shear_rate) const;
     bool needs_rebuild() const;
     std::size_t blocks() const;
@@ -265,6 +268,10 @@ class Simulation {
     std::vector<PartnerForce> partner_;
     std::vector<std::int32_t> partner_start_;
     std::vector<std::int32_t> partner_pair_;
+    /// Per particle k: the first partner entry whose row is after k. Forces on k are summed in row
+    /// order (rows before k, k's own row, rows after k), which is the order of a one-thread
+    /// scatter, so that results do not depend on the thread count. Derived from the lists.
+    std::vector<std::int32_t> partner_split_;
 
     std::vector<BlockSums> block_sums_;
     BlockSums totals_{};  // stress and stiffness sums of the last force evaluation

@@ -45,6 +45,19 @@ TEST(Determinism, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_GT(one.neighbour_rebuilds() - rebuilds0, 2);
 }
 
+TEST(Determinism, SmallCellAcrossTheSeamIsThreadIndependent) {
+    // 64 disks: the cell is a few diameters wide, so most rows hold pairs across the periodic
+    // seams, reaching both earlier and later rows: the ordering that the one-thread scatter and
+    // the several-thread gather must agree on.
+    auto one = demlab::test::small_assembly(64, 3, 1);
+    demlab::test::shear_at_constant_sigma22(one, 1e-2);
+    const auto start = one.save_state();
+    one.run(2000);
+    auto two = Simulation::restore_state(start, 2);
+    two.run(2000);
+    expect_same_state(one, two);
+}
+
 TEST(Checkpoint, RunningTwoNEqualsNThenSaveRestoreN) {
     auto a = demlab::test::small_assembly();
     demlab::test::shear_at_constant_sigma22(a, 1e-3);

@@ -13,5 +13,6 @@ demlab_add_test(service_integration_tests
   LIBS demlab_server_core
   LABELS service)
 target_compile_definitions(service_integration_tests PRIVATE
-  DEMLABD_PATH="$<TARGET_FILE:demlabd>" DEMLAB_CLI_PATH="$<TARGET_FILE:demlab>")
+  DEMLABD_PATH="$<TARGET_FILE:demlabd>" DEMLAB_CLI_PATH="$<TARGET_FILE:demlab>"
+  DEMLAB_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache/service")
 add_dependencies(service_integration_tests demlabd demlab)

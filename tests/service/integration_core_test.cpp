@@ -238,11 +238,13 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     };
     bool interrupted = false;
     for (int attempt = 0; attempt < 3 && !interrupted; ++attempt) {
-        Daemon dm(d.path(), {"--workers", "1", "--progress-interval-ms", "20"});
+        // The packing comes from the build tree's cache: made once per build, not per attempt.
+        Daemon dm(d.path(), {"--workers", "1", "--progress-interval-ms", "20", "--assembly-cache",
+                             DEMLAB_TEST_CACHE});
         ASSERT_TRUE(dm.start()) << dm.log();
         spec["seed"] = 1 + attempt;
         a = submit(dm.port(), spec);
-        ASSERT_EQ(wait_state(dm.port(), a, {"running", "succeeded"}, 60000), "running");
+        ASSERT_EQ(wait_state(dm.port(), a, {"running", "succeeded"}, 240000), "running");
         for (int i = 0; i < 20000; ++i) {
             if (ckpt_ready(a)) {
                 dm.kill9();
@@ -255,7 +257,7 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
         }
     }
     ASSERT_TRUE(interrupted) << "the job always finished before the crash: no resume was seen";
-    Daemon dm2(d.path(), {"--workers", "1"});
+    Daemon dm2(d.path(), {"--workers", "1", "--assembly-cache", DEMLAB_TEST_CACHE});
     ASSERT_TRUE(dm2.start()) << dm2.log();
     ASSERT_EQ(wait_state(dm2.port(), a, {"succeeded", "failed"}, 120000), "succeeded") << dm2.log();
     std::string b = submit(dm2.port(), spec, "?force=true");
