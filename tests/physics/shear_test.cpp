@@ -13,8 +13,8 @@ namespace {
 double shear_strain(const Simulation& sim, double a0) { return sim.cell().shear() - a0; }
 
 // sigma21/p0 sampled every `every` of strain up to gamma_max.
-std::vector<double> curve(double rate, double gamma_max, double every) {
-    auto sim = demlab::test::small_assembly();
+std::vector<double> curve(double rate, double gamma_max, double every, std::uint64_t seed = 7) {
+    auto sim = demlab::test::small_assembly(400, seed);
     demlab::test::shear_at_constant_sigma22(sim, rate);
     const double a0 = sim.cell().shear();
     std::vector<double> out;
@@ -78,10 +78,24 @@ TEST(Seam, ParticlesWrapCorrectlyToFiftyPercentStrain) {
     EXPECT_NEAR(slope, 0.5, 0.1);
 }
 
+// Mean sigma21 curve over a few seeded packings: a 400-disk packing has single slip events
+// before its peak already, which move one curve by more than the rate does; the rate's effect is
+// judged on the mean, as the issue asks past the peak.
+std::vector<double> mean_curve(double rate, double gamma_max, double every) {
+    std::vector<double> mean;
+    const std::uint64_t seeds[] = {7, 8, 9};
+    for (auto seed : seeds) {
+        const auto c = curve(rate, gamma_max, every, seed);
+        if (mean.empty()) mean.assign(c.size(), 0.0);
+        for (std::size_t k = 0; k < c.size(); ++k) mean[k] += c[k] / std::size(seeds);
+    }
+    return mean;
+}
+
 TEST(RateConvergence, HalvingTheStrainRateChangesSigma21ByUnderOnePercentOfPeakUpToPeak) {
     const double gamma_max = 0.02, every = 5e-4;
-    const auto fast = curve(1e-4, gamma_max, every);
-    const auto slow = curve(5e-5, gamma_max, every);
+    const auto fast = mean_curve(1e-4, gamma_max, every);
+    const auto slow = mean_curve(5e-5, gamma_max, every);
     std::size_t peak = 0;
     for (std::size_t k = 0; k < slow.size(); ++k)
         if (slow[k] > slow[peak]) peak = k;
