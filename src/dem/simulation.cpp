@@ -199,6 +199,12 @@ void Simulation::run(std::int64_t n) {
         const std::size_t b1 = nb * static_cast<std::size_t>(t + 1) / threads;
         for (std::size_t b = b0; b < b1; ++b) fn(b);
     };
+    // A cap or gain outside its range would not fail loudly: clamp_abs with a negative cap pins
+    // the servo at full expansion.
+    if (!(control_.max_rate > 0.0))
+        throw std::invalid_argument("CellControl.max_rate must be > 0 (it is |servo strain rate|'s cap)");
+    if (!(control_.gain > 0.0 && control_.gain <= 1.0))
+        throw std::invalid_argument("CellControl.gain must be in (0, 1]");
     const double dt = numerics_.dt;
     // One thread scatters reactions directly (no per-pair buffer to gather); several threads
     // gather them afterwards in the same order, so the bits do not depend on the thread count.

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "measure/bin_average.hpp"
+
 namespace demlab::protocol {
 
 BodyForceController::BodyForceController(const ControllerParams& params, double t_c, double l2)
@@ -54,11 +56,14 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
         tv += sum_mv_[j];
     }
     const double mean_u = tu / tm, mean_v = tv / tm;
+    // The nodes measure hat-weighted means: their set point is the hat mean of the target, so that
+    // the field itself, not its filtered image, has the amplitude B.
+    const double filter = measure::hat_average_factor(n_, m);
     max_error_ = 0.0;
     for (int j = 0; j < m; ++j) {
         if (sum_m_[j] <= 0.0) continue;
         const double sj = (j + 0.5) / m;
-        const double c = std::cos(2.0 * M_PI * n_ * sj - phi_);
+        const double c = filter * std::cos(2.0 * M_PI * n_ * sj - phi_);
         const double e = B * c - (sum_mu_[j] / sum_m_[j] - mean_u);
         const double de = B_rate * c - (sum_mv_[j] / sum_m_[j] - mean_v);
         integral_[j] += e * dt;
@@ -84,12 +89,21 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     }
 }
 
-std::vector<double> BodyForceController::save() const { return integral_; }
+// The integral per node, then the diagnostics of the last application (a branch from a stored
+// state reports them before it applies forces itself).
+std::vector<double> BodyForceController::save() const {
+    std::vector<double> s = integral_;
+    s.push_back(max_error_);
+    s.push_back(net_force_);
+    return s;
+}
 
 void BodyForceController::restore(std::span<const double> state) {
-    if (state.size() != integral_.size())
+    if (state.size() != integral_.size() + 2)
         throw std::runtime_error("body-force controller checkpoint does not match the node count");
-    integral_.assign(state.begin(), state.end());
+    integral_.assign(state.begin(), state.end() - 2);
+    max_error_ = state[state.size() - 2];
+    net_force_ = state[state.size() - 1];
 }
 
 }  // namespace demlab::protocol

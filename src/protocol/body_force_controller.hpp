@@ -6,7 +6,7 @@
 //
 // Each step: mass-weighted means of u1 and of the fluctuation velocity at M nodes in s (linear hat
 // weights, spacing ~1 D50, so every wavelength longer than ~2 D50 is held and neither shear bands
-// nor microbands can form); a PID command per node a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt;
+// nor microbands can form), compared with the hat mean of the target (measure/bin_average.hpp); a PID command per node a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt;
 // particle force b = m sum_j w_j a_j, minus its mass-weighted mean so that the net force is zero.
 
 #include <cstdint>

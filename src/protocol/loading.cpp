@@ -122,6 +122,12 @@ void Loading::advance(double dt, double /*l2_now*/) {
     }
 }
 
+void Loading::restart_increment() {
+    if (params_.series != Series::IV || stage_ != 1 || stage_time_ != 0.0 || done_)
+        throw std::logic_error("Loading::restart_increment: not at the start of a Series IV increment");
+    enter_stage(1);
+}
+
 std::vector<double> Loading::save() const {
     return {static_cast<double>(stage_), done_ ? 1.0 : 0.0, lambda_, A_, B_, shear_rate_, B_rate_,
             stage_time_, stage_duration_, inc_.dA, inc_.dB, inc_.sin_theta, A_at_stage_, B_at_stage_,

@@ -69,6 +69,10 @@ public:
 
     std::vector<double> save() const;
     void restore(std::span<const double> state);
+    /// Series IV branch restored from a uniform stage stored by another condition: the state was
+    /// saved on entering the increment, with that condition's (dA, dB). Recomputes the increment
+    /// from this schedule's own parameters. Throws std::logic_error unless the increment has just begun.
+    void restart_increment();
 
 private:
     void enter_stage(int stage);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "measure/bin_average.hpp"
 #include "measure/profiles.hpp"
 
 namespace demlab::run {
@@ -49,7 +50,7 @@ constexpr Column kProfiles2d[] = {
     {"u1", "D50", "mass-weighted mean horizontal displacement from the reference"},
     {"u2", "D50", "mass-weighted mean vertical displacement from the reference"},
     {"u1_fluct", "D50", "mean u1 relative to the cell's affine map"},
-    {"u1_fluct_target", "D50", "imposed B cos(2 pi n x2/l2 - phi)"},
+    {"u1_fluct_target", "D50", "slice mean of the imposed B cos(2 pi n x2/l2 - phi): sinc(pi n / slices) times its centre value"},
     {"gamma_imposed", "1", "imposed gamma = A - B k sin(theta), k = 2 pi n / l2"},
     {"gamma_p_imposed", "1/D50", "imposed gamma' = -B k^2 cos(theta)"},
     {"gamma_pp_imposed", "1/D50^2", "imposed gamma'' = B k^3 sin(theta)"},
@@ -67,6 +68,11 @@ constexpr Column kProfiles2d[] = {
 };
 
 double imposed_u(double B, int n, double phi, double s) { return B * std::cos(2.0 * M_PI * n * s - phi); }
+
+// The target as a slice measures it: the mean of the imposed profile over the slice.
+double imposed_slice_mean(double B, int n, double phi, double s, int slices) {
+    return measure::box_average_factor(n, slices) * imposed_u(B, n, phi, s);
+}
 }  // namespace
 
 Recorder::Recorder(const spec::ExperimentSpec& spec, store::PayloadWriter& writer)
@@ -132,7 +138,7 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
         double worst = 0.0;
         for (int k = 0; k < p.slices; ++k)
             worst = std::max(worst, std::abs(p.u1_fluct[k] - mean -
-                                             imposed_u(now.B, now.n, now.phi, p.centre[k] / p.l2)));
+                                             imposed_slice_mean(now.B, now.n, now.phi, p.centre[k] / p.l2, p.slices)));
         tracking = amp > 0.0 ? worst / amp : 0.0;
         // Judged once the amplitude has grown beyond the particle-scale noise of an RVE mean
         // (the last 80% of each stage's driving measure).
@@ -172,6 +178,26 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
     }
 }
 
+double Recorder::reading_sigma21(const measure::SliceProfiles& p, const Instant& now) const {
+    // Reading levels of a Series IV condition: the slices where sin(theta) is nearest the wanted value.
+    const int m = p.slices;
+    const double k = 2.0 * M_PI * now.n / p.l2;
+    double sum = 0.0;
+    int count = 0;
+    for (int i = 0; i < m; ++i) {
+        const double th = k * p.centre[i] - now.phi;
+        if (reading_all_ || std::abs(std::sin(th) - reading_sin_) < std::sin(M_PI * now.n / m) + 1e-12) {
+            sum += p.sigma21_strip[i];
+            ++count;
+        }
+    }
+    return count ? sum / count : 0.0;
+}
+
+double Recorder::measure_reading_sigma21(const dem::Simulation& sim, const Instant& now) const {
+    return reading_sigma21(measure::measure_slices(sim, spec_.outputs.slices), now);
+}
+
 void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
                              const protocol::BodyForceController* /*controller*/) {
     const int m = spec_.outputs.slices;
@@ -181,8 +207,6 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
     const double k = 2.0 * M_PI * now.n / l2;
     std::vector<std::vector<double>> rows(std::size(kProfiles2d), std::vector<double>(m));
     auto wrap = [m](int i) { return ((i % m) + m) % m; };
-    double reading_sum = 0.0;
-    int reading_count = 0;
     for (int i = 0; i < m; ++i) {
         const double x2 = p.centre[i];
         const double th = k * x2 - now.phi;
@@ -194,7 +218,7 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
                                p.u1[i],
                                p.u2[i],
                                p.u1_fluct[i],
-                               imposed_u(now.B, now.n, now.phi, x2 / l2),
+                               imposed_slice_mean(now.B, now.n, now.phi, x2 / l2, m),
                                now.A - now.B * k * std::sin(th),
                                -now.B * k * k * std::cos(th),
                                now.B * k * k * k * std::sin(th),
@@ -211,13 +235,8 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
                                p.count[i]};
         static_assert(std::size(vals) == std::size(kProfiles2d));
         for (std::size_t q = 0; q < std::size(vals); ++q) rows[q][i] = vals[q];
-        // Reading levels of a Series IV condition: where sin(theta) is nearest the wanted value.
-        if (reading_all_ || std::abs(std::sin(th) - reading_sin_) < std::sin(M_PI * now.n / m) + 1e-12) {
-            reading_sum += p.sigma21_strip[i];
-            ++reading_count;
-        }
     }
-    last_reading_sigma21_ = reading_count ? reading_sum / reading_count : 0.0;
+    last_reading_sigma21_ = reading_sigma21(p, now);
     const double scalars[] = {static_cast<double>(now.step), now.gamma, now.lambda,
                               static_cast<double>(now.stage), now.B};
     const char* names[] = {"step", "gamma", "lambda", "stage", "B"};

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dem/simulation.hpp"
+#include "measure/profiles.hpp"
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
 #include "spec/experiment_spec.hpp"
@@ -54,6 +55,9 @@ public:
     double last_reading_sigma21() const { return last_reading_sigma21_; }
     /// Series IV: the reading-level sigma21 at the end of the uniform stage (NaN before).
     double baseline_sigma21() const { return baseline_sigma21_; }
+    /// Series IV: the reading-level sigma21 of the current state, without writing a row (a branch
+    /// from a stored uniform stage measures its own baseline: its reading levels may differ).
+    double measure_reading_sigma21(const dem::Simulation& sim, const Instant& now) const;
     void set_baseline_sigma21(double v) { baseline_sigma21_ = v; }
     void set_reading_levels(double sin_theta, bool all) {
         reading_sin_ = sin_theta;
@@ -64,6 +68,7 @@ public:
     void restore(std::span<const double> state);
 
 private:
+    double reading_sigma21(const measure::SliceProfiles& p, const Instant& now) const;
     void write_timeseries(const dem::Simulation& sim, const Instant& now,
                           const protocol::BodyForceController* controller);
 

@@ -20,7 +20,8 @@ namespace demlab::run {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-constexpr std::uint32_t kStateVersion = 2;  // v2: the experiment's first step travels with the state
+// v2: the experiment's first step travels with the state; v3: so do the controller's diagnostics.
+constexpr std::uint32_t kStateVersion = 3;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
@@ -106,7 +107,8 @@ std::string prefix_key(const nlohmann::json& canonical) {
     c["loading"].erase("increment");
     c.erase("label");
     c["numerics"].erase("threads");
-    return spec::sha256_hex("series-iv-prefix-1:" + c.dump());
+    // The code version is part of the key: a branch must equal a run from scratch of this build.
+    return spec::sha256_hex("series-iv-prefix-1:" DEMLAB_CODE_VERSION ":" + c.dump());
 }
 
 double now_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -164,6 +166,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         std::filesystem::exists(prefix_ckpt) && std::filesystem::exists(store::partial_path_for(prefix_h5))) {
         try {
             resume = store::load_checkpoint(prefix_ckpt);
+            if (resume && resume->version != kStateVersion) throw std::runtime_error("stored prefix has an older state layout");
             std::filesystem::copy_file(store::partial_path_for(prefix_h5), store::partial_path_for(payload),
                                        std::filesystem::copy_options::overwrite_existing);
             prefix_reused = resume.has_value();
@@ -274,6 +277,11 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             assembly_id = assembly_meta.value("id", "");
         }
         experiment_start = static_cast<std::int64_t>(state.parts[4][0]);
+        if (prefix_reused) {
+            // The stored uniform stage was saved by whichever condition ran first: its increment
+            // and its reading levels are that condition's, not this one's.
+            loading.restart_increment();
+        }
     } else {
         // The initial packing, by particle id.
         const std::size_t n = sim.size();
@@ -330,7 +338,15 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         store::save_checkpoint(where, f);
     };
 
-    if (!resume) recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
+    if (prefix_reused) {
+        Instant end0 = instant();
+        end0.stage = 0;
+        recorder.set_baseline_sigma21(recorder.measure_reading_sigma21(sim, end0));
+    }
+    // A stored prefix was saved inside a step's iteration, before that step's outputs: record them
+    // now, as the run that made the prefix did.
+    recorder.set_lambda_end(loading.lambda_end());
+    if (!resume || prefix_reused) recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
     std::int64_t last_ckpt = sim.steps();
     int stage_before = loading.stage();
     auto last_report = Clock::now();

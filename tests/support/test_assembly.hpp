@@ -4,6 +4,7 @@
 // both generate it, and either file is the same because generation is deterministic).
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -62,7 +63,7 @@ inline void shear_at_constant_sigma22(dem::Simulation& sim, double rate) {
     c.shear_mode = dem::AxisMode::rate;
     c.shear_rate = rate;
     c.gain = 0.05;
-    c.max_rate = 10.0 * rate;
+    c.max_rate = 10.0 * std::abs(rate);
     sim.set_local_damping(0.1);  // the quasi-static default (assemblies are made with 0.7)
 }
 

@@ -1,0 +1,148 @@
+// The identities of the paper's §2.6 for the constrained tests, on a transformed copy of one
+// packing driven by the real body-force controller and measured by the real slice profiles:
+//
+//  rotation by 180° (x -> -x):  the stress tensor is unchanged, gamma and gamma'' keep their values
+//     at corresponding heights and gamma' changes sign:  sigma21(g, g', g'') = sigma21(g, -g',
+//     g''). The target -U1(-x2) = A x2 - B cos(k x2 + phi) is the same profile with phi -> pi -
+//     phi.
+//  mirror x1 -> -x1:  every measure and sigma21 change sign (shear -A, phase phi + pi):
+//     sigma21(g, g', g'') = -sigma21(-g, -g', -g''); with the rotation this gives the paper's
+//     sigma21(g, g', g'') = -sigma21(-g, g', -g'').
+//
+// Granular dynamics amplifies round-off (the two copies sum forces in different orders), so the
+// identities are checked to round-off over a short horizon.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "measure/profiles.hpp"
+#include "protocol/body_force_controller.hpp"
+#include "support/test_assembly.hpp"
+
+using namespace demlab;
+using dem::Vec2;
+
+namespace {
+constexpr int kSlices = 16;
+constexpr int kWave = 2;
+constexpr double kPhi = 0.7;         // no symmetry of its own
+constexpr double kShearRate = 2e-3;  // fast enough that 100 steps carry a signal
+constexpr double kBRate = 0.05;      // D50 per time: drives the sinusoid from rest
+
+enum class Transform { none, rotate180, mirror_x1 };
+
+struct Scene {
+    std::vector<dem::Disk> disks;  // by particle id
+    dem::Cell cell;
+    dem::Numerics numerics;  // the packing's time step
+    dem::ContactLaw law;     // its stiffness (the overlaps were made with it), friction 0.5
+};
+
+Scene base_scene() {
+    const dem::Simulation packed = test::small_assembly(400, 7);
+    dem::ContactLaw law = packed.contact_law();
+    law.friction = 0.5;
+    Scene s{std::vector<dem::Disk>(packed.size()), packed.cell(), packed.numerics(), law};
+    for (std::size_t i = 0; i < packed.size(); ++i) {
+        const Vec2 x = packed.position(i);
+        s.disks[static_cast<std::size_t>(packed.ids()[i])] = {x.x, x.y, packed.radius(i)};
+    }
+    return s;
+}
+
+Scene transformed(const Scene& base, Transform t) {
+    Scene s = base;
+    if (t == Transform::rotate180) {
+        for (auto& d : s.disks) d = {-d.x, -d.y, d.r};  // the lattice maps onto itself: same cell
+    } else if (t == Transform::mirror_x1) {
+        for (auto& d : s.disks) d.x = -d.x;
+        s.cell = dem::Cell(base.cell.l1(), base.cell.l2(), -base.cell.shear());
+    }
+    return s;
+}
+
+// One constrained run: cell sheared at the rate, sigma22 servo, controller driving B = kBRate t.
+struct Run {
+    dem::Simulation sim;
+    protocol::BodyForceController controller;
+
+    Run(const Scene& s, Transform t)
+        : sim(s.disks, s.cell, s.law, s.numerics),
+          controller(protocol::ControllerParams{}, std::sqrt(M_PI * 0.25 / s.law.kn), s.cell.l2()) {
+        sim.set_reference();
+        double rate = kShearRate, phi = kPhi;
+        if (t == Transform::rotate180) phi = M_PI - kPhi;
+        if (t == Transform::mirror_x1) {
+            rate = -kShearRate;
+            phi = kPhi + M_PI;
+        }
+        test::shear_at_constant_sigma22(sim, rate);
+        controller.set_profile(kWave, phi);
+        sim.set_pre_integration_hook(
+            [this](dem::Simulation& m) { controller.apply(m, kBRate * m.time(), kBRate); });
+    }
+    std::map<int, double> body_force_by_id() const {
+        std::map<int, double> b;
+        for (std::size_t i = 0; i < sim.size(); ++i) b[sim.ids()[i]] = sim.body_force_x()[i];
+        return b;
+    }
+};
+
+// The slice of the transformed copy that corresponds to slice j of the original, and the slice
+// boundary (index of the slice above it) that corresponds to boundary i.
+int image_slice(Transform t, int j) { return t == Transform::rotate180 ? kSlices - 1 - j : j; }
+int image_boundary(Transform t, int i) {
+    return t == Transform::rotate180 ? (kSlices - i) % kSlices : i;
+}
+
+void expect_identities(Transform t, double sigma_sign) {
+    const Scene base = base_scene();
+    Run a(base, Transform::none), b(transformed(base, t), t);
+    double largest_body_force = 0.0, profile_range = 0.0;
+    for (int block = 0; block < 10; ++block) {
+        a.sim.run(10);
+        b.sim.run(10);
+        const auto sa = a.sim.contact_stress(), sb = b.sim.contact_stress();
+        ASSERT_NEAR(sa.s21, sigma_sign * sb.s21, 1e-9) << "after " << a.sim.steps() << " steps";
+        ASSERT_NEAR(sa.s22, sb.s22, 1e-9);
+        ASSERT_NEAR(sa.s11, sb.s11, 1e-9);
+
+        const auto pa = measure::measure_slices(a.sim, kSlices),
+                   pb = measure::measure_slices(b.sim, kSlices);
+        double lo = 1e300, hi = -1e300;
+        for (int j = 0; j < kSlices; ++j) {
+            const int k = image_slice(t, j);
+            EXPECT_NEAR(pa.sigma21_strip[j], sigma_sign * pb.sigma21_strip[k], 1e-9)
+                << "slice " << j;
+            EXPECT_NEAR(pa.sigma21_surface[j],
+                        sigma_sign * pb.sigma21_surface[image_boundary(t, j)], 1e-9)
+                << "boundary below slice " << j;
+            // u1 relative to the affine field: odd under both maps, so gamma' = u1'' flips under
+            // the rotation (x2 -> -x2 twice) and all three measures flip under the mirror.
+            EXPECT_NEAR(pa.u1_fluct[j], -pb.u1_fluct[k], 1e-11) << "slice " << j;
+            lo = std::min(lo, pa.sigma21_strip[j]);
+            hi = std::max(hi, pa.sigma21_strip[j]);
+        }
+        profile_range = std::max(profile_range, hi - lo);
+        const auto ba = a.body_force_by_id(), bb = b.body_force_by_id();
+        for (const auto& [id, f] : ba) {
+            EXPECT_NEAR(f, -bb.at(id), 1e-9) << "particle " << id;
+            largest_body_force = std::max(largest_body_force, std::abs(f));
+        }
+    }
+    // Not vacuous: the controller pushed the packing and the stress profile is not uniform.
+    EXPECT_GT(largest_body_force, 1e-3);
+    EXPECT_GT(profile_range, 1e-2);
+    EXPECT_GT(std::abs(a.sim.contact_stress().s21), 1e-3);
+}
+}  // namespace
+
+TEST(Objectivity, RotatingThePackingBy180DegreesKeepsSigma21AndFlipsGammaPrime) {
+    expect_identities(Transform::rotate180, +1.0);
+}
+
+TEST(Objectivity, MirroringX1FlipsSigma21AndEveryMeasure) {
+    expect_identities(Transform::mirror_x1, -1.0);
+}

@@ -1,0 +1,162 @@
+// Series IV: each Table 1 condition advances one measure and leaves the other two stationary, as
+// measured from the particle field (not from the imposed dA, dB): the increment of the slices' mean
+// displacement is projected on the mode, so a controller that lags, shifts the phase or misses the
+// amplitude shows up as a change of the measures that should stay put. Branches share one stored
+// uniform stage, and a branch equals a run from scratch.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+
+#include "measure/bin_average.hpp"
+#include "store/payload_reader.hpp"
+#include "support/run_support.hpp"
+
+using namespace demlab;
+
+namespace {
+constexpr int kWave = 2;
+constexpr double kSize =
+    1e-3;  // the moved measure's increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
+
+nlohmann::json increment_spec(int condition, int sign) {
+    auto spec = test::example("series_IV_condition2");
+    spec["loading"]["n"] = kWave;
+    spec["loading"]["phi"] = 0.3;
+    spec["loading"]["gamma_o"] = 0.002;
+    spec["loading"]["condition"] = condition;
+    spec["loading"]["increment"] = {{"size", kSize}};
+    if (condition == 1 || condition == 3) spec["loading"]["increment"]["sign"] = sign;
+    return test::canonical(spec);
+}
+
+// The increments of gamma, gamma' D50 and gamma'' D50^2 at the condition's reading levels, from the
+// payload's baseline (end of the uniform stage) and final profile rows.
+struct Measured {
+    double dgamma = 0.0, dgamma_p = 0.0, dgamma_pp = 0.0;
+};
+
+Measured measured_increments(const std::filesystem::path& payload, int condition) {
+    auto r = store::PayloadReader::open(payload);
+    const auto stage = r.read("/profiles/stage").data;
+    const auto gamma = r.read("/profiles/gamma").data;
+    const auto u = r.read("/profiles/u1_fluct");
+    const auto x2 = r.read("/profiles/x2");
+    const auto rows = static_cast<std::size_t>(u.dims[0]),
+               slices = static_cast<std::size_t>(u.dims[1]);
+    std::size_t base = 0;
+    for (std::size_t k = 0; k < rows; ++k)
+        if (stage[k] == 0.0) base = k;  // the last row of the uniform stage is its end
+    const std::size_t last = rows - 1;
+    EXPECT_LT(base, last);
+    const double h = x2.data[last * slices + 1] - x2.data[last * slices];
+    const double k = 2.0 * M_PI * kWave / (h * static_cast<double>(slices));
+    // Projection of the change of the slice means on cos and sin of the mode, corrected for the
+    // slice averaging; the packing's mean displacement is not part of the profile.
+    double mean = 0.0;
+    for (std::size_t j = 0; j < slices; ++j)
+        mean += u.data[last * slices + j] - u.data[base * slices + j];
+    mean /= static_cast<double>(slices);
+    double c = 0.0, s = 0.0;
+    for (std::size_t j = 0; j < slices; ++j) {
+        const double du = u.data[last * slices + j] - u.data[base * slices + j] - mean;
+        const double th = k * x2.data[last * slices + j] - 0.3;
+        c += du * std::cos(th);
+        s += du * std::sin(th);
+    }
+    const double norm = 2.0 / static_cast<double>(slices) /
+                        measure::box_average_factor(kWave, static_cast<int>(slices));
+    c *= norm;
+    s *= norm;
+    const double dA = gamma[last] - gamma[base];
+    // du = c cos(theta) + s sin(theta): gamma = dA - c k sin + s k cos, gamma' = -k^2 (c cos + s
+    // sin), gamma'' = k^3 (c sin - s cos).
+    Measured m;
+    if (condition == 3) {  // read where sin(theta) = 1
+        m = {dA - c * k, -s * k * k, c * k * k * k};
+    } else if (condition == 1) {  // read everywhere: the largest gradient measures over theta
+        const double amp = std::hypot(c, s);
+        m = {dA, amp * k * k, amp * k * k * k};
+    } else {  // read where sin(theta) = 0 (cos = +1 and -1: the worse of the two)
+        m = {std::abs(dA) + std::abs(s) * k, std::abs(c) * k * k, std::abs(s) * k * k * k};
+    }
+    return m;
+}
+
+struct Case {
+    int condition, sign;
+};
+
+void expect_only_the_requested_measure_moves(const Case& cc) {
+    test::QuietControl control;
+    const auto payload =
+        test::scratch("series_IV_c" + std::to_string(cc.condition) + "_" + std::to_string(cc.sign));
+    const auto result = test::run_spec(increment_spec(cc.condition, cc.sign), payload, control);
+    const Measured m = measured_increments(payload, cc.condition);
+    const std::array<double, 3> measures{m.dgamma, m.dgamma_p, m.dgamma_pp};
+    const std::size_t moved = static_cast<std::size_t>(cc.condition - 1);  // conditions 1..3
+    const double wanted = cc.condition == 2 ? kSize : cc.sign * kSize;
+    SCOPED_TRACE("condition " + std::to_string(cc.condition) + " sign " + std::to_string(cc.sign) +
+                 ": dgamma " + std::to_string(m.dgamma) + ", dgamma' D50 " +
+                 std::to_string(m.dgamma_p) + ", dgamma'' D50^2 " + std::to_string(m.dgamma_pp));
+    EXPECT_NEAR(measures[moved], wanted, 0.05 * kSize);
+    for (std::size_t q = 0; q < 3; ++q) {
+        if (q == moved) continue;
+        EXPECT_LT(std::abs(measures[q]), 0.05 * std::abs(measures[moved])) << "measure " << q;
+    }
+    EXPECT_TRUE(result.summary.contains("dsigma21"));
+}
+}  // namespace
+
+TEST(SeriesIVIncrement, ConditionOneAdvancesGammaAlone) {
+    expect_only_the_requested_measure_moves({1, +1});
+}
+TEST(SeriesIVIncrement, ConditionTwoAdvancesTheGradientAlone) {
+    expect_only_the_requested_measure_moves({2, +1});
+}
+TEST(SeriesIVIncrement, ConditionThreeAdvancesTheSecondGradientAlone) {
+    expect_only_the_requested_measure_moves({3, -1});
+}
+
+TEST(SeriesIVIncrement, BranchesShareTheUniformStageAndEqualARunFromScratch) {
+    test::QuietControl control;
+    const auto first = test::scratch("series_IV_branch_a"),
+               second = test::scratch("series_IV_branch_b");
+    test::run_spec(increment_spec(4, 1), first, control);
+    const auto branched = test::run_spec(increment_spec(5, 1), second, control);
+    EXPECT_TRUE(branched.summary["series_iv_prefix_reused"].get<bool>());
+
+    // The same condition from scratch: a cache with the assembly but no stored prefixes.
+    const auto fresh_cache =
+        std::filesystem::path(DEMLAB_TEST_CACHE) / ("no-prefix-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(fresh_cache);
+    std::filesystem::create_directories(fresh_cache);
+    for (const auto& e : std::filesystem::directory_iterator(
+             std::filesystem::path(DEMLAB_TEST_CACHE) / "assemblies")) {
+        const std::string name = e.path().filename().string();
+        std::error_code
+            ec;  // files of parallel tests come and go: only the finished assemblies matter
+        if (e.is_regular_file() && !name.starts_with("prefix-") &&
+            name.find(".tmp") == std::string::npos)
+            std::filesystem::copy_file(e.path(), fresh_cache / name, ec);
+    }
+    run::Options o;
+    o.payload = test::scratch("series_IV_branch_scratch");
+    o.assembly_cache = fresh_cache;
+    const auto scratch = run::execute(increment_spec(5, 1), o, control);
+    EXPECT_FALSE(scratch.summary["series_iv_prefix_reused"].get<bool>());
+    EXPECT_GT(scratch.summary["steps_this_attempt"].get<double>(),
+              2.0 * branched.summary["steps_this_attempt"].get<double>());
+
+    auto a = store::PayloadReader::open(second), b = store::PayloadReader::open(o.payload);
+    int compared = 0;
+    for (const auto& d : a.list()) {
+        if (!d.path.starts_with("/timeseries/") && !d.path.starts_with("/profiles/")) continue;
+        EXPECT_EQ(a.read(d.path).data, b.read(d.path).data) << d.path;
+        ++compared;
+    }
+    EXPECT_GT(compared, 30);
+    EXPECT_EQ(branched.summary["dsigma21"], scratch.summary["dsigma21"]);
+    std::filesystem::remove_all(fresh_cache);
+}
