@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Service benchmark on loopback: submission and query latency (p50/p99) and throughput with 50
 # concurrent clients, the profile-slice query p99, and demlabd's RSS with 10,000 catalogued jobs
-# while two run. Uses the Release build in build/ (scripts/build) and the fake runner for the
+# while two run, and (on a second daemon with the real runner) the slice query. Uses the Release build in build/ (scripts/build) and the fake runner for the
 # queue load (the figures are about the service, not the physics).
 #   bench/service/run.sh [CLIENTS] [REQUESTS_PER_CLIENT]
 set -euo pipefail
@@ -35,10 +35,26 @@ running=$(curl -s "http://127.0.0.1:$port/v1/jobs?state=running&limit=10" | pyth
 total=$(curl -s "http://127.0.0.1:$port/v1/metrics" | awk '/^demlab_jobs\{/ {s+=$2} END {print s}')
 rss=$(awk '/VmRSS/ {print $2, $3}' /proc/$pid/status)
 echo "rss     catalogued_jobs=$total running=$running VmRSS=$rss"
-# Profile-slice query: needs a real payload (real runner + store) with a 50 x 96 profile dataset.
-if curl -s "http://127.0.0.1:$port/v1/health" | grep -q '"payload_reader":true' && [ -n "${DEMLAB_BENCH_RESULT_ID:-}" ]; then
-  "$lg" "$port" get "$clients" "$per" "/v1/results/$DEMLAB_BENCH_RESULT_ID/data/${DEMLAB_BENCH_DATASET:-profiles/sigma21}?rows=0:50&cols=0:96"
-else
-  echo "slice   skipped: set DEMLAB_BENCH_RESULT_ID (a succeeded job with a 50x96 profile dataset) on a daemon built with src/store"
-fi
+# Profile-slice query: a real result (real runner, 400 disks) with a 51 x 96 profile dataset, served
+# by a second daemon on its own data directory; 50 clients read 50 rows x 96 slices.
+real_data="$data/real"
+mkdir -p "$real_data"
+"$demlabd" --data "$real_data" --port 0 --workers 1 --handler-threads 64 \
+  --assembly-cache "$here/build/assembly-cache" >"$real_data/log" 2>&1 &
+rpid=$!
+for _ in $(seq 100); do [ -s "$real_data/demlabd.port" ] && break; sleep 0.05; done
+rport=$(cat "$real_data/demlabd.port")
+spec='{"schema_version":1,"series":"II","seed":1,"label":"service bench: 96 slices x 51 outputs",
+  "assembly":{"generate":{"particles":400}},"loading":{"gamma_max":0.005},
+  "outputs":{"slices":96,"profile_interval":0.0001,"timeseries_interval":0.0001}}'
+rid=$(curl -s -X POST -H 'Content-Type: application/json' --data "$spec" "http://127.0.0.1:$rport/v1/jobs" |
+  /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["id"])')
+for _ in $(seq 600); do
+  st=$(curl -s "http://127.0.0.1:$rport/v1/jobs/$rid" | /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])')
+  [ "$st" = succeeded ] || [ "$st" = failed ] && break
+  sleep 0.5
+done
+echo "# real job $rid: $st"
+"$lg" "$rport" get "$clients" "$per" "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
+kill "$rpid" 2>/dev/null || true
 echo "# reproduce: bench/service/run.sh $clients $per   (DEMLAB_SQLITE_SYNCHRONOUS=NORMAL to compare)"

@@ -1,6 +1,7 @@
 #include "dem/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -212,7 +213,11 @@ void Simulation::run(std::int64_t n) {
     for (std::int64_t s = 0; s < n; ++s) {
         // Rebuilds happen at the start of a step, so that between steps the neighbour list and the
         // per-pair force buffer describe the last force evaluation (contact diagnostics use them).
-        if (rebuild_pending_) rebuild_neighbours();
+        if (rebuild_pending_) {
+            const auto t0 = std::chrono::steady_clock::now();  // rare: a few per thousand steps
+            rebuild_neighbours();
+            rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        }
         if (scatter) {
             std::fill(fx_.begin(), fx_.end(), 0.0);
             std::fill(fy_.begin(), fy_.end(), 0.0);

@@ -183,6 +183,8 @@ class Simulation {
     double unbalanced_force_ratio() const;
     ContactStats contact_stats() const;
     std::int64_t neighbour_rebuilds() const { return rebuilds_; }
+    /// Wall seconds spent in neighbour-list rebuilds by this object (not state: not checkpointed).
+    double neighbour_search_seconds() const { return rebuild_seconds_; }
     std::size_t neighbour_pairs() const { return pair_j_.size(); }
     /// Contact force on particle id_i from id_j as applied in the last step, for every pair that
     /// carried force: normal and tangential magnitudes (on id_i along -n and t = (-ny, nx)) and the
@@ -284,6 +286,7 @@ class Simulation {
     std::int64_t steps_ = 0;
     double time_ = 0.0;
     std::int64_t rebuilds_ = 0;
+    double rebuild_seconds_ = 0.0;
     bool rebuild_pending_ = false;
 
     std::function<void(Simulation&)> hook_;

@@ -194,6 +194,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             prefix_reused = false;
         }
     }
+    const double assembly_start_s = now_s(t0);
     if (!resume) {
         prepared.emplace(prepare_assembly(spec, options.assembly_cache, threads,
                                           [&](const std::string& stage, std::int64_t steps) {
@@ -205,6 +206,17 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         sim_holder.emplace(std::move(prepared->sim));
     }
     dem::Simulation& sim = *sim_holder;
+    // Where a run's time goes (issue: model only what a scene needs): wall seconds per phase.
+    struct Phases {
+        double assembly = 0, stepping = 0, controller = 0, measurement = 0, checkpoints = 0;
+    } phases;
+    phases.assembly = now_s(t0) - assembly_start_s;
+    const double rebuild_s_at_start = sim.neighbour_search_seconds();
+    auto timed = [](double& into, auto&& fn) {
+        const auto start = Clock::now();
+        fn();
+        into += now_s(start);
+    };
 
     // ---- numerics and controls of the test ----
     const double p0 = 1.0;
@@ -318,7 +330,9 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         return in;
     };
     if (controller) {
-        sim.set_pre_integration_hook([&](dem::Simulation& s) { controller->apply(s, loading.B(), loading.B_rate()); });
+        sim.set_pre_integration_hook([&](dem::Simulation& s) {
+            timed(phases.controller, [&] { controller->apply(s, loading.B(), loading.B_rate()); });
+        });
         // Series IV conditions read the response at particular levels (Table 1).
         if (spec.series == spec::Series::IV) {
             const double k = 2.0 * M_PI * loading.params().n / sim.reference_cell().l2();
@@ -327,6 +341,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         }
     }
     auto checkpoint_to = [&](const std::filesystem::path& where) {
+        const auto start = Clock::now();
         writer->flush();
         store::CheckpointFile f;
         f.version = kStateVersion;
@@ -336,6 +351,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                                           recorder.save(), meta_part,
                                           {static_cast<double>(experiment_start)}});
         store::save_checkpoint(where, f);
+        phases.checkpoints += now_s(start);
     };
 
     if (prefix_reused) {
@@ -358,7 +374,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
 
     while (!loading.done()) {
         sim.control().shear_rate = loading.shear_rate();
-        sim.step();
+        timed(phases.stepping, [&] { sim.step(); });
         ++done_steps;
         loading.advance(sim.dt(), sim.cell().l2());
         if (loading.stage() != stage_before) {
@@ -376,7 +392,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             stage_before = loading.stage();
         }
         recorder.set_lambda_end(loading.lambda_end());
-        recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
+        timed(phases.measurement, [&] { recorder.record_due(sim, instant(), controller ? &*controller : nullptr); });
         if (sim.steps() % kPollInterval == 0) {
             const dem::Stress& s = sim.contact_stress();
             if (!std::isfinite(s.s21) || !std::isfinite(s.s22) || sim.kinetic_energy() > ke_limit)
@@ -405,6 +421,17 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     recorder.write_profile(sim, instant(), controller ? &*controller : nullptr);
 
     const double wall = now_s(t0);
+    const double search = sim.neighbour_search_seconds() - rebuild_s_at_start;
+    // Stepping includes the neighbour search and the controller hook; they are reported apart.
+    const nlohmann::json time_breakdown = {
+        {"assembly", phases.assembly},
+        {"forces_and_integration", phases.stepping - search - phases.controller},
+        {"neighbour_search", search},
+        {"body_force_controller", phases.controller},
+        {"measurement_and_output", phases.measurement},
+        {"checkpoints", phases.checkpoints},
+        {"other", wall - phases.assembly - phases.stepping - phases.measurement - phases.checkpoints},
+    };
     const dem::Stress& s = sim.contact_stress();
     nlohmann::json summary = {
         {"series", std::string(spec::to_string(spec.series))},
@@ -412,6 +439,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"steps", sim.steps() - experiment_start},
         {"steps_this_attempt", done_steps},
         {"wall_time_s", wall},
+        {"time_breakdown_s", time_breakdown},
         {"dt", sim.dt()},
         {"kn_over_p0", sim.contact_law().kn},
         {"gamma_final", sim.cell().shear() - a_ref},

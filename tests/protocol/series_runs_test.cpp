@@ -26,6 +26,22 @@ void expect_payload_basics(const std::filesystem::path& path, const std::string&
     const auto s22 = r.read("/timeseries/sigma22");
     for (std::size_t k = 1; k < s22.data.size(); ++k) EXPECT_NEAR(s22.data[k], -1.0, 0.02) << "row " << k;
 }
+// The phases of the run's wall time: none negative, together the whole, and a controller only
+// where the series has one.
+void expect_time_breakdown(const nlohmann::json& summary, bool constrained) {
+    const auto& t = summary["time_breakdown_s"];
+    double total = 0.0;
+    for (const auto& [phase, seconds] : t.items()) {
+        EXPECT_GE(seconds.get<double>(), -1e-6) << phase;
+        total += seconds.get<double>();
+    }
+    EXPECT_NEAR(total, summary["wall_time_s"].get<double>(), 1e-6);
+    EXPECT_GT(t["forces_and_integration"].get<double>(), 0.0);
+    if (constrained)
+        EXPECT_GT(t["body_force_controller"].get<double>(), 0.0);
+    else
+        EXPECT_EQ(t["body_force_controller"].get<double>(), 0.0);
+}
 }  // namespace
 
 TEST(SeriesRuns, SeriesIShearsFreelyAtConstantSigma22) {
@@ -36,6 +52,7 @@ TEST(SeriesRuns, SeriesIShearsFreelyAtConstantSigma22) {
     EXPECT_GT(r.summary["peak_sigma21"].get<double>(), 0.1);
     EXPECT_GT(c.reports, 0);
     EXPECT_FALSE(std::filesystem::exists(p.string() + ".partial"));
+    expect_time_breakdown(r.summary, false);
 }
 
 TEST(SeriesRuns, SeriesIIHoldsAUniformProfileWithZeroNetBodyForce) {
@@ -47,6 +64,7 @@ TEST(SeriesRuns, SeriesIIHoldsAUniformProfileWithZeroNetBodyForce) {
     EXPECT_LT(r.summary["final_tracking_error"].get<double>(), 0.10);
     auto rd = store::PayloadReader::open(p);
     for (double v : rd.read("/timeseries/body_force_net").data) EXPECT_NEAR(v, 0.0, 1e-9);
+    expect_time_breakdown(r.summary, true);
 }
 
 TEST(SeriesRuns, SeriesIIIFollowsTheSinusoidAndBalancesSlabs) {
