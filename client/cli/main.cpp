@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/analyze.hpp"
 #include "cli/http_client.hpp"
 #include "common/sha256.hpp"
 #include "jobs/job_runner.hpp"
@@ -281,6 +282,8 @@ int main(int argc, char** argv) {
     runc->add_option("-o,--output", out_path, "OUT.h5")->required();
     int threads = 1;
     runc->add_option("--threads", threads, "force-loop threads")->check(CLI::Range(1, 256));
+    demlab::client::AnalyzeCommands analyze;
+    demlab::client::add_analyze_commands(app, analyze);
 
     try {
         app.parse(argc, argv);
@@ -288,6 +291,8 @@ int main(int argc, char** argv) {
         int rc = app.exit(e);
         return rc == 0 ? 0 : k_usage;
     }
+
+    if (analyze.table2->parsed() || analyze.fold->parsed()) return demlab::client::run_analyze(analyze);
 
     auto cfg = read_config_file();
     if (server.empty() && std::getenv("DEMLAB_SERVER")) server = std::getenv("DEMLAB_SERVER");

@@ -1,0 +1,123 @@
+#include "analysis/incremental_moduli.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "analysis/moduli_fit.hpp"
+
+namespace demlab::analysis {
+
+namespace {
+Estimate estimate(const std::vector<double>& v) {
+    Estimate e;
+    e.n = static_cast<int>(v.size());
+    if (v.empty()) {
+        e.mean = std::numeric_limits<double>::quiet_NaN();
+        return e;
+    }
+    for (double x : v) e.mean += x / static_cast<double>(v.size());
+    if (v.size() > 1) {
+        double ss = 0.0;
+        for (double x : v) ss += (x - e.mean) * (x - e.mean);
+        e.standard_error =
+            std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+    }
+    return e;
+}
+
+std::string where(std::size_t k, const char* field) {
+    return "samples[" + std::to_string(k) + "]." + field;
+}
+
+double divisor(double v, std::size_t k, const char* field) {
+    if (v == 0.0)
+        throw FitError(where(k, field) + ": is zero, but this condition's modulus divides by it");
+    return v;
+}
+
+// B1 of conditions 4 and 5: the G^ep part removed with the row's mean G, whose uncertainty adds
+// to the scatter of the samples (first order).
+Estimate separate_b1(const std::vector<const IncrementSample*>& s, const Estimate& G) {
+    if (s.empty() || G.n == 0)
+        return estimate({});  // without G^ep± the B1 part cannot be separated
+    std::vector<double> b1;
+    double lever = 0.0;  // mean dγ/|dγ'|
+    for (const auto* p : s) {
+        b1.push_back((p->dsigma21 - G.mean * p->dgamma) / p->dgamma_p);
+        lever += p->dgamma / p->dgamma_p / static_cast<double>(s.size());
+    }
+    Estimate e = estimate(b1);
+    e.standard_error = std::hypot(e.standard_error, lever * G.standard_error);
+    return e;
+}
+}  // namespace
+
+std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> samples) {
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+        const auto& s = samples[k];
+        if (s.condition < 1 || s.condition > 5)
+            throw FitError(where(k, "condition") + ": must be 1..5");
+        for (auto [v, f] : {std::pair{s.gamma_o, "gamma_o"},
+                            {s.dgamma, "dgamma"},
+                            {s.dgamma_p, "dgamma_p"},
+                            {s.dgamma_pp, "dgamma_pp"},
+                            {s.dsigma21, "dsigma21"}})
+            if (!std::isfinite(v)) throw FitError(where(k, f) + ": is not finite");
+        if (s.condition == 1) divisor(s.dgamma, k, "dgamma");
+        if (s.condition == 2 || s.condition >= 4) divisor(s.dgamma_p, k, "dgamma_p");
+        if (s.condition == 3) divisor(s.dgamma_pp, k, "dgamma_pp");
+    }
+    std::vector<double> levels;
+    for (const auto& s : samples) {
+        const bool known = std::any_of(levels.begin(), levels.end(), [&](double g) {
+            return std::abs(g - s.gamma_o) <= 1e-9 * std::max(std::abs(g), std::abs(s.gamma_o));
+        });
+        if (!known) levels.push_back(s.gamma_o);
+    }
+    std::sort(levels.begin(), levels.end());
+    std::vector<Table2Row> rows;
+    for (const double g : levels) {
+        std::vector<double> g_plus, g_minus, b1_zero, b2_plus, b2_minus;
+        std::vector<const IncrementSample*> c4, c5;
+        for (const auto& s : samples) {
+            if (std::abs(s.gamma_o - g) > 1e-9 * std::max(std::abs(g), std::abs(s.gamma_o)))
+                continue;
+            // Loading and unloading are judged against the uniform stage's direction (dγ/γo,
+            // dγ''/γo).
+            const double dir = s.gamma_o < 0.0 ? -1.0 : 1.0;
+            switch (s.condition) {
+                case 1:
+                    (dir * s.dgamma > 0 ? g_plus : g_minus).push_back(s.dsigma21 / s.dgamma);
+                    break;
+                case 2:
+                    b1_zero.push_back(s.dsigma21 / s.dgamma_p);
+                    break;
+                case 3:
+                    (dir * s.dgamma_pp > 0 ? b2_plus : b2_minus)
+                        .push_back(s.dsigma21 / s.dgamma_pp);
+                    break;
+                case 4:
+                    c4.push_back(&s);
+                    break;
+                case 5:
+                    c5.push_back(&s);
+                    break;
+            }
+        }
+        Table2Row r;
+        r.gamma_o = g;
+        r.G_plus = estimate(g_plus);
+        r.G_minus = estimate(g_minus);
+        r.B1_zero = estimate(b1_zero);
+        r.B2_plus = estimate(b2_plus);
+        r.B2_minus = estimate(b2_minus);
+        r.B1_plus = separate_b1(c4, r.G_plus);
+        r.B1_minus = separate_b1(c5, r.G_minus);
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+}  // namespace demlab::analysis

@@ -1,0 +1,49 @@
+#pragma once
+// Series IV incremental moduli (paper §5.3, Table 2) from the increments of a campaign:
+//     dσ21 ≈ G^ep dγ + B1 |dγ'| + B2^ep dγ''
+// with loading and unloading values of G^ep and B2^ep:
+//     G^ep,+ / G^ep,-   condition 1, dγ/γo > 0 / < 0:      dσ21 / dγ
+//     B1 (dγ = 0)       condition 2:                        dσ21 / |dγ'|
+//     B1 (ratio +0.4)   condition 4 (dγ > 0):               (dσ21 − G^ep,+ dγ) / |dγ'|
+//     B1 (ratio −0.4)   condition 5 (dγ < 0):               (dσ21 − G^ep,− dγ) / |dγ'|
+//     B2^ep,+ / B2^ep,- condition 3, dγ''/γo > 0 / < 0:     dσ21 / dγ''
+// Each modulus is the mean over the samples (seeds, phases) at one γo with its standard error.
+
+#include <span>
+#include <vector>
+
+namespace demlab::analysis {
+
+/// One Series IV increment as measured (or imposed) at its reading levels.
+struct IncrementSample {
+    double gamma_o = 0.0;    ///< strain of the uniform stage
+    int condition = 1;       ///< Table 1 condition, 1..5
+    double dgamma = 0.0;     ///< dγ
+    double dgamma_p = 0.0;   ///< |dγ'| (1/D50)
+    double dgamma_pp = 0.0;  ///< dγ'' (1/D50²)
+    double dsigma21 = 0.0;   ///< dσ21 at the reading levels (p0)
+};
+
+/// Mean and standard error over n samples (n = 0: not measured, mean NaN; n = 1: se 0).
+struct Estimate {
+    double mean = 0.0;
+    double standard_error = 0.0;
+    int n = 0;
+};
+
+struct Table2Row {
+    double gamma_o = 0.0;
+    Estimate G_plus, G_minus;  ///< p0
+    Estimate B1_zero, B1_plus,
+        B1_minus;                ///< D50 p0: dγ = 0, ratio +0.4 (loading), −0.4 (unloading)
+    Estimate B2_plus, B2_minus;  ///< D50² p0
+};
+
+/// One row per distinct γo (relative tolerance 1e-9), increasing. A modulus without samples is
+/// left unmeasured (n = 0), as are B1 at ±0.4 when their γo has no condition 1 sample of the
+/// matching sign (G^ep± is needed to separate B1). Throws FitError naming the sample index and
+/// field when a condition is outside 1..5, a value is not finite, or the increment that a
+/// condition divides by is zero.
+std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> samples);
+
+}  // namespace demlab::analysis

@@ -1,0 +1,111 @@
+// Table 2 moduli from Series IV increments of a synthetic material with known moduli.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "analysis/incremental_moduli.hpp"
+#include "analysis/moduli_fit.hpp"
+
+namespace demlab::analysis {
+namespace {
+
+// dσ21 = G± dγ + B1 |dγ'| + B2± dγ'' with the paper's values at one γo.
+struct Material {
+    double G_plus = 40.0, G_minus = 150.0, B1 = -14.0, B2_plus = -100.0, B2_minus = -16.0;
+    double respond(double dg, double dgp, double dgpp) const {
+        return (dg >= 0 ? G_plus : G_minus) * dg + B1 * dgp +
+               (dgpp >= 0 ? B2_plus : B2_minus) * dgpp;
+    }
+};
+
+std::vector<IncrementSample> campaign(const Material& m, double gamma_o, int seeds, double noise_sd,
+                                      std::mt19937_64& rng) {
+    std::normal_distribution<double> noise(0.0, noise_sd);
+    const double s = 1e-3;
+    std::vector<IncrementSample> out;
+    for (int k = 0; k < seeds; ++k) {
+        const IncrementSample shapes[] = {
+            {gamma_o, 1, s, 0, 0, 0},       {gamma_o, 1, -s, 0, 0, 0},
+            {gamma_o, 2, 0, s, 0, 0},       {gamma_o, 3, 0, 0, s, 0},
+            {gamma_o, 3, 0, 0, -s, 0},      {gamma_o, 4, s, 0.4 * s, 0, 0},
+            {gamma_o, 5, -s, 0.4 * s, 0, 0}};
+        for (IncrementSample x : shapes) {
+            x.dsigma21 = m.respond(x.dgamma, x.dgamma_p, x.dgamma_pp) + noise(rng) * s;
+            out.push_back(x);
+        }
+    }
+    return out;
+}
+
+TEST(IncrementalModuli, ExactIncrementsGiveTheModuliExactly) {
+    std::mt19937_64 rng(1);
+    const Material m;
+    auto samples = campaign(m, 0.01, 1, 0.0, rng);
+    const auto more = campaign(Material{90.0, 160.0, -3.0, -50.0, -20.0}, 0.005, 1, 0.0, rng);
+    samples.insert(samples.end(), more.begin(), more.end());
+    const auto rows = incremental_moduli(samples);
+    ASSERT_EQ(rows.size(), 2u);
+    EXPECT_EQ(rows[0].gamma_o, 0.005);  // sorted by gamma_o
+    const Table2Row& r = rows[1];
+    EXPECT_NEAR(r.G_plus.mean, 40.0, 1e-9);
+    EXPECT_NEAR(r.G_minus.mean, 150.0, 1e-9);
+    EXPECT_NEAR(r.B1_zero.mean, -14.0, 1e-9);
+    EXPECT_NEAR(r.B1_plus.mean, -14.0, 1e-9);  // uncoupled material: the same B1 at every ratio
+    EXPECT_NEAR(r.B1_minus.mean, -14.0, 1e-9);
+    EXPECT_NEAR(r.B2_plus.mean, -100.0, 1e-9);
+    EXPECT_NEAR(r.B2_minus.mean, -16.0, 1e-9);
+    EXPECT_EQ(r.G_plus.n, 1);
+    EXPECT_EQ(r.G_plus.standard_error, 0.0);
+    EXPECT_NEAR(rows[0].B1_zero.mean, -3.0, 1e-9);
+}
+
+TEST(IncrementalModuli, NoisySamplesGiveTheModuliWithinTheirStandardErrors) {
+    std::mt19937_64 rng(2);
+    const Material m;
+    const auto rows = incremental_moduli(campaign(m, 0.02, 24, 5.0, rng));
+    ASSERT_EQ(rows.size(), 1u);
+    const Table2Row& r = rows[0];
+    const std::pair<Estimate, double> checks[] = {
+        {r.G_plus, m.G_plus}, {r.G_minus, m.G_minus}, {r.B1_zero, m.B1},       {r.B1_plus, m.B1},
+        {r.B1_minus, m.B1},   {r.B2_plus, m.B2_plus}, {r.B2_minus, m.B2_minus}};
+    for (const auto& [e, truth] : checks) {
+        EXPECT_EQ(e.n, 24);
+        EXPECT_GT(e.standard_error, 0.0);
+        EXPECT_NEAR(e.mean, truth, 4.0 * e.standard_error);
+    }
+    // B1 at ±0.4 carries G's uncertainty (dγ/|dγ'| = 2.5 times it) on top of its own scatter.
+    EXPECT_GT(r.B1_plus.standard_error, 2.5 * r.G_plus.standard_error);
+}
+
+TEST(IncrementalModuli, BadSamplesAreRefusedWithTheFieldNamed) {
+    auto message = [](std::vector<IncrementSample> s) {
+        try {
+            incremental_moduli(s);
+        } catch (const FitError& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    EXPECT_NE(message({{0.01, 6, 1e-3, 0, 0, 0.1}}).find("samples[0].condition"),
+              std::string::npos);
+    EXPECT_NE(message({{0.01, 1, 0.0, 0, 0, 0.1}}).find("samples[0].dgamma"), std::string::npos);
+    EXPECT_NE(message({{0.01, 1, 1e-3, 0, 0, 0.1}, {0.01, 3, 0, 0, 0.0, 0.1}})
+                  .find("samples[1].dgamma_pp"),
+              std::string::npos);
+    EXPECT_NE(message({{0.01, 2, 0, 1e-3, 0, std::nan("")}}).find("dsigma21"), std::string::npos);
+    EXPECT_TRUE(incremental_moduli({}).empty());
+    // A partial campaign: B1 at +0.4 cannot be separated without G^ep,+, the rest is measured.
+    const std::vector<IncrementSample> some{{0.01, 4, 1e-3, 4e-4, 0, 0.1},
+                                            {0.01, 2, 0, 1e-3, 0, -0.014}};
+    const auto partial = incremental_moduli(some);
+    ASSERT_EQ(partial.size(), 1u);
+    EXPECT_EQ(partial[0].B1_plus.n, 0);
+    EXPECT_TRUE(std::isnan(partial[0].B1_plus.mean));
+    EXPECT_NEAR(partial[0].B1_zero.mean, -14.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace demlab::analysis
