@@ -297,6 +297,13 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
     w_.set_attribute(g, "gamma", now.gamma);
     w_.set_attribute(g, "lambda", now.lambda);
     w_.set_attribute(g, "step", static_cast<std::int64_t>(now.step));
+    // The cell the wrapped x, y live in (basis (l1, 0), (offset, l2)): exporters need it to
+    // write a periodic box, and the time series may not have a row at this step.
+    const dem::Cell& cell = sim.cell();
+    w_.set_attribute(g, "l1", cell.l1());
+    w_.set_attribute(g, "l2", cell.l2());
+    w_.set_attribute(g, "shear", cell.shear());
+    w_.set_attribute(g, "offset", cell.offset());
 }
 
 std::vector<double> Recorder::save() const {
