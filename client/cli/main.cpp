@@ -11,14 +11,17 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/export_command.hpp"
+#include "cli/fetch.hpp"
 #include "cli/http_client.hpp"
-#include "common/sha256.hpp"
 #include "jobs/job_runner.hpp"
 #include "jobs/spec_gateway.hpp"
 
 using demlab::client::ConnectionError;
 using demlab::client::HttpClient;
 using demlab::client::HttpResult;
+using demlab::client::report_error;
+using demlab::client::url_encode;
 using nlohmann::json;
 
 namespace {
@@ -56,24 +59,6 @@ std::map<std::string, std::string> read_config_file() {
     return out;
 }
 
-/// Prints a problem+json (or any error body) to stderr; returns exit code 1.
-int report_error(const HttpResult& r) {
-    auto j = json::parse(r.body, nullptr, false);
-    if (j.is_object() && j.contains("code")) {
-        std::cerr << "demlab: " << r.status << " " << j.value("code", "") << ": "
-                  << j.value("detail", j.value("title", "")) << "\n";
-        if (j.contains("errors")) {
-            for (const auto& e : j["errors"]) {
-                std::cerr << "  " << e.value("pointer", "") << ": "
-                          << e.value("detail", e.value("title", "")) << "\n";
-            }
-        }
-    } else {
-        std::cerr << "demlab: HTTP " << r.status << ": " << r.body.substr(0, 500) << "\n";
-    }
-    return k_failed;
-}
-
 int exit_for_state(const std::string& s) {
     if (s == "succeeded") return k_ok;
     if (s == "cancelled") return k_cancelled;
@@ -86,20 +71,6 @@ std::string read_file(const std::string& path) {
     std::stringstream ss;
     ss << in.rdbuf();
     return ss.str();
-}
-
-std::string url_encode(const std::string& s) {
-    std::string out;
-    for (unsigned char c : s) {
-        if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~' || c == ':') {
-            out += static_cast<char>(c);
-        } else {
-            char buf[4];
-            std::snprintf(buf, sizeof buf, "%%%02X", c);
-            out += buf;
-        }
-    }
-    return out;
 }
 
 class Progress {
@@ -282,6 +253,9 @@ int main(int argc, char** argv) {
     int threads = 1;
     runc->add_option("--threads", threads, "force-loop threads")->check(CLI::Range(1, 256));
 
+    demlab::client::ExportOptions export_opts;
+    auto* exportc = demlab::client::add_export_command(app, export_opts);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -333,6 +307,8 @@ int main(int argc, char** argv) {
                 return k_cancelled;
             }
         }
+
+        if (exportc->parsed()) return demlab::client::run_export(export_opts, server, token);
 
         HttpClient c(server, token);
         if (submit->parsed()) {
@@ -438,32 +414,7 @@ int main(int argc, char** argv) {
             if (!csv) std::cout << "\n";
             return k_ok;
         }
-        if (fetch->parsed()) {
-            auto meta = c.request("GET", "/v1/results/" + url_encode(id));
-            if (meta.status != 200) return report_error(meta);
-            std::string want = json::parse(meta.body)["payload"].value("sha256", "");
-            auto r = c.request("GET", "/v1/results/" + url_encode(id) + "/payload");
-            if (r.status != 200) return report_error(r);
-            std::string got = demlab::server::sha256_hex(r.body);
-            if (got != want) {
-                std::cerr << "demlab: SHA-256 mismatch for " << id << ": catalog " << want
-                          << ", downloaded " << got << "; nothing written\n";
-                return k_failed;
-            }
-            std::string tmp = out_path + ".partial";
-            {
-                std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-                out.write(r.body.data(), static_cast<std::streamsize>(r.body.size()));
-                if (!out) {
-                    std::cerr << "demlab: cannot write " << out_path << "\n";
-                    return k_usage;
-                }
-            }
-            std::filesystem::rename(tmp, out_path);
-            std::cerr << "demlab: wrote " << out_path << " (" << r.body.size() << " bytes, sha256 "
-                      << got << " verified)\n";
-            return k_ok;
-        }
+        if (fetch->parsed()) return demlab::client::fetch_payload(c, id, out_path);
     } catch (const ConnectionError& e) {
         std::cerr << "demlab: " << e.what() << "\n";
         return k_usage;
