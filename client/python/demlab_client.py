@@ -26,6 +26,13 @@ class DemlabError(Exception):
 
 
 class Client:
+    """A connection to one demlabd.
+
+    `server` defaults to $DEMLAB_SERVER, else http://127.0.0.1:8080; `token` (a bearer token) to
+    $DEMLAB_TOKEN, else none (quickstart mode). `timeout` is per request, in seconds. Every method
+    raises DemlabError when the daemon refuses a request or cannot be reached.
+    """
+
     def __init__(self, server=None, token=None, timeout=30.0):
         self.server = (server or os.environ.get("DEMLAB_SERVER") or "http://127.0.0.1:8080").rstrip("/")
         self.token = token if token is not None else os.environ.get("DEMLAB_TOKEN", "")
@@ -58,7 +65,12 @@ class Client:
 
     # -- jobs -----------------------------------------------------------------------------
     def submit(self, spec, force=False, priority=0, idempotency_key=None):
-        """Submits an experiment or a campaign ({"campaign": ...}); returns the reply body."""
+        """Submits an experiment or a campaign ({"campaign": ...}); returns the reply body.
+
+        The reply is the job ({"id", "state", ...}) or, for a campaign, {"id", "job_ids"}.
+        `force` reruns a spec that already succeeded (otherwise its job is returned);
+        `priority` is -10..10; the same `idempotency_key` makes a retried submission safe.
+        """
         q = {}
         if force:
             q["force"] = "true"
@@ -69,9 +81,11 @@ class Client:
         return self._request("POST", path, spec, h)
 
     def get(self, job_id):
+        """The job: {"id", "state", "progress", "strain", "eta_s", "error", ...}."""
         return self._request("GET", "/v1/jobs/" + urllib.parse.quote(job_id))
 
     def cancel(self, job_id):
+        """Asks the daemon to cancel the job; returns the job with its new state."""
         return self._request("DELETE", "/v1/jobs/" + urllib.parse.quote(job_id))
 
     def list_jobs(self, limit=100, **filters):
@@ -89,10 +103,15 @@ class Client:
                 return
 
     def campaign(self, campaign_id):
+        """A campaign: its jobs and their states."""
         return self._request("GET", "/v1/campaigns/" + urllib.parse.quote(campaign_id))
 
     def wait(self, job_id, timeout=None, use_sse=True, on_event=None):
-        """Blocks until the job is final; returns the job. SSE first, polling as a fallback."""
+        """Blocks until the job is final; returns the job. SSE first, polling as a fallback.
+
+        `timeout` (s) raises TimeoutError when the job is still running by then;
+        `on_event(type, data)` sees every server-sent event ("progress", "state", ...).
+        """
         deadline = None if timeout is None else time.monotonic() + timeout
         last_id = ""
         while True:
@@ -138,9 +157,11 @@ class Client:
 
     # -- results --------------------------------------------------------------------------
     def result(self, job_id):
+        """The result of a succeeded job: summary metrics and the payload's size and sha256."""
         return self._request("GET", "/v1/results/" + urllib.parse.quote(job_id))
 
     def datasets(self, job_id):
+        """Every dataset of the job's payload: [{"path", "dims", "units", ...}, ...]."""
         return self._request("GET", f"/v1/results/{urllib.parse.quote(job_id)}/data")["datasets"]
 
     def data(self, job_id, dataset, rows=None, cols=None):
