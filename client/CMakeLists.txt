@@ -7,3 +7,5 @@ target_link_libraries(demlab PRIVATE demlab_server_core demlab_interop CLI11::CL
                       demlab_warnings)
 
 install(TARGETS demlab RUNTIME DESTINATION bin)
+install(FILES completion/demlab.bash DESTINATION share/bash-completion/completions
+        RENAME demlab)

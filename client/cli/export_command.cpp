@@ -10,15 +10,6 @@
 namespace demlab::client {
 namespace {
 
-std::string allowed_formats() {
-    std::string s;
-    for (const auto& n : interop::format_names()) {
-        if (!s.empty()) s += ", ";
-        s += n;
-    }
-    return s;
-}
-
 // A SOURCE that names no file but looks like a path is a typo, not a job id.
 bool looks_like_path(const std::string& s) {
     return s.find('/') != std::string::npos || s.ends_with(".h5") || s.ends_with(".partial");
@@ -31,7 +22,7 @@ CLI::App* add_export_command(CLI::App& app, ExportOptions& opts) {
         "export", "export a payload (FILE.h5 or job id) for LAMMPS, OVITO, ParaView or CSV");
     cmd->add_option("source", opts.source, "payload FILE.h5, or a job id to fetch first")
         ->required();
-    cmd->add_option("-f,--format", opts.format, "one of: " + allowed_formats())
+    cmd->add_option("-f,--format", opts.format, "export format (docs/interop.md)")
         ->required()
         ->check(CLI::IsMember(interop::format_names()));
     cmd->add_option("-o,--output", opts.out,

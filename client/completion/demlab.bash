@@ -1,0 +1,87 @@
+# bash completion for demlab (the demlabd client). Installed to
+# share/bash-completion/completions/demlab; or `source` this file. Kept in step with the CLI's
+# subcommands by tests/completion (which compares it with `demlab --help`).
+
+_demlab() {
+    local cur prev words cword
+    if declare -F _init_completion >/dev/null; then
+        _init_completion || return
+    else
+        cur=${COMP_WORDS[COMP_CWORD]}
+        prev=${COMP_WORDS[COMP_CWORD - 1]}
+        words=("${COMP_WORDS[@]}")
+        cword=$COMP_CWORD
+    fi
+
+    local commands="submit status wait list cancel get data fetch run export"
+    local global="--server --token --help"
+
+    # The subcommand: the first word after demlab that is not an option or its value.
+    local cmd="" i
+    for ((i = 1; i < cword; i++)); do
+        case ${words[i]} in
+            --server | --token) ((i++)) ;;
+            -*) ;;
+            *) cmd=${words[i]}; break ;;
+        esac
+    done
+
+    local opts files=""
+    case $cmd in
+        "")
+            case $prev in
+                --server | --token) return ;;
+            esac
+            if [[ $cur == -* ]]; then
+                COMPREPLY=($(compgen -W "$global" -- "$cur"))
+            else
+                COMPREPLY=($(compgen -W "$commands" -- "$cur"))
+            fi
+            return
+            ;;
+        submit) opts="--wait --force --priority --idempotency-key -q --quiet --help"; files=json ;;
+        status) opts="--json --help" ;;
+        wait) opts="-q --quiet --help" ;;
+        list)
+            opts="--state --owner --series --n --phi --gamma_o --condition --campaign
+                  --created_after --created_before --sort --limit --all --json --help"
+            ;;
+        cancel | get) opts="--help" ;;
+        data) opts="--rows --cols --csv --help" ;;
+        fetch) opts="-o --output --help" ;;
+        run) opts="-o --output --threads --help"; files=json ;;
+        export) opts="-f --format -o --output --snapshot --help"; files=h5 ;;
+        *) return ;;
+    esac
+
+    case $prev in
+        -f | --format)
+            [[ $cmd == export ]] && COMPREPLY=($(compgen -W "lammps-dump xyz xdmf csv" -- "$cur"))
+            return
+            ;;
+        --state)
+            COMPREPLY=($(compgen -W "queued running succeeded failed cancelled" -- "$cur"))
+            return
+            ;;
+        --series)
+            COMPREPLY=($(compgen -W "I II III IV" -- "$cur"))
+            return
+            ;;
+        -o | --output)
+            COMPREPLY=($(compgen -f -- "$cur"))
+            return
+            ;;
+        --priority | --idempotency-key | --threads | --snapshot | --rows | --cols | --limit | \
+            --owner | --n | --phi | --gamma_o | --condition | --campaign | --created_after | \
+            --created_before | --sort | --server | --token)
+            return
+            ;;
+    esac
+
+    if [[ $cur == -* ]]; then
+        COMPREPLY=($(compgen -W "$opts" -- "$cur"))
+    elif [[ -n $files ]]; then
+        COMPREPLY=($(compgen -f -X "!*.$files" -- "$cur") $(compgen -d -- "$cur"))
+    fi
+}
+complete -o filenames -F _demlab demlab
