@@ -111,6 +111,16 @@ TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
     auto [rc5, out5] = run_command(cli + " list --json --state succeeded");
     EXPECT_EQ(rc5, 0);
     EXPECT_NE(out5.find(id), std::string::npos);
+    // export with a job id: the payload is fetched (verified) next to the output first. The
+    // fake runner's payload is not HDF5, so the export itself then fails, naming the file (the
+    // formats are tested on real payloads in tests/interop).
+    auto [rc6, out6] = run_command(cli + " export " + id + " --format csv -o " +
+                                   (d.path() / "csv").string() + " 2>&1");
+    EXPECT_TRUE(std::filesystem::exists(d.path() / (id + ".h5"))) << out6;
+    EXPECT_EQ(rc6, 1) << out6;
+    EXPECT_NE(out6.find(id + ".h5"), std::string::npos) << out6;
+    auto [rc7, out7] = run_command(cli + " export nosuchjob --format csv 2>&1");
+    EXPECT_EQ(rc7, 1) << out7;
 }
 
 TEST(ServiceCore, CampaignFiltersAndPagination) {
