@@ -57,7 +57,11 @@ _demlab() {
                 case ${words[j]} in -*) ;; *) sub=${words[j]}; break ;; esac
             done
             if [[ -z $sub ]]; then
-                COMPREPLY=($(compgen -W "table2 fold" -- "$cur"))
+                if [[ $cur == -* ]]; then
+                    COMPREPLY=($(compgen -W "--help" -- "$cur"))
+                else
+                    COMPREPLY=($(compgen -W "table2 fold" -- "$cur"))
+                fi
                 return
             fi
             opts="--help"
