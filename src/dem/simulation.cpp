@@ -153,6 +153,25 @@ Vec2 Simulation::fluctuation_displacement(std::size_t i) const {
     return {u.x - (f11 * refx_[i] + f12 * refy_[i]), u.y - f22 * refy_[i]};
 }
 
+void Simulation::horizontal_fluctuations(std::span<double> s2, std::span<double> u1, std::span<double> v1) const {
+    const std::size_t n = size();
+    if (s2.size() != n || u1.size() != n || v1.size() != n)
+        throw std::invalid_argument("horizontal_fluctuations: spans must have size() elements");
+    // The same expressions as height_fraction, unwrapped_position and fluctuation_displacement,
+    // with the cell's constants hoisted (the results are the same to the bit).
+    const Cell& r = ref_cell_;
+    const double f11 = cell_.l1() / r.l1();
+    const double f12 = (cell_.shear() * cell_.l2() - f11 * r.shear() * r.l2()) / r.l2();
+    const double l1 = cell_.l1(), off = cell_.offset();
+    for (std::size_t i = 0; i < n; ++i) {
+        const Kinematics& k = kin_[i];
+        s2[i] = k.sy - std::floor(k.sy);
+        const double ux = l1 * (k.sx + imx_[i]) + off * (k.sy + imy_[i]);
+        u1[i] = ux - (f11 * refx_[i] + f12 * refy_[i]);
+        v1[i] = k.vx;
+    }
+}
+
 Vec2 Simulation::displacement(std::size_t i) const {
     const Vec2 u = unwrapped_position(i);
     return {u.x - refx_[i], u.y - refy_[i]};

@@ -156,6 +156,10 @@ class Simulation {
     /// Displacement relative to the affine map of the cell since the reference:
     /// x(t) - F X_ref with F = h(t) h_ref^-1 (shear counted in total, not reduced).
     Vec2 fluctuation_displacement(std::size_t i) const;
+    /// In one pass over all particles (spans of size()): the normalised height s2 in [0,1), the x1
+    /// component of fluctuation_displacement and of the fluctuation velocity. The body-force
+    /// controller needs these every step; per-particle calls cost as much as the force loop.
+    void horizontal_fluctuations(std::span<double> s2, std::span<double> u1, std::span<double> v1) const;
     /// The cell when set_reference() was called (gamma = 0 of the experiment).
     const Cell& reference_cell() const { return ref_cell_; }
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }

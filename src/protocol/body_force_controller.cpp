@@ -10,7 +10,8 @@ namespace demlab::protocol {
 
 BodyForceController::BodyForceController(const ControllerParams& params, double t_c, double l2)
     : params_(params), omega_(params.omega_c / t_c) {
-    if (!(params.node_spacing >= 0.25)) throw std::invalid_argument("numerics.body_force.node_spacing must be >= 0.25");
+    if (!(params.node_spacing >= 0.25))
+        throw std::invalid_argument("numerics.body_force.node_spacing must be >= 0.25");
     const int nodes = std::max(4, static_cast<int>(std::lround(l2 / params.node_spacing)));
     integral_.assign(static_cast<std::size_t>(nodes), 0.0);
 }
@@ -25,24 +26,28 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     accel_.assign(m, 0.0);
     node_of_.resize(n);
     weight_.resize(n);
+    height_.resize(n);
+    u_.resize(n);
+    v_.resize(n);
+    // The cell carries A x2: only the displacement relative to the cell's affine map counts.
+    sim.horizontal_fluctuations(height_, u_, v_);
     for (std::size_t i = 0; i < n; ++i) {
-        const double s = sim.height_fraction(i) * m;
-        const int lo = static_cast<int>(std::floor(s - 0.5));  // nodes at (j + 0.5) / m
-        const double w_hi = s - 0.5 - lo;                       // weight of node lo + 1
-        const int j0 = ((lo % m) + m) % m;
+        const double s = height_[i] * m;  // in [0, m)
+        const int lo =
+            static_cast<int>(std::floor(s - 0.5));  // nodes at (j + 0.5) / m: lo in [-1, m-1]
+        const double w_hi = s - 0.5 - lo;           // weight of node lo + 1
+        const int j0 = lo < 0 ? m - 1 : lo;
+        const int j1 = j0 + 1 == m ? 0 : j0 + 1;
         node_of_[i] = j0;
         weight_[i] = w_hi;
         const double mi = sim.mass(i);
-        // The cell carries A x2: only the displacement relative to the cell's affine map counts.
-        const double u = sim.fluctuation_displacement(i).x;
-        const double v = sim.velocity(i).x;
-        const int j1 = (j0 + 1) % m;
-        sum_m_[j0] += (1.0 - w_hi) * mi;
-        sum_m_[j1] += w_hi * mi;
-        sum_mu_[j0] += (1.0 - w_hi) * mi * u;
-        sum_mu_[j1] += w_hi * mi * u;
-        sum_mv_[j0] += (1.0 - w_hi) * mi * v;
-        sum_mv_[j1] += w_hi * mi * v;
+        const double m0 = (1.0 - w_hi) * mi, m1 = w_hi * mi;
+        sum_m_[j0] += m0;
+        sum_m_[j1] += m1;
+        sum_mu_[j0] += m0 * u_[i];
+        sum_mu_[j1] += m1 * u_[i];
+        sum_mv_[j0] += m0 * v_[i];
+        sum_mv_[j1] += m1 * v_[i];
     }
     const double dt = sim.dt();
     const double w2 = omega_ * omega_;
@@ -60,6 +65,7 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     // the field itself, not its filtered image, has the amplitude B.
     const double filter = measure::hat_average_factor(n_, m);
     max_error_ = 0.0;
+    double total = 0.0;  // sum of the particle forces before the mean is removed: sum_j a_j M_j
     for (int j = 0; j < m; ++j) {
         if (sum_m_[j] <= 0.0) continue;
         const double sj = (j + 0.5) / m;
@@ -70,21 +76,16 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
         accel_[j] = w2 * e + 2.0 * params_.zeta * omega_ * de +
                     params_.integral * omega_ * w2 * integral_[j];
         max_error_ = std::max(max_error_, std::abs(e));
-    }
-    auto bx = sim.body_force_x();
-    double total = 0.0, total_mass = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const int j0 = node_of_[i], j1 = (j0 + 1) % m;
-        const double b = sim.mass(i) * ((1.0 - weight_[i]) * accel_[j0] + weight_[i] * accel_[j1]);
-        bx[i] = b;
-        total += b;
-        total_mass += sim.mass(i);
+        total += accel_[j] * sum_m_[j];
     }
     // No net force: a rigid drift of the whole periodic packing is not part of the target.
-    const double mean_accel = total / total_mass;
+    const double mean_accel = total / tm;
+    auto bx = sim.body_force_x();
     net_force_ = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-        bx[i] -= sim.mass(i) * mean_accel;
+        const int j0 = node_of_[i], j1 = j0 + 1 == m ? 0 : j0 + 1;
+        bx[i] =
+            sim.mass(i) * ((1.0 - weight_[i]) * accel_[j0] + weight_[i] * accel_[j1] - mean_accel);
         net_force_ += bx[i];
     }
 }

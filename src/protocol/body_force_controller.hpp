@@ -55,6 +55,7 @@ private:
     std::vector<double> sum_m_, sum_mu_, sum_mv_, accel_;
     std::vector<std::int32_t> node_of_;
     std::vector<double> weight_;
+    std::vector<double> height_, u_, v_;  // per-particle inputs of this step (reused buffers)
     double max_error_ = 0.0;
     double net_force_ = 0.0;
 };
