@@ -60,10 +60,10 @@ void Simulation::rebuild_neighbours() {
     const double l1 = cell_.l1(), l2 = cell_.l2();
     const double need1 = c * (1.0 + std::abs(off) / l2);
     if (l1 < 2.0 * need1 || l2 < 2.0 * c) {
-        throw std::invalid_argument(
-            "cell too small for periodic images: l1 = " + std::to_string(l1) +
-            ", l2 = " + std::to_string(l2) + " must exceed twice the largest pair cut-off " +
-            std::to_string(c) + " (more particles or aspect closer to 1)");
+        throw CellTooSmall("cell too small for periodic images: l1 = " + std::to_string(l1) +
+                           ", l2 = " + std::to_string(l2) +
+                           " must exceed twice the largest pair cut-off " + std::to_string(c) +
+                           " (more particles or aspect closer to 1)");
     }
     const int n1 = std::max(1, static_cast<int>(std::floor(l1 / need1)));
     const int n2 = std::max(1, static_cast<int>(std::floor(l2 / c)));

@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <vector>
 
 #include "dem/cell.hpp"
@@ -26,6 +27,14 @@
 namespace demlab::dem {
 
 class ThreadTeam;
+
+/// The cell became narrower than twice the largest pair cut-off (at its current shear offset):
+/// periodic images would interact. Its own type so that callers can name the cause (too few
+/// particles for their sizes) instead of filing it with the other invalid arguments.
+class CellTooSmall : public std::invalid_argument {
+  public:
+    using std::invalid_argument::invalid_argument;
+};
 
 /// Initial description of one disk, real coordinates in D50.
 struct Disk {
@@ -103,6 +112,8 @@ class Simulation {
     static double critical_time_step(double m_min, const ContactLaw& law);
     /// sqrt(m_min / max(kn, kt)): the time-step unit the spec's time_step_fraction multiplies.
     double contact_time() const;
+    /// Largest pair cut-off (2 r_max + skin): the cell must exceed twice it at every shear offset.
+    double pair_cutoff() const { return max_cutoff_; }
 
     /// Advances n steps. Calls the pre-integration hook every step when one is set.
     void run(std::int64_t n);

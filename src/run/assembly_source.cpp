@@ -1,10 +1,12 @@
 #include "run/assembly_source.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <optional>
 
 #include "assembly/io.hpp"
+#include "assembly/size_distribution.hpp"
 #include "run/runner.hpp"
 #include "spec/codes.hpp"
 #include "spec/sha256.hpp"
@@ -118,14 +120,29 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) 
     num.local_damping = 0.7;
     num.skin = spec.numerics.skin;
     num.threads = threads;
-    dem::Simulation sim(a.disks, a.cell, law, num);
-    dem::CellControl& c = sim.control();
-    c.mode11 = c.mode22 = dem::AxisMode::stress;
-    c.shear_mode = dem::AxisMode::stress;
-    c.target11 = c.target22 = -1.0;
-    c.target21 = 0.0;
-    c.max_rate = 5e-3;
-    assembly::equilibrate(sim, 1e-4, 5'000'000, {}, "import");
+    // An imported packing that cannot be equilibrated is the user's: these escaped as internal
+    // errors (retried by the daemon) before.
+    std::optional<dem::Simulation> made;
+    try {
+        made.emplace(a.disks, a.cell, law, num);
+        dem::CellControl& c = made->control();
+        c.mode11 = c.mode22 = dem::AxisMode::stress;
+        c.shear_mode = dem::AxisMode::stress;
+        c.target11 = c.target22 = -1.0;
+        c.target21 = 0.0;
+        c.max_rate = 5e-3;
+        assembly::equilibrate(*made, 1e-4, 5'000'000, {}, "import");
+    } catch (const dem::CellTooSmall& e) {
+        throw RunError(std::string(spec::codes::cell_too_small),
+                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
+    } catch (const std::invalid_argument& e) {
+        throw RunError(std::string(spec::codes::import_unreadable),
+                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
+    } catch (const std::runtime_error& e) {
+        throw RunError(std::string(spec::codes::compaction_failed),
+                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
+    }
+    dem::Simulation& sim = *made;
     sim.zero_velocities();
     sim.set_reference();
     const std::string id = spec::sha256_hex(spec.assembly.import_content);
@@ -133,7 +150,61 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) 
                            {"void_ratio", assembly::void_ratio(sim)}, {"kn_over_p0", kn}};
     return {std::move(sim), id, meta, false};
 }
+// Refuses, before any compaction, a packing whose cell would be too narrow for its largest disk
+// under the planned shear (the runner checks the made packing exactly; this estimate saves making
+// one that cannot run, e.g. the widest size ratio with few particles). The cell at the target void
+// ratio: area = solid (1 + e), l1 = sqrt(area / aspect), l2 = aspect l1; c = d_max + skin.
+void refuse_unfit_cell(const spec::ExperimentSpec& spec) {
+    const auto& g = spec.assembly.generate;
+    const auto d = assembly::sample_diameters(static_cast<std::size_t>(g.particles), g.d_min,
+                                              g.d_max, spec.seed);
+    double solid = 0.0, d_big = 0.0;
+    for (double x : d) {
+        solid += M_PI * 0.25 * x * x;
+        d_big = std::max(d_big, x);
+    }
+    const double l1 = std::sqrt(solid * (1.0 + g.target_void_ratio) / g.aspect), l2 = g.aspect * l1;
+    const std::string problem = cell_fit_problem(spec, l1, l2, d_big + spec.numerics.skin);
+    if (problem.empty()) return;
+    throw RunError(std::string(spec::codes::cell_too_small),
+                   "/assembly/generate/particles: " + std::to_string(g.particles) +
+                       " disks (largest d = " + std::to_string(d_big) +
+                       " D50) make a cell too small for the loading: " + problem,
+                   ErrorKind::user);
+}
 }  // namespace
+
+double planned_seam_offset(const spec::ExperimentSpec& spec, double l1, double l2) {
+    double shear = 0.0;
+    switch (spec.series) {
+        case spec::Series::I:
+        case spec::Series::II:
+            shear = spec.loading.gamma_max.value_or(0.0);
+            break;
+        case spec::Series::III:
+            shear = 0.0;
+            break;
+        case spec::Series::IV: {
+            const double k = 2.0 * M_PI * spec.loading.n.value_or(1) / l2;
+            const double size = spec.loading.increment ? spec.loading.increment->size : 0.0;
+            shear = spec.loading.gamma_o.value_or(0.0) + std::max(size, size / (k * k));
+            break;
+        }
+    }
+    return std::min(0.5 * l1, shear * l2);
+}
+
+std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double l2, double c) {
+    const double margin_c = 1.05 * c;
+    const double need1 = 2.0 * margin_c * (1.0 + planned_seam_offset(spec, l1, l2) / l2);
+    const double need2 = 2.0 * margin_c;
+    if (l1 >= need1 && l2 >= need2) return "";
+    return "l1 = " + std::to_string(l1) + ", l2 = " + std::to_string(l2) +
+           " D50 must be at least " + std::to_string(need1) + " and " + std::to_string(need2) +
+           " (twice the pair cut-off, widened by the seam's offset): use more particles, a smaller "
+           "d_max or an "
+           "aspect closer to 1";
+}
 
 std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
     const auto p = generate_params(spec, 1);
@@ -168,11 +239,17 @@ PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec, const std::f
         case spec::AssemblyKind::generate:
             break;
     }
+    refuse_unfit_cell(spec);
     const std::string id = generated_assembly_id(spec);
     if (auto a = load_from_cache(cache, id, threads)) return std::move(*a);
     std::optional<assembly::Assembly> made;
     try {
         made.emplace(assembly::generate(generate_params(spec, threads), progress));
+    } catch (const dem::CellTooSmall& e) {
+        // The estimate above passed, but the compaction (denser on its way, its shear servo
+        // offsetting the seam) still brought the images within reach: the same cause.
+        throw RunError(std::string(spec::codes::cell_too_small),
+                       "/assembly/generate/particles: " + std::string(e.what()), ErrorKind::user);
     } catch (const std::invalid_argument& e) {
         throw RunError(std::string(spec::codes::schema_violation), e.what(), ErrorKind::user);
     } catch (const std::runtime_error& e) {

@@ -20,6 +20,16 @@ struct PreparedAssembly {
     bool from_cache = false;
 };
 
+/// Largest |offset| of the sheared seam (D50) that the spec's loading reaches on a cell l1 x l2:
+/// the cell shear A of the schedule times l2, at most l1 / 2 (the basis is then reduced).
+/// Series III does not shear the cell; Series IV's increment adds dA (condition 3: s / k^2).
+double planned_seam_offset(const spec::ExperimentSpec& spec, double l1, double l2);
+
+/// Whether a cell of l1 x l2 keeps every periodic image beyond the pair cut-off c through the
+/// planned shear (the neighbour search needs l1 >= 2c (1 + |offset| / l2) and l2 >= 2c); a 5%
+/// margin on c covers the servo's change of l2. Empty when it does, else the requirement as text.
+std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double l2, double c);
+
 /// Content hash of the parameters that determine a generated assembly.
 std::string generated_assembly_id(const spec::ExperimentSpec& spec);
 

@@ -246,6 +246,21 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                            sim.reference_cell().l2());
         controller->set_profile(loading.params().n, loading.params().phi);
     }
+    // What only the packing can tell, refused before the first step (escaping the loop as an
+    // std::invalid_argument, the daemon filed it as an internal error and retried it).
+    if (const std::string bad =
+            cell_fit_problem(spec, sim.cell().l1(), sim.cell().l2(), sim.pair_cutoff());
+        !bad.empty())
+        throw RunError(std::string(spec::codes::cell_too_small),
+                       "/assembly: the cell is too small for the loading: " + bad, ErrorKind::user);
+    // With fewer than two nodes per period the nodes' hat means alias the target to another mode.
+    if (controller && controller->nodes() < 2 * loading.params().n)
+        control.on_notice(
+            "/loading/n: " + std::to_string(loading.params().n) +
+            " periods over l2 = " + std::to_string(sim.reference_cell().l2()) +
+            " D50 need at least " + std::to_string(2 * loading.params().n) +
+            " body-force nodes, the cell has " + std::to_string(controller->nodes()) +
+            ": the imposed profile is aliased (lower n or numerics.body_force.node_spacing)");
     const std::int64_t planned = static_cast<std::int64_t>(std::ceil(loading.duration() / sim.dt()));
     if (options.max_steps > 0 && planned > options.max_steps)
         throw RunError(std::string(spec::codes::too_many_steps),
@@ -343,6 +358,15 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         end0.stage = 0;
         recorder.set_baseline_sigma21(recorder.measure_reading_sigma21(sim, end0));
     }
+    // gamma_o = 0: the schedule starts inside the increment, so the loop below never sees the
+    // uniform stage end and the summary had no baseline (no dsigma21). That stage's end is the
+    // reference state: record it as stage 0 and take the baseline from it, as the loop does.
+    if (!resume && spec.series == spec::Series::IV && loading.stage() == 1) {
+        Instant end0 = instant();
+        end0.stage = 0;
+        recorder.write_profile(sim, end0, controller ? &*controller : nullptr);
+        recorder.set_baseline_sigma21(recorder.last_reading_sigma21());
+    }
     // A stored prefix was saved inside a step's iteration, before that step's outputs: record them
     // now, as the run that made the prefix did.
     recorder.set_lambda_end(loading.lambda_end());
@@ -358,7 +382,14 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
 
     while (!loading.done()) {
         sim.control().shear_rate = loading.shear_rate();
-        sim.step();
+        try {
+            sim.step();
+        } catch (const dem::CellTooSmall& e) {
+            // The geometry check above leaves a margin; a cell that still closes on its periodic
+            // images (a strongly compacting packing) is the user's, not an internal error.
+            throw RunError(std::string(spec::codes::cell_too_small),
+                           std::string("/assembly: ") + e.what(), ErrorKind::user);
+        }
         ++done_steps;
         loading.advance(sim.dt(), sim.cell().l2());
         if (loading.stage() != stage_before) {

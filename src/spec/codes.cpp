@@ -41,6 +41,7 @@ constexpr std::array k_catalogue = {
     CodeInfo{campaign_sweep_path, 422, "Sweep path cannot be set"},
     CodeInfo{import_unreadable, 422, "Imported assembly unreadable"},
     CodeInfo{stored_assembly_unknown, 422, "Stored assembly unknown"},
+    CodeInfo{cell_too_small, 422, "Cell too small for the shear"},
 
     CodeInfo{auth_missing, 401, "Credentials missing"},
     CodeInfo{auth_invalid, 401, "Credentials invalid"},

@@ -54,6 +54,7 @@ inline constexpr std::string_view campaign_sweep_path = "demlab.validation.304";
 // validation: checks that need the store or the file content (done by the runner/server)
 inline constexpr std::string_view import_unreadable = "demlab.validation.401";
 inline constexpr std::string_view stored_assembly_unknown = "demlab.validation.402";
+inline constexpr std::string_view cell_too_small = "demlab.validation.403";
 
 // service (daemon): auth
 inline constexpr std::string_view auth_missing = "demlab.auth.001";

@@ -1,0 +1,115 @@
+// Hard cases that must be refused before anything runs, with the offending field named: the
+// validator's pointer and allowed range for values outside the schema, the runner's RunError for
+// what only the packing can tell.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "dem/simulation.hpp"
+#include "spec/codes.hpp"
+#include "spec/validate.hpp"
+#include "run/runner.hpp"
+#include "tiny_packing.hpp"
+
+using namespace demlab;
+using json = nlohmann::json;
+
+namespace {
+// The first problem of a request that must be refused; fails the test when there is none.
+spec::Problem only_problem(const json& request) {
+    const auto problems = spec::validate_experiment(request);
+    EXPECT_EQ(problems.size(), 1u) << request.dump();
+    return problems.empty() ? spec::Problem{} : problems.front();
+}
+
+json series_iv() { return test::example("series_IV_condition1_unloading"); }
+}  // namespace
+
+TEST(StabilityRefusal, TimeStepFractionAboveTheSchemaLimitIsRefusedAndTheLimitIsStable) {
+    json r = test::base_spec("I");
+    r["numerics"]["time_step_fraction"] = 0.36;
+    const auto p = only_problem(r);
+    EXPECT_EQ(p.code, spec::codes::above_maximum);
+    EXPECT_EQ(p.pointer, "/numerics/time_step_fraction");
+    EXPECT_NE(p.allowed.find("0.35"), std::string::npos) << p.allowed;
+    r["numerics"]["time_step_fraction"] = 0.0;
+    EXPECT_EQ(only_problem(r).code, spec::codes::below_minimum);
+    // The schema's limit must itself lie below the integrator's: dt = f sqrt(m_min / max(kn, kt))
+    // against 2 / sqrt(max(2 kn, 6 kt) / m_min), worst at the stiffest tangential spring allowed.
+    for (double kt_over_kn : {0.01, 1.0, 10.0}) {
+        const dem::ContactLaw law{1.0, kt_over_kn, 0.5, 0.0, false};
+        const double m_min = 1.0;
+        const double dt = 0.35 * std::sqrt(m_min / std::max(law.kn, law.kt));
+        EXPECT_LT(dt, 0.5 * dem::Simulation::critical_time_step(m_min, law)) << kt_over_kn;
+    }
+}
+
+TEST(StabilityRefusal, TargetStressAtOrAboveZeroIsRefused) {
+    for (double s : {0.0, 0.5}) {
+        json r = test::base_spec("I");
+        r["loading"]["sigma22"] = s;
+        const auto p = only_problem(r);
+        EXPECT_EQ(p.code, spec::codes::above_maximum) << s;
+        EXPECT_EQ(p.pointer, "/loading/sigma22");
+    }
+}
+
+TEST(StabilityRefusal, ZeroSeriesIvIncrementIsRefused) {
+    json r = series_iv();
+    r["loading"]["increment"]["size"] = 0.0;
+    const auto p = only_problem(r);
+    EXPECT_EQ(p.code, spec::codes::below_minimum);
+    EXPECT_EQ(p.pointer, "/loading/increment/size");
+    EXPECT_FALSE(p.allowed.empty());
+}
+
+TEST(StabilityRefusal, ZeroStrainAndSizeRatiosBeyondTheSchemaAreRefused) {
+    json r = test::base_spec("I");
+    r["loading"]["gamma_max"] = 0.0;
+    EXPECT_EQ(only_problem(r).pointer, "/loading/gamma_max");
+    r = test::base_spec("I");
+    r["assembly"]["generate"]["d_min"] = 0.05;
+    EXPECT_EQ(only_problem(r).pointer, "/assembly/generate/d_min");
+    r = test::base_spec("I");
+    r["assembly"]["generate"]["d_max"] = 12.0;
+    EXPECT_EQ(only_problem(r).pointer, "/assembly/generate/d_max");
+    r = test::base_spec("I");
+    r["material"]["stiffness"] = {{"kn_over_p0", 2e7}};
+    EXPECT_EQ(only_problem(r).pointer, "/material/stiffness/kn_over_p0");
+}
+
+TEST(StabilityRefusal, CellTooNarrowForTheShearIsRefusedBeforeRunning) {
+    // 24 disks, 3 across: wide enough at gamma = 0, but the sheared seam's offset brings periodic
+    // images within the pair cut-off (l1 < 2 c (1 + |offset| / l2)) before gamma = 0.3.
+    auto s = test::tiny_spec("I", 3, 8);
+    s["loading"]["gamma_max"] = 0.3;
+    s["loading"]["rate"] = {{"strain_rate", 0.01}};
+    s["outputs"] = {{"timeseries_interval", 0.01}, {"profile_interval", 0.1}, {"slices", 4}};
+    test::QuietControl c;
+    try {
+        test::run_spec(test::canonical(s), test::scratch("stability_narrow"), c);
+        FAIL() << "a cell narrower than its periodic images need ran";
+    } catch (const run::RunError& e) {
+        EXPECT_EQ(e.code(), spec::codes::cell_too_small);
+        EXPECT_EQ(e.kind(), run::ErrorKind::user);
+        EXPECT_NE(std::string(e.what()).find("/assembly"), std::string::npos) << e.what();
+        EXPECT_EQ(c.reports, 0) << "refused after it started shearing: " << e.what();
+    }
+}
+
+TEST(StabilityRefusal, WaveShorterThanTwoControllerNodesIsRefused) {
+    // l2 ~ 9 D50 carries ~9 nodes at the default spacing: 8 periods would alias to another mode.
+    auto s = test::tiny_spec("III");
+    s["loading"]["n"] = 8;
+    s["loading"]["gamma_max"] = 0.01;
+    test::QuietControl c;
+    try {
+        test::run_spec(test::canonical(s), test::scratch("stability_aliased"), c);
+        FAIL() << "an aliased sinusoid ran";
+    } catch (const run::RunError& e) {
+        EXPECT_EQ(e.code(), spec::codes::wave_not_resolved);
+        EXPECT_EQ(e.kind(), run::ErrorKind::user);
+        EXPECT_EQ(std::string(e.what()).rfind("/loading/n", 0), 0u) << e.what();
+        EXPECT_EQ(c.reports, 0);
+    }
+}
