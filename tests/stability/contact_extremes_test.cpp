@@ -27,8 +27,9 @@ TEST(StabilityContacts, VeryStiffContactsKeepOverlapsAtTheirScale) {
     // The servo corrects a fraction g of the stress error per step: under shear dilatancy its lag
     // is ~ g^-1 (d eps22/dt) K22 dt, which grows as sqrt(kn). At kn/p0 = 1e5 the default g = 0.05
     // leaves sigma22 ~11% below target on average (see the report of issue 7); g = 0.5 holds it.
-    const auto run = short_shear("stiff", {{"stiffness", {{"kn_over_p0", 1e5}}}}, {{"servo_gain", 0.5}},
-                                 0.005);  // 12x the steps per unit time of the default stiffness
+    const auto run =
+        short_shear("stiff", {{"stiffness", {{"kn_over_p0", 1e5}}}}, {{"servo_gain", 0.5}},
+                    0.005);  // 12x the steps per unit time of the default stiffness
     EXPECT_DOUBLE_EQ(run.result.summary["kn_over_p0"].get<double>(), 1e5);
     test::StabilityLimits lim;
     lim.particles = test::kTinyParticles;

@@ -32,7 +32,8 @@ TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
     // Critical state: the stress ratio of a flowing frictional packing, mu_eff ~ 0.2-0.4 in 2D.
     double mean_ratio = 0.0;
     const std::size_t rows = run.series.sigma21.size();
-    for (std::size_t k = rows / 2; k < rows; ++k) mean_ratio += run.series.sigma21[k] / -run.series.sigma22[k];
+    for (std::size_t k = rows / 2; k < rows; ++k)
+        mean_ratio += run.series.sigma21[k] / -run.series.sigma22[k];
     mean_ratio /= static_cast<double>(rows - rows / 2);
     EXPECT_GT(mean_ratio, 0.1);
     EXPECT_LT(mean_ratio, 0.6);

@@ -2,6 +2,9 @@
 // (a packing near jamming), and a loose packing.
 #include <gtest/gtest.h>
 
+#include <chrono>
+
+#include "spec/codes.hpp"
 #include "tiny_packing.hpp"
 
 using namespace demlab;
@@ -28,4 +31,29 @@ TEST(StabilityPacking, TargetStressNearZeroIsHeldByTheServo) {
     RecordProperty("mean_sigma22_rel", std::to_string(f.mean_sigma22_rel));
     // Overlaps scale with the pressure: ~1e-6 D50 here.
     EXPECT_LT(run.series.mean_overlap.back(), 1e-5);
+}
+
+// A void ratio that even the bisection's highest compaction friction (0.5) cannot reach: refused
+// with the field named, after eight compactions of 64 disks (~3 s; frictional packings of these
+// sizes stop at e ~ 0.27).
+TEST(StabilityPacking, UnreachableLooseVoidRatioIsRefusedWithTheFieldNamed) {
+    auto s = test::base_spec("III");
+    s["assembly"]["generate"]["particles"] = 64;
+    s["assembly"]["generate"]["target_void_ratio"] = 0.5;
+    s["loading"]["n"] = 1;
+    s["loading"]["gamma_max"] = 1e-4;
+    test::QuietControl c;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        test::run_spec(test::canonical(s), test::scratch("stability_loose"), c);
+        FAIL() << "a void ratio of 0.5 was reached";
+    } catch (const run::RunError& e) {
+        EXPECT_EQ(e.code(), spec::codes::compaction_failed);
+        EXPECT_NE(std::string(e.what()).find("target_void_ratio"), std::string::npos) << e.what();
+        RecordProperty("message", e.what());
+    }
+    RecordProperty(
+        "seconds",
+        std::to_string(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
 }

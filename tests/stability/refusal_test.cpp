@@ -3,12 +3,14 @@
 // what only the packing can tell.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <string>
+#include <vector>
 
 #include "dem/simulation.hpp"
+#include "run/runner.hpp"
 #include "spec/codes.hpp"
 #include "spec/validate.hpp"
-#include "run/runner.hpp"
 #include "tiny_packing.hpp"
 
 using namespace demlab;
@@ -97,19 +99,50 @@ TEST(StabilityRefusal, CellTooNarrowForTheShearIsRefusedBeforeRunning) {
     }
 }
 
-TEST(StabilityRefusal, WaveShorterThanTwoControllerNodesIsRefused) {
-    // l2 ~ 9 D50 carries ~9 nodes at the default spacing: 8 periods would alias to another mode.
+TEST(StabilityRefusal, WidestSizeRatioWithFewDisksIsRefusedBeforeGenerating) {
+    // d_max / d_min = 100, the schema's widest: 400 disks give a cell of ~7 D50 across, narrower
+    // than twice the cut-off of the largest disk (~2.9 D50) once sheared.
+    auto s = test::base_spec("I");
+    s["assembly"]["generate"]["d_min"] = 0.1;
+    s["assembly"]["generate"]["d_max"] = 10.0;
+    ASSERT_TRUE(spec::validate_experiment(s).empty());
+    test::QuietControl c;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        test::run_spec(test::canonical(s), test::scratch("stability_widest"), c);
+        FAIL() << "a packing too small for its largest disk ran";
+    } catch (const run::RunError& e) {
+        EXPECT_EQ(e.code(), spec::codes::cell_too_small);
+        EXPECT_EQ(e.kind(), run::ErrorKind::user);
+        EXPECT_EQ(std::string(e.what()).rfind("/assembly/generate/particles", 0), 0u) << e.what();
+    }
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0)
+        << "refused only after generating";
+}
+
+namespace {
+class NoticeControl : public test::QuietControl {
+  public:
+    void on_notice(const std::string& message) override { notices.push_back(message); }
+    std::vector<std::string> notices;
+};
+}  // namespace
+
+TEST(StabilityRefusal, WaveShorterThanTwoControllerNodesIsReported) {
+    // l2 ~ 9 D50 carries ~9 nodes at the default spacing: 8 periods alias to another mode. The
+    // service's own small tests run such specs, so the runner says so rather than refusing.
     auto s = test::tiny_spec("III");
     s["loading"]["n"] = 8;
-    s["loading"]["gamma_max"] = 0.01;
-    test::QuietControl c;
-    try {
-        test::run_spec(test::canonical(s), test::scratch("stability_aliased"), c);
-        FAIL() << "an aliased sinusoid ran";
-    } catch (const run::RunError& e) {
-        EXPECT_EQ(e.code(), spec::codes::wave_not_resolved);
-        EXPECT_EQ(e.kind(), run::ErrorKind::user);
-        EXPECT_EQ(std::string(e.what()).rfind("/loading/n", 0), 0u) << e.what();
-        EXPECT_EQ(c.reports, 0);
-    }
+    s["loading"]["gamma_max"] = 1e-4;
+    s["outputs"] = {{"timeseries_interval", 1e-5}, {"profile_interval", 1e-4}, {"slices", 16}};
+    NoticeControl c;
+    test::run_spec(test::canonical(s), test::scratch("stability_aliased"), c);
+    ASSERT_EQ(c.notices.size(), 1u);
+    EXPECT_EQ(c.notices[0].rfind("/loading/n", 0), 0u) << c.notices[0];
+    // Resolved: 4 periods on the same cell at half the node spacing.
+    s["loading"]["n"] = 4;
+    s["numerics"] = {{"body_force", {{"node_spacing", 0.5}}}};
+    NoticeControl ok;
+    test::run_spec(test::canonical(s), test::scratch("stability_resolved"), ok);
+    EXPECT_TRUE(ok.notices.empty());
 }

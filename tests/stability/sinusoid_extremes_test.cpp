@@ -35,7 +35,8 @@ TEST(StabilitySinusoid, SeriesIiiShortWavelengthLargeAmplitude) {
         c += u.data[(rows - 1) * m + j] * std::cos(th);
         sn += u.data[(rows - 1) * m + j] * std::sin(th);
     }
-    const double norm = 2.0 / static_cast<double>(m) / measure::box_average_factor(8, static_cast<int>(m));
+    const double norm =
+        2.0 / static_cast<double>(m) / measure::box_average_factor(8, static_cast<int>(m));
     EXPECT_GT(std::abs(B), 0.04);
     EXPECT_NEAR(c * norm / B, 1.0, 0.1);
     EXPECT_NEAR(sn * norm / B, 0.0, 0.1);

@@ -23,18 +23,18 @@ struct Timeseries {
 inline Timeseries read_timeseries(const std::filesystem::path& payload) {
     auto r = store::PayloadReader::open(payload);
     auto col = [&](const char* name) { return r.read(std::string("/timeseries/") + name).data; };
-    return {col("gamma"),        col("sigma21"),     col("sigma22"),
-            col("kinetic_energy"), col("mean_overlap"), col("max_overlap"),
+    return {col("gamma"),          col("sigma21"),         col("sigma22"),
+            col("kinetic_energy"), col("mean_overlap"),    col("max_overlap"),
             col("tracking_error"), col("unbalanced_force")};
 }
 
 struct StabilityLimits {
-    double sigma22 = -1.0;               ///< the servo's target (p0)
-    double sigma22_rel_tol = 0.02;       ///< |sigma22 / target - 1| once settled, every row
-    double sigma22_mean_tol = 0.01;      ///< |mean sigma22 / target - 1| once settled
-    double settle_fraction = 0.2;        ///< leading share of the rows not judged for the servo
-    double ke_per_particle = 1e-3;       ///< p0 D50^2; quasi-static shear is orders below
-    double max_overlap = 0.02;           ///< D50
+    double sigma22 = -1.0;           ///< the servo's target (p0)
+    double sigma22_rel_tol = 0.02;   ///< |sigma22 / target - 1| once settled, every row
+    double sigma22_mean_tol = 0.01;  ///< |mean sigma22 / target - 1| once settled
+    double settle_fraction = 0.2;    ///< leading share of the rows not judged for the servo
+    double ke_per_particle = 1e-3;   ///< p0 D50^2; quasi-static shear is orders below
+    double max_overlap = 0.02;       ///< D50
     std::size_t particles = 400;
 };
 
@@ -56,11 +56,12 @@ inline StabilityFigures expect_stable(const Timeseries& t, const StabilityLimits
                             std::isfinite(t.gamma[k]);
         EXPECT_TRUE(finite) << "row " << k;
         if (!finite) return f;
-        f.max_ke_per_particle =
-            std::max(f.max_ke_per_particle, t.kinetic_energy[k] / static_cast<double>(lim.particles));
+        f.max_ke_per_particle = std::max(f.max_ke_per_particle,
+                                         t.kinetic_energy[k] / static_cast<double>(lim.particles));
         f.max_overlap = std::max(f.max_overlap, t.max_overlap[k]);
         if (k >= first) {
-            f.worst_sigma22_rel = std::max(f.worst_sigma22_rel, std::abs(t.sigma22[k] / lim.sigma22 - 1.0));
+            f.worst_sigma22_rel =
+                std::max(f.worst_sigma22_rel, std::abs(t.sigma22[k] / lim.sigma22 - 1.0));
             mean22 += t.sigma22[k] / static_cast<double>(rows - first);
         }
     }
@@ -101,4 +102,3 @@ inline nlohmann::json base_spec(const std::string& series) {
 }
 
 }  // namespace demlab::test
-
