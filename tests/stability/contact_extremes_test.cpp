@@ -38,6 +38,7 @@ TEST(StabilityContacts, VeryStiffContactsKeepOverlapsAtTheirScale) {
     lim.sigma22_mean_tol = 0.03;  // a short run: the onset of dilatancy weighs in the mean
     test::expect_stable(run.series, lim);
     for (double v : run.series.mean_overlap) EXPECT_LT(v, 5e-5);
+    RecordProperty("mean_overlap_final", std::to_string(run.series.mean_overlap.back()));
 }
 
 TEST(StabilityContacts, VerySoftContactsRunAtTheirIndentation) {
@@ -48,6 +49,7 @@ TEST(StabilityContacts, VerySoftContactsRunAtTheirIndentation) {
     test::expect_stable(run.series, lim);
     // The calibration holds during the shear: sigma22 = -p0 keeps the mean overlap near 5%.
     for (double v : run.series.mean_overlap) EXPECT_NEAR(v, 0.05, 0.015);
+    RecordProperty("mean_overlap_final", std::to_string(run.series.mean_overlap.back()));
 }
 
 TEST(StabilityContacts, StiffestTangentialSpringAtTheLargestTimeStepFraction) {
@@ -78,6 +80,7 @@ TEST(StabilityContacts, FrictionZeroAndOneOnTheStoredExamplePacking) {
         const auto run = test::run_case(k == 0 ? "mu0" : "mu1", s);
         test::StabilityLimits lim;
         lim.sigma22_rel_tol = 0.03;
+        lim.tag = k == 0 ? "mu0_" : "mu1_";
         test::expect_stable(run.series, lim);
         peak[k] = run.result.summary["peak_sigma21"].get<double>();
     }
@@ -85,4 +88,6 @@ TEST(StabilityContacts, FrictionZeroAndOneOnTheStoredExamplePacking) {
     EXPECT_GT(peak[0], 0.02);
     EXPECT_LT(peak[0], 0.25);
     EXPECT_GT(peak[1], peak[0] + 0.1);
+    RecordProperty("peak_sigma21_mu0", std::to_string(peak[0]));
+    RecordProperty("peak_sigma21_mu1", std::to_string(peak[1]));
 }

@@ -28,7 +28,7 @@ TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
     lim.sigma22_rel_tol = 0.3;
     lim.sigma22_mean_tol = 0.02;
     lim.ke_per_particle = kFlowKe;
-    const auto f = test::expect_stable(run.series, lim);
+    test::expect_stable(run.series, lim);
     // Critical state: the stress ratio of a flowing frictional packing, mu_eff ~ 0.2-0.4 in 2D.
     double mean_ratio = 0.0;
     const std::size_t rows = run.series.sigma21.size();
@@ -37,7 +37,6 @@ TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
     mean_ratio /= static_cast<double>(rows - rows / 2);
     EXPECT_GT(mean_ratio, 0.1);
     EXPECT_LT(mean_ratio, 0.6);
-    RecordProperty("worst_sigma22_rel", std::to_string(f.worst_sigma22_rel));
     RecordProperty("mean_stress_ratio", std::to_string(mean_ratio));
 }
 

@@ -27,8 +27,7 @@ TEST(StabilityPacking, TargetStressNearZeroIsHeldByTheServo) {
     // kn delta^2 per contact, two contacts each): what moves must stay well below it.
     lim.ke_per_particle = 1e-4;
     lim.settle_fraction = 0.3;
-    const auto f = test::expect_stable(run.series, lim);
-    RecordProperty("mean_sigma22_rel", std::to_string(f.mean_sigma22_rel));
+    test::expect_stable(run.series, lim);
     // Overlaps scale with the pressure: ~1e-6 D50 here.
     EXPECT_LT(run.series.mean_overlap.back(), 1e-5);
 }

@@ -38,6 +38,8 @@ TEST(StabilitySinusoid, SeriesIiiShortWavelengthLargeAmplitude) {
     const double norm =
         2.0 / static_cast<double>(m) / measure::box_average_factor(8, static_cast<int>(m));
     EXPECT_GT(std::abs(B), 0.04);
+    RecordProperty("mode_amplitude_over_B", std::to_string(c * norm / B));
+    RecordProperty("final_tracking_error", run.result.summary["final_tracking_error"].dump());
     EXPECT_NEAR(c * norm / B, 1.0, 0.1);
     EXPECT_NEAR(sn * norm / B, 0.0, 0.1);
 }
@@ -58,6 +60,7 @@ TEST(StabilitySinusoid, SeriesIvIncrementFromTheReferenceState) {
     // raises it by about G dgamma (G ~ 100-300 p0 at small strain).
     ASSERT_TRUE(sum.contains("dsigma21")) << sum.dump();
     EXPECT_NEAR(sum["reading_sigma21_baseline"].get<double>(), 0.0, 0.01);
+    RecordProperty("dsigma21", sum["dsigma21"].dump());
     EXPECT_GT(sum["dsigma21"].get<double>(), 0.02);
     EXPECT_LT(sum["dsigma21"].get<double>(), 0.5);
 }

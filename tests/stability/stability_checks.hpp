@@ -36,6 +36,7 @@ struct StabilityLimits {
     double ke_per_particle = 1e-3;   ///< p0 D50^2; quasi-static shear is orders below
     double max_overlap = 0.02;       ///< D50
     std::size_t particles = 400;
+    std::string tag;  ///< prefix of the recorded figures (several runs in one test)
 };
 
 /// Worst values seen, for the report of a failing case.
@@ -67,6 +68,14 @@ inline StabilityFigures expect_stable(const Timeseries& t, const StabilityLimits
     }
     f.mean_sigma22_rel = std::abs(mean22 / lim.sigma22 - 1.0);
     EXPECT_LT(f.mean_sigma22_rel, lim.sigma22_mean_tol);
+    // The figures go into the test report (ctest --output-junit, --gtest_output=xml).
+    ::testing::Test::RecordProperty(lim.tag + "mean_sigma22_rel",
+                                    std::to_string(f.mean_sigma22_rel));
+    ::testing::Test::RecordProperty(lim.tag + "worst_sigma22_rel",
+                                    std::to_string(f.worst_sigma22_rel));
+    ::testing::Test::RecordProperty(lim.tag + "max_ke_per_particle",
+                                    std::to_string(f.max_ke_per_particle));
+    ::testing::Test::RecordProperty(lim.tag + "max_overlap", std::to_string(f.max_overlap));
     EXPECT_LT(f.max_ke_per_particle, lim.ke_per_particle);
     EXPECT_LT(f.max_overlap, lim.max_overlap);
     EXPECT_LT(f.worst_sigma22_rel, lim.sigma22_rel_tol);
