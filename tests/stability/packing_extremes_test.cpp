@@ -1,0 +1,58 @@
+// Packings at the edges: the widest size ratio the schema allows, a target stress near zero
+// (a packing near jamming), and a loose packing.
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "spec/codes.hpp"
+#include "tiny_packing.hpp"
+
+using namespace demlab;
+
+TEST(StabilityPacking, TargetStressNearZeroIsHeldByTheServo) {
+    // The packing was made at p0: the servo first unloads it by three orders of magnitude.
+    auto s = test::tiny_spec("I");
+    s["loading"]["sigma22"] = -1e-3;
+    s["loading"]["gamma_max"] = 0.005;
+    s["loading"]["rate"] = {{"inertial_number", 1e-3}};  // gamma_dot = I sqrt(|sigma22|)
+    s["outputs"] = {{"timeseries_interval", 5e-5}, {"profile_interval", 0.005}, {"slices", 8}};
+    s["numerics"] = {{"servo_gain", 0.5}};
+    const auto run = test::run_case("sigma22_small", s);
+    test::StabilityLimits lim;
+    lim.particles = test::kTinyParticles;
+    lim.sigma22 = -1e-3;
+    lim.sigma22_rel_tol = 0.2;
+    lim.sigma22_mean_tol = 0.05;
+    // Unloading releases the elastic energy stored at p0, ~1e-3 p0 D50^2 per particle (half of
+    // kn delta^2 per contact, two contacts each): what moves must stay well below it.
+    lim.ke_per_particle = 1e-4;
+    lim.settle_fraction = 0.3;
+    test::expect_stable(run.series, lim);
+    // Overlaps scale with the pressure: ~1e-6 D50 here.
+    EXPECT_LT(run.series.mean_overlap.back(), 1e-5);
+}
+
+// A void ratio that even the bisection's highest compaction friction (0.5) cannot reach: refused
+// with the field named, after eight compactions of 64 disks (~3 s; frictional packings of these
+// sizes stop at e ~ 0.27).
+TEST(StabilityPacking, UnreachableLooseVoidRatioIsRefusedWithTheFieldNamed) {
+    auto s = test::base_spec("III");
+    s["assembly"]["generate"]["particles"] = 64;
+    s["assembly"]["generate"]["target_void_ratio"] = 0.5;
+    s["loading"]["n"] = 1;
+    s["loading"]["gamma_max"] = 1e-4;
+    test::QuietControl c;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        test::run_spec(test::canonical(s), test::scratch("stability_loose"), c);
+        FAIL() << "a void ratio of 0.5 was reached";
+    } catch (const run::RunError& e) {
+        EXPECT_EQ(e.code(), spec::codes::compaction_failed);
+        EXPECT_NE(std::string(e.what()).find("target_void_ratio"), std::string::npos) << e.what();
+        RecordProperty("message", e.what());
+    }
+    RecordProperty(
+        "seconds",
+        std::to_string(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+}
