@@ -12,11 +12,16 @@ BodyForceController::BodyForceController(const ControllerParams& params, double 
     : params_(params), omega_(params.omega_c / t_c) {
     if (!(params.node_spacing >= 0.25))
         throw std::invalid_argument("numerics.body_force.node_spacing must be >= 0.25");
+    if (params.update_interval < 1) throw std::invalid_argument("numerics.body_force.update_interval must be >= 1");
     const int nodes = std::max(4, static_cast<int>(std::lround(l2 / params.node_spacing)));
     integral_.assign(static_cast<std::size_t>(nodes), 0.0);
 }
 
 void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
+    // Zero-order hold between updates; the step count decides, so a resumed run updates on the
+    // same steps as an uninterrupted one (the held forces travel in the DEM checkpoint).
+    const int every = params_.update_interval;
+    if (every > 1 && sim.body_forces_enabled() && sim.steps() % every != 0) return;
     sim.enable_body_forces();
     const int m = static_cast<int>(integral_.size());
     const std::size_t n = sim.size();
@@ -49,7 +54,7 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
         sum_mv_[j0] += m0 * v_[i];
         sum_mv_[j1] += m1 * v_[i];
     }
-    const double dt = sim.dt();
+    const double dt = sim.dt() * every;  // the time this update's forces are held
     const double w2 = omega_ * omega_;
     // A rigid translation of the whole periodic packing (local damping does not conserve momentum)
     // is not part of the profile and could not be corrected by forces that sum to zero: measure

@@ -22,6 +22,7 @@ struct ControllerParams {
     double omega_c = 0.5;       ///< angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;          ///< damping ratio
     double integral = 0.5;      ///< integral gain as a fraction of omega_c
+    int update_interval = 1;    ///< steps between updates; the forces are held in between
 };
 
 class BodyForceController {

@@ -254,7 +254,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     std::optional<protocol::BodyForceController> controller;
     if (loading.constrained()) {
         const auto& bf = spec.numerics.body_force;
-        controller.emplace(protocol::ControllerParams{bf.node_spacing, bf.omega_c, bf.zeta, bf.integral}, t_c,
+        controller.emplace(protocol::ControllerParams{bf.node_spacing, bf.omega_c, bf.zeta, bf.integral, bf.update_interval}, t_c,
                            sim.reference_cell().l2());
         controller->set_profile(loading.params().n, loading.params().phi);
     }

@@ -112,6 +112,7 @@ ExperimentSpec parse_unchecked(const json& c) {
     s.numerics.body_force.omega_c = b.at("omega_c").get<double>();
     s.numerics.body_force.zeta = b.at("zeta").get<double>();
     s.numerics.body_force.integral = b.at("integral").get<double>();
+    s.numerics.body_force.update_interval = b.at("update_interval").get<int>();
 
     if (c.contains("accuracy"))
         s.accuracy = Accuracy{c.at("accuracy").at("sigma21_abs").get<double>()};

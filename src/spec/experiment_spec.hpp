@@ -87,6 +87,7 @@ struct BodyForce {
     double omega_c = 0.5;      ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;
     double integral = 0.5;
+    int update_interval = 1;
 };
 
 /// /numerics.
