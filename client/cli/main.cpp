@@ -15,6 +15,7 @@
 #include "cli/export_command.hpp"
 #include "cli/fetch.hpp"
 #include "cli/http_client.hpp"
+#include "cli/reproduce_command.hpp"
 #include "jobs/job_runner.hpp"
 #include "jobs/spec_gateway.hpp"
 
@@ -259,6 +260,9 @@ int main(int argc, char** argv) {
     demlab::client::ExportOptions export_opts;
     auto* exportc = demlab::client::add_export_command(app, export_opts);
 
+    demlab::client::ReproduceCommand reproduce;
+    demlab::client::add_reproduce_command(app, reproduce);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -267,6 +271,7 @@ int main(int argc, char** argv) {
     }
 
     if (analyze.table2->parsed() || analyze.fold->parsed()) return demlab::client::run_analyze(analyze);
+    if (reproduce.app->parsed()) return demlab::client::run_reproduce(reproduce, argc, argv);
 
     auto cfg = read_config_file();
     if (server.empty() && std::getenv("DEMLAB_SERVER")) server = std::getenv("DEMLAB_SERVER");

@@ -1,0 +1,45 @@
+#include "cli/reproduce_command.hpp"
+
+#include <iostream>
+
+#include "reproduce/reproduce.hpp"
+
+namespace demlab::client {
+
+ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
+    c.app = app.add_subcommand("reproduce",
+                               "run the paper's campaigns in this process and write the report");
+    c.app->add_option("--scale", c.scale,
+                      "tiny (CI), small (~15 min, 2 cores) or full (10,020 disks)");
+    c.app->add_option("--out", c.out_dir,
+                      "directory for payloads, cache and CSV (default reproduction-SCALE)");
+    c.app->add_option("--threads", c.threads, "jobs run at once (each single-threaded)")
+        ->check(CLI::Range(1, 256));
+    c.app->add_option("--docs", c.docs, "the Markdown report (figures go to its figures/ folder)");
+    c.app->add_option("--python", c.python, "Python with matplotlib for the figures");
+    c.app->add_flag("--plan-only", c.plan_only, "print the plan and run nothing");
+    return c;
+}
+
+int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
+    try {
+        reproduce::ReproduceOptions o;
+        o.scale = reproduce::parse_scale(c.scale);
+        o.out_dir = c.out_dir.empty() ? "reproduction-" + c.scale : c.out_dir;
+        o.docs_file = c.docs;
+        o.threads = c.threads;
+        o.python = c.python;
+        o.plan_only = c.plan_only;
+        for (int i = 0; i < argc; ++i) o.command += (i ? " " : "") + std::string(argv[i]);
+        const auto r = reproduce::reproduce(o, std::cerr);
+        return r.failed == 0 && (r.figures_ok || c.plan_only) ? 0 : 1;
+    } catch (const std::invalid_argument& e) {
+        std::cerr << "demlab reproduce: " << e.what() << "\n";
+        return 3;
+    } catch (const std::exception& e) {
+        std::cerr << "demlab reproduce: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace demlab::client

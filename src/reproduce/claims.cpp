@@ -1,0 +1,190 @@
+#include "reproduce/claims.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "analysis/student_t.hpp"
+
+namespace demlab::reproduce {
+
+std::string_view to_string(Verdict v) {
+    switch (v) {
+        case Verdict::agrees:
+            return "agrees";
+        case Verdict::disagrees:
+            return "disagrees";
+        case Verdict::not_measured:
+            return "not measured at this scale";
+        case Verdict::no_paper_value:
+            return "no value in the paper's text";
+    }
+    return "?";
+}
+
+namespace {
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+Claim make_claim(std::string quantity, std::string where, std::string paper, double lo = -inf,
+                 double hi = inf) {
+    Claim c;
+    c.quantity = std::move(quantity), c.where = std::move(where), c.paper_text = std::move(paper);
+    c.paper_lo = lo, c.paper_hi = hi;
+    return c;
+}
+
+void judge(Claim& c) {
+    if (!c.measured || !std::isfinite(c.value)) {
+        c.measured = false;
+        c.verdict = Verdict::not_measured;
+        return;
+    }
+    if (c.samples < 2 || !std::isfinite(c.standard_error)) {
+        c.verdict = Verdict::not_measured;
+        if (c.note.empty()) c.note = "one sample: no uncertainty";
+        return;
+    }
+    if (c.t_critical <= 0.0) c.t_critical = analysis::student_t_quantile(0.975, c.samples - 1);
+    if (!std::isfinite(c.paper_lo) && !std::isfinite(c.paper_hi)) {
+        c.verdict = Verdict::no_paper_value;
+        return;
+    }
+    const double lo = c.value - c.t_critical * c.standard_error;
+    const double hi = c.value + c.t_critical * c.standard_error;
+    c.verdict = hi >= c.paper_lo && lo <= c.paper_hi ? Verdict::agrees : Verdict::disagrees;
+}
+
+Claim from_estimate(std::string quantity, std::string where, std::string paper, double lo,
+                    double hi, const Estimate& e, std::string samples_text) {
+    Claim c = make_claim(std::move(quantity), std::move(where), std::move(paper), lo, hi);
+    c.measured = e.n > 0;
+    c.value = e.mean;
+    c.standard_error = e.standard_error;
+    c.samples = e.n;
+    c.samples_text = std::move(samples_text);
+    return c;
+}
+
+Claim table2(const char* quantity, const char* paper, double v,
+             const std::vector<analysis::Table2Row>& rows,
+             analysis::Estimate analysis::Table2Row::*field) {
+    // The paper's Table 2 gives one value over its γo = 0.5–5 %: pool the levels (mean of the
+    // per-γo means; their errors are independent).
+    double sum = 0.0, var = 0.0;
+    int levels = 0, samples = 0;
+    for (const auto& r : rows) {
+        const Estimate& e = r.*field;
+        if (e.n == 0) continue;
+        sum += e.mean, var += e.standard_error * e.standard_error, ++levels, samples += e.n;
+    }
+    Estimate pooled;
+    pooled.n = samples;
+    pooled.mean = levels ? sum / levels : NAN;
+    pooled.standard_error = levels ? std::sqrt(var) / levels : 0.0;
+    Claim c = from_estimate(
+        quantity, "Table 2", paper, v, v, pooled,
+        std::to_string(samples) + " increments over " + std::to_string(levels) + " γo");
+    return c;
+}
+}  // namespace
+
+std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings& s) {
+    std::vector<Claim> out;
+    const auto& ss = m.small_strain;
+    const std::string fit_samples =
+        ss.fit ? std::to_string(ss.fit->fit.n) + " shapes (n = 0 Series II" + ", n ≥ 1 Series III)"
+               : "";
+    {
+        Claim g = make_claim("G0, small-strain shear modulus (p0)", "§5.3.1, Eq. G_gammapp",
+                             "about 183 p0", 183, 183);
+        Claim b = make_claim("B2, small-strain second-gradient modulus (D50² p0)",
+                             "§5.3.1, Eq. G_gammapp", "50–80 D50² p0", 50, 80);
+        Claim l =
+            make_claim("microband spacing λ = 2π√(B2/G0) (D50)", "§6.1", "3.3–4.2 D50", 3.3, 4.2);
+        if (ss.fit) {
+            g.measured = b.measured = true;
+            g.value = ss.fit->G0(), g.standard_error = ss.fit->fit.se_a;
+            b.value = ss.fit->B2(), b.standard_error = ss.fit->fit.se_b;
+            g.t_critical = b.t_critical = ss.fit->fit.t_critical;
+            g.samples = b.samples = ss.fit->fit.n;
+            g.samples_text = b.samples_text = fit_samples;
+        } else {
+            g.note = b.note = ss.why_not;
+        }
+        if (ss.spacing) {
+            l.measured = true;
+            l.value = ss.spacing->lambda, l.standard_error = ss.spacing->se_lambda;
+            l.t_critical = ss.fit->fit.t_critical, l.samples = ss.fit->fit.n;
+            l.samples_text = fit_samples;
+        } else {
+            l.note = ss.why_not.empty() ? "no fit" : ss.why_not;
+        }
+        out.push_back(g), out.push_back(b), out.push_back(l);
+    }
+    const auto& t = m.series_iv.rows;
+    out.push_back(
+        table2("B1 at dγ = 0 (D50 p0)", "−14 D50 p0", -14, t, &analysis::Table2Row::B1_zero));
+    out.push_back(table2("B1 at |dγ'|D50/dγ = +0.4 (D50 p0)", "−3 D50 p0", -3, t,
+                         &analysis::Table2Row::B1_plus));
+    out.push_back(table2("B1 at |dγ'|D50/dγ = −0.4 (D50 p0)", "−11 D50 p0", -11, t,
+                         &analysis::Table2Row::B1_minus));
+    out.push_back(table2("B2^ep,+ (dγ''/γo > 0) (D50² p0)", "−100 D50² p0", -100, t,
+                         &analysis::Table2Row::B2_plus));
+    out.push_back(table2("B2^ep,− (dγ''/γo < 0) (D50² p0)", "−16 D50² p0", -16, t,
+                         &analysis::Table2Row::B2_minus));
+    if (!m.series_iv.why_not.empty())
+        for (std::size_t i = out.size() - 5; i < out.size(); ++i) out[i].note = m.series_iv.why_not;
+
+    const auto& ii = m.series_ii;
+    const std::string runs = std::to_string(ii.runs) + " Series II runs (seeds)";
+    out.push_back(from_estimate("largest dilation rate dεv/dγ, Series II", "§5.4",
+                                "as large as 0.30", 0.30, 0.30, ii.max_dilation_rate, runs));
+    {
+        Claim p = from_estimate("strain at the peak of σ21, Series II (G^ep,+ < 0 beyond)",
+                                "§5.3.2", "slope slightly negative beyond γ ≈ 2.7 %", 0.027, 0.027,
+                                ii.gamma_at_peak, runs);
+        if (p.measured && p.value > 0.95 * s.gamma_max_ii) {
+            p.measured = false;
+            char buf[96];
+            std::snprintf(buf, sizeof buf, "σ21 still rising at the end of the run (γ = %.3g)",
+                          s.gamma_max_ii);
+            p.note = buf;
+        }
+        out.push_back(p);
+    }
+    {
+        Claim p = from_estimate("peak σ21/p0 of the constrained (Series II) test",
+                                "§4.2, Fig. compare_con_uncon", "figure only", -inf, inf,
+                                ii.peak_sigma21, runs);
+        if (p.measured && ii.gamma_at_peak.mean > 0.95 * s.gamma_max_ii)
+            p.note = "the run ends before the peak: this is σ21 at its end";
+        out.push_back(p);
+    }
+    {
+        Claim h = make_claim("dσ21/d(γ''D50²/γ) at fixed γ, Series III with γ' ≈ 0 (p0)",
+                             "§5.1, Fig. Gammapp", "negative γ'' hardens: slope < 0", -inf, 0.0);
+        const auto& iii = m.series_iii;
+        if (iii.hardening) {
+            h.measured = true;
+            h.value = iii.hardening->b, h.standard_error = iii.hardening->se_b;
+            h.t_critical = iii.hardening->t_critical, h.samples = iii.hardening->n;
+            char buf[96];
+            std::snprintf(buf, sizeof buf, "%d shapes at γ = %.3g", iii.hardening->n,
+                          iii.gamma_ref);
+            h.samples_text = buf;
+        } else {
+            h.note = iii.why_not;
+        }
+        out.push_back(h);
+    }
+    for (const char* q : {"dilation rate independent of γ' and γ'' (abstract, §5.4)",
+                          "mean particle rotation equals the mean-field rotation (abstract, §5.5)",
+                          "microbands / shear bands in unconstrained Series I (§4.1)"}) {
+        Claim c = make_claim(q, "", "qualitative");
+        c.note = "not part of this reproduction's campaign";
+        out.push_back(c);
+    }
+    for (auto& c : out) judge(c);
+    return out;
+}
+
+}  // namespace demlab::reproduce

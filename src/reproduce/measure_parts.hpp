@@ -1,0 +1,26 @@
+#pragma once
+// The per-series parts of measure() (measurements.hpp), each in its own file.
+
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "reproduce/measurements.hpp"
+#include "reproduce/payload_data.hpp"
+
+namespace demlab::reproduce {
+
+/// Only slices whose first gradient is this small (|γ'D50/γ| < this) enter G' and the curves of
+/// Fig. Gammapp: the paper took them "at locations x2 at which Γ' was zero".
+inline constexpr double k_zero_first_gradient = 0.1;
+
+SeriesII measure_series_ii(const std::vector<PayloadData>& runs, const ScaleSettings& s);
+/// Series II runs give the n = 0 point (their slices are samples with γ'' = γ' = 0).
+SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
+                                 const std::vector<PayloadData>& series_iii,
+                                 const ScaleSettings& s);
+SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesII& reference,
+                             const ScaleSettings& s);
+SeriesIV measure_series_iv(const std::vector<PayloadData>& runs);
+
+}  // namespace demlab::reproduce

@@ -1,0 +1,66 @@
+// Small-strain moduli (paper §5.3.1, Fig. G_gammap_pp): G' = ∂σ21/∂γ at the start of loading for
+// each shape n, from the slices where γ' ≈ 0, then G' ≈ G0 + B2 γ''/γ fitted over the shapes and
+// the microband spacing λ = 2π√(B2/G0) (§6.1).
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "reproduce/measure_parts.hpp"
+
+namespace demlab::reproduce {
+
+namespace {
+struct Samples {
+    std::vector<double> G, ratio;
+};
+
+void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samples>& by_n) {
+    for (const auto& sl : run.slices) {
+        analysis::FoldedCurve c;
+        try {
+            c = analysis::fold_curve(sl.gamma, sl.gamma_p, sl.gamma_pp, sl.sigma21);
+        } catch (const analysis::FitError&) {
+            continue;  // a slice at sin θ = 0 never strains
+        }
+        if (c.ratio_p >= k_zero_first_gradient) continue;
+        const double G = initial_slope(c.gamma, c.sigma21, limit);
+        if (!std::isfinite(G)) continue;
+        by_n[n].G.push_back(G);
+        by_n[n].ratio.push_back(c.ratio_pp);
+    }
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? NAN : v[v.size() / 2];
+}
+}  // namespace
+
+SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
+                                 const std::vector<PayloadData>& series_iii,
+                                 const ScaleSettings& s) {
+    std::map<int, Samples> by_n;
+    for (const auto& r : series_ii) add_samples(r, 0, s.small_strain_limit, by_n);
+    for (const auto& r : series_iii)
+        add_samples(r, r.spec["loading"]["n"].get<int>(), s.small_strain_limit, by_n);
+    SmallStrain out;
+    std::vector<double> x, y;
+    for (const auto& [n, samples] : by_n) {
+        ModulusPoint p;
+        p.n = n;
+        p.ratio_pp = n == 0 ? 0.0 : median(samples.ratio);
+        p.G = estimate_of(samples.G);
+        out.points.push_back(p);
+        x.push_back(p.ratio_pp);
+        y.push_back(p.G.mean);
+    }
+    try {
+        out.fit = analysis::fit_small_strain_moduli(x, y);
+        out.spacing = analysis::microband_spacing(*out.fit);
+    } catch (const analysis::FitError& e) {
+        out.why_not = e.what();
+    }
+    return out;
+}
+
+}  // namespace demlab::reproduce

@@ -1,0 +1,54 @@
+#include "reproduce/measurements.hpp"
+
+#include <cmath>
+
+#include "reproduce/measure_parts.hpp"
+
+namespace demlab::reproduce {
+
+Estimate estimate_of(const std::vector<double>& values) {
+    Estimate e;
+    double sum = 0.0;
+    for (double v : values)
+        if (std::isfinite(v)) sum += v, ++e.n;
+    if (e.n == 0) {
+        e.mean = NAN;
+        return e;
+    }
+    e.mean = sum / e.n;
+    double ss = 0.0;
+    for (double v : values)
+        if (std::isfinite(v)) ss += (v - e.mean) * (v - e.mean);
+    e.standard_error = e.n > 1 ? std::sqrt(ss / (e.n - 1) / e.n) : 0.0;
+    return e;
+}
+
+Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) {
+    Measurements m;
+    std::vector<PayloadData> ii, iii, iv;
+    for (std::size_t i = 0; i < plan.jobs.size() && i < outcomes.size(); ++i) {
+        const auto& job = plan.jobs[i];
+        if (!outcomes[i].ok) {
+            m.failed_jobs.push_back(job.name + ": " + outcomes[i].error);
+            continue;
+        }
+        if (job.series_name == "assembly") continue;
+        try {
+            PayloadData d = read_payload(outcomes[i].payload);
+            if (m.code_version.empty()) m.code_version = d.summary.value("code_version", "");
+            (job.series_name == "II"    ? ii
+             : job.series_name == "III" ? iii
+                                        : iv)
+                .push_back(std::move(d));
+        } catch (const std::exception& e) {
+            m.failed_jobs.push_back(job.name + ": unreadable payload: " + e.what());
+        }
+    }
+    m.series_ii = measure_series_ii(ii, plan.settings);
+    m.small_strain = measure_small_strain(ii, iii, plan.settings);
+    m.series_iii = measure_series_iii(iii, m.series_ii, plan.settings);
+    m.series_iv = measure_series_iv(iv);
+    return m;
+}
+
+}  // namespace demlab::reproduce

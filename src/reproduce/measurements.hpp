@@ -1,0 +1,73 @@
+#pragma once
+// What a reproduction measures from its payloads (units: stresses p0, lengths D50):
+// Series II's reference curve, peak and dilation rate; the small-strain moduli G' per shape and
+// the fit G' ≈ G0 + B2 γ''/γ with the microband spacing; Series III's averaged curves per ratio
+// bin; Series IV's Table 2. Every value carries its standard error and sample count.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "analysis/incremental_moduli.hpp"
+#include "analysis/moduli_fit.hpp"
+#include "analysis/phase_fold.hpp"
+#include "reproduce/plan.hpp"
+#include "reproduce/pool.hpp"
+
+namespace demlab::reproduce {
+
+using analysis::Estimate;
+
+/// Mean of a sample (n = 0: mean NaN), standard error sd/√n (0 for n = 1).
+Estimate estimate_of(const std::vector<double>& values);
+
+struct SeriesII {
+    int runs = 0;
+    analysis::AveragedCurve sigma21;  ///< σ21/p0 against γ, mean over the runs
+    Estimate peak_sigma21, gamma_at_peak, max_dilation_rate;
+    double gamma_max = 0.0;
+};
+
+/// G' = ∂σ21/∂γ over 0 <= γ <= the small-strain limit, at one shape (n = 0: Series II).
+struct ModulusPoint {
+    int n = 0;
+    double ratio_pp = 0.0;  ///< γ''D50²/γ
+    Estimate G;             ///< over the samples (slices with γ' ≈ 0)
+};
+
+struct SmallStrain {
+    std::vector<ModulusPoint> points;
+    std::optional<analysis::SmallStrainModuli> fit;
+    std::optional<analysis::MicrobandSpacing> spacing;
+    std::string why_not;  ///< why fit or spacing is missing
+};
+
+struct SeriesIII {
+    int runs = 0;
+    std::size_t samples = 0, skipped = 0;  ///< slices folded; unstrained slices skipped
+    std::vector<double> edges_pp, edges_p;
+    std::vector<analysis::AveragedCurve> bins;
+    /// Slope of σ21 at gamma_ref against γ''/γ (Series II included as 0): < 0 is hardening.
+    std::optional<analysis::LineFit> hardening;
+    double gamma_ref = 0.0;
+    std::string why_not;
+};
+
+struct SeriesIV {
+    std::size_t increments = 0;
+    std::vector<analysis::Table2Row> rows;
+    std::string why_not;
+};
+
+struct Measurements {
+    SeriesII series_ii;
+    SmallStrain small_strain;
+    SeriesIII series_iii;
+    SeriesIV series_iv;
+    std::string code_version;
+    std::vector<std::string> failed_jobs;  ///< "name: error"
+};
+
+Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes);
+
+}  // namespace demlab::reproduce

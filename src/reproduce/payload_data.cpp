@@ -1,0 +1,48 @@
+#include "reproduce/payload_data.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "analysis/moduli_fit.hpp"
+#include "store/payload_reader.hpp"
+
+namespace demlab::reproduce {
+
+PayloadData read_payload(const std::filesystem::path& path) {
+    const auto r = store::PayloadReader::open(path);
+    if (!r.complete()) throw std::runtime_error(path.string() + ": incomplete payload");
+    PayloadData d;
+    d.spec = nlohmann::json::parse(r.string_attribute("/", "spec"));
+    d.summary = nlohmann::json::parse(r.string_attribute("/", "summary"));
+    d.gamma = r.read("/timeseries/gamma").data;
+    d.sigma21 = r.read("/timeseries/sigma21").data;
+    d.volumetric_strain = r.read("/timeseries/volumetric_strain").data;
+    if (!r.has_dataset("/profiles/gamma_imposed")) return d;
+    const auto g = r.read("/profiles/gamma_imposed"), gp = r.read("/profiles/gamma_p_imposed"),
+               gpp = r.read("/profiles/gamma_pp_imposed"), s = r.read("/profiles/sigma21_strip");
+    const std::size_t rows = g.dims.at(0), cols = g.dims.size() > 1 ? g.dims[1] : 1;
+    d.slices.resize(cols);
+    for (std::size_t j = 0; j < cols; ++j)
+        for (std::size_t k = 0; k < rows; ++k) {
+            d.slices[j].gamma.push_back(g.data[k * cols + j]);
+            d.slices[j].gamma_p.push_back(gp.data[k * cols + j]);
+            d.slices[j].gamma_pp.push_back(gpp.data[k * cols + j]);
+            d.slices[j].sigma21.push_back(s.data[k * cols + j]);
+        }
+    return d;
+}
+
+double initial_slope(const std::vector<double>& x, const std::vector<double>& y, double x_limit) {
+    std::vector<double> xs, ys;
+    for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+        if (std::abs(x[i]) <= x_limit * (1 + 1e-9)) xs.push_back(x[i]), ys.push_back(y[i]);
+    if (xs.size() < 3) return std::numeric_limits<double>::quiet_NaN();
+    try {
+        return analysis::fit_line(xs, ys).b;
+    } catch (const analysis::FitError&) {
+        return std::numeric_limits<double>::quiet_NaN();
+    }
+}
+
+}  // namespace demlab::reproduce

@@ -1,0 +1,172 @@
+#include "reproduce/plan.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+
+#include "spec/campaign.hpp"
+#include "spec/canonical.hpp"
+
+namespace demlab::reproduce {
+
+using nlohmann::json;
+
+namespace {
+
+json base_experiment(const ScaleSettings& s, const char* series) {
+    return {{"schema_version", 1},
+            {"series", series},
+            {"seed", s.seeds.front()},
+            {"assembly", {{"generate", {{"particles", s.particles}}}}},
+            {"loading", {{"rate", {{"inertial_number", s.inertial_number}}}}},
+            {"outputs",
+             {{"profile_interval", s.profile_interval},
+              {"timeseries_interval", s.timeseries_interval},
+              {"slices", s.slices}}}};
+}
+
+json campaign(const std::string& name, json base, json sweep) {
+    return {{"schema_version", 1},
+            {"campaign",
+             {{"name", name},
+              {"base", std::move(base)},
+              {"sweep", std::move(sweep)},
+              {"mode", "product"}}}};
+}
+
+std::string fmt(const char* format, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return buf;
+}
+
+std::string job_name(const json& spec) {
+    const auto& l = spec["loading"];
+    const std::string series = spec["series"].get<std::string>();
+    std::string name = series;
+    if (series == "III")
+        name +=
+            "-n" + std::to_string(l["n"].get<int>()) + "-phi" + fmt("%.4f", l["phi"].get<double>());
+    if (series == "IV") {
+        name += "-g" + fmt("%.4f", l["gamma_o"].get<double>()) + "-c" +
+                std::to_string(l["condition"].get<int>());
+        if (l["increment"].contains("sign"))
+            name += l["increment"]["sign"].get<int>() > 0 ? "p" : "m";
+    }
+    return name + "-s" + std::to_string(spec["seed"].get<std::int64_t>());
+}
+
+// What the assembly cache key depends on (generator input, seed, contact law): jobs equal here
+// share one cached packing.
+std::string assembly_key(const json& spec) {
+    return json{spec["assembly"], spec["seed"], spec["material"]}.dump();
+}
+
+// What the runner's Series IV prefix key depends on: the spec without its increment.
+std::string prefix_key(const json& spec) {
+    json c = spec;
+    c["loading"].erase("condition");
+    c["loading"].erase("increment");
+    c.erase("label");
+    return c.dump();
+}
+
+double strain_of(const json& spec) {
+    const auto& l = spec["loading"];
+    if (l.contains("gamma_max")) return l["gamma_max"].get<double>();
+    return l.value("gamma_o", 0.0) + l["increment"].value("size", 0.0);
+}
+
+}  // namespace
+
+std::vector<json> campaign_requests(const ScaleSettings& s) {
+    std::vector<json> out;
+    json ii = base_experiment(s, "II");
+    ii["loading"]["gamma_max"] = s.gamma_max_ii;
+    out.push_back(campaign("Series II: uniform shear", ii, {{"seed", s.seeds}}));
+
+    json iv = base_experiment(s, "IV");
+    iv["loading"]["n"] = s.n_iv;
+    iv["loading"]["increment"] = {{"size", s.increment}};
+    // Conditions 1 and 3 have a sign (loading and unloading); 2, 4 and 5 have fixed signs.
+    out.push_back(campaign("Series IV: conditions 1 and 3, both signs", iv,
+                           {{"loading.gamma_o", s.gamma_o},
+                            {"loading.condition", {1, 3}},
+                            {"loading.increment.sign", {1, -1}},
+                            {"seed", s.seeds}}));
+    out.push_back(campaign(
+        "Series IV: conditions 2, 4 and 5", iv,
+        {{"loading.gamma_o", s.gamma_o}, {"loading.condition", {2, 4, 5}}, {"seed", s.seeds}}));
+
+    json iii = base_experiment(s, "III");
+    iii["loading"]["gamma_max"] = s.gamma_max_iii;
+    for (int n : s.n_iii) {  // the phases depend on n (phases_for): one campaign per shape
+        iii["loading"]["n"] = n;
+        out.push_back(campaign("Series III: monotonic sinusoid shear, n = " + std::to_string(n),
+                               iii, {{"loading.phi", phases_for(s, n)}, {"seed", s.seeds}}));
+    }
+    return out;
+}
+
+Plan make_plan(const ScaleSettings& settings) {
+    Plan plan;
+    plan.settings = settings;
+    for (const auto& request : campaign_requests(settings)) {
+        std::vector<spec::Problem> problems;
+        const auto members = spec::expand_campaign(request, problems);
+        if (members.empty()) {
+            json p = json::array();
+            for (const auto& x : problems) p.push_back(x);
+            throw std::runtime_error("campaign '" + request["campaign"]["name"].get<std::string>() +
+                                     "' does not expand: " + p.dump());
+        }
+        for (const auto& m : members) {
+            Job j;
+            j.spec = m;
+            j.series_name = m["series"].get<std::string>();
+            j.name = job_name(m);
+            j.strain_work = settings.particles * strain_of(m);
+            plan.jobs.push_back(std::move(j));
+        }
+    }
+    // One short job per packing generates it into the cache before anything else uses it; the
+    // first branch of each Series IV uniform stage stores that stage for the others. Jobs are
+    // listed long-first (II, IV, III), so the long stages start early.
+    std::map<std::string, int> assembly_owner, prefix_owner;
+    std::vector<Job> primed;
+    for (auto& j : plan.jobs) {
+        const auto key = assembly_key(j.spec);
+        if (assembly_owner.contains(key)) continue;
+        assembly_owner.emplace(key, static_cast<int>(primed.size()));
+        Job p;
+        p.series_name = "assembly";
+        p.spec = j.spec;
+        p.spec["series"] = "II";
+        p.spec["loading"] = {{"gamma_max", settings.profile_interval}};
+        p.spec = spec::canonicalize_experiment(p.spec);
+        p.name = "assembly-s" + std::to_string(p.spec["seed"].get<std::int64_t>());
+        p.strain_work = settings.particles * settings.profile_interval;
+        primed.push_back(std::move(p));
+    }
+    for (auto& j : plan.jobs) primed.push_back(std::move(j));
+    plan.jobs = std::move(primed);
+    for (int i = 0; i < static_cast<int>(plan.jobs.size()); ++i) {
+        auto& j = plan.jobs[static_cast<std::size_t>(i)];
+        if (j.series_name == "assembly") continue;
+        j.after = assembly_owner.at(assembly_key(j.spec));
+        if (j.series_name == "IV") {
+            const auto [pit, pfirst] = prefix_owner.emplace(prefix_key(j.spec), i);
+            if (!pfirst) j.after = pit->second;
+        }
+    }
+    return plan;
+}
+
+std::int64_t Plan::count(const std::string& series) const {
+    std::int64_t n = 0;
+    for (const auto& j : jobs) n += j.series_name == series;
+    return n;
+}
+
+}  // namespace demlab::reproduce

@@ -1,0 +1,200 @@
+#include "reproduce/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace demlab::reproduce {
+
+namespace {
+std::string num(double v, const char* format = "%.3g") {
+    if (!std::isfinite(v)) return "—";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return buf;
+}
+
+std::string estimate_cell(const Estimate& e) {
+    if (e.n == 0) return "—";
+    // Built with += : GCC 12 warns falsely (-Wrestrict) on chains of literal + temporary string.
+    std::string out = num(e.mean);
+    out += " ± ";
+    out += num(e.standard_error, "%.2g");
+    out += " (";
+    out += std::to_string(e.n);
+    out += ")";
+    return out;
+}
+
+std::string paper_cell(const Claim& c) { return c.paper_text; }
+
+std::string ours_cell(const Claim& c) {
+    if (!c.measured) return "not measured";
+    std::string out = num(c.value);
+    out += " ± ";
+    out += num(c.standard_error, "%.2g");
+    return out;
+}
+
+std::string interval_cell(const Claim& c) {
+    if (!c.measured || c.samples < 2 || c.t_critical <= 0) return "—";
+    std::string out = "[";
+    out += num(c.value - c.t_critical * c.standard_error);
+    out += ", ";
+    out += num(c.value + c.t_critical * c.standard_error);
+    out += "]";
+    return out;
+}
+
+std::string samples_cell(const Claim& c) {
+    std::string s = c.samples_text.empty() ? std::to_string(c.samples) : c.samples_text;
+    if (!c.note.empty()) {
+        s += "; ";
+        s += c.note;
+    }
+    return s;
+}
+
+void claims_table(std::ostream& o, const std::vector<Claim>& claims) {
+    o << "| Statement | Paper | Ours (mean ± s.e.) | 95 % interval | Samples | Verdict |\n"
+      << "|---|---|---|---|---|---|\n";
+    for (const auto& c : claims)
+        o << "| " << c.quantity << (c.where.empty() ? "" : " — " + c.where) << " | "
+          << paper_cell(c) << " | " << ours_cell(c) << " | " << interval_cell(c) << " | "
+          << samples_cell(c) << " | **" << to_string(c.verdict) << "** |\n";
+}
+
+void plan_section(std::ostream& o, const Plan& plan) {
+    const auto& s = plan.settings;
+    auto list = [](const auto& v) {
+        std::string out;
+        for (const auto& x : v)
+            out += (out.empty() ? "" : ", ") + num(static_cast<double>(x), "%.4g");
+        return out;
+    };
+    o << "| Series | Jobs | What |\n|---|---|---|\n"
+      << "| assembly | " << plan.count("assembly") << " | one packing per seed (" << list(s.seeds)
+      << "), generated into the cache before the jobs that use it |\n"
+      << "| II | " << plan.count("II") << " | uniform shear to γ = " << num(s.gamma_max_ii)
+      << " |\n"
+      << "| III | " << plan.count("III") << " | n = " << list(s.n_iii) << " × " << s.phases_iii
+      << " phases (slice centres at γ' = 0, then shifted by fractions of a slice) × seeds, peak "
+         "amplitude "
+      << num(s.gamma_max_iii) << " |\n"
+      << "| IV | " << plan.count("IV") << " | n = " << s.n_iv << ", γo = " << list(s.gamma_o)
+      << ", conditions 1± 2 3± 4 5 (increment " << num(s.increment) << ") × seeds |\n\n"
+      << "Every run: " << s.particles << " disks, inertial number " << num(s.inertial_number)
+      << ", " << s.slices << " slices, profiles every " << num(s.profile_interval)
+      << " of the driving strain; G' is the least-squares slope of σ21 over 0 ≤ γ ≤ "
+      << num(s.small_strain_limit) << " in each slice with |γ'D50/γ| < 0.1.\n\n";
+}
+}  // namespace
+
+double full_scale_estimate_s(const RunInfo& info) {
+    if (info.particle_steps <= 0 || info.job_seconds <= 0 || info.steps_per_strain <= 0) return NAN;
+    const Plan full = make_plan(settings_for(Scale::full));
+    double work = 0.0;  // particles × strain; Series IV branches share their uniform stage
+    for (const auto& j : full.jobs) {
+        double strain = j.strain_work;
+        if (j.series_name == "IV" && j.after >= 0 &&
+            full.jobs[static_cast<std::size_t>(j.after)].series_name == "IV")
+            strain = full.settings.particles * full.settings.increment;
+        work += strain;
+    }
+    const double rate = info.particle_steps / info.job_seconds;  // per worker
+    return work * info.steps_per_strain / rate / std::max(1, info.workers);
+}
+
+void write_report(const std::filesystem::path& file, const Plan& plan, const Measurements& m,
+                  const std::vector<Claim>& claims, const RunInfo& info) {
+    std::ostringstream o;
+    const auto& s = plan.settings;
+    o << "# Reproduction of Kuhn, \"Are granular materials simple?\" — scale `"
+      << to_string(s.scale) << "`\n\n"
+      << "Written by `demlab reproduce`; every number below is computed from this run's "
+         "payloads.\n\n"
+      << "| | |\n|---|---|\n"
+      << "| Command | `" << info.command << "` |\n"
+      << "| Scale | " << to_string(s.scale) << " (" << s.particles
+      << " disks per assembly; the paper: 10,020) |\n"
+      << "| Jobs | " << plan.jobs.size() << " (" << info.jobs_failed << " failed), " << info.workers
+      << " worker threads, one thread per job |\n"
+      << "| Wall time | " << num(info.wall_time_s, "%.1f") << " s |\n"
+      << "| Throughput | "
+      << num(info.job_seconds > 0 ? info.particle_steps / info.job_seconds : NAN)
+      << " particle-steps/s per worker; " << num(info.steps_per_strain)
+      << " steps per unit strain |\n"
+      << "| Code version | " << (m.code_version.empty() ? "unknown" : m.code_version) << " |\n\n";
+    if (!m.failed_jobs.empty()) {
+        o << "**Failed jobs** (their samples are missing below):\n\n";
+        for (const auto& f : m.failed_jobs) o << "- " << f << "\n";
+        o << "\n";
+    }
+    o << "## The paper's statements and ours\n\n"
+      << "Verdict: **agrees** when our 95 % interval (mean ± t·s.e., Student t with the samples' "
+         "degrees of freedom, or the fit's own t) overlaps the paper's value or range, "
+         "**disagrees** otherwise; a value resting on fewer than two samples, or not produced by "
+         "this campaign, is **not measured at this scale**. Units: stresses p0, lengths D50.\n\n";
+    claims_table(o, claims);
+    o << "\n## Small-strain moduli G' per shape\n\n"
+      << "| n | γ''D50²/γ | G'/p0 (mean ± s.e. (samples)) |\n|---|---|---|\n";
+    for (const auto& p : m.small_strain.points)
+        o << "| " << p.n << " | " << num(p.ratio_pp, "%.4f") << " | " << estimate_cell(p.G)
+          << " |\n";
+    if (m.small_strain.fit) {
+        const auto& f = m.small_strain.fit->fit;
+        o << "\nFit G' = G0 + B2 γ''/γ over " << f.n << " shapes: G0 = " << num(f.a) << " ± "
+          << num(f.se_a, "%.2g") << " p0, B2 = " << num(f.b) << " ± " << num(f.se_b, "%.2g")
+          << " D50² p0, r² = " << num(f.r_squared) << ".\n";
+    } else {
+        o << "\nNo fit: " << m.small_strain.why_not << "\n";
+    }
+    o << "\n## Table 2 per γo (Series IV, " << m.series_iv.increments << " increments)\n\n"
+      << "Each cell: mean ± s.e. (samples). G in p0, B1 in D50 p0, B2 in D50² p0.\n\n"
+      << "| γo | G^ep,+ | G^ep,− | B1 (dγ = 0) | B1 (+0.4) | B1 (−0.4) | B2^ep,+ | B2^ep,− |\n"
+      << "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : m.series_iv.rows)
+        o << "| " << num(r.gamma_o) << " | " << estimate_cell(r.G_plus) << " | "
+          << estimate_cell(r.G_minus) << " | " << estimate_cell(r.B1_zero) << " | "
+          << estimate_cell(r.B1_plus) << " | " << estimate_cell(r.B1_minus) << " | "
+          << estimate_cell(r.B2_plus) << " | " << estimate_cell(r.B2_minus) << " |\n";
+    if (!m.series_iv.why_not.empty()) o << "\n" << m.series_iv.why_not << "\n";
+    o << "\n## Series III samples\n\n"
+      << m.series_iii.samples << " slice samples folded from " << m.series_iii.runs << " runs ("
+      << m.series_iii.skipped << " unstrained slices skipped); bins of γ''D50²/γ × |γ'D50/γ|:\n\n"
+      << "| γ''D50²/γ | |γ'D50/γ| | samples |\n|---|---|---|\n";
+    for (const auto& b : m.series_iii.bins)
+        o << "| [" << num(b.ratio_pp_lo) << ", " << num(b.ratio_pp_hi) << ") | ["
+          << num(b.ratio_p_lo) << ", " << num(b.ratio_p_hi) << ") | " << b.samples << " |\n";
+    o << "\n## Figures\n\n";
+    if (!info.figures_error.empty()) o << "Figures failed: " << info.figures_error << "\n\n";
+    for (const auto& f : info.figures)
+        if (f.extension() == ".png")
+            o << "![" << f.stem().string() << "](" << f.generic_string() << ")\n\n";
+    o << "## Plan\n\n";
+    plan_section(o, plan);
+    o << "## What differs from the paper at this scale\n\n"
+      << "- The assembly has " << s.particles
+      << " disks instead of 10,020; its height l2 is shorter, so a "
+         "shape n gives a larger |γ''/γ| = (2πn/l2)² than the paper's n (see the G' table for the "
+         "ratios "
+         "reached; the paper's range is 0 to −0.140).\n"
+      << "- Samples are the slices of each run; slices of one run share its packing, so their "
+         "standard errors are lower bounds when the seeds are few.\n"
+      << "- Series IV reads each increment at its condition's reading levels and takes the "
+         "increment the "
+         "schedule imposed (as `demlab analyze table2`); Table 2's single values are compared with "
+         "the "
+         "mean over our γo levels.\n";
+    const double est = full_scale_estimate_s(info);
+    if (std::isfinite(est))
+        o << "- The full scale (10,020 disks, " << make_plan(settings_for(Scale::full)).jobs.size()
+          << " jobs) would take about " << num(est / 3600.0, "%.0f") << " h on " << info.workers
+          << " workers at this run's throughput (not run).\n";
+    std::ofstream out(file);
+    out << o.str();
+    if (!out) throw std::runtime_error("cannot write " + file.string());
+}
+
+}  // namespace demlab::reproduce

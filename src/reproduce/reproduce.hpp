@@ -1,0 +1,34 @@
+#pragma once
+// `demlab reproduce`: runs the paper's campaigns at one scale, measures, compares with the paper
+// and writes the report, its CSV tables and figures.
+
+#include <filesystem>
+#include <ostream>
+#include <string>
+
+#include "reproduce/claims.hpp"
+#include "reproduce/scale.hpp"
+
+namespace demlab::reproduce {
+
+struct ReproduceOptions {
+    Scale scale = Scale::tiny;
+    std::filesystem::path out_dir;    ///< payloads, assembly cache, CSV tables
+    std::filesystem::path docs_file;  ///< the Markdown report; figures go to its figures/ folder
+    int threads = 1;                  ///< worker threads (one job each)
+    std::string command;              ///< as typed, for the report
+    std::string python = "/usr/bin/python3";
+    bool plan_only = false;  ///< print the plan and an estimate, run nothing
+};
+
+struct ReproduceResult {
+    std::vector<Claim> claims;
+    std::size_t jobs = 0, failed = 0;
+    double wall_time_s = 0.0;
+    bool figures_ok = false;
+};
+
+/// Throws std::invalid_argument naming the option (--out, --docs, --threads) for bad input.
+ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log);
+
+}  // namespace demlab::reproduce

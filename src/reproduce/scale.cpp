@@ -1,0 +1,94 @@
+#include "reproduce/scale.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace demlab::reproduce {
+
+Scale parse_scale(std::string_view text) {
+    if (text == "tiny") return Scale::tiny;
+    if (text == "small") return Scale::small;
+    if (text == "full") return Scale::full;
+    throw std::invalid_argument("--scale: unknown scale '" + std::string(text) +
+                                "' (expected tiny, small or full)");
+}
+
+std::string_view to_string(Scale s) {
+    switch (s) {
+        case Scale::tiny:
+            return "tiny";
+        case Scale::small:
+            return "small";
+        case Scale::full:
+            return "full";
+    }
+    return "?";
+}
+
+namespace {
+constexpr double k_pi = 3.14159265358979323846;
+
+}  // namespace
+
+std::vector<double> phases_for(const ScaleSettings& s, int n) {
+    // θ = k x2 − φ with k = 2πn/l2; slice j is centred at x2/l2 = (j + ½)/M, i.e. θ_j =
+    // 2πn(j + ½)/M − φ. φ0 = πn/M − π/2 puts slice 0 at θ = π/2; shifting φ by a fraction of
+    // the slice spacing 2πn/M moves the centres off the γ' = 0 levels.
+    const double spacing = 2 * k_pi * n / s.slices;
+    std::vector<double> out;
+    for (int i = 0; i < s.phases_iii; ++i) {
+        double phi = k_pi * n / s.slices - k_pi / 2 + spacing * i / s.phases_iii;
+        phi = std::remainder(phi, 2 * k_pi);  // within the schema's ±2π
+        out.push_back(phi);
+    }
+    return out;
+}
+
+ScaleSettings settings_for(Scale s) {
+    ScaleSettings c;
+    c.scale = s;
+    c.profile_interval = 1e-4;
+    c.timeseries_interval = 1e-4;
+    switch (s) {
+        case Scale::tiny:  // CI: the pipeline end to end, not the physics
+            c.particles = 150;
+            c.seeds = {1};
+            c.slices = 8;
+            c.gamma_max_ii = 0.002;
+            c.gamma_max_iii = 0.001;
+            c.n_iii = {1, 2};
+            c.phases_iii = 2;
+            c.gamma_o = {0.001};
+            c.n_iv = 1;
+            c.increment = 5e-4;
+            break;
+        case Scale::small:
+            c.particles = 800;
+            c.seeds = {1, 2};
+            c.slices = 24;
+            // l2 ≈ 38 D50: n = 1..4 give γ''D50²/γ = −0.03 … −0.44 (the paper: 0 … −0.14, with
+            // n = 8 a wavelength of 4.7 D50 on 24 slices would be below the slice resolution).
+            c.gamma_max_ii = 0.035;
+            c.gamma_max_iii = 0.005;
+            c.n_iii = {1, 2, 3, 4};
+            c.phases_iii = 2;
+            c.gamma_o = {0.005, 0.01};
+            c.n_iv = 1;
+            c.profile_interval = 1e-4;
+            break;
+        case Scale::full:  // the paper's campaign (§2.8): 10,020 disks, n = 1..8, seven γo
+            c.particles = 10020;
+            c.seeds = {1};
+            c.slices = 96;
+            c.gamma_max_ii = 0.05;
+            c.gamma_max_iii = 0.04;
+            c.n_iii = {1, 2, 3, 4, 5, 6, 7, 8};
+            c.phases_iii = 6;
+            c.gamma_o = {0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05};
+            c.n_iv = 2;
+            break;
+    }
+    return c;
+}
+
+}  // namespace demlab::reproduce

@@ -1,0 +1,44 @@
+#pragma once
+// The sizes of a reproduction: how many disks, seeds, shapes and strains each scale runs. The
+// paper's campaign (10,020 disks, Series III n = 1..8, Series IV at seven γo) is `full`; `small`
+// and `tiny` shrink it so that it fits a workstation or a CI job.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace demlab::reproduce {
+
+enum class Scale { tiny, small, full };
+
+/// Throws std::invalid_argument naming --scale and the accepted values.
+Scale parse_scale(std::string_view text);
+std::string_view to_string(Scale s);
+
+struct ScaleSettings {
+    Scale scale = Scale::tiny;
+    int particles = 0;
+    std::vector<int> seeds;  ///< one assembly per seed; every series uses all of them
+    int slices = 0;          ///< profile slices: one Series II/III sample per slice
+    double profile_interval = 0.0;
+    double timeseries_interval = 0.0;
+    double inertial_number = 1e-4;
+    double gamma_max_ii = 0.0;    ///< Series II total strain
+    double gamma_max_iii = 0.0;   ///< Series III peak amplitude
+    std::vector<int> n_iii;       ///< Series III shapes
+    int phases_iii = 2;           ///< Series III phases per shape (phases_for)
+    std::vector<double> gamma_o;  ///< Series IV uniform stages
+    int n_iv = 1;                 ///< Series IV sinusoid
+    double increment = 1e-3;      ///< Series IV increment size
+    /// Initial (small-strain) moduli are the slope of σ21 over 0 <= γ <= this strain.
+    double small_strain_limit = 5e-4;
+};
+
+ScaleSettings settings_for(Scale s);
+
+/// The Series III phases of shape n: the first puts the centres of slices at sin θ = ±1, where
+/// γ' = 0 (the paper's samples for Fig. Gammapp and G'), the others shift the slices by
+/// fractions of a slice so that the bins of |γ'/γ| between are filled too.
+std::vector<double> phases_for(const ScaleSettings& s, int n);
+
+}  // namespace demlab::reproduce

@@ -1,0 +1,3 @@
+# `demlab reproduce --scale tiny` end to end (runs ~a dozen 150-disk jobs: label physics).
+demlab_add_test(reproduce_tiny SOURCES reproduce_tiny_test.cpp LIBS demlab_reproduce LABELS physics)
+target_compile_definitions(reproduce_tiny PRIVATE DEMLAB_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache")

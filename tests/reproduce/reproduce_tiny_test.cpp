@@ -1,0 +1,112 @@
+// The tiny reproduction works end to end: every job runs, every statement of the paper has a row
+// with a finite value or an explicit "not measured", the CSV tables and figures are written. It
+// does not ask tiny to agree with the paper (150 disks cannot).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "reproduce/figures.hpp"
+#include "reproduce/plan.hpp"
+#include "reproduce/reproduce.hpp"
+
+using namespace demlab::reproduce;
+
+namespace {
+std::string slurp(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+    const auto d =
+        std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(d);
+    return d;
+}
+}  // namespace
+
+TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
+    const auto dir = fresh_dir("reproduce-tiny");
+    ReproduceOptions o;
+    o.scale = Scale::tiny;
+    o.out_dir = dir / "out";
+    o.docs_file = dir / "docs" / "reproduction.md";
+    o.threads = 2;
+    o.command = "demlab reproduce --scale tiny";
+    std::ostringstream log;
+    const auto r = reproduce(o, log);
+    EXPECT_EQ(r.failed, 0u) << log.str();
+    EXPECT_GT(r.jobs, 8u);
+
+    const std::string report = slurp(o.docs_file);
+    ASSERT_FALSE(report.empty());
+    EXPECT_NE(report.find("demlab reproduce --scale tiny"), std::string::npos);
+    ASSERT_GE(r.claims.size(), 12u);
+    for (const auto& c : r.claims) {
+        EXPECT_NE(report.find(c.quantity), std::string::npos) << c.quantity;
+        if (c.verdict == Verdict::not_measured) {
+            EXPECT_NE(report.find("not measured"), std::string::npos);
+        } else {
+            EXPECT_TRUE(c.measured) << c.quantity;
+            EXPECT_TRUE(std::isfinite(c.value)) << c.quantity;
+            EXPECT_TRUE(std::isfinite(c.standard_error)) << c.quantity;
+        }
+    }
+    // What a tiny campaign does measure with one seed: the fit over the shapes (n = 0, 1, 2) and
+    // Table 2's increments; quantities over seeds need two.
+    int measured = 0;
+    for (const auto& c : r.claims) measured += c.measured && std::isfinite(c.value);
+    EXPECT_GE(measured, 7) << report;
+    EXPECT_TRUE(r.claims.at(0).measured) << "G0: " << report;
+    EXPECT_EQ(report.find("nan"), std::string::npos) << report;
+
+    for (const char* csv : {"series_ii.csv", "series_iii_bins.csv", "small_strain_moduli.csv",
+                            "small_strain_fit.csv", "table2.csv"})
+        EXPECT_GT(std::filesystem::file_size(o.out_dir / "csv" / csv), 20u) << csv;
+
+    if (std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "no /usr/bin/python3 with matplotlib: figures not checked";
+    EXPECT_TRUE(r.figures_ok) << report;
+    for (const auto& stem : figure_stems("reproduction-tiny"))
+        for (const char* ext : {".png", ".svg"}) {
+            const auto f = o.docs_file.parent_path() / "figures" / (stem + ext);
+            ASSERT_TRUE(std::filesystem::exists(f)) << f;
+            EXPECT_GT(std::filesystem::file_size(f), 1000u) << f;
+        }
+}
+
+TEST(ReproduceTiny, BadOptionsAreNamed) {
+    EXPECT_THROW(parse_scale("huge"), std::invalid_argument);
+    try {
+        parse_scale("huge");
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("--scale"), std::string::npos);
+    }
+    ReproduceOptions o;
+    o.out_dir = "/proc/demlab-cannot-write-here";
+    o.docs_file = fresh_dir("reproduce-bad") / "r.md";
+    std::ostringstream log;
+    try {
+        reproduce(o, log);
+        FAIL() << "an unwritable --out was accepted";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("--out"), std::string::npos) << e.what();
+    }
+}
+
+TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
+    const Plan p = make_plan(settings_for(Scale::full));
+    EXPECT_EQ(p.settings.particles, 10020);
+    EXPECT_EQ(p.count("III"), 8 * 6);  // n = 1..8, six phases (the paper: 50 tests)
+    EXPECT_EQ(p.count("IV"), 7 * 7);   // seven γo, conditions 1±, 2, 3±, 4, 5
+    for (const auto& j : p.jobs) {
+        if (j.series_name == "assembly") continue;
+        EXPECT_GE(j.after, 0) << j.name;  // its packing is made first
+    }
+}
