@@ -13,7 +13,7 @@ _demlab() {
         cword=$COMP_CWORD
     fi
 
-    local commands="submit status wait list cancel get data fetch run export analyze"
+    local commands="submit status wait list cancel get data fetch run export analyze reproduce"
     local global="--server --token --help"
 
     # The subcommand: the first word after demlab that is not an option or its value.
@@ -51,6 +51,7 @@ _demlab() {
         fetch) opts="-o --output --help" ;;
         run) opts="-o --output --threads --help"; files=json ;;
         export) opts="-f --format -o --output --snapshot --help"; files=h5 ;;
+        reproduce) opts="--scale --out --threads --docs --python --plan-only --help" ;;
         analyze)
             local sub="" j
             for ((j = i + 1; j < cword; j++)); do
@@ -82,6 +83,18 @@ _demlab() {
             ;;
         --series)
             COMPREPLY=($(compgen -W "I II III IV" -- "$cur"))
+            return
+            ;;
+        --scale)
+            COMPREPLY=($(compgen -W "tiny small full" -- "$cur"))
+            return
+            ;;
+        --out)
+            COMPREPLY=($(compgen -d -- "$cur"))
+            return
+            ;;
+        --docs | --python)
+            COMPREPLY=($(compgen -f -- "$cur"))
             return
             ;;
         -o | --output)
