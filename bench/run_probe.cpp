@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
     for (int k = 3; k < argc; ++k) {
         const std::string kv = argv[k];
         const auto eq = kv.find('=');
-        std::string path = "/" + kv.substr(0, eq);
+        std::string path = "/";  // built with += : GCC 12 warns falsely (-Wrestrict) on "lit" + string
+        path += kv.substr(0, eq);
         for (auto& c : path) if (c == '.') c = '/';
         spec[nlohmann::json::json_pointer(path)] = nlohmann::json::parse(kv.substr(eq + 1));
     }
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     demlab::run::Options o;
     o.payload = argv[2];
     o.assembly_cache = "build/assembly-cache";
+    o.threads = 0;  // the spec's numerics.threads
     try {
         auto r = demlab::run::execute(demlab::spec::canonicalize_experiment(spec), o, printer);
         std::fprintf(stderr, "\n");

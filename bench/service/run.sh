@@ -26,6 +26,8 @@ port=$(cat "$data/demlabd.port")
 echo "# demlabd pid $pid port $port, sqlite synchronous=$sync_mode, $(nproc) cores"
 "$lg" "$port" submit "$clients" "$per" 1 2>"$data/first"
 id=$(sed -n 's/first_id=//p' "$data/first")
+# One client alone: the service time without queueing behind 49 others (closed-loop clients).
+"$lg" "$port" submit 1 500 9000000 2>/dev/null
 "$lg" "$port" get "$clients" "$per" "/v1/jobs/$id"
 "$lg" "$port" list "$clients" "$((per / 4 > 0 ? per / 4 : 1))"
 # Top up to 10,000 catalogued jobs, then measure RSS with two jobs running.
@@ -56,5 +58,6 @@ for _ in $(seq 600); do
 done
 echo "# real job $rid: $st"
 "$lg" "$rport" get "$clients" "$per" "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
+"$lg" "$rport" get 1 500 "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
 kill "$rpid" 2>/dev/null || true
 echo "# reproduce: bench/service/run.sh $clients $per   (DEMLAB_SQLITE_SYNCHRONOUS=NORMAL to compare)"
