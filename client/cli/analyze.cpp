@@ -8,6 +8,7 @@
 #include "analysis/incremental_moduli.hpp"
 #include "analysis/moduli_fit.hpp"
 #include "analysis/phase_fold.hpp"
+#include "reproduce/payload_data.hpp"
 #include "store/error.hpp"
 #include "store/payload_reader.hpp"
 
@@ -29,8 +30,6 @@ nlohmann::json root_json(const store::PayloadReader& r, const char* name) {
     }
 }
 
-// The increment a Series IV condition imposed at its reading levels (the schedule is exact; the
-// measured increments are checked against it in tests/protocol/series_iv_increment_test.cpp).
 analysis::IncrementSample increment_of(const store::PayloadReader& r) {
     const auto spec = root_json(r, "spec");
     const auto summary = root_json(r, "summary");
@@ -38,34 +37,7 @@ analysis::IncrementSample increment_of(const store::PayloadReader& r) {
         throw Unreadable(r.path().string() + ": not a Series IV payload");
     if (!r.complete() || !summary.contains("dsigma21"))
         throw Unreadable(r.path().string() + ": incomplete run (no dsigma21 in its summary)");
-    const auto& loading = spec["loading"];
-    const auto& inc = loading["increment"];
-    const double s = inc.value("size", 0.0), ratio = inc.value("gradient_ratio", 0.4);
-    const int sign = inc.value("sign", 1), condition = loading.value("condition", 1);
-    analysis::IncrementSample x;
-    x.gamma_o = loading.value("gamma_o", 0.0);
-    x.condition = condition;
-    x.dsigma21 = summary["dsigma21"].get<double>();
-    switch (condition) {
-        case 1:
-            x.dgamma = sign * s;
-            break;
-        case 2:
-            x.dgamma_p = s;
-            break;
-        case 3:
-            x.dgamma_pp = sign * s;
-            break;
-        case 4:
-            x.dgamma = s, x.dgamma_p = ratio * s;
-            break;
-        case 5:
-            x.dgamma = -s, x.dgamma_p = ratio * s;
-            break;
-        default:
-            break;  // incremental_moduli names the bad condition
-    }
-    return x;
+    return reproduce::imposed_increment(spec, summary);
 }
 
 std::string cell(const analysis::Estimate& e) {

@@ -33,6 +33,38 @@ PayloadData read_payload(const std::filesystem::path& path) {
     return d;
 }
 
+analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
+                                            const nlohmann::json& summary) {
+    const auto& loading = spec.at("loading");
+    const auto& inc = loading.at("increment");
+    const double size = inc.value("size", 0.0), ratio = inc.value("gradient_ratio", 0.4);
+    const int sign = inc.value("sign", 1);
+    analysis::IncrementSample x;
+    x.gamma_o = loading.at("gamma_o").get<double>();
+    x.condition = loading.at("condition").get<int>();
+    x.dsigma21 = summary.at("dsigma21").get<double>();
+    switch (x.condition) {
+        case 1:
+            x.dgamma = sign * size;
+            break;
+        case 2:
+            x.dgamma_p = size;
+            break;
+        case 3:
+            x.dgamma_pp = sign * size;
+            break;
+        case 4:
+            x.dgamma = size, x.dgamma_p = ratio * size;
+            break;
+        case 5:
+            x.dgamma = -size, x.dgamma_p = ratio * size;
+            break;
+        default:
+            break;  // incremental_moduli names the bad condition
+    }
+    return x;
+}
+
 double initial_slope(const std::vector<double>& x, const std::vector<double>& y, double x_limit) {
     std::vector<double> xs, ys;
     for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "analysis/incremental_moduli.hpp"
+
 namespace demlab::reproduce {
 
 struct SliceHistory {
@@ -21,6 +23,13 @@ struct PayloadData {
 
 /// Throws store::Error or std::runtime_error naming the file when it is unreadable.
 PayloadData read_payload(const std::filesystem::path& path);
+
+/// The increment a Series IV run's condition imposed at its reading levels (from its canonical
+/// spec) and dσ21 from its summary; the measured increments agree with it to the percent
+/// (tests/protocol/series_iv_increment_test.cpp). Throws nlohmann::json errors when a field is
+/// missing.
+analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
+                                            const nlohmann::json& summary);
 
 /// Slope of y against x by least squares over the points with |x| <= x_limit; NaN with fewer
 /// than 3 such points.
