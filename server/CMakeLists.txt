@@ -22,6 +22,36 @@ add_custom_command(
   DEPENDS ${DEMLAB_SOURCE_DIR}/proto/openapi.yaml ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_openapi.py
   COMMENT "Embedding proto/openapi.yaml")
 
+# The web dashboard (client/web): esbuild bundles src/ (ECharts and the experiment schema
+# included) into the build tree, then every file is embedded into demlabd as bytes. node and the
+# npm packages of client/web (scripts/setup: npm ci) are build requirements.
+set(_web ${DEMLAB_SOURCE_DIR}/client/web)
+find_program(DEMLAB_NODE node REQUIRED)
+if(NOT EXISTS ${_web}/node_modules/esbuild/package.json OR NOT EXISTS ${_web}/node_modules/echarts)
+  message(FATAL_ERROR "client/web/node_modules is missing: run scripts/setup (npm ci in client/web)")
+endif()
+file(GLOB _web_src CONFIGURE_DEPENDS ${_web}/src/*.js)
+set(_web_dist ${CMAKE_CURRENT_BINARY_DIR}/web)
+add_custom_command(
+  OUTPUT ${_web_dist}/app.js
+  COMMAND ${DEMLAB_NODE} ${_web}/build.mjs ${_web_dist}/app.js
+  WORKING_DIRECTORY ${_web}
+  DEPENDS ${_web_src} ${_web}/build.mjs ${_web}/package-lock.json
+          ${DEMLAB_SOURCE_DIR}/proto/schemas/experiment.schema.json
+  COMMENT "Bundling the dashboard (esbuild)")
+set(_dashboard_cpp ${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.cpp)
+add_custom_command(
+  OUTPUT ${_dashboard_cpp}
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_assets.py ${_dashboard_cpp}
+          /index.html=${_web}/index.html /assets/app.js=${_web_dist}/app.js
+          /assets/style.css=${_web}/style.css
+  DEPENDS ${_web_dist}/app.js ${_web}/index.html ${_web}/style.css
+          ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_assets.py
+  COMMENT "Embedding the dashboard")
+# The bundle is one string literal of ~650 kB: longer than the 64 kB that -Wpedantic asks
+# compilers to support, which GCC and Clang handle without trouble.
+set_source_files_properties(${_dashboard_cpp} PROPERTIES COMPILE_OPTIONS -Wno-overlength-strings)
+
 # Everything but Beast: catalog, queue, workers, router and endpoints (unit-testable).
 add_library(demlab_server_core STATIC
   common/sha256.cpp common/util.cpp common/log.cpp
@@ -31,7 +61,7 @@ add_library(demlab_server_core STATIC
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp
   api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/payload_access.cpp
-  ${_openapi_cpp})
+  api/dashboard_api.cpp ${_openapi_cpp} ${_dashboard_cpp})
 target_include_directories(demlab_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            ${DEMLAB_SOURCE_DIR}/src)
 target_link_libraries(demlab_server_core PUBLIC nlohmann_json::nlohmann_json SQLite::SQLite3

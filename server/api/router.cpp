@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "api/codes.hpp"
+#include "api/dashboard_api.hpp"
 #include "api/problem.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
@@ -66,6 +67,10 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
     }
     auto seg = split_path(t->path);
     const std::string& m = req.method;
+    if (is_dashboard_path(t->path)) {
+        route_name = t->path.starts_with("/assets/") ? "/assets/{file}" : "/";
+        return handle_dashboard(req, t->path);
+    }
     if (seg.empty() || seg[0] != "v1") {
         route_name = "unknown";
         return not_found(t->path);
