@@ -1,0 +1,118 @@
+// Campaign analysis computed in the page from the slice endpoints (no campaign-analysis endpoint
+// exists). These are JavaScript ports of src/analysis/phase_fold.cpp (Series III: fold, bin by
+// gradient ratio, average on a strain grid) and src/analysis/incremental_moduli.cpp (Series IV
+// Table 2) and follow their rules; the C++ library stays the reference (demlab analyze).
+
+/// Folds one slice's history onto γ >= 0, γ' >= 0 (phase_fold.hpp): the sign of γ at the end
+/// decides; ratio_p = median |γ'/γ| over the points with |γ| > minGamma.
+export function foldCurve(gamma, gammaP, sigma21, minGamma = 1e-6) {
+    const s = Math.sign(gamma[gamma.length - 1]) || 1;
+    const ratios = [];
+    const g = [], sig = [], gp = [];
+    for (let i = 0; i < gamma.length; ++i) {
+        g.push(s * gamma[i]);
+        sig.push(s * sigma21[i]);
+        gp.push(Math.abs(gammaP[i]));
+        if (Math.abs(gamma[i]) > minGamma) ratios.push(Math.abs(gammaP[i] / gamma[i]));
+    }
+    ratios.sort((a, b) => a - b);
+    const ratio = ratios.length ? ratios[Math.floor(ratios.length / 2)] : NaN;
+    return { ratio_p: ratio, gamma: g, gamma_p: gp, sigma21: sig };
+}
+
+function interp(xs, ys, x) {
+    if (x < xs[0] || x > xs[xs.length - 1]) return NaN;
+    let i = 1;
+    while (i < xs.length && xs[i] < x) ++i;
+    if (i >= xs.length) return ys[ys.length - 1];
+    const t = xs[i] === xs[i - 1] ? 0 : (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+    return ys[i - 1] + t * (ys[i] - ys[i - 1]);
+}
+
+/// Mean curve (and standard error) of the curves in each ratio bin [edges[k], edges[k+1]).
+export function averageCurves(curves, edges, grid, maxSamples = 128) {
+    const out = [];
+    for (let k = 0; k + 1 < edges.length; ++k) {
+        const mine = curves.filter((c) => c.ratio_p >= edges[k] && c.ratio_p < edges[k + 1] && c.gamma.length > 1).slice(0, maxSamples);
+        if (!mine.length) continue;
+        const mean = [], se = [], count = [];
+        for (const x of grid) {
+            const v = mine.map((c) => interp(c.gamma, c.sigma21, x)).filter(Number.isFinite);
+            const m = v.reduce((a, b) => a + b, 0) / (v.length || 1);
+            const sd = v.length > 1 ? Math.sqrt(v.reduce((a, b) => a + (b - m) ** 2, 0) / (v.length - 1)) : 0;
+            mean.push(v.length ? m : NaN); se.push(sd / Math.sqrt(v.length || 1)); count.push(v.length);
+        }
+        out.push({ lo: edges[k], hi: edges[k + 1], samples: mine.length, gamma: grid, mean, se, count });
+    }
+    return out;
+}
+
+/// Mean σ21 of all folded points in each cell of an nx × ny grid over γ–|γ'|.
+export function contourGrid(curves, nx = 24, ny = 24) {
+    let gmax = 0, pmax = 0;
+    for (const c of curves) for (let i = 0; i < c.gamma.length; ++i) { gmax = Math.max(gmax, c.gamma[i]); pmax = Math.max(pmax, c.gamma_p[i]); }
+    gmax = gmax || 1; pmax = pmax || 1;
+    const sum = new Float64Array(nx * ny), n = new Uint32Array(nx * ny);
+    for (const c of curves) {
+        for (let i = 0; i < c.gamma.length; ++i) {
+            if (c.gamma[i] < 0) continue;
+            const a = Math.min(nx - 1, Math.floor(c.gamma[i] / gmax * nx)), b = Math.min(ny - 1, Math.floor(c.gamma_p[i] / pmax * ny));
+            sum[b * nx + a] += c.sigma21[i]; n[b * nx + a] += 1;
+        }
+    }
+    const cells = [];
+    for (let b = 0; b < ny; ++b) for (let a = 0; a < nx; ++a) if (n[b * nx + a]) cells.push([a, b, sum[b * nx + a] / n[b * nx + a]]);
+    const centre = (k, m, max) => ((k + 0.5) * max / m).toPrecision(3);
+    return { cells, xs: Array.from({ length: nx }, (_, k) => centre(k, nx, gmax)), ys: Array.from({ length: ny }, (_, k) => centre(k, ny, pmax)) };
+}
+
+/// The imposed increment of a Series IV run from its canonical spec (reproduce::imposed_increment).
+export function imposedIncrement(spec, summary) {
+    const l = spec.loading, inc = l.increment || {};
+    const size = inc.size ?? 0, ratio = inc.gradient_ratio ?? 0.4, sign = inc.sign ?? 1;
+    const x = { gamma_o: l.gamma_o, condition: l.condition, dgamma: 0, dgamma_p: 0, dgamma_pp: 0, dsigma21: summary.dsigma21 };
+    if (x.condition === 1) x.dgamma = sign * size;
+    else if (x.condition === 2) x.dgamma_p = size;
+    else if (x.condition === 3) x.dgamma_pp = sign * size;
+    else if (x.condition === 4) { x.dgamma = size; x.dgamma_p = ratio * size; }
+    else if (x.condition === 5) { x.dgamma = -size; x.dgamma_p = ratio * size; }
+    return x;
+}
+
+function estimate(v) {
+    const n = v.length;
+    if (!n) return { mean: NaN, se: 0, n: 0 };
+    const m = v.reduce((a, b) => a + b, 0) / n;
+    const se = n > 1 ? Math.sqrt(v.reduce((a, b) => a + (b - m) ** 2, 0) / (n - 1) / n) : 0;
+    return { mean: m, se, n };
+}
+
+function separateB1(s, G) {
+    if (!s.length || !G.n) return estimate([]);
+    const e = estimate(s.map((p) => (p.dsigma21 - G.mean * p.dgamma) / p.dgamma_p));
+    const lever = s.reduce((a, p) => a + p.dgamma / p.dgamma_p, 0) / s.length;
+    e.se = Math.hypot(e.se, lever * G.se);
+    return e;
+}
+
+/// Table 2 rows (incremental_moduli.hpp): G± (condition 1), B1 (2; 4 and 5 after G±), B2± (3).
+export function incrementalModuli(samples) {
+    const same = (a, b) => Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(a), Math.abs(b));
+    const levels = [];
+    for (const s of samples) if (!levels.some((g) => same(g, s.gamma_o))) levels.push(s.gamma_o);
+    levels.sort((a, b) => a - b);
+    return levels.map((g) => {
+        const gp = [], gm = [], b1 = [], b2p = [], b2m = [], c4 = [], c5 = [];
+        for (const s of samples.filter((x) => same(x.gamma_o, g))) {
+            const dir = s.gamma_o < 0 ? -1 : 1;
+            if (s.condition === 1) (dir * s.dgamma > 0 ? gp : gm).push(s.dsigma21 / s.dgamma);
+            else if (s.condition === 2) b1.push(s.dsigma21 / s.dgamma_p);
+            else if (s.condition === 3) (dir * s.dgamma_pp > 0 ? b2p : b2m).push(s.dsigma21 / s.dgamma_pp);
+            else if (s.condition === 4) c4.push(s);
+            else if (s.condition === 5) c5.push(s);
+        }
+        const G_plus = estimate(gp), G_minus = estimate(gm);
+        return { gamma_o: g, G_plus, G_minus, B1_zero: estimate(b1), B1_plus: separateB1(c4, G_plus),
+            B1_minus: separateB1(c5, G_minus), B2_plus: estimate(b2p), B2_minus: estimate(b2m) };
+    });
+}

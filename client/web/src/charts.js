@@ -1,0 +1,101 @@
+// ECharts, trimmed to what the pages draw (tree-shaken by esbuild): line/scatter plots and heat
+// maps, canvas renderer on screen, SVG renderer for SVG downloads.
+import * as echarts from 'echarts/core';
+import { LineChart, ScatterChart, HeatmapChart } from 'echarts/charts';
+import { GridComponent, TooltipComponent, LegendComponent, TitleComponent, DataZoomComponent,
+    VisualMapComponent } from 'echarts/components';
+import { CanvasRenderer, SVGRenderer } from 'echarts/renderers';
+import { h, saveBlob } from './dom.js';
+
+echarts.use([LineChart, ScatterChart, HeatmapChart, GridComponent, TooltipComponent,
+    LegendComponent, TitleComponent, DataZoomComponent, VisualMapComponent, CanvasRenderer,
+    SVGRenderer]);
+
+const charts = new Set();
+window.addEventListener('resize', () => charts.forEach((c) => c.resize()));
+
+/// Disposes the charts of a page that is going away (they hold canvases and listeners).
+export function disposeAll() {
+    charts.forEach((c) => c.dispose());
+    charts.clear();
+}
+
+/// A plot panel: title, chart and its download buttons (PNG, SVG, and CSV of the datasets it
+/// shows, via csv()). Returns {el, chart, set(option)}.
+export function plotPanel(title, { name, csv, height } = {}) {
+    const box = h('div.chart', { style: height ? { height: `${height}px` } : {} });
+    const file = name || title.replace(/[^A-Za-z0-9]+/g, '_');
+    // panel.csv may be replaced later (a profile's CSV is the row the slider shows).
+    const panel = { option: null, csv };
+    const tools = h('div.tools', {},
+        h('button', { onclick: () => savePng(panel, file), title: 'download PNG' }, 'PNG'),
+        h('button', { onclick: () => saveSvg(panel, file), title: 'download SVG' }, 'SVG'),
+        h('button', { onclick: () => panel.csv && panel.csv(), title: 'download the plotted data as CSV' }, 'CSV'));
+    panel.el = h('div.plot', { 'data-plot': file }, h('h3', {}, title), box, tools);
+    panel.chart = echarts.init(box, null, { renderer: 'canvas' });
+    charts.add(panel.chart);
+    // The panel is built before it is attached (size 0 then): follow the box's real size.
+    new ResizeObserver(() => { if (!panel.chart.isDisposed()) panel.chart.resize(); }).observe(box);
+    panel.set = (option) => {
+        panel.option = option;
+        panel.chart.setOption(option, true);
+    };
+    return panel;
+}
+
+function savePng(panel, file) {
+    const url = panel.chart.getDataURL({ type: 'png', pixelRatio: 2, backgroundColor: '#fff' });
+    fetch(url).then((r) => r.blob()).then((b) => saveBlob(b, `${file}.png`));
+}
+
+/// SVG needs ECharts' SVG renderer: the same option is drawn once more, off screen.
+export function svgOf(option, width = 800, height = 480) {
+    const div = h('div', { style: { width: `${width}px`, height: `${height}px`, position: 'absolute', left: '-9999px' } });
+    document.body.append(div);
+    const c = echarts.init(div, null, { renderer: 'svg', width, height });
+    c.setOption({ ...option, animation: false });
+    const svg = c.renderToSVGString();
+    c.dispose();
+    div.remove();
+    return svg;
+}
+
+function saveSvg(panel, file) {
+    if (!panel.option) return;
+    saveBlob(new Blob([svgOf(panel.option)], { type: 'image/svg+xml' }), `${file}.svg`);
+}
+
+/// Line plot option: series = [{name, data: [[x, y], ...]}].
+export function lineOption({ x, y, series, scatter = false }) {
+    return {
+        animation: false,
+        grid: { left: 70, right: 20, top: 30, bottom: 55 },
+        tooltip: { trigger: scatter ? 'item' : 'axis' },
+        legend: series.length > 1 ? { top: 0 } : undefined,
+        xAxis: { type: 'value', name: x, nameLocation: 'middle', nameGap: 30, scale: true },
+        yAxis: { type: 'value', name: y, nameLocation: 'middle', nameGap: 52, scale: true },
+        dataZoom: [{ type: 'inside', xAxisIndex: 0 }, { type: 'inside', yAxisIndex: 0 }],
+        series: series.map((s) => ({
+            type: s.scatter || scatter ? 'scatter' : 'line', name: s.name, data: s.data,
+            showSymbol: !!(s.scatter || scatter), symbolSize: s.symbolSize || 4, sampling: 'lttb',
+            lineStyle: { width: 1.5 }, itemStyle: s.color ? { color: s.color } : undefined,
+            large: s.data.length > 2000,
+        })),
+    };
+}
+
+/// Heat map over a regular grid: cells = [[i, j, value]], xs / ys the bin centres.
+export function heatOption({ x, y, xs, ys, cells, label }) {
+    const vals = cells.map((c) => c[2]).filter(Number.isFinite);
+    return {
+        animation: false,
+        grid: { left: 70, right: 90, top: 20, bottom: 55 },
+        tooltip: { formatter: (p) => `${x} ${xs[p.data[0]]}<br>${y} ${ys[p.data[1]]}<br>${label} ${p.data[2].toPrecision(4)}` },
+        xAxis: { type: 'category', data: xs, name: x, nameLocation: 'middle', nameGap: 30 },
+        yAxis: { type: 'category', data: ys, name: y, nameLocation: 'middle', nameGap: 52 },
+        visualMap: { min: Math.min(...vals, 0), max: Math.max(...vals, 1e-12), calculable: true,
+            orient: 'vertical', right: 0, top: 'middle', text: [label, ''],
+            inRange: { color: ['#313695', '#74add1', '#e0f3f8', '#fee090', '#f46d43', '#a50026'] } },
+        series: [{ type: 'heatmap', data: cells }],
+    };
+}

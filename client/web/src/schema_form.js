@@ -1,0 +1,185 @@
+// A form generated from a JSON Schema (proto/schemas/experiment.schema.json, bundled at build
+// time): one input per leaf with its unit, range and default from the schema; objects become
+// fieldsets; a oneOf of single-key objects ("exactly one of") becomes a choice. Empty inputs are
+// left out of the request, so the server fills its defaults. demlab's x-series / x-conditions
+// hide fields that do not apply to the chosen series / condition.
+import { h } from './dom.js';
+
+/// "in D50", "in p0", "radians", "dimensionless", "(count)" in a description -> a unit label.
+export function unitOf(desc = '') {
+    if (/\(count\)|, count\.?$/.test(desc)) return 'count';
+    const m = desc.match(/\bin (D50[²^2]*|p0|radians|1\/D50)\b/);
+    if (m) return m[1];
+    if (/per unit time/.test(desc)) return '1/time';
+    if (/dimensionless/i.test(desc)) return '1 (dimensionless)';
+    return '';
+}
+
+function rangeOf(s) {
+    const lo = s.exclusiveMinimum ?? s.minimum, hi = s.exclusiveMaximum ?? s.maximum;
+    if (lo === undefined && hi === undefined) return '';
+    const l = lo === undefined ? '(−∞' : `${s.exclusiveMinimum !== undefined ? '(' : '['}${lo}`;
+    const r = hi === undefined ? '∞)' : `${hi}${s.exclusiveMaximum !== undefined ? ')' : ']'}`;
+    return `${l}, ${r}`;
+}
+
+export class SchemaForm {
+    constructor(schema) {
+        this.schema = schema;
+        this.fields = new Map();   // JSON pointer -> {wrap, input, schema, read()}
+        this.groups = new Map();   // pointer -> fieldset (for errors on objects)
+        this.el = h('div');
+        this.el.append(...this.objectChildren(schema, ''));
+        this.el.addEventListener('change', () => this.applyVisibility());
+        this.el.addEventListener('input', (e) => e.target.closest('.field')?.classList.remove('invalid'));
+        this.applyVisibility();
+    }
+
+    objectChildren(s, ptr) {
+        const out = [];
+        for (const [k, sub] of Object.entries(s.properties || {})) {
+            if (sub.const !== undefined) continue;  // schema_version: nothing to choose
+            out.push(this.node(k, sub, `${ptr}/${k}`, (s.required || []).includes(k)));
+        }
+        return out;
+    }
+
+    node(key, s, ptr, required) {
+        if (s.oneOf && s.oneOf.every((b) => b.required && b.required.length === 1)) return this.choice(key, s, ptr);
+        if (s.type === 'object' && s.properties) {
+            const fs = h('fieldset', { 'data-pointer': ptr }, h('legend', {}, key), s.description ? h('div.muted', {}, s.description) : null,
+                h('div.field-error.group-error'), ...this.objectChildren(s, ptr));
+            this.groups.set(ptr, fs);
+            fs.xs = s;
+            return fs;
+        }
+        return this.leaf(key, s, ptr, required);
+    }
+
+    /// "exactly one of": a select of the branch names and the chosen branch's fields.
+    choice(key, s, ptr) {
+        const names = s.oneOf.map((b) => b.required[0]);
+        const dflt = s.default ? Object.keys(s.default)[0] : '';
+        const sel = h('select', { name: `${ptr}:choice` }, h('option', { value: '' }, dflt ? `default (${dflt})` : '—'),
+            names.map((n) => h('option', { value: n }, n)));
+        const bodies = s.oneOf.map((b, i) => {
+            const sub = b.properties[names[i]];
+            const inner = sub.type === 'object' && sub.properties
+                ? this.objectChildren(sub, `${ptr}/${names[i]}`)
+                : [this.leaf(names[i], sub, `${ptr}/${names[i]}`, true)];
+            return h('div', { hidden: true, 'data-branch': names[i] }, ...inner);
+        });
+        sel.addEventListener('change', () => bodies.forEach((b) => { b.hidden = b.dataset.branch !== sel.value; }));
+        const fs = h('fieldset', { 'data-pointer': ptr }, h('legend', {}, key), h('div.muted', {}, s.description || ''),
+            h('div.field-error.group-error'), h('label', {}, 'choose: ', sel), ...bodies);
+        fs.xs = s;
+        fs.choice = sel;
+        this.groups.set(ptr, fs);
+        return fs;
+    }
+
+    leaf(key, s, ptr, required) {
+        let input;
+        if (s.enum) {
+            input = h('select', {}, h('option', { value: '' }, s.default !== undefined ? `default (${s.default})` : required ? 'choose…' : '—'),
+                s.enum.map((v) => h('option', { value: JSON.stringify(v) }, String(v))));
+        } else if (s.type === 'boolean') {
+            input = h('select', {}, h('option', { value: '' }, `default (${s.default})`), h('option', { value: 'true' }, 'true'), h('option', { value: 'false' }, 'false'));
+        } else {
+            const ph = s.default !== undefined ? `default ${Array.isArray(s.default) ? (s.default.join(', ') || 'none') : s.default}` : required ? 'required' : '';
+            input = h('input', { type: 'text', placeholder: ph, size: 18, inputMode: s.type === 'string' ? 'text' : 'decimal' });
+        }
+        input.name = ptr;
+        const unit = unitOf(s.description);
+        const range = rangeOf(s);
+        const err = h('div.field-error', { 'data-error-for': ptr });
+        const wrap = h('div.field', { 'data-pointer': ptr },
+            h('label', {}, key, required ? ' *' : ''), input,
+            h('div', {}, h('span.unit', {}, [unit, range, s.type === 'array' ? 'comma-separated list' : ''].filter(Boolean).join(' · '))),
+            err, h('div.help', {}, s.description || ''));
+        wrap.xs = s;
+        const read = () => {
+            const v = input.value.trim();
+            if (v === '') return undefined;
+            if (s.enum || s.type === 'boolean') return JSON.parse(v);
+            if (s.type === 'array') return v.split(/[,\s]+/).filter(Boolean).map(Number);
+            if (s.type === 'number' || s.type === 'integer') return Number.isNaN(Number(v)) ? v : Number(v);
+            return v;
+        };
+        this.fields.set(ptr, { wrap, input, err, schema: s, read });
+        return wrap;
+    }
+
+    /// Shows a field only where its x-series / x-conditions allow it.
+    applyVisibility() {
+        const series = this.fields.get('/series')?.read();
+        const cond = this.fields.get('/loading/condition')?.read();
+        const visible = (s) => (!s['x-series'] || !series || s['x-series'].includes(series)) &&
+            (!s['x-conditions'] || cond === undefined || s['x-conditions'].includes(cond));
+        for (const el of this.el.querySelectorAll('.field, fieldset')) el.hidden = el.xs ? !visible(el.xs) : el.hidden;
+        // Branches of a choice stay as their select says.
+        for (const fs of this.groups.values()) {
+            if (!fs.choice) continue;
+            for (const b of fs.querySelectorAll(':scope > [data-branch]')) b.hidden = b.dataset.branch !== fs.choice.value;
+        }
+    }
+
+    /// The request body: every filled, visible input at its pointer.
+    value() {
+        const out = {};
+        for (const [ptr, f] of this.fields) {
+            if (f.wrap.closest('[hidden]')) continue;
+            const v = f.read();
+            if (v === undefined) continue;
+            const keys = ptr.split('/').slice(1);
+            let o = out;
+            for (const k of keys.slice(0, -1)) o = o[k] ??= {};
+            o[keys.at(-1)] = v;
+        }
+        if (this.schema.properties.schema_version) out.schema_version = this.schema.properties.schema_version.const;
+        return out;
+    }
+
+    fill(obj, ptr = '') {
+        for (const [k, v] of Object.entries(obj)) {
+            const p = `${ptr}/${k}`;
+            const g = this.groups.get(p);
+            if (g && g.choice && v && typeof v === 'object') {
+                const branch = Object.keys(v)[0];
+                g.choice.value = branch;
+                this.fill(v, p);
+            } else if (this.fields.has(p)) {
+                const f = this.fields.get(p);
+                f.input.value = f.schema.enum || f.schema.type === 'boolean' ? JSON.stringify(v) : Array.isArray(v) ? v.join(', ') : String(v);
+            } else if (v && typeof v === 'object' && !Array.isArray(v)) {
+                this.fill(v, p);
+            }
+        }
+        this.applyVisibility();
+    }
+
+    clearErrors() {
+        for (const e of this.el.querySelectorAll('.field-error')) e.textContent = '';
+        for (const e of this.el.querySelectorAll('.invalid')) e.classList.remove('invalid');
+    }
+
+    /// Puts each problem next to the field its pointer names (or the nearest enclosing group).
+    /// Returns the problems no field took.
+    showErrors(problems) {
+        const rest = [];
+        for (const p of problems) {
+            let ptr = p.pointer ?? '';
+            let placed = false;
+            while (!placed) {
+                const f = this.fields.get(ptr);
+                const g = this.groups.get(ptr);
+                if (f) { f.err.textContent = p.detail || p.title || p.code; f.wrap.classList.add('invalid'); placed = true; }
+                else if (g) { g.querySelector('.group-error').textContent = p.detail || p.code; placed = true; }
+                else if (!ptr) break;
+                else ptr = ptr.slice(0, ptr.lastIndexOf('/'));
+            }
+            if (!placed) rest.push(p);
+        }
+        return rest;
+    }
+}
