@@ -1,0 +1,7 @@
+# End-to-end browser tests of the dashboard (ctest -L dashboard): Debian's chromium driven by
+# playwright-core (client/web/node_modules, scripts/setup) against a real demlabd.
+find_program(DEMLAB_NODE node REQUIRED)
+add_test(NAME dashboard.e2e
+         COMMAND ${DEMLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_test.mjs $<TARGET_FILE:demlabd>
+                 ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(dashboard.e2e PROPERTIES LABELS dashboard TIMEOUT 180)
