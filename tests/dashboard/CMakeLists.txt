@@ -4,4 +4,6 @@ find_program(DEMLAB_NODE node REQUIRED)
 add_test(NAME dashboard.e2e
          COMMAND ${DEMLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_test.mjs $<TARGET_FILE:demlabd>
                  ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(dashboard.e2e PROPERTIES LABELS dashboard TIMEOUT 180)
+# PROCESSORS 2: under `ctest -j2` (CI's two cores) it runs alone, so chromium, the ASan daemon and
+# its jobs do not compete with other tests (budget: 90 s wall there).
+set_tests_properties(dashboard.e2e PROPERTIES LABELS dashboard TIMEOUT 180 PROCESSORS 2)

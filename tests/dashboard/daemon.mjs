@@ -32,10 +32,14 @@ export async function startDaemon(demlabd, extra = []) {
             if (!token) throw new Error(`no token in: ${out}`);
             return token;
         },
+        /// SIGTERM (drain) and the daemon's exit status (ASan builds exit non-zero on leaks).
         async stop() {
-            proc.kill('SIGTERM');
-            await new Promise((r) => { if (proc.exitCode !== null) r(); else proc.on('exit', r); });
+            if (proc.exitCode === null) {
+                proc.kill('SIGTERM');
+                await new Promise((r) => proc.on('exit', r));
+            }
             rmSync(data, { recursive: true, force: true });
+            return proc.exitCode;
         },
     };
 }

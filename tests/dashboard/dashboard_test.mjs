@@ -162,6 +162,8 @@ try {
     console.error(`daemon log:\n${daemon.log().slice(-4000)}`);
 } finally {
     await browser.close();
-    await daemon.stop();
+    const rc = await daemon.stop();
+    if (rc !== 0) { failed = true; console.error(`demlabd exited with ${rc}:\n${daemon.log().slice(-4000)}`); }
 }
+console.log(`dashboard test ${failed ? 'FAILED' : 'passed'} in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
 process.exit(failed ? 1 : 0);

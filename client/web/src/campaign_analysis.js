@@ -48,7 +48,10 @@ export function averageCurves(curves, edges, grid, maxSamples = 128) {
 }
 
 /// Mean σ21 of all folded points in each cell of an nx × ny grid over γ–|γ'|.
-export function contourGrid(curves, nx = 24, ny = 24) {
+export function contourGrid(curves, nx, ny) {
+    // About 4 points per cell on average, between 4 × 4 and 24 × 24 cells.
+    const points = curves.reduce((a, c) => a + c.gamma.length, 0);
+    nx = ny = nx || Math.max(4, Math.min(24, Math.round(Math.sqrt(points / 4))));
     let gmax = 0, pmax = 0;
     for (const c of curves) for (let i = 0; i < c.gamma.length; ++i) { gmax = Math.max(gmax, c.gamma[i]); pmax = Math.max(pmax, c.gamma_p[i]); }
     gmax = gmax || 1; pmax = pmax || 1;

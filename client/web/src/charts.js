@@ -65,15 +65,22 @@ function saveSvg(panel, file) {
     saveBlob(new Blob([svgOf(panel.option)], { type: 'image/svg+xml' }), `${file}.svg`);
 }
 
+/// Axis tick labels that stay short for tiny strains (1e-6) and large counts alike.
+function tick(v) {
+    if (v === 0) return '0';
+    const a = Math.abs(v);
+    return a < 1e-3 || a >= 1e5 ? v.toExponential(1) : String(Number(v.toPrecision(4)));
+}
+
 /// Line plot option: series = [{name, data: [[x, y], ...]}].
 export function lineOption({ x, y, series, scatter = false }) {
     return {
         animation: false,
-        grid: { left: 70, right: 20, top: 30, bottom: 55 },
+        grid: { left: 70, right: 20, top: series.length > 1 ? 50 : 30, bottom: 55 },
         tooltip: { trigger: scatter ? 'item' : 'axis' },
-        legend: series.length > 1 ? { top: 0 } : undefined,
-        xAxis: { type: 'value', name: x, nameLocation: 'middle', nameGap: 30, scale: true },
-        yAxis: { type: 'value', name: y, nameLocation: 'middle', nameGap: 52, scale: true },
+        legend: series.length > 1 ? { top: 0, type: 'scroll' } : undefined,
+        xAxis: { type: 'value', name: x, nameLocation: 'middle', nameGap: 30, scale: true, axisLabel: { formatter: tick } },
+        yAxis: { type: 'value', name: y, nameLocation: 'middle', nameGap: 52, scale: true, axisLabel: { formatter: tick } },
         dataZoom: [{ type: 'inside', xAxisIndex: 0 }, { type: 'inside', yAxisIndex: 0 }],
         series: series.map((s) => ({
             type: s.scatter || scatter ? 'scatter' : 'line', name: s.name, data: s.data,
@@ -93,7 +100,7 @@ export function heatOption({ x, y, xs, ys, cells, label }) {
         tooltip: { formatter: (p) => `${x} ${xs[p.data[0]]}<br>${y} ${ys[p.data[1]]}<br>${label} ${p.data[2].toPrecision(4)}` },
         xAxis: { type: 'category', data: xs, name: x, nameLocation: 'middle', nameGap: 30 },
         yAxis: { type: 'category', data: ys, name: y, nameLocation: 'middle', nameGap: 52 },
-        visualMap: { min: Math.min(...vals, 0), max: Math.max(...vals, 1e-12), calculable: true,
+        visualMap: { min: Math.min(...vals, 0), max: Math.max(...vals, 1e-12), calculable: true, precision: 3,
             orient: 'vertical', right: 0, top: 'middle', text: [label, ''],
             inRange: { color: ['#313695', '#74add1', '#e0f3f8', '#fee090', '#f46d43', '#a50026'] } },
         series: [{ type: 'heatmap', data: cells }],

@@ -69,7 +69,8 @@ export function jobPage(root, id) {
     async function loadResult() {
         try {
             const res = await get(`/v1/results/${id}`);
-            spec.textContent = JSON.stringify(res.spec, null, 2);
+            // An imported assembly's file text can be megabytes: show its start only.
+            spec.textContent = JSON.stringify(res.spec, (k, v) => (typeof v === 'string' && v.length > 300 ? `${v.slice(0, 120)}… (${v.length} characters)` : v), 2);
             const dl = h('button', { onclick: () => downloadPayload(res) }, `Download HDF5 (${(res.payload.size_bytes / 1e6).toFixed(2)} MB)`);
             summary.append(h('div.row', {}, dl, h('span.muted', {}, `SHA-256 ${res.payload.sha256.slice(0, 16)}… · wall ${fmt(res.provenance.wall_time_s)} s · ${res.provenance.steps} steps · ${res.provenance.code_version}`)));
             await resultPlots(plots, id, res);

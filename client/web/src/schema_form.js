@@ -94,9 +94,9 @@ export class SchemaForm {
         const range = rangeOf(s);
         const err = h('div.field-error', { 'data-error-for': ptr });
         const wrap = h('div.field', { 'data-pointer': ptr },
-            h('label', {}, key, required ? ' *' : ''), input,
-            h('div', {}, h('span.unit', {}, [unit, range, s.type === 'array' ? 'comma-separated list' : ''].filter(Boolean).join(' · '))),
-            err, h('div.help', {}, s.description || ''));
+            h('label', {}, key, required ? ' *' : ''), h('div', {}, input, err),
+            h('div', {}, h('span.unit', {}, [unit, range, s.type === 'array' ? 'comma-separated list' : ''].filter(Boolean).join(' · ')),
+                h('div.help', {}, s.description || '')));
         wrap.xs = s;
         const read = () => {
             const v = input.value.trim();
