@@ -305,3 +305,30 @@ TEST_F(RouterTest, ResultEndpointsBeforeSuccessAndOpenApi) {
     EXPECT_NE(m.body.find("demlab_http_request_duration_seconds_bucket{route=\"/v1/jobs\""),
               std::string::npos);
 }
+
+TEST_F(RouterTest, DashboardFilesNeedNoTokenAndRevalidateWithEtag) {
+    // With a user, /v1 needs a token; the dashboard's static files do not (they hold no data).
+    cat.add_user("alice", sha256_hex("tok-a"), "user");
+    EXPECT_EQ(call("GET", "/v1/jobs").status, 401);
+    auto index = call("GET", "/");
+    ASSERT_EQ(index.status, 200);
+    EXPECT_EQ(index.header("Content-Type"), "text/html; charset=utf-8");
+    EXPECT_NE(index.body.find("/assets/app.js"), std::string::npos);
+    EXPECT_NE(index.header("Content-Security-Policy").find("default-src 'self'"),
+              std::string::npos);
+    EXPECT_EQ(call("GET", "/index.html").body, index.body);
+    auto app = call("GET", "/assets/app.js");
+    ASSERT_EQ(app.status, 200);
+    EXPECT_EQ(app.header("Content-Type"), "text/javascript; charset=utf-8");
+    EXPECT_EQ(app.header("Cache-Control"), "no-cache");
+    ASSERT_FALSE(app.header("ETag").empty());
+    auto again = call("GET", "/assets/app.js", {}, {{"If-None-Match", app.header("ETag")}});
+    EXPECT_EQ(again.status, 304);
+    EXPECT_TRUE(again.body.empty());
+    EXPECT_EQ(call("GET", "/assets/style.css").header("Content-Type"), "text/css; charset=utf-8");
+    EXPECT_EQ(call("GET", "/assets/missing.js").status, 404);
+    auto post = call("POST", "/");
+    EXPECT_EQ(post.status, 405);
+    EXPECT_EQ(post.header("Allow"), "GET, HEAD");
+    EXPECT_EQ(call("GET", "/other").status, 404);
+}
