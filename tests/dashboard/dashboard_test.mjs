@@ -1,7 +1,7 @@
 // End-to-end test of the dashboard in a real headless Chromium against a real demlabd.
 // Usage: node dashboard_test.mjs DEMLABD OUT_DIR   (ctest -L dashboard runs it)
 // Screenshots of every page go to OUT_DIR/screenshots/.
-import { mkdirSync } from 'node:fs';
+import { mkdirSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import assert from 'node:assert/strict';
 import { startDaemon, launchChromium } from './daemon.mjs';
@@ -98,6 +98,22 @@ try {
     await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 5);
     await page.waitForTimeout(300);  // last profile/phase-plane fetches
     log(`stress–strain plot has ${points} points = ${rows} rows`);
+    // Downloads: CSV (rows + header), SVG and PNG of the plot, the HDF5 payload.
+    const download = async (selector) => {
+        const [dl] = await Promise.all([page.waitForEvent('download'), page.click(selector)]);
+        return { name: dl.suggestedFilename(), bytes: readFileSync(await dl.path()) };
+    };
+    const csv = await download('[data-testid=stress-strain] button:has-text("CSV")');
+    assert.equal(csv.bytes.toString().trim().split('\n').length, rows + 1, csv.name);
+    const svg = await download('[data-testid=stress-strain] button:has-text("SVG")');
+    assert.match(svg.bytes.toString(), /^<svg/);
+    const png = await download('[data-testid=stress-strain] button:has-text("PNG")');
+    assert.equal(png.bytes.subarray(1, 4).toString(), 'PNG');
+    const h5 = await download('button:has-text("Download HDF5")');
+    const result = (await api('GET', `/v1/results/${jobId}`)).body;
+    assert.equal(h5.bytes.length, result.payload.size_bytes);
+    assert.equal(h5.bytes.subarray(1, 4).toString(), 'HDF');
+    log(`downloads: ${csv.name}, ${svg.name}, ${png.name}, ${h5.name} (${h5.bytes.length} bytes)`);
     await page.screenshot({ path: join(shots, 'job.png'), fullPage: true });
 
     // --- A bad value shows the server's error next to the field. ---

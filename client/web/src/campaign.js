@@ -2,7 +2,8 @@
 // σ21/p0 map over γ–|γ′|; Series IV incremental moduli (Table 2). Computed in the page from the
 // slice endpoints and result summaries (campaign_analysis.js).
 import { get, dataset } from './api.js';
-import { h, clear, fmt, progressBar } from './dom.js';
+import { h, clear, fmt, progressBar, saveBlob } from './dom.js';
+import { csvOf } from './job_plots.js';
 import { plotPanel, lineOption, heatOption } from './charts.js';
 import { problemText } from './problem.js';
 import { foldCurve, averageCurves, contourGrid, imposedIncrement, incrementalModuli } from './campaign_analysis.js';
@@ -83,12 +84,18 @@ async function seriesIII(root, jobs) {
     const lines = plotPanel('Averaged σ21/p0 against γ, one curve per |γ′/γ| bin', { name: 'series3_averaged' });
     grid2.append(lines.el);
     lines.set(lineOption({ x: 'γ (folded)', y: 'σ21 / p0', series: avg.map((a) => ({ name: `|γ′/γ| ${a.lo.toPrecision(2)}–${a.hi.toPrecision(2)} (${a.samples})`, data: a.gamma.map((x, i) => [x, a.mean[i]]).filter((p) => Number.isFinite(p[1])) })) }));
-    lines.csv = () => import('./dom.js').then(({ saveBlob }) => saveBlob(new Blob([['gamma', ...avg.map((a) => `mean_${a.lo.toPrecision(3)}_${a.hi.toPrecision(3)}`)].join(',') + '\n' +
-        grid.map((x, i) => [x, ...avg.map((a) => a.mean[i])].join(',')).join('\n') + '\n'], { type: 'text/csv' }), 'series3_averaged.csv'));
+    const columns = { gamma: grid };
+    for (const a of avg) {
+        const tag = `${a.lo.toPrecision(3)}_${a.hi.toPrecision(3)}`;
+        columns[`mean_${tag}`] = a.mean;
+        columns[`se_${tag}`] = a.se;
+    }
+    lines.setCsv(() => saveBlob(csvOf(columns), 'series3_averaged.csv'));
     const map = contourGrid(curves);
     const heat = plotPanel('σ21/p0 over γ–|γ′| (mean of the folded samples per cell)', { name: 'series3_map' });
     grid2.append(heat.el);
     heat.set(heatOption({ x: 'γ', y: '|γ′| (1/D50)', xs: map.xs, ys: map.ys, cells: map.cells, label: 'σ21/p0' }));
+    heat.setCsv(() => saveBlob(csvOf({ gamma: map.cells.map((c) => map.xs[c[0]]), gamma_p: map.cells.map((c) => map.ys[c[1]]), sigma21_mean: map.cells.map((c) => c[2]) }), 'series3_map.csv'));
 }
 
 async function seriesIV(root, jobs) {

@@ -25,12 +25,13 @@ export function disposeAll() {
 export function plotPanel(title, { name, csv, height } = {}) {
     const box = h('div.chart', { style: height ? { height: `${height}px` } : {} });
     const file = name || title.replace(/[^A-Za-z0-9]+/g, '_');
-    // panel.csv may be replaced later (a profile's CSV is the row the slider shows).
     const panel = { option: null, csv };
+    const csvButton = h('button', { onclick: () => panel.csv && panel.csv(), title: 'download the plotted data as CSV', hidden: !csv }, 'CSV');
+    // The CSV may be set later (a profile's CSV is the row the slider shows).
+    panel.setCsv = (fn) => { panel.csv = fn; csvButton.hidden = false; };
     const tools = h('div.tools', {},
         h('button', { onclick: () => savePng(panel, file), title: 'download PNG' }, 'PNG'),
-        h('button', { onclick: () => saveSvg(panel, file), title: 'download SVG' }, 'SVG'),
-        h('button', { onclick: () => panel.csv && panel.csv(), title: 'download the plotted data as CSV' }, 'CSV'));
+        h('button', { onclick: () => saveSvg(panel, file), title: 'download SVG' }, 'SVG'), csvButton);
     panel.el = h('div.plot', { 'data-plot': file }, h('h3', {}, title), box, tools);
     panel.chart = echarts.init(box, null, { renderer: 'canvas' });
     charts.add(panel.chart);
@@ -45,7 +46,10 @@ export function plotPanel(title, { name, csv, height } = {}) {
 
 function savePng(panel, file) {
     const url = panel.chart.getDataURL({ type: 'png', pixelRatio: 2, backgroundColor: '#fff' });
-    fetch(url).then((r) => r.blob()).then((b) => saveBlob(b, `${file}.png`));
+    // Decoded here: fetch() of a data: URL is refused by the page's CSP (connect-src 'self').
+    const bin = atob(url.slice(url.indexOf(',') + 1));
+    const bytes = Uint8Array.from(bin, (c) => c.charCodeAt(0));
+    saveBlob(new Blob([bytes], { type: 'image/png' }), `${file}.png`);
 }
 
 /// SVG needs ECharts' SVG renderer: the same option is drawn once more, off screen.
@@ -96,10 +100,10 @@ export function heatOption({ x, y, xs, ys, cells, label }) {
     const vals = cells.map((c) => c[2]).filter(Number.isFinite);
     return {
         animation: false,
-        grid: { left: 70, right: 90, top: 20, bottom: 55 },
+        grid: { left: 95, right: 90, top: 20, bottom: 55 },
         tooltip: { formatter: (p) => `${x} ${xs[p.data[0]]}<br>${y} ${ys[p.data[1]]}<br>${label} ${p.data[2].toPrecision(4)}` },
         xAxis: { type: 'category', data: xs, name: x, nameLocation: 'middle', nameGap: 30 },
-        yAxis: { type: 'category', data: ys, name: y, nameLocation: 'middle', nameGap: 52 },
+        yAxis: { type: 'category', data: ys, name: y, nameLocation: 'middle', nameGap: 78 },
         visualMap: { min: Math.min(...vals, 0), max: Math.max(...vals, 1e-12), calculable: true, precision: 3,
             orient: 'vertical', right: 0, top: 'middle', text: [label, ''],
             inRange: { color: ['#313695', '#74add1', '#e0f3f8', '#fee090', '#f46d43', '#a50026'] } },

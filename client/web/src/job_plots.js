@@ -94,7 +94,7 @@ async function profilePlots(root, grid, id, ds) {
         panels.forEach(({ key, name, p }, i) => {
             const v = vals[i].data[0];
             p.set({ ...lineOption({ x: `${name} (${vals[i].units})`, y: 'x2 (D50)', series: [{ name, data: zip(v, x2) }] }) });
-            p.csv = () => saveBlob(csvOf({ x2, [name]: v }), `profile_${key}_row${k}.csv`);
+            p.setCsv(() => saveBlob(csvOf({ x2, [name]: v }), `profile_${key}_row${k}.csv`));
         });
         if (phase) {
             const [a, b] = await Promise.all([dataset(id, `profiles/${gp}`, { rows: rowsQ }), dataset(id, `profiles/${gpp}`, { rows: rowsQ })]);
@@ -103,7 +103,7 @@ async function profilePlots(root, grid, id, ds) {
             if (history) series.push({ name: 'all outputs', data: history, scatter: true, symbolSize: 2, color: '#b8c4d0' });
             series.push({ name: `γ = ${fmt(gammas[k])}`, data: now, scatter: true, symbolSize: 6, color: '#c0392b' });
             phase.set(lineOption({ x: 'γ', y: `γ′ (${b.units})`, series, scatter: true }));
-            phase.csv = () => saveBlob(csvOf({ gamma: a.data[0], gamma_p: b.data[0] }), `phase_plane_row${k}.csv`);
+            phase.setCsv(() => saveBlob(csvOf({ gamma: a.data[0], gamma_p: b.data[0] }), `phase_plane_row${k}.csv`));
         }
     }
     let t = null;
