@@ -118,9 +118,9 @@ function parseFrame(frame) {
     try { return { type, id, data: JSON.parse(data.join('\n')) }; } catch { return null; }
 }
 
-/// Who the server says we are. There is no /v1/me: a token is checked by listing one job; in
-/// quickstart mode (no users) every request is 'local'.
+/// Checks the token by listing one job (there is no /v1/me). In quickstart mode (no users) the
+/// server ignores tokens and every request is user 'local', so any token passes there.
 export async function whoami() {
     await get('/v1/jobs?limit=1');
-    return token() ? 'token accepted' : 'quickstart mode (no token)';
+    return token() ? 'token accepted, or quickstart mode where none is needed' : 'no token';
 }

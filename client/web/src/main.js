@@ -18,7 +18,7 @@ function signinPage(el) {
     const form = h('form.card', { onsubmit: async (e) => {
         e.preventDefault();
         setToken(input.value.trim());
-        try { out.textContent = `Signed in: ${await whoami()}.`; out.className = ''; }
+        try { out.textContent = `Signed in: the server accepted the request (${await whoami()}).`; out.className = ''; }
         catch (err) { out.textContent = problemText(err); out.className = 'error'; setToken(''); }
         showWho();
     } }, h('label', {}, 'Token ', input), ' ', h('button.primary', { type: 'submit' }, 'Sign in'), ' ',

@@ -6,12 +6,13 @@ import { h, clear } from './dom.js';
 import { SchemaForm } from './schema_form.js';
 import { problemText } from './problem.js';
 
-// A small, fast starting point (the quickstart's experiment, smaller); every field can be edited.
+// A small, fast starting point (seconds: 200 disks, 0.2 % strain, a snapshot at the end, so every
+// plot of the job page has data); every field can be edited.
 const EXAMPLE = {
     series: 'I', seed: 1, label: 'dashboard: small free shear',
-    assembly: { generate: { particles: 400 } },
-    loading: { gamma_max: 0.005 },
-    outputs: { profile_interval: 0.0005, timeseries_interval: 0.0001, slices: 32 },
+    assembly: { generate: { particles: 200 } },
+    loading: { gamma_max: 0.002 },
+    outputs: { profile_interval: 0.0005, timeseries_interval: 0.0001, slices: 8, snapshots: [0.002] },
 };
 
 export function submitPage(root) {
