@@ -7,3 +7,5 @@ add_test(NAME dashboard.e2e
 # PROCESSORS 2: under `ctest -j2` (CI's two cores) it runs alone, so chromium, the ASan daemon and
 # its jobs do not compete with other tests (budget: 90 s wall there).
 set_tests_properties(dashboard.e2e PROPERTIES LABELS dashboard TIMEOUT 180 PROCESSORS 2)
+add_test(NAME dashboard.analysis COMMAND ${DEMLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/analysis_test.mjs)
+set_tests_properties(dashboard.analysis PROPERTIES LABELS dashboard TIMEOUT 30)
