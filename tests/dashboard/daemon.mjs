@@ -1,12 +1,15 @@
 // Starts a real demlabd on 127.0.0.1 (port 0 = a free one) with a temp data directory, for the
 // browser tests and the snapshot bench. The daemon writes its port to DATA/demlabd.port.
 import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, existsSync, rmSync } from 'node:fs';
+import { cpSync, mkdtempSync, readFileSync, existsSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-export async function startDaemon(demlabd, extra = []) {
+/// `assemblies`: a directory whose files are copied into DATA/assemblies (the default assembly
+/// cache) first, so jobs whose assembly is there skip its generation.
+export async function startDaemon(demlabd, extra = [], { assemblies } = {}) {
     const data = mkdtempSync(join(tmpdir(), 'demlab-dash-'));
+    if (assemblies) cpSync(assemblies, join(data, 'assemblies'), { recursive: true });
     const proc = spawn(demlabd, ['--data', data, '--port', '0', '--log-level', 'warn', ...extra],
         { stdio: ['ignore', 'ignore', 'pipe'] });
     let log = '';

@@ -14,14 +14,16 @@ const log = (m) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s] ${m
 
 // The tiniest experiment that still has every plot: 200 disks (fewer do not compact to p0
 // reliably), 0.2 % strain, one snapshot. Every job here shares its assembly (same generate
-// parameters and seed), so only the first one pays for the compaction.
+// parameters and seed), and data/assemblies holds it already: its compaction (238,600 steps,
+// ~20 s under ASan) is not what this test is about. Should the generator's cache version change,
+// the entry misses and the first job generates it: slower, still correct.
 const TINY = { particles: '200', gamma_max: '0.002', profile_interval: '0.0005', timeseries_interval: '0.0001', slices: '8', snapshots: '0.002' };
 const tinySpec = (series, extra = {}) => ({
     schema_version: 1, series, seed: 3, assembly: { generate: { particles: 200 } },
     loading: { gamma_max: 0.002, ...extra }, outputs: { profile_interval: 0.0005, timeseries_interval: 0.0002, slices: 8 },
 });
 
-const daemon = await startDaemon(demlabd, ['--workers', '2']);
+const daemon = await startDaemon(demlabd, ['--workers', '2'], { assemblies: new URL('./data/assemblies', import.meta.url).pathname });
 const browser = await launchChromium();
 let failed = false;
 try {
@@ -63,7 +65,7 @@ try {
     // --- Submit the tiniest job through the form. ---
     await page.goto(`${daemon.base}/#/submit`);
     await page.selectOption('select[name="/series"]', '"I"');
-    for (const [k, v] of Object.entries({ '/assembly/generate/particles': TINY.particles, '/loading/gamma_max': TINY.gamma_max,
+    for (const [k, v] of Object.entries({ '/seed': '3', '/assembly/generate/particles': TINY.particles, '/loading/gamma_max': TINY.gamma_max,
         '/outputs/profile_interval': TINY.profile_interval, '/outputs/timeseries_interval': TINY.timeseries_interval,
         '/outputs/slices': TINY.slices, '/outputs/snapshots': TINY.snapshots })) {
         await page.fill(`input[name="${k}"]`, v);
@@ -174,7 +176,10 @@ try {
 } catch (e) {
     failed = true;
     console.error(e);
-    for (const p of browser.ctx.pages()) await p.screenshot({ path: join(shots, `failure_${browser.ctx.pages().indexOf(p)}.png`), fullPage: true }).catch(() => {});
+    for (const [i, p] of browser.ctx.pages().entries()) {
+        await p.screenshot({ path: join(shots, `failure_${i}.png`), fullPage: true }).catch(() => {});
+        console.error(`page ${i} ${p.url()}: ${(await p.textContent('main').catch(() => '')).replace(/\s+/g, ' ').slice(0, 600)}`);
+    }
     console.error(`daemon log:\n${daemon.log().slice(-4000)}`);
 } finally {
     await browser.close();
