@@ -1,13 +1,14 @@
 // End-to-end test of the dashboard in a real headless Chromium against a real demlabd.
 // Usage: node dashboard_test.mjs DEMLABD OUT_DIR   (ctest -L dashboard runs it)
 // Screenshots of every page go to OUT_DIR/screenshots/.
-import { mkdirSync, readFileSync } from 'node:fs';
+import { mkdirSync, readFileSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
 import assert from 'node:assert/strict';
 import { startDaemon, launchChromium } from './daemon.mjs';
 
 const [demlabd, outDir] = process.argv.slice(2);
 const shots = join(outDir || '.', 'screenshots');
+rmSync(shots, { recursive: true, force: true });  // no screenshot of an earlier run stays
 mkdirSync(shots, { recursive: true });
 const t0 = Date.now();
 const log = (m) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s] ${m}`);
