@@ -1,59 +1,58 @@
-// The contact force loop: the hot path. One block of rows of the half neighbour list.
+// The contact force loop: the hot path. One block of rows of the half neighbour list, in chunks
+// of rows whose pairs fit in L1: gather each pair into arrays, run the vectorised kernel
+// (pair_kernel.hpp), then add its results onto the particles in the fixed row order.
 #include <algorithm>
-#include <cmath>
 #include <vector>
 
+#include "dem/pair_kernel.hpp"
 #include "dem/simulation.hpp"
 
 namespace demlab::dem {
 
 namespace {
-struct LawConstants {
-    double kn, kt, mu, dt, zeta;
-};
+// Pairs per chunk: the chunk's arrays (about 20 doubles per pair) stay in L1 between the three
+// phases. Chunks end at row boundaries, so the sums below run in the order of one plain loop
+// over the rows whatever the chunking.
+constexpr std::int32_t kChunkPairs = 192;
 
-// Force of one listed pair; `on` is 1 for a contact and 0 for a pair that is only listed. The
-// pair loop is branch-free: about half of the listed pairs touch, so a contact test would be a
-// coin flip for the branch predictor. For a contact every operation is the one a branchy
-// version would do, so results are bitwise the same; for a non-contact fn = ft = 0 exactly.
-// Damped / LAMMPS variants are template flags so that the default law (undamped, elastic-only
-// Coulomb cap) carries no dead operations in the inner loop.
-template <bool Damped, bool Lammps>
-inline void contact_force(const LawConstants& c, double on, double overlap, double vn, double vt,
-                          double inv_meff_sum, double ft_old, double& fn, double& ft, bool& slide) {
-    const double fn_spring = on * (c.kn * overlap);
-    fn = fn_spring;
-    if constexpr (Damped) {
-        const double meff = 1.0 / inv_meff_sum;
-        if constexpr (Lammps) {
-            fn -= on * (c.zeta * meff * vn);  // LAMMPS: gamma_n per unit effective mass
-        } else {
-            fn -= on * (2.0 * c.zeta * std::sqrt(c.kn * meff) * vn);
+// The arrays of one chunk (per thread, reused): the kernel's inputs and outputs.
+struct ChunkArrays {
+    std::vector<double> storage;
+    double *dx, *dy, *ri, *rj, *dvx, *dvy, *wi, *wj, *ims;
+    double *fx, *fy, *ti, *tj, *on, *slide, *k11, *k22, *k21, *kiso;
+
+    void reserve(std::size_t n) {
+        constexpr std::size_t kArrays = 19;
+        if (storage.size() < kArrays * n) storage.resize(kArrays * n);
+        double* next = storage.data();
+        for (double** a : {&dx, &dy, &ri, &rj, &dvx, &dvy, &wi, &wj, &ims, &fx, &fy, &ti, &tj, &on,
+                           &slide, &k11, &k22, &k21, &kiso}) {
+            *a = next;
+            next += n;
         }
     }
-    double cap;
-    if constexpr (Lammps) {
-        cap = c.mu * std::abs(fn);
-    } else {
-        fn = std::max(fn, 0.0);
-        cap = c.mu * fn_spring;
+    kernel::PairBatch batch(std::size_t n, double* ft) const {
+        return {n,  dx, dy, ri, rj, dvx,   dvy, wi,  wj,  ims, ft,
+                fx, fy, ti, tj, on, slide, k11, k22, k21, kiso};
     }
-    const double trial = on * (ft_old + c.kt * vt * c.dt);
-    ft = std::min(std::max(trial, -cap), cap);
-    slide = (trial > cap) | (trial < -cap);
-}
+};
 }  // namespace
 
-void Simulation::pair_pass(std::size_t block, bool scatter) {
+void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
     const std::size_t i0 = block * 256;
     const std::size_t i1 = std::min(size(), i0 + 256);
     const double l1 = cell_.l1(), l2 = cell_.l2(), off = cell_.offset();
-    const VelocityGradient L = lgrad_;
-    const LawConstants c{law_.kn, law_.kt, law_.friction, numerics_.dt, law_.normal_damping};
+    const kernel::LawConstants c{law_.kn, law_.kt, law_.friction, numerics_.dt,
+                                 law_.normal_damping};
+    const kernel::Gradient L{lgrad_.l11, lgrad_.l12, lgrad_.l22};
     const bool damped = law_.normal_damping > 0.0;
-    const bool lammps = law_.lammps_conventions;
-    // Raw pointers and local accumulators: the stress sums must live in registers, which they
-    // cannot if the compiler has to assume the per-pair stores might alias them.
+    const bool equal = law_.kt == law_.kn;
+    const kernel::KernelFn contact_kernel = kernel::selected_kernels().fn[static_cast<int>(
+        kernel::law_variant(damped, law_.lammps_conventions))][equal ? 1 : 0];
+    // Several threads need every pair's reaction in partner_ (particle_pass gathers them); one
+    // thread adds reactions straight onto j and keeps partner_ and the slide flags, which only
+    // the contact diagnostics read, for the last step of a run() call.
+    const bool keep_pairs = record || !scatter;
     const Kinematics* __restrict kin = kin_.data();
     const std::int32_t* __restrict row = row_start_.data();
     const PairTopo* __restrict topo = pair_j_.data();
@@ -63,132 +62,124 @@ void Simulation::pair_pass(std::size_t block, bool scatter) {
     double* __restrict fxo = fx_.data();
     double* __restrict fyo = fy_.data();
     double* __restrict tqo = tq_.data();
-    BlockSums sums{};
+    thread_local ChunkArrays chunk;
 
-    // Geometry first, for the whole block: branch vectors, then their lengths and inverses in a
-    // plain loop over arrays. The square root and the division are the long-latency steps of a
-    // pair; done per pair inside the force loop they serialise it, done here they pipeline
-    // (and vectorise). IEEE sqrt and division are exactly rounded, so the values are the same.
-    const std::int32_t pbeg = row[i0], pend = row[i1];
-    const auto npb = static_cast<std::size_t>(pend - pbeg);
-    thread_local std::vector<double> scratch;
-    if (scratch.size() < 5 * npb) scratch.resize(5 * npb);
-    double* __restrict gx = scratch.data();
-    double* __restrict gy = gx + npb;
-    double* __restrict gd2 = gy + npb;
-    double* __restrict gdist = gd2 + npb;
-    double* __restrict ginv = gdist + npb;
-    for (std::size_t i = i0; i < i1; ++i) {
-        const double sxi = kin[i].sx, syi = kin[i].sy;
-        for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
-            const PairTopo pt = topo[p];
-            const double dsx = kin[pt.j].sx - sxi + pt.shx;
-            const double dsy = kin[pt.j].sy - syi + pt.shy;
-            const auto q = static_cast<std::size_t>(p - pbeg);
-            gx[q] = l1 * dsx + off * dsy;
-            gy[q] = l2 * dsy;
-        }
-    }
-    for (std::size_t q = 0; q < npb; ++q) gd2[q] = gx[q] * gx[q] + gy[q] * gy[q];
-    for (std::size_t q = 0; q < npb; ++q) gdist[q] = std::sqrt(gd2[q]);
-    for (std::size_t q = 0; q < npb; ++q) ginv[q] = 1.0 / gdist[q];
+    double s11 = 0.0, s12 = 0.0, s21 = 0.0, s22 = 0.0, k11 = 0.0, k22 = 0.0, k21 = 0.0, kiso = 0.0;
+    for (std::size_t ia = i0; ia < i1;) {
+        std::size_t ib = ia + 1;  // a row longer than a chunk is a chunk of its own
+        while (ib < i1 && row[ib + 1] - row[ia] <= kChunkPairs) ++ib;
+        const std::int32_t pbeg = row[ia];
+        const auto np = static_cast<std::size_t>(row[ib] - pbeg);
+        chunk.reserve(np);
+        double* __restrict gx = chunk.dx;
+        double* __restrict gy = chunk.dy;
+        double* __restrict gri = chunk.ri;
+        double* __restrict grj = chunk.rj;
+        double* __restrict gdvx = chunk.dvx;
+        double* __restrict gdvy = chunk.dvy;
+        double* __restrict gwi = chunk.wi;
+        double* __restrict gwj = chunk.wj;
+        double* __restrict gims = chunk.ims;
 
-    auto loop = [&]<bool Damped, bool Lammps, bool EqualStiffness, bool Scatter>() {
-        double s11 = 0.0, s12 = 0.0, s21 = 0.0, s22 = 0.0, k11 = 0.0, k22 = 0.0, k21 = 0.0,
-               kiso = 0.0;
-        for (std::size_t i = i0; i < i1; ++i) {
+        // Gather: branch vectors across the periodic images, radii, velocity differences, spins.
+        for (std::size_t i = ia; i < ib; ++i) {
             const Kinematics ki = kin[i];
-            double fxi = 0.0, fyi = 0.0, ti = 0.0;
-            const std::int32_t p1 = row[i + 1];
-            for (std::int32_t p = row[i]; p < p1; ++p) {
+            for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
                 const PairTopo pt = topo[p];
                 const Kinematics& kj = kin[pt.j];
+                const double dsx = kj.sx - ki.sx + pt.shx;
+                const double dsy = kj.sy - ki.sy + pt.shy;
                 const auto q = static_cast<std::size_t>(p - pbeg);
-                const double dx = gx[q], dy = gy[q], d2 = gd2[q];
-                const double rsum = ki.r + kj.r;
-                // A pair that does not touch gets zero force, and its history ends.
-                const double on = d2 < rsum * rsum ? 1.0 : 0.0;
-                const double dist = gdist[q];
-                const double inv = ginv[q];
-                const double nx = dx * inv, ny = dy * inv;
-                const double overlap = rsum - dist;
-                // Lever arms to the contact point: li + lj = dist makes rigid rotation slip-free.
-                const double li = ki.r - 0.5 * overlap, lj = kj.r - 0.5 * overlap;
-                const double dvx = kj.vx - ki.vx + L.l11 * dx + L.l12 * dy;
-                const double dvy = kj.vy - ki.vy + L.l22 * dy;
-                const double vn = dvx * nx + dvy * ny;
-                const double vt = dvy * nx - dvx * ny - (li * ki.w + lj * kj.w);
-                double fn, ft;
-                bool slide;
-                contact_force<Damped, Lammps>(c, on, overlap, vn, vt, ki.inv_m + kj.inv_m, hist[p],
-                                              fn, ft, slide);
-                hist[p] = ft;
-                slide_flag[p] = slide;
-                // Force on i: normal push away from j, tangential along t = (-ny, nx).
-                const double fx = -fn * nx - ft * ny;
-                const double fy = -fn * ny + ft * nx;
-                fxi += fx;
-                fyi += fy;
-                ti += li * ft;
-                partner[p] = {-fx, -fy, lj * ft};  // kept for the contact diagnostics
+                gx[q] = l1 * dsx + off * dsy;
+                gy[q] = l2 * dsy;
+                gri[q] = ki.r;
+                grj[q] = kj.r;
+                gdvx[q] = kj.vx - ki.vx;
+                gdvy[q] = kj.vy - ki.vy;
+                gwi[q] = ki.w;
+                gwj[q] = kj.w;
+                if (damped) gims[q] = ki.inv_m + kj.inv_m;
+            }
+        }
+
+        // Pairs of consecutive rows are contiguous: the history is updated in place.
+        const kernel::PairBatch b = chunk.batch(np, hist + pbeg);
+        contact_kernel(c, L, b);
+
+        // Add onto the particles in row order; the stress and servo-stiffness sums likewise.
+        const double* __restrict rfx = b.fx;
+        const double* __restrict rfy = b.fy;
+        const double* __restrict rti = b.ti;
+        const double* __restrict rtj = b.tj;
+        const double* __restrict ron = b.on;
+        auto accumulate = [&]<bool Scatter, bool Keep, bool Equal>() {
+            for (std::size_t i = ia; i < ib; ++i) {
+                double fxi = 0.0, fyi = 0.0, ti = 0.0;
+                for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
+                    const auto q = static_cast<std::size_t>(p - pbeg);
+                    const double fx = rfx[q], fy = rfy[q], dx = gx[q], dy = gy[q];
+                    fxi += fx;
+                    fyi += fy;
+                    ti += rti[q];
+                    if constexpr (Keep) {
+                        partner[p] = {-fx, -fy, rtj[q]};
+                        slide_flag[p] = b.slide[q] != 0.0;
+                    }
+                    if constexpr (Scatter) {
+                        const std::int32_t j = topo[p].j;
+                        fxo[j] += -fx;
+                        fyo[j] += -fy;
+                        tqo[j] += rtj[q];
+                    }
+                    s11 += dx * fx;
+                    s12 += dx * fy;
+                    s21 += dy * fx;
+                    s22 += dy * fy;
+                    // Affine stiffness of the cell axes (the servo's gain scale). With kt = kn
+                    // (the paper's law) normal and tangential shares add up to kn |x_a|^2 per
+                    // axis, so only the squared branch components of the contacts are summed.
+                    if constexpr (Equal) {
+                        k11 += ron[q] * (dx * dx);
+                        k22 += ron[q] * (dy * dy);
+                    } else {
+                        k11 += b.k11[q];
+                        k22 += b.k22[q];
+                        k21 += b.k21[q];
+                        kiso += b.kiso[q];
+                    }
+                }
                 if constexpr (Scatter) {
-                    fxo[pt.j] += -fx;
-                    fyo[pt.j] += -fy;
-                    tqo[pt.j] += lj * ft;
-                }
-                s11 += dx * fx;
-                s12 += dx * fy;
-                s21 += dy * fx;
-                s22 += dy * fy;
-                // Affine stiffness of the cell axes (the servo's gain scale). With kt = kn (the
-                // paper's law) normal and tangential shares add up to kn |x_a|^2 per axis, so
-                // only the squared branch components of the contacts are summed.
-                if constexpr (EqualStiffness) {
-                    k11 += on * (dx * dx);
-                    k22 += on * (dy * dy);
+                    fxo[i] += fxi;
+                    fyo[i] += fyi;
+                    tqo[i] += ti;
                 } else {
-                    const double ny2 = ny * ny, nx2 = nx * nx;
-                    k11 += on * (dx * dx * (c.kn * nx2 + c.kt * ny2));
-                    k22 += on * (dy * dy * (c.kn * ny2 + c.kt * nx2));
-                    k21 += on * (dy * dy * (c.kn * nx2 + c.kt * ny2));
-                    kiso += on * (c.kn * d2);
+                    fxo[i] = fxi;
+                    fyo[i] = fyi;
+                    tqo[i] = ti;
                 }
             }
-            if constexpr (Scatter) {
-                fxo[i] += fxi;
-                fyo[i] += fyi;
-                tqo[i] += ti;
-            } else {
-                fxo[i] = fxi;
-                fyo[i] = fyi;
-                tqo[i] = ti;
-            }
-        }
-        if constexpr (EqualStiffness) {
-            k11 *= c.kn;
-            k22 *= c.kn;
-            k21 = k22;
-            kiso = k11 + k22;
-        }
-        sums = {s11, s12, s21, s22, k11, k22, k21, kiso, 0.0};
-    };
-    // One kernel per law variant, so that none carries the branches of another.
-    const bool equal = law_.kt == law_.kn;
-    auto pick = [&]<bool Damped, bool Lammps>() {
-        if (scatter) {
-            equal ? loop.template operator()<Damped, Lammps, true, true>()
-                  : loop.template operator()<Damped, Lammps, false, true>();
+        };
+        // One loop per case, so that none carries the tests of another.
+        auto with_equal = [&]<bool Scatter, bool Keep>() {
+            equal ? accumulate.template operator()<Scatter, Keep, true>()
+                  : accumulate.template operator()<Scatter, Keep, false>();
+        };
+        if (!scatter) {
+            with_equal.template operator()<false, true>();
+        } else if (keep_pairs) {
+            with_equal.template operator()<true, true>();
         } else {
-            equal ? loop.template operator()<Damped, Lammps, true, false>()
-                  : loop.template operator()<Damped, Lammps, false, false>();
+            with_equal.template operator()<true, false>();
         }
-    };
-    if (damped) {
-        lammps ? pick.template operator()<true, true>() : pick.template operator()<true, false>();
-    } else {
-        lammps ? pick.template operator()<false, true>() : pick.template operator()<false, false>();
+        ia = ib;
     }
-    block_sums_[block] = sums;
+    if (equal) {
+        k11 *= c.kn;
+        k22 *= c.kn;
+        k21 = k22;
+        kiso = k11 + k22;
+    }
+    block_sums_[block] = {s11, s12, s21, s22, k11, k22, k21, kiso, 0.0};
 }
 
 }  // namespace demlab::dem

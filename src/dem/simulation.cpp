@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
+#include "dem/pair_kernel.hpp"
 #include "dem/thread_team.hpp"
 
 namespace demlab::dem {
@@ -42,6 +45,7 @@ double Simulation::contact_time() const {
 void Simulation::validate_and_init(std::span<const Disk> disks, double density) {
     auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
     if (disks.size() < 2) fail("particles: need at least 2 disks");
+    kernel::selected_kernels();  // a bad DEMLAB_ISA fails here, before any step
     if (disks.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 4))
         fail("particles: too many disks");
     if (!(cell_.l1() > 0.0) || !(cell_.l2() > 0.0)) fail("cell: l1 and l2 must be > 0");
@@ -153,7 +157,8 @@ Vec2 Simulation::fluctuation_displacement(std::size_t i) const {
     return {u.x - (f11 * refx_[i] + f12 * refy_[i]), u.y - f22 * refy_[i]};
 }
 
-void Simulation::horizontal_fluctuations(std::span<double> s2, std::span<double> u1, std::span<double> v1) const {
+void Simulation::horizontal_fluctuations(std::span<double> s2, std::span<double> u1,
+                                         std::span<double> v1) const {
     const std::size_t n = size();
     if (s2.size() != n || u1.size() != n || v1.size() != n)
         throw std::invalid_argument("horizontal_fluctuations: spans must have size() elements");
@@ -222,7 +227,8 @@ void Simulation::run(std::int64_t n) {
     // A cap or gain outside its range would not fail loudly: clamp_abs with a negative cap pins
     // the servo at full expansion.
     if (!(control_.max_rate > 0.0))
-        throw std::invalid_argument("CellControl.max_rate must be > 0 (it is |servo strain rate|'s cap)");
+        throw std::invalid_argument(
+            "CellControl.max_rate must be > 0 (it is |servo strain rate|'s cap)");
     if (!(control_.gain > 0.0 && control_.gain <= 1.0))
         throw std::invalid_argument("CellControl.gain must be in (0, 1]");
     const double dt = numerics_.dt;
@@ -235,16 +241,20 @@ void Simulation::run(std::int64_t n) {
         if (rebuild_pending_) {
             const auto t0 = std::chrono::steady_clock::now();  // rare: a few per thousand steps
             rebuild_neighbours();
-            rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            rebuild_seconds_ +=
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         }
         if (scatter) {
             std::fill(fx_.begin(), fx_.end(), 0.0);
             std::fill(fy_.begin(), fy_.end(), 0.0);
             std::fill(tq_.begin(), tq_.end(), 0.0);
-            for (std::size_t b = 0; b < nb; ++b) pair_pass(b, true);
+            // The diagnostics (contact forces, sliding) describe the last step of this call.
+            const bool record = s + 1 == n;
+            for (std::size_t b = 0; b < nb; ++b) pair_pass(b, true, record);
         } else {
-            team_->run(
-                [&](int t) { for_my_blocks(t, [this](std::size_t b) { pair_pass(b, false); }); });
+            team_->run([&](int t) {
+                for_my_blocks(t, [this](std::size_t b) { pair_pass(b, false, true); });
+            });
         }
 
         // Reduce block sums in block order (thread-count independent).
@@ -291,30 +301,17 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
                                bool gather) {
     const std::size_t i0 = block * kBlock;
     const std::size_t i1 = std::min(size(), i0 + kBlock);
-    const double dt = numerics_.dt;
-    const double lambda = numerics_.local_damping;
-    const bool body = !bx_.empty();
-    const double inv_l1 = 1.0 / l1n, inv_l2 = 1.0 / l2n;
-    Kinematics* __restrict kin = kin_.data();
     double* __restrict fxa = fx_.data();
     double* __restrict fya = fy_.data();
     double* __restrict tqa = tq_.data();
-    double* __restrict theta = theta_.data();
-    const double* __restrict s0x = s0x_.data();
-    const double* __restrict s0y = s0y_.data();
-    const std::int32_t* __restrict pstart = partner_start_.data();
-    const std::int32_t* __restrict psplit = partner_split_.data();
-    const std::int32_t* __restrict ppair = partner_pair_.data();
-    const PartnerForce* __restrict partner = partner_.data();
-    // sign(a*b) as -1, 0, +1 without branches.
-    auto sgn = [](double a) { return static_cast<double>((a > 0.0) - (a < 0.0)); };
-    double max_disp2 = 0.0;
-    for (std::size_t i = i0; i < i1; ++i) {
-        double fx = fxa[i], fy = fya[i], t = tqa[i];
-        if (gather) {
+    if (gather) {
+        const std::int32_t* __restrict pstart = partner_start_.data();
+        const std::int32_t* __restrict psplit = partner_split_.data();
+        const std::int32_t* __restrict ppair = partner_pair_.data();
+        const PartnerForce* __restrict partner = partner_.data();
+        for (std::size_t i = i0; i < i1; ++i) {
             // The one-thread scatter's order: reactions from earlier rows, own row, later rows.
-            const double own_x = fx, own_y = fy, own_t = t;
-            fx = fy = t = 0.0;
+            double fx = 0.0, fy = 0.0, t = 0.0;
             auto add = [&](std::int32_t q0, std::int32_t q1) {
                 for (std::int32_t q = q0; q < q1; ++q) {
                     const PartnerForce& pf = partner[ppair[q]];
@@ -324,43 +321,40 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
                 }
             };
             add(pstart[i], psplit[i]);
-            fx += own_x;
-            fy += own_y;
-            t += own_t;
+            fx += fxa[i];
+            fy += fya[i];
+            t += tqa[i];
             add(psplit[i], pstart[i + 1]);
+            fxa[i] = fx;
+            fya[i] = fy;
+            tqa[i] = t;
         }
-        if (body) {
-            fx += bx_[i];
-            fy += by_[i];
-        }
-        // The own-row share is consumed: keep the net force instead (unbalanced-force diagnostics).
-        fxa[i] = fx;
-        fya[i] = fy;
-        tqa[i] = t;
-        Kinematics& k = kin[i];
-        if (lambda > 0.0) {
-            // Cundall local damping on the net force, judged with the on-step velocity estimate:
-            // F - lambda |F| sgn(v) = F (1 - lambda sgn(F v)).
-            const double vx = k.vx + 0.5 * dt * fx * k.inv_m;
-            const double vy = k.vy + 0.5 * dt * fy * k.inv_m;
-            const double w = k.w + 0.5 * dt * t * k.inv_i;
-            fx *= 1.0 - lambda * sgn(fx * vx);
-            fy *= 1.0 - lambda * sgn(fy * vy);
-            t *= 1.0 - lambda * sgn(t * w);
-        }
-        k.vx += dt * fx * k.inv_m;
-        k.vy += dt * fy * k.inv_m;
-        k.w += dt * t * k.inv_i;
-        const double dsy = k.vy * dt * inv_l2;
-        const double dsx = (k.vx * dt - offn * dsy) * inv_l1;
-        k.sx += dsx;
-        k.sy += dsy;
-        theta[i] += k.w * dt;
-        const double ux = k.sx - s0x[i], uy = k.sy - s0y[i];
-        const double dx = l1n * ux + offn * uy, dy = l2n * uy;
-        max_disp2 = std::max(max_disp2, dx * dx + dy * dy);
     }
-    block_sums_[block].max_disp2 = max_disp2;
+    // The kernel sees each record as kKinStride doubles in this order.
+    static_assert(std::is_standard_layout_v<Kinematics> &&
+                  sizeof(Kinematics) == kernel::kKinStride * sizeof(double));
+    static_assert(offsetof(Kinematics, vx) == 2 * sizeof(double) &&
+                  offsetof(Kinematics, w) == 4 * sizeof(double) &&
+                  offsetof(Kinematics, inv_m) == 6 * sizeof(double) &&
+                  offsetof(Kinematics, inv_i) == 7 * sizeof(double));
+    thread_local std::vector<double> disp2;
+    disp2.resize(kBlock);
+    const bool body = !bx_.empty();
+    const kernel::StepConstants c{numerics_.dt, numerics_.local_damping, l1n, l2n, offn};
+    const kernel::ParticleBatch batch{i1 - i0,
+                                      reinterpret_cast<double*>(kin_.data() + i0),
+                                      fxa + i0,
+                                      fya + i0,
+                                      tqa + i0,
+                                      body ? bx_.data() + i0 : nullptr,
+                                      body ? by_.data() + i0 : nullptr,
+                                      theta_.data() + i0,
+                                      s0x_.data() + i0,
+                                      s0y_.data() + i0,
+                                      disp2.data()};
+    const auto integrate =
+        kernel::selected_kernels().integrate[numerics_.local_damping > 0.0 ? 1 : 0][body ? 1 : 0];
+    block_sums_[block].max_disp2 = integrate(c, batch);
 }
 
 bool Simulation::needs_rebuild() const {

@@ -170,7 +170,8 @@ class Simulation {
     /// In one pass over all particles (spans of size()): the normalised height s2 in [0,1), the x1
     /// component of fluctuation_displacement and of the fluctuation velocity. The body-force
     /// controller needs these every step; per-particle calls cost as much as the force loop.
-    void horizontal_fluctuations(std::span<double> s2, std::span<double> u1, std::span<double> v1) const;
+    void horizontal_fluctuations(std::span<double> s2, std::span<double> u1,
+                                 std::span<double> v1) const;
     /// The cell when set_reference() was called (gamma = 0 of the experiment).
     const Cell& reference_cell() const { return ref_cell_; }
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
@@ -235,7 +236,7 @@ class Simulation {
     template <class IO, class Sim>
     friend void checkpoint_fields(IO& io, Sim& s);
     Simulation() = default;
-    struct Kinematics {  // the hot per-particle record, one cache line
+    struct Kinematics {  // the hot per-particle record, one cache line (kernel::ParticleBatch)
         double sx, sy, vx, vy, w, r, inv_m, inv_i;
     };
     struct PairTopo {
@@ -253,7 +254,9 @@ class Simulation {
     void rebuild_neighbours();
     /// `scatter`: one thread adds each pair's reaction straight onto j (fx_ etc. zeroed first);
     /// otherwise reactions go to partner_ and particle_pass gathers them in the same order.
-    void pair_pass(std::size_t block, bool scatter);
+    /// `record`: keep every pair's force and slide flag for the contact diagnostics (always kept
+    /// without scatter, where the gather needs them).
+    void pair_pass(std::size_t block, bool scatter, bool record);
     void particle_pass(std::size_t block, double l1n, double l2n, double offn, bool gather);
     void index_partner_rows();
     void update_cell_rates(double& r11, double& r22, double& shear_rate) const;

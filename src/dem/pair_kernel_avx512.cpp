@@ -1,0 +1,12 @@
+// The pair kernel compiled for the avx512 instruction set (its flags: src/dem/CMakeLists.txt).
+#include "dem/pair_kernel.hpp"
+
+namespace demlab::dem::kernel::avx512 {
+namespace {
+#include "dem/pair_kernel_impl.hpp"
+}  // namespace
+
+const KernelFn (&table())[kLawVariants][2] { return kKernelTable; }
+const IntegrateFn (&integrate_table())[2][2] { return kIntegrateTable; }
+
+}  // namespace demlab::dem::kernel::avx512

@@ -1,0 +1,138 @@
+// The vectorised pair kernel: every instruction set gives the bits of the generic one, and the
+// generic one gives the contact law written out pair by pair (a slow, obvious oracle).
+#include "dem/pair_kernel.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace k = demlab::dem::kernel;
+
+namespace {
+
+struct Batch {
+    explicit Batch(std::size_t n)
+        : in(9, std::vector<double>(n)), ft(n), out(10, std::vector<double>(n)) {}
+    std::vector<std::vector<double>> in;  // dx dy ri rj dvx dvy wi wj ims
+    std::vector<double> ft;
+    std::vector<std::vector<double>> out;  // fx fy ti tj on slide k11 k22 k21 kiso
+    k::PairBatch view() {
+        return {ft.size(),     in[0].data(),  in[1].data(),  in[2].data(),  in[3].data(),
+                in[4].data(),  in[5].data(),  in[6].data(),  in[7].data(),  in[8].data(),
+                ft.data(),     out[0].data(), out[1].data(), out[2].data(), out[3].data(),
+                out[4].data(), out[5].data(), out[6].data(), out[7].data(), out[8].data(),
+                out[9].data()};
+    }
+};
+
+// Listed pairs of every kind: apart, grazing, touching, deep; histories far below, near and
+// above the Coulomb cap; odd counts so that vector remainders run too.
+Batch random_batch(std::size_t n, unsigned seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Batch b(n);
+    for (std::size_t q = 0; q < n; ++q) {
+        const double ri = 0.2 + 0.5 * u(rng), rj = 0.2 + 0.5 * u(rng);
+        const double gap = (u(rng) - 0.6) * 0.05;  // ~60 % touching
+        const double dist = ri + rj + gap, a = 6.283185307179586 * u(rng);
+        b.in[0][q] = dist * std::cos(a);
+        b.in[1][q] = dist * std::sin(a);
+        b.in[2][q] = ri;
+        b.in[3][q] = rj;
+        b.in[4][q] = u(rng) - 0.5;
+        b.in[5][q] = u(rng) - 0.5;
+        b.in[6][q] = 2.0 * u(rng) - 1.0;
+        b.in[7][q] = 2.0 * u(rng) - 1.0;
+        b.in[8][q] = 1.0 / (ri * ri) + 1.0 / (rj * rj);
+        b.ft[q] = (u(rng) - 0.5) * 30.0;
+    }
+    return b;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST(PairKernel, EveryInstructionSetGivesTheGenericBits) {
+    const auto all = k::available_kernels();
+    ASSERT_FALSE(all.empty());
+    EXPECT_STREQ(all.back().isa, "generic");
+    const k::LawConstants c{800.0, 600.0, 0.5, 1e-3, 0.4};
+    const k::Gradient L{-1e-4, 2e-3, 3e-4};
+    for (int v = 0; v < k::kLawVariants; ++v) {
+        for (int eq = 0; eq < 2; ++eq) {
+            Batch ref = random_batch(1003, 11 + v);
+            all.back().fn[v][eq](c, L, ref.view());
+            for (const k::IsaKernels& isa : all) {
+                Batch got = random_batch(1003, 11 + v);
+                isa.fn[v][eq](c, L, got.view());
+                for (std::size_t q = 0; q < got.ft.size(); ++q) {
+                    ASSERT_TRUE(same_bits(got.ft[q], ref.ft[q])) << isa.isa << " ft " << q;
+                    const int outputs = eq ? 6 : 10;  // stiffness terms only for kt != kn
+                    for (int o = 0; o < outputs; ++o)
+                        ASSERT_TRUE(same_bits(got.out[o][q], ref.out[o][q]))
+                            << isa.isa << " law " << v << " output " << o << " pair " << q;
+                }
+            }
+        }
+    }
+}
+
+// The law pair by pair, as docs/physics.md states it (default conventions, no dashpot).
+TEST(PairKernel, GenericKernelIsTheLinearSpringCoulombLaw) {
+    const k::LawConstants c{800.0, 800.0, 0.5, 1e-3, 0.0};
+    const k::Gradient L{0.0, 2e-3, 0.0};
+    Batch b = random_batch(517, 5);
+    const std::vector<double> ft_old = b.ft;
+    k::available_kernels().back().fn[0][1](c, L, b.view());
+    int touching = 0, sliding = 0;
+    for (std::size_t q = 0; q < b.ft.size(); ++q) {
+        const double dx = b.in[0][q], dy = b.in[1][q], ri = b.in[2][q], rj = b.in[3][q];
+        const double dist = std::hypot(dx, dy), overlap = ri + rj - dist;
+        const double nx = dx / dist, ny = dy / dist;
+        if (overlap <= 0.0) {
+            EXPECT_EQ(b.out[0][q], 0.0);
+            EXPECT_EQ(b.ft[q], 0.0) << "history must end when a contact opens";
+            EXPECT_EQ(b.out[4][q], 0.0);
+            continue;
+        }
+        ++touching;
+        const double fn = c.kn * overlap;
+        const double li = ri - 0.5 * overlap, lj = rj - 0.5 * overlap;
+        const double dvx = b.in[4][q] + L.l12 * dy, dvy = b.in[5][q];
+        const double vt = dvy * nx - dvx * ny - (li * b.in[6][q] + lj * b.in[7][q]);
+        const double trial = ft_old[q] + c.kt * vt * c.dt;
+        const double ft = std::clamp(trial, -c.mu * fn, c.mu * fn);
+        sliding += std::abs(trial) > c.mu * fn;
+        const double tol = 1e-12 * (1.0 + std::abs(fn) + std::abs(trial));
+        EXPECT_NEAR(b.ft[q], ft, tol);
+        EXPECT_LE(std::abs(b.ft[q]), c.mu * fn + tol) << "Coulomb cap";  // oracle: hypot, not sqrt
+        EXPECT_NEAR(b.out[0][q], -fn * nx - ft * ny, tol);
+        EXPECT_NEAR(b.out[1][q], -fn * ny + ft * nx, tol);
+        EXPECT_NEAR(b.out[2][q], li * ft, tol);
+        EXPECT_NEAR(b.out[3][q], lj * ft, tol);
+        EXPECT_EQ(b.out[4][q], 1.0);
+        EXPECT_EQ(b.out[5][q], std::abs(trial) > c.mu * fn ? 1.0 : 0.0);
+    }
+    EXPECT_GT(touching, 200);  // the batch exercises both branches of the law
+    EXPECT_GT(sliding, 20);
+    EXPECT_LT(sliding, touching);
+}
+
+TEST(PairKernel, UnknownInstructionSetIsRefusedByName) {
+    EXPECT_STREQ(k::kernels_named("generic").isa, "generic");
+    try {
+        k::kernels_named("sse9");
+        FAIL() << "an unknown instruction set was accepted";
+    } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("DEMLAB_ISA='sse9'"), std::string::npos) << what;
+        EXPECT_NE(what.find("generic"), std::string::npos) << what;
+    }
+}
