@@ -82,24 +82,23 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
         double* __restrict gims = chunk.ims;
 
         // Gather: branch vectors across the periodic images, radii, velocity differences, spins.
-        for (std::size_t i = ia; i < ib; ++i) {
-            const Kinematics ki = kin[i];
-            for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
-                const PairTopo pt = topo[p];
-                const Kinematics& kj = kin[pt.j];
-                const double dsx = kj.sx - ki.sx + pt.shx;
-                const double dsy = kj.sy - ki.sy + pt.shy;
-                const auto q = static_cast<std::size_t>(p - pbeg);
-                gx[q] = l1 * dsx + off * dsy;
-                gy[q] = l2 * dsy;
-                gri[q] = ki.r;
-                grj[q] = kj.r;
-                gdvx[q] = kj.vx - ki.vx;
-                gdvy[q] = kj.vy - ki.vy;
-                gwi[q] = ki.w;
-                gwj[q] = kj.w;
-                if (damped) gims[q] = ki.inv_m + kj.inv_m;
-            }
+        const std::int32_t* __restrict owner = pair_owner_.data() + pbeg;
+        const PairTopo* __restrict ctopo = topo + pbeg;
+        for (std::size_t q = 0; q < np; ++q) {
+            const Kinematics& ki = kin[owner[q]];
+            const PairTopo pt = ctopo[q];
+            const Kinematics& kj = kin[pt.j];
+            const double dsx = kj.sx - ki.sx + pt.shx;
+            const double dsy = kj.sy - ki.sy + pt.shy;
+            gx[q] = l1 * dsx + off * dsy;
+            gy[q] = l2 * dsy;
+            gri[q] = ki.r;
+            grj[q] = kj.r;
+            gdvx[q] = kj.vx - ki.vx;
+            gdvy[q] = kj.vy - ki.vy;
+            gwi[q] = ki.w;
+            gwj[q] = kj.w;
+            if (damped) gims[q] = ki.inv_m + kj.inv_m;
         }
 
         // Pairs of consecutive rows are contiguous: the history is updated in place.

@@ -211,6 +211,10 @@ void Simulation::index_partner_rows() {
         while (q < end && partner_pair_[q] < row_start_[k + 1]) ++q;
         partner_split_[k] = q;
     }
+    pair_owner_.resize(pair_j_.size());
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
+            pair_owner_[static_cast<std::size_t>(p)] = static_cast<std::int32_t>(i);
 }
 
 }  // namespace demlab::dem

@@ -292,6 +292,9 @@ class Simulation {
     /// order (rows before k, k's own row, rows after k), which is the order of a one-thread
     /// scatter, so that results do not depend on the thread count. Derived from the lists.
     std::vector<std::int32_t> partner_split_;
+    /// Row (particle i) of each pair: lets the force loop's gather run flat over pairs, without a
+    /// hard-to-predict loop exit per row. Derived from the lists, like partner_split_.
+    std::vector<std::int32_t> pair_owner_;
 
     std::vector<BlockSums> block_sums_;
     BlockSums totals_{};  // stress and stiffness sums of the last force evaluation
