@@ -1,4 +1,4 @@
-add_library(demlab_run STATIC runner.cpp assembly_source.cpp recorder.cpp)
+add_library(demlab_run STATIC runner.cpp assembly_source.cpp recorder.cpp accuracy.cpp)
 target_include_directories(demlab_run PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(demlab_run PUBLIC demlab_spec demlab_assembly demlab_protocol demlab_measure
                       demlab_store nlohmann_json::nlohmann_json PRIVATE demlab_warnings)

@@ -6,6 +6,7 @@
 
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
+#include "run/accuracy.hpp"
 #include "run/assembly_source.hpp"
 #include "run/recorder.hpp"
 #include "spec/canonical.hpp"
@@ -221,9 +222,15 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     // ---- numerics and controls of the test ----
     const double p0 = 1.0;
     const double sigma22 = spec.loading.sigma22 * p0;
-    const double rate = spec.loading.strain_rate ? *spec.loading.strain_rate
-                                                 : spec.loading.inertial_number.value_or(1e-4) *
-                                                       std::sqrt(std::abs(sigma22));  // d = rho = 1
+    // With an accuracy target (validation refuses a rate or time step given alongside it) the
+    // calibration picks both; otherwise the canonical spec holds them.
+    std::optional<AccuracyChoice> accuracy;
+    if (spec.accuracy) accuracy = choose_for_accuracy(spec.accuracy->sigma21_abs, spec.series);
+    const double inertial = accuracy ? accuracy->setting.inertial_number
+                                     : spec.loading.inertial_number.value_or(1e-4);
+    const double rate = spec.loading.strain_rate && !accuracy
+                            ? *spec.loading.strain_rate
+                            : inertial * std::sqrt(std::abs(sigma22));  // d = rho = 1
     const double m_d50 = M_PI * 0.25;
     const double t_c = std::sqrt(m_d50 / sim.contact_law().kn);
     if (!resume) {
@@ -233,7 +240,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         law.lammps_conventions = false;
         sim.set_contact_law(law);
         sim.set_local_damping(spec.numerics.local_damping);
-        const double tsf = spec.numerics.time_step_fraction.value_or(0.1);
+        const double tsf = accuracy ? accuracy->setting.time_step_fraction
+                                    : spec.numerics.time_step_fraction.value_or(0.1);
         try {
             sim.set_time_step(tsf * sim.contact_time());
         } catch (const std::invalid_argument& e) {
@@ -490,6 +498,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"code_version", DEMLAB_CODE_VERSION},
         {"spec_hash", hash},
     };
+    if (accuracy) summary["accuracy"] = accuracy->to_json();  // also in the payload's summary
     if (spec.series == spec::Series::IV) {
         const double after = recorder.last_reading_sigma21();
         summary["reading_sigma21_after"] = after;

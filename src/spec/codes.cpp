@@ -35,6 +35,7 @@ constexpr std::array k_catalogue = {
     CodeInfo{field_not_for_condition, 422, "Field not used by this increment condition"},
     CodeInfo{diameter_order, 422, "d_min not below d_max"},
     CodeInfo{snapshot_beyond_loading, 422, "Snapshot strain beyond the loading"},
+    CodeInfo{field_not_with_accuracy, 422, "Field chosen by the accuracy target"},
     CodeInfo{campaign_too_large, 422, "Campaign too large"},
     CodeInfo{campaign_member_invalid, 422, "Campaign member invalid"},
     CodeInfo{campaign_zip_lengths, 422, "Zip sweep lists of different lengths"},

@@ -46,6 +46,7 @@ inline constexpr std::string_view field_required_for_series = "demlab.validation
 inline constexpr std::string_view field_not_for_condition = "demlab.validation.203";
 inline constexpr std::string_view diameter_order = "demlab.validation.204";
 inline constexpr std::string_view snapshot_beyond_loading = "demlab.validation.205";
+inline constexpr std::string_view field_not_with_accuracy = "demlab.validation.206";
 // validation: campaigns
 inline constexpr std::string_view campaign_too_large = "demlab.validation.301";
 inline constexpr std::string_view campaign_member_invalid = "demlab.validation.302";

@@ -85,6 +85,40 @@ void check_snapshots(const json& request, const json& schema, const detail::Walk
     }
 }
 
+// With an accuracy target the runner picks the rate and the time step from its calibration, which
+// was measured at the default local damping; a request that also fixes the rate or the time step,
+// or another damping, would get a tolerance nobody checked. (The canonical form fills the
+// damping's default, so only another value is refused.)
+void check_accuracy(const json& request, const json& schema, const detail::WalkContext& ctx,
+                    std::vector<Problem>& out) {
+    if (!request.contains("accuracy")) return;
+    if (ctx.series && *ctx.series == "III")  // docs/accuracy.md: no calibration for Series III
+        out.push_back(make_problem(codes::field_not_for_series, "/accuracy",
+                                   "/accuracy: not calibrated for Series III (allowed: Series I, "
+                                   "II, IV; give loading.rate and numerics instead)",
+                                   request["accuracy"], "Series I, II, IV"));
+    for (const char* p : {"/loading/rate", "/numerics/time_step_fraction"}) {
+        const json::json_pointer ptr(p);
+        if (!request.contains(ptr)) continue;
+        out.push_back(make_problem(codes::field_not_with_accuracy, p,
+                                   std::string(p) +
+                                       ": chosen by the runner when accuracy is given (allowed: "
+                                       "omit it, or omit accuracy)",
+                                   request[ptr], "omit it (accuracy chooses it)"));
+    }
+    const char* damping = "/numerics/local_damping";
+    const json::json_pointer dptr(damping);
+    if (request.contains(dptr) && request[dptr] != effective_value(json::object(), schema, damping))
+        out.push_back(make_problem(
+            codes::field_not_with_accuracy, damping,
+            std::string(damping) + ": " + detail::value_text(request[dptr]) +
+                " with accuracy; the calibration holds for the default " +
+                detail::value_text(effective_value(json::object(), schema, damping)) +
+                " only (allowed: the default, or omit accuracy)",
+            request[dptr],
+            "the default " + detail::value_text(effective_value(json::object(), schema, damping))));
+}
+
 }  // namespace
 
 namespace detail {
@@ -115,6 +149,7 @@ std::vector<Problem> validate_experiment(const json& request) {
         const json& schema = schema_json("experiment");
         check_diameters(request, schema, problems);
         check_snapshots(request, schema, ctx, problems);
+        check_accuracy(request, schema, ctx, problems);
     }
     return problems;
 }

@@ -208,10 +208,31 @@ TEST(Validate, SnapshotsMustLieWithinTheLoading) {
 
 TEST(Validate, AccuracyAllowsOmittingRateAndTimeStep) {
     json r = minimal();
-    r["accuracy"] = {{"sigma21_abs", 0.01}};
+    r["accuracy"] = {{"sigma21_abs", 0.05}};
     EXPECT_TRUE(validate_experiment(r).empty());
     r["accuracy"] = json::object();
     EXPECT_TRUE(has(validate_experiment(r), codes::required_missing, "/accuracy/sigma21_abs"));
+}
+
+TEST(Validate, AccuracyRefusesTheFieldsItChooses) {
+    json r = minimal("II");
+    r["accuracy"] = {{"sigma21_abs", 0.05}};
+    r["loading"]["rate"] = {{"inertial_number", 1e-3}};
+    r["numerics"]["time_step_fraction"] = 0.2;
+    r["numerics"]["local_damping"] = 0.3;
+    const std::vector<Problem> problems = validate_experiment(r);
+    ASSERT_EQ(problems.size(), 3u);
+    EXPECT_TRUE(has(problems, codes::field_not_with_accuracy, "/numerics/local_damping"));
+    EXPECT_TRUE(has(problems, codes::field_not_with_accuracy, "/loading/rate"));
+    EXPECT_TRUE(has(problems, codes::field_not_with_accuracy, "/numerics/time_step_fraction"));
+    EXPECT_NE(problems[0].detail.find("omit"), std::string::npos) << problems[0].detail;
+    r.erase("accuracy");
+    EXPECT_TRUE(validate_experiment(r).empty());
+
+    json iii = minimal("III");
+    iii["loading"] = {{"n", 2}};
+    iii["accuracy"] = {{"sigma21_abs", 0.05}};
+    EXPECT_TRUE(has(validate_experiment(iii), codes::field_not_for_series, "/accuracy"));
 }
 
 TEST(Validate, LongStringsAreCutInMessagesAtCodePointBoundaries) {
@@ -241,10 +262,11 @@ TEST(Validate, WrongTypesAtTheTopAreProblemsNotExceptions) {
     ASSERT_NO_THROW(problems = validate_experiment(json{{"series", 42}, {"n", -1}}));
     EXPECT_TRUE(has(problems, codes::wrong_type, "/series")) << problems.size();
     EXPECT_FALSE(problems.empty());
-    for (const json& bad : {json{{"series", nullptr}}, json{{"series", "II"}, {"loading", 5}},
-                            json{{"series", "IV"}, {"loading", {{"condition", "x"}}}},
-                            json{{"series", "I"}, {"outputs", {{"snapshots", "all"}}}},
-                            json{{"series", "I"}, {"assembly", {{"generate", {{"d_min", "a"}}}}}}}) {
+    for (const json& bad :
+         {json{{"series", nullptr}}, json{{"series", "II"}, {"loading", 5}},
+          json{{"series", "IV"}, {"loading", {{"condition", "x"}}}},
+          json{{"series", "I"}, {"outputs", {{"snapshots", "all"}}}},
+          json{{"series", "I"}, {"assembly", {{"generate", {{"d_min", "a"}}}}}}}) {
         EXPECT_NO_THROW(problems = validate_experiment(bad)) << bad.dump();
         EXPECT_FALSE(problems.empty()) << bad.dump();
     }

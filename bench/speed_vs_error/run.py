@@ -1,0 +1,237 @@
+#!/usr/bin/python3
+"""Speed against error: a ladder of loading rates, time-step fractions and damping settings for
+Series II and Series III (n = 8), each compared with the slowest, finest run of its series.
+
+Usage (from the repository root, after scripts/build):
+  /usr/bin/python3 bench/speed_vs_error/run.py --particles 2000 [--series II III] [--out DIR]
+
+Each setting changes one knob of the default (I = 1e-4, time_step_fraction 0.1, local damping
+0.1); the reference is I = 1e-5 with fraction 0.05. Errors, over gamma up to the reference's
+peak of sigma21 (before the peak a curve is deterministic; past it single slip events make runs
+differ and one run per setting says little):
+  sigma21    max |sigma21/p0 - ref|, the run interpolated onto the reference's gamma samples
+  dilation   max |volumetric strain - ref| (absolute strain)
+  G'         relative error of the small-strain modulus (slope of sigma21/p0 over gamma <= 1e-3)
+  tracking   the run's max body-force tracking error (fraction of the current amplitude)
+With --validate TOL, runs one held-out case instead: a packing of another seed (--seed), the
+request {"accuracy": {"sigma21_abs": TOL}} (the runner picks the numerics from its calibration)
+and the reference, and prints the achieved error against the tolerance.
+
+Time: CPU seconds of the run (user + sys of the child: steadier than wall time on a shared
+machine) and its wall seconds. Prints a table and the Pareto front (CPU time against the
+sigma21 error), writes table.csv, pareto.png and pareto.svg into --out.
+"""
+import argparse
+import csv
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+DEFAULT = {"I": 1e-4, "fraction": 0.1, "damping": 0.1}
+REFERENCE = {"I": 1e-5, "fraction": 0.05, "damping": 0.1}
+
+LADDER = (
+    [{"I": i} for i in (1e-3, 3e-4, 3e-5)]
+    + [{"fraction": f} for f in (0.2, 0.3)]
+    + [{"damping": d} for d in (0.02, 0.05, 0.2, 0.4)]
+)
+
+
+def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
+    s = dict(DEFAULT, **setting)
+    loading = {"gamma_max": gamma_max}
+    numerics = {"local_damping": s["damping"], "threads": 1}
+    if accuracy is None:
+        loading["rate"] = {"inertial_number": s["I"]}
+        numerics["time_step_fraction"] = s["fraction"]
+    if series == "III":
+        loading.update({"n": 8, "phi": 0.0})
+    spec = {
+        "schema_version": 1,
+        "label": f"speed_vs_error {series} {setting}",
+        "series": series,
+        "seed": seed,
+        "assembly": {"generate": {"particles": particles}},
+        "loading": loading,
+        "outputs": {"slices": 32, "profile_interval": gamma_max, "timeseries_interval": 1e-4},
+        "numerics": numerics,
+    }
+    if accuracy is not None:
+        spec["accuracy"] = {"sigma21_abs": accuracy}
+    return spec
+
+
+def run(probe, spec, out_h5, workdir):
+    path = os.path.join(workdir, os.path.basename(out_h5) + ".json")
+    with open(path, "w") as f:
+        json.dump(spec, f)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.monotonic()
+    p = subprocess.run([probe, path, out_h5], capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        sys.exit(f"run_probe failed for {path}:\n{p.stderr[-2000:]}")
+    summary = json.loads(p.stdout[p.stdout.index("{"):])
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    with h5py.File(out_h5, "r") as f:
+        ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
+                                                   "volumetric_strain", "stage")}
+    return summary, ts, cpu, wall
+
+
+def curve(ts):
+    """The driving measure and the curves, one row per output, sorted by the measure."""
+    lam = ts["lambda"]
+    order = np.argsort(lam, kind="stable")
+    p0 = -np.mean(ts["sigma22"])
+    return lam[order], ts["sigma21"][order] / p0, ts["volumetric_strain"][order]
+
+
+def modulus(lam, s21, upto=1e-3):
+    m = (lam > 0) & (lam <= upto)
+    return np.polyfit(lam[m], s21[m], 1)[0]
+
+
+def errors(ref, run_):
+    lr, sr, vr = ref
+    l, s, v = run_
+    peak = lr[np.argmax(sr)]
+    m = lr <= peak
+    e_s = np.max(np.abs(np.interp(lr[m], l, s) - sr[m]))
+    e_v = np.max(np.abs(np.interp(lr[m], l, v) - vr[m]))
+    g_ref = modulus(lr, sr)
+    e_g = abs(modulus(l, s) - g_ref) / abs(g_ref)
+    return e_s, e_v, e_g, peak, np.max(sr)
+
+
+def pareto(rows):
+    """Settings no other setting beats on both CPU time and sigma21 error."""
+    front = []
+    for r in rows:
+        if not any(o["cpu_s"] <= r["cpu_s"] and o["err_sigma21"] <= r["err_sigma21"]
+                   and (o["cpu_s"] < r["cpu_s"] or o["err_sigma21"] < r["err_sigma21"])
+                   for o in rows):
+            front.append(r)
+    return front
+
+
+def name(setting):
+    return ", ".join(f"{k}={v:g}" for k, v in setting.items()) or "default"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--particles", type=int, default=2000)
+    ap.add_argument("--series", nargs="+", default=["II"])
+    ap.add_argument("--gamma-max", type=float, default=0.04)
+    ap.add_argument("--probe", default="build/bench/run_probe")
+    ap.add_argument("--out", default="build/speed_vs_error")
+    ap.add_argument("--validate", type=float, help="tolerance of a held-out accuracy-targeted run")
+    ap.add_argument("--seed", type=int, default=2, help="packing seed of the held-out case")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    if a.validate is not None:
+        return validate(a)
+    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
+          f"--series {' '.join(a.series)} --gamma-max {a.gamma_max}")
+    rows = []
+    for series in a.series:
+        ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
+        h5 = os.path.join(a.out, f"{series}_ref.h5")
+        summary, ts, cpu, wall = run(a.probe, spec_for(series, a.particles, a.gamma_max,
+                                                       ref_setting), h5, a.out)
+        ref = curve(ts)
+        print(f"# Series {series}, {a.particles} disks: reference {name(ref_setting)}: "
+              f"{summary['steps']} steps, {cpu:.1f} s CPU")
+        settings = [{}] + LADDER
+        for k, setting in enumerate(settings):
+            h5 = os.path.join(a.out, f"{series}_{k}.h5")
+            summary, ts, cpu, wall = run(a.probe, spec_for(series, a.particles, a.gamma_max,
+                                                           setting), h5, a.out)
+            e_s, e_v, e_g, peak, peak_s = errors(ref, curve(ts))
+            rows.append({"series": series, "setting": name(setting), "steps": summary["steps"],
+                         "cpu_s": cpu, "wall_s": wall, "err_sigma21": e_s, "err_dilation": e_v,
+                         "err_Gprime_rel": e_g,
+                         "tracking_max": summary.get("max_tracking_error", float("nan")),
+                         "ref_peak_gamma": peak, "ref_peak_sigma21": peak_s})
+    hdr = ("series", "setting", "steps", "cpu_s", "wall_s", "err_sigma21", "err_dilation",
+           "err_Gprime_rel", "tracking_max")
+    print(f"{'series':>6} {'setting':>16} {'steps':>9} {'cpu s':>8} {'wall s':>8} "
+          f"{'|dsigma21|/p0':>13} {'|d eps_v|':>10} {'dG/G':>8} {'tracking':>9} pareto")
+    for series in a.series:
+        sr = [r for r in rows if r["series"] == series]
+        front = pareto(sr)
+        for r in sr:
+            r["pareto"] = r in front
+            print(f"{r['series']:>6} {r['setting']:>16} {r['steps']:>9} {r['cpu_s']:>8.1f} "
+                  f"{r['wall_s']:>8.1f} {r['err_sigma21']:>13.2e} {r['err_dilation']:>10.2e} "
+                  f"{r['err_Gprime_rel']:>8.2%} {r['tracking_max']:>9.2%} "
+                  f"{'*' if r['pareto'] else ''}")
+        print(f"# Series {series}: reference peak sigma21/p0 {sr[0]['ref_peak_sigma21']:.4f} at "
+              f"gamma {sr[0]['ref_peak_gamma']:.4f}")
+    with open(os.path.join(a.out, "table.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(hdr) + ["pareto"], extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    plot(rows, a)
+
+
+def validate(a):
+    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
+          f"--series {a.series[0]} --gamma-max {a.gamma_max} --validate {a.validate} "
+          f"--seed {a.seed}")
+    series = a.series[0]
+    ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
+    _, ts, cpu_ref, _ = run(a.probe, spec_for(series, a.particles, a.gamma_max, ref_setting,
+                                              seed=a.seed), os.path.join(a.out, "held_ref.h5"),
+                            a.out)
+    summary, ts_run, cpu, _ = run(a.probe, spec_for(series, a.particles, a.gamma_max, {},
+                                                    seed=a.seed, accuracy=a.validate),
+                                  os.path.join(a.out, "held_acc.h5"), a.out)
+    e_s, e_v, e_g, peak, _ = errors(curve(ts), curve(ts_run))
+    acc = summary["accuracy"]
+    print(f"Series {series}, {a.particles} disks, seed {a.seed}: tolerance {a.validate}, chosen "
+          f"I = {acc['inertial_number']:g}, time_step_fraction {acc['time_step_fraction']:g} "
+          f"(expected {acc['expected_sigma21_error']:.3g}); achieved max |dsigma21|/p0 = "
+          f"{e_s:.3g} up to gamma {peak:.4f}: {'within' if e_s <= a.validate else 'OUTSIDE'} "
+          f"the tolerance; CPU {cpu:.1f} s (reference {cpu_ref:.1f} s)")
+    return 0 if e_s <= a.validate else 1
+
+
+def plot(rows, a):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(a.series), figsize=(6 * len(a.series), 4.5), squeeze=False)
+    for ax, series in zip(axes[0], a.series):
+        sr = [r for r in rows if r["series"] == series]
+        for knob, marker in (("I=", "o"), ("fraction=", "s"), ("damping=", "^"), ("default", "*")):
+            pts = [r for r in sr if r["setting"].startswith(knob)]
+            ax.scatter([r["cpu_s"] for r in pts], [r["err_sigma21"] for r in pts], marker=marker,
+                       s=80 if knob == "default" else 40, label=knob.rstrip("="))
+            for r in pts:
+                ax.annotate(r["setting"].split("=")[-1], (r["cpu_s"], r["err_sigma21"]),
+                            fontsize=7, xytext=(3, 3), textcoords="offset points")
+        front = sorted((r for r in sr if r["pareto"]), key=lambda r: r["cpu_s"])
+        ax.plot([r["cpu_s"] for r in front], [r["err_sigma21"] for r in front], "k--", lw=0.8,
+                label="Pareto front")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("CPU time of the run (s)")
+        ax.set_ylabel("max |σ21/p0 − reference| up to the peak")
+        ax.set_title(f"Series {series}, {a.particles} disks, γ ≤ peak")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(a.out, f"pareto.{ext}"), dpi=120)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+#include "run/accuracy.hpp"
+
+#include <string>
+
+#include "run/runner.hpp"
+#include "spec/codes.hpp"
+
+namespace demlab::run {
+
+namespace {
+
+// Measured by bench/speed_vs_error (see kSource): each setting's max |sigma21/p0 - reference| up
+// to the reference's peak, the reference being I = 1e-5 with time-step fraction 0.05.
+constexpr std::string_view kSource =
+    "/usr/bin/python3 bench/speed_vs_error/run.py --particles 2000 --series II --gamma-max 0.03 "
+    "(2026-12-16)";
+
+// Series II, seed 1, gamma <= 3 % (the reference's peak lies at the end): every setting's
+// sigma21 lies above the reference's, the rate effect of a stiffer early response.
+constexpr CalibratedSetting kUniformSettings[] = {
+    {1e-3, 0.1, 6.05e-2}, {3e-4, 0.1, 5.37e-2}, {1e-4, 0.1, 4.75e-2},
+    {1e-4, 0.2, 3.85e-2}, {1e-4, 0.3, 3.61e-2}, {3e-5, 0.1, 3.03e-2},
+};
+
+constexpr Calibration kUniform{"uniform constrained shear (Series II)", kSource, 2000,
+                               kUniformSettings};
+
+double steps_per_strain(const CalibratedSetting& s) {
+    return 1.0 / (s.inertial_number * s.time_step_fraction);
+}
+
+std::string number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+}  // namespace
+
+const Calibration* calibration_for(spec::Series series) {
+    return series == spec::Series::III ? nullptr : &kUniform;
+}
+
+AccuracyChoice choose_for_accuracy(double sigma21_abs, spec::Series series) {
+    const Calibration* found = calibration_for(series);
+    if (found == nullptr)  // validation refuses it first; this keeps the runner safe on its own
+        throw RunError(std::string(spec::codes::field_not_for_series),
+                       "/accuracy: not calibrated for Series " +
+                           std::string(spec::to_string(series)) + " (allowed: Series I, II, IV)",
+                       ErrorKind::user);
+    const Calibration& cal = *found;
+    const CalibratedSetting* best = nullptr;
+    double tightest = cal.settings.front().sigma21_error;
+    for (const CalibratedSetting& s : cal.settings) {
+        tightest = std::min(tightest, s.sigma21_error);
+        if (s.sigma21_error > sigma21_abs) continue;
+        if (best == nullptr || steps_per_strain(s) < steps_per_strain(*best)) best = &s;
+    }
+    if (best == nullptr)
+        throw RunError(std::string(spec::codes::below_minimum),
+                       "/accuracy/sigma21_abs: " + number(sigma21_abs) +
+                           " is tighter than any calibrated setting for " + std::string(cal.scene) +
+                           " (allowed >= " + number(tightest) + ")",
+                       ErrorKind::user);
+    return {*best, sigma21_abs, &cal};
+}
+
+nlohmann::json AccuracyChoice::to_json() const {
+    return {
+        {"requested_sigma21_abs", requested_sigma21_abs},
+        {"inertial_number", setting.inertial_number},
+        {"time_step_fraction", setting.time_step_fraction},
+        {"expected_sigma21_error", setting.sigma21_error},
+        {"calibration",
+         {{"scene", std::string(calibration->scene)},
+          {"particles", calibration->particles},
+          {"source", std::string(calibration->source)}}},
+    };
+}
+
+}  // namespace demlab::run
