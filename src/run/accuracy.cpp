@@ -54,7 +54,12 @@ AccuracyChoice choose_for_accuracy(double sigma21_abs, spec::Series series) {
     for (const CalibratedSetting& s : cal.settings) {
         tightest = std::min(tightest, s.sigma21_error);
         if (s.sigma21_error > sigma21_abs) continue;
-        if (best == nullptr || steps_per_strain(s) < steps_per_strain(*best)) best = &s;
+        // Fewer steps wins; at the same cost (within rounding) the more accurate one.
+        const double cost = steps_per_strain(s);
+        const double best_cost = best ? steps_per_strain(*best) : 0.0;
+        if (best == nullptr || cost < best_cost * (1 - 1e-9) ||
+            (cost <= best_cost * (1 + 1e-9) && s.sigma21_error < best->sigma21_error))
+            best = &s;
     }
     if (best == nullptr)
         throw RunError(std::string(spec::codes::below_minimum),

@@ -30,7 +30,7 @@ TEST(Accuracy, ChoosesTheCheapestCalibratedSettingWithinTheTolerance) {
                 EXPECT_LE(c.setting.sigma21_error, tol);
                 for (const run::CalibratedSetting& other : cal.settings) {
                     if (other.sigma21_error <= tol) {
-                        EXPECT_LE(steps_per_strain(c.setting), steps_per_strain(other))
+                        EXPECT_LE(steps_per_strain(c.setting), steps_per_strain(other) * (1 + 1e-9))
                             << "a cheaper calibrated setting meets " << tol;
                     }
                 }
