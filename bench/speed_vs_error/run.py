@@ -46,8 +46,9 @@ LADDER = (
 def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
     s = dict(DEFAULT, **setting)
     loading = {"gamma_max": gamma_max}
-    numerics = {"local_damping": s["damping"], "threads": 1}
+    numerics = {"threads": 1}
     if accuracy is None:
+        numerics["local_damping"] = s["damping"]
         loading["rate"] = {"inertial_number": s["I"]}
         numerics["time_step_fraction"] = s["fraction"]
     if series == "III":
@@ -69,6 +70,8 @@ def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
 
 def run(probe, spec, out_h5, workdir):
     path = os.path.join(workdir, os.path.basename(out_h5) + ".json")
+    if os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec:
+        return reuse(out_h5)  # the same spec already ran into this --out: read it back
     with open(path, "w") as f:
         json.dump(spec, f)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -80,10 +83,23 @@ def run(probe, spec, out_h5, workdir):
         sys.exit(f"run_probe failed for {path}:\n{p.stderr[-2000:]}")
     summary = json.loads(p.stdout[p.stdout.index("{"):])
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    with open(out_h5 + ".cpu", "w") as f:
+        json.dump({"cpu": cpu, "wall": wall}, f)
     with h5py.File(out_h5, "r") as f:
         ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
                                                    "volumetric_strain", "stage")}
     return summary, ts, cpu, wall
+
+
+def reuse(out_h5):
+    times = {"cpu": float("nan"), "wall": float("nan")}
+    if os.path.exists(out_h5 + ".cpu"):
+        times = json.load(open(out_h5 + ".cpu"))
+    with h5py.File(out_h5, "r") as f:
+        summary = json.loads(f.attrs["summary"])
+        ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
+                                                   "volumetric_strain", "stage")}
+    return summary, ts, times["cpu"], times["wall"]
 
 
 def curve(ts):
