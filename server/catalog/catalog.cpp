@@ -316,13 +316,16 @@ CancelOutcome Catalog::request_cancel(const std::string& id, const std::string& 
     });
 }
 
-std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_t lease_ms) {
+std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_t lease_ms,
+                                         const std::set<std::string>& skip_owners) {
     return writer_.run([&](Db& db) -> std::optional<Claim> {
         std::vector<std::string> owners;
         {
             auto s =
                 db.prepare("SELECT DISTINCT owner FROM jobs WHERE state='queued' ORDER BY owner");
-            while (s.step()) owners.push_back(s.text(0));
+            while (s.step()) {
+                if (!skip_owners.count(s.text(0))) owners.push_back(s.text(0));
+            }
         }
         if (owners.empty()) return std::nullopt;
         // Fair share: the first owner after the one served last, wrapping around.
@@ -364,6 +367,37 @@ std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_
         job.attempts = attempt;
         return Claim{job, attempt};
     });
+}
+
+void Catalog::set_executor_ref(const std::string& id, int attempt, const std::string& ref) {
+    writer_.run([&](Db& db) {
+        db.prepare("UPDATE attempts SET executor_ref=? WHERE job_id=? AND n=?")
+            .bind(1, ref)
+            .bind(2, id)
+            .bind(3, attempt)
+            .run();
+    });
+}
+
+std::vector<ActiveAttempt> Catalog::active_attempts() {
+    auto db = readers_.acquire();
+    auto s = db->prepare(
+        "SELECT j.id, j.owner, j.state, j.attempts, a.executor_ref, j.cancel_requested, "
+        "coalesce(a.boot_id, '') FROM jobs j LEFT JOIN attempts a ON a.job_id=j.id AND "
+        "a.n=j.attempts WHERE j.state IN ('running','cancelling') ORDER BY j.created_at, j.id");
+    std::vector<ActiveAttempt> out;
+    while (s.step()) {
+        ActiveAttempt a;
+        a.job_id = s.text(0);
+        a.owner = s.text(1);
+        a.state = s.text(2);
+        a.attempt = static_cast<int>(s.i64(3));
+        a.executor_ref = s.opt_text(4);
+        a.cancel_requested = s.i64(5) != 0;
+        a.boot_id = s.text(6);
+        out.push_back(std::move(a));
+    }
+    return out;
 }
 
 void Catalog::post_progress(const std::string& id, int attempt, const ProgressRow& p, bool event) {

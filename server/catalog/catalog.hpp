@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,14 @@ struct Claim {
     int attempt = 0;
 };
 
+/// The current attempt of a running or cancelling job (cluster executors adopt these).
+struct ActiveAttempt {
+    std::string job_id, owner, state, boot_id;
+    int attempt = 0;
+    std::optional<std::string> executor_ref;
+    bool cancel_requested = false;
+};
+
 struct RecoveryReport {
     int requeued = 0, cancelled = 0, failed = 0;
 };
@@ -69,8 +78,14 @@ class Catalog {
     std::optional<JobRow> get_job(const std::string& id);
     std::vector<JobRow> list_jobs(const JobFilter& f);
     CancelOutcome request_cancel(const std::string& id, const std::string& requester, bool admin);
-    /// Claims the next queued job: round-robin over owners, then priority, then age.
-    std::optional<Claim> claim_next(const std::string& boot_id, std::int64_t lease_ms);
+    /// Claims the next queued job: round-robin over owners, then priority, then age. Owners in
+    /// skip_owners (at their cluster cap) are passed over.
+    std::optional<Claim> claim_next(const std::string& boot_id, std::int64_t lease_ms,
+                                    const std::set<std::string>& skip_owners = {});
+    /// Records where an attempt runs outside the daemon (e.g. "slurm:1234"); committed before
+    /// return.
+    void set_executor_ref(const std::string& id, int attempt, const std::string& ref);
+    std::vector<ActiveAttempt> active_attempts();
     void post_progress(const std::string& id, int attempt, const ProgressRow& p, bool event);
     void renew_lease(const std::string& id, int attempt, std::int64_t lease_ms);
     /// Fenced by attempt: a stale attempt cannot finish a job. Returns false if fenced out.

@@ -96,6 +96,11 @@ ALTER TABLE jobs ADD COLUMN purged_at INTEGER;
 CREATE INDEX jobs_retention ON jobs(state, finished_at)
   WHERE pinned_at IS NULL AND purged_at IS NULL;
 )sql",
+        // 3: cluster executors. executor_ref names the attempt outside demlabd ("slurm:1234"),
+        // so a restarted daemon reconciles with the scheduler instead of rerunning the job.
+        R"sql(
+ALTER TABLE attempts ADD COLUMN executor_ref TEXT;
+)sql",
     };
     return all;
 }

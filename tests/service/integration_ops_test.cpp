@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "catalog/migrations.hpp"
 #include "common/sha256.hpp"
 #include "harness.hpp"
 #include "test_util.hpp"
@@ -192,7 +193,7 @@ TEST(ServiceOps, MigratesCatalogOfSchemaV1AndServesItsJobs) {
     auto [rc, out] = run_command("sqlite3 " + q(data / "catalog.sqlite") +
                                  " 'SELECT version FROM schema_version' 2>/dev/null");
     if (rc == 0) {
-        EXPECT_EQ(out, "2\n");
+        EXPECT_EQ(out, std::to_string(demlab::server::catalog::migrations().size()) + "\n");
     }
 }
 
