@@ -1,8 +1,10 @@
 // demlab: command-line client of demlabd, plus `demlab run` (in-process, no server).
+#include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -17,6 +19,7 @@
 #include "cli/http_client.hpp"
 #include "cli/reproduce_command.hpp"
 #include "jobs/job_runner.hpp"
+#include "jobs/run_files.hpp"
 #include "jobs/spec_gateway.hpp"
 
 using demlab::client::ConnectionError;
@@ -179,17 +182,89 @@ void print_table(const json& items) {
     }
 }
 
+struct RunFiles {
+    std::string checkpoint, assembly_cache, progress, result;
+    bool no_resume = false;
+    std::int64_t max_steps = 0, max_particles = 0;
+};
+
+// Set by SIGTERM (scancel, a Slurm time limit, a shutdown): the run checkpoints and stops.
+volatile std::sig_atomic_t g_terminate = 0;
+extern "C" void on_terminate(int) { g_terminate = 1; }
+
 class CliControl final : public demlab::run::Control {
   public:
-    explicit CliControl(bool tty) : bar_(tty) {}
+    CliControl(bool tty, std::string progress_file)
+        : bar_(tty), progress_file_(std::move(progress_file)) {}
     void on_progress(const demlab::run::Progress& p) override {
         bar_.update(p.fraction, p.strain, p.eta_s, p.stage);
+        if (progress_file_.empty()) return;
+        auto now = std::chrono::steady_clock::now();
+        if (p.fraction < 1.0 && now - last_write_ < std::chrono::milliseconds(500)) return;
+        last_write_ = now;
+        try {
+            demlab::server::jobs::write_text_atomically(
+                progress_file_, demlab::server::jobs::progress_to_json(p).dump(), false);
+        } catch (const std::exception&) {
+            // Progress is advisory: a full or flaky shared disk must not fail the run.
+        }
     }
-    bool cancel_requested() const override { return false; }
+    bool cancel_requested() const override { return g_terminate != 0; }
 
   private:
     Progress bar_;
+    std::string progress_file_;
+    std::chrono::steady_clock::time_point last_write_{};
 };
+
+int run_locally(const json& canonical, const std::string& out_path, int threads,
+                const RunFiles& f) {
+    namespace jobs = demlab::server::jobs;
+    struct sigaction sa {};
+    sa.sa_handler = on_terminate;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGTERM, &sa, nullptr);
+    sigaction(SIGINT, &sa, nullptr);
+    auto write_result = [&](const json& r) {
+        if (f.result.empty()) return;
+        try {
+            jobs::write_text_atomically(f.result, r.dump(), true);
+        } catch (const std::exception& e) {
+            std::cerr << "demlab: " << e.what() << "\n";
+        }
+    };
+    auto runner = jobs::make_real_runner();
+    demlab::run::Options opt;
+    opt.payload = out_path;
+    opt.checkpoint = f.checkpoint;
+    opt.assembly_cache = f.assembly_cache;
+    opt.threads = threads;
+    opt.resume = !f.no_resume;
+    opt.max_steps = f.max_steps;
+    opt.max_particles = f.max_particles;
+    CliControl ctl(isatty(STDERR_FILENO), f.progress);
+    try {
+        auto res = runner->execute(canonical, opt, ctl);
+        write_result(jobs::result_succeeded(res));
+        std::cerr << "demlab: wrote " << res.payload.string() << " (" << res.steps << " steps, "
+                  << res.wall_time_s << " s)\n";
+        std::cout << res.summary.dump(2) << "\n";
+        return k_ok;
+    } catch (const demlab::run::RunError& e) {
+        bool system = e.kind() == demlab::run::ErrorKind::system;
+        write_result(jobs::result_failed(e.code(), system ? "system" : "user", e.what()));
+        std::cerr << "demlab: run failed: " << e.code() << ": " << e.what() << "\n";
+        return k_failed;
+    } catch (const demlab::run::Cancelled&) {
+        write_result(jobs::result_interrupted());
+        std::cerr << "demlab: interrupted; checkpoint written, rerun to resume\n";
+        return k_cancelled;
+    } catch (const std::exception& e) {
+        write_result(jobs::result_failed("demlab.system.002", "system", e.what()));
+        std::cerr << "demlab: run failed: " << e.what() << "\n";
+        return k_failed;
+    }
+}
 
 }  // namespace
 
@@ -254,6 +329,23 @@ int main(int argc, char** argv) {
     runc->add_option("-o,--output", out_path, "OUT.h5")->required();
     int threads = 1;
     runc->add_option("--threads", threads, "force-loop threads")->check(CLI::Range(1, 256));
+    // What demlabd's Slurm executor passes (docs/cluster.md); useful by hand too.
+    RunFiles run_files;
+    runc->add_option("--checkpoint", run_files.checkpoint,
+                     "checkpoint file (default OUT.h5.ckpt); a matching one is resumed from, "
+                     "and SIGTERM writes one before exiting with status 2");
+    runc->add_flag("--no-resume", run_files.no_resume, "ignore an existing checkpoint");
+    runc->add_option("--assembly-cache", run_files.assembly_cache,
+                     "directory of cached assemblies (shared with demlabd)");
+    runc->add_option("--progress-file", run_files.progress,
+                     "rewrite this JSON file with the progress every half second");
+    runc->add_option("--result-file", run_files.result,
+                     "write the outcome (summary, or error code and kind) here at the end");
+    runc->add_option("--max-steps", run_files.max_steps, "refuse longer runs (0 = no limit)")
+        ->check(CLI::NonNegativeNumber);
+    runc->add_option("--max-particles", run_files.max_particles,
+                     "refuse larger assemblies (0 = no limit)")
+        ->check(CLI::NonNegativeNumber);
     demlab::client::AnalyzeCommands analyze;
     demlab::client::add_analyze_commands(app, analyze);
 
@@ -299,23 +391,7 @@ int main(int argc, char** argv) {
                 std::cerr << "demlab: this build has no experiment runner (src/run)\n";
                 return k_usage;
             }
-            auto runner = demlab::server::jobs::make_real_runner();
-            demlab::run::Options opt;
-            opt.payload = out_path;
-            opt.threads = threads;
-            CliControl ctl(isatty(STDERR_FILENO));
-            try {
-                auto res = runner->execute(*check.canonical, opt, ctl);
-                std::cerr << "demlab: wrote " << res.payload.string() << " (" << res.steps
-                          << " steps, " << res.wall_time_s << " s)\n";
-                std::cout << res.summary.dump(2) << "\n";
-                return k_ok;
-            } catch (const demlab::run::RunError& e) {
-                std::cerr << "demlab: run failed: " << e.code() << ": " << e.what() << "\n";
-                return k_failed;
-            } catch (const demlab::run::Cancelled&) {
-                return k_cancelled;
-            }
+            return run_locally(*check.canonical, out_path, threads, run_files);
         }
 
         if (exportc->parsed()) return demlab::client::run_export(export_opts, server, token);
