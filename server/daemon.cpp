@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <set>
 
 #include "common/log.hpp"
 #include "common/sha256.hpp"
@@ -153,25 +154,46 @@ int run_daemon(DaemonConfig cfg) {
                                          "--data DIR'");
         return 3;
     }
-    auto rep = cat.recover(boot_id, cfg.workers.max_attempts);
-    if (rep.requeued + rep.cancelled + rep.failed > 0) {
-        log::warn(
-            "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},
-            {{"requeued", rep.requeued}, {"cancelled", rep.cancelled}, {"failed", rep.failed}});
+    const bool on_slurm = cfg.executor == "slurm";
+    std::set<std::string> active;
+    for (const auto& a : cat.active_attempts()) {
+        active.insert(a.job_id);
+        // Switching a data directory from Slurm back to threads while its jobs still run in
+        // the cluster would start them a second time here.
+        if (!on_slurm && a.executor_ref && a.executor_ref->rfind("slurm:", 0) == 0) {
+            log::error("daemon.refused",
+                       "job " + a.job_id + " is still running under Slurm (" + *a.executor_ref +
+                           "); start with '--executor slurm' to reconcile it, or cancel it first");
+            return 3;
+        }
+    }
+    if (!on_slurm) {
+        // Threads: every running attempt of an older boot died with it.
+        auto rep = cat.recover(boot_id, cfg.workers.max_attempts);
+        if (rep.requeued + rep.cancelled + rep.failed > 0) {
+            log::warn(
+                "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},
+                {{"requeued", rep.requeued}, {"cancelled", rep.cancelled}, {"failed", rep.failed}});
+        }
+        active.clear();
     }
     // A partial payload with a checkpoint is the state a requeued job resumes from; one without
-    // belongs to an attempt that cannot resume, and is removed.
+    // belongs to an attempt that cannot resume, and is removed -- unless its job may still be
+    // writing it on a cluster node.
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(cfg.data_dir / "payloads", ec)) {
         if (e.path().extension() != ".partial") continue;
         const auto job_id = e.path().stem().stem().string();  // <id>.h5.partial
+        if (active.count(job_id)) continue;
         if (!std::filesystem::exists(cfg.data_dir / "checkpoints" / (job_id + ".ckpt"), ec)) {
             std::filesystem::remove(e.path(), ec);
         }
     }
 
     std::unique_ptr<jobs::JobRunner> runner;
-    if (cfg.runner == "fake") {
+    if (on_slurm) {
+        // The nodes run the physics (`demlab run`); this process only follows them.
+    } else if (cfg.runner == "fake") {
         runner = jobs::make_fake_runner(cfg.fake);
     } else if (jobs::have_real_runner()) {
         runner = jobs::make_real_runner();
@@ -186,12 +208,35 @@ int run_daemon(DaemonConfig cfg) {
     auto payloads = api::make_payload_access();
     cfg.workers.data_dir = cfg.data_dir;
     cfg.workers.boot_id = boot_id;
-    jobs::WorkerPool pool(cat, *runner, reg, cfg.workers);
+    std::unique_ptr<jobs::WorkerPool> pool;
+    std::unique_ptr<jobs::SlurmExecutor> cluster;
+    jobs::JobControl* control = nullptr;
+    if (on_slurm) {
+        cluster = std::make_unique<jobs::SlurmExecutor>(cat, reg, cfg.workers, cfg.slurm);
+        try {
+            cluster->check_cluster();
+        } catch (const std::exception& e) {
+            log::error("daemon.slurm_unusable", e.what());
+            return 3;
+        }
+        control = cluster.get();
+    } else {
+        pool = std::make_unique<jobs::WorkerPool>(cat, *runner, reg, cfg.workers);
+        control = pool.get();
+    }
+    auto stop_jobs = [&] {
+        if (pool) {
+            pool->drain();
+            pool->join();
+        }
+        if (cluster) cluster->stop();
+    };
     cfg.service.data_dir = cfg.data_dir;
     cfg.service.assembly_cache = cfg.workers.assembly_cache;
-    cfg.service.runner_name = runner->name();
-    api::Services svc{cat, *spec, pool, reg, payloads.get(), cfg.service};
-    pool.start();
+    cfg.service.runner_name = runner ? runner->name() : "slurm: demlab run on cluster nodes";
+    api::Services svc{cat, *spec, *control, reg, payloads.get(), cfg.service};
+    if (pool) pool->start();
+    if (cluster) cluster->start();
     ops::RetentionTask retention(cat, cfg.data_dir, cfg.retention, cfg.retention_interval_ms, reg);
     retention.start();
     http::HttpServer server(cfg.http, svc);
@@ -201,8 +246,7 @@ int run_daemon(DaemonConfig cfg) {
         log::error("daemon.listen_failed", "cannot listen on " + cfg.http.address + ":" +
                                                std::to_string(cfg.http.port) + ": " + e.what());
         retention.stop();
-        pool.drain();
-        pool.join();
+        stop_jobs();
         return 3;
     }
     {
@@ -220,8 +264,9 @@ int run_daemon(DaemonConfig cfg) {
                {"port", server.port()},
                {"data", cfg.data_dir.string()},
                {"code_version", cfg.service.code_version},
-               {"runner", runner->name()},
-               {"workers", cfg.workers.workers},
+               {"runner", cfg.service.runner_name},
+               {"executor", cfg.executor},
+               {"workers", control->worker_count()},
                {"spec", spec->is_real() ? "demlab::spec" : "stand-in"},
                {"auth", cat.active_user_count() == 0 ? "quickstart(local)" : "bearer"},
                {"retention_failed_days", days(cfg.retention.failed_ms)},
@@ -230,12 +275,14 @@ int run_daemon(DaemonConfig cfg) {
     int sig = 0;
     sigwait(&sigs, &sig);
     // Drain: refuse submissions (503), let running jobs checkpoint and requeue, then exit.
-    log::info("daemon.draining", "signal " + std::to_string(sig) +
-                                     ": refusing submissions, checkpointing running jobs");
+    // Under Slurm the jobs keep running in the cluster; the next boot adopts them.
+    log::info("daemon.draining",
+              "signal " + std::to_string(sig) +
+                  (on_slurm ? ": refusing submissions; cluster jobs keep running"
+                            : ": refusing submissions, checkpointing running jobs"));
     svc.draining = true;
     retention.stop();
-    pool.drain();
-    pool.join();
+    stop_jobs();
     server.stop();
     std::filesystem::remove(cfg.data_dir / "demlabd.port", ec);
     log::info("daemon.stopped", "drained and stopped");

@@ -8,6 +8,7 @@
 
 #include "http/server.hpp"
 #include "jobs/job_runner.hpp"
+#include "jobs/slurm_executor.hpp"
 #include "jobs/worker_pool.hpp"
 
 namespace demlab::server {
@@ -18,7 +19,9 @@ struct DaemonConfig {
     jobs::WorkerOptions workers;
     api::ServiceConfig service;
     std::string sqlite_synchronous = "FULL";
-    std::string runner = "real";  ///< "real" (demlab::run::execute) or "fake" (tests only)
+    std::string runner = "real";       ///< "real" (demlab::run::execute) or "fake" (tests only)
+    std::string executor = "threads";  ///< "threads" (worker pool) or "slurm" (docs/cluster.md)
+    jobs::SlurmOptions slurm;
     jobs::FakeRunnerOptions fake;
     catalog::RetentionPolicy retention;            ///< default: keep everything
     std::int64_t retention_interval_ms = 3600000;  ///< how often the policy runs

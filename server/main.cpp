@@ -1,5 +1,6 @@
 // demlabd: the demlab job daemon. `demlabd [options]` serves; `demlabd user ...` manages users.
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <thread>
 
 #include "common/log.hpp"
@@ -130,6 +131,59 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0, 60000))
         ->capture_default_str();
 
+    // --- executor: where jobs run (docs/cluster.md) ---
+    app.add_option("--executor", cfg.executor,
+                   "threads (worker threads in this process) or slurm (sbatch to a cluster)")
+        ->envname("DEMLAB_EXECUTOR")
+        ->check(CLI::IsMember({"threads", "slurm"}))
+        ->capture_default_str();
+    auto& sl = cfg.slurm;
+    std::string slurm_demlab;
+    app.add_option("--slurm-partition", sl.partition, "sbatch --partition (default: cluster's)")
+        ->envname("DEMLAB_SLURM_PARTITION");
+    app.add_option("--slurm-account", sl.account, "sbatch --account (default: user's)")
+        ->envname("DEMLAB_SLURM_ACCOUNT");
+    app.add_option("--slurm-qos", sl.qos, "sbatch --qos")->envname("DEMLAB_SLURM_QOS");
+    app.add_option("--slurm-time-limit", sl.time_limit,
+                   "sbatch --time per job, e.g. 2:00:00 or 1-00:00:00 (default: partition's)")
+        ->envname("DEMLAB_SLURM_TIME_LIMIT");
+    app.add_option("--slurm-cpus", sl.cpus,
+                   "sbatch --cpus-per-task (force-loop threads; a spec's numerics.threads wins "
+                   "when larger)")
+        ->envname("DEMLAB_SLURM_CPUS")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
+    app.add_option("--slurm-poll-ms", sl.poll_ms, "squeue and job-file poll period")
+        ->envname("DEMLAB_SLURM_POLL_MS")
+        ->check(CLI::Range(100, 600000))
+        ->capture_default_str();
+    app.add_option("--slurm-max-jobs", sl.max_jobs, "this daemon's jobs in the cluster at once")
+        ->envname("DEMLAB_SLURM_MAX_JOBS")
+        ->check(CLI::Range(1, 1000000))
+        ->capture_default_str();
+    app.add_option("--slurm-max-jobs-per-user", sl.max_jobs_per_user,
+                   "one demlab user's jobs in the cluster at once (0 = no cap)")
+        ->envname("DEMLAB_SLURM_MAX_JOBS_PER_USER")
+        ->check(CLI::Range(0, 1000000))
+        ->capture_default_str();
+    app.add_option("--slurm-demlab", slurm_demlab,
+                   "absolute path of the demlab binary on the nodes (default: the demlab next "
+                   "to this demlabd)")
+        ->envname("DEMLAB_SLURM_DEMLAB");
+    app.add_option("--slurm-bin-dir", sl.bin_dir,
+                   "directory of sbatch/squeue/scontrol/scancel (default: PATH)")
+        ->envname("DEMLAB_SLURM_BIN_DIR");
+    app.add_option("--slurm-sbatch-arg", sl.sbatch_args,
+                   "extra sbatch option for every job, e.g. --slurm-sbatch-arg=--mem=2G "
+                   "(repeatable)")
+        ->take_all();
+    app.add_option("--slurm-exit-grace-ms", sl.exit_grace_ms,
+                   "how long a job may look finished in Slurm without its exit file before it "
+                   "counts as lost (shared-storage delay)")
+        ->envname("DEMLAB_SLURM_EXIT_GRACE_MS")
+        ->check(CLI::Range(0, 600000))
+        ->capture_default_str();
+
     std::string log_level = "info", log_format = "auto";
     app.add_option("--log-level", log_level, "least severe event logged: debug, info, warn, error")
         ->envname("DEMLAB_LOG_LEVEL")
@@ -196,6 +250,21 @@ int main(int argc, char** argv) {
         return 2;
     }
     cfg.retention_interval_ms = static_cast<std::int64_t>(retention_interval_s * 1000.0);
+    if (cfg.executor == "slurm") {
+        if (slurm_demlab.empty()) {
+            // Installed side by side (cmake --install), demlab sits next to demlabd.
+            std::error_code ec;
+            auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+            auto next = self.parent_path() / "demlab";
+            if (!ec && std::filesystem::exists(next)) slurm_demlab = next.string();
+        }
+        cfg.slurm.demlab_binary = slurm_demlab;
+        std::string bad = demlab::server::jobs::validate(cfg.slurm);
+        if (!bad.empty()) {
+            std::fprintf(stderr, "demlabd: %s\n", bad.c_str());
+            return 2;
+        }
+    }
     cfg.data_dir = data;
     cfg.service.visibility_own = visibility == "own";
     cfg.workers.assembly_cache = assembly_cache.empty() ? cfg.data_dir / "assemblies"

@@ -30,5 +30,7 @@ inline constexpr const char* io_error = "demlab.system.001";                // 5
 inline constexpr const char* integrity = "demlab.system.006";        // 500 payload check (addition)
 inline constexpr const char* daemon_restart = "demlab.system.007";   // job error (addition)
 inline constexpr const char* not_implemented = "demlab.system.008";  // 501 (addition)
+inline constexpr const char* cluster_submit = "demlab.system.009";   // job error (addition)
+inline constexpr const char* node_failure = "demlab.system.010";     // job error (addition)
 
 }  // namespace demlab::server::codes

@@ -5,6 +5,7 @@ if(NOT TARGET demlabd)
 endif()
 demlab_add_test(service_unit_tests
   SOURCES unit_catalog_test.cpp unit_router_test.cpp unit_pieces_test.cpp unit_ops_test.cpp
+          unit_slurm_test.cpp
   LIBS demlab_server_core
   LABELS service)
 demlab_add_test(service_integration_tests

@@ -129,7 +129,9 @@ TEST(OpsCodes, ServerCodesAreInProblemsMdWithTheirStatus) {
                                                            {codes::unavailable, 503},
                                                            {codes::integrity, 500},
                                                            {codes::daemon_restart, 500},
-                                                           {codes::not_implemented, 501}};
+                                                           {codes::not_implemented, 501},
+                                                           {codes::cluster_submit, 500},
+                                                           {codes::node_failure, 500}};
     for (const auto& [code, status] : used) {
         auto it = rows.find(code);
         ASSERT_NE(it, rows.end()) << code << " is not in proto/problems.md";
