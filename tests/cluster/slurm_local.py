@@ -225,8 +225,14 @@ class Demlabd:
                                    "json"] + args, env=env, stdout=self.logf,
                                   stderr=subprocess.STDOUT)
         started.append((name, self.p.pid))
-        self.port = int(wait_for(f"{name} port", lambda: self.p.poll() is None and
-                                 os.path.exists(portf) and open(portf).read().strip(), 30))
+        def port():
+            if self.p.poll() is not None:
+                self.logf.flush()
+                tail = open(self.logf.name, errors="replace").readlines()[-5:]
+                raise Failure(f"{name} exited {self.p.returncode}: {''.join(tail)}")
+            return os.path.exists(portf) and open(portf).read().strip()
+
+        self.port = int(wait_for(f"{name} port", port, 30))
         check(self.p.poll() is None, f"{name} is up on port {self.port}")
 
     def kill(self, sig=signal.SIGKILL):
