@@ -201,7 +201,13 @@ void SlurmExecutor::poll_once() {
     int running = 0;
     for (auto it = tracked_.begin(); it != tracked_.end();) {
         bool done = false;
-        follow(it->second, by_id, by_name, done);
+        try {
+            follow(it->second, by_id, by_name, done);
+        } catch (const std::exception& e) {
+            // One job's trouble (a payload unreadable for a moment) must not stall the others;
+            // it is looked at again on the next poll.
+            log::error("slurm.follow_failed", e.what(), it->first, codes::internal);
+        }
         if (done) {
             it = tracked_.erase(it);
         } else {
@@ -435,12 +441,18 @@ void SlurmExecutor::submit_more() {
             submit_backoff_until_ = Clock::now() + k_submit_backoff;
             return;
         }
-        // If the daemon dies right here, the next boot finds the job by its name.
-        catalog_.set_executor_ref(job.id, t.attempt, k_ref_prefix + t.slurm_id);
-        log::info("job.submitted", "submitted to Slurm", job.id, {},
-                  {{"attempt", t.attempt}, {"owner", job.owner}, {"slurm_job_id", t.slurm_id}});
+        // Followed from now on whatever happens next; if the daemon dies before the id is
+        // committed, the next boot finds the job by its name.
+        std::string slurm_id = t.slurm_id;
         ++per_owner[t.owner];
         tracked_[job.id] = std::move(t);
+        log::info("job.submitted", "submitted to Slurm", job.id, {},
+                  {{"attempt", claim->attempt}, {"owner", job.owner}, {"slurm_job_id", slurm_id}});
+        try {
+            catalog_.set_executor_ref(job.id, claim->attempt, k_ref_prefix + slurm_id);
+        } catch (const std::exception& e) {
+            log::error("slurm.record_failed", e.what(), job.id, codes::internal);
+        }
     }
 }
 

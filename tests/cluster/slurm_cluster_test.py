@@ -7,7 +7,9 @@ dirs in a temp dir; NodeName = `hostname -s`), then checks:
      of the same jobs run by the threads executor;
   2. per-user cap: never more of one user's jobs in the cluster than --slurm-max-jobs-per-user;
   3. restarting demlabd (SIGKILL) mid-campaign loses nothing and runs nothing twice;
-  4. a cancel reaches Slurm (scancel: the Slurm job ends CANCELLED, demlab says cancelled);
+  4. a drain (SIGTERM) leaves the cluster's jobs running, the data dir then refuses
+     --executor threads, and a cancel sent to the next daemon reaches Slurm (scancel: the
+     Slurm job ends CANCELLED, demlab says cancelled);
   5. killing slurmd (and the job's processes: the node dies) during a job: Slurm ends it
      NODE_FAIL, demlabd reports the failure (demlab.system.010) and resubmits; the new attempt
      resumes from the checkpoint and its payload equals an uninterrupted run's.
@@ -154,6 +156,16 @@ def main():
         (cid,) = d.submit(cancel_spec)
         wait_for("the long job to run", lambda: d.job(cid)["progress"] > 0 or
                  (d.job(cid)["stage"] or "").startswith("shear"), 30, 0.2)
+        # SIGTERM leaves cluster jobs running; the data dir then refuses the threads executor
+        # (it would run the job a second time), and a new slurm daemon adopts the job.
+        d.kill(signal.SIGTERM)
+        sj = [s for _, n, s in cl.squeue() if n == f"demlab-{cid}-1"]
+        check(sj == ["RUNNING"], f"the job kept running in Slurm across a drain ({sj})")
+        bad = run([a.demlabd, "--data", sdata, "--port", "0", "--executor", "threads"], env=env,
+                  check_rc=False, timeout=30)
+        check(bad.returncode == 3 and "still running under Slurm" in bad.stderr,
+              "--executor threads is refused while the data dir's jobs run in Slurm")
+        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-c")
         st, body = d.http("DELETE", f"/v1/jobs/{cid}")
         check(st in (200, 202), f"cancel accepted ({st} {body.get('state')})")
         j = d.wait_state(cid, ("cancelled", "failed", "succeeded"), 30)
@@ -236,7 +248,7 @@ def main():
         print(f"FAIL: {e!r}", flush=True)
     finally:
         if not ok:
-            for name in ("slurm-a.log", "slurm-b.log", "threads.log"):
+            for name in ("slurm-a.log", "slurm-b.log", "slurm-c.log", "threads.log"):
                 p = os.path.join(root, name)
                 if os.path.exists(p):
                     print(f"--- {name} (tail)")

@@ -62,29 +62,27 @@ def pid_alive(pid):
         return False
 
 
-def stop_pid(name, pid, sig=signal.SIGTERM, wait_s=10):
-    if not pid_alive(pid):
-        return
-    try:
-        os.kill(pid, sig)
-    except OSError:
-        return
-    end = time.monotonic() + wait_s
-    while time.monotonic() < end and pid_alive(pid):
-        try:  # reap our own children
-            os.waitpid(pid, os.WNOHANG)
-        except ChildProcessError:
-            pass
-        time.sleep(0.05)
-    if pid_alive(pid):
-        os.kill(pid, signal.SIGKILL)
-        log(f"{name} ({pid}) needed SIGKILL")
-
-
 def cleanup():
-    for name, pid in reversed(started):
-        stop_pid(name, pid)
+    """SIGTERM to everything still running (newest first), then wait for all together: the
+    Slurm daemons take ~2 s each to exit, so waiting in turn would double that."""
+    procs = list(reversed(started))
     started.clear()
+    for _, pid in procs:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except OSError:
+            pass
+    end = time.monotonic() + 10
+    for name, pid in procs:
+        while time.monotonic() < end and pid_alive(pid):
+            try:  # reap our own children
+                os.waitpid(pid, os.WNOHANG)
+            except ChildProcessError:
+                pass
+            time.sleep(0.05)
+        if pid_alive(pid):
+            os.kill(pid, signal.SIGKILL)
+            log(f"{name} ({pid}) needed SIGKILL")
 
 
 def run(argv, env=None, timeout=20, check_rc=True):
