@@ -84,6 +84,11 @@ SlurmExecutor::SlurmExecutor(catalog::Catalog& catalog, metrics::Registry& metri
       workers_(std::move(workers)),
       options_(std::move(options)),
       cli_({options_.bin_dir, options_.command_timeout_ms}) {
+    // The batch script runs elsewhere, in its job directory: every path in it must be absolute.
+    workers_.data_dir = fs::absolute(workers_.data_dir).lexically_normal();
+    if (!workers_.assembly_cache.empty()) {
+        workers_.assembly_cache = fs::absolute(workers_.assembly_cache).lexically_normal();
+    }
     fs::create_directories(workers_.data_dir / "payloads");
     fs::create_directories(workers_.data_dir / "checkpoints");
     fs::create_directories(workers_.data_dir / "slurm");

@@ -113,7 +113,10 @@ def main():
                           common + ["--executor", "threads", "--workers", "2"], env, "threads")
         base_ids = threads.submit(campaign) + threads.submit(nodefail)
 
-        slurm_args = common + ["--executor", "slurm", "--slurm-partition", "demlab",
+        # A relative cache path (the daemon runs in `root`): the batch scripts must still get
+        # absolute paths, since they run in their job directories on the node.
+        slurm_args = ["--assembly-cache", "assemblies", "--max-attempts", "3",
+                      "--executor", "slurm", "--slurm-partition", "demlab",
                                "--slurm-cpus", "1", "--slurm-poll-ms", "200",
                                "--slurm-time-limit", "10:00", "--slurm-max-jobs-per-user", "2",
                                "--slurm-exit-grace-ms", "500", "--slurm-demlab", a.demlab]
@@ -130,7 +133,7 @@ def main():
               "an unknown --slurm-partition is refused naming the flag")
 
         # --- 1-3: campaign through Slurm, demlabd killed mid-campaign
-        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-a")
+        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-a", cwd=root)
         ids = d.submit(campaign)
         check(len(ids) == 3, "campaign of 3 jobs accepted")
         # Kill -9 once the first job has reached Slurm: its result lands while no daemon runs.
@@ -142,11 +145,14 @@ def main():
         d.kill(signal.SIGKILL)
         log("demlabd killed (SIGKILL) mid-campaign")
         time.sleep(1.5)
-        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-b")
+        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-b", cwd=root)
         for jid in ids:
             j = d.wait_state(jid, ("succeeded", "failed", "cancelled"), 60)
             check(j["state"] == "succeeded", f"{jid} succeeded through Slurm")
             check(j["attempts"] == 1, f"{jid} ran once (attempts {j['attempts']})")
+        script = open(os.path.join(sdata, "slurm", ids[0], "attempt-1.sh")).read()
+        check(f"--assembly-cache '{cache}'" in script,
+              "the batch script names the shared cache by its absolute path")
         names = [n for _, n, _ in cl.squeue() if n.startswith("demlab-")]
         for jid in ids:
             mine = [n for n in names if n.startswith(f"demlab-{jid}-")]
@@ -165,7 +171,7 @@ def main():
                   check_rc=False, timeout=30)
         check(bad.returncode == 3 and "still running under Slurm" in bad.stderr,
               "--executor threads is refused while the data dir's jobs run in Slurm")
-        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-c")
+        d = Demlabd(a.demlabd, sdata, slurm_args, env, "slurm-c", cwd=root)
         st, body = d.http("DELETE", f"/v1/jobs/{cid}")
         check(st in (200, 202), f"cancel accepted ({st} {body.get('state')})")
         j = d.wait_state(cid, ("cancelled", "failed", "succeeded"), 30)

@@ -212,7 +212,7 @@ PartitionName=demlab Nodes={self.host} Default=YES MaxTime=INFINITE State=UP
 
 
 class Demlabd:
-    def __init__(self, binary, data, args, env, name):
+    def __init__(self, binary, data, args, env, name, cwd=None):
         self.data, self.name = data, name
         os.makedirs(data, exist_ok=True)
         portf = os.path.join(data, "demlabd.port")
@@ -221,7 +221,7 @@ class Demlabd:
         self.logf = open(os.path.join(os.path.dirname(data), f"{name}.log"), "ab")
         self.p = subprocess.Popen([binary, "--data", data, "--port", "0", "--log-format",
                                    "json"] + args, env=env, stdout=self.logf,
-                                  stderr=subprocess.STDOUT)
+                                  stderr=subprocess.STDOUT, cwd=cwd)
         started.append((name, self.p.pid))
         def port():
             if self.p.poll() is not None:
