@@ -210,6 +210,10 @@ class CliControl final : public demlab::run::Control {
         }
     }
     bool cancel_requested() const override { return g_terminate != 0; }
+    void on_notice(const std::string& message) override {
+        // On a cluster node this lands in the job's Slurm output (attempt-<n>.out).
+        bar_.line("demlab: notice: " + message);
+    }
 
   private:
     Progress bar_;

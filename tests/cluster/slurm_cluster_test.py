@@ -213,6 +213,19 @@ def main():
             more = {p for p, (pp, _) in procs.items() if pp in victims} - victims
             grew = bool(more)
             victims |= more
+        # Freeze the run outside a payload flush first: killed inside one, the partial file may
+        # be torn and the runner (rightly) starts again instead of resuming, which would make
+        # this check of resume depend on timing.
+        runs = [p for p in victims if spec_path in procs[p][1]]
+        marker = os.path.join(sdata, "payloads", f"{nid}.h5.partial.flushing")
+        for _ in range(500):
+            for p in runs:
+                os.kill(p, signal.SIGSTOP)
+            if not os.path.exists(marker):
+                break
+            for p in runs:
+                os.kill(p, signal.SIGCONT)
+            time.sleep(0.005)
         for p in victims:
             try:
                 os.kill(p, signal.SIGKILL)
@@ -230,8 +243,10 @@ def main():
         check(j["state"] == "succeeded" and j["attempts"] == 2,
               f"resubmitted and finished (attempts {j['attempts']})")
         st, res = d.http("GET", f"/v1/results/{nid}")
+        out2 = open(os.path.join(sdata, "slurm", nid, "attempt-2.out"), errors="replace").read()
         check(st == 200 and res["summary"].get("resumed") is True,
-              "attempt 2 resumed from the checkpoint")
+              "attempt 2 resumed from the checkpoint" +
+              ("" if res["summary"].get("resumed") else f"; its output: {out2[-600:]}"))
 
         # --- payloads equal the threads executor's
         for jid in base_ids:
