@@ -74,6 +74,8 @@ constexpr std::array k_catalogue = {
     CodeInfo{payload_integrity, 500, "Payload integrity check failed"},
     CodeInfo{lost_in_restarts, 500, "Lost in daemon restarts"},
     CodeInfo{not_in_build, 501, "Not available in this build"},
+    CodeInfo{cluster_submit_failed, 500, "Cluster submission failed"},
+    CodeInfo{cluster_job_lost, 500, "Cluster job lost"},
 };
 
 }  // namespace

@@ -92,6 +92,8 @@ inline constexpr std::string_view out_of_memory = "demlab.system.005";
 inline constexpr std::string_view payload_integrity = "demlab.system.006";  // daemon
 inline constexpr std::string_view lost_in_restarts = "demlab.system.007";   // daemon
 inline constexpr std::string_view not_in_build = "demlab.system.008";       // daemon
+inline constexpr std::string_view cluster_submit_failed = "demlab.system.009";  // daemon, slurm
+inline constexpr std::string_view cluster_job_lost = "demlab.system.010";       // daemon, slurm
 
 /// Every code with its status and title, in the order of proto/problems.md.
 std::span<const CodeInfo> catalogue();
