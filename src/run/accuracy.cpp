@@ -15,13 +15,18 @@ constexpr std::string_view kSource =
     "/usr/bin/python3 bench/speed_vs_error/run.py --particles 2000 --series II --gamma-max 0.03 "
     "(2026-12-16)";
 
-// Series II, seed 1, gamma <= 3 % (the reference's peak lies at the end): every setting's
-// sigma21 lies above the reference's, the rate effect of a stiffer early response.
+// Series II, 2,000 disks, gamma <= 3 % (the reference's peak lies at the end): every setting's
+// sigma21 lies above the reference's, the rate effect of a stiffer response. Measured on the
+// packing of seed 1, then multiplied by 2.42: on the packing of seed 2 the setting (1e-4, 0.3)
+// erred by 0.0874 against its own reference where seed 1 gave 0.0361 (docs/accuracy.md), so a
+// single packing's figure is no promise for another. The factor is that one comparison's; more
+// packings per setting would replace it with a measured spread.
+constexpr double kPackingFactor = 2.42;
 constexpr CalibratedSetting kUniformSettings[] = {
-    {1e-3, 0.1, 6.05e-2}, {3e-4, 0.1, 5.37e-2}, {1e-4, 0.1, 4.75e-2},
-    {1e-4, 0.2, 3.85e-2}, {1e-4, 0.3, 3.61e-2}, {3e-5, 0.1, 3.03e-2},
+    {1e-3, 0.1, 6.05e-2 * kPackingFactor}, {3e-4, 0.1, 5.37e-2 * kPackingFactor},
+    {1e-4, 0.1, 4.75e-2 * kPackingFactor}, {1e-4, 0.2, 3.85e-2 * kPackingFactor},
+    {1e-4, 0.3, 3.61e-2 * kPackingFactor}, {3e-5, 0.1, 3.03e-2 * kPackingFactor},
 };
-
 constexpr Calibration kUniform{"uniform constrained shear (Series II)", kSource, 2000,
                                kUniformSettings};
 

@@ -68,8 +68,8 @@ TEST(Accuracy, SeriesIIIIsNotCalibratedAndSaysSo) {
 
 TEST(Accuracy, ARunWithAToleranceIsTheRunWithTheChosenNumericsAndSaysSo) {
     nlohmann::json targeted = test::example("series_II");
-    targeted["accuracy"] = {{"sigma21_abs", 0.07}};
-    const run::AccuracyChoice choice = run::choose_for_accuracy(0.07, spec::Series::II);
+    targeted["accuracy"] = {{"sigma21_abs", 0.2}};
+    const run::AccuracyChoice choice = run::choose_for_accuracy(0.2, spec::Series::II);
     nlohmann::json explicit_ = test::example("series_II");
     explicit_["loading"]["rate"] = {{"inertial_number", choice.setting.inertial_number}};
     explicit_["numerics"]["time_step_fraction"] = choice.setting.time_step_fraction;
@@ -82,10 +82,10 @@ TEST(Accuracy, ARunWithAToleranceIsTheRunWithTheChosenNumericsAndSaysSo) {
 
     ASSERT_TRUE(ra.summary.contains("accuracy"));
     const auto& acc = ra.summary["accuracy"];
-    EXPECT_EQ(acc["requested_sigma21_abs"].get<double>(), 0.07);
+    EXPECT_EQ(acc["requested_sigma21_abs"].get<double>(), 0.2);
     EXPECT_EQ(acc["inertial_number"].get<double>(), choice.setting.inertial_number);
     EXPECT_EQ(acc["time_step_fraction"].get<double>(), choice.setting.time_step_fraction);
-    EXPECT_LE(acc["expected_sigma21_error"].get<double>(), 0.07);
+    EXPECT_LE(acc["expected_sigma21_error"].get<double>(), 0.2);
     EXPECT_FALSE(rb.summary.contains("accuracy"));
     EXPECT_EQ(ra.summary["steps"], rb.summary["steps"]);
     EXPECT_EQ(ra.summary["dt"].get<double>(), rb.summary["dt"].get<double>());

@@ -65,7 +65,7 @@ TEST(Canonical, DefaultsFollowSeriesAndCondition) {
 
 TEST(Canonical, AccuracyLeavesRateAndTimeStepToTheRunner) {
     json r = minimal();
-    r["accuracy"] = {{"sigma21_abs", 0.05}};
+    r["accuracy"] = {{"sigma21_abs", 0.1}};
     const json c = canonicalize_experiment(r);
     EXPECT_FALSE(c.at("loading").contains("rate"));
     EXPECT_FALSE(c.at("numerics").contains("time_step_fraction"));

@@ -70,7 +70,7 @@ TEST(ExperimentSpec, AccuracyRun) {
     const ParseResult r = load_example("series_I_accuracy.json");
     ASSERT_TRUE(r.spec);
     ASSERT_TRUE(r.spec->accuracy);
-    EXPECT_EQ(r.spec->accuracy->sigma21_abs, 0.05);
+    EXPECT_EQ(r.spec->accuracy->sigma21_abs, 0.1);
     EXPECT_FALSE(r.spec->numerics.time_step_fraction);
     EXPECT_FALSE(r.spec->loading.inertial_number);
     EXPECT_FALSE(r.spec->loading.strain_rate);

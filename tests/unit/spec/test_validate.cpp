@@ -208,7 +208,7 @@ TEST(Validate, SnapshotsMustLieWithinTheLoading) {
 
 TEST(Validate, AccuracyAllowsOmittingRateAndTimeStep) {
     json r = minimal();
-    r["accuracy"] = {{"sigma21_abs", 0.05}};
+    r["accuracy"] = {{"sigma21_abs", 0.1}};
     EXPECT_TRUE(validate_experiment(r).empty());
     r["accuracy"] = json::object();
     EXPECT_TRUE(has(validate_experiment(r), codes::required_missing, "/accuracy/sigma21_abs"));
@@ -216,7 +216,7 @@ TEST(Validate, AccuracyAllowsOmittingRateAndTimeStep) {
 
 TEST(Validate, AccuracyRefusesTheFieldsItChooses) {
     json r = minimal("II");
-    r["accuracy"] = {{"sigma21_abs", 0.05}};
+    r["accuracy"] = {{"sigma21_abs", 0.1}};
     r["loading"]["rate"] = {{"inertial_number", 1e-3}};
     r["numerics"]["time_step_fraction"] = 0.2;
     r["numerics"]["local_damping"] = 0.3;
@@ -231,7 +231,7 @@ TEST(Validate, AccuracyRefusesTheFieldsItChooses) {
 
     json iii = minimal("III");
     iii["loading"] = {{"n", 2}};
-    iii["accuracy"] = {{"sigma21_abs", 0.05}};
+    iii["accuracy"] = {{"sigma21_abs", 0.1}};
     EXPECT_TRUE(has(validate_experiment(iii), codes::field_not_for_series, "/accuracy"));
 }
 
