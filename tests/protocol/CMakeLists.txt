@@ -4,3 +4,10 @@ foreach(t series_runs resume series_iv_increment objectivity stress_uniformity a
   target_include_directories(protocol_${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(protocol_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}")
 endforeach()
+
+# The 400-disk packings of seeds 1, 2 and 4 (the series_II example's material) come pre-made:
+# generating them is most of the stress-uniformity tests' time under the sanitizers (~80 s of
+# ~110 s each), and every protocol test reads seed 1's. They are the generator's own cache files
+# (keyed by its parameters and cache version); if the generator changes, the keys change and the
+# tests regenerate, slower but correct.
+file(COPY ${CMAKE_CURRENT_SOURCE_DIR}/data/assemblies DESTINATION ${_cache})
