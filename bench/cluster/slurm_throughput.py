@@ -23,7 +23,7 @@ import time
 
 here = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(here, "..", "..", "tests", "cluster"))
-from slurm_local import Cluster, Demlabd, cleanup, run, wait_for  # noqa: E402
+from slurm_local import Cluster, Demlabd, cleanup, run, tiny_spec, wait_for  # noqa: E402
 import slurm_local  # noqa: E402
 
 slurm_local.DEADLINE = float("inf")  # the test's 170 s budget does not apply here
@@ -54,18 +54,9 @@ def main():
     root = tempfile.mkdtemp(prefix="demlab-cluster-bench-")
     cl = Cluster(root)
     try:
-        cl.start_munge()
-        cl.write_conf()
-        cl.start_daemon("slurmctld")
-        cl.start_daemon("slurmd")
+        cl.start()
         cache = os.path.join(root, "assemblies")
-        base = {"schema_version": 1, "series": "III", "seed": 1,
-                "assembly": {"generate": {"particles": 32, "aspect": 1.0,
-                                          "max_unbalanced": 0.01}},
-                "loading": {"gamma_max": 0.002, "n": 2, "phi": 0.0,
-                            "rate": {"inertial_number": 1e-3}},
-                "outputs": {"profile_interval": 0.001, "timeseries_interval": 0.0005,
-                            "slices": 4}}
+        base = tiny_spec(0.002)
         spec = os.path.join(root, "warm.json")
         json.dump(base, open(spec, "w"))
         t0 = time.monotonic()

@@ -39,8 +39,8 @@ struct ChunkArrays {
 }  // namespace
 
 void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
-    const std::size_t i0 = block * 256;
-    const std::size_t i1 = std::min(size(), i0 + 256);
+    const std::size_t i0 = block * kBlock;
+    const std::size_t i1 = std::min(size(), i0 + kBlock);
     const double l1 = cell_.l1(), l2 = cell_.l2(), off = cell_.offset();
     const kernel::LawConstants c{law_.kn, law_.kt, law_.friction, numerics_.dt,
                                  law_.normal_damping};

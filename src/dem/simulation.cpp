@@ -15,8 +15,6 @@
 namespace demlab::dem {
 
 namespace {
-constexpr std::size_t kBlock = 256;  // particles per force-loop block (fixed: determinism)
-
 double clamp_abs(double v, double cap) { return std::max(-cap, std::min(cap, v)); }
 }  // namespace
 

@@ -236,6 +236,9 @@ class Simulation {
     template <class IO, class Sim>
     friend void checkpoint_fields(IO& io, Sim& s);
     Simulation() = default;
+    /// Particles per force-loop block: the unit of thread work and of the stress sums' grouping,
+    /// fixed so that results do not depend on the thread count.
+    static constexpr std::size_t kBlock = 256;
     struct Kinematics {  // the hot per-particle record, one cache line (kernel::ParticleBatch)
         double sx, sy, vx, vy, w, r, inv_m, inv_i;
     };

@@ -1,5 +1,7 @@
 #include "run/accuracy.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <string>
 
 #include "run/runner.hpp"

@@ -108,15 +108,15 @@ void check_accuracy(const json& request, const json& schema, const detail::WalkC
     }
     const char* damping = "/numerics/local_damping";
     const json::json_pointer dptr(damping);
-    if (request.contains(dptr) && request[dptr] != effective_value(json::object(), schema, damping))
-        out.push_back(make_problem(
-            codes::field_not_with_accuracy, damping,
-            std::string(damping) + ": " + detail::value_text(request[dptr]) +
-                " with accuracy; the calibration holds for the default " +
-                detail::value_text(effective_value(json::object(), schema, damping)) +
-                " only (allowed: the default, or omit accuracy)",
-            request[dptr],
-            "the default " + detail::value_text(effective_value(json::object(), schema, damping))));
+    const json default_damping = effective_value(json::object(), schema, damping);
+    if (request.contains(dptr) && request[dptr] != default_damping)
+        out.push_back(make_problem(codes::field_not_with_accuracy, damping,
+                                   std::string(damping) + ": " + detail::value_text(request[dptr]) +
+                                       " with accuracy; the calibration holds for the default " +
+                                       detail::value_text(default_damping) +
+                                       " only (allowed: the default, or omit accuracy)",
+                                   request[dptr],
+                                   "the default " + detail::value_text(default_damping)));
 }
 
 }  // namespace

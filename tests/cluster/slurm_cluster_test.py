@@ -28,7 +28,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from slurm_local import (Cluster, Demlabd, Failure, check, cleanup, datasets,  # noqa: E402
-                         log, run, skip, wait_for)
+                         log, run, skip, tiny_spec, wait_for)
 
 # ---------------------------------------------------------------- the test
 
@@ -57,18 +57,9 @@ def main():
     ok = False
     try:
         # Slurm first: slurmctld needs ~3 s before it schedules; the calibration run overlaps.
-        cl.start_munge()
-        cl.write_conf()
-        cl.start_daemon("slurmctld")
-        cl.start_daemon("slurmd")
+        cl.start()
         cache = os.path.join(root, "assemblies")
-        base = {"schema_version": 1, "series": "III", "seed": 1,
-                "assembly": {"generate": {"particles": 32, "aspect": 1.0,
-                                          "max_unbalanced": 0.01}},
-                "loading": {"gamma_max": 0.004, "n": 2, "phi": 0.0,
-                            "rate": {"inertial_number": 1e-3}},
-                "outputs": {"profile_interval": 0.001, "timeseries_interval": 0.0005,
-                            "slices": 4}}
+        base = tiny_spec(0.004)
         calib_json = os.path.join(root, "calibrate.json")
         with open(calib_json, "w") as f:
             json.dump(base, f)

@@ -95,6 +95,15 @@ def run(argv, env=None, timeout=20, check_rc=True):
 # ---------------------------------------------------------------- Slurm on this machine
 
 
+def tiny_spec(gamma_max):
+    """The 32-disk Series III experiment every cluster job runs (a shared cached packing)."""
+    return {"schema_version": 1, "series": "III", "seed": 1,
+            "assembly": {"generate": {"particles": 32, "aspect": 1.0, "max_unbalanced": 0.01}},
+            "loading": {"gamma_max": gamma_max, "n": 2, "phi": 0.0,
+                        "rate": {"inertial_number": 1e-3}},
+            "outputs": {"profile_interval": 0.001, "timeseries_interval": 0.0005, "slices": 4}}
+
+
 class Cluster:
     def __init__(self, root):
         self.root = root
@@ -177,6 +186,13 @@ PartitionName=demlab Nodes={self.host} Default=YES MaxTime=INFINITE State=UP
                            open(pidf).read().strip(), 10))
         started.append((name, pid))
         return pid
+
+    def start(self):
+        """munged, the configuration, slurmctld and slurmd: a one-node cluster, in that order."""
+        self.start_munge()
+        self.write_conf()
+        self.start_daemon("slurmctld")
+        self.start_daemon("slurmd")
 
     def kill_slurmd(self):
         """Node death: slurmd and every process of the node's jobs, by pid, with SIGKILL."""
