@@ -34,8 +34,7 @@ Response handle_dashboard(const Request& req, const std::string& path) {
                   "default-src 'self'; img-src 'self' data: blob:; style-src 'self' "
                   "'unsafe-inline'; connect-src 'self'; frame-ancestors 'none'");
         }
-        std::string inm = req.header("If-None-Match");
-        if (!inm.empty() && (inm == "*" || inm.find(a.etag) != std::string::npos)) {
+        if (req.if_none_match(std::string(a.etag))) {
             r.status = 304;
             return r;
         }

@@ -20,6 +20,11 @@ std::string Request::header(const std::string& name) const {
     return it == headers.end() ? std::string() : it->second;
 }
 
+bool Request::if_none_match(const std::string& etag) const {
+    const std::string inm = header("If-None-Match");
+    return !inm.empty() && (inm == "*" || inm.find(etag) != std::string::npos);
+}
+
 Response& Response::set(std::string name, std::string value) {
     for (auto& [k, v] : headers) {
         if (iequals(k, name)) {

@@ -24,6 +24,8 @@ struct Request {
     std::string remote;  ///< peer address (logging only)
 
     std::string header(const std::string& name) const;
+    /// If-None-Match names `etag` (in a list, or as "*"): the client's copy is current.
+    bool if_none_match(const std::string& etag) const;
 };
 
 /// After the head, the session streams server-sent events for this job.

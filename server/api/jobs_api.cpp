@@ -227,8 +227,7 @@ Response handle_get_job(const Request& req, const std::string& id, Services& svc
         return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     std::string etag = "\"r" + std::to_string(job->revision) + "\"";
-    std::string inm = req.header("If-None-Match");
-    if (!inm.empty() && (inm == etag || inm == "*" || inm.find(etag) != std::string::npos)) {
+    if (req.if_none_match(etag)) {
         Response r;
         r.status = 304;
         r.set("ETag", etag);
