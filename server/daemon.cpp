@@ -49,7 +49,7 @@ int user_add(const std::filesystem::path& data_dir, const std::string& name, boo
     }
     std::filesystem::create_directories(data_dir);
     catalog::Catalog cat(catalog_file(data_dir), {});
-    std::string token = random_hex(32);  // 256 bits from /dev/urandom
+    std::string token = random_hex(32);  // 256 bits from getrandom(2)
     cat.add_user(name, sha256_hex(token), admin ? "admin" : "user");
     std::cout << token << "\n";
     std::cerr << "demlabd: user '" << name << "' (" << (admin ? "admin" : "user")

@@ -170,10 +170,9 @@ SubmitOutcome Catalog::submit(const SubmitRequest& req) {
             }
         }
         if (req.max_queued_per_user > 0) {
-            auto s = db.prepare("SELECT count(*) FROM jobs WHERE owner=? AND state='queued'");
+            auto s = db.prepare("SELECT n FROM queued_counts WHERE owner=?");
             s.bind(1, req.owner);
-            s.step();
-            out.queued_now = s.i64(0);
+            out.queued_now = s.step() ? s.i64(0) : 0;
             if (out.queued_now + static_cast<std::int64_t>(req.jobs.size()) >
                 req.max_queued_per_user) {
                 out.kind = SubmitOutcome::Kind::queue_full;
@@ -321,8 +320,7 @@ std::optional<Claim> Catalog::claim_next(const std::string& boot_id, std::int64_
     return writer_.run([&](Db& db) -> std::optional<Claim> {
         std::vector<std::string> owners;
         {
-            auto s =
-                db.prepare("SELECT DISTINCT owner FROM jobs WHERE state='queued' ORDER BY owner");
+            auto s = db.prepare("SELECT owner FROM queued_counts WHERE n > 0 ORDER BY owner");
             while (s.step()) {
                 if (!skip_owners.count(s.text(0))) owners.push_back(s.text(0));
             }

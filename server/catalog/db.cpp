@@ -5,6 +5,9 @@
 namespace demlab::server::catalog {
 
 namespace {
+// Bounds the cache of a connection whose queries are built from filters (GET /v1/jobs).
+constexpr std::size_t k_max_idle = 256;
+
 [[noreturn]] void fail(sqlite3* db, int rc, std::string_view what) {
     std::string msg(what);
     msg += ": ";
@@ -33,7 +36,10 @@ Db::Db(const std::filesystem::path& file, Mode mode, int busy_timeout_ms,
     }
 }
 
-Db::~Db() { sqlite3_close_v2(db_); }
+Db::~Db() {
+    for (auto& [sql, st] : idle_) sqlite3_finalize(st);
+    sqlite3_close_v2(db_);
+}
 
 void Db::exec(const std::string& sql) {
     char* err = nullptr;
@@ -45,7 +51,26 @@ void Db::exec(const std::string& sql) {
     }
 }
 
-Stmt Db::prepare(std::string_view sql) { return Stmt(db_, sql); }
+Stmt Db::prepare(std::string_view sql) {
+    if (auto it = idle_.find(std::string(sql)); it != idle_.end()) {
+        sqlite3_stmt* st = it->second;
+        idle_.erase(it);
+        return Stmt(*this, st);
+    }
+    sqlite3_stmt* st = nullptr;
+    int rc = sqlite3_prepare_v2(db_, sql.data(), static_cast<int>(sql.size()), &st, nullptr);
+    if (rc != SQLITE_OK) fail(db_, rc, "prepare");
+    return Stmt(*this, st);
+}
+
+void Db::give_back(std::string_view sql, sqlite3_stmt* st) {
+    // Reset first: an unreset statement keeps its read transaction open.
+    sqlite3_reset(st);
+    sqlite3_clear_bindings(st);
+    if (idle_.size() >= k_max_idle || !idle_.emplace(std::string(sql), st).second) {
+        sqlite3_finalize(st);
+    }
+}
 
 std::int64_t Db::changes() const { return sqlite3_changes(db_); }
 
@@ -54,7 +79,14 @@ Stmt::Stmt(sqlite3* db, std::string_view sql) : db_(db) {
     if (rc != SQLITE_OK) fail(db, rc, "prepare");
 }
 
-Stmt::~Stmt() { sqlite3_finalize(st_); }
+Stmt::~Stmt() {
+    if (!st_) return;
+    if (owner_) {
+        owner_->give_back(sqlite3_sql(st_), st_);
+    } else {
+        sqlite3_finalize(st_);
+    }
+}
 
 Stmt& Stmt::bind(int i, std::int64_t v) {
     sqlite3_bind_int64(st_, i, v);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 
 struct sqlite3;
 struct sqlite3_stmt;
@@ -37,20 +38,30 @@ class Db {
     Db& operator=(const Db&) = delete;
 
     void exec(const std::string& sql);
+    /// A statement for `sql`, compiled once per connection: a finished Stmt hands its compiled
+    /// form back (reset, bindings cleared) for the next prepare() of the same text. Compiling
+    /// the submit path's statements cost more than running them.
     Stmt prepare(std::string_view sql);
     std::int64_t changes() const;
     sqlite3* raw() { return db_; }
 
   private:
+    friend class Stmt;
+    void give_back(std::string_view sql, sqlite3_stmt* st);
+
     sqlite3* db_ = nullptr;
+    // Idle compiled statements by SQL text; at most one per text (a second concurrent use of
+    // the same text, e.g. nested loops, compiles its own and finalizes it when done).
+    std::unordered_map<std::string, sqlite3_stmt*> idle_;
 };
 
 /// A prepared statement: bind 1-based parameters, step, read columns.
 class Stmt {
   public:
+    /// An uncached statement on a bare connection (backup and restore open their own).
     Stmt(sqlite3* db, std::string_view sql);
     ~Stmt();
-    Stmt(Stmt&& o) noexcept : db_(o.db_), st_(o.st_) { o.st_ = nullptr; }
+    Stmt(Stmt&& o) noexcept : owner_(o.owner_), db_(o.db_), st_(o.st_) { o.st_ = nullptr; }
     Stmt(const Stmt&) = delete;
 
     Stmt& bind(int i, std::int64_t v);
@@ -80,6 +91,10 @@ class Stmt {
     std::optional<std::string> opt_text(int col) const;
 
   private:
+    friend class Db;
+    Stmt(Db& owner, sqlite3_stmt* st) : owner_(&owner), db_(owner.db_), st_(st) {}
+
+    Db* owner_ = nullptr;  // null: finalized when done rather than handed back
     sqlite3* db_;
     sqlite3_stmt* st_ = nullptr;
 };

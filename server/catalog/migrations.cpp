@@ -101,6 +101,35 @@ CREATE INDEX jobs_retention ON jobs(state, finished_at)
         R"sql(
 ALTER TABLE attempts ADD COLUMN executor_ref TEXT;
 )sql",
+        // 4: queued jobs per owner, kept by triggers on every change of a job's state. The
+        // submit quota and the fair-share scheduler read it instead of counting the queue, whose
+        // cost grew with its length (a count over 10,000 queued jobs per submission).
+        R"sql(
+CREATE TABLE queued_counts(owner TEXT PRIMARY KEY, n INTEGER NOT NULL) WITHOUT ROWID;
+INSERT INTO queued_counts(owner, n)
+  SELECT owner, count(*) FROM jobs WHERE state='queued' GROUP BY owner;
+CREATE TRIGGER jobs_queued_insert AFTER INSERT ON jobs WHEN NEW.state='queued' BEGIN
+  INSERT INTO queued_counts(owner, n) VALUES (NEW.owner, 1)
+    ON CONFLICT(owner) DO UPDATE SET n=n+1;
+END;
+CREATE TRIGGER jobs_queued_update AFTER UPDATE OF state, owner ON jobs
+  WHEN (OLD.state='queued' OR NEW.state='queued')
+   AND (OLD.state IS NOT NEW.state OR OLD.owner IS NOT NEW.owner) BEGIN
+  UPDATE queued_counts SET n=n-1 WHERE owner=OLD.owner AND OLD.state='queued';
+  INSERT INTO queued_counts(owner, n) SELECT NEW.owner, 1 WHERE NEW.state='queued'
+    ON CONFLICT(owner) DO UPDATE SET n=n+1;
+END;
+CREATE TRIGGER jobs_queued_delete AFTER DELETE ON jobs WHEN OLD.state='queued' BEGIN
+  UPDATE queued_counts SET n=n-1 WHERE owner=OLD.owner;
+END;
+-- Two indexes that every submission wrote to no purpose: retention looks only at finished
+-- jobs, and a single experiment has no campaign. Fewer pages per commit, less to fsync.
+DROP INDEX jobs_retention;
+CREATE INDEX jobs_retention ON jobs(state, finished_at)
+  WHERE pinned_at IS NULL AND purged_at IS NULL AND finished_at IS NOT NULL;
+DROP INDEX jobs_campaign;
+CREATE INDEX jobs_campaign ON jobs(campaign_id) WHERE campaign_id IS NOT NULL;
+)sql",
     };
     return all;
 }

@@ -1,5 +1,7 @@
 #include "catalog/writer.hpp"
 
+#include <sqlite3.h>
+
 #include <cstdio>
 
 #include "catalog/migrations.hpp"
@@ -10,8 +12,14 @@ namespace demlab::server::catalog {
 Writer::Writer(const std::filesystem::path& file, WriterOptions options)
     : db_(std::make_unique<Db>(file, Db::Mode::read_write, options.busy_timeout_ms,
                                options.synchronous)),
-      max_batch_(options.max_batch) {
+      max_batch_(options.max_batch),
+      checkpoint_pages_(options.checkpoint_pages) {
     migrate(*db_);
+    if (checkpoint_pages_ > 0) {
+        // Replaces SQLite's automatic checkpoint (the same hook) on the writing connection.
+        sqlite3_wal_hook(db_->raw(), &Writer::on_wal_commit, this);
+        checkpointer_ = std::thread([this, file, options] { checkpoint_loop(file, options); });
+    }
     thread_ = std::thread([this] { loop(); });
 }
 
@@ -22,6 +30,58 @@ Writer::~Writer() {
     }
     cv_.notify_all();
     thread_.join();
+    if (checkpointer_.joinable()) {
+        {
+            std::lock_guard lk(ck_mu_);
+            ck_stop_ = true;
+        }
+        ck_cv_.notify_all();
+        checkpointer_.join();
+    }
+}
+
+int Writer::on_wal_commit(void* self, sqlite3* db, const char* name, int pages) {
+    auto* w = static_cast<Writer*>(self);
+    if (pages >= 4 * w->checkpoint_pages_) {
+        // The log restarts only when the background checkpoint has caught up between two
+        // commits; under saturating load (or a long reader) it may not, so bound the log by
+        // copying it here, as SQLite would have done at 1x.
+        sqlite3_wal_checkpoint_v2(db, name, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
+    } else if (pages >= w->checkpoint_pages_) {
+        {
+            std::lock_guard lk(w->ck_mu_);
+            w->ck_wanted_ = true;
+        }
+        w->ck_cv_.notify_one();
+    }
+    return SQLITE_OK;
+}
+
+void Writer::checkpoint_loop(std::filesystem::path file, WriterOptions options) {
+    std::unique_ptr<Db> db;
+    for (;;) {
+        {
+            std::unique_lock lk(ck_mu_);
+            ck_cv_.wait(lk, [&] { return ck_stop_ || ck_wanted_; });
+            if (ck_stop_) return;
+            ck_wanted_ = false;
+        }
+        try {
+            if (!db) {
+                db = std::make_unique<Db>(file, Db::Mode::read_write, options.busy_timeout_ms,
+                                          options.synchronous);
+            }
+            int rc = sqlite3_wal_checkpoint_v2(db->raw(), nullptr, SQLITE_CHECKPOINT_PASSIVE,
+                                               nullptr, nullptr);
+            if (rc == SQLITE_OK) ++checkpoints_;
+            if (rc != SQLITE_OK && rc != SQLITE_BUSY) {
+                log::error("catalog.checkpoint_failed", sqlite3_errmsg(db->raw()), {},
+                           "demlab.system.001");
+            }
+        } catch (const std::exception& e) {
+            log::error("catalog.checkpoint_failed", e.what(), {}, "demlab.system.001");
+        }
+    }
 }
 
 void Writer::enqueue(std::function<void(Db&)> fn, std::shared_ptr<std::promise<void>> done) {

@@ -4,6 +4,7 @@
 // failing task does not undo the others. A caller waiting on a task is released only after the
 // transaction holding it has committed, so "202 after commit" holds for every submission.
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -17,12 +18,17 @@
 
 #include "catalog/db.hpp"
 
+struct sqlite3;
+
 namespace demlab::server::catalog {
 
 struct WriterOptions {
     std::string synchronous = "FULL";  ///< FULL (default) or NORMAL, see docs/api.md
     int busy_timeout_ms = 5000;
     std::size_t max_batch = 512;  ///< tasks per transaction at most
+    /// WAL length (pages) at which the background checkpointer copies the log into the
+    /// database; 0 leaves SQLite's own checkpoint inside the committing transaction.
+    int checkpoint_pages = 1000;
 };
 
 class Writer {
@@ -56,6 +62,8 @@ class Writer {
     /// Number of committed transactions and tasks (for metrics and the group-commit test).
     std::uint64_t transactions() const;
     std::uint64_t tasks() const;
+    /// Checkpoints completed by the background checkpointer.
+    std::uint64_t checkpoints() const { return checkpoints_.load(); }
 
   private:
     struct Task {
@@ -64,6 +72,8 @@ class Writer {
     };
     void enqueue(std::function<void(Db&)> fn, std::shared_ptr<std::promise<void>> done);
     void loop();
+    static int on_wal_commit(void* self, sqlite3* db, const char* name, int pages);
+    void checkpoint_loop(std::filesystem::path file, WriterOptions options);
 
     std::unique_ptr<Db> db_;
     std::size_t max_batch_;
@@ -74,6 +84,17 @@ class Writer {
     std::uint64_t transactions_ = 0;
     std::uint64_t tasks_ = 0;
     std::thread thread_;
+
+    // Checkpoints run on their own connection and thread, so a submission never waits for the
+    // WAL to be copied into the database (SQLite's default does it inside the commit that
+    // crosses 1,000 pages, which was the submit latency's p99).
+    int checkpoint_pages_;
+    std::mutex ck_mu_;
+    std::condition_variable ck_cv_;
+    bool ck_wanted_ = false;
+    bool ck_stop_ = false;
+    std::atomic<std::uint64_t> checkpoints_{0};
+    std::thread checkpointer_;
 };
 
 /// A small pool of read-only connections for HTTP handlers.

@@ -1,11 +1,14 @@
 #include "common/util.hpp"
 
+#include <sys/random.h>
+
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
-#include <fstream>
 #include <stdexcept>
 
 namespace demlab::server {
@@ -90,10 +93,14 @@ std::optional<std::int64_t> parse_rfc3339(std::string_view s) {
 }
 
 std::string random_hex(std::size_t n) {
-    std::ifstream in("/dev/urandom", std::ios::binary);
+    // getrandom(2) draws from the same pool as /dev/urandom without opening a file per id.
     std::string raw(n, '\0');
-    if (!in.read(raw.data(), static_cast<std::streamsize>(n))) {
-        throw std::runtime_error("cannot read /dev/urandom");
+    std::size_t got = 0;
+    while (got < n) {
+        ssize_t r = ::getrandom(raw.data() + got, n - got, 0);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) throw std::runtime_error(std::string("getrandom: ") + std::strerror(errno));
+        got += static_cast<std::size_t>(r);
     }
     static const char* hex = "0123456789abcdef";
     std::string out;

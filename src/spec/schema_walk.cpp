@@ -83,32 +83,33 @@ bool omitted_by_unless(const json& ps, const WalkContext& ctx);
 void check_range(const json& schema, const json& value, const std::string& pointer,
                  std::vector<Problem>& out) {
     const double x = value.get<double>();
-    const std::string v = value_text(value);
-    const std::string range = range_text(schema);
-    const std::string tail = " (allowed " + range + ")";
+    // The texts are built only for a value out of range: accepted specs are the common case.
+    auto v = [&] { return value_text(value); };
+    auto range = [&] { return range_text(schema); };
+    auto tail = [&] { return " (allowed " + range_text(schema) + ")"; };
     if (schema.contains("minimum") && x < schema["minimum"].get<double>()) {
         add(out, codes::below_minimum, pointer,
-            where(pointer) + ": " + v + " is below the minimum " +
-                format_number(schema["minimum"].get<double>()) + tail,
-            value, range);
+            where(pointer) + ": " + v() + " is below the minimum " +
+                format_number(schema["minimum"].get<double>()) + tail(),
+            value, range());
     } else if (schema.contains("exclusiveMinimum") &&
                x <= schema["exclusiveMinimum"].get<double>()) {
         add(out, codes::below_minimum, pointer,
-            where(pointer) + ": " + v + " is not above the exclusive minimum " +
-                format_number(schema["exclusiveMinimum"].get<double>()) + tail,
-            value, range);
+            where(pointer) + ": " + v() + " is not above the exclusive minimum " +
+                format_number(schema["exclusiveMinimum"].get<double>()) + tail(),
+            value, range());
     }
     if (schema.contains("maximum") && x > schema["maximum"].get<double>()) {
         add(out, codes::above_maximum, pointer,
-            where(pointer) + ": " + v + " is above the maximum " +
-                format_number(schema["maximum"].get<double>()) + tail,
-            value, range);
+            where(pointer) + ": " + v() + " is above the maximum " +
+                format_number(schema["maximum"].get<double>()) + tail(),
+            value, range());
     } else if (schema.contains("exclusiveMaximum") &&
                x >= schema["exclusiveMaximum"].get<double>()) {
         add(out, codes::above_maximum, pointer,
-            where(pointer) + ": " + v + " is not below the exclusive maximum " +
-                format_number(schema["exclusiveMaximum"].get<double>()) + tail,
-            value, range);
+            where(pointer) + ": " + v() + " is not below the exclusive maximum " +
+                format_number(schema["exclusiveMaximum"].get<double>()) + tail(),
+            value, range());
     }
 }
 
@@ -116,46 +117,46 @@ void check_string(const json& schema, const json& value, const std::string& poin
                   std::vector<Problem>& out) {
     const std::string& s = value.get_ref<const std::string&>();
     const std::size_t length = utf8_length(s);
-    const std::string expected = expectation_text(schema);
+    auto expected = [&] { return expectation_text(schema); };  // only for a problem
     if (schema.contains("minLength") && length < schema["minLength"].get<std::size_t>()) {
         add(out, codes::string_length, pointer,
             where(pointer) + ": the string has " + std::to_string(length) +
                 " characters, fewer than the minimum " + schema["minLength"].dump() + " (allowed " +
-                expected + ")",
-            value, expected);
+                expected() + ")",
+            value, expected());
     }
     if (schema.contains("maxLength") && length > schema["maxLength"].get<std::size_t>()) {
         add(out, codes::string_length, pointer,
             where(pointer) + ": the string has " + std::to_string(length) +
                 " characters, more than the maximum " + schema["maxLength"].dump() + " (allowed " +
-                expected + ")",
-            value, expected);
+                expected() + ")",
+            value, expected());
     }
     if (schema.contains("pattern")) {
         if (!matches_pattern(schema["pattern"].get<std::string>(), s)) {
             add(out, codes::string_format, pointer,
                 where(pointer) + ": " + value_text(value) +
-                    " does not have the required form (allowed " + expected + ")",
-                value, expected);
+                    " does not have the required form (allowed " + expected() + ")",
+                value, expected());
         }
     }
 }
 
 void check_array(const json& schema, const json& value, const std::string& pointer,
                  const WalkContext& ctx, std::vector<Problem>& out) {
-    const std::string expected = expectation_text(schema);
+    auto expected = [&] { return expectation_text(schema); };  // only for a problem
     const std::size_t count = value.size();
     if (schema.contains("minItems") && count < schema["minItems"].get<std::size_t>()) {
         add(out, codes::item_count, pointer,
             where(pointer) + ": " + std::to_string(count) + " items, fewer than the minimum " +
-                schema["minItems"].dump() + " (allowed " + expected + ")",
-            json(count), expected);
+                schema["minItems"].dump() + " (allowed " + expected() + ")",
+            json(count), expected());
     }
     if (schema.contains("maxItems") && count > schema["maxItems"].get<std::size_t>()) {
         add(out, codes::item_count, pointer,
             where(pointer) + ": " + std::to_string(count) + " items, more than the maximum " +
-                schema["maxItems"].dump() + " (allowed " + expected + ")",
-            json(count), expected);
+                schema["maxItems"].dump() + " (allowed " + expected() + ")",
+            json(count), expected());
     }
     if (schema.value("uniqueItems", false)) {
         for (std::size_t j = 1; j < count; ++j) {
@@ -164,8 +165,8 @@ void check_array(const json& schema, const json& value, const std::string& point
                     const std::string p = pointer + "/" + std::to_string(j);
                     add(out, codes::duplicate_items, p,
                         p + ": " + value_text(value[j]) + " repeats item " + std::to_string(i) +
-                            " (allowed " + expected + ")",
-                        value[j], expected);
+                            " (allowed " + expected() + ")",
+                        value[j], expected());
                     i = j;  // report each duplicate once
                 }
             }

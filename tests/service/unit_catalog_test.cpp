@@ -2,16 +2,19 @@
 // cancel, group commit.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <thread>
 
 #include "catalog/catalog.hpp"
 #include "catalog/db.hpp"
 #include "catalog/migrations.hpp"
+#include "catalog/writer.hpp"
 #include "common/sha256.hpp"
 #include "jobs/spec_gateway.hpp"
 #include "test_util.hpp"
 
 using namespace demlab::server;
+namespace fs = std::filesystem;
 using demlab::test::TempDir;
 using demlab::test::tiny_spec;
 
@@ -41,6 +44,20 @@ std::string submit(catalog::Catalog& c, const std::string& owner, int seed, int 
     return out.job_ids.at(0);
 }
 
+/// The trigger-kept queued_counts against a count of the jobs table, owner by owner.
+void expect_queued_counts_match(catalog::Db& db) {
+    std::map<std::string, std::int64_t> kept, counted;
+    auto k = db.prepare("SELECT owner, n FROM queued_counts WHERE n != 0");
+    while (k.step()) kept[k.text(0)] = k.i64(1);
+    auto c = db.prepare("SELECT owner, count(*) FROM jobs WHERE state='queued' GROUP BY owner");
+    while (c.step()) counted[c.text(0)] = c.i64(1);
+    EXPECT_EQ(kept, counted);
+}
+
+void expect_queued_counts_match(catalog::Catalog& c) {
+    c.writer().run([](catalog::Db& db) { expect_queued_counts_match(db); });
+}
+
 }  // namespace
 
 TEST(Migrations, CreateCurrentSchemaAndAreIdempotent) {
@@ -68,6 +85,96 @@ TEST(Migrations, RefuseNewerSchema) {
     catalog::migrate(db);
     db.exec("UPDATE schema_version SET version=999");
     EXPECT_THROW(catalog::migrate(db), catalog::DbError);
+}
+
+TEST(Migrations, QueuedCountsStartFromTheExistingQueue) {
+    TempDir d;
+    catalog::Db db(d.path() / "c.sqlite", catalog::Db::Mode::read_write, 1000);
+    catalog::schema_version(db);
+    for (int v = 1; v <= 3; ++v) db.exec(catalog::migrations()[static_cast<std::size_t>(v - 1)]);
+    db.exec("INSERT INTO schema_version(version) VALUES (3)");
+    int seq = 0;
+    for (const char* row : {"'alice','queued'", "'alice','queued'", "'alice','running'",
+                            "'bob','queued'", "'carol','succeeded'"}) {
+        db.exec(std::string("INSERT INTO jobs(id, owner, state, spec, spec_hash, created_at, "
+                            "updated_at) VALUES ('j") +
+                std::to_string(++seq) + "'," + row + ",'{}','h',0,0)");
+    }
+    catalog::migrate(db);
+    expect_queued_counts_match(db);
+    auto s = db.prepare("SELECT n FROM queued_counts WHERE owner='alice'");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.i64(0), 2);
+}
+
+TEST(Catalog, QueuedCountsFollowEveryStateChange) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    std::string a1 = submit(c, "alice", 1);
+    std::string a2 = submit(c, "alice", 2);
+    submit(c, "alice", 3);
+    std::string b1 = submit(c, "bob", 4);
+    expect_queued_counts_match(c);
+    EXPECT_EQ(c.request_cancel(a2, "alice", false), catalog::CancelOutcome::cancelled);
+    expect_queued_counts_match(c);
+    auto first = c.claim_next("boot1", 10000);  // queued -> running
+    auto second = c.claim_next("boot1", 10000);
+    ASSERT_TRUE(first && second);
+    expect_queued_counts_match(c);
+    // running -> queued (a retried system error), then a crash requeues the other.
+    EXPECT_TRUE(c.finish_failure(first->job.id, first->attempt, "demlab.system.io", "system",
+                                 "disk", true, 3));
+    expect_queued_counts_match(c);
+    EXPECT_EQ(c.recover("boot2", 3).requeued, 1);
+    expect_queued_counts_match(c);
+    while (auto cl = c.claim_next("boot2", 10000)) {
+        catalog::ResultRow r;
+        r.payload_path = "p";
+        r.payload_sha256 = "0";
+        EXPECT_TRUE(c.finish_success(cl->job.id, cl->attempt, r));
+        expect_queued_counts_match(c);
+    }
+    EXPECT_EQ(c.get_job(a1)->state, "succeeded");
+    EXPECT_EQ(c.get_job(b1)->state, "succeeded");
+    // An empty queue leaves zero rows behind, which the scheduler skips.
+    c.writer().run([](catalog::Db& db) {
+        auto s = db.prepare("SELECT count(*) FROM queued_counts WHERE n != 0");
+        ASSERT_TRUE(s.step());
+        EXPECT_EQ(s.i64(0), 0);
+    });
+}
+
+TEST(Db, ReusedStatementsStartClean) {
+    TempDir d;
+    catalog::Db db(d.path() / "c.sqlite", catalog::Db::Mode::read_write, 1000);
+    db.exec("CREATE TABLE t(x)");
+    db.exec("INSERT INTO t VALUES (1), (2)");
+    const char* sql = "SELECT count(*) FROM t WHERE x=?";
+    {
+        auto s = db.prepare(sql);
+        s.bind(1, 1);
+        ASSERT_TRUE(s.step());
+        EXPECT_EQ(s.i64(0), 1);
+    }  // handed back mid-result: reset and unbound
+    {
+        auto s = db.prepare(sql);
+        ASSERT_TRUE(s.step());
+        EXPECT_EQ(s.i64(0), 0) << "a cached statement kept its old binding";
+        // The same text twice at once: the second gets its own statement.
+        auto inner = db.prepare(sql);
+        inner.bind(1, 2);
+        ASSERT_TRUE(inner.step());
+        EXPECT_EQ(inner.i64(0), 1);
+    }
+    // A handed-back statement holds no read transaction: a second connection can write and
+    // checkpoint, and this one sees the new row.
+    catalog::Db other(d.path() / "c.sqlite", catalog::Db::Mode::read_write, 1000);
+    other.exec("INSERT INTO t VALUES (2)");
+    other.exec("PRAGMA wal_checkpoint(TRUNCATE)");
+    auto s = db.prepare(sql);
+    s.bind(1, 2);
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.i64(0), 2);
 }
 
 TEST(Catalog, SubmitCommitsRowWithIndexFields) {
@@ -240,6 +347,31 @@ TEST(Catalog, GroupCommitBatchesConcurrentSubmissions) {
     EXPECT_EQ(c.list_jobs(all).size(), 320u);
     auto tx = c.writer().transactions() - tx0;
     EXPECT_LT(tx, 320u) << "submissions were not grouped into shared transactions";
+}
+
+TEST(Writer, CheckpointsInTheBackgroundKeepTheLogShort) {
+    TempDir d;
+    const auto file = d.path() / "c.sqlite";
+    catalog::WriterOptions o;
+    o.checkpoint_pages = 20;
+    {
+        catalog::Writer w(file, o);
+        w.run([](catalog::Db& db) { db.exec("CREATE TABLE t(x TEXT)"); });
+        for (int i = 0; i < 300; ++i) {
+            w.run([](catalog::Db& db) {
+                db.prepare("INSERT INTO t VALUES (?)").bind(1, std::string(3000, 'x')).run();
+            });
+        }
+        EXPECT_GT(w.checkpoints(), 0u) << "the checkpointer thread never ran";
+        // Without checkpoints these 300 commits leave a 3.7 MB log. With them it restarts
+        // whenever the checkpointer has caught up, and past 4 x 20 pages the writer checkpoints
+        // inline; 0.3-0.45 MB was seen here.
+        EXPECT_LT(fs::file_size(fs::path(file.string() + "-wal")), 800u * 1024u);
+    }
+    catalog::Db db(file, catalog::Db::Mode::read_only, 1000);
+    auto s = db.prepare("SELECT count(*) FROM t");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.i64(0), 300);
 }
 
 TEST(Catalog, ListFiltersAndKeysetOrder) {
