@@ -194,9 +194,9 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
     for (auto q : s.partner_pair_)
         if (q < 0 || static_cast<std::size_t>(q) >= np) bad("partner index");
     if (s.numerics_.threads < 1 || s.numerics_.threads > 256) bad("thread count");
-    s.index_partner_rows();
-    s.block_sums_.assign(s.blocks(), BlockSums{});
     if (threads > 0) s.numerics_.threads = threads;  // results do not depend on it
+    s.index_partner_rows();  // (which particles need the gather depends on it)
+    s.block_sums_.assign(s.blocks(), BlockSums{});
     s.team_ = std::make_unique<ThreadTeam>(s.numerics_.threads);
     return s;
 }

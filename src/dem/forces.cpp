@@ -49,10 +49,12 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
     const bool equal = law_.kt == law_.kn;
     const kernel::KernelFn contact_kernel = kernel::selected_kernels().fn[static_cast<int>(
         kernel::law_variant(damped, law_.lammps_conventions))][equal ? 1 : 0];
-    // Several threads need every pair's reaction in partner_ (particle_pass gathers them); one
-    // thread adds reactions straight onto j and keeps partner_ and the slide flags, which only
-    // the contact diagnostics read, for the last step of a run() call.
-    const bool keep_pairs = record || !scatter;
+    // Reactions go straight onto j, except (several threads) onto a particle that rows of
+    // another thread also load: those go to partner_ for particle_pass's gather. Every pair's
+    // partner_ entry and slide flag, which only the contact diagnostics read, are kept for the
+    // last step of a run() call.
+    const bool keep_pairs = record;
+    const std::uint8_t* __restrict gathered = gathered_.data();
     const Kinematics* __restrict kin = kin_.data();
     const std::int32_t* __restrict row = row_start_.data();
     const PairTopo* __restrict topo = pair_j_.data();
@@ -124,11 +126,13 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                         partner[p] = {-fx, -fy, rtj[q]};
                         slide_flag[p] = b.slide[q] != 0.0;
                     }
-                    if constexpr (Scatter) {
-                        const std::int32_t j = topo[p].j;
+                    const std::int32_t j = topo[p].j;
+                    if (Scatter || !gathered[j]) {
                         fxo[j] += -fx;
                         fyo[j] += -fy;
                         tqo[j] += rtj[q];
+                    } else if constexpr (!Keep) {
+                        partner[p] = {-fx, -fy, rtj[q]};
                     }
                     s11 += dx * fx;
                     s12 += dx * fy;
@@ -147,7 +151,9 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                         kiso += b.kiso[q];
                     }
                 }
-                if constexpr (Scatter) {
+                // A gathered particle's own-row share stays apart: the gather slots it between
+                // the reactions of earlier and later rows.
+                if (Scatter || !gathered[i]) {
                     fxo[i] += fxi;
                     fyo[i] += fyi;
                     tqo[i] += ti;
@@ -163,12 +169,12 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
             equal ? accumulate.template operator()<Scatter, Keep, true>()
                   : accumulate.template operator()<Scatter, Keep, false>();
         };
-        if (!scatter) {
-            with_equal.template operator()<false, true>();
-        } else if (keep_pairs) {
-            with_equal.template operator()<true, true>();
+        if (scatter) {
+            keep_pairs ? with_equal.template operator()<true, true>()
+                       : with_equal.template operator()<true, false>();
         } else {
-            with_equal.template operator()<true, false>();
+            keep_pairs ? with_equal.template operator()<false, true>()
+                       : with_equal.template operator()<false, false>();
         }
         ia = ib;
     }

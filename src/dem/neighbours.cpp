@@ -215,6 +215,24 @@ void Simulation::index_partner_rows() {
     for (std::size_t i = 0; i < n; ++i)
         for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
             pair_owner_[static_cast<std::size_t>(p)] = static_cast<std::int32_t>(i);
+
+    // Particles whose forces come from rows of more than one thread (few: the blocks are
+    // spatially sorted, so only those near the seams between the threads' stretches).
+    const int threads = numerics_.threads;
+    gathered_.assign(n, 0);
+    if (threads > 1) {
+        std::vector<std::int32_t> thread_of(blocks());
+        for (int t = 0; t < threads; ++t) {
+            const auto [b0, b1] = thread_blocks(t, threads);
+            for (std::size_t b = b0; b < b1; ++b) thread_of[b] = t;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+                const auto j = static_cast<std::size_t>(pair_j_[p].j);
+                if (thread_of[i / kBlock] != thread_of[j / kBlock]) gathered_[j] = 1;
+            }
+        }
+    }
 }
 
 }  // namespace demlab::dem

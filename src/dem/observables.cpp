@@ -165,8 +165,8 @@ std::vector<Simulation::ContactForce> Simulation::contact_forces() const {
 
 double Simulation::bytes_per_particle() const {
     const double n = static_cast<double>(size());
-    const double per_particle =
-        sizeof(Kinematics) + 8.0 * 13 + 4.0 * 4 + 4.0 * 2 + (bx_.empty() ? 0.0 : 16.0);
+    const double per_particle = sizeof(Kinematics) + 8.0 * 13 + 4.0 * 4 + 4.0 * 2 +
+                                1.0 /* gathered_ */ + (bx_.empty() ? 0.0 : 16.0);
     const double pairs = static_cast<double>(pair_j_.size());
     // topology, history, slide flag, partner force, partner index, row of the pair
     const double per_pair = sizeof(PairTopo) + 8.0 + 1.0 + sizeof(PartnerForce) + 4.0 + 4.0;

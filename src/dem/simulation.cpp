@@ -186,6 +186,12 @@ void Simulation::zero_velocities() {
 
 std::size_t Simulation::blocks() const { return (size() + kBlock - 1) / kBlock; }
 
+std::pair<std::size_t, std::size_t> Simulation::thread_blocks(int t, int threads) const {
+    const std::size_t nb = blocks();
+    return {nb * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads),
+            nb * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads)};
+}
+
 void Simulation::update_cell_rates(double& r11, double& r22, double& shear_rate) const {
     const CellControl& c = control_;
     const double dt = numerics_.dt;
@@ -217,9 +223,8 @@ void Simulation::update_cell_rates(double& r11, double& r22, double& shear_rate)
 void Simulation::run(std::int64_t n) {
     const std::size_t nb = blocks();
     const int threads = team_->size();
-    auto for_my_blocks = [nb, threads](int t, auto&& fn) {
-        const std::size_t b0 = nb * static_cast<std::size_t>(t) / threads;
-        const std::size_t b1 = nb * static_cast<std::size_t>(t + 1) / threads;
+    auto for_my_blocks = [this, threads](int t, auto&& fn) {
+        const auto [b0, b1] = thread_blocks(t, threads);
         for (std::size_t b = b0; b < b1; ++b) fn(b);
     };
     // A cap or gain outside its range would not fail loudly: clamp_abs with a negative cap pins
@@ -242,16 +247,22 @@ void Simulation::run(std::int64_t n) {
             rebuild_seconds_ +=
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         }
+        // The diagnostics (contact forces, sliding) describe the last step of this call.
+        const bool record = s + 1 == n;
         if (scatter) {
             std::fill(fx_.begin(), fx_.end(), 0.0);
             std::fill(fy_.begin(), fy_.end(), 0.0);
             std::fill(tq_.begin(), tq_.end(), 0.0);
-            // The diagnostics (contact forces, sliding) describe the last step of this call.
-            const bool record = s + 1 == n;
             for (std::size_t b = 0; b < nb; ++b) pair_pass(b, true, record);
         } else {
             team_->run([&](int t) {
-                for_my_blocks(t, [this](std::size_t b) { pair_pass(b, false, true); });
+                // A thread's rows add onto its own particles only, so it zeroes just those.
+                const auto [b0, b1] = thread_blocks(t, threads);
+                const std::size_t i0 = b0 * kBlock, i1 = std::min(size(), b1 * kBlock);
+                std::fill(fx_.begin() + i0, fx_.begin() + i1, 0.0);
+                std::fill(fy_.begin() + i0, fy_.begin() + i1, 0.0);
+                std::fill(tq_.begin() + i0, tq_.begin() + i1, 0.0);
+                for (std::size_t b = b0; b < b1; ++b) pair_pass(b, false, record);
             });
         }
 
@@ -307,7 +318,9 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
         const std::int32_t* __restrict psplit = partner_split_.data();
         const std::int32_t* __restrict ppair = partner_pair_.data();
         const PartnerForce* __restrict partner = partner_.data();
+        const std::uint8_t* __restrict gathered = gathered_.data();
         for (std::size_t i = i0; i < i1; ++i) {
+            if (!gathered[i]) continue;  // summed in place by the force loop
             // The one-thread scatter's order: reactions from earlier rows, own row, later rows.
             double fx = 0.0, fy = 0.0, t = 0.0;
             auto add = [&](std::int32_t q0, std::int32_t q1) {

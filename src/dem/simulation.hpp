@@ -8,9 +8,11 @@
 // the net force of each particle relative to that field.
 //
 // Determinism: the force loop runs over fixed blocks of particles; each block owns the rows of a
-// half neighbour list (pairs stored once), accumulates its own rows' forces in registers and writes
-// the partner's share to a per-pair buffer that a second pass gathers in a fixed order. Block sums
-// (stress) are added in block order. Results are therefore bitwise independent of the thread count.
+// half neighbour list (pairs stored once) and accumulates its own rows' forces in registers. The
+// partner's share is added straight onto the partner when the partner's forces all come from rows
+// of the same thread (the one-thread order); otherwise it goes to a per-pair buffer that a second
+// pass gathers in that same order. Block sums (stress) are added in block order. Results are
+// therefore bitwise independent of the thread count.
 
 #include <cmath>
 #include <cstddef>
@@ -19,6 +21,7 @@
 #include <memory>
 #include <span>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "dem/cell.hpp"
@@ -256,15 +259,17 @@ class Simulation {
     void validate_and_init(std::span<const Disk> disks, double density);
     void rebuild_neighbours();
     /// `scatter`: one thread adds each pair's reaction straight onto j (fx_ etc. zeroed first);
-    /// otherwise reactions go to partner_ and particle_pass gathers them in the same order.
-    /// `record`: keep every pair's force and slide flag for the contact diagnostics (always kept
-    /// without scatter, where the gather needs them).
+    /// otherwise only reactions onto particles not in gathered_ are (their thread zeroed them),
+    /// the others go to partner_ and particle_pass gathers them in the same order.
+    /// `record`: keep every pair's force and slide flag for the contact diagnostics.
     void pair_pass(std::size_t block, bool scatter, bool record);
     void particle_pass(std::size_t block, double l1n, double l2n, double offn, bool gather);
     void index_partner_rows();
     void update_cell_rates(double& r11, double& r22, double& shear_rate) const;
     bool needs_rebuild() const;
     std::size_t blocks() const;
+    /// The blocks [first, second) that thread t of `threads` runs.
+    std::pair<std::size_t, std::size_t> thread_blocks(int t, int threads) const;
 
     Cell cell_;
     ContactLaw law_;
@@ -298,6 +303,10 @@ class Simulation {
     /// Row (particle i) of each pair: lets the force loop's gather run flat over pairs, without a
     /// hard-to-predict loop exit per row. Derived from the lists, like partner_split_.
     std::vector<std::int32_t> pair_owner_;
+    /// Per particle, for numerics_.threads > 1: 1 when rows of another thread's blocks add
+    /// forces onto it, so that its sum needs the gather; all others are summed in place by their
+    /// own thread. Derived from the lists and the thread count's split of the blocks.
+    std::vector<std::uint8_t> gathered_;
 
     std::vector<BlockSums> block_sums_;
     BlockSums totals_{};  // stress and stiffness sums of the last force evaluation

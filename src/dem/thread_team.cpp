@@ -1,11 +1,39 @@
 #include "dem/thread_team.hpp"
 
+#include <chrono>
+
 namespace demlab::dem {
 
 namespace {
-// Steps of a 10k-disk system last ~0.3 ms: spinning briefly before sleeping avoids a futex round
-// trip per phase, while a long wait (between steps of a paused run) still sleeps.
-constexpr int kSpinIterations = 20000;
+// A phase of a 10k-disk step lasts ~0.1 ms, and the threads finish it up to tens of microseconds
+// apart. Spinning for up to half a millisecond before sleeping keeps the futex round trip (tens
+// of microseconds on a virtual machine) out of the step, while a long wait (between the steps of
+// a paused run) still sleeps.
+constexpr auto kSpinFor = std::chrono::microseconds(500);
+
+/// Tells the core that this is a spin-wait, so that a hyperthread sibling (the two vCPUs of a
+/// virtual machine may be one core) keeps the execution units: a bare load loop slowed the
+/// working thread by a quarter.
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    asm volatile("yield");
+#endif
+}
+
+/// Spins until done() or kSpinFor has passed; true if done() came true.
+template <class Done>
+bool spin_until(Done&& done) {
+    const auto until = std::chrono::steady_clock::now() + kSpinFor;
+    for (;;) {
+        for (int k = 0; k < 64; ++k) {
+            if (done()) return true;
+            cpu_relax();
+        }
+        if (std::chrono::steady_clock::now() > until) return done();
+    }
+}
 }  // namespace
 
 ThreadTeam::ThreadTeam(int threads) : threads_(threads < 1 ? 1 : threads) {
@@ -29,22 +57,21 @@ void ThreadTeam::run(const std::function<void(int)>& task) {
     generation_.fetch_add(1, std::memory_order_release);
     generation_.notify_all();
     task(0);
-    for (int spin = 0; pending_.load(std::memory_order_acquire) != 0; ++spin) {
-        if (spin > kSpinIterations) {
-            int left = pending_.load(std::memory_order_acquire);
-            if (left != 0) pending_.wait(left, std::memory_order_acquire);
-        }
+    auto all_done = [this] { return pending_.load(std::memory_order_acquire) == 0; };
+    if (spin_until(all_done)) return;
+    for (int left; (left = pending_.load(std::memory_order_acquire)) != 0;) {
+        pending_.wait(left, std::memory_order_acquire);
     }
 }
 
 void ThreadTeam::worker_loop(int index) {
     std::uint64_t seen = 0;
     for (;;) {
-        std::uint64_t gen;
-        for (int spin = 0; (gen = generation_.load(std::memory_order_acquire)) == seen; ++spin) {
-            if (spin > kSpinIterations) generation_.wait(seen, std::memory_order_acquire);
+        auto started = [&] { return generation_.load(std::memory_order_acquire) != seen; };
+        if (!spin_until(started)) {
+            while (!started()) generation_.wait(seen, std::memory_order_acquire);
         }
-        seen = gen;
+        seen = generation_.load(std::memory_order_acquire);
         if (stop_.load()) return;
         (*task_)(index);
         if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();
