@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
                  " - the demlab experiment daemon (HTTP API under /v1, see docs/api.md).\n"
                  "Precedence: command line > config file > environment (DEMLAB_*)."};
     app.set_config("--config", "", "config file of 'key = value' lines (keys = long option names)");
+    // A misspelt key is an error, not a silently ignored setting ('vizibility = "own"').
+    app.allow_config_extras(CLI::config_extras_mode::error);
     // Options of the daemon may follow a subcommand: 'demlabd backup --data DATA DIR'.
     app.fallthrough();
     app.add_option("--data", data, "data directory (catalog, payloads, checkpoints)")
@@ -237,7 +239,13 @@ int main(int argc, char** argv) {
     auto* revoke = user->add_subcommand("revoke", "revoke a user's token");
     revoke->add_option("name", uname, "user name")->required();
 
-    CLI11_PARSE(app, argc, argv);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        // --help is 0; every bad option, value or config key is 2, which demlabd.service does
+        // not restart (CLI11's own codes, 101 and up, would be restarted every RestartSec).
+        return app.exit(e) == 0 ? 0 : 2;
+    }
     demlab::server::log::configure(*demlab::server::log::parse_level(log_level),
                                    *demlab::server::log::parse_format(log_format));
     try {

@@ -197,6 +197,30 @@ TEST(ServiceOps, MigratesCatalogOfSchemaV1AndServesItsJobs) {
     }
 }
 
+TEST(ServiceOps, ExampleConfigParsesAndBadSettingsExit2) {
+    // docker/demlabd.example.toml is what operations.md installs: each of its keys is an option.
+    TempDir d;
+    const std::string data = " --data " + q(d.path());
+    const fs::path example = fs::path(DEMLAB_SOURCE_DIR) / "docker/demlabd.example.toml";
+    auto [rc, out] = run_command(demlabd() + " --config " + q(example) + data + " user list 2>&1");
+    EXPECT_EQ(rc, 0) << out;
+    // A misspelt key, a bad value (in the file or on the command line), an unknown option: exit 2,
+    // which demlabd.service's RestartPreventExitStatus does not restart.
+    std::ofstream(d.path() / "typo.toml") << "vizibility = \"own\"\n";
+    std::ofstream(d.path() / "value.toml") << "visibility = \"nobody\"\n";
+    for (const std::string& args :
+         {"--config " + q(d.path() / "typo.toml"), "--config " + q(d.path() / "value.toml"),
+          std::string("--workers 0"), std::string("--bogus")}) {
+        auto [brc, bout] = run_command(demlabd() + " " + args + data + " user list 2>&1");
+        EXPECT_EQ(brc, 2) << args << ": " << bout;
+    }
+    auto [trc, tout] =
+        run_command(demlabd() + " --config " + q(d.path() / "typo.toml") + data + " 2>&1");
+    EXPECT_EQ(trc, 2);
+    EXPECT_NE(tout.find("vizibility"), std::string::npos) << tout;
+    EXPECT_EQ(run_command(demlabd() + " --help").first, 0);
+}
+
 TEST(ServiceOps, PinIsOwnerOnlyAndRetentionSparesPinnedJobs) {
     TempDir d;
     fs::path data = d.path() / "data";
