@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "common/sha256.hpp"
@@ -112,8 +113,8 @@ TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
     EXPECT_EQ(rc5, 0);
     EXPECT_NE(out5.find(id), std::string::npos);
     // export with a job id: the payload is fetched (verified) next to the output first. The
-    // fake runner's payload is not HDF5, so the export itself then fails, naming the file (the
-    // formats are tested on real payloads in tests/interop).
+    // fake runner's payload is not HDF5, so the export itself then fails, naming the file (a real
+    // payload by job id: ExportByJobIdOfARealRunReadsBack; every format in tests/interop).
     auto [rc6, out6] = run_command(cli + " export " + id + " --format csv -o " +
                                    (d.path() / "csv").string() + " 2>&1");
     EXPECT_TRUE(std::filesystem::exists(d.path() / (id + ".h5"))) << out6;
@@ -121,6 +122,90 @@ TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
     EXPECT_NE(out6.find(id + ".h5"), std::string::npos) << out6;
     auto [rc7, out7] = run_command(cli + " export nosuchjob --format csv 2>&1");
     EXPECT_EQ(rc7, 1) << out7;
+}
+
+TEST(ServiceCore, ExportByJobIdOfARealRunReadsBack) {
+#if !DEMLAB_HAVE_RUN
+    GTEST_SKIP() << "src/run (demlab::run::execute) is not in this build: no real payload";
+#else
+    // The real runner on the series_II example's 400-disk packing of seed 1, pre-made in
+    // tests/protocol/data/assemblies (no compaction here), sheared to 0.0004 (~2,600 steps).
+    namespace fs = std::filesystem;
+    const fs::path src = DEMLAB_SOURCE_DIR;
+    TempDir d;
+    const fs::path packings = d.path() / "packings", out = d.path() / "out";
+    fs::create_directories(packings);
+    fs::create_directories(out);
+    for (const char* ext : {".h5", ".json"}) {
+        const std::string f =
+            std::string("388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64") + ext;
+        fs::copy_file(src / "tests/protocol/data/assemblies" / f, packings / f);
+    }
+    Daemon dm(d.path(), {"--workers", "1", "--assembly-cache", packings.string()});
+    ASSERT_TRUE(dm.start()) << dm.log();
+    json spec = json::parse(std::ifstream(src / "proto/examples/valid/series_II.json"));
+    spec["loading"]["gamma_max"] = 0.0004;
+    spec["outputs"]["timeseries_interval"] = 0.0001;
+    spec["outputs"]["profile_interval"] = 0.0002;
+    spec["outputs"]["slices"] = 8;
+    spec["outputs"]["snapshots"] = {0.0, 0.0004};
+    const std::string id = submit(dm.port(), spec);
+    ASSERT_EQ(wait_state(dm.port(), id, {"succeeded", "failed"}, 120000), "succeeded") << dm.log();
+
+    // As a user runs it, in the output directory: each export fetches <id>.h5 there first.
+    const std::string in_out = "cd '" + out.string() + "' && ";
+    const std::string cli =
+        std::string(DEMLAB_CLI_PATH) + " --server http://127.0.0.1:" + std::to_string(dm.port());
+    for (const char* format : {"lammps-dump", "xyz", "xdmf", "csv"}) {
+        auto [rc, o] =
+            run_command(in_out + cli + " export " + id + " --format " + format + " 2>&1");
+        EXPECT_EQ(rc, 0) << format << ": " << o;
+    }
+    std::ifstream payload(out / (id + ".h5"), std::ios::binary);
+    std::stringstream bytes;
+    bytes << payload.rdbuf();
+    EXPECT_EQ(demlab::server::sha256_hex(bytes.str()),
+              http(dm.port(), "GET", "/v1/results/" + id).json()["payload"]["sha256"]);
+
+    // XYZ, CSV and the XDMF sidecar (every dataset it names) compared with the payload by h5py.
+    const std::string checker =
+        "/usr/bin/python3 '" + (src / "tests/interop/check_exports.py").string() + "' ";
+    for (const auto& [kind, file] : std::vector<std::pair<std::string, std::string> >{
+             {"xyz", id + ".xyz"}, {"csv", id + "_csv"}, {"xdmf", id + ".xdmf"}}) {
+        auto [rc, o] = run_command(in_out + checker + kind + " " + id + ".h5 " + file + " 2>&1");
+        EXPECT_EQ(rc, 0) << o;
+        EXPECT_NE(o.find(kind + " ok"), std::string::npos) << o;
+    }
+
+    // LAMMPS reads both frames of the dump into a triclinic 2-D box (docs/interop.md's recipe).
+    if (!fs::exists("/usr/bin/lmp")) GTEST_SKIP() << "/usr/bin/lmp not installed (package lammps)";
+    std::ifstream dump(out / (id + ".dump"));
+    std::ofstream in(out / "in.read");
+    in << "dimension 2\natom_style sphere\nregion cell prism 0 1 0 1 -0.5 0.5 0 0 0\n"
+       << "create_box 1 cell\n";
+    for (std::string line; std::getline(dump, line);) {
+        if (line != "ITEM: TIMESTEP") continue;
+        std::getline(dump, line);
+        in << "read_dump " << id << ".dump " << line << " x y box yes replace yes add keep\n"
+           << "print \"FRAME $(count(all)) $(xy:%.17g)\"\n";
+    }
+    in.close();
+    auto [rc, o] = run_command(in_out + "/usr/bin/lmp -in in.read -log none 2>&1");
+    ASSERT_EQ(rc, 0) << o;
+    std::istringstream lines(o);
+    std::vector<double> tilt;
+    for (std::string line; std::getline(lines, line);) {
+        if (line.rfind("FRAME ", 0) != 0) continue;
+        std::istringstream f(line.substr(6));
+        long atoms = 0;
+        double xy = 0;
+        f >> atoms >> xy;
+        EXPECT_EQ(atoms, 400) << line;
+        tilt.push_back(xy);
+    }
+    ASSERT_EQ(tilt.size(), 2u) << o;
+    EXPECT_GT(tilt[1], tilt[0]) << "the cell is sheared between the snapshots";
+#endif
 }
 
 TEST(ServiceCore, CampaignFiltersAndPagination) {
