@@ -1,10 +1,14 @@
 // demlab-loadgen: N concurrent keep-alive HTTP/1.1 connections against demlabd, reporting
 // latency percentiles and throughput. Standalone (POSIX sockets only).
 //
-//   demlab-loadgen PORT MODE CLIENTS REQUESTS_PER_CLIENT [ARG]
+//   demlab-loadgen PORT MODE CLIENTS REQUESTS_PER_CLIENT [ARG [RATE]]
 //   MODE submit : POST /v1/jobs with distinct tiny specs (ARG: seed offset)
 //        get    : GET ARG (a path, e.g. /v1/jobs/ID or
 //        /v1/results/ID/data/profiles/sigma21?rows=0:50) list   : GET /v1/jobs?limit=50
+// RATE > 0: open loop. The clients together send RATE requests/s on a fixed schedule (each its
+// own share, staggered), and a latency is counted from the request's scheduled time, so a slow
+// reply also charges the requests it held up (no coordinated omission). Without it each client
+// sends its next request when the last reply arrives (closed loop: latency ~ clients/throughput).
 // Prints one line: mode clients requests ok errors throughput_per_s p50_ms p99_ms max_ms; and the
 // first submitted job id on stderr when MODE=submit.
 #include <arpa/inet.h>
@@ -84,6 +88,9 @@ int main(int argc, char** argv) {
     int clients = std::atoi(argv[3]);
     int per = std::atoi(argv[4]);
     std::string arg = argc > 5 ? argv[5] : "";
+    const double rate = argc > 6 ? std::atof(argv[6]) : 0.0;
+    // Open loop: client c's request i is due at (i + c / clients) * clients / rate.
+    const double period_s = rate > 0.0 ? clients / rate : 0.0;
     long seed0 = mode == "submit" && !arg.empty() ? std::atol(arg.c_str()) : 1000000;
     std::vector<std::vector<double>> lat(static_cast<std::size_t>(clients));
     std::atomic<int> ok{0}, errors{0};
@@ -119,6 +126,12 @@ int main(int argc, char** argv) {
                     req = "GET " + target + " HTTP/1.1\r\nHost: x\r\n\r\n";
                 }
                 auto a = std::chrono::steady_clock::now();
+                if (rate > 0.0) {
+                    a = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(
+                                     (i + static_cast<double>(c) / clients) * period_s));
+                    std::this_thread::sleep_until(a);
+                }
                 int st =
                     exchange(fd, req, buf, mode == "submit" && c == 0 && i == 0 ? &body : nullptr);
                 double ms =
@@ -153,10 +166,11 @@ int main(int argc, char** argv) {
                    : all[std::min(all.size() - 1, static_cast<std::size_t>(q * all.size()))];
     };
     std::printf(
-        "%-7s clients=%d requests=%d ok=%d errors=%d throughput=%.0f/s p50=%.3fms p99=%.3fms "
+        "%-7s clients=%d requests=%d%s ok=%d errors=%d throughput=%.0f/s p50=%.3fms p99=%.3fms "
         "max=%.3fms\n",
-        mode.c_str(), clients, clients * per, ok.load(), errors.load(), ok / secs, pct(0.50),
-        pct(0.99), all.empty() ? 0.0 : all.back());
+        mode.c_str(), clients, clients * per,
+        rate > 0.0 ? (" offered=" + std::to_string(static_cast<long>(rate)) + "/s").c_str() : "",
+        ok.load(), errors.load(), ok / secs, pct(0.50), pct(0.99), all.empty() ? 0.0 : all.back());
     if (!first_id.empty()) std::fprintf(stderr, "first_id=%s\n", first_id.c_str());
     return errors.load() == 0 ? 0 : 1;
 }

@@ -4,6 +4,8 @@
 # while two run, and (on a second daemon with the real runner) the slice query. Uses the Release build in build/ (scripts/build) and the fake runner for the
 # queue load (the figures are about the service, not the physics).
 #   bench/service/run.sh [CLIENTS] [REQUESTS_PER_CLIENT]
+# Closed loop (each client waits for its reply before the next request) measures throughput; the
+# open-loop lines (demlab-loadgen's RATE) measure latency at a given offered load.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 clients=${1:-50}
@@ -28,10 +30,14 @@ echo "# demlabd pid $pid port $port, sqlite synchronous=$sync_mode, $(nproc) cor
 id=$(sed -n 's/first_id=//p' "$data/first")
 # One client alone: the service time without queueing behind 49 others (closed-loop clients).
 "$lg" "$port" submit 1 500 9000000 2>/dev/null
+# Open loop: 50 clients offering 1,000 and then 2,000 submissions/s between them for 3 s; the
+# latency of each is counted from when it was due (what a lab's scripts see at that load).
+"$lg" "$port" submit "$clients" 60 12000000 1000 2>/dev/null
+"$lg" "$port" submit "$clients" 120 15000000 2000 2>/dev/null
 "$lg" "$port" get "$clients" "$per" "/v1/jobs/$id"
 "$lg" "$port" list "$clients" "$((per / 4 > 0 ? per / 4 : 1))"
 # Top up to 10,000 catalogued jobs, then measure RSS with two jobs running.
-have=$((clients * per))
+have=$(curl -s "http://127.0.0.1:$port/v1/metrics" | awk '/^demlab_jobs\{/ {s+=$2} END {print s+0}')
 if [ "$have" -lt 10000 ]; then "$lg" "$port" submit 10 $(((10000 - have + 9) / 10)) 5000000 >/dev/null 2>&1 || true; fi
 running=$(curl -s "http://127.0.0.1:$port/v1/jobs?state=running&limit=10" | python3 -c 'import json,sys;print(json.load(sys.stdin)["count"])')
 total=$(curl -s "http://127.0.0.1:$port/v1/metrics" | awk '/^demlab_jobs\{/ {s+=$2} END {print s}')
