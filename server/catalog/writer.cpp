@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "catalog/migrations.hpp"
@@ -13,6 +14,7 @@ Writer::Writer(const std::filesystem::path& file, WriterOptions options)
     : db_(std::make_unique<Db>(file, Db::Mode::read_write, options.busy_timeout_ms,
                                options.synchronous)),
       max_batch_(options.max_batch),
+      full_sync_(options.synchronous == "FULL"),
       checkpoint_pages_(options.checkpoint_pages) {
     migrate(*db_);
     if (checkpoint_pages_ > 0) {
@@ -102,6 +104,10 @@ std::uint64_t Writer::tasks() const {
     std::lock_guard lk(mu_);
     return tasks_;
 }
+std::uint64_t Writer::unsynced_transactions() const {
+    std::lock_guard lk(mu_);
+    return unsynced_;
+}
 
 void Writer::loop() {
     for (;;) {
@@ -117,7 +123,12 @@ void Writer::loop() {
         }
         std::vector<std::exception_ptr> errors(batch.size());
         std::exception_ptr commit_error;
+        // Progress and lease updates alone need no fsync: the next synced commit carries them
+        // (the WAL is written in order), and none of them answers a client.
+        const bool unsynced = full_sync_ && std::none_of(batch.begin(), batch.end(),
+                                                         [](const Task& t) { return t.done; });
         try {
+            if (unsynced) db_->exec("PRAGMA synchronous=NORMAL");  // not allowed inside BEGIN
             db_->exec("BEGIN IMMEDIATE");
             for (std::size_t i = 0; i < batch.size(); ++i) {
                 db_->exec("SAVEPOINT task");
@@ -138,10 +149,21 @@ void Writer::loop() {
             } catch (...) {
             }
         }
+        if (unsynced) {
+            try {
+                db_->exec("PRAGMA synchronous=FULL");
+            } catch (const std::exception& ex) {
+                // Left at NORMAL the next submission would be acknowledged before its fsync.
+                log::error("catalog.synchronous_restore_failed", ex.what(), {},
+                           "demlab.system.001");
+                std::terminate();
+            }
+        }
         {
             std::lock_guard lk(mu_);
             ++transactions_;
             tasks_ += batch.size();
+            if (unsynced) ++unsynced_;
         }
         for (std::size_t i = 0; i < batch.size(); ++i) {
             std::exception_ptr e = commit_error ? commit_error : errors[i];

@@ -57,11 +57,15 @@ class Writer {
     }
 
     /// Fire-and-forget task (progress updates, lease renewals); errors are logged and dropped.
+    /// A transaction of such tasks only is committed without its own fsync (synchronous=NORMAL
+    /// for that commit): it becomes durable with the next synced commit, and nothing waits on it.
     void post(std::function<void(Db&)> fn);
 
     /// Number of committed transactions and tasks (for metrics and the group-commit test).
     std::uint64_t transactions() const;
     std::uint64_t tasks() const;
+    /// Transactions of posted tasks only, committed without an fsync of their own.
+    std::uint64_t unsynced_transactions() const;
     /// Checkpoints completed by the background checkpointer.
     std::uint64_t checkpoints() const { return checkpoints_.load(); }
 
@@ -83,6 +87,8 @@ class Writer {
     bool stop_ = false;
     std::uint64_t transactions_ = 0;
     std::uint64_t tasks_ = 0;
+    std::uint64_t unsynced_ = 0;
+    bool full_sync_;  // configured synchronous=FULL
     std::thread thread_;
 
     // Checkpoints run on their own connection and thread, so a submission never waits for the

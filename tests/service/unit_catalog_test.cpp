@@ -2,6 +2,7 @@
 // cancel, group commit.
 #include <gtest/gtest.h>
 
+#include <future>
 #include <map>
 #include <thread>
 
@@ -372,6 +373,28 @@ TEST(Writer, CheckpointsInTheBackgroundKeepTheLogShort) {
     auto s = db.prepare("SELECT count(*) FROM t");
     ASSERT_TRUE(s.step());
     EXPECT_EQ(s.i64(0), 300);
+}
+
+TEST(Writer, PostedOnlyTransactionsSkipTheirFsyncAndSubmissionsKeepIt) {
+    TempDir d;
+    catalog::Writer w(d.path() / "c.sqlite", {});
+    auto level = [](catalog::Db& db) {
+        auto s = db.prepare("PRAGMA synchronous");
+        return s.step() ? s.i64(0) : -1;
+    };
+    w.run([](catalog::Db& db) { db.exec("CREATE TABLE t(x INTEGER)"); });
+    std::promise<std::int64_t> seen;
+    w.post([](catalog::Db& db) { db.exec("INSERT INTO t VALUES (1)"); });
+    w.post([&](catalog::Db& db) { seen.set_value(level(db)); });
+    EXPECT_EQ(seen.get_future().get(), 1) << "a posted-only transaction ran at FULL";
+    // A task that a caller waits on always commits at FULL (2), whatever ran before it.
+    EXPECT_EQ(w.run(level), 2);
+    EXPECT_GE(w.unsynced_transactions(), 1u);
+    EXPECT_EQ(w.run([](catalog::Db& db) {
+        auto s = db.prepare("SELECT count(*) FROM t");
+        return s.step() ? s.i64(0) : -1;
+    }),
+              1);
 }
 
 TEST(Catalog, ListFiltersAndKeysetOrder) {
