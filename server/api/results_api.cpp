@@ -157,8 +157,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
         svc.verified[key] = res.payload_sha256;
     }
     std::string etag = "\"" + res.payload_sha256 + "\"";
-    std::string inm = req.header("If-None-Match");
-    if (!inm.empty() && inm.find(etag) != std::string::npos) {
+    if (req.if_none_match(etag)) {  // also "*": the payload exists (RFC 9110 13.1.2)
         Response r;
         r.status = 304;
         r.set("ETag", etag);

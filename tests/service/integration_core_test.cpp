@@ -75,6 +75,17 @@ TEST(ServiceCore, SubmitProgressResultPayloadVerifiedByHash) {
         http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=9999-"}})
             .status,
         416);
+    // A cached copy is current: its ETag, or "*" (any copy), answers 304 with no body.
+    for (const std::string& inm : {"\"" + sha + "\"", std::string("*")}) {
+        auto same =
+            http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"If-None-Match", inm}});
+        EXPECT_EQ(same.status, 304) << inm;
+        EXPECT_TRUE(same.body.empty());
+    }
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/results/" + id + "/payload", "",
+                   {{"If-None-Match", "\"0000\""}})
+                  .status,
+              200);
     // Tampering with the file on disk is caught before serving, and the job is flagged.
     {
         std::ofstream f(d.path() / "payloads" / (id + ".h5"), std::ios::app);
@@ -361,7 +372,8 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     auto lb = http(dm2.port(), "GET", "/v1/results/" + b).json();
     // Wall time and the per-attempt counters describe the attempt, not the result.
     auto physics_of = [](nlohmann::json s) {
-        for (const char* k : {"wall_time_s", "time_breakdown_s", "steps_this_attempt", "resumed"}) s.erase(k);
+        for (const char* k : {"wall_time_s", "time_breakdown_s", "steps_this_attempt", "resumed"})
+            s.erase(k);
         return s;
     };
     EXPECT_TRUE(la["summary"].value("resumed", false)) << la.dump();
@@ -442,9 +454,10 @@ TEST(ServiceCore, PythonClientSubmitWaitListFetch) {
     Daemon dm(d.path(), fake(5, 20));
     ASSERT_TRUE(dm.start()) << dm.log();
     std::string src = DEMLAB_SOURCE_DIR;
-    auto [rc, out] = run_command("DEMLAB_SERVER=http://127.0.0.1:" + std::to_string(dm.port()) +
-                                 " /usr/bin/python3 " + src + "/tests/service/python_client_check.py " +
-                                 src + "/client/python " + d.path().string() + " 2>&1");
+    auto [rc, out] =
+        run_command("DEMLAB_SERVER=http://127.0.0.1:" + std::to_string(dm.port()) +
+                    " /usr/bin/python3 " + src + "/tests/service/python_client_check.py " + src +
+                    "/client/python " + d.path().string() + " 2>&1");
     EXPECT_EQ(rc, 0) << out;
     EXPECT_NE(out.find("python client ok"), std::string::npos) << out;
 }
