@@ -192,6 +192,7 @@ components:
         state: {type: string, enum: [queued, running, succeeded, failed, cancelling, cancelled]}
         priority: {type: integer}
         spec_hash: {type: string}
+        spec: {type: object, description: "GET /v1/jobs/{id} only: the canonical experiment spec (defaults filled in) whose hash is spec_hash"}
         campaign_id: {type: [string, "null"]}
         progress: {type: number, minimum: 0, maximum: 1}
         strain: {type: [number, "null"]}

@@ -233,7 +233,10 @@ Response handle_get_job(const Request& req, const std::string& id, Services& svc
         r.set("ETag", etag);
         return r;
     }
-    auto r = json_reply(200, catalog::job_to_json(*job));
+    // The one job (not the listing) carries the canonical spec it runs, defaults filled in.
+    auto body = catalog::job_to_json(*job);
+    body["spec"] = nlohmann::json::parse(job->spec, nullptr, false);
+    auto r = json_reply(200, body);
     r.set("ETag", etag);
     r.set("Cache-Control", "no-cache");
     return r;

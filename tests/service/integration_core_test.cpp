@@ -54,6 +54,13 @@ TEST(ServiceCore, SubmitProgressResultPayloadVerifiedByHash) {
     auto job = http(dm.port(), "GET", "/v1/jobs/" + id).json();
     EXPECT_EQ(job["state"], "succeeded");
     EXPECT_DOUBLE_EQ(job["progress"].get<double>(), 1.0);
+    // The job shows the spec it ran; the listing leaves it out.
+    ASSERT_TRUE(job["spec"].is_object()) << job.dump();
+    EXPECT_EQ(job["spec"]["series"], tiny_spec(1)["series"]);
+    EXPECT_EQ(job["spec"]["seed"], 1);
+    auto listed = http(dm.port(), "GET", "/v1/jobs").json();
+    ASSERT_FALSE(listed["items"].empty()) << listed.dump();
+    EXPECT_FALSE(listed["items"][0].contains("spec"));
     EXPECT_EQ(job["attempts"], 1);
     auto res = http(dm.port(), "GET", "/v1/results/" + id);
     ASSERT_EQ(res.status, 200) << res.body;
