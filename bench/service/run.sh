@@ -65,5 +65,7 @@ done
 echo "# real job $rid: $st"
 "$lg" "$rport" get "$clients" "$per" "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
 "$lg" "$rport" get 1 500 "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
+# Open loop: 50 clients offering 500 slice queries/s between them for 3 s.
+"$lg" "$rport" get "$clients" 30 "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96" 500
 kill "$rpid" 2>/dev/null || true
 echo "# reproduce: bench/service/run.sh $clients $per   (DEMLAB_SQLITE_SYNCHRONOUS=NORMAL to compare)"
