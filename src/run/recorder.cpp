@@ -75,8 +75,12 @@ double imposed_slice_mean(double B, int n, double phi, double s, int slices) {
 }
 }  // namespace
 
+namespace {
+VoidCellMark mark(const Instant& now) { return {now.step, now.gamma, now.lambda, now.stage}; }
+}  // namespace
+
 Recorder::Recorder(const spec::ExperimentSpec& spec, store::PayloadWriter& writer)
-    : spec_(spec), w_(writer) {}
+    : spec_(spec), w_(writer), voids_(spec.outputs.void_cell_increment) {}
 
 void Recorder::create_tables() {
     for (const Column& c : kTimeseries)
@@ -107,6 +111,10 @@ bool Recorder::record_due(const dem::Simulation& sim, const Instant& now,
     if (force_profile || now.lambda + eps >= next_profile_) {
         write_profile(sim, now, controller);
         while (next_profile_ <= now.lambda + eps) next_profile_ += spec_.outputs.profile_interval;
+        wrote = true;
+    }
+    if (voids_.due(mark(now))) {
+        voids_.finish(sim, mark(now), w_);
         wrote = true;
     }
     const auto& snaps = spec_.outputs.snapshots;
@@ -245,7 +253,17 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
         w_.append_row(std::string("/profiles/") + kProfiles2d[q].name, rows[q]);
 }
 
+void Recorder::finish(const dem::Simulation& sim, const Instant& now) {
+    voids_.finish(sim, mark(now), w_);
+}
+
 void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, int index) {
+    if (spec_.outputs.void_cells) {
+        // Snapshots closer than the increment cut the previous one short (its attribute
+        // `increment` says by how much).
+        voids_.finish(sim, mark(now), w_);
+        voids_.start(sim, mark(now), index);
+    }
     char group[32];
     std::snprintf(group, sizeof group, "/snapshots/%04d", index);
     const std::string g(group);
@@ -307,13 +325,17 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
 }
 
 std::vector<double> Recorder::save() const {
-    return {next_timeseries_, next_profile_, static_cast<double>(last_stage_),
-            static_cast<double>(next_snapshot_), peak_sigma21_, gamma_at_peak_, max_tracking_error_,
-            max_slab_residual_, last_reading_sigma21_, baseline_sigma21_};
+    std::vector<double> s = {next_timeseries_, next_profile_, static_cast<double>(last_stage_),
+                             static_cast<double>(next_snapshot_), peak_sigma21_, gamma_at_peak_,
+                             max_tracking_error_, max_slab_residual_, last_reading_sigma21_,
+                             baseline_sigma21_};
+    const std::vector<double> v = voids_.save();  // empty unless an increment is pending
+    s.insert(s.end(), v.begin(), v.end());
+    return s;
 }
 
 void Recorder::restore(std::span<const double> s) {
-    if (s.size() != 10) throw std::runtime_error("recorder checkpoint has the wrong size");
+    if (s.size() < 10) throw std::runtime_error("recorder checkpoint has the wrong size");
     next_timeseries_ = s[0];
     next_profile_ = s[1];
     last_stage_ = static_cast<int>(s[2]);
@@ -324,6 +346,7 @@ void Recorder::restore(std::span<const double> s) {
     max_slab_residual_ = s[7];
     last_reading_sigma21_ = s[8];
     baseline_sigma21_ = s[9];
+    voids_.restore(s.subspan(10));
 }
 
 }  // namespace demlab::run

@@ -14,6 +14,7 @@
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
 #include "spec/experiment_spec.hpp"
+#include "run/void_cell_recorder.hpp"
 #include "store/payload_writer.hpp"
 
 namespace demlab::run {
@@ -42,6 +43,8 @@ public:
     void write_profile(const dem::Simulation& sim, const Instant& now,
                        const protocol::BodyForceController* controller);
     void write_snapshot(const dem::Simulation& sim, const Instant& now, int index);
+    /// Writes the void cells of a pending increment cut short by the end of the run.
+    void finish(const dem::Simulation& sim, const Instant& now);
 
     /// Peak sigma21 of the time series so far and where it was, for the summary.
     double peak_sigma21() const { return peak_sigma21_; }
@@ -85,6 +88,7 @@ private:
     double baseline_sigma21_ = std::numeric_limits<double>::quiet_NaN();
     double reading_sin_ = 0.0;
     bool reading_all_ = true;
+    VoidCellRecorder voids_;
 };
 
 }  // namespace demlab::run

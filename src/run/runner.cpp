@@ -458,6 +458,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     }
     // The final state is always recorded.
     recorder.write_profile(sim, instant(), controller ? &*controller : nullptr);
+    recorder.finish(sim, instant());
 
     const double wall = now_s(t0);
     const double search = sim.neighbour_search_seconds() - rebuild_s_at_start;

@@ -36,6 +36,7 @@ constexpr std::array k_catalogue = {
     CodeInfo{diameter_order, 422, "d_min not below d_max"},
     CodeInfo{snapshot_beyond_loading, 422, "Snapshot strain beyond the loading"},
     CodeInfo{field_not_with_accuracy, 422, "Field chosen by the accuracy target"},
+    CodeInfo{void_cells_without_snapshots, 422, "Void cells without snapshots"},
     CodeInfo{campaign_too_large, 422, "Campaign too large"},
     CodeInfo{campaign_member_invalid, 422, "Campaign member invalid"},
     CodeInfo{campaign_zip_lengths, 422, "Zip sweep lists of different lengths"},

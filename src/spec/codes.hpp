@@ -47,6 +47,7 @@ inline constexpr std::string_view field_not_for_condition = "demlab.validation.2
 inline constexpr std::string_view diameter_order = "demlab.validation.204";
 inline constexpr std::string_view snapshot_beyond_loading = "demlab.validation.205";
 inline constexpr std::string_view field_not_with_accuracy = "demlab.validation.206";
+inline constexpr std::string_view void_cells_without_snapshots = "demlab.validation.207";
 // validation: campaigns
 inline constexpr std::string_view campaign_too_large = "demlab.validation.301";
 inline constexpr std::string_view campaign_member_invalid = "demlab.validation.302";

@@ -98,6 +98,7 @@ ExperimentSpec parse_unchecked(const json& c) {
     s.outputs.contact_forces = o.at("contact_forces").get<bool>();
     s.outputs.body_forces = o.at("body_forces").get<bool>();
     s.outputs.void_cells = o.at("void_cells").get<bool>();
+    s.outputs.void_cell_increment = o.at("void_cell_increment").get<double>();
 
     const json& n = c.at("numerics");
     s.numerics.time_step_fraction = optional_member<double>(n, "time_step_fraction");

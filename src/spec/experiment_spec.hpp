@@ -79,6 +79,7 @@ struct Outputs {
     bool contact_forces = false;
     bool body_forces = true;
     bool void_cells = false;
+    double void_cell_increment = 1e-4;  ///< of the driving measure, after each snapshot
 };
 
 /// /numerics/body_force.

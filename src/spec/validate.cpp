@@ -85,6 +85,18 @@ void check_snapshots(const json& request, const json& schema, const detail::Walk
     }
 }
 
+// Void cells start at the snapshots' strains: asking for them without a snapshot records nothing.
+void check_void_cells(const json& request, const json& schema, std::vector<Problem>& out) {
+    const json on = effective_value(request, schema, "/outputs/void_cells");
+    const json snapshots = effective_value(request, schema, "/outputs/snapshots");
+    if (!on.is_boolean() || !on.get<bool>() || !snapshots.is_array() || !snapshots.empty()) return;
+    out.push_back(make_problem(codes::void_cells_without_snapshots, "/outputs/void_cells",
+                               "/outputs/void_cells: true with no outputs.snapshots; void cells "
+                               "are measured from the snapshots' strains (allowed: give "
+                               "outputs.snapshots, or false)",
+                               on, "outputs.snapshots non-empty, or false"));
+}
+
 // With an accuracy target the runner picks the rate and the time step from its calibration, which
 // was measured at the default local damping; a request that also fixes the rate or the time step,
 // or another damping, would get a tolerance nobody checked. (The canonical form fills the
@@ -150,6 +162,7 @@ std::vector<Problem> validate_experiment(const json& request) {
         check_diameters(request, schema, problems);
         check_snapshots(request, schema, ctx, problems);
         check_accuracy(request, schema, ctx, problems);
+        check_void_cells(request, schema, problems);
     }
     return problems;
 }

@@ -206,6 +206,24 @@ TEST(Validate, SnapshotsMustLieWithinTheLoading) {
         has(validate_experiment(r), codes::snapshot_beyond_loading, "/outputs/snapshots/0"));
 }
 
+TEST(Validate, VoidCellsNeedSnapshotsAndAnIncrementInRange) {
+    json r = minimal("I");
+    r["outputs"]["void_cells"] = true;
+    std::vector<Problem> problems = validate_experiment(r);
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].code, codes::void_cells_without_snapshots);
+    EXPECT_EQ(problems[0].pointer, "/outputs/void_cells");
+    EXPECT_NE(problems[0].detail.find("outputs.snapshots"), std::string::npos);
+    r["outputs"]["snapshots"] = {0.0};
+    EXPECT_TRUE(validate_experiment(r).empty());
+    r["outputs"]["void_cell_increment"] = 0.0;
+    EXPECT_TRUE(has(validate_experiment(r), codes::below_minimum, "/outputs/void_cell_increment"));
+    r["outputs"]["void_cell_increment"] = 0.02;
+    problems = validate_experiment(r);
+    ASSERT_TRUE(has(problems, codes::above_maximum, "/outputs/void_cell_increment"));
+    EXPECT_NE(problems[0].allowed.find("0.01"), std::string::npos) << problems[0].allowed;
+}
+
 TEST(Validate, AccuracyAllowsOmittingRateAndTimeStep) {
     json r = minimal();
     r["accuracy"] = {{"sigma21_abs", 0.1}};
