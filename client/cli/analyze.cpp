@@ -128,6 +128,15 @@ AnalyzeCommands& add_analyze_commands(CLI::App& app, AnalyzeCommands& c) {
         ->delimiter(',');
     c.fold->add_option("--max-samples", c.max_samples, "samples per curve")
         ->check(CLI::Range(1, 100000));
+    c.voids = analyze->add_subcommand(
+        "voids", "void cells (outputs.void_cells): microband area fractions, spacing, thickness");
+    c.voids->add_option("files", c.voids_options.files, "payloads with void cells (FILE.h5 ...)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c.voids->add_option("--figure", c.voids_options.figure,
+                        "draw PREFIX-NNNN.png/.svg: cells shaded by their shear ratio");
+    c.voids->add_option("--grid", c.voids_options.grid, "grid of the autocorrelation (D50)")
+        ->check(CLI::Range(0.01, 5.0));
     return c;
 }
 
@@ -135,6 +144,7 @@ int run_analyze(const AnalyzeCommands& c) {
     try {
         if (c.table2 && c.table2->parsed()) return table2(c);
         if (c.fold && c.fold->parsed()) return fold(c);
+        if (c.voids && c.voids->parsed()) return analyze_voids(c.voids_options);
         return 0;
     } catch (const analysis::FitError& e) {
         std::cerr << "demlab analyze: " << e.what() << "\n";

@@ -61,12 +61,13 @@ _demlab() {
                 if [[ $cur == -* ]]; then
                     COMPREPLY=($(compgen -W "--help" -- "$cur"))
                 else
-                    COMPREPLY=($(compgen -W "table2 fold" -- "$cur"))
+                    COMPREPLY=($(compgen -W "table2 fold voids" -- "$cur"))
                 fi
                 return
             fi
             opts="--help"
             [[ $sub == fold ]] && opts="--edges-pp --edges-p --grid --max-samples --help"
+            [[ $sub == voids ]] && opts="--figure --grid --help"
             files=h5
             ;;
         *) return ;;
