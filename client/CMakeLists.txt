@@ -1,5 +1,5 @@
 # demlab: the command-line client (synchronous Beast; its only Beast TU is cli/http_client.cpp).
-add_executable(demlab cli/main.cpp cli/http_client.cpp cli/fetch.cpp cli/export_command.cpp cli/analyze.cpp cli/analyze_voids.cpp
+add_executable(demlab cli/main.cpp cli/http_client.cpp cli/fetch.cpp cli/export_command.cpp cli/analyze.cpp cli/analyze_voids.cpp cli/analyze_bands.cpp
                cli/reproduce_command.cpp)
 target_include_directories(demlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # demlab_server_core supplies the spec gateway, the runner adapter (`demlab run`) and SHA-256;

@@ -137,6 +137,23 @@ AnalyzeCommands& add_analyze_commands(CLI::App& app, AnalyzeCommands& c) {
                         "draw PREFIX-NNNN.png/.svg: cells shaded by their shear ratio");
     c.voids->add_option("--grid", c.voids_options.grid, "grid of the autocorrelation (D50)")
         ->check(CLI::Range(0.01, 5.0));
+    BandsOptions& b = c.bands_options;
+    c.bands = analyze->add_subcommand(
+        "bands", "Series I shear bands: tracks, windows or phase-plane loops from gamma(x2)");
+    c.bands->add_option("file", b.file, "payload (FILE.h5)")->required()->check(CLI::ExistingFile);
+    c.bands->add_option("--table", b.table, "tracks (default), windows or loops")
+        ->check(CLI::IsMember({"tracks", "windows", "loops"}));
+    c.bands->add_option("--window", b.bands.window, "window width in mean strain")
+        ->check(CLI::Range(1e-6, 1.0));
+    c.bands->add_option("--step", b.bands.step, "between window starts in mean strain")
+        ->check(CLI::Range(1e-6, 1.0));
+    c.bands->add_option("--threshold", b.bands.threshold, "local/mean increment above which a band")
+        ->check(CLI::Range(1.0001, 1000.0));
+    c.bands->add_option("--match", b.bands.match_distance, "D50 a band may move between windows")
+        ->check(CLI::Range(1e-3, 1e4));
+    c.bands->add_option("--reference", b.reference, "loops: mean strain of the reference row");
+    c.bands->add_option("--every", b.every, "loops: mean strain between loops")
+        ->check(CLI::Range(1e-6, 1.0));
     return c;
 }
 
@@ -145,6 +162,7 @@ int run_analyze(const AnalyzeCommands& c) {
         if (c.table2 && c.table2->parsed()) return table2(c);
         if (c.fold && c.fold->parsed()) return fold(c);
         if (c.voids && c.voids->parsed()) return analyze_voids(c.voids_options);
+        if (c.bands && c.bands->parsed()) return analyze_bands(c.bands_options);
         return 0;
     } catch (const analysis::FitError& e) {
         std::cerr << "demlab analyze: " << e.what() << "\n";

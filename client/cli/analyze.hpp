@@ -4,10 +4,12 @@
 //   demlab analyze table2 FILE.h5...          Series IV incremental moduli (paper Table 2)
 //   demlab analyze fold FILE.h5... [options]  Series III folded, binned, averaged sigma21 curves
 //   demlab analyze voids FILE.h5... [--figure PREFIX]  void cells and microbands (analyze_voids.hpp)
+//   demlab analyze bands FILE.h5 [options]  Series I shear bands (analyze_bands.hpp)
 #include <CLI/CLI.hpp>
 #include <string>
 #include <vector>
 
+#include "cli/analyze_bands.hpp"
 #include "cli/analyze_voids.hpp"
 
 namespace demlab::client {
@@ -17,6 +19,8 @@ struct AnalyzeCommands {
     CLI::App* fold = nullptr;
     CLI::App* voids = nullptr;
     VoidsOptions voids_options;
+    CLI::App* bands = nullptr;
+    BandsOptions bands_options;
     std::vector<std::string> files;
     std::vector<double> edges_pp{-1.0, 0.0};                     // gamma'' D50^2 / gamma
     std::vector<double> edges_p{0.0, 0.1, 0.25, 0.5, 1.0, 2.0};  // |gamma' D50 / gamma|

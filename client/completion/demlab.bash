@@ -61,13 +61,14 @@ _demlab() {
                 if [[ $cur == -* ]]; then
                     COMPREPLY=($(compgen -W "--help" -- "$cur"))
                 else
-                    COMPREPLY=($(compgen -W "table2 fold voids" -- "$cur"))
+                    COMPREPLY=($(compgen -W "table2 fold voids bands" -- "$cur"))
                 fi
                 return
             fi
             opts="--help"
             [[ $sub == fold ]] && opts="--edges-pp --edges-p --grid --max-samples --help"
             [[ $sub == voids ]] && opts="--figure --grid --help"
+            [[ $sub == bands ]] && opts="--table --window --step --threshold --match --reference --every --help"
             files=h5
             ;;
         *) return ;;

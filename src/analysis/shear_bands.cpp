@@ -161,7 +161,7 @@ BandAnalysis find_bands(const StrainProfiles& p, const BandOptions& o) {
     return a;
 }
 
-std::vector<PhasePoint> phase_loop(const StrainProfiles& p, std::size_t ref, std::size_t row,
+std::vector<LoopPoint> phase_loop(const StrainProfiles& p, std::size_t ref, std::size_t row,
                                    double centre, double half_width) {
     const auto m = static_cast<int>(p.x2.size());
     if (ref >= p.gamma.size() || row >= p.gamma.size())
@@ -171,7 +171,7 @@ std::vector<PhasePoint> phase_loop(const StrainProfiles& p, std::size_t ref, std
         const int q = ((k % m) + m) % m;
         return p.gamma[row][q] - p.gamma[ref][q];
     };
-    std::vector<PhasePoint> out;
+    std::vector<LoopPoint> out;
     const int c = static_cast<int>(std::floor(wrap(centre, p.l2) / h));
     const int reach = std::min(m / 2, static_cast<int>(std::ceil(half_width / h)));
     for (int k = c - reach; k <= c + reach; ++k)

@@ -68,14 +68,14 @@ BandAnalysis find_bands(const StrainProfiles& profiles, const BandOptions& optio
 std::vector<Band> bands_of(const std::vector<double>& ratio, double l2, double threshold);
 
 /// One point of a phase-plane loop: strains relative to the reference row.
-struct PhasePoint {
+struct LoopPoint {
     double x2 = 0.0, dgamma = 0.0, dgamma_p = 0.0;
 };
 
 /// γ − γ_ref and its x2-derivative (periodic central differences) at the slices within
 /// half_width of centre (periodic), in order of x2 across the band: the loop of Fig.
 /// phase_plane_band for one row.
-std::vector<PhasePoint> phase_loop(const StrainProfiles& profiles, std::size_t reference_row,
+std::vector<LoopPoint> phase_loop(const StrainProfiles& profiles, std::size_t reference_row,
                                    std::size_t row, double centre, double half_width);
 
 }  // namespace demlab::analysis
