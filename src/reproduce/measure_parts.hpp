@@ -1,6 +1,7 @@
 #pragma once
 // The per-series parts of measure() (measurements.hpp), each in its own file.
 
+#include <filesystem>
 #include <limits>
 #include <span>
 #include <vector>
@@ -14,6 +15,8 @@ namespace demlab::reproduce {
 /// Fig. Gammapp: the paper took them "at locations x2 at which Γ' was zero".
 inline constexpr double k_zero_first_gradient = 0.1;
 
+/// Series I from its payload files (void cells and strain profiles).
+SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const ScaleSettings& s);
 SeriesII measure_series_ii(const std::vector<PayloadData>& runs, const ScaleSettings& s);
 /// Series II runs give the n = 0 point (their slices are samples with γ'' = γ' = 0).
 SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,

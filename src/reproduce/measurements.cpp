@@ -26,6 +26,7 @@ Estimate estimate_of(const std::vector<double>& values) {
 Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) {
     Measurements m;
     std::vector<PayloadData> ii, iii, iv;
+    std::vector<std::filesystem::path> series_i;
     for (std::size_t i = 0; i < plan.jobs.size() && i < outcomes.size(); ++i) {
         const auto& job = plan.jobs[i];
         if (!outcomes[i].ok) {
@@ -33,6 +34,10 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
             continue;
         }
         if (job.series_name == "assembly") continue;
+        if (job.series_name == "I") {  // read by measure_series_i: void cells and profiles
+            series_i.push_back(outcomes[i].payload);
+            continue;
+        }
         try {
             PayloadData d = read_payload(outcomes[i].payload);
             if (m.code_version.empty()) m.code_version = d.summary.value("code_version", "");
@@ -44,6 +49,7 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
             m.failed_jobs.push_back(job.name + ": unreadable payload: " + e.what());
         }
     }
+    m.series_i = measure_series_i(series_i, plan.settings);
     m.series_ii = measure_series_ii(ii, plan.settings);
     m.small_strain = measure_small_strain(ii, iii, plan.settings);
     m.series_iii = measure_series_iii(iii, m.series_ii, plan.settings);

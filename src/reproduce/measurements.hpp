@@ -59,7 +59,19 @@ struct SeriesIV {
     std::string why_not;
 };
 
+/// Series I (§4.1): microbands from the void cells at small strain (one sample per run and
+/// snapshot) and the persistent shear band from the strain profiles (one per run that has one).
+struct SeriesI {
+    int runs = 0;
+    Estimate microband_spacing, microband_thickness;  ///< D50, along x2
+    Estimate fraction_above_2, fraction_above_3;      ///< area fractions of |L12/γ̇| > 2, > 3
+    Estimate band_thickness;                          ///< D50, the persistent band's last window
+    Estimate persistent_since;                        ///< γ̄ where it became persistent
+    std::string why_not_microbands, why_not_band;
+};
+
 struct Measurements {
+    SeriesI series_i;
     SeriesII series_ii;
     SmallStrain small_strain;
     SeriesIII series_iii;

@@ -86,6 +86,15 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     ii["loading"]["gamma_max"] = s.gamma_max_ii;
     out.push_back(campaign("Series II: uniform shear", ii, {{"seed", s.seeds}}));
 
+    if (s.gamma_max_i > 0.0) {
+        json i = base_experiment(s, "I");
+        i["loading"]["gamma_max"] = s.gamma_max_i;
+        i["outputs"]["snapshots"] = s.void_strains;
+        i["outputs"]["void_cells"] = !s.void_strains.empty();
+        i["outputs"]["void_cell_increment"] = s.void_increment;
+        out.push_back(campaign("Series I: unconstrained shear", i, {{"seed", s.seeds}}));
+    }
+
     json iv = base_experiment(s, "IV");
     iv["loading"]["n"] = s.n_iv;
     iv["loading"]["increment"] = {{"size", s.increment}};

@@ -61,6 +61,8 @@ ScaleSettings settings_for(Scale s) {
             c.gamma_o = {0.001};
             c.n_iv = 1;
             c.increment = 5e-4;
+            c.gamma_max_i = 3e-4;  // void cells only: too short for shear bands
+            c.void_strains = {1e-4};
             break;
         case Scale::small:
             c.particles = 800;
@@ -75,6 +77,8 @@ ScaleSettings settings_for(Scale s) {
             c.gamma_o = {0.005, 0.01};
             c.n_iv = 1;
             c.profile_interval = 1e-4;
+            c.gamma_max_i = 0.04;
+            c.void_strains = {1e-4, 1e-3};
             break;
         case Scale::full:  // the paper's campaign (§2.8): 10,020 disks, n = 1..8, seven γo
             c.particles = 10020;
@@ -86,6 +90,8 @@ ScaleSettings settings_for(Scale s) {
             c.phases_iii = 6;
             c.gamma_o = {0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05};
             c.n_iv = 2;
+            c.gamma_max_i = 0.05;
+            c.void_strains = {1e-4, 1e-3};
             break;
     }
     return c;

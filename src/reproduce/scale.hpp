@@ -30,6 +30,12 @@ struct ScaleSettings {
     std::vector<double> gamma_o;  ///< Series IV uniform stages
     int n_iv = 1;                 ///< Series IV sinusoid
     double increment = 1e-3;      ///< Series IV increment size
+    /// Series I (unconstrained): total strain (0: no Series I job), the strains at which void
+    /// cells are recorded over void_increment, and the shear-band windows.
+    double gamma_max_i = 0.0;
+    std::vector<double> void_strains;
+    double void_increment = 1e-4;
+    double band_window = 0.005, band_step = 0.0025;
     /// Initial (small-strain) moduli are the slope of σ21 over 0 <= γ <= this strain.
     double small_strain_limit = 5e-4;
 };

@@ -1,0 +1,62 @@
+// Series I (§4.1): microbands from the void cells recorded at small strain, and the persistent
+// shear band from the strain profiles γ(x2).
+#include <cmath>
+#include <cstdio>
+
+#include "analysis/shear_bands.hpp"
+#include "reproduce/band_data.hpp"
+#include "reproduce/measure_parts.hpp"
+#include "reproduce/void_data.hpp"
+
+namespace demlab::reproduce {
+
+SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const ScaleSettings& s) {
+    SeriesI out;
+    out.runs = static_cast<int>(runs.size());
+    std::vector<double> spacing, thickness, f2, f3, band, since;
+    for (const auto& path : runs) {
+        for (const auto& snap : read_void_cells(path)) {
+            if (snap.cells.empty()) continue;
+            const auto m = analysis::microband_measures(snap.cells, snap.l1, snap.l2, snap.offset);
+            spacing.push_back(m.spacing);
+            thickness.push_back(m.thickness);
+            f2.push_back(m.area_fraction_above[0]);
+            f3.push_back(m.area_fraction_above[1]);
+        }
+        const analysis::StrainProfiles p = read_strain_profiles(path);
+        if (p.gamma.size() < 2 || p.mean_gamma.back() - p.mean_gamma.front() < s.band_window)
+            continue;
+        analysis::BandOptions o;
+        o.window = s.band_window;
+        o.step = s.band_step;
+        const analysis::BandAnalysis a = analysis::find_bands(p, o);
+        // The persistent band: active in the last window, the longest-running if several.
+        const analysis::BandTrack* best = nullptr;
+        for (const auto& t : a.tracks)
+            if (t.persistent && (!best || t.persistent_since < best->persistent_since)) best = &t;
+        if (best) {
+            band.push_back(best->thicknesses.back());
+            since.push_back(best->persistent_since);
+        }
+    }
+    out.microband_spacing = estimate_of(spacing);
+    out.microband_thickness = estimate_of(thickness);
+    out.fraction_above_2 = estimate_of(f2);
+    out.fraction_above_3 = estimate_of(f3);
+    out.band_thickness = estimate_of(band);
+    out.persistent_since = estimate_of(since);
+    if (runs.empty()) {
+        out.why_not_microbands = out.why_not_band = "no Series I run at this scale";
+    } else {
+        if (out.microband_spacing.n == 0) out.why_not_microbands = "no periodic microband pattern";
+        if (out.band_thickness.n == 0) {
+            char buf[128];
+            std::snprintf(buf, sizeof buf, "no persistent band in windows of %.3g to γ = %.3g",
+                          s.band_window, s.gamma_max_i);
+            out.why_not_band = buf;
+        }
+    }
+    return out;
+}
+
+}  // namespace demlab::reproduce
