@@ -29,9 +29,10 @@ void require_writable_dir(const std::filesystem::path& dir, const char* option) 
 
 void print_plan(const Plan& plan, std::ostream& log) {
     log << "demlab reproduce: scale " << to_string(plan.settings.scale) << ", " << plan.jobs.size()
-        << " jobs (" << plan.count("assembly") << " assemblies, " << plan.count("II")
-        << " Series II, " << plan.count("III") << " Series III, " << plan.count("IV")
-        << " Series IV), " << plan.settings.particles << " disks each\n";
+        << " jobs (" << plan.count("assembly") << " assemblies, " << plan.count("I")
+        << " Series I, " << plan.count("II") << " Series II, " << plan.count("III")
+        << " Series III, " << plan.count("IV") << " Series IV), " << plan.settings.particles
+        << " disks each\n";
 }
 }  // namespace
 
