@@ -9,61 +9,71 @@
 #include "reproduce/void_data.hpp"
 
 namespace demlab::reproduce {
+namespace {
+
+struct Samples {
+    std::vector<double> spacing, thickness, f2, f3, band, since;
+};
+
+void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samples& out) {
+    for (const auto& snap : read_void_cells(path)) {
+        if (snap.cells.empty()) continue;
+        const auto m = analysis::microband_measures(snap.cells, snap.l1, snap.l2, snap.offset);
+        out.spacing.push_back(m.spacing);
+        out.thickness.push_back(m.thickness);
+        out.f2.push_back(m.area_fraction_above[0]);
+        out.f3.push_back(m.area_fraction_above[1]);
+    }
+    const analysis::StrainProfiles p = read_strain_profiles(path);
+    if (p.gamma.size() < 2 || p.mean_gamma.back() - p.mean_gamma.front() < s.band_window) return;
+    analysis::BandOptions o;
+    o.window = s.band_window;
+    o.step = s.band_step;
+    const analysis::BandAnalysis a = analysis::find_bands(p, o);
+    // The persistent band: active in the last window, the longest-running if several.
+    const analysis::BandTrack* best = nullptr;
+    for (const auto& t : a.tracks)
+        if (t.persistent && (!best || t.persistent_since < best->persistent_since)) best = &t;
+    if (best) {
+        out.band.push_back(best->thicknesses.back());
+        out.since.push_back(best->persistent_since);
+    }
+}
+
+}  // namespace
 
 SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const ScaleSettings& s) {
     SeriesI out;
     out.runs = static_cast<int>(runs.size());
-    std::vector<double> spacing, thickness, f2, f3, band, since;
+    Samples x;
     std::string failures;
-    for (const auto& path : runs) try {
-            for (const auto& snap : read_void_cells(path)) {
-                if (snap.cells.empty()) continue;
-                const auto m =
-                    analysis::microband_measures(snap.cells, snap.l1, snap.l2, snap.offset);
-                spacing.push_back(m.spacing);
-                thickness.push_back(m.thickness);
-                f2.push_back(m.area_fraction_above[0]);
-                f3.push_back(m.area_fraction_above[1]);
-            }
-            const analysis::StrainProfiles p = read_strain_profiles(path);
-            if (p.gamma.size() < 2 || p.mean_gamma.back() - p.mean_gamma.front() < s.band_window)
-                continue;
-            analysis::BandOptions o;
-            o.window = s.band_window;
-            o.step = s.band_step;
-            const analysis::BandAnalysis a = analysis::find_bands(p, o);
-            // The persistent band: active in the last window, the longest-running if several.
-            const analysis::BandTrack* best = nullptr;
-            for (const auto& t : a.tracks)
-                if (t.persistent && (!best || t.persistent_since < best->persistent_since))
-                    best = &t;
-            if (best) {
-                band.push_back(best->thicknesses.back());
-                since.push_back(best->persistent_since);
-            }
+    for (const auto& path : runs) {
+        try {
+            measure_run(path, s, x);
         } catch (const std::exception& e) {  // one unreadable run is reported, not fatal
             failures += (failures.empty() ? "" : "; ") + path.filename().string() + ": " + e.what();
         }
-    out.microband_spacing = estimate_of(spacing);
-    out.microband_thickness = estimate_of(thickness);
-    out.fraction_above_2 = estimate_of(f2);
-    out.fraction_above_3 = estimate_of(f3);
-    out.band_thickness = estimate_of(band);
-    out.persistent_since = estimate_of(since);
+    }
+    out.microband_spacing = estimate_of(x.spacing);
+    out.microband_thickness = estimate_of(x.thickness);
+    out.fraction_above_2 = estimate_of(x.f2);
+    out.fraction_above_3 = estimate_of(x.f3);
+    out.band_thickness = estimate_of(x.band);
+    out.persistent_since = estimate_of(x.since);
     if (runs.empty()) {
         out.why_not_microbands = out.why_not_band = "no Series I run at this scale";
-    } else {
-        if (out.microband_spacing.n == 0) out.why_not_microbands = "no periodic microband pattern";
-        if (out.band_thickness.n == 0) {
-            char buf[128];
-            std::snprintf(buf, sizeof buf, "no persistent band in windows of %.3g to γ = %.3g",
-                          s.band_window, s.gamma_max_i);
-            out.why_not_band = buf;
-        }
-        if (!failures.empty()) {
-            out.why_not_microbands += (out.why_not_microbands.empty() ? "" : "; ") + failures;
-            out.why_not_band += (out.why_not_band.empty() ? "" : "; ") + failures;
-        }
+        return out;
+    }
+    if (out.microband_spacing.n == 0) out.why_not_microbands = "no periodic microband pattern";
+    if (out.band_thickness.n == 0) {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "no persistent band in windows of %.3g to γ = %.3g",
+                      s.band_window, s.gamma_max_i);
+        out.why_not_band = buf;
+    }
+    if (!failures.empty()) {
+        out.why_not_microbands += (out.why_not_microbands.empty() ? "" : "; ") + failures;
+        out.why_not_band += (out.why_not_band.empty() ? "" : "; ") + failures;
     }
     return out;
 }
