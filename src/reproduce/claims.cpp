@@ -180,22 +180,20 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
         // Series I (§4.1): microbands from the void cells at small strain, and the persistent
         // shear band from the strain profiles (src/analysis/microbands.hpp, shear_bands.hpp).
         const SeriesI& i = m.series_i;
-        const std::string per_snapshot =
-            std::to_string(i.microband_spacing.n) + " void-cell snapshots of " +
-            std::to_string(i.runs) + " Series I runs";
+        const std::string per_snapshot = std::to_string(i.microband_spacing.n) +
+                                         " void-cell snapshots of " + std::to_string(i.runs) +
+                                         " Series I runs";
         Claim sp = from_estimate("microband spacing along x2, Series I void cells (D50)",
                                  "§4.1, Fig. micro_bands", "3.5–8 D50", 3.5, 8.0,
                                  i.microband_spacing, per_snapshot);
-        Claim th = from_estimate("microband thickness along x2, Series I void cells (D50)",
-                                 "§4.1, Fig. micro_bands", "1.5–2.5 D50", 1.5, 2.5,
-                                 i.microband_thickness,
-                                 std::to_string(i.microband_thickness.n) +
-                                     " void-cell snapshots of " + std::to_string(i.runs) +
-                                     " Series I runs");
+        Claim th =
+            from_estimate("microband thickness along x2, Series I void cells (D50)",
+                          "§4.1, Fig. micro_bands", "1.5–2.5 D50", 1.5, 2.5, i.microband_thickness,
+                          std::to_string(i.microband_thickness.n) + " void-cell snapshots of " +
+                              std::to_string(i.runs) + " Series I runs");
         Claim fr = from_estimate("area fraction of void cells shearing > 2× the mean, Series I",
                                  "§4.1, Fig. micro_bands", "shown, not stated", -inf, inf,
-                                 i.fraction_above_2,
-                                 per_snapshot);
+                                 i.fraction_above_2, per_snapshot);
         Claim band = from_estimate("persistent shear band thickness, Series I (D50)",
                                    "§4.1, Fig. displacements_250", "about 20 D50", 15.0, 25.0,
                                    i.band_thickness,
@@ -204,11 +202,14 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
         sp.note = th.note = fr.note = i.why_not_microbands;
         band.note = i.why_not_band;
         if (band.note.empty())
-            band.note = "full width at half of the peak local/mean increment, in the last window";
+            band.note =
+                "full width at half of the peak local/mean increment, in the last window; a band "
+                "cannot be thicker than a fraction of the cell height (the paper's: 134 D50)";
         for (Claim* c : {&sp, &th, &fr, &band}) out.push_back(std::move(*c));
     }
-    for (const char* q : {"dilation rate independent of γ' and γ'' (abstract, §5.4)",
-                          "mean particle rotation equals the mean-field rotation (abstract, §5.5)"}) {
+    for (const char* q :
+         {"dilation rate independent of γ' and γ'' (abstract, §5.4)",
+          "mean particle rotation equals the mean-field rotation (abstract, §5.5)"}) {
         Claim c = make_claim(q, "", "qualitative");
         c.note = "not part of this reproduction's campaign";
         out.push_back(c);
