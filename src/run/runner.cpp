@@ -67,7 +67,7 @@ Unpacked unpack(const std::vector<std::byte>& in) {
         const auto len = get_u64();
         if ((in.size() - pos) / sizeof(double) < len) throw std::runtime_error("checkpoint state truncated");
         std::vector<double> v(len);
-        std::memcpy(v.data(), in.data() + pos, len * sizeof(double));
+        if (len > 0) std::memcpy(v.data(), in.data() + pos, len * sizeof(double));  // empty: no pointer
         pos += len * sizeof(double);
         u.parts.push_back(std::move(v));
     }
