@@ -33,7 +33,7 @@ TEST(Microbands, BandsOfKnownThicknessAndSpacing) {
     EXPECT_NEAR(m.correlation[0], 1.0, 1e-12);
 }
 
-TEST(Microbands, BandsAcrossASheardCellAndCoarseCells) {
+TEST(Microbands, BandsInAShearedCellWithCoarseCells) {
     // Cells of 1 D50 (about a void's size) in a cell with a Lees-Edwards offset.
     const double l1 = 12, l2 = 48, t = 2.0, lambda = 8.0, off = 1.0;
     auto cells = banded(l1, l2, 1.0, t, lambda, 3.0);
