@@ -67,7 +67,7 @@ Unpacked unpack(const std::vector<std::byte>& in) {
         const auto len = get_u64();
         if ((in.size() - pos) / sizeof(double) < len) throw std::runtime_error("checkpoint state truncated");
         std::vector<double> v(len);
-        std::memcpy(v.data(), in.data() + pos, len * sizeof(double));
+        if (len > 0) std::memcpy(v.data(), in.data() + pos, len * sizeof(double));  // empty: no pointer
         pos += len * sizeof(double);
         u.parts.push_back(std::move(v));
     }
@@ -458,6 +458,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     }
     // The final state is always recorded.
     recorder.write_profile(sim, instant(), controller ? &*controller : nullptr);
+    recorder.finish(sim, instant());
 
     const double wall = now_s(t0);
     const double search = sim.neighbour_search_seconds() - rebuild_s_at_start;
