@@ -3,8 +3,9 @@
 // `demlab fetch`), printed as CSV for scripts and plots.
 //   demlab analyze table2 FILE.h5...          Series IV incremental moduli (paper Table 2)
 //   demlab analyze fold FILE.h5... [options]  Series III folded, binned, averaged sigma21 curves
-//   demlab analyze voids FILE.h5... [--figure PREFIX]  void cells and microbands (analyze_voids.hpp)
-//   demlab analyze bands FILE.h5 [options]  Series I shear bands (analyze_bands.hpp)
+//   demlab analyze voids FILE.h5... [--figure PREFIX]  void cells and microbands
+//   (analyze_voids.hpp) demlab analyze bands FILE.h5 [options]  Series I shear bands
+//   (analyze_bands.hpp)
 #include <CLI/CLI.hpp>
 #include <string>
 #include <vector>

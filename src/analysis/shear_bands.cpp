@@ -162,7 +162,7 @@ BandAnalysis find_bands(const StrainProfiles& p, const BandOptions& o) {
 }
 
 std::vector<LoopPoint> phase_loop(const StrainProfiles& p, std::size_t ref, std::size_t row,
-                                   double centre, double half_width) {
+                                  double centre, double half_width) {
     const auto m = static_cast<int>(p.x2.size());
     if (ref >= p.gamma.size() || row >= p.gamma.size())
         throw std::invalid_argument("phase_loop: row out of range");

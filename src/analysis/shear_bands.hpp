@@ -76,6 +76,6 @@ struct LoopPoint {
 /// half_width of centre (periodic), in order of x2 across the band: the loop of Fig.
 /// phase_plane_band for one row.
 std::vector<LoopPoint> phase_loop(const StrainProfiles& profiles, std::size_t reference_row,
-                                   std::size_t row, double centre, double half_width);
+                                  std::size_t row, double centre, double half_width);
 
 }  // namespace demlab::analysis

@@ -1,12 +1,11 @@
-// outputs.void_cells on a 400-disk Series I run: the recorded cells tile the torus (F = E - V, areas
-// sum to the cell), their area-weighted gradients sum to the cell's own increment, and a run
+// outputs.void_cells on a 400-disk Series I run: the recorded cells tile the torus (F = E - V,
+// areas sum to the cell), their area-weighted gradients sum to the cell's own increment, and a run
 // resumed from a checkpoint taken inside an increment writes the same cells.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <numeric>
-
-#include <gtest/gtest.h>
 
 #include "store/payload_reader.hpp"
 #include "support/run_support.hpp"
