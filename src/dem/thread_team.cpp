@@ -1,6 +1,7 @@
 #include "dem/thread_team.hpp"
 
 #include <chrono>
+#include <thread>
 
 namespace demlab::dem {
 
@@ -10,6 +11,7 @@ namespace {
 // of microseconds on a virtual machine) out of the step, while a long wait (between the steps of
 // a paused run) still sleeps.
 constexpr auto kSpinFor = std::chrono::microseconds(500);
+constexpr auto kSpinAlone = std::chrono::microseconds(20);
 
 /// Tells the core that this is a spin-wait, so that a hyperthread sibling (the two vCPUs of a
 /// virtual machine may be one core) keeps the execution units: a bare load loop slowed the
@@ -25,13 +27,17 @@ inline void cpu_relax() {
 /// Spins until done() or kSpinFor has passed; true if done() came true.
 template <class Done>
 bool spin_until(Done&& done) {
-    const auto until = std::chrono::steady_clock::now() + kSpinFor;
+    const auto start = std::chrono::steady_clock::now();
     for (;;) {
         for (int k = 0; k < 64; ++k) {
             if (done()) return true;
             cpu_relax();
         }
-        if (std::chrono::steady_clock::now() > until) return done();
+        const auto waited = std::chrono::steady_clock::now() - start;
+        if (waited > kSpinFor) return done();
+        // More threads than free cores (several jobs at once, or a team larger than the
+        // machine): past a short wait, let the thread being waited for have this core.
+        if (waited > kSpinAlone) std::this_thread::yield();
     }
 }
 }  // namespace
