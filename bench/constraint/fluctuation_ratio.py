@@ -16,11 +16,12 @@ Runs whose spec is unchanged are read back from --out instead of rerun.
 import argparse
 import json
 import os
-import subprocess
 import sys
 
 import h5py
 import numpy as np
+
+from probe_run import run_probe
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -41,17 +42,6 @@ def spec_for(series, args, snapshots):
     if series == "II" and args.body_force:
         spec["numerics"]["body_force"] = json.loads(args.body_force)
     return spec
-
-
-def run(probe, spec, out_h5):
-    path = out_h5 + ".json"
-    if os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec:
-        return
-    with open(path, "w") as f:
-        json.dump(spec, f)
-    p = subprocess.run([probe, path, out_h5], capture_output=True, text=True)
-    if p.returncode != 0:
-        sys.exit(f"run_probe failed for {path}:\n{p.stderr[-2000:]}")
 
 
 def fluctuation_rms(snap, ref_y, l2, slices, prev=None):
@@ -108,7 +98,7 @@ def main():
             c for c in args.body_force if c.isalnum() or c == ".")
         files[series] = os.path.join(args.out,
                                      f"series_{series}_{args.particles}_s{args.seed}{tag}.h5")
-        run(args.probe, spec_for(series, args, snapshots), files[series])
+        run_probe(args.probe, spec_for(series, args, snapshots), files[series])
     print(f"# {args.particles} disks, seed {args.seed}, fluctuation about the mean of "
           f"{args.slices} slices (linear fit in each), mass-weighted RMS in D50")
     print("# total: displacement since the start of shear; increment: since the previous snapshot "

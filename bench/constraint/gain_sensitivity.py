@@ -12,14 +12,14 @@ amplifies any perturbation, so that is the floor below which no setting can be t
       [--gamma-max 0.02] [--out DIR]
 """
 import argparse
-import json
 import math
 import os
-import subprocess
 import sys
 
 import h5py
 import numpy as np
+
+from probe_run import run_probe
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -49,13 +49,8 @@ def spec_for(series, args, body_force, fraction=None):
 
 
 def run(probe, spec, out_h5):
-    path = out_h5 + ".json"
-    if not (os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec):
-        with open(path, "w") as f:
-            json.dump(spec, f)
-        p = subprocess.run([probe, path, out_h5], capture_output=True, text=True)
-        if p.returncode != 0:
-            sys.exit(f"run_probe failed for {path}:\n{p.stderr[-2000:]}")
+    """sigma21 / p0 against the driving measure, sorted by it."""
+    run_probe(probe, spec, out_h5)
     with h5py.File(out_h5, "r") as f:
         lam, s21, s22 = (f["timeseries/" + k][:] for k in ("lambda", "sigma21", "sigma22"))
     order = np.argsort(lam, kind="stable")
