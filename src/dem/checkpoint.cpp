@@ -24,9 +24,14 @@ class Writer {
     }
     template <class T>
     void vec(const std::vector<T>& v) {
-        pod(static_cast<std::uint64_t>(v.size()));
+        prefix(v, v.size());
+    }
+    /// The first n entries of v, read back by Reader::prefix as a vector of n.
+    template <class T>
+    void prefix(const std::vector<T>& v, std::size_t n) {
+        pod(static_cast<std::uint64_t>(n));
         const auto* p = reinterpret_cast<const std::byte*>(v.data());
-        out_.insert(out_.end(), p, p + v.size() * sizeof(T));
+        out_.insert(out_.end(), p, p + n * sizeof(T));
     }
     // bool and enums travel as bytes: a reader must be able to refuse values they cannot hold.
     void flag(const bool& b) { pod(static_cast<std::uint8_t>(b ? 1 : 0)); }
@@ -54,6 +59,10 @@ class Reader {
         v.resize(n);
         if (n != 0) std::memcpy(v.data(), in_.data() + pos_, n * sizeof(T));  // data() may be null
         pos_ += n * sizeof(T);
+    }
+    template <class T>
+    void prefix(std::vector<T>& v, std::size_t /*n: checked with the other sizes*/) {
+        vec(v);
     }
     void flag(bool& b) {
         std::uint8_t v = 0;
@@ -109,9 +118,10 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.pod(s.density_);
     io.vec(s.kin_);
     io.vec(s.mass_);
-    io.vec(s.fx_);
-    io.vec(s.fy_);
-    io.vec(s.tq_);
+    // The forces without the threads' gather slots (index_partner_rows adds those back).
+    io.prefix(s.fx_, s.kin_.size());
+    io.prefix(s.fy_, s.kin_.size());
+    io.prefix(s.tq_, s.kin_.size());
     io.vec(s.theta_);
     io.vec(s.id_);
     io.vec(s.imx_);

@@ -39,8 +39,8 @@ struct ChunkArrays {
 }  // namespace
 
 void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
-    const std::size_t i0 = block * kBlock;
-    const std::size_t i1 = std::min(size(), i0 + kBlock);
+    const std::size_t i0 = block_begin(block);
+    const std::size_t i1 = block_begin(block + 1);
     const double l1 = cell_.l1(), l2 = cell_.l2(), off = cell_.offset();
     const kernel::LawConstants c{law_.kn, law_.kt, law_.friction, numerics_.dt,
                                  law_.normal_damping};
@@ -50,11 +50,11 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
     const kernel::KernelFn contact_kernel = kernel::selected_kernels().fn[static_cast<int>(
         kernel::law_variant(damped, law_.lammps_conventions))][equal ? 1 : 0];
     // Reactions go straight onto j, except (several threads) onto a particle that rows of
-    // another thread also load: those go to partner_ for particle_pass's gather. Every pair's
-    // partner_ entry and slide flag, which only the contact diagnostics read, are kept for the
-    // last step of a run() call.
+    // another thread also load: those go to the pair's slot (pair_target_) for particle_pass's
+    // gather. Every pair's partner_ entry and slide flag, which only the contact diagnostics
+    // read, are kept for the last step of a run() call.
     const bool keep_pairs = record;
-    const std::uint8_t* __restrict gathered = gathered_.data();
+    const std::int32_t* __restrict target = pair_target_.data();
     const Kinematics* __restrict kin = kin_.data();
     const std::int32_t* __restrict row = row_start_.data();
     const PairTopo* __restrict topo = pair_j_.data();
@@ -126,14 +126,10 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                         partner[p] = {-fx, -fy, rtj[q]};
                         slide_flag[p] = b.slide[q] != 0.0;
                     }
-                    const std::int32_t j = topo[p].j;
-                    if (Scatter || !gathered[j]) {
-                        fxo[j] += -fx;
-                        fyo[j] += -fy;
-                        tqo[j] += rtj[q];
-                    } else if constexpr (!Keep) {
-                        partner[p] = {-fx, -fy, rtj[q]};
-                    }
+                    const std::int32_t j = Scatter ? topo[p].j : target[p];
+                    fxo[j] += -fx;
+                    fyo[j] += -fy;
+                    tqo[j] += rtj[q];
                     s11 += dx * fx;
                     s12 += dx * fy;
                     s21 += dy * fx;
@@ -151,17 +147,11 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                         kiso += b.kiso[q];
                     }
                 }
-                // A gathered particle's own-row share stays apart: the gather slots it between
-                // the reactions of earlier and later rows.
-                if (Scatter || !gathered[i]) {
-                    fxo[i] += fxi;
-                    fyo[i] += fyi;
-                    tqo[i] += ti;
-                } else {
-                    fxo[i] = fxi;
-                    fyo[i] = fyi;
-                    tqo[i] = ti;
-                }
+                // (A gathered particle receives nothing else in place: its own-row share stays
+                // apart, and the gather puts it between the reactions of earlier and later rows.)
+                fxo[i] += fxi;
+                fyo[i] += fyi;
+                tqo[i] += ti;
             }
         };
         // One loop per case, so that none carries the tests of another.

@@ -1,6 +1,7 @@
 // Verlet list rebuild: lattice reduction, wrap, spatial sort, cell-grid search, history transfer.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -101,6 +102,7 @@ void Simulation::rebuild_neighbours() {
     // 5. Spatial sort: every per-particle array follows the new order.
     permute(kin_, order);
     permute(mass_, order);
+    for (auto* f : {&fx_, &fy_, &tq_}) f->resize(n);  // drop the gather slots
     permute(fx_, order);
     permute(fy_, order);
     permute(tq_, order);
@@ -219,19 +221,44 @@ void Simulation::index_partner_rows() {
     // Particles whose forces come from rows of more than one thread (few: the blocks are
     // spatially sorted, so only those near the seams between the threads' stretches).
     const int threads = numerics_.threads;
-    gathered_.assign(n, 0);
+    gathered_.clear();
+    pair_target_.clear();
+    gathered_slots_.assign(static_cast<std::size_t>(threads) + 1, n);  // no slots
     if (threads > 1) {
-        std::vector<std::int32_t> thread_of(blocks());
+        std::vector<std::int32_t> thread_of(n);  // the thread whose rows include particle i's
         for (int t = 0; t < threads; ++t) {
             const auto [b0, b1] = thread_blocks(t, threads);
-            for (std::size_t b = b0; b < b1; ++b) thread_of[b] = t;
+            std::fill(thread_of.begin() + static_cast<std::ptrdiff_t>(block_begin(b0)),
+                      thread_of.begin() + static_cast<std::ptrdiff_t>(block_begin(b1)), t);
         }
+        std::vector<std::uint8_t> gathered(n, 0);
         for (std::size_t i = 0; i < n; ++i) {
             for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
                 const auto j = static_cast<std::size_t>(pair_j_[p].j);
-                if (thread_of[i / kBlock] != thread_of[j / kBlock]) gathered_[j] = 1;
+                if (thread_of[i] != thread_of[j]) gathered[j] = 1;
             }
         }
+        for (std::size_t i = 0; i < n; ++i)
+            if (gathered[i]) gathered_.push_back(static_cast<std::int32_t>(i));
+        const std::size_t np = pair_j_.size();
+        pair_target_.resize(np);
+        std::size_t slot = n;
+        for (int t = 0; t < threads; ++t) {
+            const auto [b0, b1] = thread_blocks(t, threads);
+            gathered_slots_[t] = slot;
+            for (auto p = row_start_[block_begin(b0)]; p < row_start_[block_begin(b1)]; ++p) {
+                const std::int32_t j = pair_j_[p].j;
+                pair_target_[p] = gathered[j] ? static_cast<std::int32_t>(slot++) : j;
+            }
+        }
+        gathered_slots_[threads] = slot;
+        if (slot > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+            throw std::runtime_error("neighbour list too large");
+    }
+    // Per-particle values survive (net_force between steps); the slots start at zero.
+    for (auto* f : {&fx_, &fy_, &tq_}) {
+        f->resize(n);
+        f->resize(gathered_slots_[threads], 0.0);
     }
 }
 

@@ -165,12 +165,17 @@ std::vector<Simulation::ContactForce> Simulation::contact_forces() const {
 
 double Simulation::bytes_per_particle() const {
     const double n = static_cast<double>(size());
-    const double per_particle = sizeof(Kinematics) + 8.0 * 13 + 4.0 * 4 + 4.0 * 2 +
-                                1.0 /* gathered_ */ + (bx_.empty() ? 0.0 : 16.0);
+    const double per_particle =
+        sizeof(Kinematics) + 8.0 * 13 + 4.0 * 4 + 4.0 * 2 + (bx_.empty() ? 0.0 : 16.0);
     const double pairs = static_cast<double>(pair_j_.size());
-    // topology, history, slide flag, partner force, partner index, row of the pair
-    const double per_pair = sizeof(PairTopo) + 8.0 + 1.0 + sizeof(PartnerForce) + 4.0 + 4.0;
-    return per_particle + pairs * per_pair / n;
+    // topology, history, slide flag, partner force, partner index, row of the pair, and with
+    // several threads the target of its reaction
+    const double per_pair = sizeof(PairTopo) + 8.0 + 1.0 + sizeof(PartnerForce) + 4.0 + 4.0 +
+                            (pair_target_.empty() ? 0.0 : 4.0);
+    // gathered particles and their slots (a few per cent of the particles, threads > 1)
+    const double gather = 4.0 * static_cast<double>(gathered_.size()) +
+                          24.0 * static_cast<double>(fx_.size() - size());
+    return per_particle + (pairs * per_pair + gather) / n;
 }
 
 }  // namespace demlab::dem

@@ -186,6 +186,15 @@ void Simulation::zero_velocities() {
 
 std::size_t Simulation::blocks() const { return (size() + kBlock - 1) / kBlock; }
 
+std::size_t Simulation::block_begin(std::size_t b) const {
+    const std::size_t nb = blocks();
+    if (b >= nb) return size();
+    // Equal shares, each start rounded down to a multiple of 8 (so at most kBlock + 8 particles).
+    // With 10,020 disks, plain 256-particle blocks left 36 in the last and put 5,120 particles
+    // against 4,900 on two threads: one idled 4 % of every step.
+    return (b * size() / nb) & ~std::size_t{7};
+}
+
 std::pair<std::size_t, std::size_t> Simulation::thread_blocks(int t, int threads) const {
     const std::size_t nb = blocks();
     return {nb * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads),
@@ -256,12 +265,14 @@ void Simulation::run(std::int64_t n) {
             for (std::size_t b = 0; b < nb; ++b) pair_pass(b, true, record);
         } else {
             team_->run([&](int t) {
-                // A thread's rows add onto its own particles only, so it zeroes just those.
+                // A thread's rows add onto its own particles and its slots only, so it zeroes
+                // just those.
                 const auto [b0, b1] = thread_blocks(t, threads);
-                const std::size_t i0 = b0 * kBlock, i1 = std::min(size(), b1 * kBlock);
-                std::fill(fx_.begin() + i0, fx_.begin() + i1, 0.0);
-                std::fill(fy_.begin() + i0, fy_.begin() + i1, 0.0);
-                std::fill(tq_.begin() + i0, tq_.begin() + i1, 0.0);
+                for (auto* f : {&fx_, &fy_, &tq_}) {
+                    std::fill(f->begin() + block_begin(b0), f->begin() + block_begin(b1), 0.0);
+                    std::fill(f->begin() + gathered_slots_[t], f->begin() + gathered_slots_[t + 1],
+                              0.0);
+                }
                 for (std::size_t b = b0; b < b1; ++b) pair_pass(b, false, record);
             });
         }
@@ -308,8 +319,8 @@ void Simulation::run(std::int64_t n) {
 
 void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double offn,
                                bool gather) {
-    const std::size_t i0 = block * kBlock;
-    const std::size_t i1 = std::min(size(), i0 + kBlock);
+    const std::size_t i0 = block_begin(block);
+    const std::size_t i1 = block_begin(block + 1);
     double* __restrict fxa = fx_.data();
     double* __restrict fya = fy_.data();
     double* __restrict tqa = tq_.data();
@@ -317,18 +328,22 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
         const std::int32_t* __restrict pstart = partner_start_.data();
         const std::int32_t* __restrict psplit = partner_split_.data();
         const std::int32_t* __restrict ppair = partner_pair_.data();
-        const PartnerForce* __restrict partner = partner_.data();
-        const std::uint8_t* __restrict gathered = gathered_.data();
-        for (std::size_t i = i0; i < i1; ++i) {
-            if (!gathered[i]) continue;  // summed in place by the force loop
+        const std::int32_t* __restrict target = pair_target_.data();
+        // Only the few gathered particles (the others were summed in place by the force loop);
+        // a test per particle instead cost a tenth of this pass.
+        const auto first =
+            std::lower_bound(gathered_.begin(), gathered_.end(), static_cast<std::int32_t>(i0));
+        const auto last = std::lower_bound(first, gathered_.end(), static_cast<std::int32_t>(i1));
+        for (auto it = first; it != last; ++it) {
+            const auto i = static_cast<std::size_t>(*it);
             // The one-thread scatter's order: reactions from earlier rows, own row, later rows.
             double fx = 0.0, fy = 0.0, t = 0.0;
             auto add = [&](std::int32_t q0, std::int32_t q1) {
                 for (std::int32_t q = q0; q < q1; ++q) {
-                    const PartnerForce& pf = partner[ppair[q]];
-                    fx += pf.fx;
-                    fy += pf.fy;
-                    t += pf.t;
+                    const std::int32_t slot = target[ppair[q]];
+                    fx += fxa[slot];
+                    fy += fya[slot];
+                    t += tqa[slot];
                 }
             };
             add(pstart[i], psplit[i]);
@@ -349,7 +364,7 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
                   offsetof(Kinematics, inv_m) == 6 * sizeof(double) &&
                   offsetof(Kinematics, inv_i) == 7 * sizeof(double));
     thread_local std::vector<double> disp2;
-    disp2.resize(kBlock);
+    disp2.resize(i1 - i0);
     const bool body = !bx_.empty();
     const kernel::StepConstants c{numerics_.dt, numerics_.local_damping, l1n, l2n, offn};
     const kernel::ParticleBatch batch{i1 - i0,

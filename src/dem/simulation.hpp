@@ -10,8 +10,8 @@
 // Determinism: the force loop runs over fixed blocks of particles; each block owns the rows of a
 // half neighbour list (pairs stored once) and accumulates its own rows' forces in registers. The
 // partner's share is added straight onto the partner when the partner's forces all come from rows
-// of the same thread (the one-thread order); otherwise it goes to a per-pair buffer that a second
-// pass gathers in that same order. Block sums (stress) are added in block order. Results are
+// of the same thread (the one-thread order); otherwise it goes to a slot of the pair's own that a
+// second pass gathers in that same order. Block sums (stress) are added in block order. Results are
 // therefore bitwise independent of the thread count.
 
 #include <cmath>
@@ -239,8 +239,10 @@ class Simulation {
     template <class IO, class Sim>
     friend void checkpoint_fields(IO& io, Sim& s);
     Simulation() = default;
-    /// Particles per force-loop block: the unit of thread work and of the stress sums' grouping,
-    /// fixed so that results do not depend on the thread count.
+    /// Particles per force-loop block, nominally. Blocks are the unit of thread work and of the
+    /// stress sums' grouping, fixed by the particle count alone so that results do not depend on
+    /// the thread count; their sizes are near-equal (block_begin) so that whole blocks split evenly
+    /// between threads.
     static constexpr std::size_t kBlock = 256;
     struct Kinematics {  // the hot per-particle record, one cache line (kernel::ParticleBatch)
         double sx, sy, vx, vy, w, r, inv_m, inv_i;
@@ -259,8 +261,8 @@ class Simulation {
     void validate_and_init(std::span<const Disk> disks, double density);
     void rebuild_neighbours();
     /// `scatter`: one thread adds each pair's reaction straight onto j (fx_ etc. zeroed first);
-    /// otherwise only reactions onto particles not in gathered_ are (their thread zeroed them),
-    /// the others go to partner_ and particle_pass gathers them in the same order.
+    /// otherwise each goes to pair_target_: j itself, or for a particle in gathered_ the pair's
+    /// own slot, which particle_pass gathers in the one-thread order.
     /// `record`: keep every pair's force and slide flag for the contact diagnostics.
     void pair_pass(std::size_t block, bool scatter, bool record);
     void particle_pass(std::size_t block, double l1n, double l2n, double offn, bool gather);
@@ -268,6 +270,9 @@ class Simulation {
     void update_cell_rates(double& r11, double& r22, double& shear_rate) const;
     bool needs_rebuild() const;
     std::size_t blocks() const;
+    /// The first particle of block b (block_begin(blocks()) == size()). Boundaries are multiples
+    /// of 8 (the widest SIMD lane count); a block holds at most kBlock + 8 particles.
+    std::size_t block_begin(std::size_t b) const;
     /// The blocks [first, second) that thread t of `threads` runs.
     std::pair<std::size_t, std::size_t> thread_blocks(int t, int threads) const;
 
@@ -279,7 +284,9 @@ class Simulation {
 
     std::vector<Kinematics> kin_;
     std::vector<double> mass_;
-    std::vector<double> fx_, fy_, tq_;  // own-row share of the contact forces
+    /// Net contact force and torque on each particle (first size() entries); with several
+    /// threads, followed by one slot per pair in gathered_slots_.
+    std::vector<double> fx_, fy_, tq_;
     std::vector<double> theta_;
     std::vector<std::int32_t> id_;
     std::vector<std::int32_t> imx_, imy_;  // image counters (unwrapped = h (s + im))
@@ -303,10 +310,17 @@ class Simulation {
     /// Row (particle i) of each pair: lets the force loop's gather run flat over pairs, without a
     /// hard-to-predict loop exit per row. Derived from the lists, like partner_split_.
     std::vector<std::int32_t> pair_owner_;
-    /// Per particle, for numerics_.threads > 1: 1 when rows of another thread's blocks add
-    /// forces onto it, so that its sum needs the gather; all others are summed in place by their
-    /// own thread. Derived from the lists and the thread count's split of the blocks.
-    std::vector<std::uint8_t> gathered_;
+    /// For numerics_.threads > 1, ascending: the particles onto which rows of another thread's
+    /// blocks add forces, so that their sums need the gather; all others are summed in place by
+    /// their own thread. Derived from the lists and the thread count's split of the blocks.
+    std::vector<std::int32_t> gathered_;
+    /// Per pair, for numerics_.threads > 1: the index in fx_ (fy_, tq_) that receives the
+    /// reaction on j: j itself, or size() + k for the k-th pair onto a gathered particle. One
+    /// unconditional store per pair, where a test of gathered_ per pair cost ~4 % of the step.
+    std::vector<std::int32_t> pair_target_;
+    /// Per thread t, the slots fx_[gathered_slots_[t] .. gathered_slots_[t + 1]) belong to its
+    /// rows' pairs (slots follow pair order, and a thread's rows are one stretch of pairs).
+    std::vector<std::size_t> gathered_slots_;
 
     std::vector<BlockSums> block_sums_;
     BlockSums totals_{};  // stress and stiffness sums of the last force evaluation

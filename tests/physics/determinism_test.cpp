@@ -71,6 +71,21 @@ TEST(Checkpoint, RunningTwoNEqualsNThenSaveRestoreN) {
     EXPECT_NE(mid, c.save_state());
 }
 
+TEST(Checkpoint, SavedBySeveralThreadsRestoresIntoOneToTheBit) {
+    // Several threads keep gather slots after the per-particle forces; the checkpoint leaves them
+    // out, so that it is the one-thread checkpoint whatever the thread count that wrote it.
+    auto one = demlab::test::small_assembly(600, 5, 1);
+    demlab::test::shear_at_constant_sigma22(one, 1e-2);
+    auto two = Simulation::restore_state(one.save_state(), 2);
+    one.run(1000);
+    two.run(1000);
+    auto back = Simulation::restore_state(two.save_state(), 1);
+    EXPECT_EQ(back.save_state(), one.save_state());
+    one.run(500);
+    back.run(500);
+    expect_same_state(one, back);
+}
+
 TEST(Checkpoint, RejectsForeignOrTruncatedBytes) {
     auto a = demlab::test::small_assembly();
     auto bytes = a.save_state();

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "measure/bin_average.hpp"
 #include "store/payload_reader.hpp"
@@ -20,8 +21,9 @@ constexpr int kWave = 2;
 constexpr double kSize =
     1e-3;  // the moved measure's increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
 
-nlohmann::json increment_spec(int condition, int sign) {
+nlohmann::json increment_spec(int condition, int sign, int seed = 1) {
     auto spec = test::example("series_IV_condition2");
+    spec["seed"] = seed;
     spec["loading"]["n"] = kWave;
     spec["loading"]["phi"] = 0.3;
     spec["loading"]["gamma_o"] = 0.002;
@@ -86,26 +88,37 @@ Measured measured_increments(const std::filesystem::path& payload, int condition
 
 struct Case {
     int condition, sign;
+    /// Packings to run. The moved measure is checked on each, the stationary ones on their mean:
+    /// one 400-disk packing's slice-mean fluctuation moves a stationary measure by a few per cent
+    /// of a small increment.
+    std::vector<int> seeds{1};
 };
 
 void expect_only_the_requested_measure_moves(const Case& cc) {
     test::QuietControl control;
-    const auto payload =
-        test::scratch("series_IV_c" + std::to_string(cc.condition) + "_" + std::to_string(cc.sign));
-    const auto result = test::run_spec(increment_spec(cc.condition, cc.sign), payload, control);
-    const Measured m = measured_increments(payload, cc.condition);
-    const std::array<double, 3> measures{m.dgamma, m.dgamma_p, m.dgamma_pp};
     const std::size_t moved = static_cast<std::size_t>(cc.condition - 1);  // conditions 1..3
     const double wanted = cc.condition == 2 ? kSize : cc.sign * kSize;
-    SCOPED_TRACE("condition " + std::to_string(cc.condition) + " sign " + std::to_string(cc.sign) +
-                 ": dgamma " + std::to_string(m.dgamma) + ", dgamma' D50 " +
-                 std::to_string(m.dgamma_p) + ", dgamma'' D50^2 " + std::to_string(m.dgamma_pp));
-    EXPECT_NEAR(measures[moved], wanted, 0.05 * kSize);
+    std::array<double, 3> mean{};
+    for (int seed : cc.seeds) {
+        const auto payload = test::scratch("series_IV_c" + std::to_string(cc.condition) + "_" +
+                                           std::to_string(cc.sign) + "_" + std::to_string(seed));
+        const auto result =
+            test::run_spec(increment_spec(cc.condition, cc.sign, seed), payload, control);
+        const Measured m = measured_increments(payload, cc.condition);
+        const std::array<double, 3> measures{m.dgamma, m.dgamma_p, m.dgamma_pp};
+        SCOPED_TRACE("condition " + std::to_string(cc.condition) + " sign " +
+                     std::to_string(cc.sign) + " seed " + std::to_string(seed) + ": dgamma " +
+                     std::to_string(m.dgamma) + ", dgamma' D50 " + std::to_string(m.dgamma_p) +
+                     ", dgamma'' D50^2 " + std::to_string(m.dgamma_pp));
+        EXPECT_NEAR(measures[moved], wanted, 0.05 * kSize);
+        EXPECT_TRUE(result.summary.contains("dsigma21"));
+        for (std::size_t q = 0; q < 3; ++q) mean[q] += measures[q] / cc.seeds.size();
+    }
     for (std::size_t q = 0; q < 3; ++q) {
         if (q == moved) continue;
-        EXPECT_LT(std::abs(measures[q]), 0.05 * std::abs(measures[moved])) << "measure " << q;
+        EXPECT_LT(std::abs(mean[q]), 0.05 * std::abs(mean[moved]))
+            << "measure " << q << ", mean over " << cc.seeds.size() << " packings";
     }
-    EXPECT_TRUE(result.summary.contains("dsigma21"));
 }
 }  // namespace
 
@@ -115,8 +128,11 @@ TEST(SeriesIVIncrement, ConditionOneAdvancesGammaAlone) {
 TEST(SeriesIVIncrement, ConditionTwoAdvancesTheGradientAlone) {
     expect_only_the_requested_measure_moves({2, +1});
 }
+// The second gradient's increment is the smallest displacement signal of the three: over seeds
+// 1-6 one packing's dgamma ranged from -5.8 % to +5.1 % of it (the controller's slice-scale
+// tracking noise, docs/physics.md), so four packings are averaged.
 TEST(SeriesIVIncrement, ConditionThreeAdvancesTheSecondGradientAlone) {
-    expect_only_the_requested_measure_moves({3, -1});
+    expect_only_the_requested_measure_moves({3, -1, {1, 2, 3, 4}});
 }
 
 TEST(SeriesIVIncrement, BranchesShareTheUniformStageAndEqualARunFromScratch) {
