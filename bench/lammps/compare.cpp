@@ -3,7 +3,9 @@
 // sigma21/p0 curves. See bench/lammps/README.md.
 //
 // Usage: lammps_compare --particles 2000 [--gamma-max 0.02 | --steps N] [--inertial 1e-3]
-//        [--gamma-n G] [--threads 1] [--repeats 3] [--lmp /usr/bin/lmp]
+//        [--gamma-n G] [--threads 1] [--repeats 3] [--lmp /usr/bin/lmp] [--demlab-only]
+// --demlab-only runs demlab alone and prints its curve: the slow reference of
+// bench/speed_vs_error/lammps_front.py.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
     std::string cache = "build/bench-cache";
     std::string work = "build/lammps-compare";
     bool curve = true;
+    bool demlab_only = false;
     app.add_option("--particles", particles, "assembly size (cached_assembly)");
     app.add_option("--seed", seed, "assembly seed");
     app.add_option("--gamma-max", opt.gamma_max, "shear strain of the run");
@@ -48,12 +51,13 @@ int main(int argc, char** argv) {
     app.add_option("--cache", cache, "assembly cache directory");
     app.add_option("--workdir", work, "where the LAMMPS files go");
     app.add_flag("!--no-curve", curve, "do not print the sigma21 table");
+    app.add_flag("--demlab-only", demlab_only, "run demlab alone (a reference curve)");
     CLI11_PARSE(app, argc, argv);
     if (repeats < 1) {
         std::fprintf(stderr, "--repeats must be >= 1\n");
         return 2;
     }
-    if (!std::filesystem::exists(lmp)) {
+    if (!demlab_only && !std::filesystem::exists(lmp)) {
         std::fprintf(stderr, "--lmp: %s not found (Debian package lammps)\n", lmp.c_str());
         return 2;
     }
@@ -76,6 +80,16 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
 
         const double ps = n * static_cast<double>(scene.steps);
+        if (demlab_only) {
+            const cc::CodeRun d = cc::run_demlab(scene, threads);
+            std::printf("# demlab only: loop %.3f s (cpu %.3f), %.2f ns/p-step (cpu %.2f)\n",
+                        d.loop_s, d.cpu_s, d.loop_s * 1e9 / ps, d.cpu_s * 1e9 / ps / threads);
+            std::printf("\n%10s %12s %12s %12s\n", "gamma %", "s21/p0 dem", "s12/p0 dem",
+                        "s22/p0 dem");
+            for (const auto& x : d.samples)
+                std::printf("%10.4f %12.6f %12.6f %12.6f\n", 100.0 * x.gamma, x.s21, x.s12, x.s22);
+            return 0;
+        }
         std::vector<double> dw, dc, lw, lc, lpw, lpc, lpair, lmod;
         cc::CodeRun first_d, first_l;
         bool reproducible = true;

@@ -7,8 +7,9 @@ Usage (from the repository root, after scripts/build):
 
 Each setting changes one knob of the default (I = 1e-4, time_step_fraction 0.1, local damping
 0.1); the reference is I = 1e-5 with fraction 0.05. Errors, over gamma up to the reference's
-peak of sigma21 (before the peak a curve is deterministic; past it single slip events make runs
-differ and one run per setting says little):
+peak of sigma21 (the hardening branch, up to where the reference first reaches 95 % of its
+maximum: before it a curve is deterministic; past it single slip events make runs differ and
+one run per setting says little):
   sigma21    max |sigma21/p0 - ref|, the run interpolated onto the reference's gamma samples
   dilation   max |volumetric strain - ref| (absolute strain)
   G'         relative error of the small-strain modulus (slope of sigma21/p0 over gamma <= 1e-3)
@@ -18,14 +19,13 @@ request {"accuracy": {"sigma21_abs": TOL}} (the runner picks the numerics from i
 and the reference, and prints the achieved error against the tolerance.
 
 Time: CPU seconds of the run (user + sys of the child: steadier than wall time on a shared
-machine) and its wall seconds. Prints a table and the Pareto front (CPU time against the
+machine) and its wall seconds. --jobs N runs N settings at once, one core each. Prints a table and the Pareto front (CPU time against the
 sigma21 error), writes table.csv, pareto.png and pareto.svg into --out.
 """
 import argparse
 import csv
 import json
 import os
-import resource
 import subprocess
 import sys
 import time
@@ -69,26 +69,44 @@ def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
 
 
 def run(probe, spec, out_h5, workdir):
-    path = os.path.join(workdir, os.path.basename(out_h5) + ".json")
-    if os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec:
-        return reuse(out_h5)  # the same spec already ran into this --out: read it back
-    with open(path, "w") as f:
-        json.dump(spec, f)
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.monotonic()
-    p = subprocess.run([probe, path, out_h5], capture_output=True, text=True)
-    wall = time.monotonic() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if p.returncode != 0:
-        sys.exit(f"run_probe failed for {path}:\n{p.stderr[-2000:]}")
-    summary = json.loads(p.stdout[p.stdout.index("{"):])
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    with open(out_h5 + ".cpu", "w") as f:
-        json.dump({"cpu": cpu, "wall": wall}, f)
-    with h5py.File(out_h5, "r") as f:
-        ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
-                                                   "volumetric_strain", "stage")}
-    return summary, ts, cpu, wall
+    return run_all(probe, [(spec, out_h5)], workdir, 1)[out_h5]
+
+
+def run_all(probe, tasks, workdir, jobs):
+    """Runs (spec, out_h5) tasks, up to `jobs` at once (one core each: single-thread runs on a
+    2-core machine slow each other by < 1 %); each child's own CPU time comes from wait4."""
+    results, pending, running = {}, [], {}
+    for spec, out_h5 in tasks:
+        path = os.path.join(workdir, os.path.basename(out_h5) + ".json")
+        if os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec:
+            results[out_h5] = reuse(out_h5)  # the same spec already ran into this --out
+            continue
+        with open(path, "w") as f:
+            json.dump(spec, f)
+        pending.append((path, out_h5))
+    while pending or running:
+        while pending and len(running) < jobs:
+            path, out_h5 = pending.pop(0)
+            out, err = open(out_h5 + ".stdout", "w"), open(out_h5 + ".stderr", "w")
+            proc = subprocess.Popen([probe, path, out_h5], stdout=out, stderr=err)
+            running[proc.pid] = (proc, path, out_h5, time.monotonic())
+        pid, status, usage = os.wait4(-1, 0)
+        if pid not in running:
+            continue
+        proc, path, out_h5, t0 = running.pop(pid)
+        wall = time.monotonic() - t0
+        if os.waitstatus_to_exitcode(status) != 0:
+            sys.exit(f"run_probe failed for {path}:\n{open(out_h5 + '.stderr').read()[-2000:]}")
+        stdout = open(out_h5 + ".stdout").read()
+        summary = json.loads(stdout[stdout.index("{"):])
+        cpu = usage.ru_utime + usage.ru_stime
+        with open(out_h5 + ".cpu", "w") as f:
+            json.dump({"cpu": cpu, "wall": wall}, f)
+        with h5py.File(out_h5, "r") as f:
+            ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
+                                                       "volumetric_strain", "stage")}
+        results[out_h5] = (summary, ts, cpu, wall)
+    return results
 
 
 def reuse(out_h5):
@@ -116,9 +134,13 @@ def modulus(lam, s21, upto=1e-3):
 
 
 def errors(ref, run_):
+    """Errors over the hardening branch: up to where the reference first reaches 95 % of its
+    maximum. The maximum itself can sit anywhere on the plateau of slip events that follows
+    (at 2,000 disks it was the run's last sample), and errors there measure which slip events
+    happened, not the numerics."""
     lr, sr, vr = ref
     l, s, v = run_
-    peak = lr[np.argmax(sr)]
+    peak = lr[np.argmax(sr >= 0.95 * np.max(sr))]
     m = lr <= peak
     e_s = np.max(np.abs(np.interp(lr[m], l, s) - sr[m]))
     e_v = np.max(np.abs(np.interp(lr[m], l, v) - vr[m]))
@@ -151,26 +173,35 @@ def main():
     ap.add_argument("--out", default="build/speed_vs_error")
     ap.add_argument("--validate", type=float, help="tolerance of a held-out accuracy-targeted run")
     ap.add_argument("--seed", type=int, default=2, help="packing seed of the held-out case")
+    ap.add_argument("--jobs", type=int, default=1, help="runs at once (one core each)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     if a.validate is not None:
         return validate(a)
     print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
-          f"--series {' '.join(a.series)} --gamma-max {a.gamma_max}")
+          f"--series {' '.join(a.series)} --gamma-max {a.gamma_max} --jobs {a.jobs}")
     rows = []
+    ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
+    settings = [{}] + LADDER
+    tasks = []  # the references first: they are the longest runs
     for series in a.series:
-        ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
-        h5 = os.path.join(a.out, f"{series}_ref.h5")
-        summary, ts, cpu, wall = run(a.probe, spec_for(series, a.particles, a.gamma_max,
-                                                       ref_setting), h5, a.out)
+        tasks.append((spec_for(series, a.particles, a.gamma_max, ref_setting),
+                      os.path.join(a.out, f"{series}_ref.h5")))
+    for series in a.series:
+        tasks += [(spec_for(series, a.particles, a.gamma_max, setting),
+                   os.path.join(a.out, f"{series}_{k}.h5")) for k, setting in enumerate(settings)]
+    # One short run first makes (or finds) the packing in the assembly cache, so that no timed
+    # run pays for generating it, nor two parallel runs race to generate it.
+    run(a.probe, spec_for(a.series[0], a.particles, 1e-4, {}), os.path.join(a.out, "prepare.h5"),
+        a.out)
+    results = run_all(a.probe, tasks, a.out, a.jobs)
+    for series in a.series:
+        summary, ts, cpu, wall = results[os.path.join(a.out, f"{series}_ref.h5")]
         ref = curve(ts)
         print(f"# Series {series}, {a.particles} disks: reference {name(ref_setting)}: "
               f"{summary['steps']} steps, {cpu:.1f} s CPU")
-        settings = [{}] + LADDER
         for k, setting in enumerate(settings):
-            h5 = os.path.join(a.out, f"{series}_{k}.h5")
-            summary, ts, cpu, wall = run(a.probe, spec_for(series, a.particles, a.gamma_max,
-                                                           setting), h5, a.out)
+            summary, ts, cpu, wall = results[os.path.join(a.out, f"{series}_{k}.h5")]
             e_s, e_v, e_g, peak, peak_s = errors(ref, curve(ts))
             rows.append({"series": series, "setting": name(setting), "steps": summary["steps"],
                          "cpu_s": cpu, "wall_s": wall, "err_sigma21": e_s, "err_dilation": e_v,
@@ -190,8 +221,9 @@ def main():
                   f"{r['wall_s']:>8.1f} {r['err_sigma21']:>13.2e} {r['err_dilation']:>10.2e} "
                   f"{r['err_Gprime_rel']:>8.2%} {r['tracking_max']:>9.2%} "
                   f"{'*' if r['pareto'] else ''}")
-        print(f"# Series {series}: reference peak sigma21/p0 {sr[0]['ref_peak_sigma21']:.4f} at "
-              f"gamma {sr[0]['ref_peak_gamma']:.4f}")
+        print(f"# Series {series}: reference peak sigma21/p0 {sr[0]['ref_peak_sigma21']:.4f}; "
+              f"errors up to gamma {sr[0]['ref_peak_gamma']:.4f}, where it first reaches 95 % "
+              f"of that")
     with open(os.path.join(a.out, "table.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(hdr) + ["pareto"], extrasaction="ignore")
         w.writeheader()

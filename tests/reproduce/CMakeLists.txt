@@ -1,3 +1,5 @@
 # `demlab reproduce --scale tiny` end to end (runs ~a dozen 150-disk jobs: label physics).
 demlab_add_test(reproduce_tiny SOURCES reproduce_tiny_test.cpp LIBS demlab_reproduce LABELS physics)
-target_compile_definitions(reproduce_tiny PRIVATE DEMLAB_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache")
+target_compile_definitions(reproduce_tiny PRIVATE DEMLAB_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache"
+                           DEMLAB_CLI="$<TARGET_FILE:demlab>")
+add_dependencies(reproduce_tiny demlab)   # the test runs `demlab analyze` on the payloads

@@ -2,6 +2,7 @@
 // with a finite value or an explicit "not measured", the CSV tables and figures are written. It
 // does not ask tiny to agree with the paper (150 disks cannot).
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -28,6 +29,19 @@ std::filesystem::path fresh_dir(const std::string& name) {
         std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
     std::filesystem::remove_all(d);
     return d;
+}
+std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+struct CliOutcome {
+    int rc;
+    std::string output;  // stdout and stderr together
+};
+
+CliOutcome cli(const std::string& args, const std::filesystem::path& dir) {
+    const auto log = dir / "cli.log";
+    const int status =
+        std::system((std::string(DEMLAB_CLI) + " " + args + " >" + quoted(log) + " 2>&1").c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(log)};
 }
 }  // namespace
 
@@ -69,6 +83,23 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     for (const char* csv : {"series_ii.csv", "series_iii_bins.csv", "small_strain_moduli.csv",
                             "small_strain_fit.csv", "table2.csv"})
         EXPECT_GT(std::filesystem::file_size(o.out_dir / "csv" / csv), 20u) << csv;
+
+    // `demlab analyze` on the campaign's payloads, as a user runs it.
+    const auto payloads = o.out_dir / "payloads";
+    const auto voids = cli("analyze voids " + quoted(payloads / "I-s1.h5"), dir);
+    EXPECT_EQ(voids.rc, 0) << voids.output;
+    EXPECT_NE(voids.output.find("faces"), std::string::npos) << voids.output;
+    EXPECT_NE(voids.output.find("I-s1.h5,0000,"), std::string::npos) << voids.output;
+    const auto bands = cli("analyze bands " + quoted(payloads / "I-s1.h5"), dir);
+    EXPECT_EQ(bands.rc, 0) << bands.output;
+    EXPECT_NE(bands.output.find("band tracks"), std::string::npos) << bands.output;
+    // A payload without void cells, and a table that does not exist: clear errors, non-zero.
+    const auto none = cli("analyze voids " + quoted(payloads / "II-s1.h5"), dir);
+    EXPECT_NE(none.rc, 0);
+    EXPECT_NE(none.output.find("outputs.void_cells"), std::string::npos) << none.output;
+    const auto table = cli("analyze bands " + quoted(payloads / "I-s1.h5") + " --table x", dir);
+    EXPECT_NE(table.rc, 0);
+    EXPECT_NE(table.output.find("tracks,windows,loops"), std::string::npos) << table.output;
 
     if (std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") != 0)
         GTEST_SKIP() << "no /usr/bin/python3 with matplotlib: figures not checked";
