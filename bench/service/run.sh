@@ -18,6 +18,23 @@ lg="$here/build-bench-service/demlab-loadgen"
 data=$(mktemp -d)
 cleanup() { [ -n "${pid:-}" ] && kill "$pid" 2>/dev/null; wait 2>/dev/null; rm -rf "$data"; }
 trap cleanup EXIT
+# The floor under a durable submission: what one fsync of a 4 KiB append costs on this disk (a
+# synchronous commit is one or two of them). Its p99 bounds the service's single-client p99.
+/usr/bin/python3 - "$data" <<'PY'
+import os, sys, time
+fd = os.open(os.path.join(sys.argv[1], "fsync-probe"), os.O_WRONLY | os.O_CREAT)
+t = []
+for _ in range(1000):
+    os.write(fd, b"x" * 4096)
+    t0 = time.perf_counter()
+    os.fsync(fd)
+    t.append(time.perf_counter() - t0)
+os.close(fd)
+os.unlink(os.path.join(sys.argv[1], "fsync-probe"))
+t.sort()
+print(f"disk    fsync of a 4 KiB append: p50={t[500]*1e3:.3f}ms p99={t[990]*1e3:.3f}ms "
+      f"max={t[-1]*1e3:.3f}ms (1,000 in the data directory)")
+PY
 sync_mode=${DEMLAB_SQLITE_SYNCHRONOUS:-FULL}
 "$demlabd" --data "$data" --port 0 --runner fake --fake-steps 100000 --fake-step-ms 50 \
   --workers 2 --handler-threads 64 --io-threads 4 --max-queued-per-user 1000000 \

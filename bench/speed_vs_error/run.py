@@ -10,7 +10,9 @@ Each setting changes one knob of the default (I = 1e-4, time_step_fraction 0.1, 
 peak of sigma21 (the hardening branch, up to where the reference first reaches 95 % of its
 maximum: before it a curve is deterministic; past it single slip events make runs differ and
 one run per setting says little):
-  sigma21    max |sigma21/p0 - ref|, the run interpolated onto the reference's gamma samples
+  sigma21    max |sigma21/p0 - ref|, the run interpolated onto the reference's gamma samples;
+             for Series III (cell-mean sigma21 ~0) the slice-stress wave's amplitude on the
+             imposed mode, from twenty profile rows
   dilation   max |volumetric strain - ref| (absolute strain)
   G'         relative error of the small-strain modulus (slope of sigma21/p0 over gamma <= 1e-3)
   tracking   the run's max body-force tracking error (fraction of the current amplitude)
@@ -40,6 +42,8 @@ LADDER = (
     [{"I": i} for i in (1e-3, 3e-4, 3e-5)]
     + [{"fraction": f} for f in (0.2, 0.3)]
     + [{"damping": d} for d in (0.02, 0.05, 0.2, 0.4)]
+    # the two knobs that beat the default alone at 2,000 and 10,020 disks, together
+    + [{"fraction": 0.3, "damping": d} for d in (0.05, 0.02)]
 )
 
 
@@ -60,7 +64,9 @@ def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
         "seed": seed,
         "assembly": {"generate": {"particles": particles}},
         "loading": loading,
-        "outputs": {"slices": 32, "profile_interval": gamma_max, "timeseries_interval": 1e-4},
+        # Series III's error is read off the slice-stress profiles: twenty rows over the run.
+        "outputs": {"slices": 32, "timeseries_interval": 1e-4,
+                    "profile_interval": gamma_max / 20 if series == "III" else gamma_max},
         "numerics": numerics,
     }
     if accuracy is not None:
@@ -102,10 +108,7 @@ def run_all(probe, tasks, workdir, jobs):
         cpu = usage.ru_utime + usage.ru_stime
         with open(out_h5 + ".cpu", "w") as f:
             json.dump({"cpu": cpu, "wall": wall}, f)
-        with h5py.File(out_h5, "r") as f:
-            ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
-                                                       "volumetric_strain", "stage")}
-        results[out_h5] = (summary, ts, cpu, wall)
+        results[out_h5] = (summary, read_series(out_h5), cpu, wall)
     return results
 
 
@@ -115,9 +118,40 @@ def reuse(out_h5):
         times = json.load(open(out_h5 + ".cpu"))
     with h5py.File(out_h5, "r") as f:
         summary = json.loads(f.attrs["summary"])
+    return summary, read_series(out_h5), times["cpu"], times["wall"]
+
+
+def read_series(out_h5):
+    """The time series, and the slice-stress profiles with their heights."""
+    with h5py.File(out_h5, "r") as f:
         ts = {k: f["timeseries/" + k][:] for k in ("gamma", "lambda", "sigma21", "sigma22",
                                                    "volumetric_strain", "stage")}
-    return summary, ts, times["cpu"], times["wall"]
+        for k in ("lambda", "sigma21_strip", "x2"):
+            ts["profile_" + k] = f["profiles/" + k][:]
+    return ts
+
+
+def mode_amplitude(ts, n=8, phi=0.0):
+    """Series III's measure: per profile row, the amplitude of the slice stress sigma21(x2)/p0
+    on the imposed mode (cos and sin of k x2 - phi), against the driving measure. A sinusoid
+    with A = 0 has a cell-mean sigma21 of ~0; its stress is this wave."""
+    x2, s = ts["profile_x2"], ts["profile_sigma21_strip"]
+    p0 = -np.mean(ts["sigma22"])
+    h = x2[:, 1] - x2[:, 0]
+    l2 = h * x2.shape[1]
+    th = 2 * np.pi * n * x2 / l2[:, None] - phi
+    c = 2 * np.mean(s * np.cos(th), axis=1)
+    d = 2 * np.mean(s * np.sin(th), axis=1)
+    return ts["profile_lambda"], np.hypot(c, d) / p0
+
+
+def errors_iii(ref_ts, ts):
+    """max |amplitude - reference| over the reference's hardening branch (as errors())."""
+    lr, ar = mode_amplitude(ref_ts)
+    l, a = mode_amplitude(ts)
+    peak = lr[np.argmax(ar >= 0.95 * np.max(ar))]
+    m = (lr > 0) & (lr <= peak)
+    return np.max(np.abs(np.interp(lr[m], l, a) - ar[m])), peak, np.max(ar)
 
 
 def curve(ts):
@@ -197,12 +231,15 @@ def main():
     results = run_all(a.probe, tasks, a.out, a.jobs)
     for series in a.series:
         summary, ts, cpu, wall = results[os.path.join(a.out, f"{series}_ref.h5")]
-        ref = curve(ts)
+        ref, ref_ts = curve(ts), ts
         print(f"# Series {series}, {a.particles} disks: reference {name(ref_setting)}: "
               f"{summary['steps']} steps, {cpu:.1f} s CPU")
         for k, setting in enumerate(settings):
             summary, ts, cpu, wall = results[os.path.join(a.out, f"{series}_{k}.h5")]
             e_s, e_v, e_g, peak, peak_s = errors(ref, curve(ts))
+            if series == "III":  # the stress wave, not the cell mean (~0); no G' either
+                e_s, peak, peak_s = errors_iii(ref_ts, ts)
+                e_g = float("nan")
             rows.append({"series": series, "setting": name(setting), "steps": summary["steps"],
                          "cpu_s": cpu, "wall_s": wall, "err_sigma21": e_s, "err_dilation": e_v,
                          "err_Gprime_rel": e_g,
@@ -224,6 +261,10 @@ def main():
         print(f"# Series {series}: reference peak sigma21/p0 {sr[0]['ref_peak_sigma21']:.4f}; "
               f"errors up to gamma {sr[0]['ref_peak_gamma']:.4f}, where it first reaches 95 % "
               f"of that")
+        if series == "III":
+            print("# Series III: the sigma21 columns are the slice-stress wave's amplitude on the "
+                  "imposed mode (sigma21(x2)/p0 projected on cos and sin of k x2 - phi), and its "
+                  "peak; G' is not defined for it")
     with open(os.path.join(a.out, "table.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(hdr) + ["pareto"], extrasaction="ignore")
         w.writeheader()
@@ -273,7 +314,8 @@ def plot(rows, a):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("CPU time of the run (s)")
-        ax.set_ylabel("max |σ21/p0 − reference| up to the peak")
+        ax.set_ylabel("max |σ21/p0 − reference| up to the peak" if series != "III" else
+                      "max |stress-wave amplitude/p0 − reference| up to the peak")
         ax.set_title(f"Series {series}, {a.particles} disks, γ ≤ peak")
         ax.legend(fontsize=8)
     fig.tight_layout()
