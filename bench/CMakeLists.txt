@@ -6,6 +6,7 @@ target_link_libraries(core_speed PRIVATE demlab_run CLI11::CLI11 demlab_warnings
 target_include_directories(assembly_probe PRIVATE ${PROJECT_SOURCE_DIR})
 add_executable(run_probe run_probe.cpp)
 target_link_libraries(run_probe PRIVATE demlab_run demlab_warnings)
+target_compile_definitions(run_probe PRIVATE DEMLAB_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_subdirectory(lammps)
 add_executable(constraint_overhead constraint_overhead.cpp)
 target_include_directories(constraint_overhead PRIVATE ${PROJECT_SOURCE_DIR})

@@ -9,7 +9,7 @@
 
 namespace {
 class Printer : public demlab::run::Control {
-public:
+  public:
     void on_progress(const demlab::run::Progress& p) override {
         if (++n_ % 50 == 0)
             std::fprintf(stderr, "\r%-24s %5.1f%%  strain %.5f  %.2e p-steps/s   ", p.stage.c_str(),
@@ -17,7 +17,7 @@ public:
     }
     bool cancel_requested() const override { return false; }
 
-private:
+  private:
     int n_ = 0;
 };
 }  // namespace
@@ -32,15 +32,19 @@ int main(int argc, char** argv) {
     for (int k = 3; k < argc; ++k) {
         const std::string kv = argv[k];
         const auto eq = kv.find('=');
-        std::string path = "/";  // built with += : GCC 12 warns falsely (-Wrestrict) on "lit" + string
+        std::string path =
+            "/";  // built with += : GCC 12 warns falsely (-Wrestrict) on "lit" + string
         path += kv.substr(0, eq);
-        for (auto& c : path) if (c == '.') c = '/';
+        for (auto& c : path)
+            if (c == '.') c = '/';
         spec[nlohmann::json::json_pointer(path)] = nlohmann::json::parse(kv.substr(eq + 1));
     }
     Printer printer;
     demlab::run::Options o;
     o.payload = argv[2];
-    o.assembly_cache = "build/assembly-cache";
+    // The build tree's cache whatever the working directory (a relative "build/assembly-cache"
+    // made a run from inside build/ generate the 10,020-disk packing again, ~10 min).
+    o.assembly_cache = DEMLAB_BUILD_DIR "/assembly-cache";
     o.threads = 0;  // the spec's numerics.threads
     try {
         auto r = demlab::run::execute(demlab::spec::canonicalize_experiment(spec), o, printer);
