@@ -26,6 +26,8 @@ import sys
 
 import numpy as np
 
+from run import hardening_end  # the same error window as the Series II ladder
+
 REPEAT = re.compile(r"# repeat 1: demlab loop ([\d.]+) s \(cpu ([\d.]+)\); "
                     r"LAMMPS loop ([\d.]+) s \(cpu ([\d.]+)\)")
 ALONE = re.compile(r"# demlab only: loop ([\d.]+) s \(cpu ([\d.]+)\)")
@@ -63,7 +65,7 @@ def compare(a, rate, demlab_only=False):
 
 def errors(ref, gamma, s12):
     g, r = ref["gamma"][1:], ref["demlab"][1:]
-    hardening = int(np.argmax(r >= 0.95 * r.max()))
+    hardening = hardening_end(r)
     d = np.abs(np.interp(g, gamma, s12) - r)
     return d[:hardening + 1].max(), d.max(), g[hardening]
 

@@ -21,8 +21,9 @@ request {"accuracy": {"sigma21_abs": TOL}} (the runner picks the numerics from i
 and the reference, and prints the achieved error against the tolerance.
 
 Time: CPU seconds of the run (user + sys of the child: steadier than wall time on a shared
-machine) and its wall seconds. --jobs N runs N settings at once, one core each. Prints a table and the Pareto front (CPU time against the
-sigma21 error), writes table.csv, pareto.png and pareto.svg into --out.
+machine) and its wall seconds. --jobs N runs N settings at once, one core each. Prints a table
+and the Pareto front (CPU time against the sigma21 error), writes table.csv, pareto.png and
+pareto.svg into --out.
 """
 import argparse
 import csv
@@ -36,6 +37,7 @@ import h5py
 import numpy as np
 
 DEFAULT = {"I": 1e-4, "fraction": 0.1, "damping": 0.1}
+SERIES_III_WAVE = {"n": 8, "phi": 0.0}  # the mode of the Series III scene
 REFERENCE = {"I": 1e-5, "fraction": 0.05, "damping": 0.1}
 
 LADDER = (
@@ -56,7 +58,7 @@ def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
         loading["rate"] = {"inertial_number": s["I"]}
         numerics["time_step_fraction"] = s["fraction"]
     if series == "III":
-        loading.update({"n": 8, "phi": 0.0})
+        loading.update(SERIES_III_WAVE)
     spec = {
         "schema_version": 1,
         "label": f"speed_vs_error {series} {setting}",
@@ -93,14 +95,16 @@ def run_all(probe, tasks, workdir, jobs):
     while pending or running:
         while pending and len(running) < jobs:
             path, out_h5 = pending.pop(0)
-            out, err = open(out_h5 + ".stdout", "w"), open(out_h5 + ".stderr", "w")
-            proc = subprocess.Popen([probe, path, out_h5], stdout=out, stderr=err)
-            running[proc.pid] = (proc, path, out_h5, time.monotonic())
+            logs = (open(out_h5 + ".stdout", "w"), open(out_h5 + ".stderr", "w"))
+            proc = subprocess.Popen([probe, path, out_h5], stdout=logs[0], stderr=logs[1])
+            running[proc.pid] = (logs, path, out_h5, time.monotonic())
         pid, status, usage = os.wait4(-1, 0)
         if pid not in running:
             continue
-        proc, path, out_h5, t0 = running.pop(pid)
+        logs, path, out_h5, t0 = running.pop(pid)
         wall = time.monotonic() - t0
+        for f in logs:
+            f.close()
         if os.waitstatus_to_exitcode(status) != 0:
             sys.exit(f"run_probe failed for {path}:\n{open(out_h5 + '.stderr').read()[-2000:]}")
         stdout = open(out_h5 + ".stdout").read()
@@ -131,7 +135,15 @@ def read_series(out_h5):
     return ts
 
 
-def mode_amplitude(ts, n=8, phi=0.0):
+def hardening_end(values):
+    """Index of the first sample that reaches 95 % of the curve's maximum: the end of the
+    hardening branch, over which errors are taken. The maximum itself can sit anywhere on the
+    plateau of slip events that follows (at 2,000 disks it was the run's last sample), and
+    errors there measure which slip events happened, not the numerics."""
+    return int(np.argmax(values >= 0.95 * np.max(values)))
+
+
+def mode_amplitude(ts, n=SERIES_III_WAVE["n"], phi=SERIES_III_WAVE["phi"]):
     """Series III's measure: per profile row, the amplitude of the slice stress sigma21(x2)/p0
     on the imposed mode (cos and sin of k x2 - phi), against the driving measure. A sinusoid
     with A = 0 has a cell-mean sigma21 of ~0; its stress is this wave."""
@@ -149,7 +161,7 @@ def errors_iii(ref_ts, ts):
     """max |amplitude - reference| over the reference's hardening branch (as errors())."""
     lr, ar = mode_amplitude(ref_ts)
     l, a = mode_amplitude(ts)
-    peak = lr[np.argmax(ar >= 0.95 * np.max(ar))]
+    peak = lr[hardening_end(ar)]
     m = (lr > 0) & (lr <= peak)
     return np.max(np.abs(np.interp(lr[m], l, a) - ar[m])), peak, np.max(ar)
 
@@ -168,13 +180,10 @@ def modulus(lam, s21, upto=1e-3):
 
 
 def errors(ref, run_):
-    """Errors over the hardening branch: up to where the reference first reaches 95 % of its
-    maximum. The maximum itself can sit anywhere on the plateau of slip events that follows
-    (at 2,000 disks it was the run's last sample), and errors there measure which slip events
-    happened, not the numerics."""
+    """Errors over the reference's hardening branch (hardening_end)."""
     lr, sr, vr = ref
     l, s, v = run_
-    peak = lr[np.argmax(sr >= 0.95 * np.max(sr))]
+    peak = lr[hardening_end(sr)]
     m = lr <= peak
     e_s = np.max(np.abs(np.interp(lr[m], l, s) - sr[m]))
     e_v = np.max(np.abs(np.interp(lr[m], l, v) - vr[m]))

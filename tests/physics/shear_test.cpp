@@ -88,17 +88,18 @@ std::vector<std::vector<double>> seed_curves(double rate, double gamma_max, doub
     return out;
 }
 
-std::vector<double> mean_of(const std::vector<std::vector<double>>& curves, std::size_t from = 0) {
-    std::vector<double> mean(curves[0].size() - from, 0.0);
+std::vector<double> mean_of(const std::vector<std::vector<double>>& curves) {
+    std::vector<double> mean(curves[0].size(), 0.0);
     for (const auto& c : curves)
-        for (std::size_t k = from; k < c.size(); ++k) mean[k - from] += c[k] / curves.size();
+        for (std::size_t k = 0; k < c.size(); ++k) mean[k] += c[k] / curves.size();
     return mean;
 }
 
-double average(const std::vector<double>& v) {
+/// Mean of v[from..].
+double average(const std::vector<double>& v, std::size_t from = 0) {
     double s = 0.0;
-    for (double x : v) s += x;
-    return s / static_cast<double>(v.size());
+    for (std::size_t k = from; k < v.size(); ++k) s += v[k];
+    return s / static_cast<double>(v.size() - from);
 }
 
 TEST(RateConvergence, HalvingTheStrainRateChangesSigma21ByUnderOnePercentOfPeakUpToPeak) {
@@ -120,8 +121,7 @@ TEST(RateConvergence, HalvingTheStrainRateChangesSigma21ByUnderOnePercentOfPeakU
     // the peak, or by less than three standard errors of the seeds' paired differences.
     std::vector<double> diff;
     for (std::size_t s = 0; s < fast_seeds.size(); ++s)
-        diff.push_back(average(mean_of({fast_seeds[s]}, peak + 1)) -
-                       average(mean_of({slow_seeds[s]}, peak + 1)));
+        diff.push_back(average(fast_seeds[s], peak + 1) - average(slow_seeds[s], peak + 1));
     const double d = average(diff);
     double var = 0.0;
     for (double x : diff) var += (x - d) * (x - d) / static_cast<double>(diff.size() - 1);
