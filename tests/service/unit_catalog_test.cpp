@@ -2,6 +2,7 @@
 // cancel, group commit.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <future>
 #include <map>
 #include <thread>
@@ -395,6 +396,58 @@ TEST(Writer, PostedOnlyTransactionsSkipTheirFsyncAndSubmissionsKeepIt) {
         return s.step() ? s.i64(0) : -1;
     }),
               1);
+}
+
+TEST(Writer, ConcurrentCallersAndPostsEachGetTheirOwnOutcome) {
+    TempDir d;
+    const auto file = d.path() / "c.sqlite";
+    constexpr int kThreads = 8, kPerThread = 150, kPosts = 400;
+    int expected_thrown = 0;  // tasks with v % 7 == 0 throw
+    for (int t = 0; t < kThreads; ++t)
+        for (int i = 0; i < kPerThread; ++i) expected_thrown += (t * 1000 + i) % 7 == 0;
+    {
+        catalog::Writer w(file, {});
+        w.run([](catalog::Db& db) { db.exec("CREATE TABLE t(x INTEGER, posted INTEGER)"); });
+        std::atomic<int> wrong{0}, thrown{0};
+        std::vector<std::thread> threads;
+        for (int t = 0; t < kThreads; ++t) {
+            threads.emplace_back([&, t] {
+                for (int i = 0; i < kPerThread; ++i) {
+                    const int v = t * 1000 + i;
+                    try {
+                        int got = w.run([v](catalog::Db& db) {
+                            db.prepare("INSERT INTO t VALUES (?, 0)").bind(1, v).run();
+                            // Thrown after the insert: its savepoint must undo it alone.
+                            if (v % 7 == 0) throw std::runtime_error("task " + std::to_string(v));
+                            return v;
+                        });
+                        if (got != v) ++wrong;
+                    } catch (const std::runtime_error& e) {
+                        if (v % 7 != 0 || e.what() != "task " + std::to_string(v)) ++wrong;
+                        ++thrown;
+                    }
+                }
+            });
+        }
+        threads.emplace_back([&] {
+            for (int i = 0; i < kPosts; ++i) {
+                w.post([i](catalog::Db& db) {
+                    db.prepare("INSERT INTO t VALUES (?, 1)").bind(1, i).run();
+                });
+            }
+        });
+        for (auto& th : threads) th.join();
+        EXPECT_EQ(wrong.load(), 0) << "a caller got another task's result or error";
+        EXPECT_EQ(thrown.load(), expected_thrown);
+        EXPECT_LT(w.transactions(), static_cast<std::uint64_t>(kThreads * kPerThread + kPosts));
+    }  // the destructor commits posts still queued
+    catalog::Db db(file, catalog::Db::Mode::read_only, 1000);
+    auto s =
+        db.prepare("SELECT sum(posted = 0), sum(posted = 1), sum(posted = 0 AND x % 7 = 0) FROM t");
+    ASSERT_TRUE(s.step());
+    EXPECT_EQ(s.i64(0), kThreads * kPerThread - expected_thrown);
+    EXPECT_EQ(s.i64(1), kPosts);
+    EXPECT_EQ(s.i64(2), 0) << "a failed task's insert survived its savepoint";
 }
 
 TEST(Catalog, ListFiltersAndKeysetOrder) {
