@@ -4,6 +4,7 @@
 # while two run, and (on a second daemon with the real runner) the slice query. Uses the Release build in build/ (scripts/build) and the fake runner for the
 # queue load (the figures are about the service, not the physics).
 #   bench/service/run.sh [CLIENTS] [REQUESTS_PER_CLIENT]
+# (bench/service/single_client.sh repeats the single-client submission line on fresh daemons.)
 # Closed loop (each client waits for its reply before the next request) measures throughput; the
 # open-loop lines (demlab-loadgen's RATE) measure latency at a given offered load.
 set -euo pipefail
