@@ -5,8 +5,9 @@ Series II and Series III (n = 8), each compared with the slowest, finest run of 
 Usage (from the repository root, after scripts/build):
   /usr/bin/python3 bench/speed_vs_error/run.py --particles 2000 [--series II III] [--out DIR]
 
-Each setting changes one knob of the default (I = 1e-4, time_step_fraction 0.1, local damping
-0.1); the reference is I = 1e-5 with fraction 0.05. Errors, over gamma up to the reference's
+Each setting changes one knob of the default (I = 1e-4, time_step_fraction 0.3, local damping
+0.02, the schema's defaults since 2026-12-18), and "former default" is the one before (fraction
+0.1, damping 0.1); the reference is I = 1e-5 with fraction 0.05 and damping 0.1. Errors, over gamma up to the reference's
 peak of sigma21 (the hardening branch, up to where the reference first reaches 95 % of its
 maximum: before it a curve is deterministic; past it single slip events make runs differ and
 one run per setting says little):
@@ -16,6 +17,8 @@ one run per setting says little):
   dilation   max |volumetric strain - ref| (absolute strain)
   G'         relative error of the small-strain modulus (slope of sigma21/p0 over gamma <= 1e-3)
   tracking   the run's max body-force tracking error (fraction of the current amplitude)
+  sigma22    the servo's hold of the boundary condition, max |sigma22/target - 1|, same window
+The Pareto front is taken on the step count (see pareto()); the plot shows CPU time.
 With --validate TOL, runs one held-out case instead: a packing of another seed (--seed), the
 request {"accuracy": {"sigma21_abs": TOL}} (the runner picks the numerics from its calibration)
 and the reference, and prints the achieved error against the tolerance.
@@ -36,16 +39,18 @@ import time
 import h5py
 import numpy as np
 
-DEFAULT = {"I": 1e-4, "fraction": 0.1, "damping": 0.1}
+DEFAULT = {"I": 1e-4, "fraction": 0.3, "damping": 0.02}
 SERIES_III_WAVE = {"n": 8, "phi": 0.0}  # the mode of the Series III scene
 REFERENCE = {"I": 1e-5, "fraction": 0.05, "damping": 0.1}
 
+FORMER_DEFAULT = {"fraction": 0.1, "damping": 0.1}
 LADDER = (
     [{"I": i} for i in (1e-3, 3e-4, 3e-5)]
-    + [{"fraction": f} for f in (0.2, 0.3)]
-    + [{"damping": d} for d in (0.02, 0.05, 0.2, 0.4)]
-    # the two knobs that beat the default alone at 2,000 and 10,020 disks, together
-    + [{"fraction": 0.3, "damping": d} for d in (0.05, 0.02)]
+    + [{"fraction": f} for f in (0.1, 0.2)]
+    + [{"damping": d} for d in (0.05, 0.1, 0.2, 0.4)]
+    # the former default, and its rates (the accuracy calibration's settings before)
+    + [FORMER_DEFAULT]
+    + [dict(FORMER_DEFAULT, I=i) for i in (1e-3, 3e-5)]
 )
 
 
@@ -89,6 +94,10 @@ def run_all(probe, tasks, workdir, jobs):
         if os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec:
             results[out_h5] = reuse(out_h5)  # the same spec already ran into this --out
             continue
+        # Another spec's result under this name must go before the sidecar names the new spec:
+        # should the new run fail, a stale file would otherwise pass for its result.
+        if os.path.exists(out_h5):
+            os.remove(out_h5)
         with open(path, "w") as f:
             json.dump(spec, f)
         pending.append((path, out_h5))
@@ -193,18 +202,32 @@ def errors(ref, run_):
 
 
 def pareto(rows):
-    """Settings no other setting beats on both CPU time and sigma21 error."""
-    front = []
-    for r in rows:
-        if not any(o["cpu_s"] <= r["cpu_s"] and o["err_sigma21"] <= r["err_sigma21"]
-                   and (o["cpu_s"] < r["cpu_s"] or o["err_sigma21"] < r["err_sigma21"])
-                   for o in rows):
-            front.append(r)
-    return front
+    """Settings no other setting beats on both cost and sigma21 error. The cost is the step
+    count: within one scene every step costs the same (the knobs change no work per step), so
+    CPU time is steps times a constant plus the VM's noise, which for settings of equal steps
+    (the damping knob) was 4.0-4.5 s and decided the front by chance."""
+    def beats(o, r):
+        return (o["steps"] <= r["steps"] and o["err_sigma21"] <= r["err_sigma21"]
+                and (o["steps"] < r["steps"] or o["err_sigma21"] < r["err_sigma21"]))
+    return [r for r in rows if not any(beats(o, r) for o in rows if o is not r)]
+
+
+def sigma22_hold(ts, upto, target=-1.0):
+    """The servo's boundary-condition error: max |sigma22/target - 1| over gamma <= upto."""
+    m = ts["lambda"] <= upto
+    return float(np.max(np.abs(ts["sigma22"][m] / target - 1.0)))
 
 
 def name(setting):
-    return ", ".join(f"{k}={v:g}" for k, v in setting.items()) or "default"
+    rest = dict(setting)
+    former = all(rest.get(k) == v for k, v in FORMER_DEFAULT.items())
+    if former:
+        for k in FORMER_DEFAULT:
+            del rest[k]
+    text = ", ".join(f"{k}={v:g}" for k, v in rest.items())
+    if former:
+        return "former default" + (f", {text}" if text else "")
+    return text or "default"
 
 
 def main():
@@ -253,11 +276,13 @@ def main():
                          "cpu_s": cpu, "wall_s": wall, "err_sigma21": e_s, "err_dilation": e_v,
                          "err_Gprime_rel": e_g,
                          "tracking_max": summary.get("max_tracking_error", float("nan")),
+                         "sigma22_hold": sigma22_hold(ts, peak),
                          "ref_peak_gamma": peak, "ref_peak_sigma21": peak_s})
     hdr = ("series", "setting", "steps", "cpu_s", "wall_s", "err_sigma21", "err_dilation",
-           "err_Gprime_rel", "tracking_max")
+           "err_Gprime_rel", "tracking_max", "sigma22_hold")
     print(f"{'series':>6} {'setting':>16} {'steps':>9} {'cpu s':>8} {'wall s':>8} "
-          f"{'|dsigma21|/p0':>13} {'|d eps_v|':>10} {'dG/G':>8} {'tracking':>9} pareto")
+          f"{'|dsigma21|/p0':>13} {'|d eps_v|':>10} {'dG/G':>8} {'tracking':>9} "
+          f"{'sigma22':>8} pareto")
     for series in a.series:
         sr = [r for r in rows if r["series"] == series]
         front = pareto(sr)
@@ -266,7 +291,7 @@ def main():
             print(f"{r['series']:>6} {r['setting']:>16} {r['steps']:>9} {r['cpu_s']:>8.1f} "
                   f"{r['wall_s']:>8.1f} {r['err_sigma21']:>13.2e} {r['err_dilation']:>10.2e} "
                   f"{r['err_Gprime_rel']:>8.2%} {r['tracking_max']:>9.2%} "
-                  f"{'*' if r['pareto'] else ''}")
+                  f"{r['sigma22_hold']:>8.2%} {'*' if r['pareto'] else ''}")
         print(f"# Series {series}: reference peak sigma21/p0 {sr[0]['ref_peak_sigma21']:.4f}; "
               f"errors up to gamma {sr[0]['ref_peak_gamma']:.4f}, where it first reaches 95 % "
               f"of that")
@@ -296,7 +321,8 @@ def validate(a):
     e_s, e_v, e_g, peak, _ = errors(curve(ts), curve(ts_run))
     acc = summary["accuracy"]
     print(f"Series {series}, {a.particles} disks, seed {a.seed}: tolerance {a.validate}, chosen "
-          f"I = {acc['inertial_number']:g}, time_step_fraction {acc['time_step_fraction']:g} "
+          f"I = {acc['inertial_number']:g}, time_step_fraction {acc['time_step_fraction']:g}, "
+          f"local_damping {acc.get('local_damping', 0.1):g} "
           f"(expected {acc['expected_sigma21_error']:.3g}); achieved max |dsigma21|/p0 = "
           f"{e_s:.3g} up to gamma {peak:.4f}: {'within' if e_s <= a.validate else 'OUTSIDE'} "
           f"the tolerance; CPU {cpu:.1f} s (reference {cpu_ref:.1f} s)")
@@ -310,12 +336,14 @@ def plot(rows, a):
     fig, axes = plt.subplots(1, len(a.series), figsize=(6 * len(a.series), 4.5), squeeze=False)
     for ax, series in zip(axes[0], a.series):
         sr = [r for r in rows if r["series"] == series]
-        for knob, marker in (("I=", "o"), ("fraction=", "s"), ("damping=", "^"), ("default", "*")):
+        for knob, marker in (("I=", "o"), ("fraction=", "s"), ("damping=", "^"), ("default", "*"),
+                             ("former default", "x")):
             pts = [r for r in sr if r["setting"].startswith(knob)]
             ax.scatter([r["cpu_s"] for r in pts], [r["err_sigma21"] for r in pts], marker=marker,
                        s=80 if knob == "default" else 40, label=knob.rstrip("="))
             for r in pts:
-                ax.annotate(r["setting"].split("=")[-1], (r["cpu_s"], r["err_sigma21"]),
+                ax.annotate(r["setting"].split("=")[-1] if "=" in r["setting"] else "",
+                            (r["cpu_s"], r["err_sigma21"]),
                             fontsize=7, xytext=(3, 3), textcoords="offset points")
         front = sorted((r for r in sr if r["pareto"]), key=lambda r: r["cpu_s"])
         ax.plot([r["cpu_s"] for r in front], [r["err_sigma21"] for r in front], "k--", lw=0.8,

@@ -11,23 +11,27 @@ namespace demlab::run {
 
 namespace {
 
-// Measured by bench/speed_vs_error (see kSource): each setting's max |sigma21/p0 - reference| up
-// to the reference's peak, the reference being I = 1e-5 with time-step fraction 0.05.
+// Measured by bench/speed_vs_error (see kSource): each setting's max |sigma21/p0 - reference| over
+// the hardening branch (up to where the reference first reaches 95 % of its maximum), the
+// reference being I = 1e-5 with time-step fraction 0.05 and local damping 0.1.
 constexpr std::string_view kSource =
     "/usr/bin/python3 bench/speed_vs_error/run.py --particles 2000 --series II --gamma-max 0.03 "
-    "(2026-12-16)";
+    "(2026-12-18, servo time constant independent of the step)";
 
-// Series II, 2,000 disks, gamma <= 3 % (the reference's peak lies at the end): every setting's
-// sigma21 lies above the reference's, the rate effect of a stiffer response. Measured on the
-// packing of seed 1, then multiplied by 2.42: on the packing of seed 2 the setting (1e-4, 0.3)
-// erred by 0.0874 against its own reference where seed 1 gave 0.0361 (docs/accuracy.md), so a
+// Series II, 2,000 disks: every setting's sigma21 lies above the reference's, the rate effect of
+// a stiffer response. Measured on the packing of seed 1, then multiplied by 2.42: on the packing
+// of seed 2 one setting erred 2.42x as much as on seed 1's (2026-12-16, docs/accuracy.md), so a
 // single packing's figure is no promise for another. The factor is that one comparison's; more
 // packings per setting would replace it with a measured spread.
 constexpr double kPackingFactor = 2.42;
+// The settings that can be chosen: the fewest steps for their error (the default's fraction 0.3
+// and damping 0.02 at four rates). The former default (fraction 0.1, damping 0.1) erred more at
+// every rate for three times the steps: 0.085, 0.056 and 0.033 at I = 1e-3, 1e-4 and 3e-5.
 constexpr CalibratedSetting kUniformSettings[] = {
-    {1e-3, 0.1, 6.05e-2 * kPackingFactor}, {3e-4, 0.1, 5.37e-2 * kPackingFactor},
-    {1e-4, 0.1, 4.75e-2 * kPackingFactor}, {1e-4, 0.2, 3.85e-2 * kPackingFactor},
-    {1e-4, 0.3, 3.61e-2 * kPackingFactor}, {3e-5, 0.1, 3.03e-2 * kPackingFactor},
+    {1e-3, 0.3, 0.02, 8.29e-2 * kPackingFactor},
+    {3e-4, 0.3, 0.02, 7.75e-2 * kPackingFactor},
+    {1e-4, 0.3, 0.02, 3.93e-2 * kPackingFactor},
+    {3e-5, 0.3, 0.02, 2.45e-2 * kPackingFactor},
 };
 constexpr Calibration kUniform{"uniform constrained shear (Series II)", kSource, 2000,
                                kUniformSettings};
@@ -82,6 +86,7 @@ nlohmann::json AccuracyChoice::to_json() const {
         {"requested_sigma21_abs", requested_sigma21_abs},
         {"inertial_number", setting.inertial_number},
         {"time_step_fraction", setting.time_step_fraction},
+        {"local_damping", setting.local_damping},
         {"expected_sigma21_error", setting.sigma21_error},
         {"calibration",
          {{"scene", std::string(calibration->scene)},

@@ -1,8 +1,8 @@
 #pragma once
 // Accuracy-targeted runs: a request that gives a tolerance on sigma21 instead of numerics gets
-// the fastest setting whose measured error meets it. The settings and their errors come from
-// bench/speed_vs_error (docs/accuracy.md): max |sigma21/p0 - reference| up to the peak, against
-// the slowest, finest run of the same scene.
+// the fastest setting (rate, time step and local damping) whose measured error meets it. The
+// settings and their errors come from bench/speed_vs_error (docs/accuracy.md): max |sigma21/p0 -
+// reference| over the hardening branch, against the slowest, finest run of the same scene.
 
 #include <nlohmann/json.hpp>
 #include <span>
@@ -15,7 +15,8 @@ namespace demlab::run {
 struct CalibratedSetting {
     double inertial_number;
     double time_step_fraction;
-    double sigma21_error;  ///< measured max |sigma21/p0 - reference| up to the peak
+    double local_damping;
+    double sigma21_error;  ///< expected max |sigma21/p0 - reference| (hardening branch)
 };
 
 /// The measured settings of one scene (uniform or sinusoidal constrained shear).

@@ -115,6 +115,11 @@ std::string prefix_key(const nlohmann::json& canonical) {
 double now_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 }  // namespace
 
+double servo_gain_per_step(double servo_gain, double time_step_fraction) {
+    constexpr double kGainFraction = 0.1;  // the fraction at which servo_gain is per step as given
+    return std::min(1.0, servo_gain * time_step_fraction / kGainFraction);
+}
+
 Result execute(const nlohmann::json& canonical_spec, const Options& options, Control& control) {
     const auto t0 = Clock::now();
     spec::ExperimentSpec spec;
@@ -239,7 +244,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         law.normal_damping = spec.numerics.viscous_damping;
         law.lammps_conventions = false;
         sim.set_contact_law(law);
-        sim.set_local_damping(spec.numerics.local_damping);
+        sim.set_local_damping(accuracy ? accuracy->setting.local_damping
+                                       : spec.numerics.local_damping.value());
         const double tsf = accuracy ? accuracy->setting.time_step_fraction
                                     : spec.numerics.time_step_fraction.value_or(0.1);
         try {
@@ -255,7 +261,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         c.target22 = sigma22;
         c.shear_mode = dem::AxisMode::rate;
         c.shear_rate = 0.0;
-        c.gain = spec.numerics.servo_gain;
+        c.gain = servo_gain_per_step(spec.numerics.servo_gain, tsf);
         c.max_rate = 10.0 * rate;
     }
     protocol::Loading loading(loading_params(spec, rate), sim.reference_cell().l2());

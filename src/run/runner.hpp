@@ -73,6 +73,14 @@ struct Result {
     double wall_time_s = 0.0;
 };
 
+/// The sigma22 servo's per-step gain (dem::CellControl::gain) for the spec's numerics.servo_gain
+/// at a time-step fraction. servo_gain is the fraction of the stress error corrected per step at
+/// the default fraction 0.1; it is scaled with the step so that the servo's time constant,
+/// (0.1 / servo_gain) contact times, is the same whatever the step. A per-step gain kept fixed
+/// made the servo three times slower in physical time at fraction 0.3, and sigma22 lagged its
+/// target about three times as much under dilatancy (docs/physics.md). Capped at 1, deadbeat.
+double servo_gain_per_step(double servo_gain, double time_step_fraction);
+
 /// Runs one experiment given its canonical JSON spec (as produced by demlab::spec). Throws RunError
 /// or Cancelled. Deterministic: the same spec (seed included) gives the same payload datasets.
 Result execute(const nlohmann::json& canonical_spec, const Options& options, Control& control);

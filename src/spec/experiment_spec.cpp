@@ -102,7 +102,7 @@ ExperimentSpec parse_unchecked(const json& c) {
 
     const json& n = c.at("numerics");
     s.numerics.time_step_fraction = optional_member<double>(n, "time_step_fraction");
-    s.numerics.local_damping = n.at("local_damping").get<double>();
+    s.numerics.local_damping = optional_member<double>(n, "local_damping");
     s.numerics.viscous_damping = n.at("viscous_damping").get<double>();
     s.numerics.servo_gain = n.at("servo_gain").get<double>();
     s.numerics.skin = n.at("skin").get<double>();

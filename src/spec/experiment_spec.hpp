@@ -94,7 +94,7 @@ struct BodyForce {
 /// /numerics.
 struct Numerics {
     std::optional<double> time_step_fraction;  ///< empty only with accuracy (runner chooses)
-    double local_damping = 0.1;
+    std::optional<double> local_damping;       ///< empty only with accuracy (runner chooses)
     double viscous_damping = 0.0;
     double servo_gain = 0.05;
     double skin = 0.1;

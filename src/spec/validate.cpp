@@ -1,5 +1,6 @@
 #include "spec/validate.hpp"
 
+#include <cstdio>
 #include <string>
 
 #include "spec/codes.hpp"
@@ -54,6 +55,32 @@ void check_diameters(const json& request, const json& schema, std::vector<Proble
                                d_min, allowed));
 }
 
+// The servo's per-step gain is servo_gain * time_step_fraction / 0.1 (run::servo_gain_per_step):
+// above 1 it would correct more than the whole stress error per step. (With accuracy the runner
+// picks the step and caps the gain at 1; the schema says so.)
+void check_servo_gain(const json& request, const json& schema, std::vector<Problem>& out) {
+    if (request.contains("accuracy")) return;
+    const json gain = effective_value(request, schema, "/numerics/servo_gain");
+    const json fraction = effective_value(request, schema, "/numerics/time_step_fraction");
+    if (!gain.is_number() || !fraction.is_number()) return;
+    // Out of their own ranges the schema has said so already.
+    if (gain.get<double>() > 1.0 || !(fraction.get<double>() > 0.0) ||
+        fraction.get<double>() > 0.35)
+        return;
+    const double limit = 0.1 / fraction.get<double>();
+    if (gain.get<double>() <= limit * (1 + 1e-12)) return;
+    char text[32];
+    std::snprintf(text, sizeof text, "%.4g", limit);
+    out.push_back(
+        make_problem(codes::above_maximum, "/numerics/servo_gain",
+                     "/numerics/servo_gain: " + detail::value_text(gain) +
+                         " at time_step_fraction " + detail::value_text(fraction) +
+                         " corrects more than the whole sigma22 error per step (allowed <= 0.1 / "
+                         "time_step_fraction = " +
+                         text + ")",
+                     gain, std::string("<= ") + text));
+}
+
 void check_snapshots(const json& request, const json& schema, const detail::WalkContext& ctx,
                      std::vector<Problem>& out) {
     const json::json_pointer ptr("/outputs/snapshots");
@@ -97,11 +124,9 @@ void check_void_cells(const json& request, const json& schema, std::vector<Probl
                                on, "outputs.snapshots non-empty, or false"));
 }
 
-// With an accuracy target the runner picks the rate and the time step from its calibration, which
-// was measured at the default local damping; a request that also fixes the rate or the time step,
-// or another damping, would get a tolerance nobody checked. (The canonical form fills the
-// damping's default, so only another value is refused.)
-void check_accuracy(const json& request, const json& schema, const detail::WalkContext& ctx,
+// With an accuracy target the runner picks the rate, the time step and the local damping from its
+// calibration; a request that also fixes one of them would get a tolerance nobody checked.
+void check_accuracy(const json& request, const detail::WalkContext& ctx,
                     std::vector<Problem>& out) {
     if (!request.contains("accuracy")) return;
     if (ctx.series && *ctx.series == "III")  // docs/accuracy.md: no calibration for Series III
@@ -109,7 +134,8 @@ void check_accuracy(const json& request, const json& schema, const detail::WalkC
                                    "/accuracy: not calibrated for Series III (allowed: Series I, "
                                    "II, IV; give loading.rate and numerics instead)",
                                    request["accuracy"], "Series I, II, IV"));
-    for (const char* p : {"/loading/rate", "/numerics/time_step_fraction"}) {
+    for (const char* p :
+         {"/loading/rate", "/numerics/time_step_fraction", "/numerics/local_damping"}) {
         const json::json_pointer ptr(p);
         if (!request.contains(ptr)) continue;
         out.push_back(make_problem(codes::field_not_with_accuracy, p,
@@ -118,17 +144,6 @@ void check_accuracy(const json& request, const json& schema, const detail::WalkC
                                        "omit it, or omit accuracy)",
                                    request[ptr], "omit it (accuracy chooses it)"));
     }
-    const char* damping = "/numerics/local_damping";
-    const json::json_pointer dptr(damping);
-    const json default_damping = effective_value(json::object(), schema, damping);
-    if (request.contains(dptr) && request[dptr] != default_damping)
-        out.push_back(make_problem(codes::field_not_with_accuracy, damping,
-                                   std::string(damping) + ": " + detail::value_text(request[dptr]) +
-                                       " with accuracy; the calibration holds for the default " +
-                                       detail::value_text(default_damping) +
-                                       " only (allowed: the default, or omit accuracy)",
-                                   request[dptr],
-                                   "the default " + detail::value_text(default_damping)));
 }
 
 }  // namespace
@@ -161,7 +176,8 @@ std::vector<Problem> validate_experiment(const json& request) {
         const json& schema = schema_json("experiment");
         check_diameters(request, schema, problems);
         check_snapshots(request, schema, ctx, problems);
-        check_accuracy(request, schema, ctx, problems);
+        check_accuracy(request, ctx, problems);
+        check_servo_gain(request, schema, problems);
         check_void_cells(request, schema, problems);
     }
     return problems;

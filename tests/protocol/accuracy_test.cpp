@@ -8,6 +8,7 @@
 #include <string>
 
 #include "spec/codes.hpp"
+#include "spec/schemas.hpp"
 #include "store/payload_reader.hpp"
 #include "support/run_support.hpp"
 
@@ -55,6 +56,21 @@ TEST(Accuracy, TighterThanAnyCalibratedSettingIsRefusedNamingTheField) {
     }
 }
 
+// Validation refuses what the runner could not promise before a job is queued: the schema's
+// minimum is the calibration's tightest expected error (rounded up in the 3rd digit), so a
+// recalibration that forgets the schema fails here.
+TEST(Accuracy, TheSchemasMinimumIsTheCalibrationsTightestError) {
+    const run::Calibration& cal = *run::calibration_for(spec::Series::II);
+    double tightest = 1.0;
+    for (const auto& s : cal.settings) tightest = std::min(tightest, s.sigma21_error);
+    const double minimum =
+        spec::schema_json("experiment")
+            .at(nlohmann::json::json_pointer("/properties/accuracy/properties/sigma21_abs/minimum"))
+            .get<double>();
+    EXPECT_GE(minimum, tightest);
+    EXPECT_LT(minimum, tightest * 1.002) << "the schema refuses tolerances the runner meets";
+}
+
 TEST(Accuracy, SeriesIIIIsNotCalibratedAndSaysSo) {
     EXPECT_EQ(run::calibration_for(spec::Series::III), nullptr);
     try {
@@ -73,6 +89,7 @@ TEST(Accuracy, ARunWithAToleranceIsTheRunWithTheChosenNumericsAndSaysSo) {
     nlohmann::json explicit_ = test::example("series_II");
     explicit_["loading"]["rate"] = {{"inertial_number", choice.setting.inertial_number}};
     explicit_["numerics"]["time_step_fraction"] = choice.setting.time_step_fraction;
+    explicit_["numerics"]["local_damping"] = choice.setting.local_damping;
 
     test::QuietControl c;
     const auto pa = test::scratch("accuracy_targeted");
@@ -85,6 +102,7 @@ TEST(Accuracy, ARunWithAToleranceIsTheRunWithTheChosenNumericsAndSaysSo) {
     EXPECT_EQ(acc["requested_sigma21_abs"].get<double>(), 0.2);
     EXPECT_EQ(acc["inertial_number"].get<double>(), choice.setting.inertial_number);
     EXPECT_EQ(acc["time_step_fraction"].get<double>(), choice.setting.time_step_fraction);
+    EXPECT_EQ(acc["local_damping"].get<double>(), choice.setting.local_damping);
     EXPECT_LE(acc["expected_sigma21_error"].get<double>(), 0.2);
     EXPECT_FALSE(rb.summary.contains("accuracy"));
     EXPECT_EQ(ra.summary["steps"], rb.summary["steps"]);

@@ -338,6 +338,7 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     nlohmann::json spec = tiny_spec(1);
     spec["loading"]["gamma_max"] = 0.01;
     spec["loading"]["rate"]["inertial_number"] = 2e-4;
+    spec["numerics"]["time_step_fraction"] = 0.1;  // the step count above, whatever the default
     spec["numerics"]["checkpoint_interval"] = 8000;
     // kill -9 lands after a checkpoint and outside a flush of the partial payload (a crash inside
     // one makes the runner start again, by design, since the file may be torn). The window is

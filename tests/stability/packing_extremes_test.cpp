@@ -16,7 +16,10 @@ TEST(StabilityPacking, TargetStressNearZeroIsHeldByTheServo) {
     s["loading"]["gamma_max"] = 0.005;
     s["loading"]["rate"] = {{"inertial_number", 1e-3}};  // gamma_dot = I sqrt(|sigma22|)
     s["outputs"] = {{"timeseries_interval", 5e-5}, {"profile_interval", 0.005}, {"slices", 8}};
-    s["numerics"] = {{"servo_gain", 0.5}};
+    // A servo ten times faster than the default (time constant 0.2 contact times) needs the
+    // finer step: at the default fraction 0.3 it would exceed the deadbeat correction per step,
+    // which validation refuses (numerics.servo_gain <= 0.1 / time_step_fraction).
+    s["numerics"] = {{"servo_gain", 0.5}, {"time_step_fraction", 0.1}};
     const auto run = test::run_case("sigma22_small", s);
     test::StabilityLimits lim;
     lim.particles = test::kTinyParticles;

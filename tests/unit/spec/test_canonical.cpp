@@ -30,7 +30,8 @@ TEST(Canonical, DefaultsAreFilledAtEveryLevel) {
     EXPECT_EQ(c.at(ptr("/loading/gamma_max")), 0.05);
     EXPECT_EQ(c.at(ptr("/outputs/snapshots")), json::array());
     EXPECT_EQ(c.at(ptr("/outputs/body_forces")), true);
-    EXPECT_EQ(c.at(ptr("/numerics/time_step_fraction")), 0.1);
+    EXPECT_EQ(c.at(ptr("/numerics/time_step_fraction")), 0.3);
+    EXPECT_EQ(c.at(ptr("/numerics/local_damping")), 0.02);
     EXPECT_EQ(c.at(ptr("/numerics/checkpoint_interval")), 20000);
     EXPECT_EQ(c.at(ptr("/numerics/body_force/zeta")), 0.8);
     EXPECT_FALSE(c.contains("label"));
@@ -63,12 +64,13 @@ TEST(Canonical, DefaultsFollowSeriesAndCondition) {
     EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"gradient_ratio", 0.4}, {"size", 1e-3}}));
 }
 
-TEST(Canonical, AccuracyLeavesRateAndTimeStepToTheRunner) {
+TEST(Canonical, AccuracyLeavesRateTimeStepAndDampingToTheRunner) {
     json r = minimal();
     r["accuracy"] = {{"sigma21_abs", 0.1}};
     const json c = canonicalize_experiment(r);
     EXPECT_FALSE(c.at("loading").contains("rate"));
     EXPECT_FALSE(c.at("numerics").contains("time_step_fraction"));
+    EXPECT_FALSE(c.at("numerics").contains("local_damping"));
     EXPECT_TRUE(c.at("numerics").contains("skin"));
 }
 

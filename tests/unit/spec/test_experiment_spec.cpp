@@ -36,7 +36,8 @@ TEST(ExperimentSpec, SeriesIIIExample) {
     EXPECT_EQ(s.material.indentation, 0.0011);
     EXPECT_FALSE(s.material.kn_over_p0);
     EXPECT_EQ(s.outputs.slices, 32);
-    EXPECT_EQ(s.numerics.time_step_fraction, 0.1);
+    EXPECT_EQ(s.numerics.time_step_fraction, 0.3);
+    EXPECT_EQ(s.numerics.local_damping, 0.02);
     EXPECT_EQ(s.numerics.body_force.omega_c, 0.5);
     EXPECT_FALSE(s.accuracy);
     EXPECT_EQ(r.hash, spec_hash(r.canonical));
@@ -72,6 +73,7 @@ TEST(ExperimentSpec, AccuracyRun) {
     ASSERT_TRUE(r.spec->accuracy);
     EXPECT_EQ(r.spec->accuracy->sigma21_abs, 0.1);
     EXPECT_FALSE(r.spec->numerics.time_step_fraction);
+    EXPECT_FALSE(r.spec->numerics.local_damping);
     EXPECT_FALSE(r.spec->loading.inertial_number);
     EXPECT_FALSE(r.spec->loading.strain_rate);
 }

@@ -253,6 +253,24 @@ TEST(Validate, AccuracyRefusesTheFieldsItChooses) {
     EXPECT_TRUE(has(validate_experiment(iii), codes::field_not_for_series, "/accuracy"));
 }
 
+TEST(Validate, ServoGainBeyondTheDeadbeatCorrectionAtItsStepIsRefused) {
+    json r = minimal("II");
+    r["numerics"]["servo_gain"] = 0.5;  // at the default fraction 0.3: a per-step gain of 1.5
+    std::vector<Problem> problems = validate_experiment(r);
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].code, codes::above_maximum);
+    EXPECT_EQ(problems[0].pointer, "/numerics/servo_gain");
+    EXPECT_NE(problems[0].detail.find("allowed <= 0.1 / time_step_fraction = 0.3333"),
+              std::string::npos)
+        << problems[0].detail;
+    r["numerics"]["time_step_fraction"] = 0.1;  // the same gain at the finer step: 0.5 per step
+    EXPECT_TRUE(validate_experiment(r).empty());
+    r["numerics"]["servo_gain"] = 2.0;  // out of the schema's own range: one problem, not two
+    problems = validate_experiment(r);
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].pointer, "/numerics/servo_gain");
+}
+
 TEST(Validate, LongStringsAreCutInMessagesAtCodePointBoundaries) {
     json r = minimal();
     std::string label;
