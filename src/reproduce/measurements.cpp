@@ -25,7 +25,7 @@ Estimate estimate_of(const std::vector<double>& values) {
 
 Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) {
     Measurements m;
-    std::vector<PayloadData> ii, iii, iv;
+    std::vector<PayloadData> ii, iii, iv, moduli_ii, moduli_iii;
     std::vector<std::filesystem::path> series_i;
     for (std::size_t i = 0; i < plan.jobs.size() && i < outcomes.size(); ++i) {
         const auto& job = plan.jobs[i];
@@ -41,9 +41,11 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
         try {
             PayloadData d = read_payload(outcomes[i].payload);
             if (m.code_version.empty()) m.code_version = d.summary.value("code_version", "");
-            (job.series_name == "II"    ? ii
-             : job.series_name == "III" ? iii
-                                        : iv)
+            const bool moduli = job.series_name == "moduli";
+            const std::string series = job.spec["series"].get<std::string>();
+            (series == "II"    ? (moduli ? moduli_ii : ii)
+             : series == "III" ? (moduli ? moduli_iii : iii)
+                               : iv)
                 .push_back(std::move(d));
         } catch (const std::exception& e) {
             m.failed_jobs.push_back(job.name + ": unreadable payload: " + e.what());
@@ -51,7 +53,7 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
     }
     m.series_i = measure_series_i(series_i, plan.settings);
     m.series_ii = measure_series_ii(ii, plan.settings);
-    m.small_strain = measure_small_strain(ii, iii, plan.settings);
+    m.small_strain = measure_small_strain(moduli_ii, moduli_iii, plan.settings);
     m.series_iii = measure_series_iii(iii, m.series_ii, plan.settings);
     m.series_iv = measure_series_iv(iv);
     return m;

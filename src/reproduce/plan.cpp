@@ -45,6 +45,7 @@ std::string job_name(const json& spec) {
     const auto& l = spec["loading"];
     const std::string series = spec["series"].get<std::string>();
     std::string name = series;
+    if (spec.value("label", "") == kModuliLabel) name = "moduli-" + name;
     if (series == "III")
         name +=
             "-n" + std::to_string(l["n"].get<int>()) + "-phi" + fmt("%.4f", l["phi"].get<double>());
@@ -108,6 +109,30 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
         "Series IV: conditions 2, 4 and 5", iv,
         {{"loading.gamma_o", s.gamma_o}, {"loading.condition", {2, 4, 5}}, {"seed", s.seeds}}));
 
+    // The small-strain moduli: short runs at the moduli numerics (scale.hpp), Series II for
+    // n = 0 and Series III at the phase that puts slice centres at γ' = 0.
+    auto moduli = [&](json e) {
+        e["label"] = kModuliLabel;
+        e["loading"]["rate"] = {{"inertial_number", s.moduli_inertial_number}};
+        e["loading"]["gamma_max"] = 2 * s.small_strain_limit;
+        e["numerics"] = {{"time_step_fraction", s.moduli_time_step_fraction},
+                         {"local_damping", s.moduli_local_damping}};
+        e["outputs"]["profile_interval"] = s.small_strain_limit / 10;
+        e["outputs"]["timeseries_interval"] = s.small_strain_limit / 10;
+        return e;
+    };
+    out.push_back(campaign("Small-strain moduli: Series II", moduli(base_experiment(s, "II")),
+                           {{"seed", s.seeds}}));
+    json small_iii = moduli(base_experiment(s, "III"));
+    std::vector<json> shapes;
+    for (int n : s.n_iii) shapes.push_back({{"n", n}, {"phi", phases_for(s, n).front()}});
+    for (const auto& shape : shapes) {
+        small_iii["loading"]["n"] = shape["n"];
+        small_iii["loading"]["phi"] = shape["phi"];
+        out.push_back(campaign("Small-strain moduli: Series III, n = " + shape["n"].dump(),
+                               small_iii, {{"seed", s.seeds}}));
+    }
+
     json iii = base_experiment(s, "III");
     iii["loading"]["gamma_max"] = s.gamma_max_iii;
     for (int n : s.n_iii) {  // the phases depend on n (phases_for): one campaign per shape
@@ -133,7 +158,8 @@ Plan make_plan(const ScaleSettings& settings) {
         for (const auto& m : members) {
             Job j;
             j.spec = m;
-            j.series_name = m["series"].get<std::string>();
+            j.series_name = m.value("label", "") == kModuliLabel ? std::string("moduli")
+                                                                 : m["series"].get<std::string>();
             j.name = job_name(m);
             j.strain_work = settings.particles * strain_of(m);
             plan.jobs.push_back(std::move(j));

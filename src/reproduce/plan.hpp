@@ -11,9 +11,13 @@
 
 namespace demlab::reproduce {
 
+/// The label of the small-strain moduli runs (ScaleSettings::moduli_*): their jobs are listed
+/// as series "moduli" and feed only the small-strain fit.
+inline constexpr const char* kModuliLabel = "reproduce: small-strain moduli";
+
 struct Job {
     std::string name;         ///< file stem of its payload, e.g. "III-n2-phi1-s1"
-    std::string series_name;  ///< "II", "III" or "IV"
+    std::string series_name;  ///< "assembly", "I", "II", "III", "IV" or "moduli"
     nlohmann::json spec;      ///< canonical experiment
     /// A job that must finish first: the one that generates this job's assembly into the cache
     /// (two jobs generating the same assembly at once would race on the cache entry), or, for a

@@ -86,11 +86,21 @@ void plan_section(std::ostream& o, const Plan& plan) {
          "amplitude "
       << num(s.gamma_max_iii) << " |\n"
       << "| IV | " << plan.count("IV") << " | n = " << s.n_iv << ", γo = " << list(s.gamma_o)
-      << ", conditions 1± 2 3± 4 5 (increment " << num(s.increment) << ") × seeds |\n\n"
-      << "Every run: " << s.particles << " disks, inertial number " << num(s.inertial_number)
-      << ", " << s.slices << " slices, profiles every " << num(s.profile_interval)
-      << " of the driving strain; G' is the least-squares slope of σ21 over 0 ≤ γ ≤ "
-      << num(s.small_strain_limit) << " in each slice with |γ'D50/γ| < 0.1.\n\n";
+      << ", conditions 1± 2 3± 4 5 (increment " << num(s.increment) << ") × seeds |\n"
+      << "| moduli | " << plan.count("moduli")
+      << " | Series II and Series III n = " << list(s.n_iii)
+      << " at the phase with slice centres at γ' = 0, to γ = " << num(2 * s.small_strain_limit)
+      << " at inertial number " << num(s.moduli_inertial_number) << ", time-step fraction "
+      << num(s.moduli_time_step_fraction) << ", local damping " << num(s.moduli_local_damping)
+      << " × seeds |\n\n"
+      << "Every run: " << s.particles << " disks, " << s.slices << " slices, profiles every "
+      << num(s.profile_interval)
+      << " of the driving strain; the large-strain runs (I–IV) at inertial number "
+      << num(s.inertial_number)
+      << " with the default numerics. G' is the least-squares slope of σ21 over 0 ≤ γ ≤ "
+      << num(s.small_strain_limit)
+      << " in each slice with |γ'D50/γ| < 0.1, from the moduli runs: at the default numerics it "
+         "comes out 18–30 % high (docs/accuracy.md).\n\n";
 }
 }  // namespace
 

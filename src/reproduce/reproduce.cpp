@@ -31,8 +31,8 @@ void print_plan(const Plan& plan, std::ostream& log) {
     log << "demlab reproduce: scale " << to_string(plan.settings.scale) << ", " << plan.jobs.size()
         << " jobs (" << plan.count("assembly") << " assemblies, " << plan.count("I")
         << " Series I, " << plan.count("II") << " Series II, " << plan.count("III")
-        << " Series III, " << plan.count("IV") << " Series IV), " << plan.settings.particles
-        << " disks each\n";
+        << " Series III, " << plan.count("IV") << " Series IV, " << plan.count("moduli")
+        << " small-strain moduli), " << plan.settings.particles << " disks each\n";
 }
 }  // namespace
 

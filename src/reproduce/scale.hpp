@@ -36,8 +36,15 @@ struct ScaleSettings {
     std::vector<double> void_strains;
     double void_increment = 1e-4;
     double band_window = 0.005, band_step = 0.0025;
-    /// Initial (small-strain) moduli are the slope of σ21 over 0 <= γ <= this strain.
+    /// Initial (small-strain) moduli are the slope of σ21 over 0 <= γ <= this strain, taken from
+    /// runs of their own ("moduli" jobs: Series II and Series III with each n at its γ' = 0
+    /// phase, to twice this strain) with the numerics docs/accuracy.md gives for moduli: at the
+    /// default I = 1e-4 G' comes out 18-30 % high, at I = 3e-5 with fraction 0.1 and damping
+    /// 0.1 within ~4-7 % of the slow reference.
     double small_strain_limit = 5e-4;
+    double moduli_inertial_number = 3e-5;
+    double moduli_time_step_fraction = 0.1;
+    double moduli_local_damping = 0.1;
 };
 
 ScaleSettings settings_for(Scale s);

@@ -136,8 +136,15 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     EXPECT_EQ(p.settings.particles, 10020);
     EXPECT_EQ(p.count("III"), 8 * 6);  // n = 1..8, six phases (the paper: 50 tests)
     EXPECT_EQ(p.count("IV"), 7 * 7);   // seven γo, conditions 1±, 2, 3±, 4, 5
+    EXPECT_EQ(p.count("moduli"), 1 + 8);  // Series II and n = 1..8 at small strain, one seed
     for (const auto& j : p.jobs) {
         if (j.series_name == "assembly") continue;
         EXPECT_GE(j.after, 0) << j.name;  // its packing is made first
+        if (j.series_name != "moduli") continue;
+        // The moduli runs are short and slow, with the numerics docs/accuracy.md gives for moduli.
+        EXPECT_EQ(j.spec["loading"]["rate"]["inertial_number"], 3e-5) << j.name;
+        EXPECT_EQ(j.spec["numerics"]["time_step_fraction"], 0.1) << j.name;
+        EXPECT_EQ(j.spec["numerics"]["local_damping"], 0.1) << j.name;
+        EXPECT_LE(j.spec["loading"]["gamma_max"].get<double>(), 1e-3) << j.name;
     }
 }
