@@ -240,10 +240,17 @@ def main():
     ap.add_argument("--validate", type=float, help="tolerance of a held-out accuracy-targeted run")
     ap.add_argument("--seed", type=int, default=2, help="packing seed of the held-out case")
     ap.add_argument("--jobs", type=int, default=1, help="runs at once (one core each)")
+    ap.add_argument("--seeds", type=int, nargs="+",
+                    help="several packings: per-seed errors and the plateau past the peak, as "
+                         "means with standard errors over the seeds (Series II)")
+    ap.add_argument("--settings", default="default,former default,I=0.001,I=3e-05",
+                    help="with --seeds: the ladder settings to run, by name")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     if a.validate is not None:
         return validate(a)
+    if a.seeds:
+        return over_seeds(a)
     print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
           f"--series {' '.join(a.series)} --gamma-max {a.gamma_max} --jobs {a.jobs}")
     rows = []
@@ -304,6 +311,66 @@ def main():
         w.writeheader()
         w.writerows(rows)
     plot(rows, a)
+
+
+def plateau_difference(ref, run_):
+    """Past the reference's hardening branch single slip events make runs differ, so one run
+    says little: the mean of sigma21/p0 over (end of hardening, gamma_max] against the
+    reference's mean over the same strains, to be averaged over packings."""
+    lr, sr, _ = ref
+    l, s, _ = run_
+    m = (lr > lr[hardening_end(sr)]) & (lr <= min(lr[-1], l[-1]))
+    return float(np.mean(np.interp(lr[m], l, s)) - np.mean(sr[m]))
+
+
+def over_seeds(a):
+    """The chosen settings on several packings, each against its own reference: the
+    hardening-branch error and the plateau's mean difference, as mean +- standard error."""
+    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
+          f"--series II --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
+          f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
+    wanted = a.settings.split(",")
+    chosen = [s for s in [{}] + LADDER if name(s) in wanted]
+    missing = set(wanted) - {name(s) for s in chosen}
+    if missing:
+        sys.exit(f"--settings: unknown {sorted(missing)} (known: "
+                 f"{', '.join(name(s) for s in [{}] + LADDER)})")
+    ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
+    tasks = []
+    for seed in a.seeds:
+        run(a.probe, spec_for("II", a.particles, 1e-4, {}, seed=seed),
+            os.path.join(a.out, f"prepare_s{seed}.h5"), a.out)
+        tasks.append((spec_for("II", a.particles, a.gamma_max, ref_setting, seed=seed),
+                      os.path.join(a.out, f"II_s{seed}_ref.h5")))
+    for seed in a.seeds:
+        tasks += [(spec_for("II", a.particles, a.gamma_max, s, seed=seed),
+                   os.path.join(a.out, f"II_s{seed}_{name(s).replace(' ', '_')}.h5"))
+                  for s in chosen]
+    results = run_all(a.probe, tasks, a.out, a.jobs)
+    per = {name(s): {"hard": [], "plateau": [], "cpu": []} for s in chosen}
+    for seed in a.seeds:
+        ref = curve(results[os.path.join(a.out, f"II_s{seed}_ref.h5")][1])
+        for s in chosen:
+            _, ts, cpu, _ = results[os.path.join(a.out,
+                                                 f"II_s{seed}_{name(s).replace(' ', '_')}.h5")]
+            e_s, _, _, peak, _ = errors(ref, curve(ts))
+            d = plateau_difference(ref, curve(ts))
+            per[name(s)]["hard"].append(e_s)
+            per[name(s)]["plateau"].append(d)
+            per[name(s)]["cpu"].append(cpu)
+            print(f"#   seed {seed:>2} {name(s):>22}: hardening max |dsigma21|/p0 {e_s:.4f} "
+                  f"(up to gamma {peak:.4f}), plateau mean difference {d:+.4f}, CPU {cpu:.1f} s")
+    k = len(a.seeds)
+    print(f"{'setting':>22} {'cpu s':>7} {'hardening err':>20} {'plateau mean diff':>22}  "
+          f"(mean +- standard error over {k} packings)")
+    for s in chosen:
+        r = per[name(s)]
+        h, p = np.array(r["hard"]), np.array(r["plateau"])
+        se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v)))
+        print(f"{name(s):>22} {np.mean(r['cpu']):>7.1f} {h.mean():>10.4f} +- {se(h):.4f} "
+              f"{p.mean():>+12.4f} +- {se(p):.4f}"
+              f"{'  (within 2 s.e. of 0)' if abs(p.mean()) <= 2 * se(p) else ''}")
+    return 0
 
 
 def validate(a):

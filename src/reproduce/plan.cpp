@@ -124,12 +124,10 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     out.push_back(campaign("Small-strain moduli: Series II", moduli(base_experiment(s, "II")),
                            {{"seed", s.seeds}}));
     json small_iii = moduli(base_experiment(s, "III"));
-    std::vector<json> shapes;
-    for (int n : s.n_iii) shapes.push_back({{"n", n}, {"phi", phases_for(s, n).front()}});
-    for (const auto& shape : shapes) {
-        small_iii["loading"]["n"] = shape["n"];
-        small_iii["loading"]["phi"] = shape["phi"];
-        out.push_back(campaign("Small-strain moduli: Series III, n = " + shape["n"].dump(),
+    for (int n : s.n_iii) {
+        small_iii["loading"]["n"] = n;
+        small_iii["loading"]["phi"] = phases_for(s, n).front();
+        out.push_back(campaign("Small-strain moduli: Series III, n = " + std::to_string(n),
                                small_iii, {{"seed", s.seeds}}));
     }
 

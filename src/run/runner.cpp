@@ -247,7 +247,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         sim.set_local_damping(accuracy ? accuracy->setting.local_damping
                                        : spec.numerics.local_damping.value());
         const double tsf = accuracy ? accuracy->setting.time_step_fraction
-                                    : spec.numerics.time_step_fraction.value_or(0.1);
+                                    : spec.numerics.time_step_fraction.value();
         try {
             sim.set_time_step(tsf * sim.contact_time());
         } catch (const std::invalid_argument& e) {

@@ -5,11 +5,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
+#include "reproduce/claims.hpp"
 #include "reproduce/figures.hpp"
 #include "reproduce/plan.hpp"
 #include "reproduce/reproduce.hpp"
@@ -129,6 +131,29 @@ TEST(ReproduceTiny, BadOptionsAreNamed) {
     } catch (const std::invalid_argument& e) {
         EXPECT_NE(std::string(e.what()).find("--out"), std::string::npos) << e.what();
     }
+}
+
+// One seed (the full scale) gives one increment per γo: Table 2's pooled value then takes its
+// uncertainty from the spread over the levels, not a zero pooled from levels without errors
+// (which reported "−76.3 ± 0" and a certain disagreement).
+TEST(ReproduceTiny, TableTwoWithOneIncrementPerLevelTakesTheSpreadOverTheLevels) {
+    Measurements m;
+    for (double b1 : {-60.0, -80.0, -100.0}) {
+        demlab::analysis::Table2Row row;
+        row.gamma_o = 0.01 * (1 + m.series_iv.rows.size());
+        row.B1_zero = {b1, 0.0, 1};
+        m.series_iv.rows.push_back(row);
+    }
+    const auto claims = compare_with_paper(m, settings_for(Scale::full));
+    const auto it = std::find_if(claims.begin(), claims.end(), [](const Claim& c) {
+        return c.quantity.starts_with("B1 at dγ = 0");
+    });
+    ASSERT_NE(it, claims.end());
+    EXPECT_DOUBLE_EQ(it->value, -80.0);
+    EXPECT_NEAR(it->standard_error, 20.0 / std::sqrt(3.0), 1e-9);  // sd 20 over 3 levels
+    EXPECT_EQ(it->samples, 3);
+    EXPECT_NE(it->samples_text.find("spread over γo"), std::string::npos) << it->samples_text;
+    EXPECT_EQ(it->verdict, Verdict::disagrees);  // [-80 ± 4.30 * 11.5] misses -14
 }
 
 TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
