@@ -19,6 +19,9 @@ one run per setting says little):
   tracking   the run's max body-force tracking error (fraction of the current amplitude)
   sigma22    the servo's hold of the boundary condition, max |sigma22/target - 1|, same window
 The Pareto front is taken on the step count (see pareto()); the plot shows CPU time.
+With --seeds S1 S2 ..., runs the --settings (by name) on several packings instead, each against
+its own reference, and prints the hardening-branch error and the plateau's mean difference past
+the peak as means with standard errors over the packings (Series II).
 With --validate TOL, runs one held-out case instead: a packing of another seed (--seed), the
 request {"accuracy": {"sigma21_abs": TOL}} (the runner picks the numerics from its calibration)
 and the reference, and prints the achieved error against the tolerance.
