@@ -9,13 +9,12 @@
 # open-loop lines (demlab-loadgen's RATE) measure latency at a given offered load.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
+. "$here/bench/service/common.sh"
 clients=${1:-50}
 per=${2:-100}
 demlabd="$here/build/server/demlabd"
 [ -x "$demlabd" ] || { echo "run scripts/build first (needs $demlabd)" >&2; exit 2; }
-cmake -S "$here/bench/service" -B "$here/build-bench-service" >/dev/null
-cmake --build "$here/build-bench-service" >/dev/null
-lg="$here/build-bench-service/demlab-loadgen"
+lg=$(build_loadgen "$here")
 data=$(mktemp -d)
 cleanup() { [ -n "${pid:-}" ] && kill "$pid" 2>/dev/null; wait 2>/dev/null; rm -rf "$data"; }
 trap cleanup EXIT
@@ -37,12 +36,10 @@ print(f"disk    fsync of a 4 KiB append: p50={t[500]*1e3:.3f}ms p99={t[990]*1e3:
       f"max={t[-1]*1e3:.3f}ms (1,000 in the data directory)")
 PY
 sync_mode=${DEMLAB_SQLITE_SYNCHRONOUS:-FULL}
-"$demlabd" --data "$data" --port 0 --runner fake --fake-steps 100000 --fake-step-ms 50 \
-  --workers 2 --handler-threads 64 --io-threads 4 --max-queued-per-user 1000000 \
+"$demlabd" --data "$data" --port 0 "${FAKE_DAEMON_FLAGS[@]}" \
   --sqlite-synchronous "$sync_mode" >"$data/log" 2>&1 &
 pid=$!
-for _ in $(seq 100); do [ -s "$data/demlabd.port" ] && break; sleep 0.05; done
-port=$(cat "$data/demlabd.port")
+port=$(daemon_port "$data")
 echo "# demlabd pid $pid port $port, sqlite synchronous=$sync_mode, $(nproc) cores"
 "$lg" "$port" submit "$clients" "$per" 1 2>"$data/first"
 id=$(sed -n 's/first_id=//p' "$data/first")
@@ -68,8 +65,7 @@ mkdir -p "$real_data"
 "$demlabd" --data "$real_data" --port 0 --workers 1 --handler-threads 64 \
   --assembly-cache "$here/build/assembly-cache" >"$real_data/log" 2>&1 &
 rpid=$!
-for _ in $(seq 100); do [ -s "$real_data/demlabd.port" ] && break; sleep 0.05; done
-rport=$(cat "$real_data/demlabd.port")
+rport=$(daemon_port "$real_data")
 spec='{"schema_version":1,"series":"II","seed":1,"label":"service bench: 96 slices x 51 outputs",
   "assembly":{"generate":{"particles":400}},"loading":{"gamma_max":0.005},
   "outputs":{"slices":96,"profile_interval":0.0001,"timeseries_interval":0.0001}}'

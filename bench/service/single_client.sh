@@ -7,23 +7,20 @@
 #   bench/service/single_client.sh [RUNS] [DEMLABD...]    (default: 10 runs of build/server/demlabd)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
+. "$here/bench/service/common.sh"
 runs=${1:-10}
 shift || true
 [ $# -gt 0 ] || set -- "$here/build/server/demlabd"
 for bin in "$@"; do [ -x "$bin" ] || { echo "no executable $bin (run scripts/build first)" >&2; exit 2; }; done
-cmake -S "$here/bench/service" -B "$here/build-bench-service" >/dev/null
-cmake --build "$here/build-bench-service" >/dev/null
-lg="$here/build-bench-service/demlab-loadgen"
+lg=$(build_loadgen "$here")
 p99s=$(mktemp)
 trap 'rm -f "$p99s"' EXIT
 for run in $(seq "$runs"); do
   for bin in "$@"; do
     data=$(mktemp -d)
-    "$bin" --data "$data" --port 0 --runner fake --fake-steps 100000 --fake-step-ms 50 \
-      --workers 2 --handler-threads 64 --io-threads 4 --max-queued-per-user 1000000 >"$data/log" 2>&1 &
+    "$bin" --data "$data" --port 0 "${FAKE_DAEMON_FLAGS[@]}" >"$data/log" 2>&1 &
     pid=$!
-    for _ in $(seq 100); do [ -s "$data/demlabd.port" ] && break; sleep 0.05; done
-    port=$(cat "$data/demlabd.port")
+    port=$(daemon_port "$data")
     "$lg" "$port" submit 2 1 100 >/dev/null 2>&1  # the two running jobs
     sleep 0.3
     out=$("$lg" "$port" submit 1 1000 9000000 2>/dev/null)

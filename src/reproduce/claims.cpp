@@ -72,26 +72,26 @@ Claim table2(const char* quantity, const char* paper, double v,
     // level has no error of its own, and pooling zeros would claim a certainty nobody measured:
     // the spread of the per-γo values about their mean is then the uncertainty (it also holds
     // any dependence on γo, so it errs on the wide side).
-    double sum = 0.0, var = 0.0;
-    int levels = 0, samples = 0;
+    double var = 0.0;
+    int samples = 0;
     bool every_level_has_an_error = true;
     std::vector<double> means;
     for (const auto& r : rows) {
         const Estimate& e = r.*field;
         if (e.n == 0) continue;
-        sum += e.mean, var += e.standard_error * e.standard_error, ++levels, samples += e.n;
+        var += e.standard_error * e.standard_error, samples += e.n;
         means.push_back(e.mean);
         every_level_has_an_error =
             every_level_has_an_error && e.n >= 2 && std::isfinite(e.standard_error);
     }
-    Estimate pooled;
-    pooled.n = samples;
-    pooled.mean = levels ? sum / levels : NAN;
-    pooled.standard_error = levels ? std::sqrt(var) / levels : 0.0;
+    const int levels = static_cast<int>(means.size());
+    Estimate pooled = estimate_of(means);  // the mean of the per-γo means; s.e. from their spread
     std::string text =
         std::to_string(samples) + " increments over " + std::to_string(levels) + " γo";
-    if (!every_level_has_an_error) {
-        pooled = estimate_of(means);  // n = levels, s.e. from their spread
+    if (every_level_has_an_error) {
+        pooled.n = samples;
+        pooled.standard_error = levels ? std::sqrt(var) / levels : 0.0;
+    } else {
         text += "; one increment per γo: s.e. from the spread over γo";
     }
     return from_estimate(quantity, "Table 2", paper, v, v, pooled, text);

@@ -116,8 +116,7 @@ double now_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 }  // namespace
 
 double servo_gain_per_step(double servo_gain, double time_step_fraction) {
-    constexpr double kGainFraction = 0.1;  // the fraction at which servo_gain is per step as given
-    return std::min(1.0, servo_gain * time_step_fraction / kGainFraction);
+    return std::min(1.0, servo_gain * time_step_fraction / spec::kServoGainReferenceFraction);
 }
 
 Result execute(const nlohmann::json& canonical_spec, const Options& options, Control& control) {

@@ -91,6 +91,11 @@ struct BodyForce {
     int update_interval = 1;
 };
 
+/// numerics.servo_gain is the sigma22 servo's per-step gain at this time-step fraction; at
+/// another fraction f the runner applies servo_gain * f / this (run::servo_gain_per_step), so the
+/// servo's time constant does not depend on the step, and validation refuses a product above 1.
+inline constexpr double kServoGainReferenceFraction = 0.1;
+
 /// /numerics.
 struct Numerics {
     std::optional<double> time_step_fraction;  ///< empty only with accuracy (runner chooses)

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "spec/codes.hpp"
+#include "spec/experiment_spec.hpp"
 #include "spec/schema_walk.hpp"
 #include "spec/schemas.hpp"
 #include "spec/valijson_check.hpp"
@@ -55,9 +56,9 @@ void check_diameters(const json& request, const json& schema, std::vector<Proble
                                d_min, allowed));
 }
 
-// The servo's per-step gain is servo_gain * time_step_fraction / 0.1 (run::servo_gain_per_step):
-// above 1 it would correct more than the whole stress error per step. (With accuracy the runner
-// picks the step and caps the gain at 1; the schema says so.)
+// The servo's per-step gain is servo_gain * time_step_fraction / kServoGainReferenceFraction
+// (run::servo_gain_per_step): above 1 it would correct more than the whole stress error per step.
+// (With accuracy the runner picks the step and caps the gain at 1; the schema says so.)
 void check_servo_gain(const json& request, const json& schema, std::vector<Problem>& out) {
     if (request.contains("accuracy")) return;
     const json gain = effective_value(request, schema, "/numerics/servo_gain");
@@ -67,7 +68,7 @@ void check_servo_gain(const json& request, const json& schema, std::vector<Probl
     if (gain.get<double>() > 1.0 || !(fraction.get<double>() > 0.0) ||
         fraction.get<double>() > 0.35)
         return;
-    const double limit = 0.1 / fraction.get<double>();
+    const double limit = kServoGainReferenceFraction / fraction.get<double>();
     if (gain.get<double>() <= limit * (1 + 1e-12)) return;
     char text[32];
     std::snprintf(text, sizeof text, "%.4g", limit);
