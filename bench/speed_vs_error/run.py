@@ -45,6 +45,7 @@ import numpy as np
 DEFAULT = {"I": 1e-4, "fraction": 0.3, "damping": 0.02}
 SERIES_III_WAVE = {"n": 8, "phi": 0.0}  # the mode of the Series III scene
 REFERENCE = {"I": 1e-5, "fraction": 0.05, "damping": 0.1}
+REFERENCE_SETTING = {k: v for k, v in REFERENCE.items() if v != DEFAULT[k]}  # as a ladder knob
 
 FORMER_DEFAULT = {"fraction": 0.1, "damping": 0.1}
 LADDER = (
@@ -257,11 +258,10 @@ def main():
     print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
           f"--series {' '.join(a.series)} --gamma-max {a.gamma_max} --jobs {a.jobs}")
     rows = []
-    ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
     settings = [{}] + LADDER
     tasks = []  # the references first: they are the longest runs
     for series in a.series:
-        tasks.append((spec_for(series, a.particles, a.gamma_max, ref_setting),
+        tasks.append((spec_for(series, a.particles, a.gamma_max, REFERENCE_SETTING),
                       os.path.join(a.out, f"{series}_ref.h5")))
     for series in a.series:
         tasks += [(spec_for(series, a.particles, a.gamma_max, setting),
@@ -274,7 +274,7 @@ def main():
     for series in a.series:
         summary, ts, cpu, wall = results[os.path.join(a.out, f"{series}_ref.h5")]
         ref, ref_ts = curve(ts), ts
-        print(f"# Series {series}, {a.particles} disks: reference {name(ref_setting)}: "
+        print(f"# Series {series}, {a.particles} disks: reference {name(REFERENCE_SETTING)}: "
               f"{summary['steps']} steps, {cpu:.1f} s CPU")
         for k, setting in enumerate(settings):
             summary, ts, cpu, wall = results[os.path.join(a.out, f"{series}_{k}.h5")]
@@ -338,24 +338,23 @@ def over_seeds(a):
     if missing:
         sys.exit(f"--settings: unknown {sorted(missing)} (known: "
                  f"{', '.join(name(s) for s in [{}] + LADDER)})")
-    ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
+    out_of = lambda seed, s: os.path.join(a.out, f"II_s{seed}_{name(s).replace(' ', '_')}.h5")
     tasks = []
     for seed in a.seeds:
         run(a.probe, spec_for("II", a.particles, 1e-4, {}, seed=seed),
             os.path.join(a.out, f"prepare_s{seed}.h5"), a.out)
-        tasks.append((spec_for("II", a.particles, a.gamma_max, ref_setting, seed=seed),
+        tasks.append((spec_for("II", a.particles, a.gamma_max, REFERENCE_SETTING, seed=seed),
                       os.path.join(a.out, f"II_s{seed}_ref.h5")))
     for seed in a.seeds:
-        tasks += [(spec_for("II", a.particles, a.gamma_max, s, seed=seed),
-                   os.path.join(a.out, f"II_s{seed}_{name(s).replace(' ', '_')}.h5"))
+        tasks += [(spec_for("II", a.particles, a.gamma_max, s, seed=seed), out_of(seed, s))
                   for s in chosen]
     results = run_all(a.probe, tasks, a.out, a.jobs)
     per = {name(s): {"hard": [], "plateau": [], "cpu": []} for s in chosen}
+    se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v)))
     for seed in a.seeds:
         ref = curve(results[os.path.join(a.out, f"II_s{seed}_ref.h5")][1])
         for s in chosen:
-            _, ts, cpu, _ = results[os.path.join(a.out,
-                                                 f"II_s{seed}_{name(s).replace(' ', '_')}.h5")]
+            _, ts, cpu, _ = results[out_of(seed, s)]
             e_s, _, _, peak, _ = errors(ref, curve(ts))
             d = plateau_difference(ref, curve(ts))
             per[name(s)]["hard"].append(e_s)
@@ -369,7 +368,6 @@ def over_seeds(a):
     for s in chosen:
         r = per[name(s)]
         h, p = np.array(r["hard"]), np.array(r["plateau"])
-        se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v)))
         print(f"{name(s):>22} {np.mean(r['cpu']):>7.1f} {h.mean():>10.4f} +- {se(h):.4f} "
               f"{p.mean():>+12.4f} +- {se(p):.4f}"
               f"{'  (within 2 s.e. of 0)' if abs(p.mean()) <= 2 * se(p) else ''}")
@@ -381,8 +379,7 @@ def validate(a):
           f"--series {a.series[0]} --gamma-max {a.gamma_max} --validate {a.validate} "
           f"--seed {a.seed}")
     series = a.series[0]
-    ref_setting = {k: REFERENCE[k] for k in REFERENCE if REFERENCE[k] != DEFAULT[k]}
-    _, ts, cpu_ref, _ = run(a.probe, spec_for(series, a.particles, a.gamma_max, ref_setting,
+    _, ts, cpu_ref, _ = run(a.probe, spec_for(series, a.particles, a.gamma_max, REFERENCE_SETTING,
                                               seed=a.seed), os.path.join(a.out, "held_ref.h5"),
                             a.out)
     summary, ts_run, cpu, _ = run(a.probe, spec_for(series, a.particles, a.gamma_max, {},
