@@ -52,11 +52,36 @@ Estimate separate_b1(const std::vector<const IncrementSample*>& s, const Estimat
     e.standard_error = std::hypot(e.standard_error, lever * G.standard_error);
     return e;
 }
+
+bool same_level(double a, double b) {
+    return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b));
+}
+
+// The increments with the relaxation of their hold (same seed, γo and condition) removed.
+std::vector<IncrementSample> relative_to_holds(std::span<const IncrementSample> samples,
+                                               std::vector<const IncrementSample*>& matched) {
+    std::vector<IncrementSample> out;
+    for (const auto& s : samples) {
+        if (s.hold) continue;
+        const IncrementSample* hold = nullptr;
+        for (const auto& h : samples)
+            if (h.hold && h.seed == s.seed && h.condition == s.condition &&
+                same_level(h.gamma_o, s.gamma_o)) {
+                hold = &h;
+                break;
+            }
+        IncrementSample x = s;
+        if (hold) x.dsigma21 -= hold->dsigma21;
+        out.push_back(x);
+        matched.push_back(hold);
+    }
+    return out;
+}
 }  // namespace
 
-std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> samples) {
-    for (std::size_t k = 0; k < samples.size(); ++k) {
-        const auto& s = samples[k];
+std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) {
+    for (std::size_t k = 0; k < all.size(); ++k) {
+        const auto& s = all[k];
         if (s.condition < 1 || s.condition > 5)
             throw FitError(where(k, "condition") + ": must be 1..5");
         for (auto [v, f] : {std::pair{s.gamma_o, "gamma_o"},
@@ -65,15 +90,17 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> sampl
                             {s.dgamma_pp, "dgamma_pp"},
                             {s.dsigma21, "dsigma21"}})
             if (!std::isfinite(v)) throw FitError(where(k, f) + ": is not finite");
+        if (s.hold) continue;  // a control divides by nothing
         if (s.condition == 1) divisor(s.dgamma, k, "dgamma");
         if (s.condition == 2 || s.condition >= 4) divisor(s.dgamma_p, k, "dgamma_p");
         if (s.condition == 3) divisor(s.dgamma_pp, k, "dgamma_pp");
     }
+    std::vector<const IncrementSample*> holds;
+    const std::vector<IncrementSample> samples = relative_to_holds(all, holds);
     std::vector<double> levels;
-    for (const auto& s : samples) {
-        const bool known = std::any_of(levels.begin(), levels.end(), [&](double g) {
-            return std::abs(g - s.gamma_o) <= 1e-9 * std::max(std::abs(g), std::abs(s.gamma_o));
-        });
+    for (const auto& s : all) {
+        const bool known = std::any_of(levels.begin(), levels.end(),
+                                       [&](double g) { return same_level(g, s.gamma_o); });
         if (!known) levels.push_back(s.gamma_o);
     }
     std::sort(levels.begin(), levels.end());
@@ -81,9 +108,11 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> sampl
     for (const double g : levels) {
         std::vector<double> g_plus, g_minus, b1_zero, b2_plus, b2_minus;
         std::vector<const IncrementSample*> c4, c5;
-        for (const auto& s : samples) {
-            if (std::abs(s.gamma_o - g) > 1e-9 * std::max(std::abs(g), std::abs(s.gamma_o)))
-                continue;
+        Table2Row r;
+        for (std::size_t q = 0; q < samples.size(); ++q) {
+            const auto& s = samples[q];
+            if (!same_level(s.gamma_o, g)) continue;
+            ++(holds[q] ? r.holds_subtracted : r.without_hold);
             // Loading and unloading are judged against the uniform stage's direction (dγ/γo,
             // dγ''/γo).
             const double dir = s.gamma_o < 0.0 ? -1.0 : 1.0;
@@ -106,7 +135,6 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> sampl
                     break;
             }
         }
-        Table2Row r;
         r.gamma_o = g;
         r.G_plus = estimate(g_plus);
         r.G_minus = estimate(g_minus);

@@ -8,6 +8,12 @@
 //     B1 (ratio −0.4)   condition 5 (dγ < 0):               (dσ21 − G^ep,− dγ) / |dγ'|
 //     B2^ep,+ / B2^ep,- condition 3, dγ''/γo > 0 / < 0:     dσ21 / dγ''
 // Each modulus is the mean over the samples (seeds, phases) at one γo with its standard error.
+//
+// A state reached at a finite loading rate relaxes when the loading changes: at the default
+// inertial number 1e-4 the reading levels of a Series IV increment lose ~0.017 p0 over a
+// 1e-3-strain increment whatever its sign (2,000 disks, γo = 1 %), as much as B2^ep dγ'' itself. A
+// hold (the condition's duration and reading levels, no increment) measures that relaxation; each
+// increment's dσ21 has the hold of its seed, γo and condition subtracted where one is given.
 
 #include <span>
 #include <vector>
@@ -22,6 +28,8 @@ struct IncrementSample {
     double dgamma_p = 0.0;   ///< |dγ'| (1/D50)
     double dgamma_pp = 0.0;  ///< dγ'' (1/D50²)
     double dsigma21 = 0.0;   ///< dσ21 at the reading levels (p0)
+    bool hold = false;       ///< the condition's hold (no increment): a control, not a modulus
+    long long seed = 0;      ///< packing: a hold corrects the increments of its own seed
 };
 
 /// Mean and standard error over n samples (n = 0: not measured, mean NaN; n = 1: se 0).
@@ -37,10 +45,13 @@ struct Table2Row {
     Estimate B1_zero, B1_plus,
         B1_minus;                ///< D50 p0: dγ = 0, ratio +0.4 (loading), −0.4 (unloading)
     Estimate B2_plus, B2_minus;  ///< D50² p0
+    int holds_subtracted = 0;    ///< increments of this γo whose hold was subtracted
+    int without_hold = 0;        ///< increments of this γo with no matching hold
 };
 
-/// One row per distinct γo (relative tolerance 1e-9), increasing. A modulus without samples is
-/// left unmeasured (n = 0), as are B1 at ±0.4 when their γo has no condition 1 sample of the
+/// One row per distinct γo (relative tolerance 1e-9), increasing; holds are subtracted first (a
+/// γo level with only holds still gets its row, with nothing measured). A modulus without samples
+/// is left unmeasured (n = 0), as are B1 at ±0.4 when their γo has no condition 1 sample of the
 /// matching sign (G^ep± is needed to separate B1). Throws FitError naming the sample index and
 /// field when a condition is outside 1..5, a value is not finite, or the increment that a
 /// condition divides by is zero.

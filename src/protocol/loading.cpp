@@ -1,5 +1,6 @@
 #include "protocol/loading.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -34,6 +35,15 @@ Increment series_iv_increment(const LoadingParams& p, double k) {
     return inc;
 }
 
+bool on_reading_level(double theta, double sin_theta, double half_width) {
+    const double level = std::asin(sin_theta);  // and pi - level
+    const double distance = std::min(std::abs(std::remainder(theta - level, 2.0 * M_PI)),
+                                     std::abs(std::remainder(theta - (M_PI - level), 2.0 * M_PI)));
+    return distance < half_width * (1.0 + 1e-9);  // both slices of a level that falls between two
+}
+
+double Increment::peak_strain(double k) const { return std::abs(dA) + std::abs(dB) * k; }
+
 Loading::Loading(const LoadingParams& params, double l2_start) : params_(params), l2_start_(l2_start) {
     if (!(params.rate > 0.0)) throw std::invalid_argument("loading.rate must be > 0");
     if ((params.series == Series::III || params.series == Series::IV) && params.n < 1)
@@ -47,7 +57,10 @@ double Loading::lambda_end() const {
 }
 
 double Loading::duration() const {
-    const double inc = params_.size / params_.rate;
+    const double k = 2.0 * M_PI * params_.n / l2_start_;
+    const double inc = params_.series == Series::IV
+                           ? series_iv_increment(params_, k).peak_strain(k) / params_.rate
+                           : 0.0;
     if (params_.series == Series::IV) return params_.gamma_o / params_.rate + inc;
     return params_.gamma_max / params_.rate;
 }
@@ -85,9 +98,10 @@ void Loading::enter_stage(int stage) {
                 B_rate_ = 0.0;
             } else {
                 inc_ = series_iv_increment(params_, k);
-                stage_duration_ = params_.size / params_.rate;
-                shear_rate_ = inc_.dA / stage_duration_;
-                B_rate_ = inc_.dB / stage_duration_;
+                stage_duration_ = inc_.peak_strain(k) / params_.rate;
+                // A hold keeps the cell and the profile where the uniform stage left them.
+                shear_rate_ = params_.hold ? 0.0 : inc_.dA / stage_duration_;
+                B_rate_ = params_.hold ? 0.0 : inc_.dB / stage_duration_;
             }
             break;
     }

@@ -29,6 +29,7 @@ struct LoadingParams {
     int sign = 1;               ///< IV: conditions 1 and 3
     double size = 1e-3;         ///< IV: driving increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
     double gradient_ratio = 0.4;///< IV: |dgamma'| D50 / dgamma for conditions 4 and 5
+    bool hold = false;          ///< IV: the condition's control: its duration, dA = dB = 0
 };
 
 /// Increments (dA, dB) of a Series IV condition for wave number k = 2 pi n / l2.
@@ -37,8 +38,20 @@ struct Increment {
     /// Where the response is read: phase theta = k x2 - phi with sin(theta) = sin_theta
     /// (conditions 2, 4, 5: sin = 0; condition 3: sin = +1; condition 1: everywhere).
     double sin_theta = 0.0;
+    /// Largest |dgamma| anywhere in the cell, |dA| + |dB| k: the increment runs in the time this
+    /// takes at the loading rate, so no level is sheared faster than the requested (quasi-static)
+    /// rate. Conditions 2 and 3 strain the levels away from the reading ones by up to 1/k and
+    /// 2/k^2 times the driving increment (44x and 230x the rate for condition 3 at n = 2 on the
+    /// 10,020-disk cell, were the time size / rate).
+    double peak_strain(double k) const;
 };
 Increment series_iv_increment(const LoadingParams& p, double k);
+
+/// Whether a slice centred at phase theta lies on a reading level of sin(theta) = sin_theta: within
+/// half_width (half a slice, pi n / slices) of such a level, judged on the phase. Near sin = 1 a
+/// test on sin itself (|sin - 1| < sin(half_width)) takes in ~sqrt(4 half_width) radians, where
+/// condition 3's dgamma = dA (1 - sin) is no longer stationary.
+bool on_reading_level(double theta, double sin_theta, double half_width);
 
 class Loading {
 public:

@@ -1,5 +1,6 @@
 // Series IV (paper §5.3.2, Table 2): each payload is one increment; the increment its condition
-// imposed at the reading levels (as `demlab analyze table2` takes it) and dσ21 from its summary.
+// imposed at the reading levels (as `demlab analyze table2` takes it) and dσ21 from its summary,
+// less the relaxation its hold measured.
 #include "reproduce/measure_parts.hpp"
 
 namespace demlab::reproduce {
@@ -9,9 +10,11 @@ SeriesIV measure_series_iv(const std::vector<PayloadData>& runs) {
     std::vector<analysis::IncrementSample> samples;
     for (const auto& r : runs)
         if (r.summary.contains("dsigma21")) samples.push_back(imposed_increment(r.spec, r.summary));
-    out.increments = samples.size();
+    for (const auto& x : samples) ++(x.hold ? out.holds : out.increments);
     try {
         out.rows = analysis::incremental_moduli(samples);
+        for (const auto& row : out.rows)
+            out.without_hold += static_cast<std::size_t>(row.without_hold);
     } catch (const analysis::FitError& e) {
         out.why_not = e.what();
     }

@@ -54,7 +54,9 @@ struct SeriesIII {
 };
 
 struct SeriesIV {
-    std::size_t increments = 0;
+    std::size_t increments = 0;  ///< not counting the holds
+    std::size_t holds = 0;       ///< controls whose relaxation was subtracted (incremental_moduli)
+    std::size_t without_hold = 0;
     std::vector<analysis::Table2Row> rows;
     std::string why_not;
 };

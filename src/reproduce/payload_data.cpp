@@ -43,6 +43,8 @@ analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
     x.gamma_o = loading.at("gamma_o").get<double>();
     x.condition = loading.at("condition").get<int>();
     x.dsigma21 = summary.at("dsigma21").get<double>();
+    x.hold = inc.value("hold", false);
+    x.seed = spec.value("seed", 0LL);
     switch (x.condition) {
         case 1:
             x.dgamma = sign * size;

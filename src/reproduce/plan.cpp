@@ -52,7 +52,9 @@ std::string job_name(const json& spec) {
     if (series == "IV") {
         name += "-g" + fmt("%.4f", l["gamma_o"].get<double>()) + "-c" +
                 std::to_string(l["condition"].get<int>());
-        if (l["increment"].contains("sign"))
+        if (l["increment"].value("hold", false))
+            name += "-hold";
+        else if (l["increment"].contains("sign"))
             name += l["increment"]["sign"].get<int>() > 0 ? "p" : "m";
     }
     return name + "-s" + std::to_string(spec["seed"].get<std::int64_t>());
@@ -73,10 +75,11 @@ std::string prefix_key(const json& spec) {
     return c.dump();
 }
 
-double strain_of(const json& spec) {
+// Strain of the driving schedule: a Series IV increment lasts the time of its peak strain.
+double strain_of(const json& spec, const ScaleSettings& s) {
     const auto& l = spec["loading"];
     if (l.contains("gamma_max")) return l["gamma_max"].get<double>();
-    return l.value("gamma_o", 0.0) + l["increment"].value("size", 0.0);
+    return l.value("gamma_o", 0.0) + s.iv_peak_strain;
 }
 
 }  // namespace
@@ -96,18 +99,25 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
         out.push_back(campaign("Series I: unconstrained shear", i, {{"seed", s.seeds}}));
     }
 
+    // Series IV: per condition, increments sized to one peak strain, and the hold of the same
+    // duration whose dσ21 (the rate-dependent state relaxing) the analysis subtracts. The phase
+    // centres a slice on every reading level (sin θ = 1 and sin θ = 0 with slices a multiple of
+    // 4n): off-centre, condition 3's reading slices would see dγ = dA (1 − cos Δθ).
     json iv = base_experiment(s, "IV");
     iv["loading"]["n"] = s.n_iv;
-    iv["loading"]["increment"] = {{"size", s.increment}};
-    // Conditions 1 and 3 have a sign (loading and unloading); 2, 4 and 5 have fixed signs.
-    out.push_back(campaign("Series IV: conditions 1 and 3, both signs", iv,
-                           {{"loading.gamma_o", s.gamma_o},
-                            {"loading.condition", {1, 3}},
-                            {"loading.increment.sign", {1, -1}},
-                            {"seed", s.seeds}}));
-    out.push_back(campaign(
-        "Series IV: conditions 2, 4 and 5", iv,
-        {{"loading.gamma_o", s.gamma_o}, {"loading.condition", {2, 4, 5}}, {"seed", s.seeds}}));
+    iv["loading"]["phi"] = phases_for(s, s.n_iv).front();
+    for (int condition = 1; condition <= 5; ++condition) {
+        json b = iv;
+        b["loading"]["condition"] = condition;
+        b["loading"]["increment"] = {{"size", iv_increment_size(s, condition)}};
+        json sweep = {{"loading.gamma_o", s.gamma_o}, {"seed", s.seeds}};
+        // Conditions 1 and 3 have a sign (loading and unloading); 2, 4 and 5 have fixed signs.
+        if (condition == 1 || condition == 3) sweep["loading.increment.sign"] = {1, -1};
+        out.push_back(campaign("Series IV: condition " + std::to_string(condition), b, sweep));
+        b["loading"]["increment"]["hold"] = true;
+        out.push_back(campaign("Series IV: condition " + std::to_string(condition) + "'s hold", b,
+                               {{"loading.gamma_o", s.gamma_o}, {"seed", s.seeds}}));
+    }
 
     // The small-strain moduli: short runs at the moduli numerics (scale.hpp), Series II for
     // n = 0 and Series III at the phase that puts slice centres at γ' = 0.
@@ -159,7 +169,7 @@ Plan make_plan(const ScaleSettings& settings) {
             j.series_name = m.value("label", "") == kModuliLabel ? std::string("moduli")
                                                                  : m["series"].get<std::string>();
             j.name = job_name(m);
-            j.strain_work = settings.particles * strain_of(m);
+            j.strain_work = settings.particles * strain_of(m, settings);
             plan.jobs.push_back(std::move(j));
         }
     }

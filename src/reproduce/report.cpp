@@ -86,7 +86,13 @@ void plan_section(std::ostream& o, const Plan& plan) {
          "amplitude "
       << num(s.gamma_max_iii) << " |\n"
       << "| IV | " << plan.count("IV") << " | n = " << s.n_iv << ", γo = " << list(s.gamma_o)
-      << ", conditions 1± 2 3± 4 5 (increment " << num(s.increment) << ") × seeds |\n"
+      << ", φ = " << num(phases_for(s, s.n_iv).front())
+      << " (a slice centred on each reading level), conditions 1± 2 3± 4 5, each sized to a peak "
+         "strain of "
+      << num(s.iv_peak_strain) << " (sizes " << num(iv_increment_size(s, 1)) << ", "
+      << num(iv_increment_size(s, 2)) << ", " << num(iv_increment_size(s, 3)) << ", "
+      << num(iv_increment_size(s, 4)) << ", " << num(iv_increment_size(s, 5))
+      << ") and run at the loading rate at that peak, and each condition's hold × seeds |\n"
       << "| moduli | " << plan.count("moduli")
       << " | Series II and Series III n = " << list(s.n_iii)
       << " at the phase with slice centres at γ' = 0, to γ = " << num(2 * s.small_strain_limit)
@@ -112,7 +118,7 @@ double full_scale_estimate_s(const RunInfo& info) {
         double strain = j.strain_work;
         if (j.series_name == "IV" && j.after >= 0 &&
             full.jobs[static_cast<std::size_t>(j.after)].series_name == "IV")
-            strain = full.settings.particles * full.settings.increment;
+            strain = full.settings.particles * full.settings.iv_peak_strain;
         work += strain;
     }
     const double rate = info.particle_steps / info.job_seconds;  // per worker
@@ -164,7 +170,10 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
         o << "\nNo fit: " << m.small_strain.why_not << "\n";
     }
     o << "\n## Table 2 per γo (Series IV, " << m.series_iv.increments << " increments)\n\n"
-      << "Each cell: mean ± s.e. (samples). G in p0, B1 in D50 p0, B2 in D50² p0.\n\n"
+      << "Each cell: mean ± s.e. (samples). G in p0, B1 in D50 p0, B2 in D50² p0. Each increment's "
+         "dσ21 is less the relaxation its hold measured (same seed, γo and condition; "
+      << m.series_iv.holds << " holds, " << m.series_iv.without_hold
+      << " increments without one).\n\n"
       << "| γo | G^ep,+ | G^ep,− | B1 (dγ = 0) | B1 (+0.4) | B1 (−0.4) | B2^ep,+ | B2^ep,− |\n"
       << "|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : m.series_iv.rows)

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "protocol/loading.hpp"
+
 namespace demlab::reproduce {
 
 Scale parse_scale(std::string_view text) {
@@ -60,7 +62,6 @@ ScaleSettings settings_for(Scale s) {
             c.phases_iii = 2;
             c.gamma_o = {0.001};
             c.n_iv = 1;
-            c.increment = 5e-4;
             c.gamma_max_i = 3e-4;  // void cells only: too short for shear bands
             c.void_strains = {1e-4};
             break;
@@ -75,7 +76,7 @@ ScaleSettings settings_for(Scale s) {
             c.n_iii = {1, 2, 3, 4};
             c.phases_iii = 2;
             c.gamma_o = {0.005, 0.01};
-            c.n_iv = 1;
+            c.n_iv = 2;
             c.profile_interval = 1e-4;
             c.gamma_max_i = 0.04;
             c.void_strains = {1e-4, 1e-3};
@@ -89,12 +90,26 @@ ScaleSettings settings_for(Scale s) {
             c.n_iii = {1, 2, 3, 4, 5, 6, 7, 8};
             c.phases_iii = 6;
             c.gamma_o = {0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05};
-            c.n_iv = 2;
+            // The largest k keeps condition 3's mean shear dA = dgamma''/k^2 smallest (the paper
+            // does not say which n its Series IV used).
+            c.n_iv = 8;
             c.gamma_max_i = 0.05;
             c.void_strains = {1e-4, 1e-3};
             break;
     }
     return c;
+}
+
+double nominal_l2(const ScaleSettings& s) { return std::sqrt(1.65 * s.particles); }
+
+double iv_increment_size(const ScaleSettings& s, int condition) {
+    protocol::LoadingParams unit;
+    unit.series = protocol::Series::IV;
+    unit.n = s.n_iv;
+    unit.condition = condition;
+    unit.size = 1.0;
+    const double k = 2 * k_pi * s.n_iv / nominal_l2(s);
+    return s.iv_peak_strain / protocol::series_iv_increment(unit, k).peak_strain(k);
 }
 
 }  // namespace demlab::reproduce

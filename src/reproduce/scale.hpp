@@ -28,8 +28,12 @@ struct ScaleSettings {
     std::vector<int> n_iii;       ///< Series III shapes
     int phases_iii = 2;           ///< Series III phases per shape (phases_for)
     std::vector<double> gamma_o;  ///< Series IV uniform stages
-    int n_iv = 1;                 ///< Series IV sinusoid
-    double increment = 1e-3;      ///< Series IV increment size
+    int n_iv = 1;                 ///< Series IV sinusoid (slices a multiple of 4 n_iv)
+    /// Series IV: each condition's increment is sized so that no level of the cell is strained by
+    /// more than this (Increment::peak_strain). Conditions 2 and 3 strain the levels away from
+    /// the reading ones by 1/k and 2/k^2 times their driving increment: at one size for all, an
+    /// increment of dgamma'' D50^2 = 1e-3 at n = 2 sheared the 10,020-disk cell by 11 % on average.
+    double iv_peak_strain = 1e-3;
     /// Series I (unconstrained): total strain (0: no Series I job), the strains at which void
     /// cells are recorded over void_increment, and the shear-band windows.
     double gamma_max_i = 0.0;
@@ -48,6 +52,15 @@ struct ScaleSettings {
 };
 
 ScaleSettings settings_for(Scale s);
+
+/// Cell height (D50) the plan expects for s.particles: the generated packings take 1.65 D50² per
+/// disk (2,000 disks: l2 = 57.4 D50) in a square cell. The runner records the increment's real
+/// peak strain in each summary (`increment_peak_strain`).
+double nominal_l2(const ScaleSettings& s);
+
+/// Series IV: the increment size of a condition (1..5) that meets s.iv_peak_strain on a cell of
+/// nominal_l2(s).
+double iv_increment_size(const ScaleSettings& s, int condition);
 
 /// The Series III phases of shape n: the first puts the centres of slices at sin θ = ±1, where
 /// γ' = 0 (the paper's samples for Fig. Gammapp and G'), the others shift the slices by

@@ -187,14 +187,14 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
 }
 
 double Recorder::reading_sigma21(const measure::SliceProfiles& p, const Instant& now) const {
-    // Reading levels of a Series IV condition: the slices where sin(theta) is nearest the wanted value.
+    // Reading levels of a Series IV condition: the slices within half a slice of them.
     const int m = p.slices;
     const double k = 2.0 * M_PI * now.n / p.l2;
     double sum = 0.0;
     int count = 0;
     for (int i = 0; i < m; ++i) {
         const double th = k * p.centre[i] - now.phi;
-        if (reading_all_ || std::abs(std::sin(th) - reading_sin_) < std::sin(M_PI * now.n / m) + 1e-12) {
+        if (reading_all_ || protocol::on_reading_level(th, reading_sin_, M_PI * now.n / m)) {
             sum += p.sigma21_strip[i];
             ++count;
         }

@@ -97,6 +97,7 @@ protocol::LoadingParams loading_params(const spec::ExperimentSpec& spec, double 
         p.sign = spec.loading.increment->sign.value_or(1);
         p.size = spec.loading.increment->size;
         p.gradient_ratio = spec.loading.increment->gradient_ratio.value_or(0.4);
+        p.hold = spec.loading.increment->hold;
     }
     return p;
 }
@@ -508,6 +509,12 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     if (spec.series == spec::Series::IV) {
         const double after = recorder.last_reading_sigma21();
         summary["reading_sigma21_after"] = after;
+        const double k = 2.0 * M_PI * loading.params().n / sim.reference_cell().l2();
+        // The largest |dgamma| the increment gave any level (none for a hold).
+        summary["increment_peak_strain"] =
+            loading.params().hold
+                ? 0.0
+                : protocol::series_iv_increment(loading.params(), k).peak_strain(k);
         const double baseline = recorder.baseline_sigma21();
         if (std::isfinite(baseline)) {
             summary["reading_sigma21_baseline"] = baseline;

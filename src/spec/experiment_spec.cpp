@@ -69,6 +69,7 @@ Loading loading_from(const json& l) {
         inc.sign = optional_member<int>(i, "sign");
         inc.size = i.at("size").get<double>();
         inc.gradient_ratio = optional_member<double>(i, "gradient_ratio");
+        inc.hold = i.value("hold", false);
         out.increment = inc;
     }
     return out;

@@ -55,6 +55,7 @@ struct Increment {
     std::optional<int> sign;               ///< +1 or -1; conditions 1 and 3 only
     double size = 1e-3;                    ///< driving increment magnitude, 1e-6..0.05
     std::optional<double> gradient_ratio;  ///< |dgamma'| D50 / dgamma; conditions 4 and 5 only
+    bool hold = false;                     ///< control run: the condition's time, no increment
 };
 
 /// /loading. Series-dependent members are empty where the series does not use them.

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "measure/bin_average.hpp"
+#include "protocol/loading.hpp"
 #include "store/payload_reader.hpp"
 #include "support/run_support.hpp"
 
@@ -133,6 +134,83 @@ TEST(SeriesIVIncrement, ConditionTwoAdvancesTheGradientAlone) {
 // tracking noise, docs/physics.md), so four packings are averaged.
 TEST(SeriesIVIncrement, ConditionThreeAdvancesTheSecondGradientAlone) {
     expect_only_the_requested_measure_moves({3, -1, {1, 2, 3, 4}});
+}
+
+// The increment is timed by its largest local strain: no level of the cell is sheared faster than
+// the loading rate (condition 3 at n = 2 on the 10,020-disk cell strains some levels 230 times its
+// driving increment), and a hold takes the same time with the cell and profile at rest.
+TEST(SeriesIVIncrement, NoLevelIsShearedFasterThanTheLoadingRate) {
+    for (int condition = 1; condition <= 5; ++condition)
+        for (bool hold : {false, true}) {
+            protocol::LoadingParams p;
+            p.series = protocol::Series::IV;
+            p.rate = 1e-4;
+            p.n = 2;
+            p.gamma_o = 1e-3;
+            p.condition = condition;
+            p.size = 1e-3;
+            p.hold = hold;
+            const double l2 = 128.0, k = 2 * M_PI * p.n / l2;
+            protocol::Loading loading(p, l2);
+            const double dt = 0.01;
+            while (loading.stage() == 0) loading.advance(dt, l2);
+            SCOPED_TRACE("condition " + std::to_string(condition) + (hold ? " hold" : ""));
+            const auto inc = protocol::series_iv_increment(p, k);
+            double fastest = 0.0;  // |dgamma/dt| = |dA/dt - dB/dt k sin(theta)| over theta
+            for (int j = 0; j < 360; ++j)
+                fastest =
+                    std::max(fastest, std::abs(loading.shear_rate() -
+                                               loading.B_rate() * k * std::sin(j * M_PI / 180)));
+            if (hold) {
+                EXPECT_EQ(fastest, 0.0);
+            } else {
+                EXPECT_NEAR(fastest, p.rate, 1e-9 * p.rate);
+                EXPECT_NEAR(loading.shear_rate() * inc.peak_strain(k) / p.rate, inc.dA, 1e-15);
+            }
+            const double A0 = loading.A(), B0 = loading.B();
+            double t = 0.0;
+            while (!loading.done()) loading.advance(dt, l2), t += dt;
+            EXPECT_NEAR(t, inc.peak_strain(k) / p.rate, 1.01 * dt);
+            EXPECT_NEAR(loading.A() - A0, hold ? 0.0 : inc.dA, 1e-3 * std::abs(inc.dA) + 1e-15);
+            EXPECT_NEAR(loading.B() - B0, hold ? 0.0 : inc.dB, 1e-3 * std::abs(inc.dB) + 1e-15);
+        }
+}
+
+// Condition 3 reads where sin = 1 (dgamma = dA (1 - sin) = 0): one slice per wavelength when a
+// centre lies on the level, the two beside it when it falls between them, never the band of
+// |sin - 1| < sin(pi n / m) (five slices at n = 2 on 96), whose outer slices see dgamma ~ 0.07 dA.
+// Conditions 2, 4 and 5 read where sin = 0: both crossings of each wavelength.
+TEST(SeriesIVIncrement, ReadingLevelsAreTheSlicesOnTheLevel) {
+    const int n = 2, m = 96;
+    const double half = M_PI * n / m;
+    auto count = [&](double phi, double sin_theta) {
+        int c = 0;
+        for (int j = 0; j < m; ++j)
+            c += protocol::on_reading_level(2 * M_PI * n * (j + 0.5) / m - phi, sin_theta, half);
+        return c;
+    };
+    const double centred = half - M_PI / 2;  // slice 0 at theta = pi/2
+    EXPECT_EQ(count(centred, 1.0), n);
+    EXPECT_EQ(count(0.0, 1.0), 2 * n);  // theta = pi/2 falls between slices 11 and 12
+    EXPECT_EQ(count(centred, 0.0), 2 * n);
+    EXPECT_EQ(count(0.0, 0.0), 4 * n);
+    EXPECT_EQ(count(centred + 0.3 * half, 1.0), n);  // off centre: the nearest slice only
+}
+
+// A condition's hold measures from the particle field no increment of any measure, over the
+// condition's own time and at its reading levels.
+TEST(SeriesIVIncrement, AHoldMovesNoMeasure) {
+    test::QuietControl control;
+    auto spec = increment_spec(3, -1);
+    spec["loading"]["increment"]["hold"] = true;
+    const auto payload = test::scratch("series_IV_c3_hold");
+    const auto result = test::run_spec(spec, payload, control);
+    EXPECT_EQ(result.summary["increment_peak_strain"].get<double>(), 0.0);
+    EXPECT_TRUE(result.summary.contains("dsigma21"));
+    const Measured m = measured_increments(payload, 3);
+    EXPECT_LT(std::abs(m.dgamma), 0.05 * kSize);
+    EXPECT_LT(std::abs(m.dgamma_p), 0.05 * kSize);
+    EXPECT_LT(std::abs(m.dgamma_pp), 0.05 * kSize);
 }
 
 TEST(SeriesIVIncrement, BranchesShareTheUniformStageAndEqualARunFromScratch) {

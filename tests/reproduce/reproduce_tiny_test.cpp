@@ -11,12 +11,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "protocol/loading.hpp"
 #include "reproduce/claims.hpp"
 #include "reproduce/figures.hpp"
 #include "reproduce/plan.hpp"
 #include "reproduce/reproduce.hpp"
 
 using namespace demlab::reproduce;
+namespace protocol = demlab::protocol;
 
 namespace {
 std::string slurp(const std::filesystem::path& p) {
@@ -160,11 +162,27 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     const Plan p = make_plan(settings_for(Scale::full));
     EXPECT_EQ(p.settings.particles, 10020);
     EXPECT_EQ(p.count("III"), 8 * 6);  // n = 1..8, six phases (the paper: 50 tests)
-    EXPECT_EQ(p.count("IV"), 7 * 7);   // seven γo, conditions 1±, 2, 3±, 4, 5
+    // Seven γo × (conditions 1±, 2, 3±, 4, 5 and a hold per condition).
+    EXPECT_EQ(p.count("IV"), 7 * (7 + 5));
     EXPECT_EQ(p.count("moduli"), 1 + 8);  // Series II and n = 1..8 at small strain, one seed
     for (const auto& j : p.jobs) {
         if (j.series_name == "assembly") continue;
         EXPECT_GE(j.after, 0) << j.name;  // its packing is made first
+        if (j.series_name == "IV") {
+            // Each increment strains no level by more than the target, at the nominal height.
+            const auto& l = j.spec["loading"];
+            protocol::LoadingParams q;
+            q.series = protocol::Series::IV;
+            q.n = l["n"];
+            q.condition = l["condition"];
+            q.size = l["increment"]["size"];
+            const double k = 2 * M_PI * q.n / nominal_l2(p.settings);
+            EXPECT_NEAR(protocol::series_iv_increment(q, k).peak_strain(k), 1e-3, 1e-12) << j.name;
+            // A slice centre sits on sin θ = 1 (slice 0) and on sin θ = 0 (slice M / 4n).
+            const double phi = l["phi"], M = p.settings.slices;
+            EXPECT_NEAR(std::sin(2 * M_PI * q.n * 0.5 / M - phi), 1.0, 1e-12) << j.name;
+            EXPECT_NEAR(std::sin(2 * M_PI * q.n * (M / (4 * q.n) + 0.5) / M - phi), 0.0, 1e-12);
+        }
         if (j.series_name != "moduli") continue;
         // The moduli runs are short and slow, with the numerics docs/accuracy.md gives for moduli.
         EXPECT_EQ(j.spec["loading"]["rate"]["inertial_number"], 3e-5) << j.name;

@@ -73,7 +73,8 @@ export function contourGrid(curves, nx, ny) {
 export function imposedIncrement(spec, summary) {
     const l = spec.loading, inc = l.increment || {};
     const size = inc.size ?? 0, ratio = inc.gradient_ratio ?? 0.4, sign = inc.sign ?? 1;
-    const x = { gamma_o: l.gamma_o, condition: l.condition, dgamma: 0, dgamma_p: 0, dgamma_pp: 0, dsigma21: summary.dsigma21 };
+    const x = { gamma_o: l.gamma_o, condition: l.condition, dgamma: 0, dgamma_p: 0, dgamma_pp: 0, dsigma21: summary.dsigma21,
+        hold: inc.hold === true, seed: spec.seed ?? 0 };
     if (x.condition === 1) x.dgamma = sign * size;
     else if (x.condition === 2) x.dgamma_p = size;
     else if (x.condition === 3) x.dgamma_pp = sign * size;
@@ -98,15 +99,22 @@ function separateB1(s, G) {
     return e;
 }
 
-/// Table 2 rows (incremental_moduli.hpp): G± (condition 1), B1 (2; 4 and 5 after G±), B2± (3).
-export function incrementalModuli(samples) {
+/// Table 2 rows (incremental_moduli.hpp): G± (condition 1), B1 (2; 4 and 5 after G±), B2± (3);
+/// each increment less the relaxation of its hold (same seed, γo and condition) where one is given.
+export function incrementalModuli(all) {
     const same = (a, b) => Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(a), Math.abs(b));
     const levels = [];
-    for (const s of samples) if (!levels.some((g) => same(g, s.gamma_o))) levels.push(s.gamma_o);
+    for (const s of all) if (!levels.some((g) => same(g, s.gamma_o))) levels.push(s.gamma_o);
     levels.sort((a, b) => a - b);
+    const samples = all.filter((s) => !s.hold).map((s) => {
+        const h = all.find((x) => x.hold && x.seed === s.seed && x.condition === s.condition && same(x.gamma_o, s.gamma_o));
+        return { ...s, dsigma21: h ? s.dsigma21 - h.dsigma21 : s.dsigma21, held: !!h };
+    });
     return levels.map((g) => {
         const gp = [], gm = [], b1 = [], b2p = [], b2m = [], c4 = [], c5 = [];
+        let holds = 0, without = 0;
         for (const s of samples.filter((x) => same(x.gamma_o, g))) {
+            if (s.held) ++holds; else ++without;
             const dir = s.gamma_o < 0 ? -1 : 1;
             if (s.condition === 1) (dir * s.dgamma > 0 ? gp : gm).push(s.dsigma21 / s.dgamma);
             else if (s.condition === 2) b1.push(s.dsigma21 / s.dgamma_p);
@@ -116,6 +124,7 @@ export function incrementalModuli(samples) {
         }
         const G_plus = estimate(gp), G_minus = estimate(gm);
         return { gamma_o: g, G_plus, G_minus, B1_zero: estimate(b1), B1_plus: separateB1(c4, G_plus),
-            B1_minus: separateB1(c5, G_minus), B2_plus: estimate(b2p), B2_minus: estimate(b2m) };
+            B1_minus: separateB1(c5, G_minus), B2_plus: estimate(b2p), B2_minus: estimate(b2m),
+            holds_subtracted: holds, without_hold: without };
     });
 }

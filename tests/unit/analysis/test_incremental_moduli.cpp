@@ -62,6 +62,53 @@ TEST(IncrementalModuli, ExactIncrementsGiveTheModuliExactly) {
     EXPECT_NEAR(rows[0].B1_zero.mean, -3.0, 1e-9);
 }
 
+// A rate-dependent state relaxes by the same amount over an increment of either sign: the holds
+// of each seed and condition carry it, and subtracting them gives the moduli back exactly.
+TEST(IncrementalModuli, HoldsRemoveEachSeedsAndConditionsRelaxation) {
+    std::mt19937_64 rng(3);
+    const Material m;
+    const double relax[2][5] = {{-0.017, -0.012, -0.020, -0.015, -0.011},
+                                {-0.009, -0.014, -0.016, -0.010, -0.013}};
+    std::vector<IncrementSample> samples;
+    for (int seed = 0; seed < 2; ++seed)
+        for (IncrementSample x : campaign(m, 0.01, 1, 0.0, rng)) {
+            x.seed = seed + 1;
+            x.dsigma21 += relax[seed][x.condition - 1];
+            samples.push_back(x);
+        }
+    const auto biased = incremental_moduli(samples);
+    ASSERT_EQ(biased.size(), 1u);
+    EXPECT_GT(std::abs(biased[0].B2_plus.mean - m.B2_plus), 10.0);  // 0.013 p0 over 1e-3
+    EXPECT_EQ(biased[0].without_hold, 14);
+    for (int seed = 0; seed < 2; ++seed)
+        for (int condition = 1; condition <= 5; ++condition) {
+            IncrementSample h{0.01, condition, 0, 0, 0, relax[seed][condition - 1]};
+            h.hold = true;
+            h.seed = seed + 1;
+            samples.push_back(h);
+        }
+    const auto rows = incremental_moduli(samples);
+    ASSERT_EQ(rows.size(), 1u);
+    const Table2Row& r = rows[0];
+    EXPECT_EQ(r.holds_subtracted, 14);
+    EXPECT_EQ(r.without_hold, 0);
+    EXPECT_EQ(r.G_plus.n, 2);  // holds are controls, not samples
+    for (const auto& [e, truth] : {std::pair{r.G_plus, m.G_plus},
+                                   {r.G_minus, m.G_minus},
+                                   {r.B1_zero, m.B1},
+                                   {r.B1_plus, m.B1},
+                                   {r.B1_minus, m.B1},
+                                   {r.B2_plus, m.B2_plus},
+                                   {r.B2_minus, m.B2_minus}})
+        EXPECT_NEAR(e.mean, truth, 1e-9);
+    // A hold corrects its own seed only: with seed 2's holds gone, its increments stay biased.
+    std::erase_if(samples, [](const IncrementSample& x) { return x.hold && x.seed == 2; });
+    const auto half = incremental_moduli(samples);
+    EXPECT_EQ(half[0].holds_subtracted, 7);
+    EXPECT_EQ(half[0].without_hold, 7);
+    EXPECT_GT(std::abs(half[0].B2_plus.mean - m.B2_plus), 1.0);
+}
+
 TEST(IncrementalModuli, NoisySamplesGiveTheModuliWithinTheirStandardErrors) {
     std::mt19937_64 rng(2);
     const Material m;

@@ -57,11 +57,13 @@ TEST(Canonical, DefaultsFollowSeriesAndCondition) {
     };
     c = iv(1);
     EXPECT_FALSE(c.at("loading").contains("gamma_max"));
-    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"sign", 1}, {"size", 1e-3}}));
+    EXPECT_EQ(c.at(ptr("/loading/increment")),
+              (json{{"hold", false}, {"sign", 1}, {"size", 1e-3}}));
     c = iv(2);
-    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"size", 1e-3}}));
+    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"hold", false}, {"size", 1e-3}}));
     c = iv(5);
-    EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"gradient_ratio", 0.4}, {"size", 1e-3}}));
+    EXPECT_EQ(c.at(ptr("/loading/increment")),
+              (json{{"gradient_ratio", 0.4}, {"hold", false}, {"size", 1e-3}}));
 }
 
 TEST(Canonical, AccuracyLeavesRateTimeStepAndDampingToTheRunner) {
