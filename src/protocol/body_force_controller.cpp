@@ -17,18 +17,12 @@ BodyForceController::BodyForceController(const ControllerParams& params, double 
     integral_.assign(static_cast<std::size_t>(nodes), 0.0);
 }
 
-void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
-    // Zero-order hold between updates; the step count decides, so a resumed run updates on the
-    // same steps as an uninterrupted one (the held forces travel in the DEM checkpoint).
-    const int every = params_.update_interval;
-    if (every > 1 && sim.body_forces_enabled() && sim.steps() % every != 0) return;
-    sim.enable_body_forces();
+void BodyForceController::accumulate(const dem::Simulation& sim) const {
     const int m = static_cast<int>(integral_.size());
     const std::size_t n = sim.size();
     sum_m_.assign(m, 0.0);
     sum_mu_.assign(m, 0.0);
     sum_mv_.assign(m, 0.0);
-    accel_.assign(m, 0.0);
     node_of_.resize(n);
     weight_.resize(n);
     height_.resize(n);
@@ -54,8 +48,6 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
         sum_mv_[j0] += m0 * v_[i];
         sum_mv_[j1] += m1 * v_[i];
     }
-    const double dt = sim.dt() * every;  // the time this update's forces are held
-    const double w2 = omega_ * omega_;
     // A rigid translation of the whole periodic packing (local damping does not conserve momentum)
     // is not part of the profile and could not be corrected by forces that sum to zero: measure
     // displacements and velocities relative to the packing's mean.
@@ -65,16 +57,47 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
         tu += sum_mu_[j];
         tv += sum_mv_[j];
     }
-    const double mean_u = tu / tm, mean_v = tv / tm;
+    total_mass_ = tm;
+    mean_u_ = tu / tm;
+    mean_v_ = tv / tm;
+}
+
+double BodyForceController::node_shape(int j) const {
     // The nodes measure hat-weighted means: their set point is the hat mean of the target, so that
     // the field itself, not its filtered image, has the amplitude B.
-    const double filter = measure::hat_average_factor(n_, m);
+    const int m = static_cast<int>(integral_.size());
+    const double sj = (j + 0.5) / m;
+    return measure::hat_average_factor(n_, m) * std::cos(2.0 * M_PI * n_ * sj - phi_);
+}
+
+double BodyForceController::node_tracking_error(const dem::Simulation& sim, double B) const {
+    accumulate(sim);
+    double worst = 0.0;
+    for (int j = 0; j < static_cast<int>(integral_.size()); ++j)
+        if (sum_m_[j] > 0.0)
+            worst =
+                std::max(worst, std::abs(B * node_shape(j) - (sum_mu_[j] / sum_m_[j] - mean_u_)));
+    return worst;
+}
+
+void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
+    // Zero-order hold between updates; the step count decides, so a resumed run updates on the
+    // same steps as an uninterrupted one (the held forces travel in the DEM checkpoint).
+    const int every = params_.update_interval;
+    if (every > 1 && sim.body_forces_enabled() && sim.steps() % every != 0) return;
+    sim.enable_body_forces();
+    const int m = static_cast<int>(integral_.size());
+    const std::size_t n = sim.size();
+    accumulate(sim);
+    accel_.assign(m, 0.0);
+    const double dt = sim.dt() * every;  // the time this update's forces are held
+    const double w2 = omega_ * omega_;
+    const double tm = total_mass_, mean_u = mean_u_, mean_v = mean_v_;
     max_error_ = 0.0;
     double total = 0.0;  // sum of the particle forces before the mean is removed: sum_j a_j M_j
     for (int j = 0; j < m; ++j) {
         if (sum_m_[j] <= 0.0) continue;
-        const double sj = (j + 0.5) / m;
-        const double c = filter * std::cos(2.0 * M_PI * n_ * sj - phi_);
+        const double c = node_shape(j);
         const double e = B * c - (sum_mu_[j] / sum_m_[j] - mean_u);
         const double de = B_rate * c - (sum_mv_[j] / sum_m_[j] - mean_v);
         integral_[j] += e * dt;

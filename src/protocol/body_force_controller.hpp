@@ -38,6 +38,10 @@ public:
     /// Computes and writes the body forces of this step into sim (enables them on first use).
     void apply(dem::Simulation& sim, double B, double B_rate);
 
+    /// Worst |hat mean of the target − hat mean of u1| over the nodes (D50), from the particle
+    /// field as it is now (the constraint's own RVE scale; apply() sees it before the step).
+    double node_tracking_error(const dem::Simulation& sim, double B) const;
+
     /// Worst node error |e_j| of the last application (D50).
     double max_node_error() const { return max_error_; }
     /// Sum of the body forces applied (zero up to round-off by construction).
@@ -48,17 +52,26 @@ public:
     void restore(std::span<const double> state);
 
 private:
-    ControllerParams params_;
-    double omega_ = 0.0;  // 1/time
-    int n_ = 0;
-    double phi_ = 0.0;
-    std::vector<double> integral_;  // int e dt per node
-    std::vector<double> sum_m_, sum_mu_, sum_mv_, accel_;
-    std::vector<std::int32_t> node_of_;
-    std::vector<double> weight_;
-    std::vector<double> height_, u_, v_;  // per-particle inputs of this step (reused buffers)
-    double max_error_ = 0.0;
-    double net_force_ = 0.0;
+  /// Hat-weighted node sums of mass, u1 and v1, and the packing's mean u1 and v1.
+  void accumulate(const dem::Simulation& sim) const;
+  /// Hat mean of cos(2 pi n s - phi) at node j: the set point per unit B.
+  double node_shape(int j) const;
+
+  ControllerParams params_;
+  double omega_ = 0.0;  // 1/time
+  int n_ = 0;
+  double phi_ = 0.0;
+  std::vector<double> integral_;  // int e dt per node
+  std::vector<double> accel_;
+  // Scratch of accumulate(), refilled by every apply() and measurement (not state): node sums,
+  // each particle's nodes and inputs, the packing's totals.
+  mutable std::vector<double> sum_m_, sum_mu_, sum_mv_;
+  mutable std::vector<std::int32_t> node_of_;
+  mutable std::vector<double> weight_;
+  mutable std::vector<double> height_, u_, v_;
+  mutable double total_mass_ = 0.0, mean_u_ = 0.0, mean_v_ = 0.0;
+  double max_error_ = 0.0;
+  double net_force_ = 0.0;
 };
 
 }  // namespace demlab::protocol

@@ -41,8 +41,8 @@ struct Increment {
     /// Largest |dgamma| anywhere in the cell, |dA| + |dB| k: the increment runs in the time this
     /// takes at the loading rate, so no level is sheared faster than the requested (quasi-static)
     /// rate. Conditions 2 and 3 strain the levels away from the reading ones by up to 1/k and
-    /// 2/k^2 times the driving increment (44x and 230x the rate for condition 3 at n = 2 on the
-    /// 10,020-disk cell, were the time size / rate).
+    /// 2/k^2 times the driving increment: about 10x and 200x at n = 2 on the 10,020-disk cell, the
+    /// factors by which they ran faster than the rate while the time was size / rate.
     double peak_strain(double k) const;
 };
 Increment series_iv_increment(const LoadingParams& p, double k);

@@ -104,6 +104,12 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     // centres a slice on every reading level (sin θ = 1 and sin θ = 0 with slices a multiple of
     // 4n): off-centre, condition 3's reading slices would see dγ = dA (1 − cos Δθ).
     json iv = base_experiment(s, "IV");
+    // Table 2 reads the increment's baseline and final rows, which are always written, and the
+    // uniform stage is Series II's curve; the increment's driving measure is its fraction 0..1,
+    // so the campaign's 1e-4 would write a profile row on every step of it (40 MB and ~8 s of a
+    // 10 s branch at 10,020 disks).
+    iv["outputs"]["profile_interval"] = 0.1;
+    iv["outputs"]["timeseries_interval"] = 0.005;
     iv["loading"]["n"] = s.n_iv;
     iv["loading"]["phi"] = phases_for(s, s.n_iv).front();
     for (int condition = 1; condition <= 5; ++condition) {

@@ -101,7 +101,8 @@ void plan_section(std::ostream& o, const Plan& plan) {
       << " × seeds |\n\n"
       << "Every run: " << s.particles << " disks, " << s.slices << " slices, profiles every "
       << num(s.profile_interval)
-      << " of the driving strain; the large-strain runs (I–IV) at inertial number "
+      << " of the driving strain (Series IV: every 0.1 of its increment, with the baseline and "
+         "final rows Table 2 reads); the large-strain runs (I–IV) at inertial number "
       << num(s.inertial_number)
       << " with the default numerics. G' is the least-squares slope of σ21 over 0 ≤ γ ≤ "
       << num(s.small_strain_limit)

@@ -32,7 +32,7 @@ struct ScaleSettings {
     /// Series IV: each condition's increment is sized so that no level of the cell is strained by
     /// more than this (Increment::peak_strain). Conditions 2 and 3 strain the levels away from
     /// the reading ones by 1/k and 2/k^2 times their driving increment: at one size for all, an
-    /// increment of dgamma'' D50^2 = 1e-3 at n = 2 sheared the 10,020-disk cell by 11 % on average.
+    /// increment of dgamma'' D50^2 = 1e-3 at n = 2 sheared the 10,020-disk cell by 10 % on average.
     double iv_peak_strain = 1e-3;
     /// Series I (unconstrained): total strain (0: no Series I job), the strains at which void
     /// cells are recorded over void_increment, and the shear-band windows.

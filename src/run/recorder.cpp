@@ -23,7 +23,8 @@ constexpr Column kTimeseries[] = {
     {"step", "1", "DEM step of the row"},
     {"time", "D50 sqrt(rho/p0)", "simulated time"},
     {"gamma", "1", "cell shear strain since the reference state, A - A_ref"},
-    {"lambda", "1", "driving measure of the loading (gamma, peak strain Gamma, or increment fraction)"},
+    {"lambda", "1",
+     "driving measure of the loading (gamma, peak strain Gamma, or increment fraction)"},
     {"stage", "1", "loading stage (Series IV: 0 uniform, 1 increment)"},
     {"A", "1", "imposed uniform shear A of U1 = A x2 + B cos(2 pi n x2/l2 - phi)"},
     {"B", "D50", "imposed sinusoid amplitude B"},
@@ -42,6 +43,9 @@ constexpr Column kTimeseries[] = {
     {"max_overlap", "D50", "largest contact overlap"},
     {"tracking_error", "1",
      "max over slices |mean u1 - U1| / (|A| l2 + |B|), u1 relative to the cell's affine map"},
+    {"tracking_error_nodes", "1",
+     "the same at the body-force controller's nodes (hat-weighted means, spacing ~1 D50), the "
+     "scale the constraint holds"},
     {"body_force_net", "p0 D50", "sum of the horizontal body forces (zero by construction)"},
 };
 
@@ -132,7 +136,7 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
     const dem::ContactStats st = sim.contact_stats();
     const dem::Cell& ref = sim.reference_cell();
     // Tracking error of the constraint at the RVE (slice) scale.
-    double tracking = 0.0;
+    double tracking = 0.0, nodes = 0.0;
     if (controller) {
         const measure::SliceProfiles p = measure::measure_slices(sim, spec_.outputs.slices);
         const double amp = std::abs(now.A) * sim.cell().l2() + std::abs(now.B);
@@ -148,10 +152,15 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
             worst = std::max(worst, std::abs(p.u1_fluct[k] - mean -
                                              imposed_slice_mean(now.B, now.n, now.phi, p.centre[k] / p.l2, p.slices)));
         tracking = amp > 0.0 ? worst / amp : 0.0;
+        nodes = amp > 0.0 ? controller->node_tracking_error(sim, now.B) / amp : 0.0;
         // Judged once the amplitude has grown beyond the particle-scale noise of an RVE mean
         // (the last 80% of each stage's driving measure).
-        if (now.lambda >= 0.2 * lambda_end_) max_tracking_error_ = std::max(max_tracking_error_, tracking);
+        if (now.lambda >= 0.2 * lambda_end_) {
+            max_tracking_error_ = std::max(max_tracking_error_, tracking);
+            max_node_tracking_error_ = std::max(max_node_tracking_error_, nodes);
+        }
         last_tracking_error_ = tracking;
+        last_node_tracking_error_ = nodes;
     }
     const double values[] = {
         static_cast<double>(now.step),
@@ -175,6 +184,7 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
         st.mean_overlap,
         st.max_overlap,
         tracking,
+        nodes,
         controller ? controller->net_force() : 0.0,
     };
     static_assert(std::size(values) == std::size(kTimeseries));
@@ -325,17 +335,24 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
 }
 
 std::vector<double> Recorder::save() const {
-    std::vector<double> s = {next_timeseries_, next_profile_, static_cast<double>(last_stage_),
-                             static_cast<double>(next_snapshot_), peak_sigma21_, gamma_at_peak_,
-                             max_tracking_error_, max_slab_residual_, last_reading_sigma21_,
-                             baseline_sigma21_};
+    std::vector<double> s = {next_timeseries_,
+                             next_profile_,
+                             static_cast<double>(last_stage_),
+                             static_cast<double>(next_snapshot_),
+                             peak_sigma21_,
+                             gamma_at_peak_,
+                             max_tracking_error_,
+                             max_slab_residual_,
+                             last_reading_sigma21_,
+                             baseline_sigma21_,
+                             max_node_tracking_error_};
     const std::vector<double> v = voids_.save();  // empty unless an increment is pending
     s.insert(s.end(), v.begin(), v.end());
     return s;
 }
 
 void Recorder::restore(std::span<const double> s) {
-    if (s.size() < 10) throw std::runtime_error("recorder checkpoint has the wrong size");
+    if (s.size() < 11) throw std::runtime_error("recorder checkpoint has the wrong size");
     next_timeseries_ = s[0];
     next_profile_ = s[1];
     last_stage_ = static_cast<int>(s[2]);
@@ -346,7 +363,8 @@ void Recorder::restore(std::span<const double> s) {
     max_slab_residual_ = s[7];
     last_reading_sigma21_ = s[8];
     baseline_sigma21_ = s[9];
-    voids_.restore(s.subspan(10));
+    max_node_tracking_error_ = s[10];
+    voids_.restore(s.subspan(11));
 }
 
 }  // namespace demlab::run

@@ -51,6 +51,9 @@ public:
     double gamma_at_peak() const { return gamma_at_peak_; }
     double max_tracking_error() const { return max_tracking_error_; }
     double last_tracking_error() const { return last_tracking_error_; }
+    /// The same at the body-force controller's nodes (the constraint's own RVE scale).
+    double max_node_tracking_error() const { return max_node_tracking_error_; }
+    double last_node_tracking_error() const { return last_node_tracking_error_; }
     /// End of the current stage's driving measure (tracking is judged over its last 80%).
     void set_lambda_end(double v) { lambda_end_ = v; }
     double max_slab_residual() const { return max_slab_residual_; }
@@ -83,6 +86,7 @@ private:
     std::size_t next_snapshot_ = 0;
     double peak_sigma21_ = -1e300, gamma_at_peak_ = 0.0;
     double max_tracking_error_ = 0.0, max_slab_residual_ = 0.0, last_tracking_error_ = 0.0;
+    double max_node_tracking_error_ = 0.0, last_node_tracking_error_ = 0.0;
     double lambda_end_ = 0.0;
     double last_reading_sigma21_ = 0.0;
     double baseline_sigma21_ = std::numeric_limits<double>::quiet_NaN();

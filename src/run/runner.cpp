@@ -21,8 +21,9 @@ namespace demlab::run {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-// v2: the experiment's first step travels with the state; v3: so do the controller's diagnostics.
-constexpr std::uint32_t kStateVersion = 3;
+// v2: the experiment's first step travels with the state; v3: so do the controller's diagnostics;
+// v4: and the recorder's worst node-scale tracking error.
+constexpr std::uint32_t kStateVersion = 4;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
@@ -218,6 +219,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     } phases;
     phases.assembly = now_s(t0) - assembly_start_s;
     const double rebuild_s_at_start = sim.neighbour_search_seconds();
+    const std::int64_t rebuilds_at_start = sim.neighbour_rebuilds();
     auto timed = [](double& into, auto&& fn) {
         const auto start = Clock::now();
         fn();
@@ -486,6 +488,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"steps_this_attempt", done_steps},
         {"wall_time_s", wall},
         {"time_breakdown_s", time_breakdown},
+        {"neighbour_rebuilds_this_attempt", sim.neighbour_rebuilds() - rebuilds_at_start},
         {"dt", sim.dt()},
         {"kn_over_p0", sim.contact_law().kn},
         {"gamma_final", sim.cell().shear() - a_ref},
@@ -497,6 +500,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"volumetric_strain_final", std::log(sim.cell().area() / sim.reference_cell().area())},
         {"max_tracking_error", recorder.max_tracking_error()},
         {"final_tracking_error", recorder.last_tracking_error()},
+        {"max_node_tracking_error", recorder.max_node_tracking_error()},
+        {"final_node_tracking_error", recorder.last_node_tracking_error()},
         {"max_slab_residual", recorder.max_slab_residual()},
         {"assembly_id", assembly_id},
         {"assembly", assembly_meta},

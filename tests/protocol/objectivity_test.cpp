@@ -146,3 +146,38 @@ TEST(Objectivity, RotatingThePackingBy180DegreesKeepsSigma21AndFlipsGammaPrime) 
 TEST(Objectivity, MirroringX1FlipsSigma21AndEveryMeasure) {
     expect_identities(Transform::mirror_x1, -1.0);
 }
+
+// The node-scale tracking error the recorder writes (`tracking_error_nodes`) is the worst deviation
+// of the nodes' hat-weighted mean u1 (relative to the packing's mean) from the hat mean of the
+// target, recomputed here from the particle field with the nodes at (j + 1/2) / M.
+TEST(BodyForceTracking, NodeErrorIsTheWorstHatMeanDeviationFromTheTarget) {
+    ::Run a(base_scene(), Transform::none);
+    a.sim.run(100);
+    const double B = kBRate * a.sim.time();
+    const std::size_t n = a.sim.size();
+    std::vector<double> s2(n), u1(n), v1(n);
+    a.sim.horizontal_fluctuations(s2, u1, v1);
+    const int m = a.controller.nodes();
+    std::vector<double> mass(m), moment(m);
+    double total = 0.0, mean = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double mi = a.sim.mass(i);
+        total += mi;
+        mean += mi * u1[i];
+        for (int j = 0; j < m; ++j) {  // hat of half-width 1/M around each node, periodic
+            const double d = std::remainder(s2[i] - (j + 0.5) / m, 1.0) * m;
+            const double w = std::max(0.0, 1.0 - std::abs(d));
+            mass[j] += w * mi;
+            moment[j] += w * mi * u1[i];
+        }
+    }
+    mean /= total;
+    const double sinc = std::sin(M_PI * kWave / m) / (M_PI * kWave / m);
+    double worst = 0.0;
+    for (int j = 0; j < m; ++j) {
+        const double target = B * sinc * sinc * std::cos(2 * M_PI * kWave * (j + 0.5) / m - kPhi);
+        worst = std::max(worst, std::abs(target - (moment[j] / mass[j] - mean)));
+    }
+    EXPECT_GT(worst, 1e-4 * B);  // a driven profile: not trivially zero
+    EXPECT_NEAR(a.controller.node_tracking_error(a.sim, B), worst, 1e-12 * B);
+}

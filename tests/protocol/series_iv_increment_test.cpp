@@ -137,7 +137,7 @@ TEST(SeriesIVIncrement, ConditionThreeAdvancesTheSecondGradientAlone) {
 }
 
 // The increment is timed by its largest local strain: no level of the cell is sheared faster than
-// the loading rate (condition 3 at n = 2 on the 10,020-disk cell strains some levels 230 times its
+// the loading rate (condition 3 at n = 2 on the 10,020-disk cell strains some levels ~200 times its
 // driving increment), and a hold takes the same time with the cell and profile at rest.
 TEST(SeriesIVIncrement, NoLevelIsShearedFasterThanTheLoadingRate) {
     for (int condition = 1; condition <= 5; ++condition)

@@ -380,7 +380,8 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     auto lb = http(dm2.port(), "GET", "/v1/results/" + b).json();
     // Wall time and the per-attempt counters describe the attempt, not the result.
     auto physics_of = [](nlohmann::json s) {
-        for (const char* k : {"wall_time_s", "time_breakdown_s", "steps_this_attempt", "resumed"})
+        for (const char* k : {"wall_time_s", "time_breakdown_s", "steps_this_attempt",
+                              "neighbour_rebuilds_this_attempt", "resumed"})
             s.erase(k);
         return s;
     };
