@@ -52,26 +52,26 @@ public:
     void restore(std::span<const double> state);
 
 private:
-  /// Hat-weighted node sums of mass, u1 and v1, and the packing's mean u1 and v1.
-  void accumulate(const dem::Simulation& sim) const;
-  /// Hat mean of cos(2 pi n s - phi) at node j: the set point per unit B.
-  double node_shape(int j) const;
+    /// Hat-weighted node sums of mass, u1 and v1, and the packing's mean u1 and v1.
+    void accumulate(const dem::Simulation& sim) const;
+    /// Hat mean of cos(2 pi n s - phi) at node j: the set point per unit B.
+    double node_shape(int j) const;
 
-  ControllerParams params_;
-  double omega_ = 0.0;  // 1/time
-  int n_ = 0;
-  double phi_ = 0.0;
-  std::vector<double> integral_;  // int e dt per node
-  std::vector<double> accel_;
-  // Scratch of accumulate(), refilled by every apply() and measurement (not state): node sums,
-  // each particle's nodes and inputs, the packing's totals.
-  mutable std::vector<double> sum_m_, sum_mu_, sum_mv_;
-  mutable std::vector<std::int32_t> node_of_;
-  mutable std::vector<double> weight_;
-  mutable std::vector<double> height_, u_, v_;
-  mutable double total_mass_ = 0.0, mean_u_ = 0.0, mean_v_ = 0.0;
-  double max_error_ = 0.0;
-  double net_force_ = 0.0;
+    ControllerParams params_;
+    double omega_ = 0.0;  // 1/time
+    int n_ = 0;
+    double phi_ = 0.0;
+    std::vector<double> integral_;  // int e dt per node
+    std::vector<double> accel_;
+    // Scratch of accumulate(), refilled by every apply() and measurement (not state): node sums,
+    // each particle's nodes and inputs, the packing's totals.
+    mutable std::vector<double> sum_m_, sum_mu_, sum_mv_;
+    mutable std::vector<std::int32_t> node_of_;
+    mutable std::vector<double> weight_;
+    mutable std::vector<double> height_, u_, v_;
+    mutable double total_mass_ = 0.0, mean_u_ = 0.0, mean_v_ = 0.0;
+    double max_error_ = 0.0;
+    double net_force_ = 0.0;
 };
 
 }  // namespace demlab::protocol

@@ -22,10 +22,10 @@ constexpr int kWave = 2;
 constexpr double kSize =
     1e-3;  // the moved measure's increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
 
-nlohmann::json increment_spec(int condition, int sign, int seed = 1) {
+nlohmann::json increment_spec(int condition, int sign, int seed = 1, int wave = kWave) {
     auto spec = test::example("series_IV_condition2");
     spec["seed"] = seed;
-    spec["loading"]["n"] = kWave;
+    spec["loading"]["n"] = wave;
     spec["loading"]["phi"] = 0.3;
     spec["loading"]["gamma_o"] = 0.002;
     spec["loading"]["condition"] = condition;
@@ -40,7 +40,8 @@ struct Measured {
     double dgamma = 0.0, dgamma_p = 0.0, dgamma_pp = 0.0;
 };
 
-Measured measured_increments(const std::filesystem::path& payload, int condition) {
+Measured measured_increments(const std::filesystem::path& payload, int condition,
+                             int wave = kWave) {
     auto r = store::PayloadReader::open(payload);
     const auto stage = r.read("/profiles/stage").data;
     const auto gamma = r.read("/profiles/gamma").data;
@@ -54,7 +55,7 @@ Measured measured_increments(const std::filesystem::path& payload, int condition
     const std::size_t last = rows - 1;
     EXPECT_LT(base, last);
     const double h = x2.data[last * slices + 1] - x2.data[last * slices];
-    const double k = 2.0 * M_PI * kWave / (h * static_cast<double>(slices));
+    const double k = 2.0 * M_PI * wave / (h * static_cast<double>(slices));
     // Projection of the change of the slice means on cos and sin of the mode, corrected for the
     // slice averaging; the packing's mean displacement is not part of the profile.
     double mean = 0.0;
@@ -69,7 +70,7 @@ Measured measured_increments(const std::filesystem::path& payload, int condition
         s += du * std::sin(th);
     }
     const double norm = 2.0 / static_cast<double>(slices) /
-                        measure::box_average_factor(kWave, static_cast<int>(slices));
+                        measure::box_average_factor(wave, static_cast<int>(slices));
     c *= norm;
     s *= norm;
     const double dA = gamma[last] - gamma[base];
@@ -93,6 +94,7 @@ struct Case {
     /// one 400-disk packing's slice-mean fluctuation moves a stationary measure by a few per cent
     /// of a small increment.
     std::vector<int> seeds{1};
+    int wave = kWave;
 };
 
 void expect_only_the_requested_measure_moves(const Case& cc) {
@@ -103,9 +105,9 @@ void expect_only_the_requested_measure_moves(const Case& cc) {
     for (int seed : cc.seeds) {
         const auto payload = test::scratch("series_IV_c" + std::to_string(cc.condition) + "_" +
                                            std::to_string(cc.sign) + "_" + std::to_string(seed));
-        const auto result =
-            test::run_spec(increment_spec(cc.condition, cc.sign, seed), payload, control);
-        const Measured m = measured_increments(payload, cc.condition);
+        const auto result = test::run_spec(increment_spec(cc.condition, cc.sign, seed, cc.wave),
+                                           payload, control);
+        const Measured m = measured_increments(payload, cc.condition, cc.wave);
         const std::array<double, 3> measures{m.dgamma, m.dgamma_p, m.dgamma_pp};
         SCOPED_TRACE("condition " + std::to_string(cc.condition) + " sign " +
                      std::to_string(cc.sign) + " seed " + std::to_string(seed) + ": dgamma " +
@@ -131,9 +133,10 @@ TEST(SeriesIVIncrement, ConditionTwoAdvancesTheGradientAlone) {
 }
 // The second gradient's increment is the smallest displacement signal of the three: over seeds
 // 1-6 one packing's dgamma ranged from -5.8 % to +5.1 % of it (the controller's slice-scale
-// tracking noise, docs/physics.md), so four packings are averaged.
+// tracking noise, docs/physics.md), so four packings are averaged. n = 3: the increment lasts
+// 2/k^2 times its size at the loading rate (3.7 here, against 8.4 at n = 2).
 TEST(SeriesIVIncrement, ConditionThreeAdvancesTheSecondGradientAlone) {
-    expect_only_the_requested_measure_moves({3, -1, {1, 2, 3, 4}});
+    expect_only_the_requested_measure_moves({3, -1, {1, 2, 3, 4}, 3});
 }
 
 // The increment is timed by its largest local strain: no level of the cell is sheared faster than
