@@ -57,10 +57,9 @@ double Loading::lambda_end() const {
 }
 
 double Loading::duration() const {
-    const double k = 2.0 * M_PI * params_.n / l2_start_;
-    const double inc = params_.series == Series::IV
-                           ? series_iv_increment(params_, k).peak_strain(k) / params_.rate
-                           : 0.0;
+    // A hold lasts as long as its condition's increment.
+    const double inc =
+        params_.series == Series::IV ? increment().peak_strain(wave_number()) / params_.rate : 0.0;
     if (params_.series == Series::IV) return params_.gamma_o / params_.rate + inc;
     return params_.gamma_max / params_.rate;
 }
@@ -81,7 +80,7 @@ void Loading::enter_stage(int stage) {
     lambda_ = 0.0;
     A_at_stage_ = A_;
     B_at_stage_ = B_;
-    const double k = 2.0 * M_PI * params_.n / l2_start_;
+    const double k = wave_number();
     switch (params_.series) {
         case Series::I:
         case Series::II:
@@ -97,7 +96,7 @@ void Loading::enter_stage(int stage) {
                 shear_rate_ = params_.rate;
                 B_rate_ = 0.0;
             } else {
-                inc_ = series_iv_increment(params_, k);
+                inc_ = increment();
                 stage_duration_ = inc_.peak_strain(k) / params_.rate;
                 // A hold keeps the cell and the profile where the uniform stage left them.
                 shear_rate_ = params_.hold ? 0.0 : inc_.dA / stage_duration_;
@@ -112,7 +111,7 @@ void Loading::advance(double dt, double /*l2_now*/) {
     stage_time_ += dt;
     A_ += shear_rate_ * dt;
     B_ += B_rate_ * dt;
-    const double k = 2.0 * M_PI * params_.n / l2_start_;
+    const double k = wave_number();
     switch (params_.series) {
         case Series::I:
         case Series::II:

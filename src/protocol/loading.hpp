@@ -9,6 +9,7 @@
 //  IV   as II to gamma_o, then a small increment (dA, dB) of one of Table 1's conditions, chosen so
 //       that the other measures stay stationary at the levels where the response is read.
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -86,6 +87,15 @@ public:
     /// saved on entering the increment, with that condition's (dA, dB). Recomputes the increment
     /// from this schedule's own parameters. Throws std::logic_error unless the increment has just begun.
     void restart_increment();
+
+    /// Series IV: the wave number 2 pi n / l2 at gamma = 0 and this schedule's increment (dA, dB,
+    /// reading levels), as Table 1 defines it whether or not the run is a hold.
+    double wave_number() const { return 2.0 * M_PI * params_.n / l2_start_; }
+    Increment increment() const { return series_iv_increment(params_, wave_number()); }
+    /// The largest |dgamma| the increment gives any level: 0 for a hold.
+    double increment_peak_strain() const {
+        return params_.hold ? 0.0 : increment().peak_strain(wave_number());
+    }
 
 private:
     void enter_stage(int stage);

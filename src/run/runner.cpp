@@ -366,9 +366,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         });
         // Series IV conditions read the response at particular levels (Table 1).
         if (spec.series == spec::Series::IV) {
-            const double k = 2.0 * M_PI * loading.params().n / sim.reference_cell().l2();
-            const auto inc = protocol::series_iv_increment(loading.params(), k);
-            recorder.set_reading_levels(inc.sin_theta, loading.params().condition == 1);
+            recorder.set_reading_levels(loading.increment().sin_theta,
+                                        loading.params().condition == 1);
         }
     }
     auto checkpoint_to = [&](const std::filesystem::path& where) {
@@ -514,12 +513,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     if (spec.series == spec::Series::IV) {
         const double after = recorder.last_reading_sigma21();
         summary["reading_sigma21_after"] = after;
-        const double k = 2.0 * M_PI * loading.params().n / sim.reference_cell().l2();
-        // The largest |dgamma| the increment gave any level (none for a hold).
-        summary["increment_peak_strain"] =
-            loading.params().hold
-                ? 0.0
-                : protocol::series_iv_increment(loading.params(), k).peak_strain(k);
+        summary["increment_peak_strain"] = loading.increment_peak_strain();
         const double baseline = recorder.baseline_sigma21();
         if (std::isfinite(baseline)) {
             summary["reading_sigma21_baseline"] = baseline;
