@@ -8,7 +8,11 @@ and the halved controller on one packing and reports the largest |d sigma21| / p
 range, beside a control pair that differs only by a 0.1 % smaller time step: granular dynamics
 amplifies any perturbation, so that is the floor below which no setting can be told apart.
 
-  /usr/bin/python3 bench/constraint/gain_sensitivity.py [--particles 2000] [--seed 1]
+With several --seeds (packings), it also reports the systematic part: the mean over the packings
+of d sigma21(gamma), whose chaotic scatter averages out, as its largest |mean| over the strain
+range with the standard error there.
+
+  /usr/bin/python3 bench/constraint/gain_sensitivity.py [--particles 2000] [--seeds 1 2 3]
       [--gamma-max 0.02] [--out DIR]
 """
 import argparse
@@ -57,15 +61,28 @@ def run(probe, spec, out_h5):
     return lam[order], s21[order] / -np.mean(s22)
 
 
+def on_grid(a, b, grid):
+    return np.interp(grid, *b) - np.interp(grid, *a)
+
+
 def max_diff(a, b):
     grid = np.linspace(0.0, min(a[0][-1], b[0][-1]), 400)
-    return float(np.max(np.abs(np.interp(grid, *a) - np.interp(grid, *b))))
+    return float(np.max(np.abs(on_grid(a, b, grid))))
+
+
+def systematic(diffs):
+    """Largest |mean over packings| of the differences (rows) and the standard error there."""
+    d = np.array(diffs)
+    mean = d.mean(axis=0)
+    se = d.std(axis=0, ddof=1) / np.sqrt(len(d))
+    k = int(np.argmax(np.abs(mean)))
+    return mean[k], se[k]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--particles", type=int, default=2000)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--gamma-max", type=float, default=0.02)
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "gain_sensitivity"))
     ap.add_argument("--probe", default=os.path.join(ROOT, "build", "bench", "run_probe"))
@@ -73,16 +90,29 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     print("# command: /usr/bin/python3 bench/constraint/gain_sensitivity.py " +
           " ".join(sys.argv[1:]))
-    print(f"# {args.particles} disks, seed {args.seed}, 0-{args.gamma_max:g} of the driving "
-          "strain; max |d sigma21| / p0 against the default controller")
-    print(f"{'series':>6} {'peak s21/p0':>11} {'gains halved':>13} {'control (dt -0.1%)':>19}")
+    print(f"# {args.particles} disks, seeds {' '.join(map(str, args.seeds))}, "
+          f"0-{args.gamma_max:g} of the driving strain; max |d sigma21| / p0 against the default "
+          "controller")
+    print(f"{'series':>6} {'seed':>4} {'peak s21/p0':>11} {'gains halved':>13} "
+          f"{'control (dt -0.1%)':>19}")
+    grid = np.linspace(0.0, args.gamma_max, 400)
     for series in ("II", "III"):
-        name = os.path.join(args.out, f"{series}_{args.particles}_s{args.seed}")
-        base = run(args.probe, spec_for(series, args, DEFAULT), name + "_default.h5")
-        half = run(args.probe, spec_for(series, args, HALVED), name + "_halved.h5")
-        ctrl = run(args.probe, spec_for(series, args, DEFAULT, 0.0999), name + "_control.h5")
-        print(f"{series:>6} {np.max(np.abs(base[1])):11.4f} {max_diff(base, half):13.4f} "
-              f"{max_diff(base, ctrl):19.4f}")
+        halved, control = [], []
+        for seed in args.seeds:
+            args.seed = seed
+            name = os.path.join(args.out, f"{series}_{args.particles}_s{seed}")
+            base = run(args.probe, spec_for(series, args, DEFAULT), name + "_default.h5")
+            half = run(args.probe, spec_for(series, args, HALVED), name + "_halved.h5")
+            ctrl = run(args.probe, spec_for(series, args, DEFAULT, 0.0999), name + "_control.h5")
+            print(f"{series:>6} {seed:>4} {np.max(np.abs(base[1])):11.4f} "
+                  f"{max_diff(base, half):13.4f} {max_diff(base, ctrl):19.4f}")
+            halved.append(on_grid(base, half, grid))
+            control.append(on_grid(base, ctrl, grid))
+        if len(args.seeds) > 1:
+            (mh, sh), (mc, sc) = systematic(halved), systematic(control)
+            print(f"{series:>6} mean over {len(args.seeds)} packings: gains halved "
+                  f"{mh:+.4f} +- {sh:.4f}, control {mc:+.4f} +- {sc:.4f} (largest |mean| over "
+                  "the strain range, standard error there)")
 
 
 if __name__ == "__main__":

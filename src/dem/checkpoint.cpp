@@ -133,6 +133,7 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.vec(s.ref_theta_);
     io.vec(s.bx_);
     io.vec(s.by_);
+    io.vec(s.touching_);
     io.vec(s.row_start_);
     io.vec(s.pair_j_);
     io.vec(s.pair_ft_);
@@ -185,7 +186,8 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
         if (v->size() != n) bad("per-particle array size");
     if (s.id_.size() != n || s.imx_.size() != n || s.imy_.size() != n)
         bad("per-particle array size");
-    if (!s.bx_.empty() && (s.bx_.size() != n || s.by_.size() != n)) bad("body force size");
+    if (!s.bx_.empty() && (s.bx_.size() != n || s.by_.size() != n || s.touching_.size() != n))
+        bad("body force size");
     if (s.row_start_.size() != n + 1 || s.partner_start_.size() != n + 1)
         bad("neighbour list size");
     const std::size_t np = s.pair_j_.size();

@@ -115,6 +115,7 @@ void Simulation::rebuild_neighbours() {
     permute(ref_theta_, order);
     permute(bx_, order);
     permute(by_, order);
+    permute(touching_, order);
     for (std::size_t i = 0; i < n; ++i) {
         const int cx = std::min(n1 - 1, static_cast<int>(kin_[i].sx * n1));
         const int cy = std::min(n2 - 1, static_cast<int>(kin_[i].sy * n2));

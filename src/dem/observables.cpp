@@ -166,7 +166,7 @@ std::vector<Simulation::ContactForce> Simulation::contact_forces() const {
 double Simulation::bytes_per_particle() const {
     const double n = static_cast<double>(size());
     const double per_particle =
-        sizeof(Kinematics) + 8.0 * 13 + 4.0 * 4 + 4.0 * 2 + (bx_.empty() ? 0.0 : 16.0);
+        sizeof(Kinematics) + 8.0 * 13 + 4.0 * 4 + 4.0 * 2 + (bx_.empty() ? 0.0 : 24.0);
     const double pairs = static_cast<double>(pair_j_.size());
     // topology, history, slide flag, partner force, partner index, row of the pair, and with
     // several threads the target of its reaction

@@ -44,6 +44,7 @@ struct ParticleBatch {
     double* kin;
     double *fx, *fy, *tq;
     const double *bx, *by;  // body forces, or null
+    double* touching;  // with body forces: 1 where the step's contact force is non-zero, else 0
     double* theta;
     const double *s0x, *s0y;  // reduced coordinates at the last neighbour rebuild
     double* disp2;            // scratch of n: squared displacements since the rebuild

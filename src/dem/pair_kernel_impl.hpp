@@ -105,6 +105,7 @@ double integrate_kernel(const StepConstants& c, const ParticleBatch& b) {
     const double* __restrict bxa = b.bx;
     const double* __restrict bya = b.by;
     double* __restrict theta = b.theta;
+    double* __restrict touching = b.touching;
     const double* __restrict s0x = b.s0x;
     const double* __restrict s0y = b.s0y;
     double* __restrict disp2 = b.disp2;
@@ -114,6 +115,8 @@ double integrate_kernel(const StepConstants& c, const ParticleBatch& b) {
         double* k = kin + kKinStride * i;
         double fx = fxa[i], fy = fya[i], t = tqa[i];
         if constexpr (Body) {
+            // Before the body force: a particle no contact touches gets exactly zero here.
+            touching[i] = (fx != 0.0) | (fy != 0.0) ? 1.0 : 0.0;
             fx += bxa[i];
             fy += bya[i];
         }

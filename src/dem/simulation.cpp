@@ -115,6 +115,7 @@ void Simulation::enable_body_forces() {
     if (bx_.empty()) {
         bx_.assign(size(), 0.0);
         by_.assign(size(), 0.0);
+        touching_.assign(size(), 1.0);  // until the first integrated step says otherwise
     }
 }
 
@@ -374,6 +375,7 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
                                       tqa + i0,
                                       body ? bx_.data() + i0 : nullptr,
                                       body ? by_.data() + i0 : nullptr,
+                                      body ? touching_.data() + i0 : nullptr,
                                       theta_.data() + i0,
                                       s0x_.data() + i0,
                                       s0y_.data() + i0,

@@ -137,6 +137,9 @@ class Simulation {
     std::span<double> body_force_x() { return bx_; }
     std::span<double> body_force_y() { return by_; }
     std::span<const double> body_force_x() const { return bx_; }
+    /// With body forces: 1 for each particle that a contact pushed in the last integrated step,
+    /// 0 for one that none touched (a rattler, free in its cage); 1 for all before the first step.
+    std::span<const double> touching() const { return touching_; }
     /// Called every step after the contact forces and before the integration, with the state at
     /// the start of the step (positions n, velocities n-1/2). Used by the body-force controller.
     void set_pre_integration_hook(std::function<void(Simulation&)> hook) {
@@ -294,6 +297,7 @@ class Simulation {
     std::vector<double> refx_, refy_, ref_theta_;
     Cell ref_cell_;
     std::vector<double> bx_, by_;
+    std::vector<double> touching_;  // with body forces only, see touching()
 
     // half neighbour list, CSR by row owner; partner lists transposed for the gather
     std::vector<std::int32_t> row_start_;

@@ -23,6 +23,7 @@ void BodyForceController::accumulate(const dem::Simulation& sim) const {
     sum_m_.assign(m, 0.0);
     sum_mu_.assign(m, 0.0);
     sum_mv_.assign(m, 0.0);
+    sum_m_touching_.assign(m, 0.0);
     node_of_.resize(n);
     weight_.resize(n);
     height_.resize(n);
@@ -30,6 +31,7 @@ void BodyForceController::accumulate(const dem::Simulation& sim) const {
     v_.resize(n);
     // The cell carries A x2: only the displacement relative to the cell's affine map counts.
     sim.horizontal_fluctuations(height_, u_, v_);
+    const auto touching = sim.touching();  // empty until the body forces are enabled
     for (std::size_t i = 0; i < n; ++i) {
         const double s = height_[i] * m;  // in [0, m)
         const int lo =
@@ -45,21 +47,26 @@ void BodyForceController::accumulate(const dem::Simulation& sim) const {
         sum_m_[j1] += m1;
         sum_mu_[j0] += m0 * u_[i];
         sum_mu_[j1] += m1 * u_[i];
-        sum_mv_[j0] += m0 * v_[i];
-        sum_mv_[j1] += m1 * v_[i];
+        // The velocity error is the damping term: it counts the particles the forces act on (see
+        // apply()).
+        const double t = touching.empty() ? 1.0 : touching[i];
+        sum_m_touching_[j0] += t * m0;
+        sum_m_touching_[j1] += t * m1;
+        sum_mv_[j0] += t * m0 * v_[i];
+        sum_mv_[j1] += t * m1 * v_[i];
     }
     // A rigid translation of the whole periodic packing (local damping does not conserve momentum)
     // is not part of the profile and could not be corrected by forces that sum to zero: measure
-    // displacements and velocities relative to the packing's mean.
-    double tm = 0.0, tu = 0.0, tv = 0.0;
+    // displacements and velocities relative to their means.
+    double tm = 0.0, tu = 0.0, tv = 0.0, tm_touching = 0.0;
     for (int j = 0; j < m; ++j) {
         tm += sum_m_[j];
+        tm_touching += sum_m_touching_[j];
         tu += sum_mu_[j];
         tv += sum_mv_[j];
     }
-    total_mass_ = tm;
     mean_u_ = tu / tm;
-    mean_v_ = tv / tm;
+    mean_v_ = tm_touching > 0.0 ? tv / tm_touching : 0.0;
 }
 
 double BodyForceController::node_shape(int j) const {
@@ -92,28 +99,42 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     accel_.assign(m, 0.0);
     const double dt = sim.dt() * every;  // the time this update's forces are held
     const double w2 = omega_ * omega_;
-    const double tm = total_mass_, mean_u = mean_u_, mean_v = mean_v_;
+    const double mean_u = mean_u_, mean_v = mean_v_;
     max_error_ = 0.0;
-    double total = 0.0;  // sum of the particle forces before the mean is removed: sum_j a_j M_j
     for (int j = 0; j < m; ++j) {
         if (sum_m_[j] <= 0.0) continue;
         const double c = node_shape(j);
         const double e = B * c - (sum_mu_[j] / sum_m_[j] - mean_u);
-        const double de = B_rate * c - (sum_mv_[j] / sum_m_[j] - mean_v);
+        const double de = sum_m_touching_[j] > 0.0
+                              ? B_rate * c - (sum_mv_[j] / sum_m_touching_[j] - mean_v)
+                              : 0.0;
         integral_[j] += e * dt;
         accel_[j] = w2 * e + 2.0 * params_.zeta * omega_ * de +
                     params_.integral * omega_ * w2 * integral_[j];
         max_error_ = std::max(max_error_, std::abs(e));
-        total += accel_[j] * sum_m_[j];
     }
-    // No net force: a rigid drift of the whole periodic packing is not part of the target.
-    const double mean_accel = total / tm;
+    // Only particles in contact are pushed. A rattler took the command's step-to-step noise as a
+    // random walk in velocity, bouncing elastically in its cage: pushed, the rattlers of a
+    // quasi-static Series II on 2,000 disks held 100 times the kinetic energy of Series I, and the
+    // fastest of them set the neighbour-list rebuilds (626 against 7 over 2 %). The mean
+    // displacement still counts every particle (it is the constrained measure, and a rattler
+    // follows its cage on average); the velocity error counts those pushed, so that the
+    // skeleton is not made to absorb a free particle's momentum.
+    const auto touching = sim.touching();
     auto bx = sim.body_force_x();
-    net_force_ = 0.0;
+    double total = 0.0, pushed_mass = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         const int j0 = node_of_[i], j1 = j0 + 1 == m ? 0 : j0 + 1;
-        bx[i] =
-            sim.mass(i) * ((1.0 - weight_[i]) * accel_[j0] + weight_[i] * accel_[j1] - mean_accel);
+        const double mi = touching[i] * sim.mass(i);
+        bx[i] = mi * ((1.0 - weight_[i]) * accel_[j0] + weight_[i] * accel_[j1]);
+        total += bx[i];
+        pushed_mass += mi;
+    }
+    // No net force: a rigid drift of the whole periodic packing is not part of the target.
+    const double mean_accel = pushed_mass > 0.0 ? total / pushed_mass : 0.0;
+    net_force_ = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        bx[i] -= touching[i] * sim.mass(i) * mean_accel;
         net_force_ += bx[i];
     }
 }

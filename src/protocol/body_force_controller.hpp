@@ -1,13 +1,16 @@
 #pragma once
 // Body-force constraint of Series II–IV (METHOD §1.3, algorithm A): horizontal body forces make the
-// *mean* horizontal displacement follow U1(x2) = A x2 + B cos(2 pi n s - phi), s = x2 / l2, while each
-// particle stays free to fluctuate. The A x2 part is carried by the cell shear, so the controller
-// works on the displacement relative to it.
+// *mean* horizontal displacement follow U1(x2) = A x2 + B cos(2 pi n s - phi), s = x2 / l2, while
+// each particle stays free to fluctuate. The A x2 part is carried by the cell shear, so the
+// controller works on the displacement relative to it.
 //
-// Each step: mass-weighted means of u1 and of the fluctuation velocity at M nodes in s (linear hat
-// weights, spacing ~1 D50, so every wavelength longer than ~2 D50 is held and neither shear bands
-// nor microbands can form), compared with the hat mean of the target (measure/bin_average.hpp); a PID command per node a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt;
-// particle force b = m sum_j w_j a_j, minus its mass-weighted mean so that the net force is zero.
+// Each step: mass-weighted means of u1 (every particle) and of the fluctuation velocity (the
+// particles in contact) at M nodes in s (linear hat weights, spacing ~1 D50, so every wavelength
+// longer than ~2 D50 is held and neither shear bands nor microbands can form), compared with the
+// hat mean of the target (measure/bin_average.hpp); a PID command per node
+// a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt; particle force b = m sum_j w_j a_j on each
+// particle in contact (a rattler gets none), minus its mass-weighted mean over them so that the
+// net force is zero.
 
 #include <cstdint>
 #include <span>
@@ -52,7 +55,8 @@ public:
     void restore(std::span<const double> state);
 
 private:
-    /// Hat-weighted node sums of mass, u1 and v1, and the packing's mean u1 and v1.
+    /// Hat-weighted node sums of mass and u1 over every particle, of mass and v1 over those in
+    /// contact (sim.touching()), and the means of u1 and v1.
     void accumulate(const dem::Simulation& sim) const;
     /// Hat mean of cos(2 pi n s - phi) at node j: the set point per unit B.
     double node_shape(int j) const;
@@ -65,11 +69,11 @@ private:
     std::vector<double> accel_;
     // Scratch of accumulate(), refilled by every apply() and measurement (not state): node sums,
     // each particle's nodes and inputs, the packing's totals.
-    mutable std::vector<double> sum_m_, sum_mu_, sum_mv_;
+    mutable std::vector<double> sum_m_, sum_mu_, sum_mv_, sum_m_touching_;
     mutable std::vector<std::int32_t> node_of_;
     mutable std::vector<double> weight_;
     mutable std::vector<double> height_, u_, v_;
-    mutable double total_mass_ = 0.0, mean_u_ = 0.0, mean_v_ = 0.0;
+    mutable double mean_u_ = 0.0, mean_v_ = 0.0;
     double max_error_ = 0.0;
     double net_force_ = 0.0;
 };

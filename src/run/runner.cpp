@@ -22,8 +22,9 @@ namespace demlab::run {
 namespace {
 using Clock = std::chrono::steady_clock;
 // v2: the experiment's first step travels with the state; v3: so do the controller's diagnostics;
-// v4: and the recorder's worst node-scale tracking error.
-constexpr std::uint32_t kStateVersion = 4;
+// v4: and the recorder's worst node-scale tracking error; v5: and which particles were in contact
+// (only they get body forces), and a prefix made by a controller that pushed rattlers is stale.
+constexpr std::uint32_t kStateVersion = 5;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.

@@ -181,3 +181,37 @@ TEST(BodyForceTracking, NodeErrorIsTheWorstHatMeanDeviationFromTheTarget) {
     EXPECT_GT(worst, 1e-4 * B);  // a driven profile: not trivially zero
     EXPECT_NEAR(a.controller.node_tracking_error(a.sim, B), worst, 1e-12 * B);
 }
+
+// Rattlers: a particle that no contact pushed in the last step gets no body force (a pushed one
+// took the command's noise as a random walk in velocity across its cage), the others keep theirs,
+// and the forces still sum to zero. The contacts are read independently, from the contact list.
+TEST(BodyForceConstraint, OnlyParticlesInContactArePushedAndTheForcesSumToZero) {
+    ::Run a(base_scene(), Transform::none);
+    a.sim.run(100);
+    std::vector<bool> in_contact(a.sim.size(), false);
+    std::map<int, std::size_t> index_of;
+    for (std::size_t i = 0; i < a.sim.size(); ++i) index_of[a.sim.ids()[i]] = i;
+    for (const auto& c : a.sim.contact_forces()) {
+        in_contact[index_of.at(c.id_i)] = true;
+        in_contact[index_of.at(c.id_j)] = true;
+    }
+    a.controller.apply(a.sim, kBRate * a.sim.time(), kBRate);
+    const auto bx = a.sim.body_force_x();
+    int rattlers = 0;
+    double net = 0.0, largest = 0.0;
+    for (std::size_t i = 0; i < a.sim.size(); ++i) {
+        EXPECT_EQ(a.sim.touching()[i], in_contact[i] ? 1.0 : 0.0) << "particle " << i;
+        if (!in_contact[i]) {
+            ++rattlers;
+            EXPECT_EQ(bx[i], 0.0) << "rattler " << i;
+        } else {
+            EXPECT_NE(bx[i], 0.0) << "particle " << i;
+        }
+        net += bx[i];
+        largest = std::max(largest, std::abs(bx[i]));
+    }
+    EXPECT_GT(rattlers, 0);  // not vacuous: this packing has rattlers
+    EXPECT_GT(largest, 1e-4);
+    EXPECT_NEAR(net, 0.0, 1e-12 * largest * static_cast<double>(a.sim.size()));
+    EXPECT_NEAR(a.controller.net_force(), net, 1e-15 * static_cast<double>(a.sim.size()));
+}
