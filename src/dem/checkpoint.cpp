@@ -12,7 +12,9 @@ namespace demlab::dem {
 
 namespace {
 constexpr std::uint64_t kMagic = 0x31544b43'4d454444ULL;  // "DDEMCKT1"
-constexpr std::uint32_t kVersion = 2;
+// v3 appends which particles were in contact (body forces only); v2 states still restore.
+constexpr std::uint32_t kVersion = 3;
+constexpr std::uint32_t kOldestVersion = 2;
 
 class Writer {
   public:
@@ -90,7 +92,7 @@ class Reader {
 }  // namespace
 
 template <class IO, class Sim>
-void checkpoint_fields(IO& io, Sim& s) {
+void checkpoint_fields(IO& io, Sim& s, std::uint32_t version) {
     // The order is the format: append new fields at the end and bump kVersion.
     io.pod(s.cell_);
     io.pod(s.law_.kn);
@@ -133,7 +135,6 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.vec(s.ref_theta_);
     io.vec(s.bx_);
     io.vec(s.by_);
-    io.vec(s.touching_);
     io.vec(s.row_start_);
     io.vec(s.pair_j_);
     io.vec(s.pair_ft_);
@@ -153,13 +154,14 @@ void checkpoint_fields(IO& io, Sim& s) {
     io.flag(s.rebuild_pending_);
     io.pod(s.ref_cell_);
     io.vec(s.partner_);  // forces of the last evaluation: diagnostics right after a restore
+    if (version >= 3) io.vec(s.touching_);
 }
 
 std::vector<std::byte> Simulation::save_state() const {
     Writer w;
     w.pod(kMagic);
     w.pod(kVersion);
-    checkpoint_fields(w, *this);
+    checkpoint_fields(w, *this, kVersion);
     return w.take();
 }
 
@@ -170,11 +172,13 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
     r.pod(magic);
     r.pod(version);
     if (magic != kMagic) throw std::runtime_error("not a demlab DEM checkpoint");
-    if (version != kVersion)
+    if (version < kOldestVersion || version > kVersion)
         throw std::runtime_error("DEM checkpoint version " + std::to_string(version) +
-                                 " is not supported (supports " + std::to_string(kVersion) + ")");
+                                 " is not supported (supports " + std::to_string(kOldestVersion) +
+                                 " to " + std::to_string(kVersion) + ")");
     Simulation s;
-    checkpoint_fields(r, s);
+    checkpoint_fields(r, s, version);
+    if (version < 3 && !s.bx_.empty()) s.touching_.assign(s.bx_.size(), 1.0);  // as enabled
     if (!r.done()) throw std::runtime_error("checkpoint has trailing bytes");
     // Structural checks: a corrupt file must be refused, not indexed out of bounds.
     const std::size_t n = s.kin_.size();

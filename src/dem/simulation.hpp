@@ -240,7 +240,7 @@ class Simulation {
 
   private:
     template <class IO, class Sim>
-    friend void checkpoint_fields(IO& io, Sim& s);
+    friend void checkpoint_fields(IO& io, Sim& s, std::uint32_t version);
     Simulation() = default;
     /// Particles per force-loop block, nominally. Blocks are the unit of thread work and of the
     /// stress sums' grouping, fixed by the particle count alone so that results do not depend on

@@ -2,7 +2,8 @@ set(_cache ${CMAKE_BINARY_DIR}/test-cache)
 foreach(t series_runs resume series_iv_increment objectivity stress_uniformity accuracy void_cells)
   demlab_add_test(protocol_${t} SOURCES ${t}_test.cpp LIBS demlab_run LABELS physics)
   target_include_directories(protocol_${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_compile_definitions(protocol_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}")
+  target_compile_definitions(protocol_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}"
+                                                  DEMLAB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 endforeach()
 
 # The 400-disk packings of seeds 1, 2 and 4 (the series_II example's material) come pre-made:

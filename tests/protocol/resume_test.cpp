@@ -1,9 +1,12 @@
 // A run interrupted (cancel after a checkpoint) and resumed gives the same payload datasets as an
 // uninterrupted run.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
+#include <cstring>
+#include <filesystem>
 
+#include "dem/simulation.hpp"
 #include "store/payload_reader.hpp"
 #include "support/run_support.hpp"
 
@@ -36,4 +39,24 @@ TEST(Resume, CancelledAndResumedRunEqualsUninterruptedRun) {
         ++compared;
     }
     EXPECT_GT(compared, 20u);
+}
+
+// Stored and cached packings outlive a change of the DEM state's layout: the committed packings
+// were saved in layout 2 (before the contact flags of the body forces) and must restore as they
+// are, not be made again (minutes at 10,020 disks) or reported unknown (a stored assembly).
+TEST(Resume, PackingsSavedInTheOlderStateLayoutStillRestore) {
+    int old_layout = 0;
+    for (const auto& e : std::filesystem::directory_iterator(
+             std::filesystem::path(DEMLAB_TEST_DATA) / "assemblies")) {
+        if (e.path().extension() != ".h5") continue;
+        const auto blob = store::PayloadReader::open(e.path()).read_blob("/assembly/dem_state");
+        std::uint32_t version = 0;
+        ASSERT_GE(blob.size(), 12u);
+        std::memcpy(&version, blob.data() + 8, sizeof version);  // after the 8-byte magic
+        if (version == 2) ++old_layout;
+        const auto sim = dem::Simulation::restore_state(blob, 1);
+        EXPECT_GT(sim.size(), 0u) << e.path();
+        EXPECT_TRUE(sim.touching().empty()) << e.path();  // no body forces in a packing
+    }
+    EXPECT_GT(old_layout, 0);  // the older layout's path is exercised
 }
