@@ -40,13 +40,7 @@ if(DEMLAB_SANITIZE)
   target_link_options(demlab_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# Code version recorded in every payload.
-execute_process(COMMAND git describe --always --dirty --tags WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE DEMLAB_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT DEMLAB_GIT_DESCRIBE)
-  set(DEMLAB_GIT_DESCRIBE "unknown")
-endif()
-set(DEMLAB_CODE_VERSION "${PROJECT_VERSION}+${DEMLAB_GIT_DESCRIBE}")
+# The code version recorded in every payload is generated at build time: src/version.
 
 set(DEMLAB_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 add_subdirectory(proto)

@@ -80,8 +80,7 @@ add_library(demlab_server_http STATIC http/server.cpp)
 target_link_libraries(demlab_server_http PUBLIC demlab_server_core Boost::headers PRIVATE demlab_warnings)
 
 add_executable(demlabd main.cpp daemon.cpp)
-target_link_libraries(demlabd PRIVATE demlab_server_http CLI11::CLI11 demlab_warnings)
-target_compile_definitions(demlabd PRIVATE DEMLAB_CODE_VERSION="${DEMLAB_CODE_VERSION}")
+target_link_libraries(demlabd PRIVATE demlab_server_http demlab_version CLI11::CLI11 demlab_warnings)
 
 # `cmake --install build --prefix /usr/local` puts demlabd in bin/ (docs/operations.md).
 install(TARGETS demlabd RUNTIME DESTINATION bin)

@@ -6,22 +6,19 @@
 #include "common/log.hpp"
 #include "daemon.hpp"
 #include "ops/retention.hpp"
-
-#ifndef DEMLAB_CODE_VERSION
-#define DEMLAB_CODE_VERSION "unknown"
-#endif
+#include "version/code_version.hpp"
 
 int main(int argc, char** argv) {
     using demlab::server::DaemonConfig;
     DaemonConfig cfg;
     cfg.workers.workers = std::max(1u, std::thread::hardware_concurrency());
-    cfg.workers.code_version = DEMLAB_CODE_VERSION;
-    cfg.service.code_version = DEMLAB_CODE_VERSION;
+    cfg.workers.code_version = demlab::code_version();
+    cfg.service.code_version = demlab::code_version();
     std::string data = "data";
     std::string visibility = "lab";
     std::string assembly_cache;
 
-    CLI::App app{"demlabd " DEMLAB_CODE_VERSION
+    CLI::App app{std::string("demlabd ") + demlab::code_version() +
                  " - the demlab experiment daemon (HTTP API under /v1, see docs/api.md).\n"
                  "Precedence: command line > config file > environment (DEMLAB_*)."};
     app.set_config("--config", "", "config file of 'key = value' lines (keys = long option names)");
@@ -279,7 +276,7 @@ int main(int argc, char** argv) {
                                                         : std::filesystem::path(assembly_cache);
     try {
         if (backup->parsed()) {
-            return demlab::server::backup_cmd(cfg.data_dir, backup_dir, DEMLAB_CODE_VERSION);
+            return demlab::server::backup_cmd(cfg.data_dir, backup_dir, demlab::code_version());
         }
         if (restore->parsed()) {
             if (app["--data"]->count() == 0) {

@@ -94,6 +94,12 @@ class Reader {
 template <class IO, class Sim>
 void checkpoint_fields(IO& io, Sim& s, std::uint32_t version) {
     // The order is the format: append new fields at the end and bump kVersion.
+    // Structs written whole are part of it too: a field added to one of them made every stored
+    // packing unreadable, and the runner then silently generated them again.
+    static_assert(sizeof(Simulation::BlockSums) == 9 * sizeof(double), "totals_: layout change");
+    static_assert(sizeof(Stress) == 4 * sizeof(double), "stress_: layout change");
+    static_assert(sizeof(VelocityGradient) == 3 * sizeof(double), "lgrad_: layout change");
+    static_assert(sizeof(Cell) == 3 * sizeof(double) + sizeof(long), "cell_: layout change");
     io.pod(s.cell_);
     io.pod(s.law_.kn);
     io.pod(s.law_.kt);
@@ -213,6 +219,7 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
     if (threads > 0) s.numerics_.threads = threads;  // results do not depend on it
     s.index_partner_rows();  // (which particles need the gather depends on it)
     s.block_sums_.assign(s.blocks(), BlockSums{});
+    s.block_second_disp2_.assign(s.blocks(), 0.0);
     s.team_ = std::make_unique<ThreadTeam>(s.numerics_.threads);
     return s;
 }

@@ -198,8 +198,10 @@ void Simulation::rebuild_neighbours() {
         s0y_[i] = kin_[i].sy;
     }
     block_sums_.assign(blocks(), BlockSums{});
+    block_second_disp2_.assign(blocks(), 0.0);
     cell_at_rebuild_ = cell_;
     step_max_disp2_ = 0.0;
+    step_second_disp2_ = 0.0;
     ++rebuilds_;
 }
 

@@ -56,8 +56,14 @@ struct StepConstants {
     double dt, lambda, l1, l2, offset;
 };
 
-/// Advances the batch one step; returns the largest squared displacement since the rebuild.
-using IntegrateFn = double (*)(const StepConstants&, const ParticleBatch&);
+/// The two largest squared displacements since the rebuild among a batch's particles (second is
+/// the largest among the others; equal to largest where two particles tie).
+struct DisplacementPeaks {
+    double largest = 0.0, second = 0.0;
+};
+
+/// Advances the batch one step; returns its displacement peaks.
+using IntegrateFn = DisplacementPeaks (*)(const StepConstants&, const ParticleBatch&);
 
 enum class LawVariant { plain = 0, damped = 1, lammps = 2, lammps_damped = 3 };
 constexpr int kLawVariants = 4;

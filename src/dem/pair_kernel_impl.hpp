@@ -8,6 +8,11 @@
 // std::max / std::min exactly (same comparison, same operand returned on ties).
 inline double max_of(double a, double b) { return (a < b) ? b : a; }
 inline double min_of(double a, double b) { return (b < a) ? b : a; }
+using Bits = unsigned long long;
+static_assert(sizeof(Bits) == sizeof(double));
+inline Bits max_bits(Bits a, Bits b) { return (a < b) ? b : a; }
+inline Bits bits_of(double x) { return __builtin_bit_cast(Bits, x); }
+inline double double_of(Bits b) { return __builtin_bit_cast(double, b); }
 
 template <bool Damped, bool Lammps, bool EqualStiffness>
 void contact_kernel(const LawConstants& c, const Gradient& L, const PairBatch& b) {
@@ -93,7 +98,7 @@ void contact_kernel(const LawConstants& c, const Gradient& L, const PairBatch& b
 inline double sign_of(double a) { return static_cast<double>((a > 0.0) - (a < 0.0)); }
 
 template <bool Damped, bool Body>
-double integrate_kernel(const StepConstants& c, const ParticleBatch& b) {
+DisplacementPeaks integrate_kernel(const StepConstants& c, const ParticleBatch& b) {
     const std::size_t n = b.n;
     const double dt = c.dt, lambda = c.lambda;
     const double inv_l1 = 1.0 / c.l1, inv_l2 = 1.0 / c.l2;
@@ -109,7 +114,6 @@ double integrate_kernel(const StepConstants& c, const ParticleBatch& b) {
     const double* __restrict s0x = b.s0x;
     const double* __restrict s0y = b.s0y;
     double* __restrict disp2 = b.disp2;
-    double max_disp2 = 0.0;
 #pragma GCC ivdep
     for (std::size_t i = 0; i < n; ++i) {
         double* k = kin + kKinStride * i;
@@ -152,9 +156,18 @@ double integrate_kernel(const StepConstants& c, const ParticleBatch& b) {
         const double dx = l1n * ux + offn * uy, dy = l2n * uy;
         disp2[i] = dx * dx + dy * dy;
     }
-    // Apart, so that the loop above vectorises (a max reduction in it does not).
-    for (std::size_t i = 0; i < n; ++i) max_disp2 = max_of(max_disp2, disp2[i]);
-    return max_disp2;
+    // Apart, so that the loop above vectorises. A floating-point max reduction does not (it
+    // would need -ffinite-math-only); squared displacements are >= 0, and non-negative doubles
+    // order like their bit patterns as unsigned integers, whose max reductions do vectorise.
+    Bits top = 0;
+    for (std::size_t i = 0; i < n; ++i) top = max_bits(top, bits_of(disp2[i]));
+    Bits second = 0, at_top = 0;  // in two loops, written so that each vectorises
+    for (std::size_t i = 0; i < n; ++i) {
+        const Bits d = bits_of(disp2[i]);
+        second = max_bits(second, d & (Bits{0} - static_cast<Bits>(d < top)));  // d < top ? d : 0
+    }
+    for (std::size_t i = 0; i < n; ++i) at_top += bits_of(disp2[i]) == top ? 1 : 0;
+    return {double_of(top), double_of(at_top > 1 ? top : second)};
 }
 
 constexpr IntegrateFn kIntegrateTable[2][2] = {

@@ -9,6 +9,7 @@
 #include <string>
 #include <type_traits>
 
+#include "dem/floor_int.hpp"
 #include "dem/pair_kernel.hpp"
 #include "dem/thread_team.hpp"
 
@@ -158,21 +159,32 @@ Vec2 Simulation::fluctuation_displacement(std::size_t i) const {
 
 void Simulation::horizontal_fluctuations(std::span<double> s2, std::span<double> u1,
                                          std::span<double> v1) const {
-    const std::size_t n = size();
-    if (s2.size() != n || u1.size() != n || v1.size() != n)
+    if (s2.size() != size() || u1.size() != size() || v1.size() != size())
         throw std::invalid_argument("horizontal_fluctuations: spans must have size() elements");
+    horizontal_fluctuations(0, size(), s2, u1, v1);
+}
+
+void Simulation::horizontal_fluctuations(std::size_t first, std::size_t last, std::span<double> s2,
+                                         std::span<double> u1, std::span<double> v1) const {
+    if (first > last || last > size())
+        throw std::invalid_argument("horizontal_fluctuations: need first <= last <= size()");
+    const std::size_t n = last - first;
+    if (s2.size() != n || u1.size() != n || v1.size() != n)
+        throw std::invalid_argument(
+            "horizontal_fluctuations: spans must have last - first elements");
     // The same expressions as height_fraction, unwrapped_position and fluctuation_displacement,
     // with the cell's constants hoisted (the results are the same to the bit).
     const Cell& r = ref_cell_;
     const double f11 = cell_.l1() / r.l1();
     const double f12 = (cell_.shear() * cell_.l2() - f11 * r.shear() * r.l2()) / r.l2();
     const double l1 = cell_.l1(), off = cell_.offset();
-    for (std::size_t i = 0; i < n; ++i) {
-        const Kinematics& k = kin_[i];
-        s2[i] = k.sy - std::floor(k.sy);
-        const double ux = l1 * (k.sx + imx_[i]) + off * (k.sy + imy_[i]);
-        u1[i] = ux - (f11 * refx_[i] + f12 * refy_[i]);
-        v1[i] = k.vx;
+    for (std::size_t k = 0; k < n; ++k) {
+        const std::size_t i = first + k;
+        const Kinematics& p = kin_[i];
+        s2[k] = p.sy - floor_int(p.sy);  // sy is within a skin of [0, 1)
+        const double ux = l1 * (p.sx + imx_[i]) + off * (p.sy + imy_[i]);
+        u1[k] = ux - (f11 * refx_[i] + f12 * refy_[i]);
+        v1[k] = p.vx;
     }
 }
 
@@ -186,6 +198,18 @@ void Simulation::zero_velocities() {
 }
 
 std::size_t Simulation::blocks() const { return (size() + kBlock - 1) / kBlock; }
+
+void Simulation::for_each_particle_block(const std::function<void(std::size_t)>& work) const {
+    const int threads = team_->size();
+    if (threads == 1) {
+        for (std::size_t b = 0; b < blocks(); ++b) work(b);
+        return;
+    }
+    team_->run([&](int t) {
+        const auto [b0, b1] = thread_blocks(t, threads);
+        for (std::size_t b = b0; b < b1; ++b) work(b);
+    });
+}
 
 std::size_t Simulation::block_begin(std::size_t b) const {
     const std::size_t nb = blocks();
@@ -308,9 +332,18 @@ void Simulation::run(std::int64_t n) {
         team_->run([&](int t) {
             for_my_blocks(t, [&](std::size_t b) { particle_pass(b, l1n, l2n, offn, !scatter); });
         });
-        double md2 = 0.0;
-        for (std::size_t b = 0; b < nb; ++b) md2 = std::max(md2, block_sums_[b].max_disp2);
+        double md2 = 0.0, sd2 = 0.0;
+        for (std::size_t b = 0; b < nb; ++b) {
+            const double t = block_sums_[b].max_disp2, u = block_second_disp2_[b];
+            if (t > md2) {
+                sd2 = std::max(md2, u);
+                md2 = t;
+            } else {
+                sd2 = std::max(sd2, t);
+            }
+        }
         step_max_disp2_ = md2;
+        step_second_disp2_ = sd2;
         lgrad_ = lnext;
         ++steps_;
         time_ += dt;
@@ -382,7 +415,9 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
                                       disp2.data()};
     const auto integrate =
         kernel::selected_kernels().integrate[numerics_.local_damping > 0.0 ? 1 : 0][body ? 1 : 0];
-    block_sums_[block].max_disp2 = integrate(c, batch);
+    const kernel::DisplacementPeaks peaks = integrate(c, batch);
+    block_sums_[block].max_disp2 = peaks.largest;
+    block_second_disp2_[block] = peaks.second;
 }
 
 bool Simulation::needs_rebuild() const {
@@ -393,7 +428,8 @@ bool Simulation::needs_rebuild() const {
     const double b = (cell_.offset() - cell_.l1() * c0.offset() / c0.l1()) / c0.l2();
     const double d = cell_.l2() / c0.l2() - 1.0;
     const double strain = std::sqrt(a * a + b * b + d * d);
-    return 2.0 * std::sqrt(step_max_disp2_) + strain * max_cutoff_ >= numerics_.skin;
+    return std::sqrt(step_max_disp2_) + std::sqrt(step_second_disp2_) + strain * max_cutoff_ >=
+           numerics_.skin;
 }
 
 Vec2 Simulation::net_force(std::size_t i) const { return {fx_[i], fy_[i]}; }

@@ -146,6 +146,20 @@ class Simulation {
         hook_ = std::move(hook);
     }
 
+    // ---- parallel work over the particles (for the hook) ---------------------------------
+    /// The force loop's particle blocks, fixed by size() alone: a quantity summed within each
+    /// block and then over the blocks in block order has the same bits for any thread count.
+    /// Membership changes only at neighbour-list rebuilds (the spatial sort).
+    std::size_t particle_blocks() const { return blocks(); }
+    /// Particles [first, second) of block b.
+    std::pair<std::size_t, std::size_t> particle_block(std::size_t b) const {
+        return {block_begin(b), block_begin(b + 1)};
+    }
+    /// Runs work(b) for every block b on the force loop's threads, each thread its own stretch of
+    /// blocks as in the force loop, and waits. work must touch only block b's particles and its
+    /// own per-block results.
+    void for_each_particle_block(const std::function<void(std::size_t)>& work) const;
+
     // ---- state ---------------------------------------------------------------------------
     std::size_t size() const { return kin_.size(); }
     const Cell& cell() const { return cell_; }
@@ -178,6 +192,10 @@ class Simulation {
     /// controller needs these every step; per-particle calls cost as much as the force loop.
     void horizontal_fluctuations(std::span<double> s2, std::span<double> u1,
                                  std::span<double> v1) const;
+    /// The same for the particles [first, last) only, into spans of last - first (entry k is
+    /// particle first + k): one block's share in for_each_particle_block.
+    void horizontal_fluctuations(std::size_t first, std::size_t last, std::span<double> s2,
+                                 std::span<double> u1, std::span<double> v1) const;
     /// The cell when set_reference() was called (gamma = 0 of the experiment).
     const Cell& reference_cell() const { return ref_cell_; }
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
@@ -327,6 +345,9 @@ class Simulation {
     std::vector<std::size_t> gathered_slots_;
 
     std::vector<BlockSums> block_sums_;
+    /// Per block, the second largest squared displacement since the last rebuild (the largest is
+    /// in block_sums_; BlockSums is part of the checkpoint layout through totals_).
+    std::vector<double> block_second_disp2_;
     BlockSums totals_{};  // stress and stiffness sums of the last force evaluation
     Stress stress_;
     VelocityGradient lgrad_;
@@ -334,6 +355,7 @@ class Simulation {
     double max_cutoff_ = 0.0;
     double r_max_ = 0.0;
     double step_max_disp2_ = 0.0;
+    double step_second_disp2_ = 0.0;
     std::int64_t steps_ = 0;
     double time_ = 0.0;
     std::int64_t rebuilds_ = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "dem/floor_int.hpp"
 #include "measure/bin_average.hpp"
 
 namespace demlab::protocol {
@@ -15,75 +16,112 @@ BodyForceController::BodyForceController(const ControllerParams& params, double 
     if (params.update_interval < 1) throw std::invalid_argument("numerics.body_force.update_interval must be >= 1");
     const int nodes = std::max(4, static_cast<int>(std::lround(l2 / params.node_spacing)));
     integral_.assign(static_cast<std::size_t>(nodes), 0.0);
+    set_profile(0, 0.0);
 }
 
-void BodyForceController::accumulate(const dem::Simulation& sim) const {
+void BodyForceController::set_profile(int n, double phi) {
+    n_ = n;
+    phi_ = phi;
+    // The nodes measure hat-weighted means: their set point is the hat mean of the target, so that
+    // the field itself, not its filtered image, has the amplitude B.
+    const int m = nodes();
+    shape_.resize(integral_.size());
+    for (int j = 0; j < m; ++j)
+        shape_[static_cast<std::size_t>(j)] =
+            measure::hat_average_factor(n_, m) * std::cos(2.0 * M_PI * n_ * ((j + 0.5) / m) - phi_);
+}
+
+void BodyForceController::accumulate_block(const dem::Simulation& sim, std::size_t block) const {
     const int m = static_cast<int>(integral_.size());
-    const std::size_t n = sim.size();
-    sum_m_.assign(m, 0.0);
-    sum_mu_.assign(m, 0.0);
-    sum_mv_.assign(m, 0.0);
-    sum_m_touching_.assign(m, 0.0);
-    node_of_.resize(n);
-    weight_.resize(n);
-    height_.resize(n);
-    u_.resize(n);
-    v_.resize(n);
+    const auto [first, last] = sim.particle_block(block);
     // The cell carries A x2: only the displacement relative to the cell's affine map counts.
-    sim.horizontal_fluctuations(height_, u_, v_);
+    // Per-thread scratch of one block: it stays in cache between the two loops.
+    thread_local std::vector<double> height, u, v;
+    height.resize(last - first);
+    u.resize(last - first);
+    v.resize(last - first);
+    sim.horizontal_fluctuations(first, last, height, u, v);
     const auto touching = sim.touching();  // empty until the body forces are enabled
-    for (std::size_t i = 0; i < n; ++i) {
-        const double s = height_[i] * m;  // in [0, m)
-        const int lo =
-            static_cast<int>(std::floor(s - 0.5));  // nodes at (j + 0.5) / m: lo in [-1, m-1]
-        const double w_hi = s - 0.5 - lo;           // weight of node lo + 1
-        const int j0 = lo < 0 ? m - 1 : lo;
+    BlockPart& part = parts_[block];
+    NodeSums* node = part.node.data();
+    int lo = m, hi = -1;
+    for (std::size_t i = first; i < last; ++i) {
+        const std::size_t k = i - first;
+        const double s = height[k] * m;             // in [0, m)
+        const int below = dem::floor_int(s - 0.5);  // nodes at (j + 0.5) / m: in [-1, m-1]
+        const double w_hi = s - 0.5 - below;        // weight of node below + 1
+        const int j0 = below < 0 ? m - 1 : below;
         const int j1 = j0 + 1 == m ? 0 : j0 + 1;
         node_of_[i] = j0;
         weight_[i] = w_hi;
+        lo = std::min({lo, j0, j1});
+        hi = std::max({hi, j0, j1});
         const double mi = sim.mass(i);
         const double m0 = (1.0 - w_hi) * mi, m1 = w_hi * mi;
-        sum_m_[j0] += m0;
-        sum_m_[j1] += m1;
-        sum_mu_[j0] += m0 * u_[i];
-        sum_mu_[j1] += m1 * u_[i];
+        NodeSums& a = node[j0];
+        NodeSums& b = node[j1];
+        a.m += m0;
+        b.m += m1;
+        a.mu += m0 * u[k];
+        b.mu += m1 * u[k];
         // The velocity error is the damping term: it counts the particles the forces act on (see
         // apply()).
         const double t = touching.empty() ? 1.0 : touching[i];
-        sum_m_touching_[j0] += t * m0;
-        sum_m_touching_[j1] += t * m1;
-        sum_mv_[j0] += t * m0 * v_[i];
-        sum_mv_[j1] += t * m1 * v_[i];
+        a.m_touching += t * m0;
+        b.m_touching += t * m1;
+        a.mv += t * m0 * v[k];
+        b.mv += t * m1 * v[k];
+    }
+    part.lo = lo;
+    part.hi = hi;
+}
+
+void BodyForceController::accumulate(const dem::Simulation& sim) const {
+    const std::size_t m = integral_.size();
+    const std::size_t n = sim.size();
+    node_of_.resize(n);
+    weight_.resize(n);
+    parts_.resize(sim.particle_blocks());
+    for (BlockPart& part : parts_)
+        if (part.node.size() != m) part.node.assign(m, NodeSums{});
+    // Each block sums its own particles in order, on the force loop's threads; the blocks' sums
+    // are then added in block order. With one block (up to 256 particles) that is the serial sum.
+    sim.for_each_particle_block([&](std::size_t b) { accumulate_block(sim, b); });
+    sums_.assign(m, NodeSums{});
+    for (BlockPart& part : parts_) {
+        for (int j = part.lo; j <= part.hi; ++j) {
+            NodeSums& x = part.node[static_cast<std::size_t>(j)];
+            NodeSums& total = sums_[static_cast<std::size_t>(j)];
+            total.m += x.m;
+            total.mu += x.mu;
+            total.m_touching += x.m_touching;
+            total.mv += x.mv;
+            x = NodeSums{};  // left zero for the next accumulation
+        }
     }
     // A rigid translation of the whole periodic packing (local damping does not conserve momentum)
     // is not part of the profile and could not be corrected by forces that sum to zero: measure
     // displacements and velocities relative to their means.
     double tm = 0.0, tu = 0.0, tv = 0.0, tm_touching = 0.0;
-    for (int j = 0; j < m; ++j) {
-        tm += sum_m_[j];
-        tm_touching += sum_m_touching_[j];
-        tu += sum_mu_[j];
-        tv += sum_mv_[j];
+    for (const NodeSums& x : sums_) {
+        tm += x.m;
+        tm_touching += x.m_touching;
+        tu += x.mu;
+        tv += x.mv;
     }
     mean_u_ = tu / tm;
     mean_v_ = tm_touching > 0.0 ? tv / tm_touching : 0.0;
 }
 
-double BodyForceController::node_shape(int j) const {
-    // The nodes measure hat-weighted means: their set point is the hat mean of the target, so that
-    // the field itself, not its filtered image, has the amplitude B.
-    const int m = static_cast<int>(integral_.size());
-    const double sj = (j + 0.5) / m;
-    return measure::hat_average_factor(n_, m) * std::cos(2.0 * M_PI * n_ * sj - phi_);
-}
-
 double BodyForceController::node_tracking_error(const dem::Simulation& sim, double B) const {
     accumulate(sim);
     double worst = 0.0;
-    for (int j = 0; j < static_cast<int>(integral_.size()); ++j)
-        if (sum_m_[j] > 0.0)
-            worst =
-                std::max(worst, std::abs(B * node_shape(j) - (sum_mu_[j] / sum_m_[j] - mean_u_)));
+    for (int j = 0; j < nodes(); ++j) {
+        const NodeSums& x = sums_[static_cast<std::size_t>(j)];
+        if (x.m > 0.0)
+            worst = std::max(
+                worst, std::abs(B * shape_[static_cast<std::size_t>(j)] - (x.mu / x.m - mean_u_)));
+    }
     return worst;
 }
 
@@ -94,7 +132,6 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     if (every > 1 && sim.body_forces_enabled() && sim.steps() % every != 0) return;
     sim.enable_body_forces();
     const int m = static_cast<int>(integral_.size());
-    const std::size_t n = sim.size();
     accumulate(sim);
     accel_.assign(m, 0.0);
     const double dt = sim.dt() * every;  // the time this update's forces are held
@@ -102,12 +139,11 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     const double mean_u = mean_u_, mean_v = mean_v_;
     max_error_ = 0.0;
     for (int j = 0; j < m; ++j) {
-        if (sum_m_[j] <= 0.0) continue;
-        const double c = node_shape(j);
-        const double e = B * c - (sum_mu_[j] / sum_m_[j] - mean_u);
-        const double de = sum_m_touching_[j] > 0.0
-                              ? B_rate * c - (sum_mv_[j] / sum_m_touching_[j] - mean_v)
-                              : 0.0;
+        const NodeSums& x = sums_[static_cast<std::size_t>(j)];
+        if (x.m <= 0.0) continue;
+        const double c = shape_[static_cast<std::size_t>(j)];
+        const double e = B * c - (x.mu / x.m - mean_u);
+        const double de = x.m_touching > 0.0 ? B_rate * c - (x.mv / x.m_touching - mean_v) : 0.0;
         integral_[j] += e * dt;
         accel_[j] = w2 * e + 2.0 * params_.zeta * omega_ * de +
                     params_.integral * omega_ * w2 * integral_[j];
@@ -120,23 +156,34 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     // displacement still counts every particle (it is the constrained measure, and a rattler
     // follows its cage on average); the velocity error counts those pushed, so that the
     // skeleton is not made to absorb a free particle's momentum.
+    //
+    // No net force: a rigid drift of the whole periodic packing is not part of the target. The
+    // pushed mass at node j is its hat-weighted sum m_touching (the same weights the forces below
+    // interpolate with), so removing the mass-weighted mean command from the nodes makes the
+    // forces sum to zero, up to round-off, in the one pass that applies them.
+    double pushed_mass = 0.0, pushed_command = 0.0;
+    for (int j = 0; j < m; ++j) {
+        const double mj = sums_[static_cast<std::size_t>(j)].m_touching;
+        pushed_mass += mj;
+        pushed_command += mj * accel_[j];
+    }
+    const double mean_accel = pushed_mass > 0.0 ? pushed_command / pushed_mass : 0.0;
+    for (double& a : accel_) a -= mean_accel;
     const auto touching = sim.touching();
     auto bx = sim.body_force_x();
-    double total = 0.0, pushed_mass = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const int j0 = node_of_[i], j1 = j0 + 1 == m ? 0 : j0 + 1;
-        const double mi = touching[i] * sim.mass(i);
-        bx[i] = mi * ((1.0 - weight_[i]) * accel_[j0] + weight_[i] * accel_[j1]);
-        total += bx[i];
-        pushed_mass += mi;
-    }
-    // No net force: a rigid drift of the whole periodic packing is not part of the target.
-    const double mean_accel = pushed_mass > 0.0 ? total / pushed_mass : 0.0;
-    net_force_ = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        bx[i] -= touching[i] * sim.mass(i) * mean_accel;
-        net_force_ += bx[i];
-    }
+    sim.for_each_particle_block([&](std::size_t b) {
+        const auto [first, last] = sim.particle_block(b);
+        double net = 0.0;
+        for (std::size_t i = first; i < last; ++i) {
+            const int j0 = node_of_[i], j1 = j0 + 1 == m ? 0 : j0 + 1;
+            bx[i] = touching[i] * sim.mass(i) *
+                    ((1.0 - weight_[i]) * accel_[j0] + weight_[i] * accel_[j1]);
+            net += bx[i];
+        }
+        parts_[b].net_force = net;
+    });
+    net_force_ = 0.0;  // in block order: the same bits for any thread count
+    for (const BlockPart& part : parts_) net_force_ += part.net_force;
 }
 
 // The integral per node, then the diagnostics of the last application (a branch from a stored

@@ -34,10 +34,7 @@ public:
     BodyForceController(const ControllerParams& params, double t_c, double l2);
 
     /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
-    void set_profile(int n, double phi) {
-        n_ = n;
-        phi_ = phi;
-    }
+    void set_profile(int n, double phi);
     /// Computes and writes the body forces of this step into sim (enables them on first use).
     void apply(dem::Simulation& sim, double B, double B_rate);
 
@@ -55,24 +52,39 @@ public:
     void restore(std::span<const double> state);
 
 private:
-    /// Hat-weighted node sums of mass and u1 over every particle, of mass and v1 over those in
-    /// contact (sim.touching()), and the means of u1 and v1.
+    /// Hat-weighted sums at one node: mass and mass u1 over every particle, mass and mass v1 over
+    /// those in contact (sim.touching()).
+    struct NodeSums {
+        double m = 0.0, mu = 0.0, m_touching = 0.0, mv = 0.0;
+    };
+    /// One particle block's share (dem::Simulation::particle_blocks): its node sums over the
+    /// nodes [lo, hi] it reached (a block is a horizontal strip, so a few nodes; the others stay
+    /// zero), and its part of the force sums. Summed over the blocks in block order, the results
+    /// do not depend on the thread count.
+    struct BlockPart {
+        std::vector<NodeSums> node;  // all nodes, zero outside [lo, hi]
+        int lo = 0, hi = -1;
+        double net_force = 0.0;
+    };
+
+    /// The node sums and the means of u1 and v1, each block on the simulation's threads.
     void accumulate(const dem::Simulation& sim) const;
-    /// Hat mean of cos(2 pi n s - phi) at node j: the set point per unit B.
-    double node_shape(int j) const;
+    void accumulate_block(const dem::Simulation& sim, std::size_t block) const;
 
     ControllerParams params_;
     double omega_ = 0.0;  // 1/time
     int n_ = 0;
     double phi_ = 0.0;
     std::vector<double> integral_;  // int e dt per node
+    /// Per node, the hat mean of cos(2 pi n s - phi) at the node: the set point per unit B.
+    std::vector<double> shape_;
     std::vector<double> accel_;
     // Scratch of accumulate(), refilled by every apply() and measurement (not state): node sums,
-    // each particle's nodes and inputs, the packing's totals.
-    mutable std::vector<double> sum_m_, sum_mu_, sum_mv_, sum_m_touching_;
+    // the blocks' shares, each particle's lower node and weight, the packing's means.
+    mutable std::vector<NodeSums> sums_;
+    mutable std::vector<BlockPart> parts_;
     mutable std::vector<std::int32_t> node_of_;
     mutable std::vector<double> weight_;
-    mutable std::vector<double> height_, u_, v_;
     mutable double mean_u_ = 0.0, mean_v_ = 0.0;
     double max_error_ = 0.0;
     double net_force_ = 0.0;

@@ -2,5 +2,4 @@ add_library(demlab_run STATIC runner.cpp assembly_source.cpp recorder.cpp accura
             void_cell_recorder.cpp)
 target_include_directories(demlab_run PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(demlab_run PUBLIC demlab_spec demlab_assembly demlab_protocol demlab_measure
-                      demlab_store nlohmann_json::nlohmann_json PRIVATE demlab_analysis demlab_warnings)
-target_compile_definitions(demlab_run PRIVATE DEMLAB_CODE_VERSION="${DEMLAB_CODE_VERSION}")
+                      demlab_store nlohmann_json::nlohmann_json PRIVATE demlab_analysis demlab_version demlab_warnings)

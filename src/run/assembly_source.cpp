@@ -13,6 +13,7 @@
 #include "store/atomic_file.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
+#include "version/code_version.hpp"
 
 namespace demlab::run {
 
@@ -62,8 +63,9 @@ void store_in_cache(const std::filesystem::path& cache, const std::string& id,
                     const dem::Simulation& sim, const nlohmann::json& meta) {
     std::filesystem::create_directories(cache);
     const auto h5 = cache / (id + ".h5");
-    store::RootInfo info{meta.dump(), id, static_cast<std::int64_t>(meta.value("seed", 0)),
-                         DEMLAB_CODE_VERSION, "assembly", ""};
+    store::RootInfo info{
+        meta.dump(),    id,         static_cast<std::int64_t>(meta.value("seed", 0)),
+        code_version(), "assembly", ""};
     auto w = store::PayloadWriter::create(h5, info);
     const std::size_t n = sim.size();
     std::vector<double> x(n), y(n), r(n);

@@ -16,6 +16,7 @@
 #include "store/checkpoint_file.hpp"
 #include "store/error.hpp"
 #include "store/payload_writer.hpp"
+#include "version/code_version.hpp"
 
 namespace demlab::run {
 
@@ -23,8 +24,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 // v2: the experiment's first step travels with the state; v3: so do the controller's diagnostics;
 // v4: and the recorder's worst node-scale tracking error; v5: and which particles were in contact
-// (only they get body forces), and a prefix made by a controller that pushed rattlers is stale.
-constexpr std::uint32_t kStateVersion = 5;
+// (only they get body forces), and a prefix made by a controller that pushed rattlers is stale;
+// v6: the controller sums per particle block on the force loop's threads, which rounds
+// differently above 256 particles, so a v5 prefix would not continue as an uninterrupted run.
+constexpr std::uint32_t kStateVersion = 6;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
@@ -112,7 +115,7 @@ std::string prefix_key(const nlohmann::json& canonical) {
     c.erase("label");
     c["numerics"].erase("threads");
     // The code version is part of the key: a branch must equal a run from scratch of this build.
-    return spec::sha256_hex("series-iv-prefix-1:" DEMLAB_CODE_VERSION ":" + c.dump());
+    return spec::sha256_hex(std::string("series-iv-prefix-1:") + code_version() + ":" + c.dump());
 }
 
 double now_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -298,8 +301,12 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                        ErrorKind::user);
 
     if (!writer) {
-        store::RootInfo info{canonical_spec.dump(), hash, static_cast<std::int64_t>(spec.seed),
-                             DEMLAB_CODE_VERSION, std::string(spec::to_string(spec.series)), ""};
+        store::RootInfo info{canonical_spec.dump(),
+                             hash,
+                             static_cast<std::int64_t>(spec.seed),
+                             code_version(),
+                             std::string(spec::to_string(spec.series)),
+                             ""};
         writer.emplace(store::PayloadWriter::create(payload, info));
     } else if (prefix_reused) {
         writer->set_attribute("/", "spec", canonical_spec.dump());
@@ -507,7 +514,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"assembly", assembly_meta},
         {"resumed", resume.has_value() && !prefix_reused},
         {"series_iv_prefix_reused", prefix_reused},
-        {"code_version", DEMLAB_CODE_VERSION},
+        {"code_version", code_version()},
         {"spec_hash", hash},
     };
     if (accuracy) summary["accuracy"] = accuracy->to_json();  // also in the payload's summary

@@ -1,5 +1,5 @@
 set(_cache ${CMAKE_BINARY_DIR}/test-cache)
-foreach(t two_disk conservation symmetry determinism shear)
+foreach(t two_disk conservation symmetry determinism shear neighbour_list)
   demlab_add_test(physics_${t} SOURCES ${t}_test.cpp LIBS demlab_assembly LABELS physics)
   target_include_directories(physics_${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(physics_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}")

@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <vector>
 
 #include "measure/profiles.hpp"
@@ -214,4 +215,38 @@ TEST(BodyForceConstraint, OnlyParticlesInContactArePushedAndTheForcesSumToZero) 
     EXPECT_GT(largest, 1e-4);
     EXPECT_NEAR(net, 0.0, 1e-12 * largest * static_cast<double>(a.sim.size()));
     EXPECT_NEAR(a.controller.net_force(), net, 1e-15 * static_cast<double>(a.sim.size()));
+}
+
+// The controller sums over the force loop's particle blocks on its threads and adds the blocks'
+// sums in block order, so a constrained run has the same bits for any thread count. 600 disks
+// make three blocks, so the threads really split the sums; the shear crosses rebuilds (re-sorts).
+TEST(BodyForceConstraint, ResultsDoNotDependOnTheThreadCount) {
+    const auto start = test::small_assembly(600, 5).save_state();
+    auto constrained_run = [&](int threads) {
+        auto sim = dem::Simulation::restore_state(start, threads);
+        protocol::BodyForceController controller(protocol::ControllerParams{},
+                                                 std::sqrt(M_PI * 0.25 / sim.contact_law().kn),
+                                                 sim.cell().l2());
+        sim.set_reference();
+        test::shear_at_constant_sigma22(sim, kShearRate);
+        controller.set_profile(3, kPhi);
+        sim.set_pre_integration_hook(
+            [&](dem::Simulation& m) { controller.apply(m, kBRate * m.time(), kBRate); });
+        sim.run(1500);
+        std::map<int, std::pair<double, double>> by_id;  // body force, x1 position
+        for (std::size_t i = 0; i < sim.size(); ++i)
+            by_id[sim.ids()[i]] = {sim.body_force_x()[i], sim.unwrapped_position(i).x};
+        return std::tuple{by_id, controller.max_node_error(), sim.neighbour_rebuilds()};
+    };
+    const auto [one, error_one, rebuilds] = constrained_run(1);
+    ASSERT_GT(test::small_assembly(600, 5).particle_blocks(), 2u);
+    EXPECT_GT(rebuilds, 1);
+    for (int threads : {2, 3}) {
+        const auto [many, error_many, rebuilds_many] = constrained_run(threads);
+        EXPECT_EQ(error_many, error_one) << threads << " threads";
+        for (const auto& [id, value] : one) {
+            ASSERT_EQ(many.at(id).first, value.first) << "body force, particle " << id;
+            ASSERT_EQ(many.at(id).second, value.second) << "position, particle " << id;
+        }
+    }
 }

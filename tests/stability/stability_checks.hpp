@@ -45,18 +45,24 @@ struct StabilityFigures {
            max_overlap = 0.0;
 };
 
-inline StabilityFigures expect_stable(const Timeseries& t, const StabilityLimits& lim) {
-    StabilityFigures f;
+/// The figures of a time series, judged by nothing; `finite` is false (and the rest incomplete)
+/// at the first row with a non-finite value.
+struct SeriesFigures : StabilityFigures {
+    bool finite = true;
+    std::size_t rows = 0;
+};
+
+inline SeriesFigures stability_figures(const Timeseries& t, const StabilityLimits& lim) {
+    SeriesFigures f;
     const std::size_t rows = t.sigma22.size();
-    EXPECT_GT(rows, 5u) << "too few rows to judge";
+    f.rows = rows;
     const auto first = static_cast<std::size_t>(lim.settle_fraction * static_cast<double>(rows));
     double mean22 = 0.0;
     for (std::size_t k = 0; k < rows; ++k) {
-        const bool finite = std::isfinite(t.sigma21[k]) && std::isfinite(t.sigma22[k]) &&
-                            std::isfinite(t.kinetic_energy[k]) && std::isfinite(t.max_overlap[k]) &&
-                            std::isfinite(t.gamma[k]);
-        EXPECT_TRUE(finite) << "row " << k;
-        if (!finite) return f;
+        f.finite = std::isfinite(t.sigma21[k]) && std::isfinite(t.sigma22[k]) &&
+                   std::isfinite(t.kinetic_energy[k]) && std::isfinite(t.max_overlap[k]) &&
+                   std::isfinite(t.gamma[k]);
+        if (!f.finite) return f;
         f.max_ke_per_particle = std::max(f.max_ke_per_particle,
                                          t.kinetic_energy[k] / static_cast<double>(lim.particles));
         f.max_overlap = std::max(f.max_overlap, t.max_overlap[k]);
@@ -67,6 +73,14 @@ inline StabilityFigures expect_stable(const Timeseries& t, const StabilityLimits
         }
     }
     f.mean_sigma22_rel = std::abs(mean22 / lim.sigma22 - 1.0);
+    return f;
+}
+
+inline StabilityFigures expect_stable(const Timeseries& t, const StabilityLimits& lim) {
+    const SeriesFigures f = stability_figures(t, lim);
+    EXPECT_GT(f.rows, 5u) << "too few rows to judge";
+    EXPECT_TRUE(f.finite) << "a row is not finite";
+    if (!f.finite) return f;
     EXPECT_LT(f.mean_sigma22_rel, lim.sigma22_mean_tol);
     // The figures go into the test report (ctest --output-junit, --gtest_output=xml).
     ::testing::Test::RecordProperty(lim.tag + "mean_sigma22_rel",

@@ -14,13 +14,13 @@
 namespace demlab::test {
 
 /// xyr text of cols x rows disks (rows even, so the lattice is periodic), diameters 0.7..1.2 D50
-/// from a fixed integer hash, spacing 1.25 D50: no overlaps, packing fraction ~0.5.
-inline std::string loose_lattice_xyr(int cols = 6, int rows = 12) {
+/// from a fixed integer hash of `seed`, spacing 1.25 D50: no overlaps, packing fraction ~0.5.
+inline std::string loose_lattice_xyr(int cols = 6, int rows = 12, std::uint32_t seed = 12345u) {
     const double a = 1.25, h = a * std::sqrt(3.0) / 2.0;
     std::ostringstream out;
     out.precision(17);
     out << "box " << cols * a << ' ' << rows * h << '\n';
-    std::uint32_t state = 12345u;
+    std::uint32_t state = seed;
     for (int j = 0; j < rows; ++j) {
         for (int i = 0; i < cols; ++i) {
             state = state * 1664525u + 1013904223u;  // LCG: the same text on every platform
@@ -35,9 +35,11 @@ inline std::string loose_lattice_xyr(int cols = 6, int rows = 12) {
 inline constexpr int kTinyParticles = 72;
 
 /// The base spec of a series on the tiny imported packing.
-inline nlohmann::json tiny_spec(const std::string& series, int cols = 6, int rows = 12) {
+inline nlohmann::json tiny_spec(const std::string& series, int cols = 6, int rows = 12,
+                                std::uint32_t seed = 12345u) {
     nlohmann::json s = base_spec(series);
-    s["assembly"] = {{"import", {{"format", "xyr"}, {"content", loose_lattice_xyr(cols, rows)}}}};
+    s["assembly"] = {
+        {"import", {{"format", "xyr"}, {"content", loose_lattice_xyr(cols, rows, seed)}}}};
     return s;
 }
 
