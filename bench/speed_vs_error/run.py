@@ -110,11 +110,15 @@ def run_all(probe, tasks, workdir, jobs):
             path, out_h5 = pending.pop(0)
             logs = (open(out_h5 + ".stdout", "w"), open(out_h5 + ".stderr", "w"))
             proc = subprocess.Popen([probe, path, out_h5], stdout=logs[0], stderr=logs[1])
-            running[proc.pid] = (logs, path, out_h5, time.monotonic())
+            # The Popen object is kept: one that is dropped while its child runs is reaped by the
+            # next Popen's cleanup, wait4 below never sees that child, and its slot stays taken
+            # (with --jobs 2, the runs went one at a time after the first two).
+            running[proc.pid] = (proc, logs, path, out_h5, time.monotonic())
         pid, status, usage = os.wait4(-1, 0)
         if pid not in running:
             continue
-        logs, path, out_h5, t0 = running.pop(pid)
+        proc, logs, path, out_h5, t0 = running.pop(pid)
+        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here, not by Popen
         wall = time.monotonic() - t0
         for f in logs:
             f.close()

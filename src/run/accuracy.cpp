@@ -16,22 +16,25 @@ namespace {
 // reference being I = 1e-5 with time-step fraction 0.05 and local damping 0.1.
 constexpr std::string_view kSource =
     "/usr/bin/python3 bench/speed_vs_error/run.py --particles 2000 --series II --gamma-max 0.03 "
-    "(2026-12-18, servo time constant independent of the step)";
+    "--jobs 2 --seeds 1 2 3 4 5 6 --settings 'default,I=0.001,I=0.0003,I=3e-05' (2026-12-22, "
+    "body forces on the particles in contact)";
 
-// Series II, 2,000 disks: every setting's sigma21 lies above the reference's, the rate effect of
-// a stiffer response. Measured on the packing of seed 1, then multiplied by 2.42: on the packing
-// of seed 2 one setting erred 2.42x as much as on seed 1's (2026-12-16, docs/accuracy.md), so a
-// single packing's figure is no promise for another. The factor is that one comparison's; more
-// packings per setting would replace it with a measured spread.
-constexpr double kPackingFactor = 2.42;
-// The settings that can be chosen: the fewest steps for their error (the default's fraction 0.3
-// and damping 0.02 at four rates). The former default (fraction 0.1, damping 0.1) erred more at
-// every rate for three times the steps: 0.085, 0.056 and 0.033 at I = 1e-3, 1e-4 and 3e-5.
+// Series II, 2,000 disks, six packings (seeds 1-6), each against its own reference. One
+// packing's figure is no promise for another (the hardening-branch error scatters by a factor of
+// five between packings, more than between rates), so the expected error of a setting is the
+// one-sided 95 % prediction bound for a packing outside the calibration, from the six packings'
+// mean and standard deviation: mean + t(0.95, 5) sqrt(1 + 1/6) sd.
+constexpr double kPredictionFactor = 2.015048 * 1.080123;
+constexpr double prediction_bound(double mean, double sd) { return mean + kPredictionFactor * sd; }
+// The settings that can be chosen: the default's fraction 0.3 and damping 0.02 at four rates
+// (the former default, fraction 0.1 and damping 0.1, erred more at every rate for three times
+// the steps, 2026-12-18). I = 3e-4 costs more than I = 1e-3 for no smaller error, so it is never
+// chosen; it stays as measured.
 constexpr CalibratedSetting kUniformSettings[] = {
-    {1e-3, 0.3, 0.02, 8.29e-2 * kPackingFactor},
-    {3e-4, 0.3, 0.02, 7.75e-2 * kPackingFactor},
-    {1e-4, 0.3, 0.02, 3.93e-2 * kPackingFactor},
-    {3e-5, 0.3, 0.02, 2.45e-2 * kPackingFactor},
+    {1e-3, 0.3, 0.02, prediction_bound(0.0353, 0.0252)},
+    {3e-4, 0.3, 0.02, prediction_bound(0.0361, 0.0258)},
+    {1e-4, 0.3, 0.02, prediction_bound(0.0297, 0.0240)},
+    {3e-5, 0.3, 0.02, prediction_bound(0.0208, 0.0137)},
 };
 constexpr Calibration kUniform{"uniform constrained shear (Series II)", kSource, 2000,
                                kUniformSettings};

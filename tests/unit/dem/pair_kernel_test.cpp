@@ -84,6 +84,58 @@ TEST(PairKernel, EveryInstructionSetGivesTheGenericBits) {
     }
 }
 
+// The integration kernel's displacement peaks (the neighbour list's rebuild test): the largest
+// and second largest squared displacement since the rebuild, of different particles, on every
+// instruction set, with a tie (two particles at the top) and odd counts for the remainders.
+TEST(PairKernel, IntegrationReturnsTheTwoLargestDisplacementsOfDifferentParticles) {
+    for (const std::size_t n : {std::size_t{1}, std::size_t{7}, std::size_t{259}}) {
+        for (const bool tie : {false, true}) {
+            std::mt19937_64 rng(n + tie);
+            std::uniform_real_distribution<double> u(-0.02, 0.02);
+            std::vector<double> kin(k::kKinStride * n), fx(n), fy(n), tq(n), theta(n), s0x(n),
+                s0y(n), disp2(n);
+            for (std::size_t i = 0; i < n; ++i) {
+                double* p = &kin[k::kKinStride * i];
+                p[0] = 0.5 + u(rng);  // sx, sy
+                p[1] = 0.5 + u(rng);
+                p[5] = 0.5;  // r, 1/m, 1/I (velocities and forces zero: nothing moves)
+                p[6] = 1.0;
+                p[7] = 8.0;
+                s0x[i] = 0.5 + u(rng);
+                s0y[i] = 0.5 + u(rng);
+            }
+            if (tie && n > 1) {  // particles 0 and n - 1: one position, one displacement, the top
+                kin[k::kKinStride * (n - 1)] = kin[0];
+                kin[k::kKinStride * (n - 1) + 1] = kin[1];
+                s0x[0] = s0x[n - 1] = kin[0] - 0.05;
+                s0y[0] = s0y[n - 1] = kin[1];
+            }
+            const k::StepConstants c{1e-3, 0.0, 10.0, 10.0, 0.0};
+            std::vector<double> d2(n);
+            for (std::size_t i = 0; i < n; ++i) {
+                const double dx = 10.0 * (kin[k::kKinStride * i] - s0x[i]);
+                const double dy = 10.0 * (kin[k::kKinStride * i + 1] - s0y[i]);
+                d2[i] = dx * dx + dy * dy;
+            }
+            std::vector<double> sorted = d2;
+            std::sort(sorted.begin(), sorted.end(), std::greater<>());
+            const double largest = sorted[0], second = n > 1 ? sorted[1] : 0.0;
+            if (tie && n > 1) {
+                ASSERT_EQ(largest, second);
+            }
+            for (const k::IsaKernels& isa : k::available_kernels()) {
+                std::vector<double> kin_copy = kin;
+                const k::ParticleBatch b{
+                    n,       kin_copy.data(), fx.data(),    fy.data(),  tq.data(),  nullptr,
+                    nullptr, nullptr,         theta.data(), s0x.data(), s0y.data(), disp2.data()};
+                const k::DisplacementPeaks peaks = isa.integrate[0][0](c, b);
+                EXPECT_EQ(peaks.largest, largest) << isa.isa << " n " << n;
+                EXPECT_EQ(peaks.second, second) << isa.isa << " n " << n << " tie " << tie;
+            }
+        }
+    }
+}
+
 // The law pair by pair, as docs/physics.md states it (default conventions, no dashpot).
 TEST(PairKernel, GenericKernelIsTheLinearSpringCoulombLaw) {
     const k::LawConstants c{800.0, 800.0, 0.5, 1e-3, 0.0};
