@@ -55,8 +55,8 @@ TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
 //   mean sigma22 error      median 0.007 / 0.009, largest 0.016 / 0.016
 // One packing judged on its peaks against the dense-flow limits (the test before) passed or failed
 // by chance. So the flow is judged on an ensemble: its typical state on medians over seven
-// packings (each bound at or above the 90th percentile, so that a median of seven crosses it by
-// chance well under 1 % of the time), every member against what a blow-up or a lost servo does.
+// packings (each bound near or above the 90th percentile, so that a median of seven crosses it by
+// chance less than 1 % of the time), every member against what a blow-up or a lost servo does.
 TEST(StabilityLargeStrain, SeriesIiHoldsTheUniformProfileToHalfAStrain) {
     test::StabilityLimits lim;
     lim.particles = test::kTinyParticles;
