@@ -2,6 +2,9 @@
 // increment taken from the reference state (gamma_o = 0, a phase where gamma = 0).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <vector>
+
 #include "measure/bin_average.hpp"
 #include "stability_checks.hpp"
 
@@ -15,10 +18,26 @@ TEST(StabilitySinusoid, SeriesIiiShortWavelengthLargeAmplitude) {
     // A wavelength of 3.3 D50: nodes every 0.5 D50 (6.6 per period) rather than 3.4 at the default.
     s["numerics"] = {{"body_force", {{"node_spacing", 0.5}}}};
     const auto run = test::run_case("series_III_n8_large", s);
+    // The servo's worst single row is a chaotic extreme: over ten phases of this case (2026-12-22)
+    // it ranged 0.020-0.031 (median 0.026), and a change of round-off alone moved this phase from
+    // 0.025 to 0.031. The 95th percentile of the rows ranged 0.019-0.024, the mean 0.010-0.015.
+    // So the hold is judged on the 95th percentile; the worst row only against a lost servo.
     test::StabilityLimits lim;
-    lim.sigma22_rel_tol = 0.03;
+    lim.sigma22_rel_tol = 0.06;
     lim.sigma22_mean_tol = 0.02;  // the servo lags the dilatancy of the sinusoid by ~1%
     test::expect_stable(run.series, lim);
+    {
+        const auto& t = run.series.sigma22;
+        std::vector<double> rel;
+        for (std::size_t k = static_cast<std::size_t>(lim.settle_fraction * t.size()); k < t.size();
+             ++k)
+            rel.push_back(std::abs(t[k] / lim.sigma22 - 1.0));
+        std::sort(rel.begin(), rel.end());
+        const double p95 =
+            rel[static_cast<std::size_t>(0.95 * static_cast<double>(rel.size() - 1))];
+        EXPECT_LT(p95, 0.03) << "95th percentile of |sigma22 / target - 1| over the rows";
+        RecordProperty("sigma22_rel_p95", std::to_string(p95));
+    }
     EXPECT_LT(run.result.summary["max_slab_residual"].get<double>(), 1e-12);
     // Slices of ~12 disks carry non-affine noise of ~0.3 B at Gamma = 0.1 (the worst slice,
     // final_tracking_error); the mode itself, projected over all slices, must have amplitude B.
