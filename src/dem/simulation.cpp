@@ -200,11 +200,7 @@ void Simulation::zero_velocities() {
 std::size_t Simulation::blocks() const { return (size() + kBlock - 1) / kBlock; }
 
 void Simulation::for_each_particle_block(const std::function<void(std::size_t)>& work) const {
-    const int threads = team_->size();
-    if (threads == 1) {
-        for (std::size_t b = 0; b < blocks(); ++b) work(b);
-        return;
-    }
+    const int threads = team_->size();  // one thread: run() calls the task on this one
     team_->run([&](int t) {
         const auto [b0, b1] = thread_blocks(t, threads);
         for (std::size_t b = b0; b < b1; ++b) work(b);
@@ -257,10 +253,6 @@ void Simulation::update_cell_rates(double& r11, double& r22, double& shear_rate)
 void Simulation::run(std::int64_t n) {
     const std::size_t nb = blocks();
     const int threads = team_->size();
-    auto for_my_blocks = [this, threads](int t, auto&& fn) {
-        const auto [b0, b1] = thread_blocks(t, threads);
-        for (std::size_t b = b0; b < b1; ++b) fn(b);
-    };
     // A cap or gain outside its range would not fail loudly: clamp_abs with a negative cap pins
     // the servo at full expansion.
     if (!(control_.max_rate > 0.0))
@@ -329,9 +321,7 @@ void Simulation::run(std::int64_t n) {
         if (hook_) hook_(*this);
         cell_.advance(r11, r22, rs, dt);
         const double l1n = cell_.l1(), l2n = cell_.l2(), offn = cell_.offset();
-        team_->run([&](int t) {
-            for_my_blocks(t, [&](std::size_t b) { particle_pass(b, l1n, l2n, offn, !scatter); });
-        });
+        for_each_particle_block([&](std::size_t b) { particle_pass(b, l1n, l2n, offn, !scatter); });
         double md2 = 0.0, sd2 = 0.0;
         for (std::size_t b = 0; b < nb; ++b) {
             const double t = block_sums_[b].max_disp2, u = block_second_disp2_[b];

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "tiny_packing.hpp"
@@ -25,6 +26,29 @@ double median(std::vector<double> v) {
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
     return v[v.size() / 2];
 }
+
+/// A dense flow at I = 5e-3 to gamma_max on the tiny packing of a lattice seed.
+test::CaseRun flow(const std::string& series, std::uint32_t seed, double gamma_max,
+                   double timeseries_interval, double profile_interval) {
+    auto s = test::tiny_spec(series, 6, 12, seed);
+    s["loading"]["gamma_max"] = gamma_max;
+    s["loading"]["rate"] = {{"strain_rate", kRate}};
+    s["outputs"] = {{"timeseries_interval", timeseries_interval},
+                    {"profile_interval", profile_interval},
+                    {"slices", 8}};
+    return test::run_case("series_" + series + "_flow_" + std::to_string(seed), s);
+}
+
+/// The figures judged on the ensemble's medians, one entry per packing.
+struct EnsembleFigures {
+    std::vector<double> peak_ke, run_median_ke, worst_sigma22, mean_sigma22;
+    void add(const test::StabilityFigures& f, const test::Timeseries& t) {
+        peak_ke.push_back(f.max_ke_per_particle);
+        run_median_ke.push_back(median(t.kinetic_energy) / test::kTinyParticles);
+        worst_sigma22.push_back(f.worst_sigma22_rel);
+        mean_sigma22.push_back(f.mean_sigma22_rel);
+    }
+};
 }  // namespace
 
 // The free dense flow to gamma = 2, judged on an ensemble for the reason given below for Series II.
@@ -35,14 +59,10 @@ double median(std::vector<double> v) {
 TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
     test::StabilityLimits lim;
     lim.particles = test::kTinyParticles;
-    std::vector<double> peak_ke, run_median_ke, worst_sigma22, mean_sigma22;
+    EnsembleFigures e;
     for (int k = 0; k < 7; ++k) {
         const std::uint32_t seed = ensemble_seed(k);
-        auto s = test::tiny_spec("I", 6, 12, seed);
-        s["loading"]["gamma_max"] = 2.0;
-        s["loading"]["rate"] = {{"strain_rate", kRate}};
-        s["outputs"] = {{"timeseries_interval", 0.01}, {"profile_interval", 0.5}, {"slices", 8}};
-        const auto run = test::run_case("series_I_gamma2_" + std::to_string(seed), s);
+        const auto run = flow("I", seed, 2.0, 0.01, 0.5);
         EXPECT_NEAR(run.result.summary["gamma_final"].get<double>(), 2.0, 1e-3);
         const auto f = test::stability_figures(run.series, lim);
         ASSERT_TRUE(f.finite) << "packing " << seed;
@@ -59,18 +79,15 @@ TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
         mean_ratio /= static_cast<double>(rows - rows / 2);
         EXPECT_GT(mean_ratio, 0.1) << "packing " << seed;
         EXPECT_LT(mean_ratio, 0.6) << "packing " << seed;
-        peak_ke.push_back(f.max_ke_per_particle);
-        run_median_ke.push_back(median(run.series.kinetic_energy) / test::kTinyParticles);
-        worst_sigma22.push_back(f.worst_sigma22_rel);
-        mean_sigma22.push_back(f.mean_sigma22_rel);
+        e.add(f, run.series);
     }
     // 72 disks in dense flow: sigma22 fluctuates by ~10-20 % from row to row, its mean is held.
-    EXPECT_LT(median(run_median_ke), 0.1 * kFlowKe);
-    EXPECT_LT(median(peak_ke), kFlowKe);
-    EXPECT_LT(median(worst_sigma22), 0.2);
-    EXPECT_LT(median(mean_sigma22), 0.01);
-    RecordProperty("median_peak_ke_per_particle", std::to_string(median(peak_ke)));
-    RecordProperty("median_worst_sigma22_rel", std::to_string(median(worst_sigma22)));
+    EXPECT_LT(median(e.run_median_ke), 0.1 * kFlowKe);
+    EXPECT_LT(median(e.peak_ke), kFlowKe);
+    EXPECT_LT(median(e.worst_sigma22), 0.2);
+    EXPECT_LT(median(e.mean_sigma22), 0.01);
+    RecordProperty("median_peak_ke_per_particle", std::to_string(median(e.peak_ke)));
+    RecordProperty("median_worst_sigma22_rel", std::to_string(median(e.worst_sigma22)));
 }
 
 // The constrained dense flow is chaotic: a change of round-off alone (the order of the
@@ -88,14 +105,10 @@ TEST(StabilityLargeStrain, SeriesIShearsToTheSchemaMaximumWithoutDrift) {
 TEST(StabilityLargeStrain, SeriesIiHoldsTheUniformProfileToHalfAStrain) {
     test::StabilityLimits lim;
     lim.particles = test::kTinyParticles;
-    std::vector<double> peak_ke, run_median_ke, worst_sigma22, mean_sigma22;
+    EnsembleFigures e;
     for (int k = 0; k < 7; ++k) {
         const std::uint32_t seed = ensemble_seed(k);
-        auto s = test::tiny_spec("II", 6, 12, seed);
-        s["loading"]["gamma_max"] = 0.5;
-        s["loading"]["rate"] = {{"strain_rate", kRate}};
-        s["outputs"] = {{"timeseries_interval", 0.005}, {"profile_interval", 0.25}, {"slices", 8}};
-        const auto run = test::run_case("series_II_gamma05_" + std::to_string(seed), s);
+        const auto run = flow("II", seed, 0.5, 0.005, 0.25);
         const auto f = test::stability_figures(run.series, lim);
         ASSERT_TRUE(f.finite) << "packing " << seed;
         ASSERT_GT(f.rows, 50u);
@@ -106,21 +119,19 @@ TEST(StabilityLargeStrain, SeriesIiHoldsTheUniformProfileToHalfAStrain) {
         // The constraint keeps every slice on the uniform line: error relative to |A| l2.
         EXPECT_LT(run.result.summary["max_tracking_error"].get<double>(), 0.05)
             << "packing " << seed;
-        peak_ke.push_back(f.max_ke_per_particle);
-        run_median_ke.push_back(median(run.series.kinetic_energy) / test::kTinyParticles);
-        worst_sigma22.push_back(f.worst_sigma22_rel);
-        mean_sigma22.push_back(f.mean_sigma22_rel);
+        e.add(f, run.series);
         std::printf(
             "packing %u: peak KE per particle %.3g, run median %.3g, worst sigma22 row "
             "%.3f, mean sigma22 error %.4f\n",
-            seed, peak_ke.back(), run_median_ke.back(), worst_sigma22.back(), mean_sigma22.back());
+            seed, e.peak_ke.back(), e.run_median_ke.back(), e.worst_sigma22.back(),
+            e.mean_sigma22.back());
     }
     // The typical dense flow: fluctuation speeds of a few gamma_dot D50, peaks of ~10-20.
-    EXPECT_LT(median(run_median_ke), 0.25 * kFlowKe);
-    EXPECT_LT(median(peak_ke), 3.0 * kFlowKe);
-    EXPECT_LT(median(worst_sigma22), 0.2);
-    EXPECT_LT(median(mean_sigma22), 0.02);
-    RecordProperty("median_peak_ke_per_particle", std::to_string(median(peak_ke)));
-    RecordProperty("median_run_median_ke_per_particle", std::to_string(median(run_median_ke)));
-    RecordProperty("median_worst_sigma22_rel", std::to_string(median(worst_sigma22)));
+    EXPECT_LT(median(e.run_median_ke), 0.25 * kFlowKe);
+    EXPECT_LT(median(e.peak_ke), 3.0 * kFlowKe);
+    EXPECT_LT(median(e.worst_sigma22), 0.2);
+    EXPECT_LT(median(e.mean_sigma22), 0.02);
+    RecordProperty("median_peak_ke_per_particle", std::to_string(median(e.peak_ke)));
+    RecordProperty("median_run_median_ke_per_particle", std::to_string(median(e.run_median_ke)));
+    RecordProperty("median_worst_sigma22_rel", std::to_string(median(e.worst_sigma22)));
 }
