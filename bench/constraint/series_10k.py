@@ -8,6 +8,9 @@ neighbour-list rebuilds and the time breakdown. Payloads go to --out (reused whe
 unchanged, see probe_run.py).
 
   /usr/bin/python3 bench/constraint/series_10k.py [--out /tmp/series_10k] [--runs I II III_n8]
+                                                 [--probe OTHER_BUILD/bench/run_probe]
+
+--probe runs another build's probe (a side-by-side comparison in one session: alternate the two).
 """
 import argparse
 import json
@@ -24,13 +27,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="/tmp/series_10k")
     ap.add_argument("--runs", nargs="+", default=["I", "II", "III_n8"])
+    ap.add_argument("--probe", default=PROBE)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     print("# " + " ".join(["/usr/bin/python3", "bench/constraint/series_10k.py"] + sys.argv[1:]))
     for name in args.runs:
         spec = os.path.join(ROOT, "bench", "specs", f"series_{name}_10k.json")
         out = os.path.join(args.out, f"series_{name}_10k.h5")
-        p = subprocess.run([PROBE, spec, out], capture_output=True, text=True)
+        p = subprocess.run([args.probe, spec, out], capture_output=True, text=True)
         if p.returncode != 0:
             sys.exit(f"run_probe failed for {spec}:\n{p.stderr[-2000:]}")
         s = json.loads(p.stdout)

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -11,12 +12,6 @@
 namespace demlab::dem {
 
 namespace {
-std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
-    const auto lo = static_cast<std::uint64_t>(std::min(a, b));
-    const auto hi = static_cast<std::uint64_t>(std::max(a, b));
-    return (lo << 32) | hi;
-}
-
 template <class T>
 void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
     if (v.empty()) return;
@@ -25,10 +20,53 @@ void permute(std::vector<T>& v, const std::vector<std::int32_t>& order) {
     v.swap(out);
 }
 
-struct History {
-    std::uint64_t key;
-    double ft;
-    std::uint8_t slide;
+/// The contact history of the old list, filed by the lower particle id of each pair (CSR): a
+/// lookup scans the few loaded pairs of one particle. Sorting by pair key and bisecting for every
+/// new pair had been half of a rebuild's time (10,020 disks: ~30,000 pairs, ~20,000 loaded).
+class HistoryById {
+  public:
+    struct Entry {
+        std::int32_t partner;  // the higher id
+        std::uint8_t slide;
+        double ft;
+    };
+    /// ids: id of each current index; rows: the old list (CSR row starts, partner index per pair).
+    template <class PartnerOf>
+    HistoryById(std::span<const std::int32_t> ids, std::span<const std::int32_t> row_start,
+                std::span<const double> ft, std::span<const std::uint8_t> slide,
+                PartnerOf partner_of)
+        : start_(ids.size() + 1, 0) {
+        // A counting sort by the lower id: count, prefix sum, fill.
+        auto each_loaded = [&](auto&& visit) {
+            for (std::size_t i = 0; i + 1 < row_start.size(); ++i)
+                for (std::int32_t p = row_start[i]; p < row_start[i + 1]; ++p)
+                    if (ft[p] != 0.0) {  // otherwise there is no history to carry
+                        const std::int32_t a = ids[i], b = ids[partner_of(p)];
+                        visit(std::min(a, b), std::max(a, b), p);
+                    }
+        };
+        each_loaded([&](std::int32_t lo, std::int32_t, std::int32_t) { ++start_[lo + 1]; });
+        std::partial_sum(start_.begin(), start_.end(), start_.begin());
+        entries_.resize(static_cast<std::size_t>(start_.back()));
+        std::vector<std::int32_t> fill(start_.begin(), start_.end() - 1);
+        each_loaded([&](std::int32_t lo, std::int32_t hi, std::int32_t p) {
+            entries_[static_cast<std::size_t>(fill[lo]++)] = {hi, slide[p], ft[p]};
+        });
+    }
+    bool empty() const { return entries_.empty(); }
+    /// The history of the pair of ids a and b, or null.
+    const Entry* find(std::int32_t a, std::int32_t b) const {
+        const std::int32_t lo = std::min(a, b), hi = std::max(a, b);
+        const auto l = static_cast<std::size_t>(lo);
+        for (std::int32_t q = start_[l]; q < start_[l + 1]; ++q)
+            if (entries_[static_cast<std::size_t>(q)].partner == hi)
+                return &entries_[static_cast<std::size_t>(q)];
+        return nullptr;
+    }
+
+  private:
+    std::vector<std::int32_t> start_;
+    std::vector<Entry> entries_;
 };
 }  // namespace
 
@@ -88,16 +126,8 @@ void Simulation::rebuild_neighbours() {
 
     // 4. Contact history keyed by particle ids (orientation-free: the scalar tangential force on
     //    the row particle along its tangent is the same seen from either particle).
-    std::vector<History> history;
-    for (std::size_t i = 0; i + 1 < row_start_.size(); ++i) {
-        for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-            if (pair_ft_[p] != 0.0)
-                history.push_back(
-                    {pair_key(id_[i], id_[pair_j_[p].j]), pair_ft_[p], pair_slide_[p]});
-        }
-    }
-    std::sort(history.begin(), history.end(),
-              [](const History& a, const History& b) { return a.key < b.key; });
+    const HistoryById history(id_, row_start_, pair_ft_, pair_slide_,
+                              [&](std::int32_t p) { return pair_j_[p].j; });
 
     // 5. Spatial sort: every per-particle array follows the new order.
     permute(kin_, order);
@@ -166,13 +196,9 @@ void Simulation::rebuild_neighbours() {
     if (!history.empty()) {
         for (std::size_t i = 0; i < n; ++i) {
             for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-                const std::uint64_t key = pair_key(id_[i], id_[pair_j_[p].j]);
-                auto it =
-                    std::lower_bound(history.begin(), history.end(), key,
-                                     [](const History& h, std::uint64_t k) { return h.key < k; });
-                if (it != history.end() && it->key == key) {
-                    pair_ft_[p] = it->ft;
-                    pair_slide_[p] = it->slide;
+                if (const auto* h = history.find(id_[i], id_[pair_j_[p].j])) {
+                    pair_ft_[p] = h->ft;
+                    pair_slide_[p] = h->slide;
                 }
             }
         }

@@ -1,13 +1,19 @@
 // The Verlet list's rebuild criterion: a listed pair's gap can have closed by at most the two
 // largest displacements since the rebuild (those of two different particles), so the list is
 // rebuilt when their sum reaches the skin, not at twice the largest. A lone fast particle (a
-// rattler kicked by the skeleton) then rebuilds half as often, and the list stays complete.
+// rattler kicked by the skeleton) then rebuilds half as often, and the list stays complete. And
+// the rebuild itself: each contact's history follows its pair of particle ids.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
 #include <vector>
 
+#include "assembly/random.hpp"
 #include "dem/simulation.hpp"
+#include "support/test_assembly.hpp"
 
 using namespace demlab::dem;
 
@@ -75,4 +81,54 @@ TEST(NeighbourList, TwoDisksClosingAnUnlistedGapStillCollide) {
     EXPECT_GT(sim.velocity(index_of(sim, 1)).x, 0.9 * v);
     EXPECT_LT(closest, 1.0);  // they did touch: the contact was found, not missed
     EXPECT_GT(closest, 0.95);
+}
+
+// A rebuild re-sorts the particles and lists the pairs anew; each contact's tangential force must
+// follow its pair of particle ids, whichever particle now owns the row. A twin with a wider skin
+// rebuilds at other steps (and sums in another order, so the two drift apart by round-off only):
+// right after each rebuild of the first, every contact must carry the twin's tangential force. A
+// lost or misfiled history would restart it from zero or give it another pair's value, an error
+// of the order of the forces themselves (they change by up to half the largest in one step here).
+TEST(NeighbourList, ARebuildCarriesEachContactsTangentialForceToTheSamePair) {
+    demlab::assembly::Random rng(2024);
+    std::vector<Disk> disks;
+    for (int j = 0; j < 20; ++j)
+        for (int i = 0; i < 5; ++i)
+            disks.push_back({1.0 * i + 0.5 + rng.uniform(-0.04, 0.04),
+                             1.0 * j + 0.5 + rng.uniform(-0.04, 0.04), rng.uniform(0.48, 0.53)});
+    const ContactLaw law{800.0, 800.0, 0.5, 0.0, false};
+    Numerics num;
+    num.dt = 0.1 * std::sqrt(M_PI * 0.48 * 0.48 / 800.0);
+    Simulation sim(disks, Cell(5.0, 20.0), law, num);
+    num.skin = 2.5 * num.skin;
+    Simulation twin(disks, Cell(5.0, 20.0), law, num);
+    for (Simulation* s : {&sim, &twin}) demlab::test::shear_at_constant_sigma22(*s, 1e-3);
+    using Key = std::pair<std::int32_t, std::int32_t>;
+    auto tangential = [](const Simulation& s) {
+        std::map<Key, double> ft;
+        for (const auto& c : s.contact_forces())
+            ft[{std::min(c.id_i, c.id_j), std::max(c.id_i, c.id_j)}] = c.ft;
+        return ft;
+    };
+    int rebuilds_checked = 0, pairs_checked = 0;
+    for (int step = 0; step < 800; ++step) {  // then round-off chaos nears 1e-6
+        const auto rebuilds = sim.neighbour_rebuilds(), twin_rebuilds = twin.neighbour_rebuilds();
+        sim.step();
+        twin.step();
+        if (sim.neighbour_rebuilds() == rebuilds || twin.neighbour_rebuilds() != twin_rebuilds)
+            continue;
+        ++rebuilds_checked;
+        const auto want = tangential(twin);
+        double largest = 0.0;
+        for (const auto& [key, ft] : want) largest = std::max(largest, std::abs(ft));
+        for (const auto& [key, ft] : tangential(sim)) {
+            const auto it = want.find(key);
+            ASSERT_NE(it, want.end()) << "pair " << key.first << "-" << key.second;
+            EXPECT_NEAR(ft, it->second, 1e-6 * largest)
+                << "pair " << key.first << "-" << key.second << " at step " << step;
+            if (std::abs(ft) > 0.1 * largest) ++pairs_checked;
+        }
+    }
+    EXPECT_GE(rebuilds_checked, 3);
+    EXPECT_GT(pairs_checked, 100);  // not vacuous: loaded contacts crossed the rebuilds
 }
