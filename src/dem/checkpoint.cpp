@@ -196,6 +196,15 @@ Simulation Simulation::restore_state(std::span<const std::byte> bytes, int threa
         if (v->size() != n) bad("per-particle array size");
     if (s.id_.size() != n || s.imx_.size() != n || s.imy_.size() != n)
         bad("per-particle array size");
+    {
+        // The ids are a permutation of 0 .. n-1: a rebuild files the contact history by id.
+        std::vector<std::uint8_t> seen(n, 0);
+        for (const std::int32_t id : s.id_) {
+            if (id < 0 || static_cast<std::size_t>(id) >= n || seen[static_cast<std::size_t>(id)])
+                bad("particle ids");
+            seen[static_cast<std::size_t>(id)] = 1;
+        }
+    }
     if (!s.bx_.empty() && (s.bx_.size() != n || s.by_.size() != n || s.touching_.size() != n))
         bad("body force size");
     if (s.row_start_.size() != n + 1 || s.partner_start_.size() != n + 1)

@@ -1,6 +1,7 @@
 // Determinism: thread-count independence, checkpoint/restore equivalence, golden regression.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -93,6 +94,20 @@ TEST(Checkpoint, RejectsForeignOrTruncatedBytes) {
     EXPECT_THROW(Simulation::restore_state(bytes), std::runtime_error);
     std::vector<std::byte> junk(64, std::byte{7});
     EXPECT_THROW(Simulation::restore_state(junk), std::runtime_error);
+}
+
+// A rebuild files the contact history by particle id, so the ids must be 0 .. n-1, each once.
+TEST(Checkpoint, RejectsParticleIdsThatAreNotAPermutation) {
+    auto a = demlab::test::small_assembly();
+    auto bytes = a.save_state();
+    const auto ids = a.ids();
+    ASSERT_GE(ids.size(), 2u);
+    const auto* first = reinterpret_cast<const std::byte*>(ids.data());
+    const auto at = std::search(bytes.begin(), bytes.end(), first, first + ids.size_bytes());
+    ASSERT_NE(at, bytes.end());
+    EXPECT_NO_THROW(Simulation::restore_state(bytes));
+    std::copy(at, at + sizeof(std::int32_t), at + sizeof(std::int32_t));  // a duplicate id
+    EXPECT_THROW(Simulation::restore_state(bytes), std::runtime_error);
 }
 
 // Golden regression: a fixed, seeded 100-disk packing sheared for 2000 steps. The expected
