@@ -8,7 +8,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "assembly/random.hpp"
 #include "dem/simulation.hpp"
 #include "support/test_assembly.hpp"
 
@@ -113,16 +112,7 @@ TEST(Checkpoint, RejectsParticleIdsThatAreNotAPermutation) {
 // Golden regression: a fixed, seeded 100-disk packing sheared for 2000 steps. The expected
 // numbers live in tests/golden/shear_100.json; DEMLAB_REGENERATE_GOLDEN=1 rewrites it.
 TEST(Golden, SeededPackingReproducesStoredForcesAndStress) {
-    demlab::assembly::Random rng(2024);
-    std::vector<Disk> disks;
-    for (int j = 0; j < 20; ++j)
-        for (int i = 0; i < 5; ++i)
-            disks.push_back({1.0 * i + 0.5 + rng.uniform(-0.04, 0.04),
-                             1.0 * j + 0.5 + rng.uniform(-0.04, 0.04), rng.uniform(0.48, 0.53)});
-    ContactLaw law{800.0, 800.0, 0.5, 0.0, false};
-    Numerics num;
-    num.dt = 0.1 * std::sqrt(M_PI * 0.48 * 0.48 / 800.0);
-    Simulation sim(disks, Cell(5.0, 20.0), law, num);
+    Simulation sim = demlab::test::jittered_lattice_100();
     demlab::test::shear_at_constant_sigma22(sim, 1e-3);
     sim.run(2000);
     nlohmann::json got;

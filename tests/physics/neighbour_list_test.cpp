@@ -11,7 +11,6 @@
 #include <utility>
 #include <vector>
 
-#include "assembly/random.hpp"
 #include "dem/simulation.hpp"
 #include "support/test_assembly.hpp"
 
@@ -90,18 +89,8 @@ TEST(NeighbourList, TwoDisksClosingAnUnlistedGapStillCollide) {
 // lost or misfiled history would restart it from zero or give it another pair's value, an error
 // of the order of the forces themselves (they change by up to half the largest in one step here).
 TEST(NeighbourList, ARebuildCarriesEachContactsTangentialForceToTheSamePair) {
-    demlab::assembly::Random rng(2024);
-    std::vector<Disk> disks;
-    for (int j = 0; j < 20; ++j)
-        for (int i = 0; i < 5; ++i)
-            disks.push_back({1.0 * i + 0.5 + rng.uniform(-0.04, 0.04),
-                             1.0 * j + 0.5 + rng.uniform(-0.04, 0.04), rng.uniform(0.48, 0.53)});
-    const ContactLaw law{800.0, 800.0, 0.5, 0.0, false};
-    Numerics num;
-    num.dt = 0.1 * std::sqrt(M_PI * 0.48 * 0.48 / 800.0);
-    Simulation sim(disks, Cell(5.0, 20.0), law, num);
-    num.skin = 2.5 * num.skin;
-    Simulation twin(disks, Cell(5.0, 20.0), law, num);
+    Simulation sim = demlab::test::jittered_lattice_100();
+    Simulation twin = demlab::test::jittered_lattice_100(2.5);
     for (Simulation* s : {&sim, &twin}) demlab::test::shear_at_constant_sigma22(*s, 1e-3);
     using Key = std::pair<std::int32_t, std::int32_t>;
     auto tangential = [](const Simulation& s) {

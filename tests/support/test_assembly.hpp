@@ -11,6 +11,7 @@
 #include <string>
 
 #include "assembly/generator.hpp"
+#include "assembly/random.hpp"
 
 namespace demlab::test {
 
@@ -65,6 +66,23 @@ inline void shear_at_constant_sigma22(dem::Simulation& sim, double rate) {
     c.gain = 0.05;
     c.max_rate = 10.0 * std::abs(rate);
     sim.set_local_damping(0.1);  // the quasi-static default (assemblies are made with 0.7)
+}
+
+/// The golden regression's packing (tests/golden/shear_100.json): 100 disks on a jittered 5 x 20
+/// lattice (seed 2024), kn = kt = 800, friction 0.5, in a fixed 5 x 20 cell, at a tenth of the
+/// lightest disk's contact time; skin_scale widens the Verlet skin (the physics is the same).
+inline dem::Simulation jittered_lattice_100(double skin_scale = 1.0) {
+    assembly::Random rng(2024);
+    std::vector<dem::Disk> disks;
+    for (int j = 0; j < 20; ++j)
+        for (int i = 0; i < 5; ++i)
+            disks.push_back({1.0 * i + 0.5 + rng.uniform(-0.04, 0.04),
+                             1.0 * j + 0.5 + rng.uniform(-0.04, 0.04), rng.uniform(0.48, 0.53)});
+    const dem::ContactLaw law{800.0, 800.0, 0.5, 0.0, false};
+    dem::Numerics num;
+    num.dt = 0.1 * std::sqrt(M_PI * 0.48 * 0.48 / 800.0);
+    num.skin *= skin_scale;
+    return dem::Simulation(disks, dem::Cell(5.0, 20.0), law, num);
 }
 
 }  // namespace demlab::test
