@@ -11,26 +11,30 @@ namespace demlab::dem::kernel {
 namespace generic {
 const KernelFn (&table())[kLawVariants][2];
 const IntegrateFn (&integrate_table())[2][2];
+const HatSumFn (&hat_sum_table())[2];
 }  // namespace generic
 #if DEMLAB_X86_KERNELS
 namespace avx2 {
 const KernelFn (&table())[kLawVariants][2];
 const IntegrateFn (&integrate_table())[2][2];
+const HatSumFn (&hat_sum_table())[2];
 }  // namespace avx2
 namespace avx512 {
 const KernelFn (&table())[kLawVariants][2];
 const IntegrateFn (&integrate_table())[2][2];
+const HatSumFn (&hat_sum_table())[2];
 }  // namespace avx512
 #endif
 
 namespace {
 IsaKernels make(const char* name, const KernelFn (&t)[kLawVariants][2],
-                const IntegrateFn (&integrate)[2][2]) {
-    IsaKernels k{name, {}, {}};
+                const IntegrateFn (&integrate)[2][2], const HatSumFn (&hat)[2]) {
+    IsaKernels k{name, {}, {}, {}};
     for (int v = 0; v < kLawVariants; ++v)
         for (int e = 0; e < 2; ++e) k.fn[v][e] = t[v][e];
     for (int d = 0; d < 2; ++d)
         for (int b = 0; b < 2; ++b) k.integrate[d][b] = integrate[d][b];
+    for (int t = 0; t < 2; ++t) k.hat_sums[t] = hat[t];
     return k;
 }
 
@@ -41,11 +45,13 @@ std::vector<IsaKernels> detect() {
     // The avx512 kernel is compiled with F, DQ and VL (masked compares and 256-bit forms).
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
         __builtin_cpu_supports("avx512vl"))
-        out.push_back(make("avx512", avx512::table(), avx512::integrate_table()));
+        out.push_back(
+            make("avx512", avx512::table(), avx512::integrate_table(), avx512::hat_sum_table()));
     if (__builtin_cpu_supports("avx2"))
-        out.push_back(make("avx2", avx2::table(), avx2::integrate_table()));
+        out.push_back(make("avx2", avx2::table(), avx2::integrate_table(), avx2::hat_sum_table()));
 #endif
-    out.push_back(make("generic", generic::table(), generic::integrate_table()));
+    out.push_back(
+        make("generic", generic::table(), generic::integrate_table(), generic::hat_sum_table()));
     return out;
 }
 

@@ -9,6 +9,7 @@
 // min and max are exactly rounded: every instruction set gives the same bits (tested).
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string_view>
 
@@ -65,6 +66,35 @@ struct DisplacementPeaks {
 /// Advances the batch one step; returns its displacement peaks.
 using IntegrateFn = DisplacementPeaks (*)(const StepConstants&, const ParticleBatch&);
 
+/// The body-force controller's node sums (METHOD §1.3): m nodes at heights (j + 0.5) / m of the
+/// periodic cell, each particle shared between the node below it, j0, and the one above,
+/// j0 + 1 (mod m), by linear hat weights 1 - w and w.
+struct NodeSums {
+    double m = 0.0, mu = 0.0, m_touching = 0.0, mv = 0.0;  // mass, mass u1; the same over touching
+};
+
+/// One particle block, read where the simulation keeps it: `kin` (kKinStride doubles a particle:
+/// reduced sx, sy, then vx), image counters, reference positions, masses and touching flags (1/0;
+/// null: every particle counts). The fluctuation displacement is
+/// u1 = l1 (sx + imx) + offset (sy + imy) - (f11 refx + f12 refy), the cell's map hoisted.
+struct HatBatch {
+    std::size_t n = 0;
+    int nodes = 0;
+    const double* kin;
+    const std::int32_t *imx, *imy;
+    const double *refx, *refy, *mass, *touching;
+    double l1, offset, f11, f12;
+    double *u, *v;       // scratch of n: u1 and the velocity vx
+    std::int32_t* node;  // out: j0 per particle
+    double* weight;      // out: w per particle
+    NodeSums* sums;      // `nodes` entries; the block's sums are added to [lo, hi]
+};
+struct NodeRange {
+    int lo, hi;  // nodes the block reached (hi < lo: none)
+};
+/// The same bits on every instruction set, and for a given block whatever the thread count.
+using HatSumFn = NodeRange (*)(const HatBatch&);
+
 enum class LawVariant { plain = 0, damped = 1, lammps = 2, lammps_damped = 3 };
 constexpr int kLawVariants = 4;
 
@@ -75,6 +105,7 @@ struct IsaKernels {
     const char* isa;
     KernelFn fn[kLawVariants][2];
     IntegrateFn integrate[2][2];  ///< [damped][body forces]
+    HatSumFn hat_sums[2];         ///< [with touching flags]
 };
 
 /// The instruction sets this CPU can run, most capable first. Never empty (baseline x86-64).

@@ -157,35 +157,62 @@ Vec2 Simulation::fluctuation_displacement(std::size_t i) const {
     return {u.x - (f11 * refx_[i] + f12 * refy_[i]), u.y - f22 * refy_[i]};
 }
 
+std::pair<double, double> Simulation::affine_x1_map() const {
+    const Cell& r = ref_cell_;
+    const double f11 = cell_.l1() / r.l1();
+    return {f11, (cell_.shear() * cell_.l2() - f11 * r.shear() * r.l2()) / r.l2()};
+}
+
 void Simulation::horizontal_fluctuations(std::span<double> s2, std::span<double> u1,
                                          std::span<double> v1) const {
     if (s2.size() != size() || u1.size() != size() || v1.size() != size())
         throw std::invalid_argument("horizontal_fluctuations: spans must have size() elements");
-    horizontal_fluctuations(0, size(), s2, u1, v1);
-}
-
-void Simulation::horizontal_fluctuations(std::size_t first, std::size_t last, std::span<double> s2,
-                                         std::span<double> u1, std::span<double> v1) const {
-    if (first > last || last > size())
-        throw std::invalid_argument("horizontal_fluctuations: need first <= last <= size()");
-    const std::size_t n = last - first;
-    if (s2.size() != n || u1.size() != n || v1.size() != n)
-        throw std::invalid_argument(
-            "horizontal_fluctuations: spans must have last - first elements");
     // The same expressions as height_fraction, unwrapped_position and fluctuation_displacement,
     // with the cell's constants hoisted (the results are the same to the bit).
-    const Cell& r = ref_cell_;
-    const double f11 = cell_.l1() / r.l1();
-    const double f12 = (cell_.shear() * cell_.l2() - f11 * r.shear() * r.l2()) / r.l2();
+    const auto [f11, f12] = affine_x1_map();
     const double l1 = cell_.l1(), off = cell_.offset();
-    for (std::size_t k = 0; k < n; ++k) {
-        const std::size_t i = first + k;
+    for (std::size_t i = 0; i < size(); ++i) {
         const Kinematics& p = kin_[i];
-        s2[k] = p.sy - floor_int(p.sy);  // sy is within a skin of [0, 1)
+        s2[i] = p.sy - floor_int(p.sy);  // sy is within a skin of [0, 1)
         const double ux = l1 * (p.sx + imx_[i]) + off * (p.sy + imy_[i]);
-        u1[k] = ux - (f11 * refx_[i] + f12 * refy_[i]);
-        v1[k] = p.vx;
+        u1[i] = ux - (f11 * refx_[i] + f12 * refy_[i]);
+        v1[i] = p.vx;
     }
+}
+
+kernel::NodeRange Simulation::hat_node_sums(std::size_t block, int nodes,
+                                            std::span<std::int32_t> node, std::span<double> weight,
+                                            std::span<kernel::NodeSums> sums) const {
+    if (node.size() != size() || weight.size() != size() || nodes < 1 ||
+        sums.size() != static_cast<std::size_t>(nodes))
+        throw std::invalid_argument(
+            "hat_node_sums: node and weight need size() elements, sums `nodes` >= 1");
+    const auto [first, last] = particle_block(block);
+    const std::size_t n = last - first;
+    thread_local std::vector<double> u, v;  // per-thread scratch: stays in cache for pass two
+    u.resize(n);
+    v.resize(n);
+    const auto [f11, f12] = affine_x1_map();  // as in horizontal_fluctuations
+    const bool flags = !touching_.empty();
+    const kernel::HatBatch batch{n,
+                                 nodes,
+                                 reinterpret_cast<const double*>(kin_.data() + first),
+                                 imx_.data() + first,
+                                 imy_.data() + first,
+                                 refx_.data() + first,
+                                 refy_.data() + first,
+                                 mass_.data() + first,
+                                 flags ? touching_.data() + first : nullptr,
+                                 cell_.l1(),
+                                 cell_.offset(),
+                                 f11,
+                                 f12,
+                                 u.data(),
+                                 v.data(),
+                                 node.data() + first,
+                                 weight.data() + first,
+                                 sums.data()};
+    return kernel::selected_kernels().hat_sums[flags ? 1 : 0](batch);
 }
 
 Vec2 Simulation::displacement(std::size_t i) const {

@@ -26,6 +26,7 @@
 
 #include "dem/cell.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/pair_kernel.hpp"
 
 namespace demlab::dem {
 
@@ -192,10 +193,12 @@ class Simulation {
     /// controller needs these every step; per-particle calls cost as much as the force loop.
     void horizontal_fluctuations(std::span<double> s2, std::span<double> u1,
                                  std::span<double> v1) const;
-    /// The same for the particles [first, last) only, into spans of last - first (entry k is
-    /// particle first + k): one block's share in for_each_particle_block.
-    void horizontal_fluctuations(std::size_t first, std::size_t last, std::span<double> s2,
-                                 std::span<double> u1, std::span<double> v1) const;
+    /// The body-force controller's node sums over particle block b (kernel::HatBatch: the same u1
+    /// and v1 as horizontal_fluctuations, the touching flags once body forces are enabled), with
+    /// each particle's lower node and weight into node[i], weight[i] for i in the block.
+    kernel::NodeRange hat_node_sums(std::size_t block, int nodes, std::span<std::int32_t> node,
+                                    std::span<double> weight,
+                                    std::span<kernel::NodeSums> sums) const;
     /// The cell when set_reference() was called (gamma = 0 of the experiment).
     const Cell& reference_cell() const { return ref_cell_; }
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
@@ -257,6 +260,8 @@ class Simulation {
     double bytes_per_particle() const;
 
   private:
+    /// F = h h_ref^-1's first row (f11, f12): x1 of the affine image of a reference position.
+    std::pair<double, double> affine_x1_map() const;
     template <class IO, class Sim>
     friend void checkpoint_fields(IO& io, Sim& s, std::uint32_t version);
     Simulation() = default;

@@ -15,7 +15,8 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
     auto zeros = [m] { return std::vector<double>(static_cast<std::size_t>(m), 0.0); };
     p.centre = zeros();
     for (int k = 0; k < m; ++k) p.centre[k] = (k + 0.5) * h;
-    p.count = p.u1 = p.u2 = p.u1_fluct = p.sigma21_strip = p.sigma21_surface = p.body_force = p.net_force = zeros();
+    p.count = p.u1 = p.u2 = p.u1_fluct = p.sigma21_strip = p.sigma21_surface = p.body_force =
+        p.net_force = zeros();
     p.rotation_mean = p.rotation_std = p.spin_std = p.spin_mean = zeros();
     std::vector<double> mass = zeros(), rot2 = zeros(), spin2 = zeros(), bsum = zeros(),
                         fsum = zeros();
@@ -48,8 +49,8 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
     sim.visit_contacts([&](const dem::Simulation::ContactVisit& c) {
         const double dist = std::hypot(c.dx, c.dy);
         const double ny = c.dy / dist;
-        p.sigma21_strip[slice_of[c.i]] += c.li * ny * c.fx;   // (x^c - x^i)_2 f_on_i,1
-        p.sigma21_strip[slice_of[c.j]] += c.lj * ny * c.fx;   // (x^c - x^j)_2 f_on_j,1, f_on_j = -f
+        p.sigma21_strip[slice_of[c.i]] += c.li * ny * c.fx;  // (x^c - x^i)_2 f_on_i,1
+        p.sigma21_strip[slice_of[c.j]] += c.lj * ny * c.fx;  // (x^c - x^j)_2 f_on_j,1, f_on_j = -f
         // Lower particle, upper particle, and the force on the lower one from the upper one. The
         // boundaries crossed are counted from the slice indices themselves, so that crossing and
         // slice membership agree exactly (the slab balance is then an identity).
@@ -75,8 +76,10 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
             const double c = p.count[k];
             p.rotation_mean[k] /= c;
             p.spin_mean[k] /= c;
-            p.rotation_std[k] = std::sqrt(std::max(0.0, rot2[k] / c - p.rotation_mean[k] * p.rotation_mean[k]));
-            p.spin_std[k] = std::sqrt(std::max(0.0, spin2[k] / c - p.spin_mean[k] * p.spin_mean[k]));
+            p.rotation_std[k] =
+                std::sqrt(std::max(0.0, rot2[k] / c - p.rotation_mean[k] * p.rotation_mean[k]));
+            p.spin_std[k] =
+                std::sqrt(std::max(0.0, spin2[k] / c - p.spin_mean[k] * p.spin_mean[k]));
         }
     }
     // Slab balance for slice k (between boundaries k and k+1).
@@ -85,6 +88,29 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
         const double r = jump - (fsum[k] - bsum[k]) / p.l1;
         p.slab_residual_max = std::max(p.slab_residual_max, std::abs(r));
     }
+    return p;
+}
+
+SliceFluctuations measure_slice_fluctuations(const dem::Simulation& sim, int slices) {
+    SliceFluctuations p;
+    const int m = std::max(1, slices);
+    p.slices = m;
+    p.l2 = sim.cell().l2();
+    const double h = p.l2 / m;
+    p.centre.resize(static_cast<std::size_t>(m));
+    for (int k = 0; k < m; ++k) p.centre[k] = (k + 0.5) * h;
+    p.count.assign(static_cast<std::size_t>(m), 0.0);
+    p.u1_fluct.assign(static_cast<std::size_t>(m), 0.0);
+    std::vector<double> mass(static_cast<std::size_t>(m), 0.0);
+    for (std::size_t i = 0; i < sim.size(); ++i) {  // measure_slices' expressions and order
+        const int k = std::min(m - 1, static_cast<int>(sim.height_fraction(i) * m));
+        const double mi = sim.mass(i);
+        p.count[k] += 1.0;
+        mass[k] += mi;
+        p.u1_fluct[k] += mi * sim.fluctuation_displacement(i).x;
+    }
+    for (int k = 0; k < m; ++k)
+        if (mass[k] > 0.0) p.u1_fluct[k] /= mass[k];
     return p;
 }
 

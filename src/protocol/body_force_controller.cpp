@@ -4,7 +4,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "dem/floor_int.hpp"
 #include "measure/bin_average.hpp"
 
 namespace demlab::protocol {
@@ -13,7 +12,8 @@ BodyForceController::BodyForceController(const ControllerParams& params, double 
     : params_(params), omega_(params.omega_c / t_c) {
     if (!(params.node_spacing >= 0.25))
         throw std::invalid_argument("numerics.body_force.node_spacing must be >= 0.25");
-    if (params.update_interval < 1) throw std::invalid_argument("numerics.body_force.update_interval must be >= 1");
+    if (params.update_interval < 1)
+        throw std::invalid_argument("numerics.body_force.update_interval must be >= 1");
     const int nodes = std::max(4, static_cast<int>(std::lround(l2 / params.node_spacing)));
     integral_.assign(static_cast<std::size_t>(nodes), 0.0);
     set_profile(0, 0.0);
@@ -33,45 +33,10 @@ void BodyForceController::set_profile(int n, double phi) {
 
 void BodyForceController::accumulate_block(const dem::Simulation& sim, std::size_t block) const {
     const int m = static_cast<int>(integral_.size());
-    const auto [first, last] = sim.particle_block(block);
-    // The cell carries A x2: only the displacement relative to the cell's affine map counts.
-    // Per-thread scratch of one block: it stays in cache between the two loops.
-    thread_local std::vector<double> height, u, v;
-    height.resize(last - first);
-    u.resize(last - first);
-    v.resize(last - first);
-    sim.horizontal_fluctuations(first, last, height, u, v);
-    const auto touching = sim.touching();  // empty until the body forces are enabled
     BlockPart& part = parts_[block];
-    NodeSums* node = part.node.data();
-    int lo = m, hi = -1;
-    for (std::size_t i = first; i < last; ++i) {
-        const std::size_t k = i - first;
-        const double s = height[k] * m;             // in [0, m)
-        const int below = dem::floor_int(s - 0.5);  // nodes at (j + 0.5) / m: in [-1, m-1]
-        const double w_hi = s - 0.5 - below;        // weight of node below + 1
-        const int j0 = below < 0 ? m - 1 : below;
-        const int j1 = j0 + 1 == m ? 0 : j0 + 1;
-        node_of_[i] = j0;
-        weight_[i] = w_hi;
-        lo = std::min({lo, j0, j1});
-        hi = std::max({hi, j0, j1});
-        const double mi = sim.mass(i);
-        const double m0 = (1.0 - w_hi) * mi, m1 = w_hi * mi;
-        NodeSums& a = node[j0];
-        NodeSums& b = node[j1];
-        a.m += m0;
-        b.m += m1;
-        a.mu += m0 * u[k];
-        b.mu += m1 * u[k];
-        // The velocity error is the damping term: it counts the particles the forces act on (see
-        // apply()).
-        const double t = touching.empty() ? 1.0 : touching[i];
-        a.m_touching += t * m0;
-        b.m_touching += t * m1;
-        a.mv += t * m0 * v[k];
-        b.mv += t * m1 * v[k];
-    }
+    // The cell carries A x2: only the displacement relative to the cell's affine map counts. The
+    // velocity error is the damping term: it counts the particles the forces act on (apply()).
+    const auto [lo, hi] = sim.hat_node_sums(block, m, node_of_, weight_, part.node);
     part.lo = lo;
     part.hi = hi;
 }

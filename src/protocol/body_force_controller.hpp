@@ -16,6 +16,7 @@
 #include <span>
 #include <vector>
 
+#include "dem/pair_kernel.hpp"
 #include "dem/simulation.hpp"
 
 namespace demlab::protocol {
@@ -54,9 +55,7 @@ public:
 private:
     /// Hat-weighted sums at one node: mass and mass u1 over every particle, mass and mass v1 over
     /// those in contact (sim.touching()).
-    struct NodeSums {
-        double m = 0.0, mu = 0.0, m_touching = 0.0, mv = 0.0;
-    };
+    using NodeSums = dem::kernel::NodeSums;
     /// One particle block's share (dem::Simulation::particle_blocks): its node sums over the
     /// nodes [lo, hi] it reached (a block is a horizontal strip, so a few nodes; the others stay
     /// zero), and its part of the force sums. Summed over the blocks in block order, the results

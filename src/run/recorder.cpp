@@ -54,7 +54,9 @@ constexpr Column kProfiles2d[] = {
     {"u1", "D50", "mass-weighted mean horizontal displacement from the reference"},
     {"u2", "D50", "mass-weighted mean vertical displacement from the reference"},
     {"u1_fluct", "D50", "mean u1 relative to the cell's affine map"},
-    {"u1_fluct_target", "D50", "slice mean of the imposed B cos(2 pi n x2/l2 - phi): sinc(pi n / slices) times its centre value"},
+    {"u1_fluct_target", "D50",
+     "slice mean of the imposed B cos(2 pi n x2/l2 - phi): sinc(pi n / slices) times its centre "
+     "value"},
     {"gamma_imposed", "1", "imposed gamma = A - B k sin(theta), k = 2 pi n / l2"},
     {"gamma_p_imposed", "1/D50", "imposed gamma' = -B k^2 cos(theta)"},
     {"gamma_pp_imposed", "1/D50^2", "imposed gamma'' = B k^3 sin(theta)"},
@@ -71,7 +73,9 @@ constexpr Column kProfiles2d[] = {
     {"count", "1", "particles in the slice"},
 };
 
-double imposed_u(double B, int n, double phi, double s) { return B * std::cos(2.0 * M_PI * n * s - phi); }
+double imposed_u(double B, int n, double phi, double s) {
+    return B * std::cos(2.0 * M_PI * n * s - phi);
+}
 
 // The target as a slice measures it: the mean of the imposed profile over the slice.
 double imposed_slice_mean(double B, int n, double phi, double s, int slices) {
@@ -109,7 +113,8 @@ bool Recorder::record_due(const dem::Simulation& sim, const Instant& now,
     const double eps = 1e-12;
     if (now.lambda + eps >= next_timeseries_) {
         write_timeseries(sim, now, controller);
-        while (next_timeseries_ <= now.lambda + eps) next_timeseries_ += spec_.outputs.timeseries_interval;
+        while (next_timeseries_ <= now.lambda + eps)
+            next_timeseries_ += spec_.outputs.timeseries_interval;
         wrote = true;
     }
     if (force_profile || now.lambda + eps >= next_profile_) {
@@ -122,7 +127,8 @@ bool Recorder::record_due(const dem::Simulation& sim, const Instant& now,
         wrote = true;
     }
     const auto& snaps = spec_.outputs.snapshots;
-    while (now.stage == 0 && next_snapshot_ < snaps.size() && now.lambda + eps >= snaps[next_snapshot_]) {
+    while (now.stage == 0 && next_snapshot_ < snaps.size() &&
+           now.lambda + eps >= snaps[next_snapshot_]) {
         write_snapshot(sim, now, static_cast<int>(next_snapshot_));
         ++next_snapshot_;
         wrote = true;
@@ -138,7 +144,8 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
     // Tracking error of the constraint at the RVE (slice) scale.
     double tracking = 0.0, nodes = 0.0;
     if (controller) {
-        const measure::SliceProfiles p = measure::measure_slices(sim, spec_.outputs.slices);
+        const measure::SliceFluctuations p =
+            measure::measure_slice_fluctuations(sim, spec_.outputs.slices);
         const double amp = std::abs(now.A) * sim.cell().l2() + std::abs(now.B);
         // Relative to the packing's mean displacement: a rigid translation is not an error.
         double mass = 0.0, mean = 0.0;
@@ -150,7 +157,8 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
         double worst = 0.0;
         for (int k = 0; k < p.slices; ++k)
             worst = std::max(worst, std::abs(p.u1_fluct[k] - mean -
-                                             imposed_slice_mean(now.B, now.n, now.phi, p.centre[k] / p.l2, p.slices)));
+                                             imposed_slice_mean(now.B, now.n, now.phi,
+                                                                p.centre[k] / p.l2, p.slices)));
         tracking = amp > 0.0 ? worst / amp : 0.0;
         nodes = amp > 0.0 ? controller->node_tracking_error(sim, now.B) / amp : 0.0;
         // Judged once the amplitude has grown beyond the particle-scale noise of an RVE mean
@@ -229,9 +237,11 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
         const double x2 = p.centre[i];
         const double th = k * x2 - now.phi;
         const double du1 = (p.u1_fluct[wrap(i + 1)] - p.u1_fluct[wrap(i - 1)]) / (2 * h);
-        const double d2u1 = (p.u1_fluct[wrap(i + 1)] - 2 * p.u1_fluct[i] + p.u1_fluct[wrap(i - 1)]) / (h * h);
+        const double d2u1 =
+            (p.u1_fluct[wrap(i + 1)] - 2 * p.u1_fluct[i] + p.u1_fluct[wrap(i - 1)]) / (h * h);
         const double d3u1 = (p.u1_fluct[wrap(i + 2)] - 2 * p.u1_fluct[wrap(i + 1)] +
-                             2 * p.u1_fluct[wrap(i - 1)] - p.u1_fluct[wrap(i - 2)]) / (2 * h * h * h);
+                             2 * p.u1_fluct[wrap(i - 1)] - p.u1_fluct[wrap(i - 2)]) /
+                            (2 * h * h * h);
         const double vals[] = {x2,
                                p.u1[i],
                                p.u2[i],
@@ -258,7 +268,8 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
     const double scalars[] = {static_cast<double>(now.step), now.gamma, now.lambda,
                               static_cast<double>(now.stage), now.B};
     const char* names[] = {"step", "gamma", "lambda", "stage", "B"};
-    for (int q = 0; q < 5; ++q) w_.append_row(std::string("/profiles/") + names[q], std::span(&scalars[q], 1));
+    for (int q = 0; q < 5; ++q)
+        w_.append_row(std::string("/profiles/") + names[q], std::span(&scalars[q], 1));
     for (std::size_t q = 0; q < std::size(kProfiles2d); ++q)
         w_.append_row(std::string("/profiles/") + kProfiles2d[q].name, rows[q]);
 }
@@ -298,10 +309,15 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
     w_.write_array(g + "/x", x, {n}, {"D50", "x1 of the disk centre (wrapped into the cell)"});
     w_.write_array(g + "/y", y, {n}, {"D50", "x2 of the disk centre (wrapped into the cell)"});
     w_.write_array(g + "/r", r, {n}, {"D50", "disk radius"});
-    w_.write_array(g + "/u1", u1, {n}, {"D50", "horizontal displacement from the reference (unwrapped)"});
-    w_.write_array(g + "/u2", u2, {n}, {"D50", "vertical displacement from the reference (unwrapped)"});
-    w_.write_array(g + "/rotation", rot, {n}, {"rad", "rotation since the reference, counter-clockwise +"});
-    if (body) w_.write_array(g + "/body_force", bx, {n}, {"p0 D50", "horizontal body force b1 on the particle"});
+    w_.write_array(g + "/u1", u1, {n},
+                   {"D50", "horizontal displacement from the reference (unwrapped)"});
+    w_.write_array(g + "/u2", u2, {n},
+                   {"D50", "vertical displacement from the reference (unwrapped)"});
+    w_.write_array(g + "/rotation", rot, {n},
+                   {"rad", "rotation since the reference, counter-clockwise +"});
+    if (body)
+        w_.write_array(g + "/body_force", bx, {n},
+                       {"p0 D50", "horizontal body force b1 on the particle"});
     if (spec_.outputs.contact_forces) {
         const auto cf = sim.contact_forces();
         const std::size_t c = cf.size();
@@ -317,8 +333,10 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
         }
         w_.write_array(g + "/contacts/i", ci, {c}, {"1", "particle id of the first disk"});
         w_.write_array(g + "/contacts/j", cj, {c}, {"1", "particle id of the second disk"});
-        w_.write_array(g + "/contacts/fn", fn, {c}, {"p0 D50", "normal force (compressive +) on i"});
-        w_.write_array(g + "/contacts/ft", ft, {c}, {"p0 D50", "tangential force on i along t = (-ny, nx)"});
+        w_.write_array(g + "/contacts/fn", fn, {c},
+                       {"p0 D50", "normal force (compressive +) on i"});
+        w_.write_array(g + "/contacts/ft", ft, {c},
+                       {"p0 D50", "tangential force on i along t = (-ny, nx)"});
         w_.write_array(g + "/contacts/nx", nx, {c}, {"1", "unit normal from i to j, x1"});
         w_.write_array(g + "/contacts/ny", ny, {c}, {"1", "unit normal from i to j, x2"});
     }

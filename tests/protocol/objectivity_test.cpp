@@ -183,6 +183,21 @@ TEST(BodyForceTracking, NodeErrorIsTheWorstHatMeanDeviationFromTheTarget) {
     EXPECT_NEAR(a.controller.node_tracking_error(a.sim, B), worst, 1e-12 * B);
 }
 
+// The slice-scale tracking error of every time-series row reads the light pass; the payload's
+// profiles read measure_slices. Both must see the same slice means, to the bit.
+TEST(BodyForceTracking, TheLightSlicePassGivesMeasureSlicesDisplacementsToTheBit) {
+    ::Run a(base_scene(), Transform::none);
+    a.sim.run(100);
+    const auto full = measure::measure_slices(a.sim, kSlices);
+    const auto light = measure::measure_slice_fluctuations(a.sim, kSlices);
+    ASSERT_EQ(light.slices, full.slices);
+    EXPECT_EQ(light.l2, full.l2);
+    EXPECT_EQ(light.centre, full.centre);
+    EXPECT_EQ(light.count, full.count);
+    EXPECT_EQ(light.u1_fluct, full.u1_fluct);
+    EXPECT_GT(*std::max_element(light.u1_fluct.begin(), light.u1_fluct.end()), 0.0);
+}
+
 // Rattlers: a particle that no contact pushed in the last step gets no body force (a pushed one
 // took the command's noise as a random walk in velocity across its cage), the others keep theirs,
 // and the forces still sum to zero. The contacts are read independently, from the contact list.
