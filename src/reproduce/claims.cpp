@@ -1,5 +1,6 @@
 #include "reproduce/claims.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -218,12 +219,79 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
                 "cannot be thicker than a fraction of the cell height (the paper's: 134 D50)";
         for (Claim* c : {&sp, &th, &fr, &band}) out.push_back(std::move(*c));
     }
-    for (const char* q :
-         {"dilation rate independent of γ' and γ'' (abstract, §5.4)",
-          "mean particle rotation equals the mean-field rotation (abstract, §5.5)"}) {
-        Claim c = make_claim(q, "", "qualitative");
-        c.note = "not part of this reproduction's campaign";
-        out.push_back(c);
+    {
+        // Series III's local responses (§5.4–§5.6, measure_series_iii_local.cpp).
+        const SeriesIIILocal& l = m.series_iii_local;
+        const std::string per_run = std::to_string(l.rotation_ratio.n) + " Series III runs";
+        Claim rot =
+            from_estimate("median particle rotation / mean-field rotation −γ/2, Series III slices",
+                          "abstract, §5.5", "nearly equal (ratio 1)", 1.0, 1.0, l.rotation_ratio,
+                          per_run + "; per run, least squares over its slices at 0.99 γmax");
+        const std::string spins =
+            std::to_string(l.spin_ratio.n) +
+            " Series III runs; rotation increments over the last 3 % of each run, per run the "
+            "median over its strongly strained slices";
+        Claim spin =
+            from_estimate("standard deviation of particle spins / mean-field spin, Series III",
+                          "§5.5", "about 12", 12.0, 12.0, l.spin_ratio, spins);
+        Claim robust = from_estimate(
+            "robust spread (1.4826 × MAD) of particle spins / mean-field spin, Series III", "§5.5",
+            "about 12 (as a standard deviation)", 12.0, 12.0, l.spin_ratio_robust, spins);
+        rot.note = spin.note = robust.note = l.why_not_rotation;
+        if (rot.note.empty())
+            rot.note =
+                "the slice mean is no estimate at ~30 particles a slice: a freely spinning "
+                "rattler moves it by more than the mean-field rotation";
+        if (spin.note.empty())
+            spin.note = "heavy-tailed: rattlers spin freely (see the robust spread)";
+        out.push_back(rot), out.push_back(spin), out.push_back(robust);
+        const std::string groups = std::to_string(l.strengths.size()) +
+                                   " slices reaching γ = 4 %, as deviations from the means of " +
+                                   std::to_string(l.strength_groups) + " groups (n, |γ'/γ| bin)";
+        Claim corr = make_claim("correlation of local strengths σ21 at γ = 1 % and 4 %, Series III",
+                                "§5.6, Fig. scatter_shear", "0.54 (96 samples of ~70 particles)",
+                                0.54, 0.54);
+        Claim spread = make_claim(
+            "spread of local strengths at 4 % / at 1 % (sd about the group means), Series III",
+            "§5.6", "the range grows with strain: > 1", 1.0, inf);
+        if (l.strength_correlation) {
+            const auto& r = *l.strength_correlation;
+            corr.measured = spread.measured = true;
+            corr.value = r.r, corr.standard_error = r.standard_error();
+            corr.t_critical = spread.t_critical = 1.959963984540054;  // Fisher z: normal
+            corr.samples = spread.samples = r.n;
+            corr.samples_text = spread.samples_text = groups;
+            corr.note = "95 % interval from Fisher's z: [" + std::to_string(r.lo).substr(0, 5) +
+                        ", " + std::to_string(r.hi).substr(0, 5) + "]";
+            spread.value = l.strength_sd_4 / l.strength_sd_1;
+            // ln of a ratio of two correlated spreads: variance (1 − r²)/dof.
+            const double dof = std::max(1, r.n - l.strength_groups);
+            spread.standard_error = spread.value * std::sqrt((1.0 - r.r * r.r) / dof);
+        } else {
+            corr.note = spread.note = l.why_not_strength;
+        }
+        out.push_back(corr), out.push_back(spread);
+
+        for (const auto& [fit, what] : {std::pair{&l.dilation_vs_p, "|γ'D50/γ|"},
+                                        std::pair{&l.dilation_vs_pp, "γ''D50²/γ"}}) {
+            Claim d = make_claim(std::string("slope of the local dilation rate dεv/dγ against ") +
+                                     what + ", Series III",
+                                 "abstract, §5.4", "minimal dependence (slope ≈ 0)", 0.0, 0.0);
+            if (*fit) {
+                const auto& f = **fit;
+                d.measured = true;
+                d.value = f.b, d.standard_error = f.se_b, d.t_critical = f.t_critical;
+                d.samples = f.n;
+                d.samples_text = std::to_string(f.n) + " folded slices";
+                char buf[96];
+                std::snprintf(buf, sizeof buf, "mean dilation rate %.3g ± %.2g",
+                              l.dilation_rate.mean, l.dilation_rate.standard_error);
+                d.note = buf;
+            } else {
+                d.note = l.why_not_dilation;
+            }
+            out.push_back(d);
+        }
     }
     for (auto& c : out) judge(c);
     return out;

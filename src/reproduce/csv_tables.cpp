@@ -62,6 +62,27 @@ void write_csv_tables(const Measurements& m, const std::filesystem::path& dir) {
             o << '\n';
         }
     }
+    const SeriesIIILocal& l = m.series_iii_local;
+    {
+        auto o = open_csv(dir / "rotations.csv");
+        o << "n,phi,height,rotation_median,mean_field_rotation\n";
+        for (const auto& r : l.rotations)
+            o << r.n << ',' << r.phi << ',' << r.height << ',' << r.rotation_median << ','
+              << r.mean_field << '\n';
+    }
+    {
+        auto o = open_csv(dir / "strengths.csv");
+        o << "n,ratio_p,sigma21_at_1,sigma21_at_4,deviation_1,deviation_4\n";
+        for (const auto& s : l.strengths)
+            o << s.n << ',' << s.ratio_p << ',' << s.at_1 << ',' << s.at_4 << ',' << s.deviation_1
+              << ',' << s.deviation_4 << '\n';
+    }
+    {
+        auto o = open_csv(dir / "sigma21_plane.csv");
+        o << "n,gamma,gamma_p,sigma21\n";
+        for (const auto& p : l.plane)
+            o << p.n << ',' << p.gamma << ',' << p.gamma_p << ',' << p.sigma21 << '\n';
+    }
     {
         auto o = open_csv(dir / "table2.csv");
         o << "gamma_o";

@@ -17,7 +17,8 @@ std::string quoted(const std::string& s) {
 }  // namespace
 
 std::vector<std::string> figure_stems(const std::string& prefix) {
-    return {prefix + "-series-ii", prefix + "-series-iii", prefix + "-small-strain"};
+    return {prefix + "-series-ii",     prefix + "-series-iii", prefix + "-small-strain",
+            prefix + "-sigma21-plane", prefix + "-rotations",  prefix + "-strengths"};
 }
 
 FigureResult make_figures(const std::filesystem::path& csv_dir,

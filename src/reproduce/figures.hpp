@@ -15,7 +15,8 @@ struct FigureResult {
     std::vector<std::filesystem::path> files;  ///< PNG and SVG written
 };
 
-/// Figure stems written: <prefix>-series-ii, -series-iii, -small-strain (each .png and .svg).
+/// Figure stems written: <prefix>-series-ii, -series-iii, -small-strain, -sigma21-plane,
+/// -rotations, -strengths (each .png and .svg).
 std::vector<std::string> figure_stems(const std::string& prefix);
 
 FigureResult make_figures(const std::filesystem::path& csv_dir,

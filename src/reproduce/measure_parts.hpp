@@ -24,6 +24,10 @@ SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
                                  const ScaleSettings& s);
 SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesII& reference,
                              const ScaleSettings& s);
+/// Rotations, spins, the spread of strengths and dilatancy of the Series III runs; `edges_p`
+/// are SeriesIII's |γ'/γ| bins (the strength groups).
+SeriesIIILocal measure_series_iii_local(const std::vector<PayloadData>& runs,
+                                        const std::vector<double>& edges_p);
 SeriesIV measure_series_iv(const std::vector<PayloadData>& runs);
 
 }  // namespace demlab::reproduce

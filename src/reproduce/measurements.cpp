@@ -55,6 +55,7 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
     m.series_ii = measure_series_ii(ii, plan.settings);
     m.small_strain = measure_small_strain(moduli_ii, moduli_iii, plan.settings);
     m.series_iii = measure_series_iii(iii, m.series_ii, plan.settings);
+    m.series_iii_local = measure_series_iii_local(iii, m.series_iii.edges_p);
     m.series_iv = measure_series_iv(iv);
     return m;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/correlation.hpp"
 #include "analysis/incremental_moduli.hpp"
 #include "analysis/moduli_fit.hpp"
 #include "analysis/phase_fold.hpp"
@@ -53,6 +54,47 @@ struct SeriesIII {
     std::string why_not;
 };
 
+/// Series III's local responses (§5.4–§5.6), from the same runs as SeriesIII.
+struct SeriesIIILocal {
+    int runs = 0;
+    /// §5.5, from each run's last two snapshots: per run, the ratio of its slices' median particle
+    /// rotation to the mean-field rotation −γ/2 (analysis::rotation_ratio); the mean over runs.
+    Estimate rotation_ratio;
+    /// §5.5: per run, the median over its slices strained at least half as fast as its fastest of
+    /// the spread of the rotation increments between the snapshots over |Δγ|/2
+    /// (analysis::spin_spread: standard deviation, and robust).
+    Estimate spin_ratio, spin_ratio_robust;
+    /// One slice of a run of the largest n, in the last row (the rotation figure).
+    struct RotationPoint {
+        int n = 0;
+        double phi = 0.0, height = 0.0, rotation_median = 0.0, mean_field = 0.0;
+    };
+    std::vector<RotationPoint> rotations;
+    /// §5.6: folded slices that reach γ = 4 %: σ21/p0 at 1 % and 4 %, and less the mean of their
+    /// group (same n, same |γ'/γ| bin), so that the correlation is that of the spread about one
+    /// loading path, as among the paper's 96 samples of one path.
+    struct StrengthSample {
+        int n = 0;
+        double ratio_p = 0.0, at_1 = 0.0, at_4 = 0.0, deviation_1 = 0.0, deviation_4 = 0.0;
+    };
+    std::vector<StrengthSample> strengths;
+    int strength_groups = 0;
+    std::optional<analysis::Correlation> strength_correlation;
+    double strength_sd_1 = 0.0, strength_sd_4 = 0.0;  ///< spread about the group means
+    /// Folded samples of the run shape with the weakest γ'' (the smallest n), a few points each:
+    /// σ21/p0 over the γ–|γ'| plane (the contour figure).
+    struct PlanePoint {
+        int n = 0;
+        double gamma = 0.0, gamma_p = 0.0, sigma21 = 0.0;  ///< γ' as |γ'| D50
+    };
+    std::vector<PlanePoint> plane;
+    /// §5.4: each folded slice's dilation rate dεv/dγ (∂u2/∂x2 against |γ| over the upper half
+    /// of its path) against |γ'D50/γ| and against γ''D50²/γ.
+    Estimate dilation_rate;
+    std::optional<analysis::LineFit> dilation_vs_p, dilation_vs_pp;
+    std::string why_not_rotation, why_not_strength, why_not_dilation;
+};
+
 struct SeriesIV {
     std::size_t increments = 0;  ///< not counting the holds
     std::size_t holds = 0;       ///< controls whose relaxation was subtracted (incremental_moduli)
@@ -77,6 +119,7 @@ struct Measurements {
     SeriesII series_ii;
     SmallStrain small_strain;
     SeriesIII series_iii;
+    SeriesIIILocal series_iii_local;
     SeriesIV series_iv;
     std::string code_version;
     std::vector<std::string> failed_jobs;  ///< "name: error"

@@ -18,17 +18,33 @@ PayloadData read_payload(const std::filesystem::path& path) {
     d.gamma = r.read("/timeseries/gamma").data;
     d.sigma21 = r.read("/timeseries/sigma21").data;
     d.volumetric_strain = r.read("/timeseries/volumetric_strain").data;
+    for (const auto& info : r.list()) {  // /snapshots/NNNN/rotation, NNNN in order
+        const std::string tail = "/rotation";
+        if (info.path.rfind("/snapshots/", 0) != 0 || info.path.size() <= tail.size() ||
+            info.path.compare(info.path.size() - tail.size(), tail.size(), tail) != 0)
+            continue;
+        const std::string group = info.path.substr(0, info.path.size() - tail.size());
+        if (group.find('/', 11) != std::string::npos) continue;  // not a snapshot's own dataset
+        const auto a = r.attributes(group);
+        d.snapshots.push_back({a.at("lambda").get<double>(), a.at("l2").get<double>(),
+                               r.read(group + "/y").data, r.read(info.path).data});
+    }
     if (!r.has_dataset("/profiles/gamma_imposed")) return d;
+    d.profile_lambda = r.read("/profiles/lambda").data;
     const auto g = r.read("/profiles/gamma_imposed"), gp = r.read("/profiles/gamma_p_imposed"),
-               gpp = r.read("/profiles/gamma_pp_imposed"), s = r.read("/profiles/sigma21_strip");
+               gpp = r.read("/profiles/gamma_pp_imposed"), s = r.read("/profiles/sigma21_strip"),
+               dil = r.read("/profiles/dilation_measured");
     const std::size_t rows = g.dims.at(0), cols = g.dims.size() > 1 ? g.dims[1] : 1;
     d.slices.resize(cols);
     for (std::size_t j = 0; j < cols; ++j)
         for (std::size_t k = 0; k < rows; ++k) {
-            d.slices[j].gamma.push_back(g.data[k * cols + j]);
-            d.slices[j].gamma_p.push_back(gp.data[k * cols + j]);
-            d.slices[j].gamma_pp.push_back(gpp.data[k * cols + j]);
-            d.slices[j].sigma21.push_back(s.data[k * cols + j]);
+            const std::size_t at = k * cols + j;
+            SliceHistory& h = d.slices[j];
+            h.gamma.push_back(g.data[at]);
+            h.gamma_p.push_back(gp.data[at]);
+            h.gamma_pp.push_back(gpp.data[at]);
+            h.sigma21.push_back(s.data[at]);
+            h.dilation.push_back(dil.data[at]);
         }
     return d;
 }

@@ -12,13 +12,23 @@
 namespace demlab::reproduce {
 
 struct SliceHistory {
-    std::vector<double> gamma, gamma_p, gamma_pp, sigma21;
+    std::vector<double> gamma, gamma_p, gamma_pp, sigma21;  ///< imposed measures, σ21 (strip)
+    std::vector<double> dilation;  ///< measured from the particles: ∂u2/∂x2
+};
+
+/// One snapshot's particles, row = particle id: height x2 (wrapped into the cell) and rotation
+/// since the reference (ccw +), at driving measure `lambda` with cell height `l2`.
+struct Snapshot {
+    double lambda = 0.0, l2 = 0.0;
+    std::vector<double> y, rotation;
 };
 
 struct PayloadData {
     nlohmann::json spec, summary;
     std::vector<double> gamma, sigma21, volumetric_strain;  ///< /timeseries
-    std::vector<SliceHistory> slices;                       ///< from the imposed measures
+    std::vector<double> profile_lambda;                     ///< of each profile row
+    std::vector<SliceHistory> slices;                       ///< per slice, one entry per row
+    std::vector<Snapshot> snapshots;                        ///< in the order written
 };
 
 /// Throws store::Error or std::runtime_error naming the file when it is unreadable.

@@ -149,6 +149,8 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
 
     json iii = base_experiment(s, "III");
     iii["loading"]["gamma_max"] = s.gamma_max_iii;
+    // Particle rotations near the end (§5.5): their increments between the two are the spins.
+    iii["outputs"]["snapshots"] = {0.96 * s.gamma_max_iii, 0.99 * s.gamma_max_iii};
     for (int n : s.n_iii) {  // the phases depend on n (phases_for): one campaign per shape
         iii["loading"]["n"] = n;
         out.push_back(campaign("Series III: monotonic sinusoid shear, n = " + std::to_string(n),

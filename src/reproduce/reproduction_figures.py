@@ -3,6 +3,9 @@ matplotlib): reproduction_figures.py CSV_DIR FIG_DIR PREFIX. Writes PNG and SVG 
   PREFIX-series-ii.*     sigma21/p0 against gamma (Series II, mean +- standard error)
   PREFIX-series-iii.*    averaged Series III curves per gamma''/gamma bin (gamma' ~ 0)
   PREFIX-small-strain.*  G' against gamma''/gamma with the fit G0 + B2 gamma''/gamma
+  PREFIX-sigma21-plane.* contours of sigma21/p0 over the gamma-|gamma'| plane (smallest n)
+  PREFIX-rotations.*     median particle rotation against the mean-field rotation -gamma/2
+  PREFIX-strengths.*     local strengths at 1 % against 4 % strain (deviations from group means)
 """
 import csv
 import math
@@ -81,6 +84,53 @@ def main(csv_dir, fig_dir, prefix):
     ax.set_title("Small-strain modulus against the second gradient")
     ax.legend(fontsize=6)
     save(fig, fig_dir, f"{prefix}-small-strain")
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    pts = rows(os.path.join(csv_dir, "sigma21_plane.csv"))
+    if len(pts) >= 3 and len({r["gamma_p"] for r in pts}) > 1:
+        # Bin means on a 12 x 10 grid (each sample is one slice of ~30-80 particles: noisy),
+        # contoured where a bin has points.
+        import numpy as np
+        g = np.array([100 * r["gamma"] for r in pts])
+        gp = np.array([100 * r["gamma_p"] for r in pts])
+        sig = np.array([r["sigma21"] for r in pts])
+        ge, pe = np.linspace(0, g.max(), 13), np.linspace(0, gp.max(), 11)
+        total, _, _ = np.histogram2d(g, gp, bins=[ge, pe], weights=sig)
+        count, _, _ = np.histogram2d(g, gp, bins=[ge, pe])
+        mean = np.ma.masked_where(count == 0, total / np.maximum(count, 1))
+        c = ax.contourf(0.5 * (ge[1:] + ge[:-1]), 0.5 * (pe[1:] + pe[:-1]), mean.T, levels=10,
+                        cmap="viridis")
+        fig.colorbar(c, ax=ax, label="σ21 / p0 (bin mean)")
+        ax.set_title(f"Series III, n = {int(pts[0]['n'])}: σ21/p0 over γ and |γ'|")
+    else:
+        ax.text(0.5, 0.5, "too few samples", ha="center", transform=ax.transAxes)
+    ax.set_xlabel("shear strain γ (%)")
+    ax.set_ylabel("|γ'| D50 (%)")
+    save(fig, fig_dir, f"{prefix}-sigma21-plane")
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    rot = rows(os.path.join(csv_dir, "rotations.csv"))
+    if rot:
+        f = [r["mean_field_rotation"] for r in rot]
+        ax.plot(f, [r["rotation_median"] for r in rot], "o", markersize=3, label="slice medians at 0.99 γmax")
+        lim = [min(f), max(f)]
+        ax.plot(lim, lim, "k--", label="mean rotation = −γ/2")
+        ax.set_title(f"Series III, n = {int(rot[0]['n'])}: particle rotations")
+        ax.legend(fontsize=6)
+    ax.set_xlabel("mean-field rotation −γ/2 (rad)")
+    ax.set_ylabel("median particle rotation θ (rad)")
+    save(fig, fig_dir, f"{prefix}-rotations")
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    st = rows(os.path.join(csv_dir, "strengths.csv"))
+    if st:
+        ax.plot([r["deviation_1"] for r in st], [r["deviation_4"] for r in st], "o", markersize=3)
+        ax.axhline(0, color="0.7", lw=0.5)
+        ax.axvline(0, color="0.7", lw=0.5)
+        ax.set_title(f"Series III: local strengths of {len(st)} slices")
+    ax.set_xlabel("σ21/p0 at γ = 1 % less its group's mean")
+    ax.set_ylabel("σ21/p0 at γ = 4 % less its group's mean")
+    save(fig, fig_dir, f"{prefix}-strengths")
 
 
 if __name__ == "__main__":

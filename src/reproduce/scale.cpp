@@ -71,8 +71,10 @@ ScaleSettings settings_for(Scale s) {
             c.slices = 24;
             // l2 ≈ 38 D50: n = 1..4 give γ''D50²/γ = −0.03 … −0.44 (the paper: 0 … −0.14, with
             // n = 8 a wavelength of 4.7 D50 on 24 slices would be below the slice resolution).
-            c.gamma_max_ii = 0.035;
-            c.gamma_max_iii = 0.005;
+            // To 5 %: the strengths of §5.6 are compared at 1 % and 4 % of each slice's own
+            // strain, and Series II is the γ'' = 0 point of the hardening slope at 0.8 × 5 %.
+            c.gamma_max_ii = 0.05;
+            c.gamma_max_iii = 0.05;
             c.n_iii = {1, 2, 3, 4};
             c.phases_iii = 2;
             c.gamma_o = {0.005, 0.01};
@@ -86,7 +88,7 @@ ScaleSettings settings_for(Scale s) {
             c.seeds = {1};
             c.slices = 96;
             c.gamma_max_ii = 0.05;
-            c.gamma_max_iii = 0.04;
+            c.gamma_max_iii = 0.05;  // slices near the peak pass 4 % (§5.6)
             c.n_iii = {1, 2, 3, 4, 5, 6, 7, 8};
             c.phases_iii = 6;
             c.gamma_o = {0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05};

@@ -85,7 +85,8 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     EXPECT_EQ(report.find("nan"), std::string::npos) << report;
 
     for (const char* csv : {"series_ii.csv", "series_iii_bins.csv", "small_strain_moduli.csv",
-                            "small_strain_fit.csv", "table2.csv"})
+                            "small_strain_fit.csv", "table2.csv", "rotations.csv",
+                            "strengths.csv", "sigma21_plane.csv"})
         EXPECT_GT(std::filesystem::file_size(o.out_dir / "csv" / csv), 20u) << csv;
 
     // `demlab analyze` on the campaign's payloads, as a user runs it.
