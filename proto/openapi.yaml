@@ -131,6 +131,23 @@ paths:
       responses:
         "200": {description: campaign}
         "404": {$ref: "#/components/responses/Problem"}
+  /v1/campaigns/{id}/analysis:
+    parameters: [{$ref: "#/components/parameters/Id"}]
+    get:
+      summary: The paper's analyses over the payloads of the campaign's succeeded jobs
+      description: >-
+        Per series present (keys series_i .. series_iv): Series I microbands and shear band;
+        Series II mean curve, peak, largest dilation rate; Series III folded and binned curves,
+        hardening slope, rotations, spins, the correlation of local strengths at 1 % and 4 %,
+        dilatancy against the gradients; Series IV Table 2. Estimates are {mean, se, n}; units
+        p0 and D50. `complete` is false while jobs are pending; `skipped` names unreadable
+        payloads by job id. Computed on request; the ETag names the set of payloads
+        (If-None-Match gives 304).
+      responses:
+        "200": {description: analysis document}
+        "304": {description: unchanged since the ETag}
+        "404": {$ref: "#/components/responses/Problem"}
+        "501": {$ref: "#/components/responses/Problem"}
   /v1/assemblies:
     get:
       summary: Assembly cache metadata

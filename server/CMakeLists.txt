@@ -1,6 +1,6 @@
 # demlabd: the HTTP job daemon. Modules of src/ are optional at configure time so the service
 # builds before they land: each present one is linked and announced by DEMLAB_HAVE_<M>=1.
-foreach(m spec run store)
+foreach(m spec run store reproduce)
   string(TOUPPER ${m} M)
   if(TARGET demlab_${m})
     set(DEMLAB_HAVE_${M} 1)
@@ -11,7 +11,7 @@ endforeach()
 set(DEMLAB_HAVE_SPEC ${DEMLAB_HAVE_SPEC} PARENT_SCOPE)
 set(DEMLAB_HAVE_RUN ${DEMLAB_HAVE_RUN} PARENT_SCOPE)
 set(DEMLAB_HAVE_STORE ${DEMLAB_HAVE_STORE} PARENT_SCOPE)
-message(STATUS "demlabd: spec=${DEMLAB_HAVE_SPEC} run=${DEMLAB_HAVE_RUN} store=${DEMLAB_HAVE_STORE}")
+message(STATUS "demlabd: spec=${DEMLAB_HAVE_SPEC} run=${DEMLAB_HAVE_RUN} store=${DEMLAB_HAVE_STORE} reproduce=${DEMLAB_HAVE_REPRODUCE}")
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(_openapi_cpp ${CMAKE_CURRENT_BINARY_DIR}/openapi_json.cpp)
@@ -62,14 +62,15 @@ add_library(demlab_server_core STATIC
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp
   api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/payload_access.cpp
-  api/dashboard_api.cpp ${_openapi_cpp} ${_dashboard_cpp})
+  api/dashboard_api.cpp api/analysis_api.cpp ${_openapi_cpp} ${_dashboard_cpp})
 target_include_directories(demlab_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            ${DEMLAB_SOURCE_DIR}/src)
 target_link_libraries(demlab_server_core PUBLIC nlohmann_json::nlohmann_json SQLite::SQLite3
                       Threads::Threads PRIVATE demlab_warnings)
 target_compile_definitions(demlab_server_core PUBLIC DEMLAB_HAVE_SPEC=${DEMLAB_HAVE_SPEC}
-                           DEMLAB_HAVE_RUN=${DEMLAB_HAVE_RUN} DEMLAB_HAVE_STORE=${DEMLAB_HAVE_STORE})
-foreach(m spec run store)
+                           DEMLAB_HAVE_RUN=${DEMLAB_HAVE_RUN} DEMLAB_HAVE_STORE=${DEMLAB_HAVE_STORE}
+                           DEMLAB_HAVE_REPRODUCE=${DEMLAB_HAVE_REPRODUCE})
+foreach(m spec run store reproduce)
   if(TARGET demlab_${m})
     target_link_libraries(demlab_server_core PUBLIC demlab_${m})
   endif()

@@ -235,6 +235,7 @@ int run_daemon(DaemonConfig cfg) {
     cfg.service.assembly_cache = cfg.workers.assembly_cache;
     cfg.service.runner_name = runner ? runner->name() : "slurm: demlab run on cluster nodes";
     api::Services svc{cat, *spec, *control, reg, payloads.get(), cfg.service};
+    svc.analyse = api::make_campaign_analyser();
     if (pool) pool->start();
     if (cluster) cluster->start();
     ops::RetentionTask retention(cat, cfg.data_dir, cfg.retention, cfg.retention_interval_ms, reg);

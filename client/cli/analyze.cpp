@@ -8,6 +8,7 @@
 #include "analysis/incremental_moduli.hpp"
 #include "analysis/moduli_fit.hpp"
 #include "analysis/phase_fold.hpp"
+#include "reproduce/campaign_analysis.hpp"
 #include "reproduce/payload_data.hpp"
 #include "store/error.hpp"
 #include "store/payload_reader.hpp"
@@ -105,6 +106,15 @@ int fold(const AnalyzeCommands& c) {
               << " unstrained slices skipped), " << bins.size() << " ratio bins\n";
     return 0;
 }
+int campaign(const AnalyzeCommands& c) {
+    std::vector<reproduce::NamedPayload> files;
+    for (const auto& f : c.files) files.push_back({f, f});
+    const auto out = reproduce::analyse_payloads(files);
+    std::cout << out.dump(2) << '\n';
+    std::cerr << "demlab analyze campaign: " << files.size() << " payloads, "
+              << out["skipped"].size() << " skipped\n";
+    return out["skipped"].size() == files.size() ? k_unreadable : 0;
+}
 }  // namespace
 
 AnalyzeCommands& add_analyze_commands(CLI::App& app, AnalyzeCommands& c) {
@@ -129,6 +139,11 @@ AnalyzeCommands& add_analyze_commands(CLI::App& app, AnalyzeCommands& c) {
         ->delimiter(',');
     c.fold->add_option("--max-samples", c.max_samples, "samples per curve")
         ->check(CLI::Range(1, 100000));
+    c.campaign = analyze->add_subcommand(
+        "campaign", "every analysis of the Series I-IV payloads given, as JSON");
+    c.campaign->add_option("files", c.files, "payloads of any series (FILE.h5 ...)")
+        ->required()
+        ->check(CLI::ExistingFile);
     c.voids = analyze->add_subcommand(
         "voids", "void cells (outputs.void_cells): microband area fractions, spacing, thickness");
     c.voids->add_option("files", c.voids_options.files, "payloads with void cells (FILE.h5 ...)")
@@ -162,6 +177,7 @@ int run_analyze(const AnalyzeCommands& c) {
     try {
         if (c.table2 && c.table2->parsed()) return table2(c);
         if (c.fold && c.fold->parsed()) return fold(c);
+        if (c.campaign && c.campaign->parsed()) return campaign(c);
         if (c.voids && c.voids->parsed()) return analyze_voids(c.voids_options);
         if (c.bands && c.bands->parsed()) return analyze_bands(c.bands_options);
         return 0;

@@ -3,6 +3,8 @@
 // `demlab fetch`), printed as CSV for scripts and plots.
 //   demlab analyze table2 FILE.h5...          Series IV incremental moduli (paper Table 2)
 //   demlab analyze fold FILE.h5... [options]  Series III folded, binned, averaged sigma21 curves
+//   demlab analyze campaign FILE.h5...        every analysis of Series I-IV as JSON (the
+//                                             service's GET /v1/campaigns/{id}/analysis)
 //   demlab analyze voids FILE.h5... [--figure PREFIX]  void cells and microbands
 //   (analyze_voids.hpp) demlab analyze bands FILE.h5 [options]  Series I shear bands
 //   (analyze_bands.hpp)
@@ -18,6 +20,7 @@ namespace demlab::client {
 struct AnalyzeCommands {
     CLI::App* table2 = nullptr;
     CLI::App* fold = nullptr;
+    CLI::App* campaign = nullptr;
     CLI::App* voids = nullptr;
     VoidsOptions voids_options;
     CLI::App* bands = nullptr;

@@ -366,8 +366,8 @@ int main(int argc, char** argv) {
         return rc == 0 ? 0 : k_usage;
     }
 
-    if (analyze.table2->parsed() || analyze.fold->parsed() || analyze.voids->parsed() ||
-        analyze.bands->parsed())
+    if (analyze.table2->parsed() || analyze.fold->parsed() || analyze.campaign->parsed() ||
+        analyze.voids->parsed() || analyze.bands->parsed())
         return demlab::client::run_analyze(analyze);
     if (reproduce.app->parsed()) return demlab::client::run_reproduce(reproduce, argc, argv);
 

@@ -106,6 +106,12 @@ class Client:
         """A campaign: its jobs and their states."""
         return self._request("GET", "/v1/campaigns/" + urllib.parse.quote(campaign_id))
 
+    def campaign_analysis(self, campaign_id):
+        """The paper's analyses over the campaign's finished payloads (GET .../analysis): per
+        series present, e.g. ["series_iii"]["rotation_ratio"] = {"mean", "se", "n"}."""
+        return self._request(
+            "GET", "/v1/campaigns/" + urllib.parse.quote(campaign_id) + "/analysis")
+
     def wait(self, job_id, timeout=None, use_sse=True, on_event=None):
         """Blocks until the job is final; returns the job. SSE first, polling as a fallback.
 

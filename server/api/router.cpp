@@ -140,6 +140,11 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
         route_name = "/v1/campaigns/{id}";
         return m == "GET" ? handle_campaign(seg[2], svc, *who) : method_not_allowed("GET");
     }
+    if (seg.size() == 4 && seg[1] == "campaigns" && seg[3] == "analysis") {
+        route_name = "/v1/campaigns/{id}/analysis";
+        return m == "GET" ? handle_campaign_analysis(req, seg[2], svc, *who)
+                          : method_not_allowed("GET");
+    }
     if (seg.size() == 2 && seg[1] == "assemblies") {
         route_name = "/v1/assemblies";
         return m == "GET" ? handle_assemblies(svc) : method_not_allowed("GET");

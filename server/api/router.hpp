@@ -32,6 +32,8 @@ Response handle_data_list(const std::string& id, Services& svc, const Caller& wh
 Response handle_payload(const Request& req, const std::string& id, Services& svc,
                         const Caller& who);
 Response handle_campaign(const std::string& id, Services& svc, const Caller& who);
+Response handle_campaign_analysis(const Request& req, const std::string& id, Services& svc,
+                                  const Caller& who);
 Response handle_assemblies(Services& svc);
 Response handle_health(Services& svc);
 Response handle_metrics(Services& svc);

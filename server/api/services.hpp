@@ -3,9 +3,11 @@
 
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "api/payload_access.hpp"
 #include "catalog/catalog.hpp"
@@ -27,6 +29,16 @@ struct ServiceConfig {
     int sse_keepalive_ms = 15000;
 };
 
+/// One payload for a campaign analysis: the job id it came from and its file.
+struct AnalysisInput {
+    std::string job_id;
+    std::filesystem::path file;
+};
+/// The paper's analyses over payloads (reproduce::analyse_payloads), or empty when this build
+/// lacks src/reproduce (the endpoint then answers 501).
+using CampaignAnalyser = std::function<nlohmann::json(const std::vector<AnalysisInput>&)>;
+CampaignAnalyser make_campaign_analyser();
+
 struct Services {
     Services(catalog::Catalog& c, jobs::SpecGateway& s, jobs::JobControl& j, metrics::Registry& m,
              PayloadAccess* p, ServiceConfig cfg)
@@ -36,6 +48,7 @@ struct Services {
     jobs::JobControl& jobs;
     metrics::Registry& metrics;
     PayloadAccess* payloads = nullptr;
+    CampaignAnalyser analyse;  ///< set by the daemon (make_campaign_analyser)
     ServiceConfig config;
     std::atomic<bool> draining{false};
     /// Payload SHA-256 verified against the catalog, keyed by "path|size|mtime".

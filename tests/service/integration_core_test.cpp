@@ -259,6 +259,73 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
     EXPECT_TRUE(p2["next_cursor"].is_null());
 }
 
+// GET /v1/campaigns/{id}/analysis over real payloads: a Series III campaign of two phases on the
+// pre-made 400-disk packing of seed 1 is folded, binned and measured (rotations from its two
+// snapshots); the ETag names the set of payloads, so asking again with it is 304.
+TEST(ServiceCore, CampaignAnalysisOfARealSeriesIIICampaign) {
+#if !DEMLAB_HAVE_RUN || !DEMLAB_HAVE_REPRODUCE
+    GTEST_SKIP() << "src/run or src/reproduce is not in this build";
+#else
+    namespace fs = std::filesystem;
+    const fs::path src = DEMLAB_SOURCE_DIR;
+    TempDir d;
+    const fs::path packings = d.path() / "packings";
+    fs::create_directories(packings);
+    for (const char* ext : {".h5", ".json"}) {
+        const std::string f =
+            std::string("388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64") + ext;
+        fs::copy_file(src / "tests/protocol/data/assemblies" / f, packings / f);
+    }
+    Daemon dm(d.path(), {"--workers", "2", "--assembly-cache", packings.string()});
+    ASSERT_TRUE(dm.start()) << dm.log();
+    json base = json::parse(std::ifstream(src / "proto/examples/valid/series_III_n8.json"));
+    base["loading"]["gamma_max"] = 0.0006;
+    base["loading"]["n"] = 2;
+    base["loading"].erase("phi");
+    base["outputs"] = {{"profile_interval", 0.0001},
+                       {"timeseries_interval", 0.0001},
+                       {"slices", 8},
+                       {"snapshots", {0.0005, 0.0006}}};
+    const json campaign = {
+        {"schema_version", 1},
+        {"campaign",
+         {{"name", "analysis"}, {"base", base}, {"sweep", {{"loading.phi", {0.0, 0.3}}}}}}};
+    auto r = http(dm.port(), "POST", "/v1/jobs", campaign.dump());
+    ASSERT_EQ(r.status, 202) << r.body;
+    const json accepted = r.json();  // kept: a range-for over a temporary's member dangles
+    const std::string cid = accepted["id"];
+    ASSERT_EQ(accepted["job_ids"].size(), 2u) << r.body;
+    for (const auto& id : accepted["job_ids"])
+        ASSERT_EQ(wait_state(dm.port(), id, {"succeeded", "failed"}, 120000), "succeeded")
+            << dm.log();
+
+    const auto a = http(dm.port(), "GET", "/v1/campaigns/" + cid + "/analysis");
+    ASSERT_EQ(a.status, 200) << a.body;
+    const json j = a.json();
+    EXPECT_EQ(j["campaign"], cid);
+    EXPECT_EQ(j["complete"], true);
+    EXPECT_EQ(j["jobs"]["analysed_payloads"], 2);
+    EXPECT_EQ(j["analysed"]["III"], 2);
+    EXPECT_TRUE(j["skipped"].empty()) << j["skipped"];
+    const json& iii = j["series_iii"];
+    EXPECT_EQ(iii["runs"], 2);
+    EXPECT_GT(iii["samples"].get<int>(), 8);  // most of the 16 slices strain
+    ASSERT_FALSE(iii["bins"].empty());
+    EXPECT_FALSE(iii["bins"][0]["gamma"].empty());
+    EXPECT_EQ(iii["rotation_ratio"]["n"], 2);
+    EXPECT_TRUE(iii["rotation_ratio"]["mean"].is_number());
+    EXPECT_EQ(a.body.find(d.path().string()), std::string::npos);  // no server paths
+
+    const std::string etag = a.header("etag");
+    ASSERT_FALSE(etag.empty());
+    const auto again =
+        http(dm.port(), "GET", "/v1/campaigns/" + cid + "/analysis", "", {{"If-None-Match", etag}});
+    EXPECT_EQ(again.status, 304);
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/campaigns/nosuch/analysis").status, 404);
+    EXPECT_EQ(http(dm.port(), "POST", "/v1/campaigns/" + cid + "/analysis").status, 405);
+#endif
+}
+
 TEST(ServiceCore, CancelQueuedAndRunning) {
     TempDir d;
     Daemon dm(d.path(), fake(100, 20, /*workers=*/1));

@@ -237,6 +237,22 @@ TEST_F(RouterTest, CampaignExpandsIntoJobs) {
     EXPECT_EQ(c["job_count"], 2);
     EXPECT_EQ(c["states"]["queued"], 2);
     EXPECT_EQ(j(call("GET", "/v1/jobs?campaign=" + cid))["count"], 2);
+    // No analyser in this Services (a build without src/reproduce): 501, named; the analyser is
+    // handed every finished payload, and a campaign whose jobs are queued has none yet.
+    auto none = call("GET", "/v1/campaigns/" + cid + "/analysis");
+    EXPECT_EQ(none.status, 501);
+    EXPECT_EQ(j(none)["code"], "demlab.system.008");
+    std::size_t handed = 99;
+    svc.analyse = [&](const std::vector<api::AnalysisInput>& in) {
+        handed = in.size();
+        return json{{"analysed", json::object()}};
+    };
+    auto a = call("GET", "/v1/campaigns/" + cid + "/analysis");
+    EXPECT_EQ(a.status, 200) << a.body;
+    EXPECT_EQ(handed, 0u);
+    EXPECT_EQ(j(a)["complete"], false);
+    EXPECT_EQ(j(a)["jobs"]["pending"], 2);
+    svc.analyse = nullptr;
     // One bad member rejects the whole campaign, naming the member.
     json bad = {{"campaign", {{"experiments", {tiny_spec(1), tiny_spec(2, "III", 0)}}}}};
     auto b = call("POST", "/v1/jobs", bad.dump());
