@@ -1,14 +1,15 @@
 // The body-force controller's node sums of one particle block (HatBatch, pair_kernel.hpp),
-// included by each pair_kernel_<isa>.cpp after pair_kernel_impl.hpp, inside its anonymous
-// namespace (no include guard on purpose; same rules as pair_kernel_impl.hpp).
+// included by each pair_kernel_<isa>.cpp inside its anonymous namespace (no include guard on
+// purpose; same rules as pair_kernel_impl.hpp).
 //
 // Scattering each particle onto its two nodes is a chain of dependent loads and stores that no
-// instruction set shortens: ~25 cycles a particle, 8 % of a 10,020-disk Series III run. A block is
-// a horizontal strip that reaches only a few nodes, so the kernel instead sums, node by node,
-// every particle's share of that node in 8 fixed lanes (particle q in lane q mod 8, lanes added
-// in a fixed tree), which vectorises and gives the same bits on every instruction set. Blocks
-// that straddle the periodic seam, or reach many nodes (small assemblies, one block for all),
-// keep the scatter in particle order. Which path a block takes depends on its data only.
+// instruction set shortens: ~25 cycles a particle, half of the controller's 8 % of a 10,020-disk
+// Series III run. A block is a horizontal strip that reaches only a few nodes, so the kernel
+// instead sums, node by node, every particle's share of that node in 8 fixed lanes (particle q in
+// lane q mod 8, lanes added in a fixed tree), which vectorises and gives the same bits on every
+// instruction set. Blocks that straddle the periodic seam, or reach many nodes (small
+// assemblies, one block for all), keep the scatter in particle order. Which path a block takes
+// depends on its data only.
 
 constexpr std::size_t kHatLanes = 8;
 constexpr int kDenseNodeLimit = 16;  // nodes a block may reach for the per-node sums

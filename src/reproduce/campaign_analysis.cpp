@@ -142,7 +142,8 @@ json analyse_payloads(const std::vector<NamedPayload>& payloads) {
             // The reason names the file by the caller's name only (no server paths).
             std::string what = e.what();
             const std::string path = p.file.string();
-            for (std::size_t at; (at = what.find(path)) != std::string::npos;)
+            for (std::size_t at = path.empty() ? std::string::npos : what.find(path);
+                 at != std::string::npos; at = what.find(path, at + p.name.size()))
                 what.replace(at, path.size(), p.name);
             skipped.push_back({{"name", p.name}, {"reason", what}});
         }

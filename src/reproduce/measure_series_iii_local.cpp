@@ -41,7 +41,7 @@ void rotations(const std::vector<PayloadData>& runs, SeriesIIILocal& out) {
     for (const auto& r : runs) largest_n = std::max(largest_n, r.spec["loading"]["n"].get<int>());
     for (const auto& r : runs) {
         if (r.snapshots.size() < 2 || r.slices.empty() || r.profile_lambda.empty()) {
-            out.why_not_rotation = "a Series III run without two snapshots";
+            out.why_not_rotation = "a Series III run without two outputs.snapshots";
             continue;
         }
         const Snapshot &a = r.snapshots[r.snapshots.size() - 2], &b = r.snapshots.back();
@@ -65,7 +65,7 @@ void rotations(const std::vector<PayloadData>& runs, SeriesIIILocal& out) {
             median_theta.push_back(median(theta[j]));
             height.push_back((j + 0.5) / static_cast<double>(m));
             // Spins where the slice is strained at no less than half the run's largest rate.
-            if (std::abs(g_end) >= 0.5 * top && b.lambda > a.lambda) {
+            if (top > 0.0 && std::abs(g_end) >= 0.5 * top && b.lambda > a.lambda) {
                 const auto sp =
                     analysis::spin_spread(spin[j], g_end * (b.lambda - a.lambda) / lambda_end);
                 spread_ratio.push_back(sp.sd_ratio), robust_ratio.push_back(sp.robust_ratio);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "protocol/loading.hpp"
+#include "reproduce/campaign_analysis.hpp"
 #include "reproduce/claims.hpp"
 #include "reproduce/figures.hpp"
 #include "reproduce/plan.hpp"
@@ -84,9 +85,9 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     EXPECT_TRUE(r.claims.at(0).measured) << "G0: " << report;
     EXPECT_EQ(report.find("nan"), std::string::npos) << report;
 
-    for (const char* csv : {"series_ii.csv", "series_iii_bins.csv", "small_strain_moduli.csv",
-                            "small_strain_fit.csv", "table2.csv", "rotations.csv",
-                            "strengths.csv", "sigma21_plane.csv"})
+    for (const char* csv :
+         {"series_ii.csv", "series_iii_bins.csv", "small_strain_moduli.csv", "small_strain_fit.csv",
+          "table2.csv", "rotations.csv", "strengths.csv", "sigma21_plane.csv"})
         EXPECT_GT(std::filesystem::file_size(o.out_dir / "csv" / csv), 20u) << csv;
 
     // `demlab analyze` on the campaign's payloads, as a user runs it.
@@ -98,6 +99,28 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     const auto bands = cli("analyze bands " + quoted(payloads / "I-s1.h5"), dir);
     EXPECT_EQ(bands.rc, 0) << bands.output;
     EXPECT_NE(bands.output.find("band tracks"), std::string::npos) << bands.output;
+    // Every analysis at once (the service's /v1/campaigns/{id}/analysis): each series of the
+    // campaign analysed, and a file that is no payload skipped by its name with the reason.
+    const auto bogus = dir / "not-a-payload.h5";
+    std::ofstream(bogus) << "plain text";
+    std::vector<demlab::reproduce::NamedPayload> named{{"bogus-job", bogus}};
+    for (const auto& e : std::filesystem::directory_iterator(payloads))
+        named.push_back({e.path().filename().string(), e.path()});
+    const auto all = demlab::reproduce::analyse_payloads(named);
+    for (const char* series : {"I", "II", "III", "IV"})
+        EXPECT_GT(all["analysed"][series].get<int>(), 0) << series << ": " << all.dump();
+    for (const char* part : {"series_i", "series_ii", "series_iii", "series_iv"})
+        EXPECT_TRUE(all.contains(part)) << part;
+    EXPECT_FALSE(all["series_iii"]["bins"].empty());
+    EXPECT_FALSE(all["series_iv"]["rows"].empty());
+    ASSERT_EQ(all["skipped"].size(), 1u) << all["skipped"];
+    EXPECT_EQ(all["skipped"][0]["name"], "bogus-job");
+    EXPECT_EQ(all["skipped"][0]["reason"].get<std::string>().find(bogus.string()),
+              std::string::npos);  // named by the caller's name, never by path
+    const auto json_cli = cli("analyze campaign " + quoted(payloads / "II-s1.h5"), dir);
+    EXPECT_EQ(json_cli.rc, 0) << json_cli.output;
+    EXPECT_NE(json_cli.output.find("\"series_ii\""), std::string::npos) << json_cli.output;
+
     // A payload without void cells, and a table that does not exist: clear errors, non-zero.
     const auto none = cli("analyze voids " + quoted(payloads / "II-s1.h5"), dir);
     EXPECT_NE(none.rc, 0);
