@@ -229,7 +229,7 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
                           per_run + "; per run, least squares over its slices at 0.99 γmax");
         const std::string spins =
             std::to_string(l.spin_ratio.n) +
-            " Series III runs; rotation increments over the last 3 % of each run, per run the "
+            " Series III runs; rotation increments between 0.96 and 0.99 γmax, per run the "
             "median over its strongly strained slices";
         Claim spin =
             from_estimate("standard deviation of particle spins / mean-field spin, Series III",
