@@ -209,9 +209,24 @@ def main():
         # this check of resume depend on timing.
         runs = [p for p in victims if spec_path in procs[p][1]]
         marker = os.path.join(sdata, "payloads", f"{nid}.h5.partial.flushing")
+
+        def stopped(pid):
+            # kill(SIGSTOP) returns before the signal is delivered: a thread still running on the
+            # other core could open a flush after the marker check. Stopped means every thread
+            # of the process is in state T.
+            try:
+                tasks = os.listdir(f"/proc/{pid}/task")
+                return all(open(f"/proc/{pid}/task/{t}/stat").read().rsplit(")", 1)[1].split()[0]
+                           in ("T", "t") for t in tasks)
+            except (OSError, IndexError):
+                return True  # gone: nothing left to write
         for _ in range(500):
             for p in runs:
                 os.kill(p, signal.SIGSTOP)
+            for _ in range(1000):
+                if all(stopped(p) for p in runs):
+                    break
+                time.sleep(0.001)
             if not os.path.exists(marker):
                 break
             for p in runs:
