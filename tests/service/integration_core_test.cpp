@@ -30,6 +30,21 @@ std::vector<std::string> fake(int steps, int step_ms, int workers = 2) {
             "300"};
 }
 
+// An assembly cache under `dir` holding the series examples' 400-disk packing of seed 1, pre-made
+// in tests/protocol/data/assemblies (no compaction in the test).
+std::filesystem::path premade_packing_cache(const std::filesystem::path& dir) {
+    const std::filesystem::path packings = dir / "packings";
+    std::filesystem::create_directories(packings);
+    for (const char* ext : {".h5", ".json"}) {
+        const std::string f =
+            std::string("388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64") + ext;
+        std::filesystem::copy_file(
+            std::filesystem::path(DEMLAB_SOURCE_DIR) / "tests/protocol/data/assemblies" / f,
+            packings / f);
+    }
+    return packings;
+}
+
 std::string submit(std::uint16_t port, const json& spec, const std::string& query = "") {
     auto r = http(port, "POST", "/v1/jobs" + query, spec.dump());
     EXPECT_EQ(r.status, 202) << r.body;
@@ -151,14 +166,8 @@ TEST(ServiceCore, ExportByJobIdOfARealRunReadsBack) {
     namespace fs = std::filesystem;
     const fs::path src = DEMLAB_SOURCE_DIR;
     TempDir d;
-    const fs::path packings = d.path() / "packings", out = d.path() / "out";
-    fs::create_directories(packings);
+    const fs::path packings = premade_packing_cache(d.path()), out = d.path() / "out";
     fs::create_directories(out);
-    for (const char* ext : {".h5", ".json"}) {
-        const std::string f =
-            std::string("388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64") + ext;
-        fs::copy_file(src / "tests/protocol/data/assemblies" / f, packings / f);
-    }
     Daemon dm(d.path(), {"--workers", "1", "--assembly-cache", packings.string()});
     ASSERT_TRUE(dm.start()) << dm.log();
     json spec = json::parse(std::ifstream(src / "proto/examples/valid/series_II.json"));
@@ -269,13 +278,7 @@ TEST(ServiceCore, CampaignAnalysisOfARealSeriesIIICampaign) {
     namespace fs = std::filesystem;
     const fs::path src = DEMLAB_SOURCE_DIR;
     TempDir d;
-    const fs::path packings = d.path() / "packings";
-    fs::create_directories(packings);
-    for (const char* ext : {".h5", ".json"}) {
-        const std::string f =
-            std::string("388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64") + ext;
-        fs::copy_file(src / "tests/protocol/data/assemblies" / f, packings / f);
-    }
+    const fs::path packings = premade_packing_cache(d.path());
     Daemon dm(d.path(), {"--workers", "2", "--assembly-cache", packings.string()});
     ASSERT_TRUE(dm.start()) << dm.log();
     json base = json::parse(std::ifstream(src / "proto/examples/valid/series_III_n8.json"));
