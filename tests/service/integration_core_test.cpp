@@ -32,7 +32,7 @@ std::vector<std::string> fake(int steps, int step_ms, int workers = 2) {
 
 // An assembly cache under `dir` holding the series examples' 400-disk packing of seed 1, pre-made
 // in tests/protocol/data/assemblies (no compaction in the test).
-std::filesystem::path premade_packing_cache(const std::filesystem::path& dir) {
+[[maybe_unused]] std::filesystem::path premade_packing_cache(const std::filesystem::path& dir) {
     const std::filesystem::path packings = dir / "packings";
     std::filesystem::create_directories(packings);
     for (const char* ext : {".h5", ".json"}) {
