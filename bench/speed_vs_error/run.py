@@ -21,7 +21,8 @@ one run per setting says little):
 The Pareto front is taken on the step count (see pareto()); the plot shows CPU time.
 With --seeds S1 S2 ..., runs the --settings (by name) on several packings instead, each against
 its own reference, and prints the hardening-branch error and the plateau's mean difference past
-the peak as means with standard errors over the packings (Series II).
+the peak (and the signed relative G' difference) as means with standard errors over the packings
+(Series II).
 With --validate TOL, runs one held-out case instead: a packing of another seed (--seed), the
 request {"accuracy": {"sigma21_abs": TOL}} (the runner picks the numerics from its calibration)
 and the reference, and prints the achieved error against the tolerance.
@@ -35,6 +36,7 @@ import argparse
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -76,7 +78,8 @@ def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
         "assembly": {"generate": {"particles": particles}},
         "loading": loading,
         # Series III's error is read off the slice-stress profiles: twenty rows over the run.
-        "outputs": {"slices": 32, "timeseries_interval": 1e-4,
+        # At least 200 rows: a short run (moduli, gamma_max 0.002) needs them for G' over 0.1 %.
+        "outputs": {"slices": 32, "timeseries_interval": min(1e-4, gamma_max / 200),
                     "profile_interval": gamma_max / 20 if series == "III" else gamma_max},
         "numerics": numerics,
     }
@@ -330,13 +333,19 @@ def plateau_difference(ref, run_):
     return float(np.mean(np.interp(lr[m], l, s)) - np.mean(sr[m]))
 
 
+def modulus_difference(ref, run_, upto=1e-3):
+    """Signed relative difference of the small-strain modulus (modulus()) from the reference's."""
+    g_ref = modulus(ref[0], ref[1], upto)
+    return float((modulus(run_[0], run_[1], upto) - g_ref) / g_ref)
+
+
 def over_seeds(a):
     """The chosen settings on several packings, each against its own reference: the
     hardening-branch error and the plateau's mean difference, as mean +- standard error."""
     print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
           f"--series II --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
           f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
-    wanted = a.settings.split(",")
+    wanted = re.split(r",(?! )", a.settings)  # "former default, I=3e-05" is one name
     chosen = [s for s in [{}] + LADDER if name(s) in wanted]
     missing = set(wanted) - {name(s) for s in chosen}
     if missing:
@@ -353,7 +362,8 @@ def over_seeds(a):
         tasks += [(spec_for("II", a.particles, a.gamma_max, s, seed=seed), out_of(seed, s))
                   for s in chosen]
     results = run_all(a.probe, tasks, a.out, a.jobs)
-    per = {name(s): {"hard": [], "plateau": [], "cpu": []} for s in chosen}
+    per = {name(s): {"hard": [], "plateau": [], "cpu": [], "modulus": [], "modulus_5e-4": []}
+           for s in chosen}
     se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v)))
     for seed in a.seeds:
         ref = curve(results[os.path.join(a.out, f"II_s{seed}_ref.h5")][1])
@@ -361,20 +371,29 @@ def over_seeds(a):
             _, ts, cpu, _ = results[out_of(seed, s)]
             e_s, _, _, peak, _ = errors(ref, curve(ts))
             d = plateau_difference(ref, curve(ts))
+            g = modulus_difference(ref, curve(ts))
+            g5 = modulus_difference(ref, curve(ts), 5e-4)  # the reproduction's window
+            per[name(s)]["modulus"].append(g)
+            per[name(s)]["modulus_5e-4"].append(g5)
             per[name(s)]["hard"].append(e_s)
             per[name(s)]["plateau"].append(d)
             per[name(s)]["cpu"].append(cpu)
             print(f"#   seed {seed:>2} {name(s):>22}: hardening max |dsigma21|/p0 {e_s:.4f} "
-                  f"(up to gamma {peak:.4f}), plateau mean difference {d:+.4f}, CPU {cpu:.1f} s")
+                  f"(up to gamma {peak:.4f}), plateau mean difference {d:+.4f}, G' {g:+.4f} "
+                  f"(over gamma <= 5e-4: {g5:+.4f}), "
+                  f"CPU {cpu:.1f} s")
     k = len(a.seeds)
-    print(f"{'setting':>22} {'cpu s':>7} {'hardening err':>20} {'plateau mean diff':>22}  "
+    print(f"{'setting':>22} {'cpu s':>7} {'hardening err':>20} {'plateau mean diff':>22} "
+          f"{'dG/G':>20} {'max |dG/G|':>10} {'same, gamma <= 5e-4':>20}  "
           f"(mean +- standard error over {k} packings)")
     for s in chosen:
         r = per[name(s)]
-        h, p = np.array(r["hard"]), np.array(r["plateau"])
+        h, p, g = np.array(r["hard"]), np.array(r["plateau"]), np.array(r["modulus"])
+        g5 = np.array(r["modulus_5e-4"])
         print(f"{name(s):>22} {np.mean(r['cpu']):>7.1f} {h.mean():>10.4f} +- {se(h):.4f} "
-              f"{p.mean():>+12.4f} +- {se(p):.4f}"
-              f"{'  (within 2 s.e. of 0)' if abs(p.mean()) <= 2 * se(p) else ''}")
+              f"{p.mean():>+12.4f} +- {se(p):.4f} {g.mean():>+10.4f} +- {se(g):.4f} "
+              f"{np.max(np.abs(g)):>10.4f} {np.max(np.abs(g5)):>20.4f}"
+              f"{'  (plateau within 2 s.e. of 0)' if abs(p.mean()) <= 2 * se(p) else ''}")
     return 0
 
 

@@ -30,6 +30,40 @@ void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samp
     }
 }
 
+// σ21 at gamma = at, linear between the two samples around it (the curve's gamma increases);
+// NaN beyond the samples.
+double value_at(const std::vector<double>& gamma, const std::vector<double>& y, double at) {
+    for (std::size_t i = 1; i < gamma.size() && i < y.size(); ++i)
+        if (gamma[i] >= at * (1 - 1e-9)) {
+            const double span = gamma[i] - gamma[i - 1];
+            const double t = span > 0 ? (at - gamma[i - 1]) / span : 1.0;
+            return y[i - 1] + std::clamp(t, 0.0, 1.0) * (y[i] - y[i - 1]);
+        }
+    return NAN;
+}
+
+std::vector<ModulusWindow> modulus_windows(const std::vector<PayloadData>& series_ii,
+                                           const ScaleSettings& s) {
+    std::vector<ModulusWindow> out;
+    for (double f : kModulusWindowFactors) {
+        ModulusWindow w;
+        w.strain = f * s.small_strain_limit;
+        std::vector<double> slopes, secants;
+        for (const auto& r : series_ii) {
+            if (r.gamma.empty() || r.gamma.back() < w.strain * (1 - 1e-9)) continue;
+            const double slope = initial_slope(r.gamma, r.sigma21, w.strain);
+            const double at_end = value_at(r.gamma, r.sigma21, w.strain);
+            if (std::isfinite(slope)) slopes.push_back(slope);
+            if (std::isfinite(at_end)) secants.push_back(at_end / w.strain);
+        }
+        if (slopes.empty() && secants.empty()) continue;  // the runs stop short of this window
+        w.slope = estimate_of(slopes);
+        w.secant = estimate_of(secants);
+        out.push_back(w);
+    }
+    return out;
+}
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? NAN : v[v.size() / 2];
@@ -44,6 +78,7 @@ SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
     for (const auto& r : series_iii)
         add_samples(r, r.spec["loading"]["n"].get<int>(), s.small_strain_limit, by_n);
     SmallStrain out;
+    out.windows = modulus_windows(series_ii, s);
     std::vector<double> x, y;
     for (const auto& [n, samples] : by_n) {
         ModulusPoint p;

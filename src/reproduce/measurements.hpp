@@ -36,8 +36,18 @@ struct ModulusPoint {
     Estimate G;             ///< over the samples (slices with γ' ≈ 0)
 };
 
+/// Series II's cell modulus over one strain window 0 <= γ <= strain, one sample per run. The
+/// paper (§5.3.1) gives no window, and G' falls fast from the elastic tangent as contacts start
+/// to slide, so the table of windows says how much G0 depends on that choice.
+struct ModulusWindow {
+    double strain = 0.0;
+    Estimate slope;   ///< least-squares slope of σ21/p0 over the window
+    Estimate secant;  ///< σ21/p0 at the window's end over its strain
+};
+
 struct SmallStrain {
     std::vector<ModulusPoint> points;
+    std::vector<ModulusWindow> windows;  ///< Series II, from its moduli runs
     std::optional<analysis::SmallStrainModuli> fit;
     std::optional<analysis::MicrobandSpacing> spacing;
     std::string why_not;  ///< why fit or spacing is missing

@@ -1,5 +1,6 @@
 #include "reproduce/plan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -110,6 +111,7 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     // 10 s branch at 10,020 disks).
     iv["outputs"]["profile_interval"] = 0.1;
     iv["outputs"]["timeseries_interval"] = 0.005;
+    iv["loading"]["rate"] = {{"inertial_number", s.iv_inertial_number}};
     iv["loading"]["n"] = s.n_iv;
     iv["loading"]["phi"] = phases_for(s, s.n_iv).front();
     for (int condition = 1; condition <= 5; ++condition) {
@@ -125,20 +127,19 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
                                {{"loading.gamma_o", s.gamma_o}, {"seed", s.seeds}}));
     }
 
-    // The small-strain moduli: short runs at the moduli numerics (scale.hpp), Series II for
-    // n = 0 and Series III at the phase that puts slice centres at γ' = 0.
+    // The small-strain moduli: short runs with fine outputs (scale.hpp), Series II for n = 0 and
+    // Series III at the phase that puts slice centres at γ' = 0.
     auto moduli = [&](json e) {
         e["label"] = kModuliLabel;
-        e["loading"]["rate"] = {{"inertial_number", s.moduli_inertial_number}};
         e["loading"]["gamma_max"] = 2 * s.small_strain_limit;
-        e["numerics"] = {{"time_step_fraction", s.moduli_time_step_fraction},
-                         {"local_damping", s.moduli_local_damping}};
         e["outputs"]["profile_interval"] = s.small_strain_limit / 10;
         e["outputs"]["timeseries_interval"] = s.small_strain_limit / 10;
         return e;
     };
-    out.push_back(campaign("Small-strain moduli: Series II", moduli(base_experiment(s, "II")),
-                           {{"seed", s.seeds}}));
+    json small_ii = moduli(base_experiment(s, "II"));  // to the widest window of G0's table
+    small_ii["loading"]["gamma_max"] =
+        std::ranges::max(kModulusWindowFactors) * s.small_strain_limit;
+    out.push_back(campaign("Small-strain moduli: Series II", small_ii, {{"seed", s.seeds}}));
     json small_iii = moduli(base_experiment(s, "III"));
     for (int n : s.n_iii) {
         small_iii["loading"]["n"] = n;

@@ -1,5 +1,6 @@
 #include "reproduce/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -65,6 +66,18 @@ void claims_table(std::ostream& o, const std::vector<Claim>& claims) {
           << samples_cell(c) << " | **" << to_string(c.verdict) << "** |\n";
 }
 
+// Series II's modulus over strain windows: the paper's G0 names no window, and the modulus falls
+// from the elastic tangent as contacts begin to slide.
+void modulus_windows_table(std::ostream& o, const std::vector<ModulusWindow>& windows) {
+    if (windows.empty()) return;
+    o << "\nSeries II's modulus over the window 0 ≤ γ ≤ γw (the paper does not give the window "
+         "of its G0; G' falls from the elastic tangent as contacts begin to slide):\n\n"
+      << "| γw | slope of σ21/p0 over the window | secant σ21/(p0 γw) |\n|---|---|---|\n";
+    for (const auto& w : windows)
+        o << "| " << num(w.strain) << " | " << estimate_cell(w.slope) << " | "
+          << estimate_cell(w.secant) << " |\n";
+}
+
 void plan_section(std::ostream& o, const Plan& plan) {
     const auto& s = plan.settings;
     auto list = [](const auto& v) {
@@ -92,22 +105,23 @@ void plan_section(std::ostream& o, const Plan& plan) {
       << num(s.iv_peak_strain) << " (sizes " << num(iv_increment_size(s, 1)) << ", "
       << num(iv_increment_size(s, 2)) << ", " << num(iv_increment_size(s, 3)) << ", "
       << num(iv_increment_size(s, 4)) << ", " << num(iv_increment_size(s, 5))
-      << ") and run at the loading rate at that peak, and each condition's hold × seeds |\n"
+      << ") and run at the loading rate at that peak, and each condition's hold × seeds, at "
+         "inertial number "
+      << num(s.iv_inertial_number) << " |\n"
       << "| moduli | " << plan.count("moduli")
       << " | Series II and Series III n = " << list(s.n_iii)
       << " at the phase with slice centres at γ' = 0, to γ = " << num(2 * s.small_strain_limit)
-      << " at inertial number " << num(s.moduli_inertial_number) << ", time-step fraction "
-      << num(s.moduli_time_step_fraction) << ", local damping " << num(s.moduli_local_damping)
-      << " × seeds |\n\n"
-      << "Every run: " << s.particles << " disks, " << s.slices << " slices, profiles every "
-      << num(s.profile_interval)
+      << " (Series II to " << num(std::ranges::max(kModulusWindowFactors) * s.small_strain_limit)
+      << ") with profiles every " << num(s.small_strain_limit / 10) << " × seeds |\n\n"
+      << "Every run: " << s.particles << " disks, " << s.slices << " slices, inertial number "
+      << num(s.inertial_number) << " (Series IV: " << num(s.iv_inertial_number)
+      << ") with the default numerics, profiles every " << num(s.profile_interval)
       << " of the driving strain (Series IV: every 0.1 of its increment, with the baseline and "
-         "final rows Table 2 reads); the large-strain runs (I–IV) at inertial number "
-      << num(s.inertial_number)
-      << " with the default numerics. G' is the least-squares slope of σ21 over 0 ≤ γ ≤ "
+         "final rows Table 2 reads). G' is the least-squares slope of σ21 over 0 ≤ γ ≤ "
       << num(s.small_strain_limit)
-      << " in each slice with |γ'D50/γ| < 0.1, from the moduli runs: at the default numerics it "
-         "comes out 18–30 % high (docs/accuracy.md).\n\n";
+      << " in each slice with |γ'D50/γ| < 0.1, from the moduli runs: at these numerics Series "
+         "II's G' is as close to the slow reference's as slower numerics get "
+         "(docs/accuracy.md).\n\n";
 }
 }  // namespace
 
@@ -170,6 +184,7 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
     } else {
         o << "\nNo fit: " << m.small_strain.why_not << "\n";
     }
+    modulus_windows_table(o, m.small_strain.windows);
     o << "\n## Table 2 per γo (Series IV, " << m.series_iv.increments << " increments)\n\n"
       << "Each cell: mean ± s.e. (samples). G in p0, B1 in D50 p0, B2 in D50² p0. Each increment's "
          "dσ21 is less the relaxation its hold measured (same seed, γo and condition; "

@@ -34,6 +34,13 @@ struct ScaleSettings {
     /// the reading ones by 1/k and 2/k^2 times their driving increment: at one size for all, an
     /// increment of dgamma'' D50^2 = 1e-3 at n = 2 sheared the 10,020-disk cell by 10 % on average.
     double iv_peak_strain = 1e-3;
+    /// Series IV's loading rate, stage and increment. On 2,000 disks at γo = 0.5 % the default
+    /// I = 1e-4 left the unloading moduli off those at I = 1e-5 by more than their scatter
+    /// (G^ep,− +12 ± 2 p0 on 115, B2^ep,− +97 ± 11 D50² p0, three packings), I = 3e-5 did not;
+    /// at γo = 1 % (four packings, against the finest reference) every rate was within the
+    /// packings' scatter (bench/results/series_iv_rates_2000_*_2026-12-22.txt). 3e-5 costs
+    /// three times the default's steps, a few minutes of the full campaign.
+    double iv_inertial_number = 3e-5;
     /// Series I (unconstrained): total strain (0: no Series I job), the strains at which void
     /// cells are recorded over void_increment, and the shear-band windows.
     double gamma_max_i = 0.0;
@@ -41,15 +48,19 @@ struct ScaleSettings {
     double void_increment = 1e-4;
     double band_window = 0.005, band_step = 0.0025;
     /// Initial (small-strain) moduli are the slope of σ21 over 0 <= γ <= this strain, taken from
-    /// runs of their own ("moduli" jobs: Series II and Series III with each n at its γ' = 0
-    /// phase, to twice this strain) with the numerics docs/accuracy.md gives for moduli: at the
-    /// default I = 1e-4 G' comes out 18-30 % high, at I = 3e-5 with fraction 0.1 and damping
-    /// 0.1 within ~4-7 % of the slow reference.
+    /// runs of their own ("moduli" jobs: Series III with each n at its γ' = 0 phase to twice
+    /// this strain, Series II to the largest of kModulusWindowFactors, with outputs every tenth
+    /// of it) at the large-strain runs' numerics. Slower numerics buy nothing here since
+    /// rattlers get no body force: in Series II the default's G' over this window is within
+    /// 0.8 % of the slow reference's on each of six 2,000-disk packings and 0.05 % on three of
+    /// 10,020, as close as I = 3e-5 with fraction 0.1 and damping 0.1 at 7× the CPU
+    /// (bench/results/moduli_rates_*_2026-12-22.txt).
     double small_strain_limit = 5e-4;
-    double moduli_inertial_number = 3e-5;
-    double moduli_time_step_fraction = 0.1;
-    double moduli_local_damping = 0.1;
 };
+
+/// The strain windows of Series II's modulus table (SmallStrain::windows), as multiples of
+/// small_strain_limit; the Series II moduli runs go to the largest.
+inline constexpr double kModulusWindowFactors[] = {0.2, 0.4, 1.0, 2.0, 4.0};
 
 ScaleSettings settings_for(Scale s);
 

@@ -3,3 +3,5 @@ demlab_add_test(reproduce_tiny SOURCES reproduce_tiny_test.cpp LIBS demlab_repro
 target_compile_definitions(reproduce_tiny PRIVATE DEMLAB_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache"
                            DEMLAB_CLI="$<TARGET_FILE:demlab>")
 add_dependencies(reproduce_tiny demlab)   # the test runs `demlab analyze` on the payloads
+# Series II's modulus over strain windows, on synthetic curves (no runs).
+demlab_add_test(reproduce_modulus_windows SOURCES modulus_windows_test.cpp LIBS demlab_reproduce)

@@ -189,6 +189,10 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     // Seven γo × (conditions 1±, 2, 3±, 4, 5 and a hold per condition).
     EXPECT_EQ(p.count("IV"), 7 * (7 + 5));
     EXPECT_EQ(p.count("moduli"), 1 + 8);  // Series II and n = 1..8 at small strain, one seed
+    const auto series_ii = std::find_if(p.jobs.begin(), p.jobs.end(),
+                                        [](const auto& j) { return j.series_name == "II"; });
+    ASSERT_NE(series_ii, p.jobs.end());
+    const auto series_ii_numerics = series_ii->spec["numerics"];
     for (const auto& j : p.jobs) {
         if (j.series_name == "assembly") continue;
         EXPECT_GE(j.after, 0) << j.name;  // its packing is made first
@@ -206,12 +210,22 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
             const double phi = l["phi"], M = p.settings.slices;
             EXPECT_NEAR(std::sin(2 * M_PI * q.n * 0.5 / M - phi), 1.0, 1e-12) << j.name;
             EXPECT_NEAR(std::sin(2 * M_PI * q.n * (M / (4 * q.n) + 0.5) / M - phi), 0.0, 1e-12);
+            // Slower than the rest: the unloading moduli need it (scale.hpp).
+            EXPECT_EQ(l["rate"]["inertial_number"], p.settings.iv_inertial_number) << j.name;
         }
         if (j.series_name != "moduli") continue;
-        // The moduli runs are short and slow, with the numerics docs/accuracy.md gives for moduli.
-        EXPECT_EQ(j.spec["loading"]["rate"]["inertial_number"], 3e-5) << j.name;
-        EXPECT_EQ(j.spec["numerics"]["time_step_fraction"], 0.1) << j.name;
-        EXPECT_EQ(j.spec["numerics"]["local_damping"], 0.1) << j.name;
-        EXPECT_LE(j.spec["loading"]["gamma_max"].get<double>(), 1e-3) << j.name;
+        // The moduli runs are short, finely sampled, and at the large-strain runs' numerics
+        // (docs/accuracy.md: slower ones do not move G'); Series II's go to the widest window of
+        // the modulus table.
+        EXPECT_EQ(j.spec["loading"]["rate"]["inertial_number"], p.settings.inertial_number)
+            << j.name;
+        EXPECT_EQ(j.spec["numerics"], series_ii_numerics) << j.name;
+        EXPECT_LE(j.spec["loading"]["gamma_max"].get<double>(),
+                  (j.spec["series"] == "II" ? std::ranges::max(kModulusWindowFactors) : 2.0) *
+                      p.settings.small_strain_limit * (1 + 1e-12))
+            << j.name;
+        EXPECT_LE(j.spec["outputs"]["timeseries_interval"].get<double>(),
+                  p.settings.small_strain_limit / 10)
+            << j.name;
     }
 }
