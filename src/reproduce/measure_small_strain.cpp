@@ -51,7 +51,9 @@ std::vector<ModulusWindow> modulus_windows(const std::vector<PayloadData>& serie
         std::vector<double> slopes, secants;
         for (const auto& r : series_ii) {
             if (r.gamma.empty() || r.gamma.back() < w.strain * (1 - 1e-9)) continue;
-            const double slope = initial_slope(r.gamma, r.sigma21, w.strain);
+            // Output strains land a hair off the multiples of their interval: 1 % of slack keeps
+            // the sample at the window's end in it (at 1e-4 the slope otherwise had 2 points).
+            const double slope = initial_slope(r.gamma, r.sigma21, w.strain * 1.01);
             const double at_end = value_at(r.gamma, r.sigma21, w.strain);
             if (std::isfinite(slope)) slopes.push_back(slope);
             if (std::isfinite(at_end)) secants.push_back(at_end / w.strain);

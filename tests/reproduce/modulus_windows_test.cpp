@@ -9,10 +9,11 @@ namespace {
 
 // σ21/p0 = a γ − b γ², sampled every h from 0: over a window [0, w] on that grid the least-squares
 // slope is a − b w (the slope of γ² on a uniform grid is twice its mean, w), and the secant at w
-// is a − b w too.
+// is a − b w too. Like a run's outputs, the samples land a hair past the multiples of h.
 PayloadData softening_run(double a, double b, double h, double gamma_max) {
     PayloadData r;
-    for (double g = 0; g <= gamma_max * (1 + 1e-12); g += h) {
+    for (int i = 0; i * h <= gamma_max * (1 + 1e-9); ++i) {
+        const double g = i * h * (1 + 1e-6);
         r.gamma.push_back(g);
         r.sigma21.push_back(a * g - b * g * g);
     }
