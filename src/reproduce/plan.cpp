@@ -83,6 +83,13 @@ double strain_of(const json& spec, const ScaleSettings& s) {
     return l.value("gamma_o", 0.0) + s.iv_peak_strain;
 }
 
+// Steps per unit strain against the campaign's rate: a job loaded three times slower runs three
+// times the steps.
+double rate_factor(const json& spec, const ScaleSettings& s) {
+    const double rate = spec["loading"]["rate"].value("inertial_number", s.inertial_number);
+    return s.inertial_number / rate;
+}
+
 }  // namespace
 
 std::vector<json> campaign_requests(const ScaleSettings& s) {
@@ -178,7 +185,7 @@ Plan make_plan(const ScaleSettings& settings) {
             j.series_name = m.value("label", "") == kModuliLabel ? std::string("moduli")
                                                                  : m["series"].get<std::string>();
             j.name = job_name(m);
-            j.strain_work = settings.particles * strain_of(m, settings);
+            j.strain_work = settings.particles * strain_of(m, settings) * rate_factor(m, settings);
             plan.jobs.push_back(std::move(j));
         }
     }

@@ -23,7 +23,9 @@ struct Job {
     /// (two jobs generating the same assembly at once would race on the cache entry), or, for a
     /// Series IV branch, the one that stores the uniform stage the branch starts from. -1: none.
     int after = -1;
-    double strain_work = 0.0;  ///< particles × strain to run: a proxy of its cost
+    /// particles × strain to run, in steps of the campaign's rate (ScaleSettings::inertial_number;
+    /// a job loaded three times slower counts three times): a proxy of its cost
+    double strain_work = 0.0;
 };
 
 struct Plan {

@@ -133,7 +133,8 @@ double full_scale_estimate_s(const RunInfo& info) {
         double strain = j.strain_work;
         if (j.series_name == "IV" && j.after >= 0 &&
             full.jobs[static_cast<std::size_t>(j.after)].series_name == "IV")
-            strain = full.settings.particles * full.settings.iv_peak_strain;
+            strain = full.settings.particles * full.settings.iv_peak_strain *
+                     full.settings.inertial_number / full.settings.iv_inertial_number;
         work += strain;
     }
     const double rate = info.particle_steps / info.job_seconds;  // per worker
@@ -212,24 +213,27 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
             o << "![" << f.stem().string() << "](" << f.generic_string() << ")\n\n";
     o << "## Plan\n\n";
     plan_section(o, plan);
-    o << "## What differs from the paper at this scale\n\n"
-      << "- The assembly has " << s.particles
-      << " disks instead of 10,020; its height l2 is shorter, so a "
-         "shape n gives a larger |γ''/γ| = (2πn/l2)² than the paper's n (see the G' table for the "
-         "ratios "
-         "reached; the paper's range is 0 to −0.140).\n"
-      << "- Samples are the slices of each run; slices of one run share its packing, so their "
+    const bool full = s.scale == Scale::full;
+    o << "## What differs from the paper at this scale\n\n";
+    if (!full)
+        o << "- The assembly has " << s.particles
+          << " disks instead of 10,020; its height l2 is shorter, so a shape n gives a larger "
+             "|γ''/γ| = (2πn/l2)² than the paper's n (see the G' table for the ratios reached; "
+             "the paper's range is 0 to −0.140).\n";
+    o << "- Samples are the slices of each run; slices of one run share its packing, so their "
          "standard errors are lower bounds when the seeds are few.\n"
       << "- Series IV reads each increment at its condition's reading levels and takes the "
          "increment the "
          "schedule imposed (as `demlab analyze table2`); Table 2's single values are compared with "
          "the "
          "mean over our γo levels.\n";
-    const double est = full_scale_estimate_s(info);
+    const double est = full ? NAN : full_scale_estimate_s(info);
     if (std::isfinite(est))
         o << "- The full scale (10,020 disks, " << make_plan(settings_for(Scale::full)).jobs.size()
-          << " jobs) would take about " << num(est / 3600.0, "%.0f") << " h on " << info.workers
-          << " workers at this run's throughput (not run).\n";
+          << " jobs) would take at least " << num(est / 60.0, "%.0f") << " min on " << info.workers
+          << " workers at this run's throughput per particle-step (not run; a 10,020-disk "
+             "assembly steps slower per particle than a small one, whose cell lists stay in "
+             "cache).\n";
     std::ofstream out(file);
     out << o.str();
     if (!out) throw std::runtime_error("cannot write " + file.string());

@@ -210,8 +210,14 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
             const double phi = l["phi"], M = p.settings.slices;
             EXPECT_NEAR(std::sin(2 * M_PI * q.n * 0.5 / M - phi), 1.0, 1e-12) << j.name;
             EXPECT_NEAR(std::sin(2 * M_PI * q.n * (M / (4 * q.n) + 0.5) / M - phi), 0.0, 1e-12);
-            // Slower than the rest: the unloading moduli need it (scale.hpp).
+            // Slower than the rest: the unloading moduli need it (scale.hpp); its cost counts
+            // the extra steps.
             EXPECT_EQ(l["rate"]["inertial_number"], p.settings.iv_inertial_number) << j.name;
+            EXPECT_NEAR(j.strain_work,
+                        p.settings.particles * (l["gamma_o"].get<double>() + 1e-3) *
+                            p.settings.inertial_number / p.settings.iv_inertial_number,
+                        1e-9 * j.strain_work)
+                << j.name;
         }
         if (j.series_name != "moduli") continue;
         // The moduli runs are short, finely sampled, and at the large-strain runs' numerics
