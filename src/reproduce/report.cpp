@@ -125,22 +125,6 @@ void plan_section(std::ostream& o, const Plan& plan) {
 }
 }  // namespace
 
-double full_scale_estimate_s(const RunInfo& info) {
-    if (info.particle_steps <= 0 || info.job_seconds <= 0 || info.steps_per_strain <= 0) return NAN;
-    const Plan full = make_plan(settings_for(Scale::full));
-    double work = 0.0;  // particles × strain; Series IV branches share their uniform stage
-    for (const auto& j : full.jobs) {
-        double strain = j.strain_work;
-        if (j.series_name == "IV" && j.after >= 0 &&
-            full.jobs[static_cast<std::size_t>(j.after)].series_name == "IV")
-            strain = full.settings.particles * full.settings.iv_peak_strain *
-                     full.settings.inertial_number / full.settings.iv_inertial_number;
-        work += strain;
-    }
-    const double rate = info.particle_steps / info.job_seconds;  // per worker
-    return work * info.steps_per_strain / rate / std::max(1, info.workers);
-}
-
 void write_report(const std::filesystem::path& file, const Plan& plan, const Measurements& m,
                   const std::vector<Claim>& claims, const RunInfo& info) {
     std::ostringstream o;
@@ -227,13 +211,13 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
          "schedule imposed (as `demlab analyze table2`); Table 2's single values are compared with "
          "the "
          "mean over our γo levels.\n";
-    const double est = full ? NAN : full_scale_estimate_s(info);
-    if (std::isfinite(est))
+    // No estimate of the full scale from a small one: per particle-step a 10,020-disk assembly
+    // runs ~3× slower (its cell lists leave the cache), and an estimate from the small scale's
+    // throughput said 9 min for a campaign that takes ~40.
+    if (!full)
         o << "- The full scale (10,020 disks, " << make_plan(settings_for(Scale::full)).jobs.size()
-          << " jobs) would take at least " << num(est / 60.0, "%.0f") << " min on " << info.workers
-          << " workers at this run's throughput per particle-step (not run; a 10,020-disk "
-             "assembly steps slower per particle than a small one, whose cell lists stay in "
-             "cache).\n";
+          << " jobs): `demlab reproduce --scale full`; docs/reproduction-full.md records its "
+             "wall time.\n";
     std::ofstream out(file);
     out << o.str();
     if (!out) throw std::runtime_error("cannot write " + file.string());

@@ -23,9 +23,6 @@ struct RunInfo {
     std::string figures_error;
 };
 
-/// Seconds the full scale would take on `workers` workers at this run's throughput.
-double full_scale_estimate_s(const RunInfo& info);
-
 /// Throws std::runtime_error naming the file when it cannot be written.
 void write_report(const std::filesystem::path& file, const Plan& plan, const Measurements& m,
                   const std::vector<Claim>& claims, const RunInfo& info);

@@ -43,13 +43,13 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
     ReproduceResult result;
     result.jobs = plan.jobs.size();
     if (options.plan_only) {
-        // Cost in particle-strain; at the small scale's measured rate the report gives hours.
+        // Cost in particle-strain at the campaign's rate (Plan::Job::strain_work).
         double work = 0.0;
         for (const auto& j : plan.jobs) work += j.strain_work;
         log << "demlab reproduce: " << work
-            << " particle-strain units planned (before Series IV branches "
-            << "share their uniform stages); run --scale small for a measured estimate of the full "
-               "scale\n";
+            << " particle-strain units planned at the campaign's rate (before Series IV branches "
+               "share their uniform stages); docs/reproduction-full.md records the full scale's "
+               "wall time\n";
         return result;
     }
     require_writable_dir(options.out_dir, "--out");
