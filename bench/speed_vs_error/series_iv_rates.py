@@ -12,9 +12,10 @@ both signs and its hold (n = 4, the increments sized as bench/constraint/series_
 the reproduction: a peak strain of ~1e-3). `demlab analyze table2` reads each packing's six
 payloads into one Table 2 row, as the reproduction does. A setting's error is, per packing, its
 modulus minus the reference's (--reference: by default 'finest', I = 1e-5 with time-step
-fraction 0.05 and local damping 0.1 as bench/speed_vs_error/run.py, ~10 min a run at 2,000 disks
-to 1 %; 'I=1e-05' is the default numerics at that rate, six times cheaper); the table gives their mean and standard error over the packings,
-the mean |difference|, and the CPU time of the six runs (user + sys of the children). The
+fraction 0.05 and local damping 0.1 as bench/speed_vs_error/run.py, ~70 s of CPU for its uniform
+stage to 1 % at 2,000 disks; 'I=1e-05' is the default numerics at that rate, six times
+cheaper); the table gives their mean and standard error over the packings, the mean
+|difference|, and the CPU time of the six runs (user + sys of the children). The
 reference's own spread over the packings is printed beside it: it is the sampling noise that a
 campaign averages over, against which a setting's difference is small or not.
 """
@@ -82,7 +83,8 @@ def main():
     ap.add_argument("--settings", default="default,I=3e-05,former default, I=3e-05")
     ap.add_argument("--reference", default="finest",
                     help="the setting the others are compared with: 'finest' (run.py's "
-                         "reference, ~10 min a run at 2,000 disks to 1 %%) or a ladder name")
+                         "reference; a uniform stage to 1 %% at 2,000 disks takes ~70 s of CPU) "
+                         "or a ladder name")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--probe", default=os.path.join(ROOT, "build", "bench", "run_probe"))
     ap.add_argument("--demlab", default=os.path.join(ROOT, "build", "client", "demlab"))
