@@ -85,7 +85,9 @@ ScaleSettings settings_for(Scale s) {
             break;
         case Scale::full:  // the paper's campaign (§2.8): 10,020 disks, n = 1..8, seven γo
             c.particles = 10020;
-            c.seeds = {1};
+            // Two packings: Series I and II give one sample each, and a quantity over seeds
+            // (dilation rate, peak strain, band thickness) needs two to have an uncertainty.
+            c.seeds = {1, 2};
             c.slices = 96;
             c.gamma_max_ii = 0.05;
             c.gamma_max_iii = 0.05;  // slices near the peak pass 4 % (§5.6)

@@ -185,10 +185,11 @@ TEST(ReproduceTiny, TableTwoWithOneIncrementPerLevelTakesTheSpreadOverTheLevels)
 TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     const Plan p = make_plan(settings_for(Scale::full));
     EXPECT_EQ(p.settings.particles, 10020);
-    EXPECT_EQ(p.count("III"), 8 * 6);  // n = 1..8, six phases (the paper: 50 tests)
+    EXPECT_EQ(p.settings.seeds.size(), 2u);  // two packings, every series on both
+    EXPECT_EQ(p.count("III"), 8 * 6 * 2);    // n = 1..8, six phases (the paper: 50 tests)
     // Seven γo × (conditions 1±, 2, 3±, 4, 5 and a hold per condition).
-    EXPECT_EQ(p.count("IV"), 7 * (7 + 5));
-    EXPECT_EQ(p.count("moduli"), 1 + 8);  // Series II and n = 1..8 at small strain, one seed
+    EXPECT_EQ(p.count("IV"), 7 * (7 + 5) * 2);
+    EXPECT_EQ(p.count("moduli"), (1 + 8) * 2);  // Series II and n = 1..8 at small strain
     const auto series_ii = std::find_if(p.jobs.begin(), p.jobs.end(),
                                         [](const auto& j) { return j.series_name == "II"; });
     ASSERT_NE(series_ii, p.jobs.end());
