@@ -30,6 +30,7 @@ JobOutcome run_one(const Job& job, const PoolOptions& options) {
         out.ok = true;
         out.wall_time_s = r.wall_time_s;
         out.steps = r.summary.value("steps", r.steps);  // the experiment's own steps
+        out.steps_run = r.summary.value("steps_this_attempt", out.steps);
     } catch (const run::RunError& e) {
         out.error = e.code() + ": " + e.what();
     } catch (const std::exception& e) {

@@ -17,7 +17,8 @@ struct JobOutcome {
     bool ok = false;
     std::string error;  ///< the run error (code: message) when !ok
     double wall_time_s = 0.0;
-    std::int64_t steps = 0;
+    std::int64_t steps = 0;      ///< the experiment's steps (a Series IV branch: its stage's too)
+    std::int64_t steps_run = 0;  ///< the steps this job ran (a branch reuses its stored stage)
 };
 
 struct PoolOptions {

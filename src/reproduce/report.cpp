@@ -211,9 +211,8 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
          "schedule imposed (as `demlab analyze table2`); Table 2's single values are compared with "
          "the "
          "mean over our γo levels.\n";
-    // No estimate of the full scale from a small one: per particle-step a 10,020-disk assembly
-    // runs ~3× slower (its cell lists leave the cache), and an estimate from the small scale's
-    // throughput said 9 min for a campaign that takes ~40.
+    // No estimate of the full scale from a small one: one from the small scale's throughput per
+    // particle-step said 9 min for a campaign that took 21.
     if (!full)
         o << "- The full scale (10,020 disks, " << make_plan(settings_for(Scale::full)).jobs.size()
           << " jobs): `demlab reproduce --scale full`; docs/reproduction-full.md records its "

@@ -83,8 +83,10 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
             ++info.jobs_failed;
             continue;
         }
+        // The steps it ran: a Series IV branch's count includes the stage it resumed from (with
+        // it, the full scale's throughput read 9.2e7 particle-steps/s per worker).
         info.particle_steps +=
-            static_cast<double>(plan.settings.particles) * static_cast<double>(r.steps);
+            static_cast<double>(plan.settings.particles) * static_cast<double>(r.steps_run);
         info.job_seconds += r.wall_time_s;
         const auto& j = plan.jobs[i];
         if (j.series_name == "II" && r.steps > 0)
