@@ -37,8 +37,8 @@ from run import DEFAULT, FORMER_DEFAULT, REFERENCE_SETTING, name, run_all  # noq
 SETTINGS = {name(s): s for s in [{}, {"I": 1e-5}, {"I": 3e-5}, {"I": 1e-3}, {"I": 3e-4},
                                   FORMER_DEFAULT, dict(FORMER_DEFAULT, I=3e-5)]}
 SETTINGS["finest"] = REFERENCE_SETTING  # run.py's reference: I = 1e-5, fraction 0.05, damping 0.1
-# condition -> (increment size, the signs it runs): peak strain ~1e-3 at n = 4 on 2,000 disks
-# (conditions 1 and 3 of bench/constraint/series_iv_hold.sh and of the small reproduction)
+# condition -> increment size (each runs with both signs and as a hold): a peak strain of ~1e-3
+# at n = 4 on 2,000 disks, as condition 3 of bench/constraint/series_iv_hold.sh
 RUNS = {1: 1e-3, 3: 1e-4}
 MODULI = ("G_plus", "G_minus", "B2_plus", "B2_minus")
 
