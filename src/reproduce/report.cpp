@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 namespace demlab::reproduce {
 
@@ -28,7 +29,18 @@ std::string estimate_cell(const Estimate& e) {
     return out;
 }
 
-std::string paper_cell(const Claim& c) { return c.paper_text; }
+// A table cell's text: Markdown ends a cell at every '|', and the gradients' absolute values
+// (|γ'D50/γ|) are written with them.
+std::string cell(std::string_view text) {
+    std::string out;
+    for (char ch : text) {
+        if (ch == '|') out += '\\';
+        out += ch;
+    }
+    return out;
+}
+
+std::string paper_cell(const Claim& c) { return cell(c.paper_text); }
 
 std::string ours_cell(const Claim& c) {
     if (!c.measured) return "not measured";
@@ -54,14 +66,14 @@ std::string samples_cell(const Claim& c) {
         s += "; ";
         s += c.note;
     }
-    return s;
+    return cell(s);
 }
 
 void claims_table(std::ostream& o, const std::vector<Claim>& claims) {
     o << "| Statement | Paper | Ours (mean ± s.e.) | 95 % interval | Samples | Verdict |\n"
       << "|---|---|---|---|---|---|\n";
     for (const auto& c : claims)
-        o << "| " << c.quantity << (c.where.empty() ? "" : " — " + c.where) << " | "
+        o << "| " << cell(c.quantity + (c.where.empty() ? "" : " — " + c.where)) << " | "
           << paper_cell(c) << " | " << ours_cell(c) << " | " << interval_cell(c) << " | "
           << samples_cell(c) << " | **" << to_string(c.verdict) << "** |\n";
 }
@@ -186,7 +198,7 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
     o << "\n## Series III samples\n\n"
       << m.series_iii.samples << " slice samples folded from " << m.series_iii.runs << " runs ("
       << m.series_iii.skipped << " unstrained slices skipped); bins of γ''D50²/γ × |γ'D50/γ|:\n\n"
-      << "| γ''D50²/γ | |γ'D50/γ| | samples |\n|---|---|---|\n";
+      << "| γ''D50²/γ | \\|γ'D50/γ\\| | samples |\n|---|---|---|\n";
     for (const auto& b : m.series_iii.bins)
         o << "| [" << num(b.ratio_pp_lo) << ", " << num(b.ratio_pp_hi) << ") | ["
           << num(b.ratio_p_lo) << ", " << num(b.ratio_p_hi) << ") | " << b.samples << " |\n";

@@ -29,6 +29,38 @@ std::string slurp(const std::filesystem::path& p) {
     return ss.str();
 }
 
+// Markdown ends a table cell at every '|' that is not escaped with a backslash.
+std::string escaped_for_table(const std::string& text) {
+    std::string out;
+    for (char ch : text) {
+        if (ch == '|') out += '\\';
+        out += ch;
+    }
+    return out;
+}
+
+int unescaped_pipes(const std::string& line) {
+    int n = 0;
+    for (std::size_t i = 0; i < line.size(); ++i)
+        n += line[i] == '|' && (i == 0 || line[i - 1] != '\\');
+    return n;
+}
+
+// Every row of each Markdown table has as many cells as the table's header.
+void expect_tables_well_formed(const std::string& report) {
+    std::istringstream in(report);
+    std::string line;
+    int header = 0;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] != '|') {
+            header = 0;
+            continue;
+        }
+        if (header == 0) header = unescaped_pipes(line);
+        EXPECT_EQ(unescaped_pipes(line), header) << line;
+    }
+}
+
 std::filesystem::path fresh_dir(const std::string& name) {
     const auto d =
         std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
@@ -68,7 +100,7 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     EXPECT_NE(report.find("demlab reproduce --scale tiny"), std::string::npos);
     ASSERT_GE(r.claims.size(), 12u);
     for (const auto& c : r.claims) {
-        EXPECT_NE(report.find(c.quantity), std::string::npos) << c.quantity;
+        EXPECT_NE(report.find(escaped_for_table(c.quantity)), std::string::npos) << c.quantity;
         if (c.verdict == Verdict::not_measured) {
             EXPECT_NE(report.find("not measured"), std::string::npos);
         } else {
@@ -84,6 +116,7 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     EXPECT_GE(measured, 7) << report;
     EXPECT_TRUE(r.claims.at(0).measured) << "G0: " << report;
     EXPECT_EQ(report.find("nan"), std::string::npos) << report;
+    expect_tables_well_formed(report);  // the gradients' |γ'| once split the claims' cells
 
     for (const char* csv :
          {"series_ii.csv", "series_iii_bins.csv", "small_strain_moduli.csv", "small_strain_fit.csv",
