@@ -27,7 +27,8 @@ void require_increasing(std::span<const double> v, const char* name, std::size_t
     }
 }
 
-// Linear interpolation of y(x) at g inside [x.front(), x.back()] (x non-decreasing).
+}  // namespace
+
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double g) {
     auto hi = std::lower_bound(x.begin(), x.end(), g);
     if (hi == x.begin()) return y.front();
@@ -35,7 +36,6 @@ double interpolate(const std::vector<double>& x, const std::vector<double>& y, d
     const double x0 = x[k - 1], x1 = x[k];
     return x1 > x0 ? y[k - 1] + (y[k] - y[k - 1]) * (g - x0) / (x1 - x0) : y[k];
 }
-}  // namespace
 
 PhasePoint fold(const PhasePoint& p) {
     // γ = 0 exactly stays as it is: the fold of γ'' is then undefined and either sign is an image.

@@ -27,6 +27,10 @@ struct PhasePoint {
 /// a point and its images (tests), so a folded sample loses nothing but the sign.
 PhasePoint fold(const PhasePoint& p);
 
+/// Linear interpolation of y(x) at g inside [x.front(), x.back()] (x non-decreasing, not empty;
+/// g below x.front() gives y.front()).
+double interpolate(const std::vector<double>& x, const std::vector<double>& y, double g);
+
 /// A folded sample: one slice of one run, γ increasing from its first point.
 struct FoldedCurve {
     double ratio_pp = 0.0;  ///< γ''/γ (1/D50²), median over the points with |γ| > min_gamma

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 
+#include "analysis/phase_fold.hpp"
 #include "reproduce/measure_parts.hpp"
 
 namespace demlab::reproduce {
@@ -30,18 +31,6 @@ void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samp
     }
 }
 
-// σ21 at gamma = at, linear between the two samples around it (the curve's gamma increases);
-// NaN beyond the samples.
-double value_at(const std::vector<double>& gamma, const std::vector<double>& y, double at) {
-    for (std::size_t i = 1; i < gamma.size() && i < y.size(); ++i)
-        if (gamma[i] >= at * (1 - 1e-9)) {
-            const double span = gamma[i] - gamma[i - 1];
-            const double t = span > 0 ? (at - gamma[i - 1]) / span : 1.0;
-            return y[i - 1] + std::clamp(t, 0.0, 1.0) * (y[i] - y[i - 1]);
-        }
-    return NAN;
-}
-
 std::vector<ModulusWindow> modulus_windows(const std::vector<PayloadData>& series_ii,
                                            const ScaleSettings& s) {
     std::vector<ModulusWindow> out;
@@ -54,7 +43,9 @@ std::vector<ModulusWindow> modulus_windows(const std::vector<PayloadData>& serie
             // Output strains land a hair off the multiples of their interval: 1 % of slack keeps
             // the sample at the window's end in it (at 1e-4 the slope otherwise had 2 points).
             const double slope = initial_slope(r.gamma, r.sigma21, w.strain * 1.01);
-            const double at_end = value_at(r.gamma, r.sigma21, w.strain);
+            // Within the check's 1e-9 the last sample stands for the window's end.
+            const double at_end =
+                analysis::interpolate(r.gamma, r.sigma21, std::min(w.strain, r.gamma.back()));
             if (std::isfinite(slope)) slopes.push_back(slope);
             if (std::isfinite(at_end)) secants.push_back(at_end / w.strain);
         }
