@@ -37,16 +37,20 @@ double divisor(double v, std::size_t k, const char* field) {
     return v;
 }
 
+double loading_direction(const IncrementSample& s) { return s.gamma_o < 0.0 ? -1.0 : 1.0; }
+
 // B1 of conditions 4 and 5: the G^ep part removed with the row's mean G, whose uncertainty adds
-// to the scatter of the samples (first order).
+// to the scatter of the samples (first order). |dγ'| has no sign, so B1 is taken in the stage's
+// direction (a mirrored campaign, γo < 0, gives the same B1).
 Estimate separate_b1(const std::vector<const IncrementSample*>& s, const Estimate& G) {
     if (s.empty() || G.n == 0)
         return estimate({});  // without G^ep± the B1 part cannot be separated
     std::vector<double> b1;
-    double lever = 0.0;  // mean dγ/|dγ'|
+    double lever = 0.0;  // mean |dγ|/|dγ'|
     for (const auto* p : s) {
-        b1.push_back((p->dsigma21 - G.mean * p->dgamma) / p->dgamma_p);
-        lever += p->dgamma / p->dgamma_p / static_cast<double>(s.size());
+        const double dir = loading_direction(*p);
+        b1.push_back(dir * (p->dsigma21 - G.mean * p->dgamma) / p->dgamma_p);
+        lever += dir * p->dgamma / p->dgamma_p / static_cast<double>(s.size());
     }
     Estimate e = estimate(b1);
     e.standard_error = std::hypot(e.standard_error, lever * G.standard_error);
@@ -57,27 +61,39 @@ bool same_level(double a, double b) {
     return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b));
 }
 
-// The increments with the relaxation of their hold (same seed, γo and condition) removed.
+// How an increment was read: less its hold, without the hold it needs, or as measured.
+enum class Reading { hold_subtracted, without_hold, continued_loading };
+
+// The increments, each less the relaxation of its hold (same seed, γo and condition) where it
+// stops or reverses the loading.
 std::vector<IncrementSample> relative_to_holds(std::span<const IncrementSample> samples,
-                                               std::vector<const IncrementSample*>& matched) {
+                                               std::vector<Reading>& readings) {
     std::vector<IncrementSample> out;
     for (const auto& s : samples) {
         if (s.hold) continue;
-        const IncrementSample* hold = nullptr;
-        for (const auto& h : samples)
-            if (h.hold && h.seed == s.seed && h.condition == s.condition &&
-                same_level(h.gamma_o, s.gamma_o)) {
-                hold = &h;
-                break;
-            }
-        IncrementSample x = s;
-        if (hold) x.dsigma21 -= hold->dsigma21;
-        out.push_back(x);
-        matched.push_back(hold);
+        out.push_back(s);
+        if (continues_loading(s)) {
+            readings.push_back(Reading::continued_loading);
+            continue;
+        }
+        const auto hold = std::find_if(samples.begin(), samples.end(), [&](const auto& h) {
+            return h.hold && h.seed == s.seed && h.condition == s.condition &&
+                   same_level(h.gamma_o, s.gamma_o);
+        });
+        if (hold == samples.end()) {
+            readings.push_back(Reading::without_hold);
+        } else {
+            out.back().dsigma21 -= hold->dsigma21;
+            readings.push_back(Reading::hold_subtracted);
+        }
     }
     return out;
 }
 }  // namespace
+
+bool continues_loading(const IncrementSample& s) {
+    return (s.condition == 1 || s.condition == 4) && loading_direction(s) * s.dgamma > 0.0;
+}
 
 std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) {
     for (std::size_t k = 0; k < all.size(); ++k) {
@@ -95,8 +111,8 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) 
         if (s.condition == 2 || s.condition >= 4) divisor(s.dgamma_p, k, "dgamma_p");
         if (s.condition == 3) divisor(s.dgamma_pp, k, "dgamma_pp");
     }
-    std::vector<const IncrementSample*> holds;
-    const std::vector<IncrementSample> samples = relative_to_holds(all, holds);
+    std::vector<Reading> readings;
+    const std::vector<IncrementSample> samples = relative_to_holds(all, readings);
     std::vector<double> levels;
     for (const auto& s : all) {
         const bool known = std::any_of(levels.begin(), levels.end(),
@@ -112,16 +128,26 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) 
         for (std::size_t q = 0; q < samples.size(); ++q) {
             const auto& s = samples[q];
             if (!same_level(s.gamma_o, g)) continue;
-            ++(holds[q] ? r.holds_subtracted : r.without_hold);
+            switch (readings[q]) {
+                case Reading::hold_subtracted:
+                    ++r.holds_subtracted;
+                    break;
+                case Reading::without_hold:
+                    ++r.without_hold;
+                    break;
+                case Reading::continued_loading:
+                    ++r.continued_loading;
+                    break;
+            }
             // Loading and unloading are judged against the uniform stage's direction (dγ/γo,
             // dγ''/γo).
-            const double dir = s.gamma_o < 0.0 ? -1.0 : 1.0;
+            const double dir = loading_direction(s);
             switch (s.condition) {
                 case 1:
                     (dir * s.dgamma > 0 ? g_plus : g_minus).push_back(s.dsigma21 / s.dgamma);
                     break;
                 case 2:
-                    b1_zero.push_back(s.dsigma21 / s.dgamma_p);
+                    b1_zero.push_back(dir * s.dsigma21 / s.dgamma_p);
                     break;
                 case 3:
                     (dir * s.dgamma_pp > 0 ? b2_plus : b2_minus)

@@ -42,11 +42,16 @@ double smallest_gamma_max(const std::vector<PayloadData>& runs) {
 }
 
 json series_ii(const SeriesII& ii) {
+    json slopes = json::array();
+    for (const auto& x : ii.slope_at_gamma_o)
+        slopes.push_back({{"gamma_o", x.gamma_o}, {"slope", estimate(x.slope)}});
     return {{"runs", ii.runs},
             {"sigma21", curve(ii.sigma21)},
             {"peak_sigma21", estimate(ii.peak_sigma21)},
             {"gamma_at_peak", estimate(ii.gamma_at_peak)},
-            {"max_dilation_rate", estimate(ii.max_dilation_rate)}};
+            {"max_dilation_rate", estimate(ii.max_dilation_rate)},
+            {"slope_at_gamma_o", slopes},
+            {"slope_half_width", k_stage_slope_half_width}};
 }
 
 json series_iii(const SeriesIII& iii, const SeriesIIILocal& l) {
@@ -109,7 +114,8 @@ json series_iv(const SeriesIV& iv) {
                         {"B2_plus", estimate(r.B2_plus)},
                         {"B2_minus", estimate(r.B2_minus)},
                         {"holds_subtracted", r.holds_subtracted},
-                        {"without_hold", r.without_hold}});
+                        {"without_hold", r.without_hold},
+                        {"continued_loading", r.continued_loading}});
     return {{"increments", iv.increments},
             {"holds", iv.holds},
             {"rows", rows},
@@ -159,6 +165,9 @@ json analyse_payloads(const std::vector<NamedPayload>& payloads) {
         {"skipped", skipped},
         {"units", "stresses and moduli in p0, lengths in D50"}};
     if (!series_i_files.empty()) out["series_i"] = series_i(measure_series_i(series_i_files, s));
+    // Series II's slope at the γo of the Series IV increments given (G^ep,+ should follow it).
+    const SeriesIV increments = measure_series_iv(iv);
+    for (const auto& r : increments.rows) s.gamma_o.push_back(r.gamma_o);
     SeriesII reference;
     if (!ii.empty()) {
         reference = measure_series_ii(ii, s);
@@ -168,7 +177,7 @@ json analyse_payloads(const std::vector<NamedPayload>& payloads) {
         const SeriesIII m = measure_series_iii(iii, reference, s);
         out["series_iii"] = series_iii(m, measure_series_iii_local(iii, m.edges_p));
     }
-    if (!iv.empty()) out["series_iv"] = series_iv(measure_series_iv(iv));
+    if (!iv.empty()) out["series_iv"] = series_iv(increments);
     return out;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "analysis/student_t.hpp"
 
@@ -65,21 +66,18 @@ Claim from_estimate(std::string quantity, std::string where, std::string paper, 
     return c;
 }
 
-Claim table2(const char* quantity, const char* paper, double v,
-             const std::vector<analysis::Table2Row>& rows,
-             analysis::Estimate analysis::Table2Row::*field) {
-    // The paper's Table 2 gives one value over its γo = 0.5–5 %: pool the levels (mean of the
-    // per-γo means; their errors are independent). With one increment per level (one seed) a
-    // level has no error of its own, and pooling zeros would claim a certainty nobody measured:
-    // the spread of the per-γo values about their mean is then the uncertainty (it also holds
-    // any dependence on γo, so it errs on the wide side).
+// The paper's Table 2 gives one value over its γo = 0.5–5 %: pool the levels (mean of the per-γo
+// means; their errors are independent). With one increment per level (one seed) a level has no
+// error of its own, and pooling zeros would claim a certainty nobody measured: the spread of the
+// per-γo values about their mean is then the uncertainty (it also holds any dependence on γo, so
+// it errs on the wide side).
+std::pair<Estimate, std::string> pooled_over_levels(const std::vector<Estimate>& per_level) {
     double var = 0.0;
     int samples = 0;
     bool every_level_has_an_error = true;
     std::vector<double> means;
-    for (const auto& r : rows) {
-        const Estimate& e = r.*field;
-        if (e.n == 0) continue;
+    for (const Estimate& e : per_level) {
+        if (e.n == 0 || !std::isfinite(e.mean)) continue;
         var += e.standard_error * e.standard_error, samples += e.n;
         means.push_back(e.mean);
         every_level_has_an_error =
@@ -95,7 +93,39 @@ Claim table2(const char* quantity, const char* paper, double v,
     } else {
         text += "; one increment per γo: s.e. from the spread over γo";
     }
-    return from_estimate(quantity, "Table 2", paper, v, v, pooled, text);
+    return {pooled, text};
+}
+
+Claim table2(const char* quantity, const char* paper, double v,
+             const std::vector<analysis::Table2Row>& rows,
+             analysis::Estimate analysis::Table2Row::*field) {
+    std::vector<Estimate> per_level;
+    for (const auto& r : rows) per_level.push_back(r.*field);
+    auto [pooled, text] = pooled_over_levels(per_level);
+    return from_estimate(quantity, "Table 2", paper, v, v, pooled, std::move(text));
+}
+
+// §5.3.2: "G^ep,+ is simply the slope of the stress-strain curve". Per γo, Series IV's
+// condition 1+ less Series II's slope there (independent runs: the errors add in quadrature; the
+// sample count is the increments').
+Claim loading_modulus_against_curve(const SeriesIV& iv, const SeriesII& ii) {
+    std::vector<Estimate> per_level;
+    for (const auto& r : iv.rows) {
+        const Estimate* slope = stage_slope_at(ii, r.gamma_o);
+        if (!slope || slope->n == 0 || r.G_plus.n == 0) continue;
+        Estimate d = r.G_plus;
+        d.mean -= slope->mean;
+        d.standard_error = std::hypot(r.G_plus.standard_error, slope->standard_error);
+        if (slope->n < 2) d.n = std::min(d.n, 1);  // a slope without error gives none here
+        per_level.push_back(d);
+    }
+    auto [pooled, text] = pooled_over_levels(per_level);
+    char window[64];
+    std::snprintf(window, sizeof window, "; Series II fitted over γo ± %.2g",
+                  k_stage_slope_half_width);
+    return from_estimate("G^ep,+ (Series IV, condition 1+) − slope of Series II's σ21 at γo (p0)",
+                         "§5.3.2", "G^ep,+ is the curve's slope: 0", 0.0, 0.0, pooled,
+                         text + window);
 }
 }  // namespace
 
@@ -143,8 +173,9 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
                          &analysis::Table2Row::B2_plus));
     out.push_back(table2("B2^ep,− (dγ''/γo < 0) (D50² p0)", "−16 D50² p0", -16, t,
                          &analysis::Table2Row::B2_minus));
+    out.push_back(loading_modulus_against_curve(m.series_iv, m.series_ii));
     if (!m.series_iv.why_not.empty())
-        for (std::size_t i = out.size() - 5; i < out.size(); ++i) out[i].note = m.series_iv.why_not;
+        for (std::size_t i = out.size() - 6; i < out.size(); ++i) out[i].note = m.series_iv.why_not;
 
     const auto& ii = m.series_ii;
     const std::string runs = std::to_string(ii.runs) + " Series II runs (seeds)";

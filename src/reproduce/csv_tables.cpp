@@ -86,14 +86,16 @@ void write_csv_tables(const Measurements& m, const std::filesystem::path& dir) {
     {
         auto o = open_csv(dir / "table2.csv");
         o << "gamma_o";
-        for (const char* k :
-             {"G_plus", "G_minus", "B1_zero", "B1_plus04", "B1_minus04", "B2_plus", "B2_minus"})
+        for (const char* k : {"G_plus", "series_ii_slope", "G_minus", "B1_zero", "B1_plus04",
+                              "B1_minus04", "B2_plus", "B2_minus"})
             o << ',' << k << ',' << k << "_se," << k << "_n";
         o << '\n';
+        const Estimate none{NAN, 0.0, 0};
         for (const auto& r : m.series_iv.rows) {
+            const Estimate* slope = stage_slope_at(m.series_ii, r.gamma_o);
             o << r.gamma_o;
-            for (const auto* e : {&r.G_plus, &r.G_minus, &r.B1_zero, &r.B1_plus, &r.B1_minus,
-                                  &r.B2_plus, &r.B2_minus})
+            for (const auto* e : {&r.G_plus, slope ? slope : &none, &r.G_minus, &r.B1_zero,
+                                  &r.B1_plus, &r.B1_minus, &r.B2_plus, &r.B2_minus})
                 estimate_cells(o, *e);
             o << '\n';
         }

@@ -25,6 +25,20 @@ double max_windowed_slope(const std::vector<double>& x, const std::vector<double
     }
     return std::isfinite(best) ? best : std::numeric_limits<double>::quiet_NaN();
 }
+
+// Least-squares slope of y(x) over |x − at| <= half_width; NaN with fewer than 5 points there.
+double slope_at(const std::vector<double>& x, const std::vector<double>& y, double at,
+                double half_width) {
+    std::vector<double> xs, ys;
+    for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+        if (std::abs(x[i] - at) <= half_width) xs.push_back(x[i]), ys.push_back(y[i]);
+    if (xs.size() < 5) return std::numeric_limits<double>::quiet_NaN();
+    try {
+        return analysis::fit_line(xs, ys).b;
+    } catch (const analysis::FitError&) {
+        return std::numeric_limits<double>::quiet_NaN();
+    }
+}
 }  // namespace
 
 SeriesII measure_series_ii(const std::vector<PayloadData>& runs, const ScaleSettings& s) {
@@ -45,6 +59,14 @@ SeriesII measure_series_ii(const std::vector<PayloadData>& runs, const ScaleSett
     out.peak_sigma21 = estimate_of(peaks);
     out.gamma_at_peak = estimate_of(at_peak);
     out.max_dilation_rate = estimate_of(dilation);
+    for (const double g : s.gamma_o) {
+        std::vector<double> slopes;
+        for (const auto& r : runs) {
+            const double b = slope_at(r.gamma, r.sigma21, g, k_stage_slope_half_width);
+            if (std::isfinite(b)) slopes.push_back(b);
+        }
+        out.slope_at_gamma_o.push_back({g, estimate_of(slopes)});
+    }
     if (curves.empty()) return out;
     std::vector<double> grid;
     for (int i = 0; i <= 60; ++i) grid.push_back(s.gamma_max_ii * i / 60.0);

@@ -6,6 +6,12 @@
 
 namespace demlab::reproduce {
 
+const Estimate* stage_slope_at(const SeriesII& ii, double gamma_o) {
+    for (const auto& x : ii.slope_at_gamma_o)
+        if (std::abs(x.gamma_o - gamma_o) <= 1e-9 * std::abs(gamma_o)) return &x.slope;
+    return nullptr;
+}
+
 Estimate estimate_of(const std::vector<double>& values) {
     Estimate e;
     double sum = 0.0;

@@ -22,12 +22,28 @@ using analysis::Estimate;
 /// Mean of a sample (n = 0: mean NaN), standard error sd/√n (0 for n = 1).
 Estimate estimate_of(const std::vector<double>& values);
 
+/// The slope of Series II's σ21/p0–γ curve at a Series IV γo, one sample per run: the paper's
+/// G^ep,+ is "simply the slope of the stress-strain curve" (§5.3.2), so condition 1+ must match it.
+struct StageSlope {
+    double gamma_o = 0.0;
+    Estimate slope;  ///< p0
+};
+
+/// Half-width of the γ window whose least-squares slope is StageSlope (clipped at the run's ends):
+/// four Series IV increments wide, to average the 10,020-disk curve's jitter at a 1e-4 spacing;
+/// a centred fit gives the tangent of a quadratic curve exactly.
+inline constexpr double k_stage_slope_half_width = 0.002;
+
 struct SeriesII {
     int runs = 0;
     analysis::AveragedCurve sigma21;  ///< σ21/p0 against γ, mean over the runs
     Estimate peak_sigma21, gamma_at_peak, max_dilation_rate;
+    std::vector<StageSlope> slope_at_gamma_o;  ///< at ScaleSettings::gamma_o
     double gamma_max = 0.0;
 };
+
+/// Series II's slope at the γo level `gamma_o` (relative tolerance 1e-9); null where none.
+const Estimate* stage_slope_at(const SeriesII& ii, double gamma_o);
 
 /// G' = ∂σ21/∂γ over 0 <= γ <= the small-strain limit, at one shape (n = 0: Series II).
 struct ModulusPoint {
@@ -106,9 +122,10 @@ struct SeriesIIILocal {
 };
 
 struct SeriesIV {
-    std::size_t increments = 0;  ///< not counting the holds
-    std::size_t holds = 0;       ///< controls whose relaxation was subtracted (incremental_moduli)
-    std::size_t without_hold = 0;
+    std::size_t increments = 0;    ///< not counting the holds
+    std::size_t holds = 0;         ///< controls (incremental_moduli subtracts them where needed)
+    std::size_t without_hold = 0;  ///< increments that stop the loading, with no hold
+    std::size_t continued_loading = 0;  ///< increments read as measured (no hold needed)
     std::vector<analysis::Table2Row> rows;
     std::string why_not;
 };

@@ -108,9 +108,11 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     }
 
     // Series IV: per condition, increments sized to one peak strain, and the hold of the same
-    // duration whose dσ21 (the rate-dependent state relaxing) the analysis subtracts. The phase
-    // centres a slice on every reading level (sin θ = 1 and sin θ = 0 with slices a multiple of
-    // 4n): off-centre, condition 3's reading slices would see dγ = dA (1 − cos Δθ).
+    // duration whose dσ21 (the rate-dependent state relaxing) the analysis subtracts from the
+    // increments that stop or reverse the loading. Condition 4 only continues it
+    // (analysis::continues_loading), so it has no hold; condition 1's serves its unloading half.
+    // The phase centres a slice on every reading level (sin θ = 1 and sin θ = 0 with slices a
+    // multiple of 4n): off-centre, condition 3's reading slices would see dγ = dA (1 − cos Δθ).
     json iv = base_experiment(s, "IV");
     // Table 2 reads the increment's baseline and final rows, which are always written, and the
     // uniform stage is Series II's curve; the increment's driving measure is its fraction 0..1,
@@ -129,6 +131,7 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
         // Conditions 1 and 3 have a sign (loading and unloading); 2, 4 and 5 have fixed signs.
         if (condition == 1 || condition == 3) sweep["loading.increment.sign"] = {1, -1};
         out.push_back(campaign("Series IV: condition " + std::to_string(condition), b, sweep));
+        if (condition == 4) continue;
         b["loading"]["increment"]["hold"] = true;
         out.push_back(campaign("Series IV: condition " + std::to_string(condition) + "'s hold", b,
                                {{"loading.gamma_o", s.gamma_o}, {"seed", s.seeds}}));

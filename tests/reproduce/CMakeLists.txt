@@ -5,3 +5,5 @@ target_compile_definitions(reproduce_tiny PRIVATE DEMLAB_TEST_CACHE="${CMAKE_BIN
 add_dependencies(reproduce_tiny demlab)   # the test runs `demlab analyze` on the payloads
 # Series II's modulus over strain windows, on synthetic curves (no runs).
 demlab_add_test(reproduce_modulus_windows SOURCES modulus_windows_test.cpp LIBS demlab_reproduce)
+# G^ep,+ against Series II's slope at each γo, on synthetic curves (no runs).
+demlab_add_test(reproduce_loading_modulus SOURCES loading_modulus_test.cpp LIBS demlab_reproduce)

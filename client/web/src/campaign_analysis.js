@@ -91,33 +91,41 @@ function estimate(v) {
     return { mean: m, se, n };
 }
 
+const direction = (s) => (s.gamma_o < 0 ? -1 : 1);
+
+/// An increment that continues the stage's loading (condition 1 with dγ/γo > 0, and 4) is read as
+/// measured: the state goes on along the stage's curve and never relaxes as a hold does.
+export const continuesLoading = (s) => (s.condition === 1 || s.condition === 4) && direction(s) * s.dgamma > 0;
+
 function separateB1(s, G) {
     if (!s.length || !G.n) return estimate([]);
-    const e = estimate(s.map((p) => (p.dsigma21 - G.mean * p.dgamma) / p.dgamma_p));
-    const lever = s.reduce((a, p) => a + p.dgamma / p.dgamma_p, 0) / s.length;
+    const e = estimate(s.map((p) => direction(p) * (p.dsigma21 - G.mean * p.dgamma) / p.dgamma_p));
+    const lever = s.reduce((a, p) => a + direction(p) * p.dgamma / p.dgamma_p, 0) / s.length;
     e.se = Math.hypot(e.se, lever * G.se);
     return e;
 }
 
 /// Table 2 rows (incremental_moduli.hpp): G± (condition 1), B1 (2; 4 and 5 after G±), B2± (3);
-/// each increment less the relaxation of its hold (same seed, γo and condition) where one is given.
+/// each increment that stops or reverses the loading less the relaxation of its hold (same seed,
+/// γo and condition) where one is given; B1 is taken in the stage's direction.
 export function incrementalModuli(all) {
     const same = (a, b) => Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(a), Math.abs(b));
     const levels = [];
     for (const s of all) if (!levels.some((g) => same(g, s.gamma_o))) levels.push(s.gamma_o);
     levels.sort((a, b) => a - b);
     const samples = all.filter((s) => !s.hold).map((s) => {
+        if (continuesLoading(s)) return { ...s, reading: 'continued' };
         const h = all.find((x) => x.hold && x.seed === s.seed && x.condition === s.condition && same(x.gamma_o, s.gamma_o));
-        return { ...s, dsigma21: h ? s.dsigma21 - h.dsigma21 : s.dsigma21, held: !!h };
+        return { ...s, dsigma21: h ? s.dsigma21 - h.dsigma21 : s.dsigma21, reading: h ? 'held' : 'without' };
     });
     return levels.map((g) => {
         const gp = [], gm = [], b1 = [], b2p = [], b2m = [], c4 = [], c5 = [];
-        let holds = 0, without = 0;
+        const count = { held: 0, without: 0, continued: 0 };
         for (const s of samples.filter((x) => same(x.gamma_o, g))) {
-            if (s.held) ++holds; else ++without;
-            const dir = s.gamma_o < 0 ? -1 : 1;
+            ++count[s.reading];
+            const dir = direction(s);
             if (s.condition === 1) (dir * s.dgamma > 0 ? gp : gm).push(s.dsigma21 / s.dgamma);
-            else if (s.condition === 2) b1.push(s.dsigma21 / s.dgamma_p);
+            else if (s.condition === 2) b1.push(dir * s.dsigma21 / s.dgamma_p);
             else if (s.condition === 3) (dir * s.dgamma_pp > 0 ? b2p : b2m).push(s.dsigma21 / s.dgamma_pp);
             else if (s.condition === 4) c4.push(s);
             else if (s.condition === 5) c5.push(s);
@@ -125,6 +133,6 @@ export function incrementalModuli(all) {
         const G_plus = estimate(gp), G_minus = estimate(gm);
         return { gamma_o: g, G_plus, G_minus, B1_zero: estimate(b1), B1_plus: separateB1(c4, G_plus),
             B1_minus: separateB1(c5, G_minus), B2_plus: estimate(b2p), B2_minus: estimate(b2m),
-            holds_subtracted: holds, without_hold: without };
+            holds_subtracted: count.held, without_hold: count.without, continued_loading: count.continued };
     });
 }

@@ -62,9 +62,13 @@ TEST(IncrementalModuli, ExactIncrementsGiveTheModuliExactly) {
     EXPECT_NEAR(rows[0].B1_zero.mean, -3.0, 1e-9);
 }
 
-// A rate-dependent state relaxes by the same amount over an increment of either sign: the holds
-// of each seed and condition carry it, and subtracting them gives the moduli back exactly.
-TEST(IncrementalModuli, HoldsRemoveEachSeedsAndConditionsRelaxation) {
+// A rate-dependent state relaxes by its seed's and condition's amount when an increment stops or
+// reverses the loading, and not at all when it continues the loading (condition 1 with
+// dγ/γo > 0, and 4: the state goes on along the stage's curve). Every condition has its hold (the
+// campaign runs those of 1 and 4 too); subtracting them where the loading stops, and only there,
+// gives the moduli back exactly. Subtracting the holds of 1 and 4 would put G^ep,+ off by the
+// relaxation over dγ (12–17 p0 here) and B1 at +0.4 with it.
+TEST(IncrementalModuli, HoldsRemoveTheRelaxationOfIncrementsThatStopTheLoadingOnly) {
     std::mt19937_64 rng(3);
     const Material m;
     const double relax[2][5] = {{-0.017, -0.012, -0.020, -0.015, -0.011},
@@ -73,13 +77,15 @@ TEST(IncrementalModuli, HoldsRemoveEachSeedsAndConditionsRelaxation) {
     for (int seed = 0; seed < 2; ++seed)
         for (IncrementSample x : campaign(m, 0.01, 1, 0.0, rng)) {
             x.seed = seed + 1;
-            x.dsigma21 += relax[seed][x.condition - 1];
+            if (!continues_loading(x)) x.dsigma21 += relax[seed][x.condition - 1];
             samples.push_back(x);
         }
     const auto biased = incremental_moduli(samples);
     ASSERT_EQ(biased.size(), 1u);
     EXPECT_GT(std::abs(biased[0].B2_plus.mean - m.B2_plus), 10.0);  // 0.013 p0 over 1e-3
-    EXPECT_EQ(biased[0].without_hold, 14);
+    EXPECT_NEAR(biased[0].G_plus.mean, m.G_plus, 1e-9);  // continued loading needs no hold
+    EXPECT_EQ(biased[0].without_hold, 10);
+    EXPECT_EQ(biased[0].continued_loading, 4);
     for (int seed = 0; seed < 2; ++seed)
         for (int condition = 1; condition <= 5; ++condition) {
             IncrementSample h{0.01, condition, 0, 0, 0, relax[seed][condition - 1]};
@@ -90,8 +96,9 @@ TEST(IncrementalModuli, HoldsRemoveEachSeedsAndConditionsRelaxation) {
     const auto rows = incremental_moduli(samples);
     ASSERT_EQ(rows.size(), 1u);
     const Table2Row& r = rows[0];
-    EXPECT_EQ(r.holds_subtracted, 14);
+    EXPECT_EQ(r.holds_subtracted, 10);
     EXPECT_EQ(r.without_hold, 0);
+    EXPECT_EQ(r.continued_loading, 4);
     EXPECT_EQ(r.G_plus.n, 2);  // holds are controls, not samples
     for (const auto& [e, truth] : {std::pair{r.G_plus, m.G_plus},
                                    {r.G_minus, m.G_minus},
@@ -104,9 +111,54 @@ TEST(IncrementalModuli, HoldsRemoveEachSeedsAndConditionsRelaxation) {
     // A hold corrects its own seed only: with seed 2's holds gone, its increments stay biased.
     std::erase_if(samples, [](const IncrementSample& x) { return x.hold && x.seed == 2; });
     const auto half = incremental_moduli(samples);
-    EXPECT_EQ(half[0].holds_subtracted, 7);
-    EXPECT_EQ(half[0].without_hold, 7);
+    EXPECT_EQ(half[0].holds_subtracted, 5);
+    EXPECT_EQ(half[0].without_hold, 5);
     EXPECT_GT(std::abs(half[0].B2_plus.mean - m.B2_plus), 1.0);
+}
+
+// Loading is judged against the stage's direction: after a negative stage, dγ < 0 continues it,
+// and B1 is taken in that direction too.
+TEST(IncrementalModuli, ContinuedLoadingAndB1FollowTheSignOfGammaO) {
+    EXPECT_TRUE(continues_loading({0.01, 1, 1e-3, 0, 0, 0}));
+    EXPECT_FALSE(continues_loading({0.01, 1, -1e-3, 0, 0, 0}));
+    EXPECT_TRUE(continues_loading({-0.01, 1, -1e-3, 0, 0, 0}));
+    EXPECT_FALSE(continues_loading({-0.01, 1, 1e-3, 0, 0, 0}));
+    EXPECT_TRUE(continues_loading({0.01, 4, 1e-3, 4e-4, 0, 0}));
+    EXPECT_FALSE(continues_loading({0.01, 5, -1e-3, 4e-4, 0, 0}));
+    EXPECT_FALSE(continues_loading({0.01, 2, 0, 1e-3, 0, 0}));
+    EXPECT_FALSE(continues_loading({0.01, 3, 0, 0, 1e-3, 0}));
+    // A mirrored campaign (γo < 0, every increment negated) gives the same moduli, hold for hold.
+    const Material m;
+    std::mt19937_64 rng(4);
+    std::vector<IncrementSample> plus, minus;
+    for (IncrementSample x : campaign(m, 0.01, 1, 0.0, rng)) {
+        if (!continues_loading(x)) x.dsigma21 -= 0.015;
+        plus.push_back(x);
+        IncrementSample y = x;
+        y.gamma_o = -x.gamma_o, y.dgamma = -x.dgamma, y.dgamma_pp = -x.dgamma_pp;
+        y.dsigma21 = -x.dsigma21;
+        minus.push_back(y);
+    }
+    for (int condition = 1; condition <= 5; ++condition) {
+        IncrementSample h{0.01, condition, 0, 0, 0, -0.015};
+        h.hold = true;
+        plus.push_back(h);
+        h.gamma_o = -0.01, h.dsigma21 = 0.015;
+        minus.push_back(h);
+    }
+    const auto a = incremental_moduli(plus), b = incremental_moduli(minus);
+    ASSERT_EQ(a.size(), 1u);
+    ASSERT_EQ(b.size(), 1u);
+    EXPECT_EQ(b[0].continued_loading, 2);
+    for (const auto& [x, y] : {std::pair{a[0].G_plus, b[0].G_plus},
+                               {a[0].G_minus, b[0].G_minus},
+                               {a[0].B1_zero, b[0].B1_zero},
+                               {a[0].B1_plus, b[0].B1_plus},
+                               {a[0].B1_minus, b[0].B1_minus},
+                               {a[0].B2_plus, b[0].B2_plus},
+                               {a[0].B2_minus, b[0].B2_minus}})
+        EXPECT_NEAR(x.mean, y.mean, 1e-9);
+    EXPECT_NEAR(a[0].G_plus.mean, m.G_plus, 1e-9);
 }
 
 TEST(IncrementalModuli, NoisySamplesGiveTheModuliWithinTheirStandardErrors) {
