@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Incremental moduli against the numerics: Series IV's G^ep,+/- (condition 1) and B2^ep,+/-
-(condition 3), each with its hold subtracted, at a ladder of settings, against the slowest,
-finest run, over several packings.
+(condition 3), read as the reproduction reads them (holds subtracted where the loading stops or
+reverses; condition 1+ as measured), at a ladder of settings, against the slowest, finest run,
+over several packings; and the same moduli read without any hold.
 
   /usr/bin/python3 bench/speed_vs_error/series_iv_rates.py [--particles 2000] [--gamma-o 0.01]
       [--seeds 1 2 3 4] [--settings 'default,I=3e-05,former default, I=3e-05']
@@ -17,7 +18,9 @@ stage to 1 % at 2,000 disks; 'I=1e-05' is the default numerics at that rate, six
 cheaper); the table gives their mean and standard error over the packings, the mean
 |difference|, and the CPU time of the six runs (user + sys of the children). The
 reference's own spread over the packings is printed beside it: it is the sampling noise that a
-campaign averages over, against which a setting's difference is small or not.
+campaign averages over, against which a setting's difference is small or not. A second table
+reads the same runs without their holds: where a modulus is closer to rate independent with its
+hold subtracted than without, the hold removes a relaxation that the increment also undergoes.
 """
 import argparse
 import csv
@@ -65,7 +68,7 @@ def spec_for(particles, gamma_o, setting, seed, condition, run):
 
 
 def table2(demlab, files):
-    """The one Table 2 row of one packing's six payloads, as floats (NaN where empty)."""
+    """The one Table 2 row of one packing's payloads, as floats (NaN where empty)."""
     p = subprocess.run([demlab, "analyze", "table2", *files], capture_output=True, text=True)
     if p.returncode != 0:
         sys.exit(f"demlab analyze table2 failed:\n{p.stderr[-2000:]}")
@@ -112,25 +115,30 @@ def main():
     results = run_all(a.probe, tasks, a.out, a.jobs)
     cpu = {k: sum(results[f][2] for f in v) for k, v in files.items()}
     rows = {k: table2(a.demlab, v) for k, v in files.items()}
-    ref = {m: np.array([rows[("reference", s)][m] for s in a.seeds]) for m in MODULI}
+    raw = {k: table2(a.demlab, [f for f in v if not f.endswith("_hold.h5")])
+           for k, v in files.items()}
     se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
+    sd = lambda v: float(np.std(v, ddof=1)) if len(v) > 1 else float("nan")
     for seed in a.seeds:
         print(f"#   seed {seed:>2}: " + "; ".join(
             f"{label} " + ", ".join(f"{m} {rows[(label, seed)][m]:.1f}" for m in MODULI)
             for label in settings))
-    print(f"{a.particles} disks, gamma_o {a.gamma_o}, n = 4, {len(a.seeds)} packings, reference "
-          f"'{a.reference}'. "
-          f"G in p0, B2 in D50^2 p0; each setting: mean difference from the reference "
-          f"+- standard error, [mean |difference|]")
-    print(f"{'setting':>24} {'CPU s':>7} " + " ".join(f"{m:>24}" for m in MODULI))
-    sd = lambda v: float(np.std(v, ddof=1)) if len(v) > 1 else float("nan")
-    print(f"{'reference: mean, sd':>24} {np.mean([cpu[('reference', s)] for s in a.seeds]):>7.1f} "
-          + " ".join(f"{ref[m].mean():>8.1f}, sd {sd(ref[m]):.1f}".rjust(24) for m in MODULI))
-    for label in wanted:
-        d = {m: np.array([rows[(label, s)][m] for s in a.seeds]) - ref[m] for m in MODULI}
-        print(f"{label:>24} {np.mean([cpu[(label, s)] for s in a.seeds]):>7.1f} " + " ".join(
-            f"{d[m].mean():>+8.1f} +- {se(d[m]):<5.1f} [{np.mean(np.abs(d[m])):.1f}]".rjust(24)
-            for m in MODULI))
+    for title, table in (("as the reproduction reads them", rows), ("without holds", raw)):
+        ref = {m: np.array([table[("reference", s)][m] for s in a.seeds]) for m in MODULI}
+        print(f"{a.particles} disks, gamma_o {a.gamma_o}, n = 4, {len(a.seeds)} packings, "
+              f"reference '{a.reference}', moduli {title}. G in p0, B2 in D50^2 p0; each "
+              f"setting: mean difference from the reference +- standard error, "
+              f"[mean |difference|]")
+        print(f"{'setting':>24} {'CPU s':>7} " + " ".join(f"{m:>24}" for m in MODULI))
+        print(f"{'reference: mean, sd':>24} "
+              f"{np.mean([cpu[('reference', s)] for s in a.seeds]):>7.1f} "
+              + " ".join(f"{ref[m].mean():>8.1f}, sd {sd(ref[m]):.1f}".rjust(24)
+                         for m in MODULI))
+        for label in wanted:
+            d = {m: np.array([table[(label, s)][m] for s in a.seeds]) - ref[m] for m in MODULI}
+            print(f"{label:>24} {np.mean([cpu[(label, s)] for s in a.seeds]):>7.1f} " + " ".join(
+                f"{d[m].mean():>+8.1f} +- {se(d[m]):<5.1f} [{np.mean(np.abs(d[m])):.1f}]"
+                .rjust(24) for m in MODULI))
     return 0
 
 
