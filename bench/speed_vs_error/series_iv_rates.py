@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Incremental moduli against the numerics: Series IV's G^ep,+/- (condition 1) and B2^ep,+/-
-(condition 3), read as the reproduction reads them (holds subtracted where the loading stops or
-reverses; condition 1+ as measured), at a ladder of settings, against the slowest, finest run,
+(condition 3), read as the reproduction reads them (holds subtracted where the reading levels stop
+straining, condition 3; condition 1 as measured), at a ladder of settings, against the slowest, finest run,
 over several packings; and the same moduli read without any hold.
 
   /usr/bin/python3 bench/speed_vs_error/series_iv_rates.py [--particles 2000] [--gamma-o 0.01]

@@ -56,12 +56,12 @@ int table2(const AnalyzeCommands& c) {
     for (const char* m :
          {"G_plus", "G_minus", "B1_zero", "B1_plus04", "B1_minus04", "B2_plus", "B2_minus"})
         std::cout << ',' << m << ',' << m << "_se," << m << "_n";
-    std::cout << ",holds_subtracted,without_hold,continued_loading\n";
+    std::cout << ",holds_subtracted,without_hold,read_as_measured\n";
     for (const auto& r : rows)
         std::cout << r.gamma_o << ',' << cell(r.G_plus) << ',' << cell(r.G_minus) << ','
                   << cell(r.B1_zero) << ',' << cell(r.B1_plus) << ',' << cell(r.B1_minus) << ','
                   << cell(r.B2_plus) << ',' << cell(r.B2_minus) << ',' << r.holds_subtracted << ','
-                  << r.without_hold << ',' << r.continued_loading << '\n';
+                  << r.without_hold << ',' << r.read_as_measured << '\n';
     std::cerr << "demlab analyze table2: " << samples.size() << " increments, " << rows.size()
               << " gamma_o levels (units: G p0, B1 D50 p0, B2 D50^2 p0)\n";
     return 0;

@@ -62,18 +62,18 @@ bool same_level(double a, double b) {
 }
 
 // How an increment was read: less its hold, without the hold it needs, or as measured.
-enum class Reading { hold_subtracted, without_hold, continued_loading };
+enum class Reading { hold_subtracted, without_hold, as_measured };
 
-// The increments, each less the relaxation of its hold (same seed, γo and condition) where it
-// stops or reverses the loading.
+// The increments, each less the relaxation of its hold (same seed, γo and condition) where its
+// reading levels stop straining.
 std::vector<IncrementSample> relative_to_holds(std::span<const IncrementSample> samples,
                                                std::vector<Reading>& readings) {
     std::vector<IncrementSample> out;
     for (const auto& s : samples) {
         if (s.hold) continue;
         out.push_back(s);
-        if (continues_loading(s)) {
-            readings.push_back(Reading::continued_loading);
+        if (!needs_hold(s)) {
+            readings.push_back(Reading::as_measured);
             continue;
         }
         const auto hold = std::find_if(samples.begin(), samples.end(), [&](const auto& h) {
@@ -91,9 +91,7 @@ std::vector<IncrementSample> relative_to_holds(std::span<const IncrementSample> 
 }
 }  // namespace
 
-bool continues_loading(const IncrementSample& s) {
-    return (s.condition == 1 || s.condition == 4) && loading_direction(s) * s.dgamma > 0.0;
-}
+bool needs_hold(const IncrementSample& s) { return s.dgamma == 0.0; }
 
 std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) {
     for (std::size_t k = 0; k < all.size(); ++k) {
@@ -135,8 +133,8 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) 
                 case Reading::without_hold:
                     ++r.without_hold;
                     break;
-                case Reading::continued_loading:
-                    ++r.continued_loading;
+                case Reading::as_measured:
+                    ++r.read_as_measured;
                     break;
             }
             // Loading and unloading are judged against the uniform stage's direction (dγ/γo,

@@ -11,17 +11,19 @@
 // Loading and unloading are judged against the stage's direction, and B1 (|dγ'| has no sign) is
 // taken in it: a mirrored campaign (γo < 0, every increment and dσ21 negated) gives the same table.
 //
-// A state reached at a finite loading rate relaxes once its loading stops or reverses: at the
-// default inertial number 1e-4 the reading levels of a Series IV increment lose ~0.017 p0 over a
-// 1e-3-strain increment of condition 3 whatever its sign (2,000 disks, γo = 1 %), as much as
-// B2^ep dγ'' itself. A hold (the condition's duration and reading levels, no increment) measures
-// that relaxation, and the increments that stop or reverse the stage's loading at their reading
-// levels (conditions 1 and 5 against γo, 2, 3) have the hold of their seed, γo and condition
-// subtracted where one is given. Increments that continue the loading (condition 1 with
-// dγ/γo > 0, and 4) are read as measured: the state goes on along the stage's curve and never
-// relaxes as a hold does, and G^ep,+ is "simply the slope of the stress-strain curve" (§5.3.2).
-// Subtracting a hold there added +15…+27 p0 to G^ep,+ on 10,020 disks, where the raw increment
-// matches Series II's slope at γo.
+// A state reached at a finite loading rate relaxes when its strain stops: at the default inertial
+// number 1e-4 the reading levels of a condition-3 increment (dγ = 0 there) lose ~0.017 p0 over a
+// 1e-3-strain increment whatever its sign (2,000 disks, γo = 1 %), as much as B2^ep dγ'' itself. A
+// hold (the condition's duration and reading levels, no increment) measures that relaxation, and
+// the increments whose reading levels stop straining (dγ = 0: conditions 2 and 3) have the hold of
+// their seed, γo and condition subtracted where one is given. Where the reading levels go on
+// straining, loading or unloading (conditions 1, 4, 5), the increment is read as measured: loading
+// goes on along the stage's curve (G^ep,+ is "simply the slope of the stress-strain curve",
+// §5.3.2) and unloading sticks the sliding contacts, so neither relaxes as a hold does. Measured:
+// on 10,020 disks condition 1+ read so follows Series II's slope at every γo, where a hold put it
+// 15–27 p0 above; on 2,000 disks G^ep,± read so are rate independent from I = 1e-4 to 1e-5 within
+// their errors, where a hold (which grows at slower rates) moved G^ep,− by 12 p0
+// (docs/analysis.md, bench/results/series_iv_rates_2000_*).
 
 #include <span>
 #include <vector>
@@ -55,16 +57,16 @@ struct Table2Row {
     Estimate B2_plus, B2_minus;  ///< D50² p0
     int holds_subtracted = 0;    ///< increments of this γo whose hold was subtracted
     int without_hold = 0;        ///< increments of this γo that stop the loading, with no hold
-    int continued_loading = 0;   ///< increments of this γo read as measured (no hold needed)
+    int read_as_measured = 0;    ///< increments of this γo that need no hold (dγ ≠ 0)
 };
 
-/// True for an increment that continues the stage's loading at its reading levels (condition 1
-/// with dγ/γo > 0, condition 4): it is read as measured, without its hold.
-bool continues_loading(const IncrementSample& s);
+/// True for an increment whose reading levels stop straining (dγ = 0: conditions 2 and 3): its
+/// dσ21 holds the relaxation of the state at rest, which its hold measures.
+bool needs_hold(const IncrementSample& s);
 
 /// One row per distinct γo (relative tolerance 1e-9), increasing; holds are subtracted first from
-/// the increments that do not continue the loading (a γo level with only holds still gets its
-/// row, with nothing measured). A modulus without samples
+/// the increments that need one (a γo level with only holds still gets its row, with nothing
+/// measured; holds of the other conditions are not used). A modulus without samples
 /// is left unmeasured (n = 0), as are B1 at ±0.4 when their γo has no condition 1 sample of the
 /// matching sign (G^ep± is needed to separate B1). Throws FitError naming the sample index and
 /// field when a condition is outside 1..5, a value is not finite, or the increment that a

@@ -115,7 +115,7 @@ json series_iv(const SeriesIV& iv) {
                         {"B2_minus", estimate(r.B2_minus)},
                         {"holds_subtracted", r.holds_subtracted},
                         {"without_hold", r.without_hold},
-                        {"continued_loading", r.continued_loading}});
+                        {"read_as_measured", r.read_as_measured}});
     return {{"increments", iv.increments},
             {"holds", iv.holds},
             {"rows", rows},

@@ -124,8 +124,8 @@ struct SeriesIIILocal {
 struct SeriesIV {
     std::size_t increments = 0;    ///< not counting the holds
     std::size_t holds = 0;         ///< controls (incremental_moduli subtracts them where needed)
-    std::size_t without_hold = 0;  ///< increments that stop the loading, with no hold
-    std::size_t continued_loading = 0;  ///< increments read as measured (no hold needed)
+    std::size_t without_hold = 0;  ///< increments that need a hold and have none
+    std::size_t read_as_measured = 0;  ///< increments that need no hold (dγ ≠ 0)
     std::vector<analysis::Table2Row> rows;
     std::string why_not;
 };

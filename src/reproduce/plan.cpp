@@ -109,8 +109,8 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
 
     // Series IV: per condition, increments sized to one peak strain, and the hold of the same
     // duration whose dσ21 (the rate-dependent state relaxing) the analysis subtracts from the
-    // increments that stop or reverse the loading. Condition 4 only continues it
-    // (analysis::continues_loading), so it has no hold; condition 1's serves its unloading half.
+    // increments whose reading levels stop straining: conditions 2 and 3 (analysis::needs_hold).
+    // Conditions 1, 4 and 5 go on straining them, are read as measured, and have no hold.
     // The phase centres a slice on every reading level (sin θ = 1 and sin θ = 0 with slices a
     // multiple of 4n): off-centre, condition 3's reading slices would see dγ = dA (1 − cos Δθ).
     json iv = base_experiment(s, "IV");
@@ -131,7 +131,7 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
         // Conditions 1 and 3 have a sign (loading and unloading); 2, 4 and 5 have fixed signs.
         if (condition == 1 || condition == 3) sweep["loading.increment.sign"] = {1, -1};
         out.push_back(campaign("Series IV: condition " + std::to_string(condition), b, sweep));
-        if (condition == 4) continue;
+        if (condition != 2 && condition != 3) continue;
         b["loading"]["increment"]["hold"] = true;
         out.push_back(campaign("Series IV: condition " + std::to_string(condition) + "'s hold", b,
                                {{"loading.gamma_o", s.gamma_o}, {"seed", s.seeds}}));

@@ -117,8 +117,8 @@ void plan_section(std::ostream& o, const Plan& plan) {
       << num(s.iv_peak_strain) << " (sizes " << num(iv_increment_size(s, 1)) << ", "
       << num(iv_increment_size(s, 2)) << ", " << num(iv_increment_size(s, 3)) << ", "
       << num(iv_increment_size(s, 4)) << ", " << num(iv_increment_size(s, 5))
-      << ") and run at the loading rate at that peak, and the holds of conditions 1, 2, 3 and 5 "
-         "(4 continues the loading) × seeds, at inertial number "
+      << ") and run at the loading rate at that peak, and the holds of conditions 2 and 3 (dγ = 0 "
+         "at their reading levels) × seeds, at inertial number "
       << num(s.iv_inertial_number) << " |\n"
       << "| moduli | " << plan.count("moduli")
       << " | Series II and Series III n = " << list(s.n_iii)
@@ -184,12 +184,13 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
     modulus_windows_table(o, m.small_strain.windows);
     o << "\n## Table 2 per γo (Series IV, " << m.series_iv.increments << " increments)\n\n"
       << "Each cell: mean ± s.e. (samples). G in p0, B1 in D50 p0, B2 in D50² p0. An increment "
-         "that stops or reverses the loading at its reading levels (conditions 1−, 2, 3, 5) has "
-         "the relaxation its hold measured subtracted (same seed, γo and condition; "
+         "whose reading levels stop straining (dγ = 0: conditions 2, 3) has the relaxation its "
+         "hold measured subtracted (same seed, γo and condition; "
       << m.series_iv.holds << " holds, " << m.series_iv.without_hold
-      << " increments without one); one that continues the loading (1+, 4; "
-      << m.series_iv.continued_loading
-      << " increments) is read as measured. Series II's slope is the least-squares slope of each "
+      << " increments without one); one that goes on straining them, loading or unloading (1±, "
+         "4, 5; "
+      << m.series_iv.read_as_measured
+      << " increments), is read as measured. Series II's slope is the least-squares slope of each "
          "run's σ21/p0 over γo ± "
       << num(k_stage_slope_half_width) << ", the curve G^ep,+ should follow.\n\n"
       << "| γo | G^ep,+ | Series II slope | G^ep,− | B1 (dγ = 0) | B1 (+0.4) | B1 (−0.4) | "

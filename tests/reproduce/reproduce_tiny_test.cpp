@@ -220,9 +220,9 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     EXPECT_EQ(p.settings.particles, 10020);
     EXPECT_EQ(p.settings.seeds.size(), 2u);  // two packings, every series on both
     EXPECT_EQ(p.count("III"), 8 * 6 * 2);    // n = 1..8, six phases (the paper: 50 tests)
-    // Seven γo × (conditions 1±, 2, 3±, 4, 5 and the holds of 1, 2, 3 and 5: condition 4
-    // continues the loading and is read without one).
-    EXPECT_EQ(p.count("IV"), 7 * (7 + 4) * 2);
+    // Seven γo × (conditions 1±, 2, 3±, 4, 5 and the holds of 2 and 3, whose reading levels
+    // stop straining; 1, 4 and 5 are read without one).
+    EXPECT_EQ(p.count("IV"), 7 * (7 + 2) * 2);
     EXPECT_EQ(p.count("moduli"), (1 + 8) * 2);  // Series II and n = 1..8 at small strain
     const auto series_ii = std::find_if(p.jobs.begin(), p.jobs.end(),
                                         [](const auto& j) { return j.series_name == "II"; });

@@ -114,5 +114,5 @@ async function seriesIV(root, jobs) {
         h('tbody', {}, rows.map((r) => h('tr', {}, h('td.num', {}, fmt(r.gamma_o)),
             [r.G_plus, r.G_minus, r.B1_zero, r.B1_plus, r.B1_minus, r.B2_plus, r.B2_minus].map((e) => h('td.num', {}, est(e))))))),
     h('p.muted', {}, `mean ± standard error (samples) over ${samples.length} increments${skipped.length ? `; ${skipped.length} without dσ21 left out` : ''}. ` +
-        `Increments that stop or reverse the loading (1−, 2, 3, 5) are less their hold's relaxation; those that continue it (1+, 4) are read as measured.`));
+        `Increments whose reading levels stop straining (conditions 2, 3) are less their hold's relaxation; the others (1, 4, 5) are read as measured.`));
 }

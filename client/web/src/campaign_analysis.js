@@ -93,9 +93,9 @@ function estimate(v) {
 
 const direction = (s) => (s.gamma_o < 0 ? -1 : 1);
 
-/// An increment that continues the stage's loading (condition 1 with dγ/γo > 0, and 4) is read as
-/// measured: the state goes on along the stage's curve and never relaxes as a hold does.
-export const continuesLoading = (s) => (s.condition === 1 || s.condition === 4) && direction(s) * s.dgamma > 0;
+/// An increment whose reading levels stop straining (dγ = 0: conditions 2 and 3) holds the relaxation
+/// of the state at rest, which its hold measures; the others (1, 4, 5) are read as measured.
+export const needsHold = (s) => s.dgamma === 0;
 
 function separateB1(s, G) {
     if (!s.length || !G.n) return estimate([]);
@@ -106,7 +106,7 @@ function separateB1(s, G) {
 }
 
 /// Table 2 rows (incremental_moduli.hpp): G± (condition 1), B1 (2; 4 and 5 after G±), B2± (3);
-/// each increment that stops or reverses the loading less the relaxation of its hold (same seed,
+/// each increment whose reading levels stop straining less the relaxation of its hold (same seed,
 /// γo and condition) where one is given; B1 is taken in the stage's direction.
 export function incrementalModuli(all) {
     const same = (a, b) => Math.abs(a - b) <= 1e-9 * Math.max(Math.abs(a), Math.abs(b));
@@ -114,13 +114,13 @@ export function incrementalModuli(all) {
     for (const s of all) if (!levels.some((g) => same(g, s.gamma_o))) levels.push(s.gamma_o);
     levels.sort((a, b) => a - b);
     const samples = all.filter((s) => !s.hold).map((s) => {
-        if (continuesLoading(s)) return { ...s, reading: 'continued' };
+        if (!needsHold(s)) return { ...s, reading: 'measured' };
         const h = all.find((x) => x.hold && x.seed === s.seed && x.condition === s.condition && same(x.gamma_o, s.gamma_o));
         return { ...s, dsigma21: h ? s.dsigma21 - h.dsigma21 : s.dsigma21, reading: h ? 'held' : 'without' };
     });
     return levels.map((g) => {
         const gp = [], gm = [], b1 = [], b2p = [], b2m = [], c4 = [], c5 = [];
-        const count = { held: 0, without: 0, continued: 0 };
+        const count = { held: 0, without: 0, measured: 0 };
         for (const s of samples.filter((x) => same(x.gamma_o, g))) {
             ++count[s.reading];
             const dir = direction(s);
@@ -133,6 +133,6 @@ export function incrementalModuli(all) {
         const G_plus = estimate(gp), G_minus = estimate(gm);
         return { gamma_o: g, G_plus, G_minus, B1_zero: estimate(b1), B1_plus: separateB1(c4, G_plus),
             B1_minus: separateB1(c5, G_minus), B2_plus: estimate(b2p), B2_minus: estimate(b2m),
-            holds_subtracted: count.held, without_hold: count.without, continued_loading: count.continued };
+            holds_subtracted: count.held, without_hold: count.without, read_as_measured: count.measured };
     });
 }

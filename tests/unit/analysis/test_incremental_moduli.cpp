@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "analysis/incremental_moduli.hpp"
@@ -62,13 +63,13 @@ TEST(IncrementalModuli, ExactIncrementsGiveTheModuliExactly) {
     EXPECT_NEAR(rows[0].B1_zero.mean, -3.0, 1e-9);
 }
 
-// A rate-dependent state relaxes by its seed's and condition's amount when an increment stops or
-// reverses the loading, and not at all when it continues the loading (condition 1 with
-// dγ/γo > 0, and 4: the state goes on along the stage's curve). Every condition has its hold (the
-// campaign runs those of 1 and 4 too); subtracting them where the loading stops, and only there,
-// gives the moduli back exactly. Subtracting the holds of 1 and 4 would put G^ep,+ off by the
-// relaxation over dγ (12–17 p0 here) and B1 at +0.4 with it.
-TEST(IncrementalModuli, HoldsRemoveTheRelaxationOfIncrementsThatStopTheLoadingOnly) {
+// A rate-dependent state relaxes by its seed's and condition's amount where an increment's
+// reading levels stop straining (dγ = 0: conditions 2 and 3), and not where they go on straining,
+// loading or unloading (1±, 4, 5). Every condition has its hold here (a campaign may run them
+// all); subtracting them where the strain stops, and only there, gives the moduli back exactly.
+// Subtracting the holds of 1, 4 and 5 too would put G^ep,± off by the relaxation over dγ
+// (9–17 p0 here) and B1 at ±0.4 with them.
+TEST(IncrementalModuli, HoldsRemoveTheRelaxationWhereTheReadingLevelsStopStrainingOnly) {
     std::mt19937_64 rng(3);
     const Material m;
     const double relax[2][5] = {{-0.017, -0.012, -0.020, -0.015, -0.011},
@@ -77,15 +78,16 @@ TEST(IncrementalModuli, HoldsRemoveTheRelaxationOfIncrementsThatStopTheLoadingOn
     for (int seed = 0; seed < 2; ++seed)
         for (IncrementSample x : campaign(m, 0.01, 1, 0.0, rng)) {
             x.seed = seed + 1;
-            if (!continues_loading(x)) x.dsigma21 += relax[seed][x.condition - 1];
+            if (needs_hold(x)) x.dsigma21 += relax[seed][x.condition - 1];
             samples.push_back(x);
         }
     const auto biased = incremental_moduli(samples);
     ASSERT_EQ(biased.size(), 1u);
     EXPECT_GT(std::abs(biased[0].B2_plus.mean - m.B2_plus), 10.0);  // 0.013 p0 over 1e-3
-    EXPECT_NEAR(biased[0].G_plus.mean, m.G_plus, 1e-9);  // continued loading needs no hold
-    EXPECT_EQ(biased[0].without_hold, 10);
-    EXPECT_EQ(biased[0].continued_loading, 4);
+    EXPECT_NEAR(biased[0].G_plus.mean, m.G_plus, 1e-9);  // a straining level needs no hold
+    EXPECT_NEAR(biased[0].G_minus.mean, m.G_minus, 1e-9);
+    EXPECT_EQ(biased[0].without_hold, 6);
+    EXPECT_EQ(biased[0].read_as_measured, 8);
     for (int seed = 0; seed < 2; ++seed)
         for (int condition = 1; condition <= 5; ++condition) {
             IncrementSample h{0.01, condition, 0, 0, 0, relax[seed][condition - 1]};
@@ -96,9 +98,9 @@ TEST(IncrementalModuli, HoldsRemoveTheRelaxationOfIncrementsThatStopTheLoadingOn
     const auto rows = incremental_moduli(samples);
     ASSERT_EQ(rows.size(), 1u);
     const Table2Row& r = rows[0];
-    EXPECT_EQ(r.holds_subtracted, 10);
+    EXPECT_EQ(r.holds_subtracted, 6);
     EXPECT_EQ(r.without_hold, 0);
-    EXPECT_EQ(r.continued_loading, 4);
+    EXPECT_EQ(r.read_as_measured, 8);
     EXPECT_EQ(r.G_plus.n, 2);  // holds are controls, not samples
     for (const auto& [e, truth] : {std::pair{r.G_plus, m.G_plus},
                                    {r.G_minus, m.G_minus},
@@ -111,35 +113,38 @@ TEST(IncrementalModuli, HoldsRemoveTheRelaxationOfIncrementsThatStopTheLoadingOn
     // A hold corrects its own seed only: with seed 2's holds gone, its increments stay biased.
     std::erase_if(samples, [](const IncrementSample& x) { return x.hold && x.seed == 2; });
     const auto half = incremental_moduli(samples);
-    EXPECT_EQ(half[0].holds_subtracted, 5);
-    EXPECT_EQ(half[0].without_hold, 5);
+    EXPECT_EQ(half[0].holds_subtracted, 3);
+    EXPECT_EQ(half[0].without_hold, 3);
     EXPECT_GT(std::abs(half[0].B2_plus.mean - m.B2_plus), 1.0);
 }
 
-// Loading is judged against the stage's direction: after a negative stage, dγ < 0 continues it,
-// and B1 is taken in that direction too.
-TEST(IncrementalModuli, ContinuedLoadingAndB1FollowTheSignOfGammaO) {
-    EXPECT_TRUE(continues_loading({0.01, 1, 1e-3, 0, 0, 0}));
-    EXPECT_FALSE(continues_loading({0.01, 1, -1e-3, 0, 0, 0}));
-    EXPECT_TRUE(continues_loading({-0.01, 1, -1e-3, 0, 0, 0}));
-    EXPECT_FALSE(continues_loading({-0.01, 1, 1e-3, 0, 0, 0}));
-    EXPECT_TRUE(continues_loading({0.01, 4, 1e-3, 4e-4, 0, 0}));
-    EXPECT_FALSE(continues_loading({0.01, 5, -1e-3, 4e-4, 0, 0}));
-    EXPECT_FALSE(continues_loading({0.01, 2, 0, 1e-3, 0, 0}));
-    EXPECT_FALSE(continues_loading({0.01, 3, 0, 0, 1e-3, 0}));
-    // A mirrored campaign (γo < 0, every increment negated) gives the same moduli, hold for hold.
+// A hold belongs to the increments that leave their reading levels' strain unchanged.
+TEST(IncrementalModuli, OnlyIncrementsWithoutStrainAtTheReadingLevelsNeedAHold) {
+    EXPECT_FALSE(needs_hold({0.01, 1, 1e-3, 0, 0, 0}));
+    EXPECT_FALSE(needs_hold({0.01, 1, -1e-3, 0, 0, 0}));
+    EXPECT_FALSE(needs_hold({0.01, 4, 1e-3, 4e-4, 0, 0}));
+    EXPECT_FALSE(needs_hold({0.01, 5, -1e-3, 4e-4, 0, 0}));
+    EXPECT_TRUE(needs_hold({0.01, 2, 0, 1e-3, 0, 0}));
+    EXPECT_TRUE(needs_hold({0.01, 3, 0, 0, 1e-3, 0}));
+    EXPECT_TRUE(needs_hold({-0.01, 3, 0, 0, -1e-3, 0}));
+}
+
+// Loading and unloading are judged against the stage's direction, and B1 is taken in it: a
+// mirrored campaign (γo < 0, every increment and dσ21 negated), holds included, gives the same
+// table.
+TEST(IncrementalModuli, AMirroredCampaignGivesTheSameTable) {
     const Material m;
     std::mt19937_64 rng(4);
     std::vector<IncrementSample> plus, minus;
     for (IncrementSample x : campaign(m, 0.01, 1, 0.0, rng)) {
-        if (!continues_loading(x)) x.dsigma21 -= 0.015;
+        if (needs_hold(x)) x.dsigma21 -= 0.015;
         plus.push_back(x);
         IncrementSample y = x;
         y.gamma_o = -x.gamma_o, y.dgamma = -x.dgamma, y.dgamma_pp = -x.dgamma_pp;
         y.dsigma21 = -x.dsigma21;
         minus.push_back(y);
     }
-    for (int condition = 1; condition <= 5; ++condition) {
+    for (int condition = 2; condition <= 3; ++condition) {
         IncrementSample h{0.01, condition, 0, 0, 0, -0.015};
         h.hold = true;
         plus.push_back(h);
@@ -149,16 +154,17 @@ TEST(IncrementalModuli, ContinuedLoadingAndB1FollowTheSignOfGammaO) {
     const auto a = incremental_moduli(plus), b = incremental_moduli(minus);
     ASSERT_EQ(a.size(), 1u);
     ASSERT_EQ(b.size(), 1u);
-    EXPECT_EQ(b[0].continued_loading, 2);
-    for (const auto& [x, y] : {std::pair{a[0].G_plus, b[0].G_plus},
-                               {a[0].G_minus, b[0].G_minus},
-                               {a[0].B1_zero, b[0].B1_zero},
-                               {a[0].B1_plus, b[0].B1_plus},
-                               {a[0].B1_minus, b[0].B1_minus},
-                               {a[0].B2_plus, b[0].B2_plus},
-                               {a[0].B2_minus, b[0].B2_minus}})
-        EXPECT_NEAR(x.mean, y.mean, 1e-9);
-    EXPECT_NEAR(a[0].G_plus.mean, m.G_plus, 1e-9);
+    EXPECT_EQ(b[0].holds_subtracted, 3);
+    for (const auto& [x, y, truth] : {std::tuple{a[0].G_plus, b[0].G_plus, m.G_plus},
+                                      {a[0].G_minus, b[0].G_minus, m.G_minus},
+                                      {a[0].B1_zero, b[0].B1_zero, m.B1},
+                                      {a[0].B1_plus, b[0].B1_plus, m.B1},
+                                      {a[0].B1_minus, b[0].B1_minus, m.B1},
+                                      {a[0].B2_plus, b[0].B2_plus, m.B2_plus},
+                                      {a[0].B2_minus, b[0].B2_minus, m.B2_minus}}) {
+        EXPECT_NEAR(x.mean, truth, 1e-9);
+        EXPECT_NEAR(y.mean, truth, 1e-9);
+    }
 }
 
 TEST(IncrementalModuli, NoisySamplesGiveTheModuliWithinTheirStandardErrors) {
