@@ -46,7 +46,7 @@ Estimate separate_b1(const std::vector<const IncrementSample*>& s, const Estimat
     if (s.empty() || G.n == 0)
         return estimate({});  // without G^ep± the B1 part cannot be separated
     std::vector<double> b1;
-    double lever = 0.0;  // mean |dγ|/|dγ'|
+    double lever = 0.0;  // mean dγ/|dγ'| in the stage's direction
     for (const auto* p : s) {
         const double dir = loading_direction(*p);
         b1.push_back(dir * (p->dsigma21 - G.mean * p->dgamma) / p->dgamma_p);

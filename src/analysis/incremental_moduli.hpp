@@ -56,7 +56,7 @@ struct Table2Row {
         B1_minus;                ///< D50 p0: dγ = 0, ratio +0.4 (loading), −0.4 (unloading)
     Estimate B2_plus, B2_minus;  ///< D50² p0
     int holds_subtracted = 0;    ///< increments of this γo whose hold was subtracted
-    int without_hold = 0;        ///< increments of this γo that stop the loading, with no hold
+    int without_hold = 0;        ///< increments of this γo that need a hold, with none
     int read_as_measured = 0;    ///< increments of this γo that need no hold (dγ ≠ 0)
 };
 
