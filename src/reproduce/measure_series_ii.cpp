@@ -25,20 +25,6 @@ double max_windowed_slope(const std::vector<double>& x, const std::vector<double
     }
     return std::isfinite(best) ? best : std::numeric_limits<double>::quiet_NaN();
 }
-
-// Least-squares slope of y(x) over |x − at| <= half_width; NaN with fewer than 5 points there.
-double slope_at(const std::vector<double>& x, const std::vector<double>& y, double at,
-                double half_width) {
-    std::vector<double> xs, ys;
-    for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
-        if (std::abs(x[i] - at) <= half_width) xs.push_back(x[i]), ys.push_back(y[i]);
-    if (xs.size() < 5) return std::numeric_limits<double>::quiet_NaN();
-    try {
-        return analysis::fit_line(xs, ys).b;
-    } catch (const analysis::FitError&) {
-        return std::numeric_limits<double>::quiet_NaN();
-    }
-}
 }  // namespace
 
 SeriesII measure_series_ii(const std::vector<PayloadData>& runs, const ScaleSettings& s) {
@@ -62,7 +48,7 @@ SeriesII measure_series_ii(const std::vector<PayloadData>& runs, const ScaleSett
     for (const double g : s.gamma_o) {
         std::vector<double> slopes;
         for (const auto& r : runs) {
-            const double b = slope_at(r.gamma, r.sigma21, g, k_stage_slope_half_width);
+            const double b = windowed_slope(r.gamma, r.sigma21, g, k_stage_slope_half_width, 5);
             if (std::isfinite(b)) slopes.push_back(b);
         }
         out.slope_at_gamma_o.push_back({g, estimate_of(slopes)});

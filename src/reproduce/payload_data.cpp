@@ -1,5 +1,6 @@
 #include "reproduce/payload_data.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -83,16 +84,22 @@ analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
     return x;
 }
 
-double initial_slope(const std::vector<double>& x, const std::vector<double>& y, double x_limit) {
+double windowed_slope(const std::vector<double>& x, const std::vector<double>& y, double centre,
+                      double half_width, std::size_t min_points) {
     std::vector<double> xs, ys;
     for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
-        if (std::abs(x[i]) <= x_limit * (1 + 1e-9)) xs.push_back(x[i]), ys.push_back(y[i]);
-    if (xs.size() < 3) return std::numeric_limits<double>::quiet_NaN();
+        if (std::abs(x[i] - centre) <= half_width) xs.push_back(x[i]), ys.push_back(y[i]);
+    if (xs.size() < std::max<std::size_t>(min_points, 3))
+        return std::numeric_limits<double>::quiet_NaN();
     try {
         return analysis::fit_line(xs, ys).b;
     } catch (const analysis::FitError&) {
         return std::numeric_limits<double>::quiet_NaN();
     }
+}
+
+double initial_slope(const std::vector<double>& x, const std::vector<double>& y, double x_limit) {
+    return windowed_slope(x, y, 0.0, x_limit * (1 + 1e-9), 3);
 }
 
 }  // namespace demlab::reproduce

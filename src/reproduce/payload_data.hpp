@@ -41,6 +41,11 @@ PayloadData read_payload(const std::filesystem::path& path);
 analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
                                             const nlohmann::json& summary);
 
+/// Slope of y against x by least squares over the points with |x − centre| <= half_width; NaN
+/// with fewer than max(min_points, 3) such points.
+double windowed_slope(const std::vector<double>& x, const std::vector<double>& y, double centre,
+                      double half_width, std::size_t min_points);
+
 /// Slope of y against x by least squares over the points with |x| <= x_limit; NaN with fewer
 /// than 3 such points.
 double initial_slope(const std::vector<double>& x, const std::vector<double>& y, double x_limit);
