@@ -17,7 +17,7 @@ constexpr int kDenseNodeLimit = 16;  // nodes a block may reach for the per-node
 inline int min_int(int a, int b) { return b < a ? b : a; }
 inline int max_int(int a, int b) { return a < b ? b : a; }
 
-template <bool Touching>
+template <bool Touching, bool Force>
 void scatter_onto_nodes(const HatBatch& b) {
     const int m = b.nodes;
     for (std::size_t q = 0; q < b.n; ++q) {
@@ -35,6 +35,11 @@ void scatter_onto_nodes(const HatBatch& b) {
         hi.m_touching += t * m1;
         lo.mv += t * m0 * b.v[q];
         hi.mv += t * m1 * b.v[q];
+        if constexpr (Force) {
+            const double f = t * b.fx[q];
+            lo.mf += (1.0 - w) * f;
+            hi.mf += w * f;
+        }
     }
 }
 
@@ -58,10 +63,10 @@ inline double lane_sum(const LaneD& a) {
 // Node k's sums over the particles [begin, end) of the block, which hold every particle that
 // reaches node k (the others would add exact zeros): particle q's share is 1 - w where j0 = k,
 // w where j0 = k - 1.
-template <bool Touching>
+template <bool Touching, bool Force>
 void sum_onto_node(const HatBatch& b, int k, std::size_t begin, std::size_t end, NodeSums& out) {
     const std::size_t n = b.n, full = n - n % kHatLanes;
-    LaneD am{}, amu{}, amt{}, amv{};
+    LaneD am{}, amu{}, amt{}, amv{}, amf{};
     // Whole groups of lanes from the one holding `begin` (the same lanes as a pass over all).
     const std::size_t groups_end = end < full ? end : full;
     for (std::size_t q0 = begin - begin % kHatLanes; q0 < groups_end; q0 += kHatLanes) {
@@ -85,6 +90,13 @@ void sum_onto_node(const HatBatch& b, int k, std::size_t begin, std::size_t end,
         }
         amt += mt;
         amv += mt * v;
+        if constexpr (Force) {
+            LaneD f;
+            load_lanes(f, b.fx + q0);
+            LaneD ft = share * f;
+            if constexpr (Touching) ft = touching * ft;
+            amf += ft;
+        }
     }
     // The block's partial group (the last block of the packing), lane by lane.
     for (std::size_t q = full; q < end; ++q) {
@@ -97,14 +109,16 @@ void sum_onto_node(const HatBatch& b, int k, std::size_t begin, std::size_t end,
         const double mt = Touching ? b.touching[q] * mk : mk;
         amt[l] += mt;
         amv[l] += mt * b.v[q];
+        if constexpr (Force) amf[l] += (Touching ? b.touching[q] * share : share) * b.fx[q];
     }
     out.m += lane_sum(am);
     out.mu += lane_sum(amu);
     out.m_touching += lane_sum(amt);
     out.mv += lane_sum(amv);
+    if constexpr (Force) out.mf += lane_sum(amf);
 }
 
-template <bool Touching>
+template <bool Touching, bool Force>
 NodeRange hat_sum_kernel(const HatBatch& b) {
     const std::size_t n = b.n;
     const int m = b.nodes;
@@ -141,7 +155,7 @@ NodeRange hat_sum_kernel(const HatBatch& b) {
     if (hi < lo) return {m, -1};
     // A particle on node m - 1 shares with node 0: the block straddles the seam.
     if (hi == m - 1 || hi + 2 - lo > kDenseNodeLimit) {
-        scatter_onto_nodes<Touching>(b);
+        scatter_onto_nodes<Touching, Force>(b);
         return hi == m - 1 ? NodeRange{0, m - 1} : NodeRange{lo, hi + 1};
     }
     // The particles were sorted by cell rows at the last rebuild, so those of one node lie in a
@@ -159,9 +173,12 @@ NodeRange hat_sum_kernel(const HatBatch& b) {
                 begin = first[j] < begin ? first[j] : begin;
                 end = last[j] > end ? last[j] : end;
             }
-        if (begin < end) sum_onto_node<Touching>(b, k, begin, end, b.sums[k]);
+        if (begin < end) sum_onto_node<Touching, Force>(b, k, begin, end, b.sums[k]);
     }
     return {lo, hi + 1};
 }
 
-constexpr HatSumFn kHatSumTable[2] = {&hat_sum_kernel<false>, &hat_sum_kernel<true>};
+constexpr HatSumFn kHatSumTable[2][2] = {
+    {&hat_sum_kernel<false, false>, &hat_sum_kernel<false, true>},
+    {&hat_sum_kernel<true, false>, &hat_sum_kernel<true, true>},
+};

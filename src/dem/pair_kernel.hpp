@@ -71,6 +71,7 @@ using IntegrateFn = DisplacementPeaks (*)(const StepConstants&, const ParticleBa
 /// j0 + 1 (mod m), by linear hat weights 1 - w and w.
 struct NodeSums {
     double m = 0.0, mu = 0.0, m_touching = 0.0, mv = 0.0;  // mass, mass u1; the same over touching
+    double mf = 0.0;  // the x1 force (contacts) over touching, when the batch has forces
 };
 
 /// One particle block, read where the simulation keeps it: `kin` (kKinStride doubles a particle:
@@ -84,6 +85,7 @@ struct HatBatch {
     const std::int32_t *imx, *imy;
     const double *refx, *refy, *mass, *touching;
     double l1, offset, f11, f12;
+    const double* fx;    // the x1 contact forces of this step (null: mf is not summed)
     double *u, *v;       // scratch of n: u1 and the velocity vx
     std::int32_t* node;  // out: j0 per particle
     double* weight;      // out: w per particle
@@ -105,7 +107,7 @@ struct IsaKernels {
     const char* isa;
     KernelFn fn[kLawVariants][2];
     IntegrateFn integrate[2][2];  ///< [damped][body forces]
-    HatSumFn hat_sums[2];         ///< [with touching flags]
+    HatSumFn hat_sums[2][2];      ///< [with touching flags][with forces]
 };
 
 /// The instruction sets this CPU can run, most capable first. Never empty (baseline x86-64).

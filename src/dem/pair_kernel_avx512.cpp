@@ -9,6 +9,6 @@ namespace {
 
 const KernelFn (&table())[kLawVariants][2] { return kKernelTable; }
 const IntegrateFn (&integrate_table())[2][2] { return kIntegrateTable; }
-const HatSumFn (&hat_sum_table())[2] { return kHatSumTable; }
+const HatSumFn (&hat_sum_table())[2][2] { return kHatSumTable; }
 
 }  // namespace demlab::dem::kernel::avx512

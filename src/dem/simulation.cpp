@@ -182,7 +182,8 @@ void Simulation::horizontal_fluctuations(std::span<double> s2, std::span<double>
 
 kernel::NodeRange Simulation::hat_node_sums(std::size_t block, int nodes,
                                             std::span<std::int32_t> node, std::span<double> weight,
-                                            std::span<kernel::NodeSums> sums) const {
+                                            std::span<kernel::NodeSums> sums,
+                                            bool with_forces) const {
     if (node.size() != size() || weight.size() != size() || nodes < 1 ||
         sums.size() != static_cast<std::size_t>(nodes))
         throw std::invalid_argument(
@@ -207,12 +208,13 @@ kernel::NodeRange Simulation::hat_node_sums(std::size_t block, int nodes,
                                  cell_.offset(),
                                  f11,
                                  f12,
+                                 with_forces ? fx_.data() + first : nullptr,
                                  u.data(),
                                  v.data(),
                                  node.data() + first,
                                  weight.data() + first,
                                  sums.data()};
-    return kernel::selected_kernels().hat_sums[flags ? 1 : 0](batch);
+    return kernel::selected_kernels().hat_sums[flags ? 1 : 0][with_forces ? 1 : 0](batch);
 }
 
 Vec2 Simulation::displacement(std::size_t i) const {
@@ -345,10 +347,19 @@ void Simulation::run(std::int64_t n) {
         double r11 = 0.0, r22 = 0.0, rs = 0.0;
         update_cell_rates(r11, r22, rs);
         const VelocityGradient lnext = cell_.velocity_gradient(r11, r22, rs);
-        if (hook_) hook_(*this);
+        // The hook sees every particle's whole contact force of this step (the body-force
+        // controller cancels the nodes' mean force): with threads, the particles whose reactions
+        // sit in other threads' slots are gathered first. Without a hook the gather stays fused
+        // with the integration (one pass over the block); the sums are the same either way.
+        bool gather = !scatter;
+        if (hook_) {
+            if (gather) for_each_particle_block([&](std::size_t b) { gather_forces(b); });
+            gather = false;
+            hook_(*this);
+        }
         cell_.advance(r11, r22, rs, dt);
         const double l1n = cell_.l1(), l2n = cell_.l2(), offn = cell_.offset();
-        for_each_particle_block([&](std::size_t b) { particle_pass(b, l1n, l2n, offn, !scatter); });
+        for_each_particle_block([&](std::size_t b) { particle_pass(b, l1n, l2n, offn, gather); });
         double md2 = 0.0, sd2 = 0.0;
         for (std::size_t b = 0; b < nb; ++b) {
             const double t = block_sums_[b].max_disp2, u = block_second_disp2_[b];
@@ -368,14 +379,13 @@ void Simulation::run(std::int64_t n) {
     }
 }
 
-void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double offn,
-                               bool gather) {
+void Simulation::gather_forces(std::size_t block) {
     const std::size_t i0 = block_begin(block);
     const std::size_t i1 = block_begin(block + 1);
     double* __restrict fxa = fx_.data();
     double* __restrict fya = fy_.data();
     double* __restrict tqa = tq_.data();
-    if (gather) {
+    {
         const std::int32_t* __restrict pstart = partner_start_.data();
         const std::int32_t* __restrict psplit = partner_split_.data();
         const std::int32_t* __restrict ppair = partner_pair_.data();
@@ -407,6 +417,16 @@ void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double
             tqa[i] = t;
         }
     }
+}
+
+void Simulation::particle_pass(std::size_t block, double l1n, double l2n, double offn,
+                               bool gather) {
+    if (gather) gather_forces(block);
+    const std::size_t i0 = block_begin(block);
+    const std::size_t i1 = block_begin(block + 1);
+    double* __restrict fxa = fx_.data();
+    double* __restrict fya = fy_.data();
+    double* __restrict tqa = tq_.data();
     // The kernel sees each record as kKinStride doubles in this order.
     static_assert(std::is_standard_layout_v<Kinematics> &&
                   sizeof(Kinematics) == kernel::kKinStride * sizeof(double));

@@ -196,9 +196,11 @@ class Simulation {
     /// The body-force controller's node sums over particle block b (kernel::HatBatch: the same u1
     /// and v1 as horizontal_fluctuations, the touching flags once body forces are enabled), with
     /// each particle's lower node and weight into node[i], weight[i] for i in the block.
+    /// with_forces: also the touching particles' x1 contact forces of this step (NodeSums::mf),
+    /// complete inside the pre-integration hook.
     kernel::NodeRange hat_node_sums(std::size_t block, int nodes, std::span<std::int32_t> node,
-                                    std::span<double> weight,
-                                    std::span<kernel::NodeSums> sums) const;
+                                    std::span<double> weight, std::span<kernel::NodeSums> sums,
+                                    bool with_forces = false) const;
     /// The cell when set_reference() was called (gamma = 0 of the experiment).
     const Cell& reference_cell() const { return ref_cell_; }
     double rotation_from_reference(std::size_t i) const { return theta_[i] - ref_theta_[i]; }
@@ -292,6 +294,8 @@ class Simulation {
     /// `record`: keep every pair's force and slide flag for the contact diagnostics.
     void pair_pass(std::size_t block, bool scatter, bool record);
     void particle_pass(std::size_t block, double l1n, double l2n, double offn, bool gather);
+    /// The gather of particle_pass alone: block's particles' forces made whole.
+    void gather_forces(std::size_t block);
     void index_partner_rows();
     void update_cell_rates(double& r11, double& r22, double& shear_rate) const;
     bool needs_rebuild() const;

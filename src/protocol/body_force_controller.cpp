@@ -8,10 +8,16 @@
 
 namespace demlab::protocol {
 
-BodyForceController::BodyForceController(const ControllerParams& params, double t_c, double l2)
+BodyForceController::BodyForceController(const ControllerParams& params, double t_c, double l2,
+                                         double strain_rate)
     : params_(params), omega_(params.omega_c / t_c) {
     if (!(params.node_spacing >= 0.25))
         throw std::invalid_argument("numerics.body_force.node_spacing must be >= 0.25");
+    if (!(params.tracking_strain > 0.0))
+        throw std::invalid_argument("numerics.body_force.tracking_strain must be > 0");
+    if (!(strain_rate > 0.0) || !std::isfinite(strain_rate))
+        throw std::invalid_argument("the body-force controller needs a positive loading rate");
+    relax_rate_ = strain_rate / params.tracking_strain;
     if (params.update_interval < 1)
         throw std::invalid_argument("numerics.body_force.update_interval must be >= 1");
     const int nodes = std::max(4, static_cast<int>(std::lround(l2 / params.node_spacing)));
@@ -31,17 +37,7 @@ void BodyForceController::set_profile(int n, double phi) {
             measure::hat_average_factor(n_, m) * std::cos(2.0 * M_PI * n_ * ((j + 0.5) / m) - phi_);
 }
 
-void BodyForceController::accumulate_block(const dem::Simulation& sim, std::size_t block) const {
-    const int m = static_cast<int>(integral_.size());
-    BlockPart& part = parts_[block];
-    // The cell carries A x2: only the displacement relative to the cell's affine map counts. The
-    // velocity error is the damping term: it counts the particles the forces act on (apply()).
-    const auto [lo, hi] = sim.hat_node_sums(block, m, node_of_, weight_, part.node);
-    part.lo = lo;
-    part.hi = hi;
-}
-
-void BodyForceController::accumulate(const dem::Simulation& sim) const {
+void BodyForceController::accumulate(const dem::Simulation& sim, bool with_forces) const {
     const std::size_t m = integral_.size();
     const std::size_t n = sim.size();
     node_of_.resize(n);
@@ -51,7 +47,14 @@ void BodyForceController::accumulate(const dem::Simulation& sim) const {
         if (part.node.size() != m) part.node.assign(m, NodeSums{});
     // Each block sums its own particles in order, on the force loop's threads; the blocks' sums
     // are then added in block order. With one block (up to 256 particles) that is the serial sum.
-    sim.for_each_particle_block([&](std::size_t b) { accumulate_block(sim, b); });
+    // The cell carries A x2: only the displacement relative to the cell's affine map counts.
+    sim.for_each_particle_block([&](std::size_t b) {
+        BlockPart& part = parts_[b];
+        const auto [lo, hi] =
+            sim.hat_node_sums(b, static_cast<int>(m), node_of_, weight_, part.node, with_forces);
+        part.lo = lo;
+        part.hi = hi;
+    });
     sums_.assign(m, NodeSums{});
     for (BlockPart& part : parts_) {
         for (int j = part.lo; j <= part.hi; ++j) {
@@ -61,6 +64,7 @@ void BodyForceController::accumulate(const dem::Simulation& sim) const {
             total.mu += x.mu;
             total.m_touching += x.m_touching;
             total.mv += x.mv;
+            total.mf += x.mf;
             x = NodeSums{};  // left zero for the next accumulation
         }
     }
@@ -96,24 +100,55 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     const int every = params_.update_interval;
     if (every > 1 && sim.body_forces_enabled() && sim.steps() % every != 0) return;
     sim.enable_body_forces();
-    const int m = static_cast<int>(integral_.size());
-    accumulate(sim);
-    accel_.assign(m, 0.0);
-    const double dt = sim.dt() * every;  // the time this update's forces are held
-    const double w2 = omega_ * omega_;
-    const double mean_u = mean_u_, mean_v = mean_v_;
+    const bool projection = params_.law == ControlLaw::projection;
+    accumulate(sim, projection);
+    accel_.assign(integral_.size(), 0.0);
+    const double hold = sim.dt() * every;  // the time this update's forces are held
     max_error_ = 0.0;
-    for (int j = 0; j < m; ++j) {
-        const NodeSums& x = sums_[static_cast<std::size_t>(j)];
+    if (projection)
+        projection_commands(B, B_rate, hold);
+    else
+        pid_commands(B, B_rate, hold);
+    distribute(sim);
+}
+
+void BodyForceController::projection_commands(double B, double B_rate, double hold) {
+    // Per node: the velocity the node should have, the target's rate plus the displacement error
+    // relaxed over tracking_strain; the command reaches it by the end of the hold and cancels the
+    // node's mean contact force meanwhile. The hat weights' lumped mass stands for their
+    // consistent mass matrix: smooth modes are corrected in one update, a mode alternating from
+    // node to node by at least a third of its deviation (never more than all of it), so the
+    // correction cannot overshoot. A node without particles in contact takes no command.
+    for (std::size_t j = 0; j < integral_.size(); ++j) {
+        const NodeSums& x = sums_[j];
         if (x.m <= 0.0) continue;
-        const double c = shape_[static_cast<std::size_t>(j)];
-        const double e = B * c - (x.mu / x.m - mean_u);
-        const double de = x.m_touching > 0.0 ? B_rate * c - (x.mv / x.m_touching - mean_v) : 0.0;
-        integral_[j] += e * dt;
+        const double c = shape_[j];
+        const double e = B * c - (x.mu / x.m - mean_u_);
+        max_error_ = std::max(max_error_, std::abs(e));
+        if (x.m_touching <= 0.0) continue;
+        const double velocity = x.mv / x.m_touching - mean_v_;
+        const double wanted = B_rate * c + relax_rate_ * e;
+        accel_[j] = (wanted - velocity) / hold - x.mf / x.m_touching;
+    }
+}
+
+void BodyForceController::pid_commands(double B, double B_rate, double hold) {
+    const double w2 = omega_ * omega_;
+    for (std::size_t j = 0; j < integral_.size(); ++j) {
+        const NodeSums& x = sums_[j];
+        if (x.m <= 0.0) continue;
+        const double c = shape_[j];
+        const double e = B * c - (x.mu / x.m - mean_u_);
+        const double de = x.m_touching > 0.0 ? B_rate * c - (x.mv / x.m_touching - mean_v_) : 0.0;
+        integral_[j] += e * hold;
         accel_[j] = w2 * e + 2.0 * params_.zeta * omega_ * de +
                     params_.integral * omega_ * w2 * integral_[j];
         max_error_ = std::max(max_error_, std::abs(e));
     }
+}
+
+void BodyForceController::distribute(dem::Simulation& sim) {
+    const int m = static_cast<int>(integral_.size());
     // Only particles in contact are pushed. A rattler took the command's step-to-step noise as a
     // random walk in velocity, bouncing elastically in its cage: pushed, the rattlers of a
     // quasi-static Series II on 2,000 disks held 100 times the kinetic energy of Series I, and the

@@ -4,13 +4,27 @@
 // each particle stays free to fluctuate. The A x2 part is carried by the cell shear, so the
 // controller works on the displacement relative to it.
 //
-// Each step: mass-weighted means of u1 (every particle) and of the fluctuation velocity (the
+// Each update: mass-weighted means of u1 (every particle) and of the fluctuation velocity (the
 // particles in contact) at M nodes in s (linear hat weights, spacing ~1 D50, so every wavelength
 // longer than ~2 D50 is held and neither shear bands nor microbands can form), compared with the
-// hat mean of the target (measure/bin_average.hpp); a PID command per node
-// a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt; particle force b = m sum_j w_j a_j on each
-// particle in contact (a rattler gets none), minus its mass-weighted mean over them so that the
-// net force is zero.
+// hat mean of the target (measure/bin_average.hpp). The forces act on the particles in contact
+// (a rattler gets none) as b = m sum_j w_j a_j, with the nodes' mass-weighted mean command
+// removed so that the net force is zero. Two laws set the node commands a_j:
+//
+//  projection (default): each node's mean velocity is set to the target's rate. a_j cancels the
+//    node's mean contact force of this step and the node's mean velocity deviation over the
+//    update, so the constrained modes move with the target and the forces do no work on the
+//    motion inside a node (the constraint only removes the nodes' mean velocity deviation). The
+//    displacement error that remains (particles crossing nodes, the hold between updates) is
+//    relaxed over a fixed strain, tracking_strain, not a fixed time: as the loading slows, the
+//    correction slows with it and the dynamic part of the control vanishes, so a constrained run
+//    has a quasi-static limit. The force is then the slab equilibrium b = -d(sigma21)/dx2 that
+//    the imposed profile needs, and the particle-scale fluctuation of the contact forces.
+//  pid (the first design, kept to compare): a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt with
+//    wc fixed in contact times. Its bandwidth does not follow the loading, so it feeds the nodal
+//    means' particle-scale noise back as force at every rate: on 1,000 disks its fluctuation
+//    kinetic energy has a floor ~2000x Series I's at I = 1e-5 and peak sigma21 falls with the rate
+//    (docs/physics.md, the controller).
 
 #include <cstdint>
 #include <span>
@@ -21,36 +35,43 @@
 
 namespace demlab::protocol {
 
+enum class ControlLaw { projection, pid };
+
 struct ControllerParams {
+    ControlLaw law = ControlLaw::projection;
     double node_spacing = 1.0;  ///< D50, >= 0.25
-    double omega_c = 0.5;       ///< angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
-    double zeta = 0.8;          ///< damping ratio
-    double integral = 0.5;      ///< integral gain as a fraction of omega_c
+    /// projection: strain over which a node's displacement error is relaxed (dimensionless).
+    double tracking_strain = 1e-4;
+    double omega_c = 0.5;   ///< pid: angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
+    double zeta = 0.8;      ///< pid: damping ratio
+    double integral = 0.5;  ///< pid: integral gain as a fraction of omega_c
     int update_interval = 1;    ///< steps between updates; the forces are held in between
 };
 
 class BodyForceController {
 public:
-    /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the gains.
-    BodyForceController(const ControllerParams& params, double t_c, double l2);
+  /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the pid gains; strain_rate: the
+  /// loading's driving rate (1/time), sets the projection's relaxation time tracking_strain /
+  /// strain_rate.
+  BodyForceController(const ControllerParams& params, double t_c, double l2, double strain_rate);
 
-    /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
-    void set_profile(int n, double phi);
-    /// Computes and writes the body forces of this step into sim (enables them on first use).
-    void apply(dem::Simulation& sim, double B, double B_rate);
+  /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
+  void set_profile(int n, double phi);
+  /// Computes and writes the body forces of this step into sim (enables them on first use).
+  void apply(dem::Simulation& sim, double B, double B_rate);
 
-    /// Worst |hat mean of the target − hat mean of u1| over the nodes (D50), from the particle
-    /// field as it is now (the constraint's own RVE scale; apply() sees it before the step).
-    double node_tracking_error(const dem::Simulation& sim, double B) const;
+  /// Worst |hat mean of the target − hat mean of u1| over the nodes (D50), from the particle
+  /// field as it is now (the constraint's own RVE scale; apply() sees it before the step).
+  double node_tracking_error(const dem::Simulation& sim, double B) const;
 
-    /// Worst node error |e_j| of the last application (D50).
-    double max_node_error() const { return max_error_; }
-    /// Sum of the body forces applied (zero up to round-off by construction).
-    double net_force() const { return net_force_; }
-    int nodes() const { return static_cast<int>(integral_.size()); }
+  /// Worst node error |e_j| of the last application (D50).
+  double max_node_error() const { return max_error_; }
+  /// Sum of the body forces applied (zero up to round-off by construction).
+  double net_force() const { return net_force_; }
+  int nodes() const { return static_cast<int>(integral_.size()); }
 
-    std::vector<double> save() const;
-    void restore(std::span<const double> state);
+  std::vector<double> save() const;
+  void restore(std::span<const double> state);
 
 private:
     /// Hat-weighted sums at one node: mass and mass u1 over every particle, mass and mass v1 over
@@ -66,15 +87,21 @@ private:
         double net_force = 0.0;
     };
 
-    /// The node sums and the means of u1 and v1, each block on the simulation's threads.
-    void accumulate(const dem::Simulation& sim) const;
-    void accumulate_block(const dem::Simulation& sim, std::size_t block) const;
+    /// The node sums and the means of u1 and v1, each block on the simulation's threads (with
+    /// forces: also the nodes' contact force sums).
+    void accumulate(const dem::Simulation& sim, bool with_forces = false) const;
+    /// The node commands of each law from the sums of accumulate(), before the mean is removed.
+    void pid_commands(double B, double B_rate, double hold);
+    void projection_commands(double B, double B_rate, double hold);
+    /// Writes b = m sum_j w_j a_j on every particle in contact, net force zero.
+    void distribute(dem::Simulation& sim);
 
     ControllerParams params_;
     double omega_ = 0.0;  // 1/time
+    double relax_rate_ = 0.0;  // 1/time: the projection's displacement relaxation
     int n_ = 0;
     double phi_ = 0.0;
-    std::vector<double> integral_;  // int e dt per node
+    std::vector<double> integral_;  // int e dt per node (pid; zero under the projection)
     /// Per node, the hat mean of cos(2 pi n s - phi) at the node: the set point per unit B.
     std::vector<double> shape_;
     std::vector<double> accel_;

@@ -26,8 +26,9 @@ using Clock = std::chrono::steady_clock;
 // v4: and the recorder's worst node-scale tracking error; v5: and which particles were in contact
 // (only they get body forces), and a prefix made by a controller that pushed rattlers is stale;
 // v6: the controller sums per particle block on the force loop's threads, which rounds
-// differently above 256 particles, so a v5 prefix would not continue as an uninterrupted run.
-constexpr std::uint32_t kStateVersion = 6;
+// differently above 256 particles, so a v5 prefix would not continue as an uninterrupted run;
+// v7: the projection law (a v6 state was made by the pid law, whatever its spec says now).
+constexpr std::uint32_t kStateVersion = 7;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
@@ -274,8 +275,16 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     std::optional<protocol::BodyForceController> controller;
     if (loading.constrained()) {
         const auto& bf = spec.numerics.body_force;
-        controller.emplace(protocol::ControllerParams{bf.node_spacing, bf.omega_c, bf.zeta, bf.integral, bf.update_interval}, t_c,
-                           sim.reference_cell().l2());
+        protocol::ControllerParams cp;
+        cp.law = bf.law == spec::BodyForceLaw::pid ? protocol::ControlLaw::pid
+                                                   : protocol::ControlLaw::projection;
+        cp.node_spacing = bf.node_spacing;
+        cp.tracking_strain = bf.tracking_strain;
+        cp.omega_c = bf.omega_c;
+        cp.zeta = bf.zeta;
+        cp.integral = bf.integral;
+        cp.update_interval = bf.update_interval;
+        controller.emplace(cp, t_c, sim.reference_cell().l2(), rate);
         controller->set_profile(loading.params().n, loading.params().phi);
     }
     // What only the packing can tell, refused before the first step (escaping the loop as an

@@ -110,7 +110,10 @@ ExperimentSpec parse_unchecked(const json& c) {
     s.numerics.threads = n.at("threads").get<int>();
     s.numerics.checkpoint_interval = n.at("checkpoint_interval").get<std::int64_t>();
     const json& b = n.at("body_force");
+    s.numerics.body_force.law =
+        b.at("law").get<std::string>() == "pid" ? BodyForceLaw::pid : BodyForceLaw::projection;
     s.numerics.body_force.node_spacing = b.at("node_spacing").get<double>();
+    s.numerics.body_force.tracking_strain = b.at("tracking_strain").get<double>();
     s.numerics.body_force.omega_c = b.at("omega_c").get<double>();
     s.numerics.body_force.zeta = b.at("zeta").get<double>();
     s.numerics.body_force.integral = b.at("integral").get<double>();

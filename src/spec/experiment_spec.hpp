@@ -83,9 +83,14 @@ struct Outputs {
     double void_cell_increment = 1e-4;  ///< of the driving measure, after each snapshot
 };
 
+/// /numerics/body_force/law (protocol/body_force_controller.hpp).
+enum class BodyForceLaw { projection, pid };
+
 /// /numerics/body_force.
 struct BodyForce {
+    BodyForceLaw law = BodyForceLaw::projection;
     double node_spacing = 1.0;  ///< D50
+    double tracking_strain = 1e-4;  ///< projection: strain over which node errors relax
     double omega_c = 0.5;      ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;
     double integral = 0.5;

@@ -71,7 +71,8 @@ struct Run {
 
     Run(const Scene& s, Transform t)
         : sim(s.disks, s.cell, s.law, s.numerics),
-          controller(protocol::ControllerParams{}, std::sqrt(M_PI * 0.25 / s.law.kn), s.cell.l2()) {
+          controller(protocol::ControllerParams{}, std::sqrt(M_PI * 0.25 / s.law.kn), s.cell.l2(),
+                     kShearRate) {
         sim.set_reference();
         double rate = kShearRate, phi = kPhi;
         if (t == Transform::rotate180) phi = M_PI - kPhi;
@@ -241,7 +242,7 @@ TEST(BodyForceConstraint, ResultsDoNotDependOnTheThreadCount) {
         auto sim = dem::Simulation::restore_state(start, threads);
         protocol::BodyForceController controller(protocol::ControllerParams{},
                                                  std::sqrt(M_PI * 0.25 / sim.contact_law().kn),
-                                                 sim.cell().l2());
+                                                 sim.cell().l2(), kShearRate);
         sim.set_reference();
         test::shear_at_constant_sigma22(sim, kShearRate);
         controller.set_profile(3, kPhi);

@@ -20,18 +20,31 @@ namespace {
 constexpr int kNodes = 100;
 
 struct Block {
-    std::vector<double> kin, refx, refy, mass, touching, u, v, weight;
+    std::vector<double> kin, refx, refy, mass, touching, fx, u, v, weight;
     std::vector<std::int32_t> imx, imy, node;
     std::vector<k::NodeSums> sums = std::vector<k::NodeSums>(kNodes);
     double l1 = 101.3, offset = 2.7, f11 = 1.0003, f12 = 0.021;
 
-    k::HatBatch view(bool flags) {
-        return {mass.size(), kNodes,        kin.data(),
-                imx.data(),  imy.data(),    refx.data(),
-                refy.data(), mass.data(),   flags ? touching.data() : nullptr,
-                l1,          offset,        f11,
-                f12,         u.data(),      v.data(),
-                node.data(), weight.data(), sums.data()};
+    k::HatBatch view(bool flags, bool forces) {
+        return {mass.size(),
+                kNodes,
+                kin.data(),
+                imx.data(),
+                imy.data(),
+                refx.data(),
+                refy.data(),
+                mass.data(),
+                flags ? touching.data() : nullptr,
+                l1,
+                offset,
+                f11,
+                f12,
+                forces ? fx.data() : nullptr,
+                u.data(),
+                v.data(),
+                node.data(),
+                weight.data(),
+                sums.data()};
     }
 };
 
@@ -52,6 +65,7 @@ Block random_block(std::size_t n, double lo, double hi, unsigned seed) {
         b.refy.push_back(100.0 * unit(rng));
         b.mass.push_back(0.2 + unit(rng));
         b.touching.push_back(unit(rng) < 0.85 ? 1.0 : 0.0);
+        b.fx.push_back(unit(rng) - 0.3);
     }
     b.u.resize(n);
     b.v.resize(n);
@@ -63,7 +77,7 @@ Block random_block(std::size_t n, double lo, double hi, unsigned seed) {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 // The oracle: per particle, its height, hat nodes and fluctuation displacement written out.
-void expect_oracle(const Block& b, bool flags, k::NodeRange range, const char* isa) {
+void expect_oracle(const Block& b, bool flags, bool forces, k::NodeRange range, const char* isa) {
     std::vector<k::NodeSums> want(kNodes);
     int lo = kNodes, hi = -1;
     for (std::size_t q = 0; q < b.mass.size(); ++q) {
@@ -86,6 +100,7 @@ void expect_oracle(const Block& b, bool flags, k::NodeRange range, const char* i
             x.mu += share * b.mass[q] * u;
             x.m_touching += t * share * b.mass[q];
             x.mv += t * share * b.mass[q] * v;
+            x.mf += t * share * b.fx[q];
         }
     }
     EXPECT_EQ(range.lo, lo) << isa;
@@ -98,6 +113,7 @@ void expect_oracle(const Block& b, bool flags, k::NodeRange range, const char* i
         EXPECT_NEAR(got.m_touching, x.m_touching, 1e-13 * std::max(1.0, x.m))
             << isa << " node " << j;
         EXPECT_NEAR(got.mv, x.mv, tol) << isa << " node " << j;
+        EXPECT_NEAR(got.mf, forces ? x.mf : 0.0, tol) << isa << " node " << j;
     }
 }
 
@@ -119,41 +135,46 @@ constexpr Case kCases[] = {
 TEST(HatSums, EachPathGivesTheScatteredSumsAndEveryInstructionSetTheGenericBits) {
     const auto all = k::available_kernels();
     for (const Case& c : kCases) {
-        for (const bool flags : {false, true}) {
-            SCOPED_TRACE(std::string(c.what) + (flags ? ", touching flags" : ", no flags"));
-            Block ref = random_block(c.n, c.lo, c.hi, 7);
-            const k::NodeRange ref_range = all.back().hat_sums[flags](ref.view(flags));
-            expect_oracle(ref, flags, ref_range, all.back().isa);
-            for (const k::IsaKernels& isa : all) {
-                Block got = random_block(c.n, c.lo, c.hi, 7);
-                const k::NodeRange range = isa.hat_sums[flags](got.view(flags));
-                EXPECT_EQ(range.lo, ref_range.lo) << isa.isa;
-                EXPECT_EQ(range.hi, ref_range.hi) << isa.isa;
-                for (std::size_t q = 0; q < c.n; ++q) {
-                    ASSERT_EQ(got.node[q], ref.node[q]) << isa.isa;
-                    ASSERT_TRUE(same_bits(got.weight[q], ref.weight[q])) << isa.isa;
-                }
-                for (int j = 0; j < kNodes; ++j) {
-                    const k::NodeSums &a = got.sums[j], &e = ref.sums[j];
-                    ASSERT_TRUE(same_bits(a.m, e.m) && same_bits(a.mu, e.mu) &&
-                                same_bits(a.m_touching, e.m_touching) && same_bits(a.mv, e.mv))
-                        << isa.isa << " node " << j;
+        for (const bool flags : {false, true})
+            for (const bool forces : {false, true}) {
+                SCOPED_TRACE(std::string(c.what) + (flags ? ", touching flags" : ", no flags") +
+                             (forces ? ", forces" : ""));
+                Block ref = random_block(c.n, c.lo, c.hi, 7);
+                const k::NodeRange ref_range =
+                    all.back().hat_sums[flags][forces](ref.view(flags, forces));
+                expect_oracle(ref, flags, forces, ref_range, all.back().isa);
+                for (const k::IsaKernels& isa : all) {
+                    Block got = random_block(c.n, c.lo, c.hi, 7);
+                    const k::NodeRange range = isa.hat_sums[flags][forces](got.view(flags, forces));
+                    EXPECT_EQ(range.lo, ref_range.lo) << isa.isa;
+                    EXPECT_EQ(range.hi, ref_range.hi) << isa.isa;
+                    for (std::size_t q = 0; q < c.n; ++q) {
+                        ASSERT_EQ(got.node[q], ref.node[q]) << isa.isa;
+                        ASSERT_TRUE(same_bits(got.weight[q], ref.weight[q])) << isa.isa;
+                    }
+                    for (int j = 0; j < kNodes; ++j) {
+                        const k::NodeSums &a = got.sums[j], &e = ref.sums[j];
+                        ASSERT_TRUE(same_bits(a.m, e.m) && same_bits(a.mu, e.mu) &&
+                                    same_bits(a.m_touching, e.m_touching) &&
+                                    same_bits(a.mv, e.mv) && same_bits(a.mf, e.mf))
+                            << isa.isa << " node " << j;
+                    }
                 }
             }
-        }
     }
 }
 
 // The sums are added to what the nodes hold (a block's share on top of the others').
 TEST(HatSums, AddsOntoTheNodesItReaches) {
     Block once = random_block(253, 0.402, 0.457, 3);
-    const k::HatSumFn sums = k::selected_kernels().hat_sums[1];
-    sums(once.view(true));
+    const k::HatSumFn sums = k::selected_kernels().hat_sums[1][1];
+    sums(once.view(true, true));
     Block twice = random_block(253, 0.402, 0.457, 3);
-    sums(twice.view(true));
-    sums(twice.view(true));
+    sums(twice.view(true, true));
+    sums(twice.view(true, true));
     for (int j = 0; j < kNodes; ++j) {
         EXPECT_DOUBLE_EQ(twice.sums[j].m, 2.0 * once.sums[j].m) << j;
         EXPECT_DOUBLE_EQ(twice.sums[j].mv, 2.0 * once.sums[j].mv) << j;
+        EXPECT_DOUBLE_EQ(twice.sums[j].mf, 2.0 * once.sums[j].mf) << j;
     }
 }
