@@ -15,11 +15,11 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
     auto zeros = [m] { return std::vector<double>(static_cast<std::size_t>(m), 0.0); };
     p.centre = zeros();
     for (int k = 0; k < m; ++k) p.centre[k] = (k + 0.5) * h;
-    p.count = p.u1 = p.u2 = p.u1_fluct = p.sigma21_strip = p.sigma21_surface = p.body_force =
-        p.net_force = zeros();
+    p.count = p.u1 = p.u2 = p.u1_fluct = p.dilation = p.sigma21_strip = p.sigma21_surface =
+        p.body_force = p.net_force = zeros();
     p.rotation_mean = p.rotation_std = p.spin_std = p.spin_mean = zeros();
     std::vector<double> mass = zeros(), rot2 = zeros(), spin2 = zeros(), bsum = zeros(),
-                        fsum = zeros();
+                        fsum = zeros(), u2_fluct = zeros();
 
     const std::size_t n = sim.size();
     std::vector<int> slice_of(n);
@@ -36,7 +36,9 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
         mass[k] += mi;
         p.u1[k] += mi * u.x;
         p.u2[k] += mi * u.y;
-        p.u1_fluct[k] += mi * sim.fluctuation_displacement(i).x;
+        const dem::Vec2 fluct = sim.fluctuation_displacement(i);
+        p.u1_fluct[k] += mi * fluct.x;
+        u2_fluct[k] += mi * fluct.y;
         const double th = sim.rotation_from_reference(i);
         p.rotation_mean[k] += th;
         rot2[k] += th * th;
@@ -71,6 +73,7 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
             p.u1[k] /= mass[k];
             p.u2[k] /= mass[k];
             p.u1_fluct[k] /= mass[k];
+            u2_fluct[k] /= mass[k];
         }
         if (p.count[k] > 0.0) {
             const double c = p.count[k];
@@ -82,6 +85,10 @@ SliceProfiles measure_slices(const dem::Simulation& sim, int slices) {
                 std::sqrt(std::max(0.0, spin2[k] / c - p.spin_mean[k] * p.spin_mean[k]));
         }
     }
+    const double cell_strain22 = 1.0 - sim.reference_cell().l2() / p.l2;
+    for (int k = 0; k < m; ++k)
+        p.dilation[k] =
+            cell_strain22 + (u2_fluct[(k + 1) % m] - u2_fluct[(k + m - 1) % m]) / (2 * h);
     // Slab balance for slice k (between boundaries k and k+1).
     for (int k = 0; k < m; ++k) {
         const double jump = p.sigma21_surface[(k + 1) % m] - p.sigma21_surface[k];

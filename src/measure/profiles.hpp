@@ -16,6 +16,10 @@ struct SliceProfiles {
     std::vector<double> count;     ///< particles in the slice (by centroid)
     std::vector<double> u1, u2;    ///< mass-weighted mean displacement from the reference (D50)
     std::vector<double> u1_fluct;  ///< same, relative to the cell's affine map (D50)
+    /// Vertical strain du2/dx2 at each slice: the cell's own, 1 - l2_ref / l2, plus the central
+    /// difference of the slices' mean u2 about the cell's affine map. That field is periodic, so
+    /// the slices at the seam read like the others (the total u2 jumps there by l2 - l2_ref).
+    std::vector<double> dilation;
     /// Bagi's particle form over the strip: (1/(l1 H)) sum_{p in strip} sum_c (x^c_2 - x^p_2)
     /// f^pc_1.
     std::vector<double> sigma21_strip;

@@ -57,13 +57,17 @@ constexpr Column kProfiles2d[] = {
     {"u1_fluct_target", "D50",
      "slice mean of the imposed B cos(2 pi n x2/l2 - phi): sinc(pi n / slices) times its centre "
      "value"},
-    {"gamma_imposed", "1", "imposed gamma = A - B k sin(theta), k = 2 pi n / l2"},
-    {"gamma_p_imposed", "1/D50", "imposed gamma' = -B k^2 cos(theta)"},
-    {"gamma_pp_imposed", "1/D50^2", "imposed gamma'' = B k^3 sin(theta)"},
+    {"gamma_imposed", "1",
+     "slice mean of the imposed gamma = A - B k sin(theta), k = 2 pi n / l2: sinc(pi n / slices) "
+     "times the B term's centre value, the average that the slice's strip stress is"},
+    {"gamma_p_imposed", "1/D50", "slice mean of the imposed gamma' = -B k^2 cos(theta)"},
+    {"gamma_pp_imposed", "1/D50^2", "slice mean of the imposed gamma'' = B k^3 sin(theta)"},
     {"gamma_measured", "1", "A + central difference of the slices' mean u1_fluct"},
     {"gamma_p_measured", "1/D50", "central second difference of u1_fluct"},
     {"gamma_pp_measured", "1/D50^2", "central third difference of u1_fluct"},
-    {"dilation_measured", "1", "central difference of the slices' mean u2"},
+    {"dilation_measured", "1",
+     "vertical strain du2/dx2: the cell's 1 - l2_ref/l2 plus the central difference of the "
+     "slices' mean u2 about the cell's affine map (continuous across the periodic seam)"},
     {"sigma21_strip", "p0", "Bagi particle form over the slice (thin horizontal region)"},
     {"sigma21_surface", "p0", "traction across the slice's lower boundary (surface form)"},
     {"body_force", "p0/D50", "horizontal body force per unit area in the slice"},
@@ -233,6 +237,10 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
     const double k = 2.0 * M_PI * now.n / l2;
     std::vector<std::vector<double>> rows(std::size(kProfiles2d), std::vector<double>(m));
     auto wrap = [m](int i) { return ((i % m) + m) % m; };
+    // The imposed strain and its gradients as slice means, like the strip stress they are read
+    // against: at a gamma' = 0 slice the centre value exceeds the mean by 1 / sinc(k h / 2), which
+    // biased a slice's G' = sigma21 / gamma and so B2 by about +G h^2 / 24.
+    const double box = measure::box_average_factor(now.n, m);
     for (int i = 0; i < m; ++i) {
         const double x2 = p.centre[i];
         const double th = k * x2 - now.phi;
@@ -247,13 +255,13 @@ void Recorder::write_profile(const dem::Simulation& sim, const Instant& now,
                                p.u2[i],
                                p.u1_fluct[i],
                                imposed_slice_mean(now.B, now.n, now.phi, x2 / l2, m),
-                               now.A - now.B * k * std::sin(th),
-                               -now.B * k * k * std::cos(th),
-                               now.B * k * k * k * std::sin(th),
+                               now.A - box * now.B * k * std::sin(th),
+                               -box * now.B * k * k * std::cos(th),
+                               box * now.B * k * k * k * std::sin(th),
                                now.gamma + du1,
                                d2u1,
                                d3u1,
-                               (p.u2[wrap(i + 1)] - p.u2[wrap(i - 1)]) / (2 * h),
+                               p.dilation[i],
                                p.sigma21_strip[i],
                                p.sigma21_surface[i],
                                p.body_force[i],

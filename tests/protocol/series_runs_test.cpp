@@ -89,6 +89,31 @@ TEST(SeriesRuns, SeriesIIIFollowsTheSinusoidAndBalancesSlabs) {
     double worst = 0.0;
     for (double v : bf.data) worst = std::max(worst, std::abs(v));
     EXPECT_GT(worst, 0.01);
+    // The imposed strain is recorded as the slice mean the strip stress is read against: the
+    // imposed displacement's difference across the slice over its height (U1 = B cos(k x2 - phi)
+    // here, A = 0), with gamma' and gamma'' the slice means of its derivatives likewise. A slice
+    // centre value is 1 / sinc(pi n / slices) = 1.0065 times that at a gamma extreme.
+    const auto B = rd.read("/profiles/B").data;
+    const auto x2 = rd.read("/profiles/x2");
+    const auto g = rd.read("/profiles/gamma_imposed"), gp = rd.read("/profiles/gamma_p_imposed");
+    const std::size_t slices = x2.dims[1];
+    const double n = 2.0, phi = spec["loading"]["phi"].get<double>();
+    double largest = 0.0;
+    for (std::size_t row = 0; row < B.size(); ++row) {
+        const double h = 2.0 * x2.data[row * slices];  // the first slice's centre is h / 2
+        const double l2 = h * static_cast<double>(slices), k = 2.0 * M_PI * n / l2;
+        for (std::size_t j = 0; j < slices; ++j) {
+            const double lo = j * h, hi = lo + h;
+            const double mean_g = B[row] * (std::cos(k * hi - phi) - std::cos(k * lo - phi)) / h;
+            const double mean_gp =
+                -B[row] * k * (std::sin(k * hi - phi) - std::sin(k * lo - phi)) / h;
+            EXPECT_NEAR(g.data[row * slices + j], mean_g, 1e-12) << "row " << row << " slice " << j;
+            EXPECT_NEAR(gp.data[row * slices + j], mean_gp, 1e-12)
+                << "row " << row << " slice " << j;
+            largest = std::max(largest, std::abs(mean_g));
+        }
+    }
+    EXPECT_GT(largest, 1e-3);  // the comparison saw a real profile
 }
 
 TEST(SeriesRuns, SeriesIVRunsAnIncrementAfterTheUniformStage) {
