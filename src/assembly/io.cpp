@@ -177,4 +177,60 @@ ImportedAssembly from_lammps_data(std::string_view text) {
     return a;
 }
 
+void refuse_coincident_centres(const ImportedAssembly& a) {
+    const std::size_t n = a.disks.size();
+    if (n < 2) return;
+    const dem::Cell& cell = a.cell;
+    double r_max = 0.0;
+    for (const auto& d : a.disks) r_max = std::max(r_max, d.r);
+    // Pairs that matter are closer than r_max. In reduced coordinates that is at most
+    // r_max / l2 vertically and (r_max + |offset| r_max / l2) / l1 horizontally, |offset| <= l1/2.
+    const double reach1 = (r_max + 0.5 * cell.l1() * r_max / cell.l2()) / cell.l1();
+    const double reach2 = r_max / cell.l2();
+    const int nb1 = std::max(1, static_cast<int>(1.0 / reach1));
+    const int nb2 = std::max(1, static_cast<int>(1.0 / reach2));
+    std::vector<double> s1(n), s2(n);
+    std::vector<std::vector<std::size_t>> bins(static_cast<std::size_t>(nb1) * nb2);
+    auto bin_of = [&](double s, int nb) { return std::min(nb - 1, static_cast<int>(s * nb)); };
+    for (std::size_t i = 0; i < n; ++i) {
+        const dem::Vec2 r = cell.to_reduced(a.disks[i].x, a.disks[i].y);
+        s1[i] = r.x - std::floor(r.x);
+        s2[i] = r.y - std::floor(r.y);
+        bins[static_cast<std::size_t>(bin_of(s2[i], nb2)) * nb1 + bin_of(s1[i], nb1)].push_back(i);
+    }
+    auto check = [&](std::size_t i, std::size_t j) {
+        double d1 = s1[j] - s1[i], d2 = s2[j] - s2[i];
+        d1 -= std::round(d1);
+        d2 -= std::round(d2);
+        const dem::Vec2 d = cell.to_real(d1, d2);
+        const double limit = 0.5 * (a.disks[i].r + a.disks[j].r);
+        if (d.x * d.x + d.y * d.y < limit * limit)
+            throw std::invalid_argument(
+                "disks " + std::to_string(std::min(i, j) + 1) + " and " +
+                std::to_string(std::max(i, j) + 1) + " have centres " +
+                std::to_string(std::hypot(d.x, d.y)) +
+                " apart, less than half the sum of their radii (" + std::to_string(limit) +
+                "): coincident or nearly coincident centres cannot be equilibrated");
+    };
+    // Each bin against itself and the bins above and to its right (and the diagonals), each
+    // neighbouring pair of bins once; with fewer than three bins along an axis, all along it.
+    for (int b2 = 0; b2 < nb2; ++b2)
+        for (int b1 = 0; b1 < nb1; ++b1) {
+            const auto& here = bins[static_cast<std::size_t>(b2) * nb1 + b1];
+            std::vector<int> others;
+            for (int o2 = (nb2 < 3 ? -b2 : -1); o2 <= (nb2 < 3 ? nb2 - 1 - b2 : 1); ++o2)
+                for (int o1 = (nb1 < 3 ? -b1 : -1); o1 <= (nb1 < 3 ? nb1 - 1 - b1 : 1); ++o1) {
+                    const int q2 = ((b2 + o2) % nb2 + nb2) % nb2,
+                              q1 = ((b1 + o1) % nb1 + nb1) % nb1;
+                    const int q = q2 * nb1 + q1, self = b2 * nb1 + b1;
+                    if (q > self) others.push_back(q);
+                }
+            for (std::size_t x = 0; x < here.size(); ++x) {
+                for (std::size_t y = x + 1; y < here.size(); ++y) check(here[x], here[y]);
+                for (const int q : others)
+                    for (const std::size_t j : bins[static_cast<std::size_t>(q)]) check(here[x], j);
+            }
+        }
+}
+
 }  // namespace demlab::assembly

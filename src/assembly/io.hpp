@@ -26,4 +26,11 @@ ImportedAssembly from_xyr(std::string_view text);
 std::string to_lammps_data(const dem::Simulation& sim, double density = 1.0);
 ImportedAssembly from_lammps_data(std::string_view text);
 
+/// Throws std::invalid_argument naming the first pair of disks (file order, from 1) whose centres
+/// are closer than half the sum of their radii across the periodic cell: coincident or nearly
+/// coincident centres give a zero-length (or meaningless) contact normal and an overlap no
+/// equilibration can resolve (the import's equilibration then wrote NaN positions and the
+/// neighbour search faulted). A grid of bins at least as wide as the largest radius keeps it O(N).
+void refuse_coincident_centres(const ImportedAssembly& a);
+
 }  // namespace demlab::assembly

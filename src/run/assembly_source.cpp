@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <optional>
 
@@ -108,6 +109,7 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) 
         a = spec.assembly.import_format == spec::ImportFormat::xyr
                 ? assembly::from_xyr(spec.assembly.import_content)
                 : assembly::from_lammps_data(spec.assembly.import_content);
+        assembly::refuse_coincident_centres(a);
     } catch (const std::invalid_argument& e) {
         throw RunError(std::string(spec::codes::import_unreadable),
                        std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
@@ -140,6 +142,8 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) 
     } catch (const std::invalid_argument& e) {
         throw RunError(std::string(spec::codes::import_unreadable),
                        std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
+    } catch (const Cancelled&) {
+        throw;  // a cancel, drain or wall-time limit, not a failed equilibration
     } catch (const std::runtime_error& e) {
         throw RunError(std::string(spec::codes::compaction_failed),
                        std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
@@ -152,6 +156,45 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) 
                            {"void_ratio", assembly::void_ratio(sim)}, {"kn_over_p0", kn}};
     return {std::move(sim), id, meta, false};
 }
+// A stored packing was made, and is at rest, with its own contact stiffness; the run would shear
+// it with that stiffness whatever the spec says, and the payload would record a contact law that
+// never ran. The spec's material must describe it (friction alone is the test's own choice).
+void refuse_other_stiffness(const spec::ExperimentSpec& spec, const dem::ContactLaw& law,
+                            const nlohmann::json& meta) {
+    auto refuse = [](const std::string& what) {
+        throw RunError(std::string(spec::codes::schema_violation),
+                       what +
+                           ": a stored assembly keeps the stiffness it was made with; omit the "
+                           "field's value to use it, or generate a packing at the new one",
+                       ErrorKind::user);
+    };
+    auto differs = [](double a, double b, double tol) {
+        return std::abs(a - b) > tol * std::abs(b);
+    };
+    char buf[160];
+    if (differs(spec.material.kt_over_kn, law.kt / law.kn, 1e-9)) {
+        std::snprintf(buf, sizeof buf, "/material/kt_over_kn: %g, the stored assembly has %g",
+                      spec.material.kt_over_kn, law.kt / law.kn);
+        refuse(buf);
+    }
+    if (spec.material.kn_over_p0 && differs(*spec.material.kn_over_p0, law.kn, 1e-9)) {
+        std::snprintf(buf, sizeof buf,
+                      "/material/stiffness/kn_over_p0: %g, the stored assembly has %g",
+                      *spec.material.kn_over_p0, law.kn);
+        refuse(buf);
+    }
+    // An indentation is a target the generator calibrated kn to; the packing's own mean overlap
+    // says what it reached (within a few percent).
+    if (spec.material.indentation && meta.contains("mean_overlap") &&
+        differs(meta.at("mean_overlap").get<double>(), *spec.material.indentation, 0.1)) {
+        std::snprintf(buf, sizeof buf,
+                      "/material/stiffness/indentation: %g, the stored assembly's mean overlap is "
+                      "%g (kn_over_p0 %g)",
+                      *spec.material.indentation, meta.at("mean_overlap").get<double>(), law.kn);
+        refuse(buf);
+    }
+}
+
 // Refuses, before any compaction, a packing whose cell would be too narrow for its largest disk
 // under the planned shear (the runner checks the made packing exactly; this estimate saves making
 // one that cannot run, e.g. the widest size ratio with few particles). The cell at the target void
@@ -231,6 +274,7 @@ PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec, const std::f
                 throw RunError(std::string(spec::codes::stored_assembly_unknown),
                                "/assembly/stored/id: no stored assembly " + spec.assembly.stored_id,
                                ErrorKind::user);
+            refuse_other_stiffness(spec, a->sim.contact_law(), a->metadata);
             dem::ContactLaw law = a->sim.contact_law();
             law.friction = spec.material.friction;
             a->sim.set_contact_law(law);
@@ -254,6 +298,10 @@ PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec, const std::f
                        "/assembly/generate/particles: " + std::string(e.what()), ErrorKind::user);
     } catch (const std::invalid_argument& e) {
         throw RunError(std::string(spec::codes::schema_violation), e.what(), ErrorKind::user);
+    } catch (const Cancelled&) {
+        // A cancel, drain or wall-time limit during generation (it is a runtime_error too): the
+        // job ended as `failed` with "compaction did not converge" before.
+        throw;
     } catch (const std::runtime_error& e) {
         throw RunError(std::string(spec::codes::compaction_failed), e.what(), ErrorKind::user);
     }

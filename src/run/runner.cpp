@@ -287,6 +287,30 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         controller.emplace(cp, t_c, sim.reference_cell().l2(), rate);
         controller->set_profile(loading.params().n, loading.params().phi);
     }
+    // Where the run leaves the quasi-static regime the experiments assume, say so (the run goes
+    // on: a rate or stiffness study may want it). I = 0.1 gave an affine, uncontrolled run
+    // (sigma22 off by 39 %, sigma21 0.9999 p0), kn/p0 = 10 mean overlaps of 5.5 % of D50.
+    std::vector<std::string> warnings;
+    {
+        const double inertial_now = rate / std::sqrt(std::abs(sigma22));  // d = rho = 1
+        char buf[256];
+        if (inertial_now > 1e-3) {
+            std::snprintf(buf, sizeof buf,
+                          "/loading/rate: inertial number %.3g is above 1e-3, outside the "
+                          "quasi-static regime: stresses and the constraint depend on the rate",
+                          inertial_now);
+            warnings.emplace_back(buf);
+        }
+        const double kn_p0 = sim.contact_law().kn / std::abs(sigma22);
+        if (kn_p0 < 100.0) {
+            std::snprintf(buf, sizeof buf,
+                          "/material/stiffness: kn/p0 = %.3g gives mean overlaps of ~%.2g D50 "
+                          "(the paper's 0.0011): the disks are far from rigid",
+                          kn_p0, 0.82 / kn_p0);
+            warnings.emplace_back(buf);
+        }
+        for (const std::string& w : warnings) control.on_notice(w);
+    }
     // What only the packing can tell, refused before the first step (escaping the loop as an
     // std::invalid_argument, the daemon filed it as an internal error and retried it).
     if (const std::string bad =
@@ -526,6 +550,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"code_version", code_version()},
         {"spec_hash", hash},
     };
+    summary["warnings"] = warnings;
     if (accuracy) summary["accuracy"] = accuracy->to_json();  // also in the payload's summary
     if (spec.series == spec::Series::IV) {
         const double after = recorder.last_reading_sigma21();

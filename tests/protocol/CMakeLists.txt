@@ -1,6 +1,6 @@
 set(_cache ${CMAKE_BINARY_DIR}/test-cache)
 foreach(t series_runs resume series_iv_increment objectivity stress_uniformity accuracy void_cells
-          rate_convergence slice_profiles)
+          rate_convergence slice_profiles refused_input)
   demlab_add_test(protocol_${t} SOURCES ${t}_test.cpp LIBS demlab_run LABELS physics)
   target_include_directories(protocol_${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(protocol_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}"

@@ -60,3 +60,22 @@ TEST(Resume, PackingsSavedInTheOlderStateLayoutStillRestore) {
     }
     EXPECT_GT(old_layout, 0);  // the older layout's path is exercised
 }
+
+// A cancel (or a drain, or a wall-time limit: the same poll) while the packing is being made ends
+// the run as cancelled, not as a failed compaction: run::Cancelled is a runtime_error, and the
+// generator's catch-all had filed it as demlab.numerics.004 "cancelled".
+TEST(Resume, ACancelDuringAssemblyGenerationIsACancel) {
+    nlohmann::json spec = test::example("series_I");
+    spec["assembly"]["generate"]["particles"] = 64;  // a packing no test has made: generated here
+    spec["seed"] = 9001;
+    test::QuietControl control;
+    control.cancel = true;
+    try {
+        test::run_spec(test::canonical(spec), test::scratch("cancel_in_assembly"), control);
+        FAIL() << "the run was not cancelled";
+    } catch (const run::Cancelled&) {
+        SUCCEED();
+    } catch (const run::RunError& e) {
+        FAIL() << "filed as " << e.code() << ": " << e.what();
+    }
+}
