@@ -18,6 +18,10 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
     c.app->add_option("--docs", c.docs, "the Markdown report (figures go to its figures/ folder)");
     c.app->add_option("--python", c.python, "Python with matplotlib for the figures");
     c.app->add_flag("--plan-only", c.plan_only, "print the plan and run nothing");
+    c.app->add_flag("--reuse-payloads", c.reuse_payloads,
+                    "read back jobs whose payload in --out is complete with the same spec "
+                    "(an analysis change without rerunning; the report names the code version "
+                    "that made them)");
     return c;
 }
 
@@ -30,6 +34,7 @@ int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
         o.threads = c.threads;
         o.python = c.python;
         o.plan_only = c.plan_only;
+        o.reuse_payloads = c.reuse_payloads;
         for (int i = 0; i < argc; ++i) o.command += (i ? " " : "") + std::string(argv[i]);
         const auto r = reproduce::reproduce(o, std::cerr);
         return r.failed == 0 && (r.figures_ok || c.plan_only) ? 0 : 1;

@@ -14,6 +14,7 @@ struct ReproduceCommand {
     std::string python = "/usr/bin/python3";
     int threads = 1;
     bool plan_only = false;
+    bool reuse_payloads = false;
 };
 
 ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c);

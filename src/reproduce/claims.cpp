@@ -173,9 +173,25 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
                          &analysis::Table2Row::B2_plus));
     out.push_back(table2("B2^ep,− (dγ''/γo < 0) (D50² p0)", "−16 D50² p0", -16, t,
                          &analysis::Table2Row::B2_minus));
+    // B2^ep,+ on either side of Series II's peak: past it the loading modulus is negative and the
+    // levels there pulled the pooled value (at full scale −100.5 over γo ≤ 2 %, −43 over all).
+    const double peak = m.series_ii.gamma_at_peak.mean;
+    for (const bool before : {true, false}) {
+        std::vector<analysis::Table2Row> side;
+        for (const auto& r : t)
+            if (std::isfinite(peak) && (r.gamma_o < peak) == before) side.push_back(r);
+        Claim c = table2(before ? "B2^ep,+ at γo before Series II's peak strain (D50² p0)"
+                                : "B2^ep,+ at γo past Series II's peak strain (D50² p0)",
+                         "−100 D50² p0", -100, side, &analysis::Table2Row::B2_plus);
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "; peak at γ = %.3g (Series II mean)", peak);
+        c.samples_text += buf;
+        if (!std::isfinite(peak)) c.note = "no Series II peak";
+        out.push_back(c);
+    }
     out.push_back(loading_modulus_against_curve(m.series_iv, m.series_ii));
     if (!m.series_iv.why_not.empty())
-        for (std::size_t i = out.size() - 6; i < out.size(); ++i) out[i].note = m.series_iv.why_not;
+        for (std::size_t i = out.size() - 8; i < out.size(); ++i) out[i].note = m.series_iv.why_not;
 
     const auto& ii = m.series_ii;
     const std::string runs = std::to_string(ii.runs) + " Series II runs (seeds)";

@@ -2,9 +2,12 @@
 
 #include <condition_variable>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "run/runner.hpp"
+#include "spec/canonical.hpp"
+#include "store/payload_reader.hpp"
 
 namespace demlab::reproduce {
 
@@ -16,9 +19,34 @@ class SilentControl final : public run::Control {
     bool cancel_requested() const override { return false; }
 };
 
+// A complete payload of this very spec, as a run would have left it; nothing otherwise (absent,
+// partial, unreadable, or another spec).
+std::optional<JobOutcome> read_back(const Job& job, const std::filesystem::path& payload) {
+    std::error_code ec;
+    if (!std::filesystem::exists(payload, ec)) return std::nullopt;
+    try {
+        const auto r = store::PayloadReader::open(payload);
+        if (!r.complete() || r.string_attribute("/", "spec_hash") != spec::spec_hash(job.spec))
+            return std::nullopt;
+        const auto summary = nlohmann::json::parse(r.string_attribute("/", "summary"));
+        JobOutcome out;
+        out.payload = payload;
+        out.ok = true;
+        out.reused = true;
+        out.wall_time_s = summary.at("wall_time_s").get<double>();
+        out.steps = summary.at("steps").get<std::int64_t>();
+        out.steps_run = summary.value("steps_this_attempt", out.steps);
+        return out;
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
 JobOutcome run_one(const Job& job, const PoolOptions& options) {
     JobOutcome out;
     out.payload = options.payload_dir / (job.name + ".h5");
+    if (options.reuse_payloads)
+        if (auto reused = read_back(job, out.payload)) return *reused;
     run::Options o;
     o.payload = out.payload;
     o.assembly_cache = options.assembly_cache;

@@ -64,12 +64,14 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
     po.payload_dir = options.out_dir / "payloads";
     po.assembly_cache = options.out_dir / "assembly-cache";
     po.workers = options.threads;
+    po.reuse_payloads = options.reuse_payloads;
     std::filesystem::create_directories(po.payload_dir);
     po.on_done = [&](std::size_t, const Job& job, const JobOutcome& r, std::size_t done) {
         char buf[64];
         std::snprintf(buf, sizeof buf, "%.1f s", r.wall_time_s);
         log << "[" << done << "/" << plan.jobs.size() << "] " << job.name << ": "
-            << (r.ok ? std::string(buf) : "FAILED " + r.error) << "\n"
+            << (r.ok ? std::string(buf) + (r.reused ? " (read back)" : "") : "FAILED " + r.error)
+            << "\n"
             << std::flush;
     };
     const auto outcomes = run_jobs(plan, po);

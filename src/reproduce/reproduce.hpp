@@ -19,6 +19,7 @@ struct ReproduceOptions {
     std::string command;              ///< as typed, for the report
     std::string python = "/usr/bin/python3";
     bool plan_only = false;  ///< print the plan and an estimate, run nothing
+    bool reuse_payloads = false;  ///< PoolOptions::reuse_payloads
 };
 
 struct ReproduceResult {

@@ -162,6 +162,32 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     EXPECT_NE(table.rc, 0);
     EXPECT_NE(table.output.find("tracks,windows,loops"), std::string::npos) << table.output;
 
+    // Read back: the same campaign with --reuse-payloads runs nothing and says the same (an
+    // analysis change without rerunning); a payload of another spec under a job's name is rerun.
+    {
+        std::filesystem::copy_file(payloads / "II-s1.h5", dir / "II-s1.kept.h5");
+        std::filesystem::copy_file(payloads / "I-s1.h5", payloads / "II-s1.h5",
+                                   std::filesystem::copy_options::overwrite_existing);
+        ReproduceOptions again = o;
+        again.reuse_payloads = true;
+        std::ostringstream log2;
+        const auto r2 = reproduce(again, log2);
+        EXPECT_EQ(r2.failed, 0u) << log2.str();
+        const std::string text = log2.str();
+        std::size_t read_back = 0;
+        for (std::size_t at = text.find("(read back)"); at != std::string::npos;
+             at = text.find("(read back)", at + 1))
+            ++read_back;
+        EXPECT_EQ(read_back, r.jobs - 1) << text;  // all but the one whose payload was replaced
+        EXPECT_NE(text.find("II-s1: "), std::string::npos);
+        ASSERT_EQ(r2.claims.size(), r.claims.size());
+        for (std::size_t k = 0; k < r.claims.size(); ++k) {
+            if (std::isfinite(r.claims[k].value)) {
+                EXPECT_EQ(r2.claims[k].value, r.claims[k].value) << r.claims[k].quantity;
+            }
+        }
+    }
+
     if (std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") != 0)
         GTEST_SKIP() << "no /usr/bin/python3 with matplotlib: figures not checked";
     EXPECT_TRUE(r.figures_ok) << report;
