@@ -32,9 +32,15 @@ void BodyForceController::set_profile(int n, double phi) {
     // the field itself, not its filtered image, has the amplitude B.
     const int m = nodes();
     shape_.resize(integral_.size());
-    for (int j = 0; j < m; ++j)
-        shape_[static_cast<std::size_t>(j)] =
-            measure::hat_average_factor(n_, m) * std::cos(2.0 * M_PI * n_ * ((j + 0.5) / m) - phi_);
+    cos_.resize(integral_.size());
+    sin_.resize(integral_.size());
+    for (int j = 0; j < m; ++j) {
+        const double theta = 2.0 * M_PI * n_ * ((j + 0.5) / m) - phi_;
+        const double hat = measure::hat_average_factor(n_, m);
+        shape_[static_cast<std::size_t>(j)] = hat * std::cos(theta);
+        cos_[static_cast<std::size_t>(j)] = hat * std::cos(theta);
+        sin_[static_cast<std::size_t>(j)] = hat * std::sin(theta);
+    }
 }
 
 void BodyForceController::accumulate(const dem::Simulation& sim, bool with_forces) const {
@@ -104,6 +110,7 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     accumulate(sim, projection);
     accel_.assign(integral_.size(), 0.0);
     const double hold = sim.dt() * every;  // the time this update's forces are held
+    dt_ = sim.dt();
     max_error_ = 0.0;
     if (projection)
         projection_commands(B, B_rate, hold);
@@ -112,13 +119,40 @@ void BodyForceController::apply(dem::Simulation& sim, double B, double B_rate) {
     distribute(sim);
 }
 
+void BodyForceController::integrate_modal_error(double B, double hold) {
+    // The imposed mode's share of the node errors (mass-weighted least squares on cos and sin of
+    // 2 pi n s - phi), integrated over time. Particles that move between nodes smooth the nodes'
+    // mean profile (a per-time loss, so it grew as the loading slowed: Series III's amplitude read
+    // 2.4 % short at I = 1e-5, condition 3's dgamma'' 4-9 % short at 1e-4); the integral removes
+    // that lag along the mode alone. Integrated per node it also fought the nodes' own
+    // particle-scale structure and heated Series II (kinetic energy 11x Series I's at 1e-5).
+    if (n_ == 0) return;
+    double cc = 0.0, ss = 0.0, cs = 0.0, ec = 0.0, es = 0.0;
+    for (std::size_t j = 0; j < integral_.size(); ++j) {
+        const NodeSums& x = sums_[j];
+        if (x.m <= 0.0) continue;
+        const double e = B * shape_[j] - (x.mu / x.m - mean_u_);
+        cc += x.m * cos_[j] * cos_[j], ss += x.m * sin_[j] * sin_[j], cs += x.m * cos_[j] * sin_[j];
+        ec += x.m * e * cos_[j], es += x.m * e * sin_[j];
+    }
+    const double det = cc * ss - cs * cs;
+    if (!(det > 0.0)) return;
+    modal_[0] += hold * (ec * ss - es * cs) / det;
+    modal_[1] += hold * (es * cc - ec * cs) / det;
+}
+
 void BodyForceController::projection_commands(double B, double B_rate, double hold) {
-    // Per node: the velocity the node should have, the target's rate plus the displacement error
-    // relaxed over tracking_strain; the command reaches it by the end of the hold and cancels the
-    // node's mean contact force meanwhile. The hat weights' lumped mass stands for their
-    // consistent mass matrix: smooth modes are corrected in one update, a mode alternating from
-    // node to node by at least a third of its deviation (never more than all of it), so the
-    // correction cannot overshoot. A node without particles in contact takes no command.
+    integrate_modal_error(B, hold);
+    // Per node: the velocity W the node should have, the target's rate plus the displacement
+    // error relaxed over tracking_strain (and the modal integral). The command cancels the
+    // node's mean contact force and moves the node over the hold of k steps as far as W would:
+    // constant acceleration 2 (W - v) / ((k + 1) dt) (aiming at W by the end of the hold, the
+    // nodes lagged by half the deviation each update: condition 3's dgamma'' read 12 % short).
+    // The velocity then overshoots W by (k - 1) / (k + 1) of the deviation, which the next update
+    // takes back. The hat weights' lumped mass stands for their consistent mass matrix: smooth
+    // modes are corrected in full, a mode alternating from node to node by at least a third, so
+    // each update multiplies a node's deviation by a factor in (-1, 1): no growth for any k <= 20.
+    // A node without particles in contact takes no command.
     for (std::size_t j = 0; j < integral_.size(); ++j) {
         const NodeSums& x = sums_[j];
         if (x.m <= 0.0) continue;
@@ -127,8 +161,10 @@ void BodyForceController::projection_commands(double B, double B_rate, double ho
         max_error_ = std::max(max_error_, std::abs(e));
         if (x.m_touching <= 0.0) continue;
         const double velocity = x.mv / x.m_touching - mean_v_;
-        const double wanted = B_rate * c + relax_rate_ * e;
-        accel_[j] = (wanted - velocity) / hold - x.mf / x.m_touching;
+        const double wanted = B_rate * c + relax_rate_ * e +
+                              0.25 * relax_rate_ * relax_rate_ *
+                                  (modal_[0] * cos_[j] + modal_[1] * sin_[j]);
+        accel_[j] = 2.0 * (wanted - velocity) / (hold + dt_) - x.mf / x.m_touching;
     }
 }
 
@@ -186,19 +222,23 @@ void BodyForceController::distribute(dem::Simulation& sim) {
     for (const BlockPart& part : parts_) net_force_ += part.net_force;
 }
 
-// The integral per node, then the diagnostics of the last application (a branch from a stored
+// The integral per node (pid), the modal integral (projection), then the diagnostics of the last
+// application (a branch from a stored
 // state reports them before it applies forces itself).
 std::vector<double> BodyForceController::save() const {
     std::vector<double> s = integral_;
+    s.push_back(modal_[0]);
+    s.push_back(modal_[1]);
     s.push_back(max_error_);
     s.push_back(net_force_);
     return s;
 }
 
 void BodyForceController::restore(std::span<const double> state) {
-    if (state.size() != integral_.size() + 2)
+    if (state.size() != integral_.size() + 4)
         throw std::runtime_error("body-force controller checkpoint does not match the node count");
-    integral_.assign(state.begin(), state.end() - 2);
+    integral_.assign(state.begin(), state.end() - 4);
+    modal_ = {state[state.size() - 4], state[state.size() - 3]};
     max_error_ = state[state.size() - 2];
     net_force_ = state[state.size() - 1];
 }

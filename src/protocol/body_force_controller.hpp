@@ -16,7 +16,8 @@
 //    update, so the constrained modes move with the target and the forces do no work on the
 //    motion inside a node (the constraint only removes the nodes' mean velocity deviation). The
 //    displacement error that remains (particles crossing nodes, the hold between updates) is
-//    relaxed over a fixed strain, tracking_strain, not a fixed time: as the loading slows, the
+//    relaxed over a fixed strain, tracking_strain, not a fixed time, and its share on the imposed
+//    mode is integrated (critically damped with the relaxation): as the loading slows, the
 //    correction slows with it and the dynamic part of the control vanishes, so a constrained run
 //    has a quasi-static limit. The force is then the slab equilibrium b = -d(sigma21)/dx2 that
 //    the imposed profile needs, and the particle-scale fluctuation of the contact forces.
@@ -26,6 +27,7 @@
 //    kinetic energy has a floor ~2000x Series I's at I = 1e-5 and peak sigma21 falls with the rate
 //    (docs/physics.md, the controller).
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -93,17 +95,23 @@ private:
     /// The node commands of each law from the sums of accumulate(), before the mean is removed.
     void pid_commands(double B, double B_rate, double hold);
     void projection_commands(double B, double B_rate, double hold);
+    void integrate_modal_error(double B, double hold);
     /// Writes b = m sum_j w_j a_j on every particle in contact, net force zero.
     void distribute(dem::Simulation& sim);
 
     ControllerParams params_;
     double omega_ = 0.0;  // 1/time
     double relax_rate_ = 0.0;  // 1/time: the projection's displacement relaxation
+    double dt_ = 0.0;          // the step of the last update
     int n_ = 0;
     double phi_ = 0.0;
     std::vector<double> integral_;  // int e dt per node (pid; zero under the projection)
     /// Per node, the hat mean of cos(2 pi n s - phi) at the node: the set point per unit B.
     std::vector<double> shape_;
+    /// Per node, the hat means of cos and sin of the imposed mode (the modal integral's basis).
+    std::vector<double> cos_, sin_;
+    /// projection: the time integral of the node errors' cos and sin components on the mode.
+    std::array<double, 2> modal_{};
     std::vector<double> accel_;
     // Scratch of accumulate(), refilled by every apply() and measurement (not state): node sums,
     // the blocks' shares, each particle's lower node and weight, the packing's means.

@@ -117,7 +117,7 @@ TEST(ConstrainedRateConvergence, SeriesIIHasAQuasiStaticLimit) {
     EXPECT_LT(ke[2], ke[1]);
     EXPECT_LT(ke[2], 10.0 * ke_free);
     // The profile is still held: the output slices' mean u1 within 1 % of gamma l2 at the end
-    // (the pid law's 0.1-0.2 %, the projection's 0.1-0.4 % on these packings).
+    // (the pid law's 0.1-0.2 %, the projection's 0.1-0.3 % on these packings).
     for (std::size_t k = 0; k < kRates.size(); ++k)
         for (std::size_t s = 0; s < kSeeds.size(); ++s)
             EXPECT_LT(ii[k][s].tracking, 0.01) << "I = " << kRates[k] << ", seed " << kSeeds[s];
