@@ -54,7 +54,14 @@ struct Target {
 };
 
 /// Splits and percent-decodes a request target. Returns nullopt on invalid escapes.
+/// Decodes the path and query; nothing when an escape is malformed or a decoded path, key or
+/// value is not clean text (is_clean_text): such a target is answered 400 before any handler.
 std::optional<Target> parse_target(std::string_view target);
+/// Well-formed UTF-8 (shortest forms, no surrogates, at most U+10FFFF) without control
+/// characters (CR, LF, NUL, ...): what a decoded path or query value may hold.
+bool is_clean_text(std::string_view s);
+/// RFC 3986 percent-encoding of everything but the unreserved characters.
+std::string percent_encode_component(std::string_view s);
 std::optional<std::string> percent_decode(std::string_view s, bool plus_is_space);
 
 }  // namespace demlab::server::api

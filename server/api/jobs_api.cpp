@@ -14,6 +14,8 @@ namespace demlab::server::api {
 using nlohmann::json;
 
 namespace {
+// Deepest nesting a request body may have: an experiment is ~4 levels deep, a campaign ~6.
+constexpr int kMaxBodyDepth = 64;
 
 Response bad_param(const std::string& name, const std::string& value, const std::string& allowed) {
     return problem(400, codes::bad_parameter, "Invalid query parameter",
@@ -71,13 +73,37 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
                        "POST /v1/jobs takes application/json, not '" + ctype + "'");
     }
     json body;
+    // Refused while parsing, before anything else touches the value: nesting deeper than any
+    // experiment needs (60,000 levels made dump() recurse until the daemon crashed), and numbers
+    // a double cannot hold (1e400 became inf and reached the catch-all 500).
+    struct Refused {
+        std::string why;
+    };
     try {
-        body = json::parse(req.body);
+        const json::parser_callback_t guard = [](int depth, json::parse_event_t event,
+                                                 json& parsed) {
+            if (depth > kMaxBodyDepth)
+                throw Refused{"the request body nests deeper than " +
+                              std::to_string(kMaxBodyDepth) + " levels"};
+            if (event == json::parse_event_t::value && parsed.is_number_float() &&
+                !std::isfinite(parsed.get<double>()))
+                throw Refused{
+                    "the request body holds a number outside the range of a double "
+                    "(about ±1.8e308)"};
+            return true;
+        };
+        body = json::parse(req.body, guard);
     } catch (const json::parse_error& e) {
         return problem(
             400, codes::malformed_json, "Malformed JSON",
             "the request body is not valid JSON (error at byte " + std::to_string(e.byte) + ")",
             {{"byte", e.byte}});
+    } catch (const json::out_of_range&) {  // the parser's own "number overflow" (406)
+        return problem(400, codes::malformed_json, "Malformed JSON",
+                       "the request body holds a number outside the range of a double (about "
+                       "±1.8e308)");
+    } catch (const Refused& r) {
+        return problem(400, codes::malformed_json, "Malformed JSON", r.why);
     }
     if (!body.is_object()) {
         return problem(422, "demlab.validation.101", "Invalid experiment",
@@ -348,9 +374,10 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
         std::string q;
         for (const auto& [k, v] : t.query) {
             if (k == "cursor") continue;
-            q += (q.empty() ? "" : "&") + k + "=" + v;
+            q += (q.empty() ? "" : "&") + percent_encode_component(k) + "=" +
+                 percent_encode_component(v);
         }
-        q += (q.empty() ? "" : "&") + std::string("cursor=") + next;
+        q += (q.empty() ? "" : "&") + std::string("cursor=") + percent_encode_component(next);
         r.set("Link", "</v1/jobs?" + q + ">; rel=\"next\"");
     } else {
         body["next_cursor"] = nullptr;

@@ -2,17 +2,61 @@
 
 namespace demlab::server::api {
 
+namespace {
+// A problem never echoes unbounded input: a 31 MB body came back whole inside a 422. Strings
+// are cut to kMaxEcho bytes (on a UTF-8 boundary), arrays to kMaxItems entries, nesting to
+// kMaxDepth levels; what was cut says so.
+constexpr std::size_t kMaxEcho = 512, kMaxItems = 50;
+constexpr int kMaxDepth = 8;
+
+std::string cut(const std::string& s) {
+    if (s.size() <= kMaxEcho) return s;
+    std::size_t n = kMaxEcho;
+    while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+    std::string out = s.substr(0, n);
+    out += "… (";
+    out += std::to_string(s.size());
+    out += " bytes)";
+    return out;
+}
+
+nlohmann::json bounded(const nlohmann::json& v, int depth) {
+    if (v.is_string()) return cut(v.get<std::string>());
+    if (!v.is_structured()) return v;
+    if (depth >= kMaxDepth) return "(nested deeper than this)";
+    nlohmann::json out = v.is_array() ? nlohmann::json::array() : nlohmann::json::object();
+    std::size_t k = 0;
+    for (auto it = v.begin(); it != v.end(); ++it, ++k) {
+        if (k == kMaxItems) {
+            std::string more = std::to_string(v.size() - kMaxItems);
+            more += " more";
+            if (v.is_array())
+                out.push_back(more);
+            else
+                out["…"] = more;
+            break;
+        }
+        if (v.is_array())
+            out.push_back(bounded(*it, depth + 1));
+        else
+            out[cut(it.key())] = bounded(*it, depth + 1);
+    }
+    return out;
+}
+}  // namespace
+
 Response problem(int status, const std::string& code, const std::string& title,
                  const std::string& detail, const nlohmann::json& extra) {
     nlohmann::json body = {{"type", "urn:demlab:problem:" + code},
                            {"title", title},
                            {"status", status},
-                           {"detail", detail},
+                           {"detail", cut(detail)},
                            {"code", code}};
-    for (const auto& [k, v] : extra.items()) body[k] = v;
+    for (const auto& [k, v] : extra.items()) body[k] = bounded(v, 0);
     Response r;
     r.status = status;
-    r.body = body.dump();
+    // Invalid UTF-8 from a request is replaced, not thrown on (it had reached the catch-all 500).
+    r.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     r.set("Content-Type", "application/problem+json");
     return r;
 }

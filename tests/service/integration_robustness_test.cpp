@@ -93,6 +93,54 @@ TEST(ServiceRobustness, BadRequestsGetProblemsAndTheDaemonStaysUp) {
     EXPECT_EQ(dm.terminate(), 0) << dm.log();
 }
 
+// Input that crashed the daemon or reached its catch-all 500 (issue 26 items 1-4): a body nested
+// 60,000 levels deep (dump() recursed until SIGSEGV), response splitting through a query value
+// copied into Link, numbers beyond a double, invalid UTF-8 in paths, a problem echoing the whole
+// body back.
+TEST(ServiceRobustness, HostileBodiesPathsAndQueriesGetFourHundreds) {
+    TempDir d;
+    auto args = base_args();
+    for (std::size_t i = 0; i < args.size(); ++i)
+        if (args[i] == "--max-body") args[i + 1] = "400000";
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    auto port = dm.port();
+    const std::string deep = std::string(60000, '[') + std::string(60000, ']');
+    expect_problem(http(port, "POST", "/v1/jobs", deep), 400, "demlab.request.001");
+    json with_deep_label = tiny_spec(1);
+    const std::string text = with_deep_label.dump();
+    const std::string label_deep = text.substr(0, text.size() - 1) +
+                                   ",\"label\":" + std::string(200, '[') + std::string(200, ']') +
+                                   "}";
+    expect_problem(http(port, "POST", "/v1/jobs", label_deep), 400, "demlab.request.001");
+    for (const char* number : {"1e400", "-1e400", "1E+999999999999"}) {
+        json spec = tiny_spec(1);
+        std::string body = spec.dump();
+        body = body.substr(0, body.size() - 1) + ",\"seed\":" + number + "}";
+        expect_problem(http(port, "POST", "/v1/jobs", body), 400, "demlab.request.001");
+    }
+    // Decoded CR/LF never reaches a header; a path that is not UTF-8 is a bad target.
+    for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(http(port, "POST", "/v1/jobs", tiny_spec(k + 1).dump()).status, 202);
+    auto split = http(port, "GET", "/v1/jobs?limit=1&x=%0d%0aSet-Cookie:%20pwn=1");
+    EXPECT_EQ(split.status, 400) << split.body;
+    EXPECT_TRUE(split.header("set-cookie").empty());
+    auto paged = http(port, "GET", "/v1/jobs?limit=1&label=a%20b%26c");
+    EXPECT_EQ(paged.status, 200) << paged.body;
+    const std::string link = paged.header("link");
+    EXPECT_NE(link.find("label=a%20b%26c"), std::string::npos) << link;
+    for (const char* path : {"/v1/jobs/%ff%fe", "/assets/%c0%ae%c0%ae/etc/passwd", "/v1/jobs/%00"})
+        expect_problem(http(port, "GET", path), 400, "demlab.request.010");
+    // A 300 KB string comes back cut, not whole.
+    json huge = tiny_spec(1);
+    huge["series"] = std::string(300000, 'x');
+    auto echoed = http(port, "POST", "/v1/jobs", huge.dump());
+    EXPECT_EQ(echoed.status, 422);
+    EXPECT_LT(echoed.body.size(), 20000u);
+    EXPECT_EQ(http(port, "GET", "/v1/health").status, 200);
+    EXPECT_EQ(dm.terminate(), 0) << dm.log();
+}
+
 TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
     TempDir d;
     // Quickstart (no users) refuses a non-loopback address.

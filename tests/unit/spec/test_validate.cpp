@@ -269,6 +269,12 @@ TEST(Validate, ServoGainBeyondTheDeadbeatCorrectionAtItsStepIsRefused) {
     problems = validate_experiment(r);
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_EQ(problems[0].pointer, "/numerics/servo_gain");
+    // A gain the run cannot use: 5e-324 passed and then failed the job three times as
+    // system.002 (its per-step gain underflowed to 0).
+    r["numerics"]["servo_gain"] = 5e-324;
+    problems = validate_experiment(r);
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].pointer, "/numerics/servo_gain");
 }
 
 TEST(Validate, LongStringsAreCutInMessagesAtCodePointBoundaries) {
