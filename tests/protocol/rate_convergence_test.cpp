@@ -38,7 +38,10 @@ Reading run_at(const std::string& series, int seed, double rate) {
         {"loading", {{"gamma_max", kGammaMax}, {"rate", {{"inertial_number", rate}}}}},
         {"outputs",
          {{"slices", 16}, {"profile_interval", kGammaMax}, {"timeseries_interval", 1e-4}}},
-        {"numerics", {{"threads", 1}}},
+        // Two threads: the results do not depend on the count (BodyForceConstraint.
+        // ResultsDoNotDependOnTheThreadCount), and this is the suite's longest test (~9 min
+        // under the sanitizers on one core), which runs alone at the end of ctest -j2.
+        {"numerics", {{"threads", 2}}},
     };
     test::QuietControl control;
     char name[64];
