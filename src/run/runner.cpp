@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "assembly/io.hpp"
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
 #include "run/accuracy.hpp"
@@ -145,6 +146,25 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                        "/assembly/generate/particles: " + std::to_string(spec.assembly.generate.particles) +
                            " exceeds this server's limit of " + std::to_string(options.max_particles),
                        ErrorKind::user);
+    // An imported packing counts against the limit too (it bypassed it), and before its
+    // equilibration, which is the costly part: parsing the text alone is cheap. A text that does
+    // not parse is left to the import itself, which names the line.
+    if (options.max_particles > 0 && spec.assembly.kind == spec::AssemblyKind::imported) {
+        std::size_t disks = 0;
+        try {
+            disks = (spec.assembly.import_format == spec::ImportFormat::xyr
+                         ? assembly::from_xyr(spec.assembly.import_content)
+                         : assembly::from_lammps_data(spec.assembly.import_content))
+                        .disks.size();
+        } catch (const std::invalid_argument&) {
+        }
+        if (static_cast<std::int64_t>(disks) > options.max_particles)
+            throw RunError(std::string(spec::codes::too_many_particles),
+                           "/assembly/import/content: " + std::to_string(disks) +
+                               " disks exceed this server's limit of " +
+                               std::to_string(options.max_particles),
+                           ErrorKind::user);
+    }
 
     auto report = [&](const std::string& stage, double fraction, double strain, std::int64_t step,
                       std::int64_t planned, double rate_ps) {

@@ -111,3 +111,25 @@ TEST(RefusedInput, ARunOutsideTheQuasiStaticRegimeCarriesAWarning) {
     EXPECT_NE(r.summary["warnings"][0].get<std::string>().find("/loading/rate"), std::string::npos);
     ASSERT_EQ(fast.seen.size(), 1u);
 }
+
+// An imported packing counts against the server's particle limit (it bypassed it), before its
+// equilibration.
+TEST(RefusedInput, AnImportAboveTheParticleLimitIsRefused) {
+    const std::string text = lattice_xyr({});  // 36 disks
+    run::Options o;
+    o.payload = test::scratch("import_limit");
+    o.max_particles = 35;
+    test::QuietControl c;
+    try {
+        run::execute(test::canonical(import_spec(text)), o, c);
+        FAIL() << "an import of 36 disks ran under a limit of 35";
+    } catch (const run::RunError& e) {
+        EXPECT_EQ(e.code(), spec::codes::too_many_particles);
+        EXPECT_NE(std::string(e.what()).find("/assembly/import/content: 36 disks"),
+                  std::string::npos)
+            << e.what();
+    }
+    o.max_particles = 36;
+    o.payload = test::scratch("import_limit_ok");
+    EXPECT_NO_THROW(run::execute(test::canonical(import_spec(text)), o, c));
+}
