@@ -1,7 +1,13 @@
 set(_cache ${CMAKE_BINARY_DIR}/test-cache)
+# rate_convergence runs twelve 1,000-disk runs to 2 % (~9 min under the sanitizers on this
+# machine, against ctest's default limit of 15): it gets 30.
 foreach(t series_runs resume series_iv_increment objectivity stress_uniformity accuracy void_cells
           rate_convergence slice_profiles refused_input)
-  demlab_add_test(protocol_${t} SOURCES ${t}_test.cpp LIBS demlab_run LABELS physics)
+  set(_timeout "")
+  if(t STREQUAL "rate_convergence")
+    set(_timeout TIMEOUT 1800)
+  endif()
+  demlab_add_test(protocol_${t} SOURCES ${t}_test.cpp LIBS demlab_run LABELS physics ${_timeout})
   target_include_directories(protocol_${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(protocol_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}"
                                                   DEMLAB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
