@@ -32,13 +32,11 @@ void BodyForceController::set_profile(int n, double phi) {
     // the field itself, not its filtered image, has the amplitude B.
     const int m = nodes();
     shape_.resize(integral_.size());
-    cos_.resize(integral_.size());
     sin_.resize(integral_.size());
     for (int j = 0; j < m; ++j) {
         const double theta = 2.0 * M_PI * n_ * ((j + 0.5) / m) - phi_;
         const double hat = measure::hat_average_factor(n_, m);
         shape_[static_cast<std::size_t>(j)] = hat * std::cos(theta);
-        cos_[static_cast<std::size_t>(j)] = hat * std::cos(theta);
         sin_[static_cast<std::size_t>(j)] = hat * std::sin(theta);
     }
 }
@@ -132,8 +130,9 @@ void BodyForceController::integrate_modal_error(double B, double hold) {
         const NodeSums& x = sums_[j];
         if (x.m <= 0.0) continue;
         const double e = B * shape_[j] - (x.mu / x.m - mean_u_);
-        cc += x.m * cos_[j] * cos_[j], ss += x.m * sin_[j] * sin_[j], cs += x.m * cos_[j] * sin_[j];
-        ec += x.m * e * cos_[j], es += x.m * e * sin_[j];
+        cc += x.m * shape_[j] * shape_[j], ss += x.m * sin_[j] * sin_[j];
+        cs += x.m * shape_[j] * sin_[j];
+        ec += x.m * e * shape_[j], es += x.m * e * sin_[j];
     }
     const double det = cc * ss - cs * cs;
     if (!(det > 0.0)) return;
@@ -161,9 +160,9 @@ void BodyForceController::projection_commands(double B, double B_rate, double ho
         max_error_ = std::max(max_error_, std::abs(e));
         if (x.m_touching <= 0.0) continue;
         const double velocity = x.mv / x.m_touching - mean_v_;
-        const double wanted = B_rate * c + relax_rate_ * e +
-                              0.25 * relax_rate_ * relax_rate_ *
-                                  (modal_[0] * cos_[j] + modal_[1] * sin_[j]);
+        const double wanted =
+            B_rate * c + relax_rate_ * e +
+            0.25 * relax_rate_ * relax_rate_ * (modal_[0] * shape_[j] + modal_[1] * sin_[j]);
         accel_[j] = 2.0 * (wanted - velocity) / (hold + dt_) - x.mf / x.m_touching;
     }
 }

@@ -108,8 +108,8 @@ private:
     std::vector<double> integral_;  // int e dt per node (pid; zero under the projection)
     /// Per node, the hat mean of cos(2 pi n s - phi) at the node: the set point per unit B.
     std::vector<double> shape_;
-    /// Per node, the hat means of cos and sin of the imposed mode (the modal integral's basis).
-    std::vector<double> cos_, sin_;
+    /// Per node, the hat mean of sin(2 pi n s - phi): with shape_, the modal integral's basis.
+    std::vector<double> sin_;
     /// projection: the time integral of the node errors' cos and sin components on the mode.
     std::array<double, 2> modal_{};
     std::vector<double> accel_;

@@ -103,7 +103,10 @@ std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cac
 }
 
 // Imported packings are equilibrated at p0 with the spec's material before the test starts.
-PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) {
+// It counts against the server's particle limit before its equilibration, the costly part (an
+// import bypassed the limit, which only generated packings were held to).
+PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
+                                 std::int64_t max_particles) {
     assembly::ImportedAssembly a;
     try {
         a = spec.assembly.import_format == spec::ImportFormat::xyr
@@ -114,6 +117,11 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads) 
         throw RunError(std::string(spec::codes::import_unreadable),
                        std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
     }
+    if (max_particles > 0 && static_cast<std::int64_t>(a.disks.size()) > max_particles)
+        throw RunError(std::string(spec::codes::too_many_particles),
+                       "/assembly/import/content: " + std::to_string(a.disks.size()) +
+                           " disks exceed this server's limit of " + std::to_string(max_particles),
+                       ErrorKind::user);
     double r_min = 1e300;
     for (const auto& d : a.disks) r_min = std::min(r_min, d.r);
     const double kn = spec.material.kn_over_p0.value_or(0.82 / spec.material.indentation.value_or(0.0011));
@@ -264,9 +272,10 @@ std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
     return spec::sha256_hex(key.dump());
 }
 
-PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec, const std::filesystem::path& cache,
-                                  int threads,
-                                  const std::function<void(const std::string&, std::int64_t)>& progress) {
+PreparedAssembly prepare_assembly(
+    const spec::ExperimentSpec& spec, const std::filesystem::path& cache, int threads,
+    const std::function<void(const std::string&, std::int64_t)>& progress,
+    std::int64_t max_particles) {
     switch (spec.assembly.kind) {
         case spec::AssemblyKind::stored: {
             auto a = load_from_cache(cache, spec.assembly.stored_id, threads);
@@ -281,7 +290,7 @@ PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec, const std::f
             return std::move(*a);
         }
         case spec::AssemblyKind::imported:
-            return import_assembly(spec, threads);
+            return import_assembly(spec, threads, max_particles);
         case spec::AssemblyKind::generate:
             break;
     }

@@ -34,9 +34,12 @@ std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double
 std::string generated_assembly_id(const spec::ExperimentSpec& spec);
 
 /// Builds, loads or imports the assembly of `spec`. The cache directory (may be empty: no cache)
-/// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata). Throws RunError.
-PreparedAssembly prepare_assembly(const spec::ExperimentSpec& spec,
-                                  const std::filesystem::path& cache, int threads,
-                                  const std::function<void(const std::string&, std::int64_t)>& progress);
+/// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata). An imported packing
+/// of more than max_particles disks (0: no limit) is refused before its equilibration. Throws
+/// RunError.
+PreparedAssembly prepare_assembly(
+    const spec::ExperimentSpec& spec, const std::filesystem::path& cache, int threads,
+    const std::function<void(const std::string&, std::int64_t)>& progress,
+    std::int64_t max_particles = 0);
 
 }  // namespace demlab::run

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstring>
 
-#include "assembly/io.hpp"
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
 #include "run/accuracy.hpp"
@@ -142,29 +141,11 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         options.checkpoint.empty() ? std::filesystem::path(payload.string() + ".ckpt") : options.checkpoint;
     if (options.max_particles > 0 && spec.assembly.kind == spec::AssemblyKind::generate &&
         spec.assembly.generate.particles > options.max_particles)
-        throw RunError(std::string(spec::codes::too_many_particles),
-                       "/assembly/generate/particles: " + std::to_string(spec.assembly.generate.particles) +
-                           " exceeds this server's limit of " + std::to_string(options.max_particles),
-                       ErrorKind::user);
-    // An imported packing counts against the limit too (it bypassed it), and before its
-    // equilibration, which is the costly part: parsing the text alone is cheap. A text that does
-    // not parse is left to the import itself, which names the line.
-    if (options.max_particles > 0 && spec.assembly.kind == spec::AssemblyKind::imported) {
-        std::size_t disks = 0;
-        try {
-            disks = (spec.assembly.import_format == spec::ImportFormat::xyr
-                         ? assembly::from_xyr(spec.assembly.import_content)
-                         : assembly::from_lammps_data(spec.assembly.import_content))
-                        .disks.size();
-        } catch (const std::invalid_argument&) {
-        }
-        if (static_cast<std::int64_t>(disks) > options.max_particles)
-            throw RunError(std::string(spec::codes::too_many_particles),
-                           "/assembly/import/content: " + std::to_string(disks) +
-                               " disks exceed this server's limit of " +
-                               std::to_string(options.max_particles),
-                           ErrorKind::user);
-    }
+        throw RunError(
+            std::string(spec::codes::too_many_particles),
+            "/assembly/generate/particles: " + std::to_string(spec.assembly.generate.particles) +
+                " exceeds this server's limit of " + std::to_string(options.max_particles),
+            ErrorKind::user);
 
     auto report = [&](const std::string& stage, double fraction, double strain, std::int64_t step,
                       std::int64_t planned, double rate_ps) {
@@ -228,11 +209,13 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     }
     const double assembly_start_s = now_s(t0);
     if (!resume) {
-        prepared.emplace(prepare_assembly(spec, options.assembly_cache, threads,
-                                          [&](const std::string& stage, std::int64_t steps) {
-                                              if (steps % 2000 == 0) report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
-                                              if (control.cancel_requested()) throw Cancelled();
-                                          }));
+        prepared.emplace(prepare_assembly(
+            spec, options.assembly_cache, threads,
+            [&](const std::string& stage, std::int64_t steps) {
+                if (steps % 2000 == 0) report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
+                if (control.cancel_requested()) throw Cancelled();
+            },
+            options.max_particles));
         assembly_id = prepared->id;
         assembly_meta = prepared->metadata;
         sim_holder.emplace(std::move(prepared->sim));
