@@ -15,6 +15,11 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
                       "directory for payloads, cache and CSV (default reproduction-SCALE)");
     c.app->add_option("--threads", c.threads, "jobs run at once (each single-threaded)")
         ->check(CLI::Range(1, 256));
+    c.app
+        ->add_option("--packings", c.packings,
+                     "packings (seeds 1..N) instead of the scale's own (full: 6); every "
+                     "interval in the report is over packings")
+        ->check(CLI::Range(1, 1000));
     c.app->add_option("--docs", c.docs, "the Markdown report (figures go to its figures/ folder)");
     c.app->add_option("--python", c.python, "Python with matplotlib for the figures");
     c.app->add_flag("--plan-only", c.plan_only, "print the plan and run nothing");
@@ -32,6 +37,7 @@ int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
         o.out_dir = c.out_dir.empty() ? "reproduction-" + c.scale : c.out_dir;
         o.docs_file = c.docs;
         o.threads = c.threads;
+        o.packings = c.packings;
         o.python = c.python;
         o.plan_only = c.plan_only;
         o.reuse_payloads = c.reuse_payloads;

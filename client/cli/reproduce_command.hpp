@@ -13,6 +13,7 @@ struct ReproduceCommand {
     std::string docs = "docs/reproduction.md";
     std::string python = "/usr/bin/python3";
     int threads = 1;
+    int packings = 0;  ///< 0: the scale's own
     bool plan_only = false;
     bool reuse_payloads = false;
 };

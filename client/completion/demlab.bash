@@ -51,7 +51,7 @@ _demlab() {
         fetch) opts="-o --output --help" ;;
         run) opts="-o --output --threads --checkpoint --no-resume --assembly-cache --progress-file --result-file --max-steps --max-particles --help"; files=json ;;
         export) opts="-f --format -o --output --snapshot --help"; files=h5 ;;
-        reproduce) opts="--scale --out --threads --docs --python --plan-only --reuse-payloads --help" ;;
+        reproduce) opts="--scale --out --threads --docs --python --plan-only --reuse-payloads --packings --help" ;;
         analyze)
             local sub="" j
             for ((j = i + 1; j < cword; j++)); do

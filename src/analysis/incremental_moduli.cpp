@@ -61,6 +61,25 @@ bool same_level(double a, double b) {
     return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b));
 }
 
+bool is_control(const IncrementSample& s) { return s.hold || s.uniform_control; }
+
+// B1 of conditions 4 and 5 against their uniform controls (same seed, γo and condition): the
+// control carries the increment's dγ at the same amplitude, rate and reading levels, so its dσ21
+// is the G^ep dγ part whatever its strain dependence. Increments without a control are left out.
+Estimate b1_against_controls(const std::vector<const IncrementSample*>& s,
+                             std::span<const IncrementSample> all) {
+    std::vector<double> b1;
+    for (const auto* p : s) {
+        const auto control = std::find_if(all.begin(), all.end(), [&](const auto& c) {
+            return c.uniform_control && c.seed == p->seed && c.condition == p->condition &&
+                   same_level(c.gamma_o, p->gamma_o);
+        });
+        if (control == all.end()) continue;
+        b1.push_back(loading_direction(*p) * (p->dsigma21 - control->dsigma21) / p->dgamma_p);
+    }
+    return estimate(b1);
+}
+
 // How an increment was read: less its hold, without the hold it needs, or as measured.
 enum class Reading { hold_subtracted, without_hold, as_measured };
 
@@ -70,7 +89,7 @@ std::vector<IncrementSample> relative_to_holds(std::span<const IncrementSample> 
                                                std::vector<Reading>& readings) {
     std::vector<IncrementSample> out;
     for (const auto& s : samples) {
-        if (s.hold) continue;
+        if (is_control(s)) continue;
         out.push_back(s);
         if (!needs_hold(s)) {
             readings.push_back(Reading::as_measured);
@@ -104,7 +123,7 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) 
                             {s.dgamma_pp, "dgamma_pp"},
                             {s.dsigma21, "dsigma21"}})
             if (!std::isfinite(v)) throw FitError(where(k, f) + ": is not finite");
-        if (s.hold) continue;  // a control divides by nothing
+        if (is_control(s)) continue;  // a control divides by nothing
         if (s.condition == 1) divisor(s.dgamma, k, "dgamma");
         if (s.condition == 2 || s.condition >= 4) divisor(s.dgamma_p, k, "dgamma_p");
         if (s.condition == 3) divisor(s.dgamma_pp, k, "dgamma_pp");
@@ -167,6 +186,8 @@ std::vector<Table2Row> incremental_moduli(std::span<const IncrementSample> all) 
         r.B2_minus = estimate(b2_minus);
         r.B1_plus = separate_b1(c4, r.G_plus);
         r.B1_minus = separate_b1(c5, r.G_minus);
+        r.B1_plus_control = b1_against_controls(c4, all);
+        r.B1_minus_control = b1_against_controls(c5, all);
         rows.push_back(r);
     }
     return rows;

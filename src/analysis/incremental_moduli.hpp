@@ -6,6 +6,7 @@
 //     B1 (dγ = 0)       condition 2:                        dσ21 / |dγ'|
 //     B1 (ratio +0.4)   condition 4 (dγ > 0):               (dσ21 − G^ep,+ dγ) / |dγ'|
 //     B1 (ratio −0.4)   condition 5 (dγ < 0):               (dσ21 − G^ep,− dγ) / |dγ'|
+//     B1 (±0.4, control) conditions 4, 5:  (dσ21 − dσ21 of its uniform control) / |dγ'|
 //     B2^ep,+ / B2^ep,- condition 3, dγ''/γo > 0 / < 0:     dσ21 / dγ''
 // Each modulus is the mean over the samples (seeds, phases) at one γo with its standard error.
 // Loading and unloading are judged against the stage's direction, and B1 (|dγ'| has no sign) is
@@ -39,6 +40,8 @@ struct IncrementSample {
     double dgamma_pp = 0.0;  ///< dγ'' (1/D50²)
     double dsigma21 = 0.0;   ///< dσ21 at the reading levels (p0)
     bool hold = false;       ///< the condition's hold (no increment): a control, not a modulus
+    /// Conditions 4 and 5's uniform control (their dA alone, same duration): not a modulus.
+    bool uniform_control = false;
     long long seed = 0;      ///< packing: a hold corrects the increments of its own seed
 };
 
@@ -54,6 +57,9 @@ struct Table2Row {
     Estimate G_plus, G_minus;  ///< p0
     Estimate B1_zero, B1_plus,
         B1_minus;                ///< D50 p0: dγ = 0, ratio +0.4 (loading), −0.4 (unloading)
+    /// B1 at ratio ±0.4 against the uniform controls: (dσ21 − dσ21 of the control of the same
+    /// seed, γo and condition) / |dγ'|, where such controls were run.
+    Estimate B1_plus_control, B1_minus_control;
     Estimate B2_plus, B2_minus;  ///< D50² p0
     int holds_subtracted = 0;    ///< increments of this γo whose hold was subtracted
     int without_hold = 0;        ///< increments of this γo that need a hold, with none

@@ -100,7 +100,7 @@ void Loading::enter_stage(int stage) {
                 stage_duration_ = inc_.peak_strain(k) / params_.rate;
                 // A hold keeps the cell and the profile where the uniform stage left them.
                 shear_rate_ = params_.hold ? 0.0 : inc_.dA / stage_duration_;
-                B_rate_ = params_.hold ? 0.0 : inc_.dB / stage_duration_;
+                B_rate_ = params_.hold || params_.uniform_control ? 0.0 : inc_.dB / stage_duration_;
             }
             break;
     }

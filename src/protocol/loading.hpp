@@ -31,6 +31,9 @@ struct LoadingParams {
     double size = 1e-3;         ///< IV: driving increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
     double gradient_ratio = 0.4;///< IV: |dgamma'| D50 / dgamma for conditions 4 and 5
     bool hold = false;          ///< IV: the condition's control: its duration, dA = dB = 0
+    /// IV, conditions 4 and 5: the control without the gradient: the condition's duration and
+    /// dA, with dB = 0, so that dsigma21 less this run's is B1 |dgamma'| alone.
+    bool uniform_control = false;
 };
 
 /// Increments (dA, dB) of a Series IV condition for wave number k = 2 pi n / l2.
@@ -92,9 +95,12 @@ public:
     /// reading levels), as Table 1 defines it whether or not the run is a hold.
     double wave_number() const { return 2.0 * M_PI * params_.n / l2_start_; }
     Increment increment() const { return series_iv_increment(params_, wave_number()); }
-    /// The largest |dgamma| the increment gives any level: 0 for a hold.
+    /// The largest |dgamma| the increment gives any level: 0 for a hold, |dA| for a uniform
+    /// control.
     double increment_peak_strain() const {
-        return params_.hold ? 0.0 : increment().peak_strain(wave_number());
+        if (params_.hold) return 0.0;
+        return params_.uniform_control ? std::abs(increment().dA)
+                                       : increment().peak_strain(wave_number());
     }
 
 private:

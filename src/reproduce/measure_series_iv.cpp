@@ -10,7 +10,8 @@ SeriesIV measure_series_iv(const std::vector<PayloadData>& runs) {
     std::vector<analysis::IncrementSample> samples;
     for (const auto& r : runs)
         if (r.summary.contains("dsigma21")) samples.push_back(imposed_increment(r.spec, r.summary));
-    for (const auto& x : samples) ++(x.hold ? out.holds : out.increments);
+    for (const auto& x : samples)
+        ++(x.hold ? out.holds : x.uniform_control ? out.uniform_controls : out.increments);
     try {
         out.rows = analysis::incremental_moduli(samples);
         for (const auto& row : out.rows) {

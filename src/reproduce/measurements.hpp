@@ -124,6 +124,7 @@ struct SeriesIIILocal {
 struct SeriesIV {
     std::size_t increments = 0;    ///< not counting the holds
     std::size_t holds = 0;         ///< controls (incremental_moduli subtracts them where needed)
+    std::size_t uniform_controls = 0;  ///< conditions 4 and 5's dA alone (B1 at ±0.4)
     std::size_t without_hold = 0;  ///< increments that need a hold and have none
     std::size_t read_as_measured = 0;  ///< increments that need no hold (dγ ≠ 0)
     std::vector<analysis::Table2Row> rows;

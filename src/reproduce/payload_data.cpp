@@ -61,6 +61,7 @@ analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
     x.condition = loading.at("condition").get<int>();
     x.dsigma21 = summary.at("dsigma21").get<double>();
     x.hold = inc.value("hold", false);
+    x.uniform_control = inc.value("uniform_control", false);
     x.seed = spec.value("seed", 0LL);
     switch (x.condition) {
         case 1:

@@ -55,6 +55,8 @@ std::string job_name(const json& spec) {
                 std::to_string(l["condition"].get<int>());
         if (l["increment"].value("hold", false))
             name += "-hold";
+        else if (l["increment"].value("uniform_control", false))
+            name += "-uniform";
         else if (l["increment"].contains("sign"))
             name += l["increment"]["sign"].get<int>() > 0 ? "p" : "m";
     }
@@ -110,7 +112,8 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     // Series IV: per condition, increments sized to one peak strain, and the hold of the same
     // duration whose dσ21 (the rate-dependent state relaxing) the analysis subtracts from the
     // increments whose reading levels stop straining: conditions 2 and 3 (analysis::needs_hold).
-    // Conditions 1, 4 and 5 go on straining them, are read as measured, and have no hold.
+    // Conditions 1, 4 and 5 go on straining them, are read as measured, and have no hold;
+    // 4 and 5 have a uniform control instead (their dA alone), which B1 at ±0.4 is read against.
     // The phase centres a slice on every reading level (sin θ = 1 and sin θ = 0 with slices a
     // multiple of 4n): off-centre, condition 3's reading slices would see dγ = dA (1 − cos Δθ).
     json iv = base_experiment(s, "IV");
@@ -131,6 +134,13 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
         // Conditions 1 and 3 have a sign (loading and unloading); 2, 4 and 5 have fixed signs.
         if (condition == 1 || condition == 3) sweep["loading.increment.sign"] = {1, -1};
         out.push_back(campaign("Series IV: condition " + std::to_string(condition), b, sweep));
+        if (condition >= 4) {
+            // B1 at ±0.4 against the condition's own dA, at its amplitude, rate and duration.
+            b["loading"]["increment"]["uniform_control"] = true;
+            out.push_back(
+                campaign("Series IV: condition " + std::to_string(condition) + "'s uniform control",
+                         b, {{"loading.gamma_o", s.gamma_o}, {"seed", s.seeds}}));
+        }
         if (condition != 2 && condition != 3) continue;
         b["loading"]["increment"]["hold"] = true;
         out.push_back(campaign("Series IV: condition " + std::to_string(condition) + "'s hold", b,
@@ -150,12 +160,15 @@ std::vector<json> campaign_requests(const ScaleSettings& s) {
     small_ii["loading"]["gamma_max"] =
         std::ranges::max(kModulusWindowFactors) * s.small_strain_limit;
     out.push_back(campaign("Small-strain moduli: Series II", small_ii, {{"seed", s.seeds}}));
+    // Series III's moduli runs go as far as Series II's, so that (G0, B2) is fitted at every
+    // window of the table.
     json small_iii = moduli(base_experiment(s, "III"));
+    small_iii["loading"]["gamma_max"] = small_ii["loading"]["gamma_max"];
     for (int n : s.n_iii) {
         small_iii["loading"]["n"] = n;
-        small_iii["loading"]["phi"] = phases_for(s, n).front();
         out.push_back(campaign("Small-strain moduli: Series III, n = " + std::to_string(n),
-                               small_iii, {{"seed", s.seeds}}));
+                               small_iii,
+                               {{"loading.phi", moduli_phases_for(s, n)}, {"seed", s.seeds}}));
     }
 
     json iii = base_experiment(s, "III");

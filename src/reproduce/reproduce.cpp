@@ -38,7 +38,9 @@ void print_plan(const Plan& plan, std::ostream& log) {
 
 ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
     if (options.threads < 1) throw std::invalid_argument("--threads: must be at least 1");
-    const Plan plan = make_plan(settings_for(options.scale));
+    ScaleSettings settings = settings_for(options.scale);
+    if (options.packings != 0) settings = with_packings(settings, options.packings);
+    const Plan plan = make_plan(settings);
     print_plan(plan, log);
     ReproduceResult result;
     result.jobs = plan.jobs.size();

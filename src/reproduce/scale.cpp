@@ -46,6 +46,29 @@ std::vector<double> phases_for(const ScaleSettings& s, int n) {
     return out;
 }
 
+std::vector<double> moduli_phases_for(const ScaleSettings& s, int n) {
+    const double first = phases_for(s, n).front();
+    const double per_half_wave = static_cast<double>(s.slices) / (2.0 * n);  // slices
+    std::vector<double> out;
+    long last = -1;
+    for (int i = 0; i < s.moduli_phases; ++i) {
+        const long shift = std::lround(per_half_wave * i / s.moduli_phases);
+        if (shift == last || shift >= per_half_wave) continue;
+        last = shift;
+        out.push_back(std::remainder(first + 2 * k_pi * n * shift / s.slices, 2 * k_pi));
+    }
+    return out;
+}
+
+ScaleSettings with_packings(ScaleSettings s, int packings) {
+    if (packings < 1)
+        throw std::invalid_argument("--packings: " + std::to_string(packings) +
+                                    " is below 1 (allowed: 1 or more)");
+    s.seeds.clear();
+    for (int seed = 1; seed <= packings; ++seed) s.seeds.push_back(seed);
+    return s;
+}
+
 ScaleSettings settings_for(Scale s) {
     ScaleSettings c;
     c.scale = s;
@@ -79,15 +102,16 @@ ScaleSettings settings_for(Scale s) {
             c.phases_iii = 2;
             c.gamma_o = {0.005, 0.01};
             c.n_iv = 2;
+            c.moduli_phases = 2;
             c.profile_interval = 1e-4;
             c.gamma_max_i = 0.04;
             c.void_strains = {1e-4, 1e-3};
             break;
         case Scale::full:  // the paper's campaign (§2.8): 10,020 disks, n = 1..8, seven γo
             c.particles = 10020;
-            // Two packings: Series I and II give one sample each, and a quantity over seeds
-            // (dilation rate, peak strain, band thickness) needs two to have an uncertainty.
-            c.seeds = {1, 2};
+            // The packing is the unit of replication: every interval in the report is over
+            // packings, and six give t(5) = 2.57 (two gave t(1) = 12.7).
+            c.seeds = {1, 2, 3, 4, 5, 6};
             c.slices = 96;
             c.gamma_max_ii = 0.05;
             c.gamma_max_iii = 0.05;  // slices near the peak pass 4 % (§5.6)
@@ -97,6 +121,7 @@ ScaleSettings settings_for(Scale s) {
             // The largest k keeps condition 3's mean shear dA = dgamma''/k^2 smallest (the paper
             // does not say which n its Series IV used).
             c.n_iv = 8;
+            c.moduli_phases = 6;  // n = 8: 6 slices between γ' = 0 levels, all of them used
             c.gamma_max_i = 0.05;
             c.void_strains = {1e-4, 1e-3};
             break;

@@ -56,6 +56,9 @@ struct ScaleSettings {
     /// 10,020, as close as I = 3e-5 with fraction 0.1 and damping 0.1 at 7× the CPU
     /// (bench/results/moduli_rates_*_2026-12-22.txt).
     double small_strain_limit = 5e-4;
+    /// Phases per shape of the Series III moduli runs (moduli_phases_for): each puts other
+    /// slices on the γ' = 0 levels, so G' per shape averages more independent slices.
+    int moduli_phases = 1;
 };
 
 /// The strain windows of Series II's modulus table (SmallStrain::windows), as multiples of
@@ -77,5 +80,13 @@ double iv_increment_size(const ScaleSettings& s, int condition);
 /// γ' = 0 (the paper's samples for Fig. Gammapp and G'), the others shift the slices by
 /// fractions of a slice so that the bins of |γ'/γ| between are filled too.
 std::vector<double> phases_for(const ScaleSettings& s, int n);
+
+/// The Series III moduli runs' phases of shape n: the first of phases_for, then shifted by whole
+/// slices (up to half a wavelength, M/2n slices, where the pattern repeats with the opposite
+/// sign), so that slice centres stay on γ' = 0 and other slices sample it. At most M/2n phases.
+std::vector<double> moduli_phases_for(const ScaleSettings& s, int n);
+
+/// `--packings N`: the scale's settings with seeds 1..N (N >= 1).
+ScaleSettings with_packings(ScaleSettings s, int packings);
 
 }  // namespace demlab::reproduce

@@ -104,6 +104,7 @@ protocol::LoadingParams loading_params(const spec::ExperimentSpec& spec, double 
         p.size = spec.loading.increment->size;
         p.gradient_ratio = spec.loading.increment->gradient_ratio.value_or(0.4);
         p.hold = spec.loading.increment->hold;
+        p.uniform_control = spec.loading.increment->uniform_control;
     }
     return p;
 }

@@ -70,6 +70,7 @@ Loading loading_from(const json& l) {
         inc.size = i.at("size").get<double>();
         inc.gradient_ratio = optional_member<double>(i, "gradient_ratio");
         inc.hold = i.value("hold", false);
+        inc.uniform_control = i.value("uniform_control", false);
         out.increment = inc;
     }
     return out;

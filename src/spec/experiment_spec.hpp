@@ -56,6 +56,8 @@ struct Increment {
     double size = 1e-3;                    ///< driving increment magnitude, 1e-6..0.05
     std::optional<double> gradient_ratio;  ///< |dgamma'| D50 / dgamma; conditions 4 and 5 only
     bool hold = false;                     ///< control run: the condition's time, no increment
+    /// Conditions 4 and 5's control: the increment's dA alone (dB = 0) over the condition's time.
+    bool uniform_control = false;
 };
 
 /// /loading. Series-dependent members are empty where the series does not use them.

@@ -113,6 +113,19 @@ void check_snapshots(const json& request, const json& schema, const detail::Walk
     }
 }
 
+// A Series IV control is either the hold (nothing moves) or the uniform part (dA alone), not both.
+void check_increment_control(const json& request, std::vector<Problem>& out) {
+    const json::json_pointer hold("/loading/increment/hold"),
+        uniform("/loading/increment/uniform_control");
+    if (!request.contains(hold) || !request.contains(uniform)) return;
+    if (request[hold] != true || request[uniform] != true) return;
+    out.push_back(make_problem(codes::choice_ambiguous, "/loading/increment/uniform_control",
+                               "/loading/increment/uniform_control: true with hold true; a control "
+                               "is one or the other (allowed: at most one of hold and "
+                               "uniform_control true)",
+                               request[uniform], "at most one of hold and uniform_control true"));
+}
+
 // Void cells start at the snapshots' strains: asking for them without a snapshot records nothing.
 void check_void_cells(const json& request, const json& schema, std::vector<Problem>& out) {
     const json on = effective_value(request, schema, "/outputs/void_cells");
@@ -180,6 +193,7 @@ std::vector<Problem> validate_experiment(const json& request) {
         check_accuracy(request, ctx, problems);
         check_servo_gain(request, schema, problems);
         check_void_cells(request, schema, problems);
+        check_increment_control(request, problems);
     }
     return problems;
 }

@@ -179,6 +179,35 @@ TEST(SeriesIVIncrement, NoLevelIsShearedFasterThanTheLoadingRate) {
         }
 }
 
+// Conditions 4 and 5's uniform control takes their increment's time and dA with the profile at
+// rest, so that the increment less the control is B1 |dgamma'| at the same rate and amplitude.
+TEST(SeriesIVIncrement, UniformControlIsTheIncrementsShearAloneOverItsTime) {
+    for (int condition : {4, 5}) {
+        SCOPED_TRACE("condition " + std::to_string(condition));
+        protocol::LoadingParams p;
+        p.series = protocol::Series::IV;
+        p.rate = 1e-4, p.n = 8, p.gamma_o = 1e-3, p.condition = condition, p.size = 5e-4;
+        const double l2 = 128.0, k = 2 * M_PI * p.n / l2, dt = 0.01;
+        double time[2] = {0, 0}, dA[2] = {0, 0}, dB[2] = {0, 0};
+        for (bool control : {false, true}) {
+            p.uniform_control = control;
+            protocol::Loading loading(p, l2);
+            while (loading.stage() == 0) loading.advance(dt, l2);
+            const double A0 = loading.A(), B0 = loading.B();
+            while (!loading.done()) loading.advance(dt, l2), time[control] += dt;
+            dA[control] = loading.A() - A0, dB[control] = loading.B() - B0;
+            EXPECT_NEAR(loading.increment_peak_strain(),
+                        control ? p.size : protocol::series_iv_increment(p, k).peak_strain(k),
+                        1e-15);
+        }
+        EXPECT_EQ(time[1], time[0]);
+        EXPECT_NEAR(dA[1], dA[0], 1e-12);
+        EXPECT_NE(dB[0], 0.0);
+        EXPECT_EQ(dB[1], 0.0);
+        EXPECT_NEAR(std::abs(dA[1]), p.size, 1e-3 * p.size);
+    }
+}
+
 // Condition 3 reads where sin = 1 (dgamma = dA (1 - sin) = 0): one slice per wavelength when a
 // centre lies on the level, the two beside it when it falls between them, never the band of
 // |sin - 1| < sin(pi n / m) (five slices at n = 2 on 96), whose outer slices see dgamma ~ 0.07 dA.

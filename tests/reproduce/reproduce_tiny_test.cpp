@@ -244,12 +244,15 @@ TEST(ReproduceTiny, TableTwoWithOneIncrementPerLevelTakesTheSpreadOverTheLevels)
 TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     const Plan p = make_plan(settings_for(Scale::full));
     EXPECT_EQ(p.settings.particles, 10020);
-    EXPECT_EQ(p.settings.seeds.size(), 2u);  // two packings, every series on both
-    EXPECT_EQ(p.count("III"), 8 * 6 * 2);    // n = 1..8, six phases (the paper: 50 tests)
-    // Seven γo × (conditions 1±, 2, 3±, 4, 5 and the holds of 2 and 3, whose reading levels
-    // stop straining; 1, 4 and 5 are read without one).
-    EXPECT_EQ(p.count("IV"), 7 * (7 + 2) * 2);
-    EXPECT_EQ(p.count("moduli"), (1 + 8) * 2);  // Series II and n = 1..8 at small strain
+    EXPECT_EQ(p.settings.seeds.size(), 6u);  // six packings, every series on each
+    EXPECT_EQ(p.count("III"), 8 * 6 * 6);    // n = 1..8, six phases (the paper: 50 tests)
+    // Seven γo × (conditions 1±, 2, 3±, 4, 5, the holds of 2 and 3, whose reading levels stop
+    // straining, and the uniform controls of 4 and 5, which B1 at ±0.4 is read against).
+    EXPECT_EQ(p.count("IV"), 7 * (7 + 2 + 2) * 6);
+    // Series II, and n = 1..8 at six whole-slice phases each (n = 8 has exactly six slices
+    // between its γ' = 0 levels), at small strain.
+    EXPECT_EQ(p.count("moduli"), (1 + 8 * 6) * 6);
+    EXPECT_EQ(make_plan(with_packings(p.settings, 2)).count("III"), 8 * 6 * 2);
     const auto series_ii = std::find_if(p.jobs.begin(), p.jobs.end(),
                                         [](const auto& j) { return j.series_name == "II"; });
     ASSERT_NE(series_ii, p.jobs.end());
@@ -282,14 +285,13 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
         }
         if (j.series_name != "moduli") continue;
         // The moduli runs are short, finely sampled, and at the large-strain runs' numerics
-        // (docs/accuracy.md: slower ones do not move G'); Series II's go to the widest window of
-        // the modulus table.
+        // (docs/accuracy.md: slower ones do not move G'); all go to the widest window of the
+        // modulus table, where (G0, B2) is fitted too.
         EXPECT_EQ(j.spec["loading"]["rate"]["inertial_number"], p.settings.inertial_number)
             << j.name;
         EXPECT_EQ(j.spec["numerics"], series_ii_numerics) << j.name;
-        EXPECT_LE(j.spec["loading"]["gamma_max"].get<double>(),
-                  (j.spec["series"] == "II" ? std::ranges::max(kModulusWindowFactors) : 2.0) *
-                      p.settings.small_strain_limit * (1 + 1e-12))
+        EXPECT_DOUBLE_EQ(j.spec["loading"]["gamma_max"].get<double>(),
+                         std::ranges::max(kModulusWindowFactors) * p.settings.small_strain_limit)
             << j.name;
         EXPECT_LE(j.spec["outputs"]["timeseries_interval"].get<double>(),
                   p.settings.small_strain_limit / 10)

@@ -63,6 +63,43 @@ TEST(IncrementalModuli, ExactIncrementsGiveTheModuliExactly) {
     EXPECT_NEAR(rows[0].B1_zero.mean, -3.0, 1e-9);
 }
 
+// Conditions 4 and 5 strain their reading levels by less than condition 1 does (their increments
+// are sized to one peak strain), and G^ep falls with the amplitude, so subtracting condition 1's
+// G^ep dγ misreads B1; the uniform control (the same dγ alone) removes the G^ep part exactly.
+TEST(IncrementalModuli, UniformControlsRemoveTheAmplitudeDependentLoadingPart) {
+    auto respond = [](double dg, double dgp) {  // G^ep = 100 (1 − |dγ|/0.002), B1 = −14
+        const double G = (dg >= 0 ? 100.0 : 300.0) * (1.0 - std::abs(dg) / 0.002);
+        return G * dg - 14.0 * dgp;
+    };
+    const double s = 1e-3, s45 = 0.5 * s;  // conditions 4 and 5 at half condition 1's dγ
+    std::vector<IncrementSample> samples;
+    for (long long seed : {1, 2, 3}) {
+        for (auto [condition, dg, dgp, control] : {std::tuple{1, s, 0.0, false},
+                                                   {1, -s, 0.0, false},
+                                                   {4, s45, 0.4 * s45, false},
+                                                   {5, -s45, 0.4 * s45, false},
+                                                   {4, s45, 0.4 * s45, true},
+                                                   {5, -s45, 0.4 * s45, true}}) {
+            IncrementSample x{0.01, condition, dg, dgp, 0.0, 0.0};
+            x.seed = seed, x.uniform_control = control;
+            x.dsigma21 = control ? respond(dg, 0.0) : respond(dg, dgp);
+            samples.push_back(x);
+        }
+    }
+    const auto rows = incremental_moduli(samples);
+    ASSERT_EQ(rows.size(), 1u);
+    const Table2Row& r = rows[0];
+    EXPECT_EQ(r.G_plus.n, 3);  // controls are not samples of condition 1 or 4
+    EXPECT_EQ(r.B1_plus.n, 3);
+    EXPECT_NEAR(r.B1_plus_control.mean, -14.0, 1e-9);
+    EXPECT_NEAR(r.B1_minus_control.mean, -14.0, 1e-9);
+    EXPECT_EQ(r.B1_plus_control.n, 3);
+    // Condition 1's G^ep (50 at dγ = 1e-3) against the 75 that dγ = 5e-4 sees: B1 off by
+    // (75 − 50) / 0.4 = 62.5 loading and (225 − 150) / 0.4 = 187.5 unloading.
+    EXPECT_NEAR(r.B1_plus.mean, -14.0 + 62.5, 1e-6);
+    EXPECT_NEAR(r.B1_minus.mean, -14.0 - 187.5, 1e-6);
+}
+
 // A rate-dependent state relaxes by its seed's and condition's amount where an increment's
 // reading levels stop straining (dγ = 0: conditions 2 and 3), and not where they go on straining,
 // loading or unloading (1±, 4, 5). Every condition has its hold here (a campaign may run them
