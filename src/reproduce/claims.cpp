@@ -15,6 +15,8 @@ std::string_view to_string(Verdict v) {
             return "agrees";
         case Verdict::disagrees:
             return "disagrees";
+        case Verdict::inconclusive:
+            return "inconclusive";
         case Verdict::not_measured:
             return "not measured at this scale";
         case Verdict::no_paper_value:
@@ -25,6 +27,8 @@ std::string_view to_string(Verdict v) {
 
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
+/// The G' window of the second (G0, B2) row: about where Series II's chord meets the paper's 183.
+constexpr double k_paper_like_window = 1.5e-3;
 
 Claim make_claim(std::string quantity, std::string where, std::string paper, double lo = -inf,
                  double hi = inf) {
@@ -50,9 +54,23 @@ void judge(Claim& c) {
         c.verdict = Verdict::no_paper_value;
         return;
     }
-    const double lo = c.value - c.t_critical * c.standard_error;
-    const double hi = c.value + c.t_critical * c.standard_error;
+    c.detectable = c.t_critical * c.standard_error;
+    const double lo = c.value - c.detectable, hi = c.value + c.detectable;
     c.verdict = hi >= c.paper_lo && lo <= c.paper_hi ? Verdict::agrees : Verdict::disagrees;
+    // An interval wide enough to take in values that differ from the paper's by more than
+    // matters says nothing either way.
+    if (c.verdict == Verdict::agrees && std::isfinite(c.relevant) && c.detectable > c.relevant)
+        c.verdict = Verdict::inconclusive;
+}
+
+// The difference that matters when a row gives none: a fourth of the paper's value, or half the
+// width of its range where that is larger (two-sided statements only).
+void default_relevance(Claim& c) {
+    if (std::isfinite(c.relevant) || !std::isfinite(c.paper_lo) || !std::isfinite(c.paper_hi))
+        return;
+    const double mid = 0.5 * (c.paper_lo + c.paper_hi);
+    const double r = std::max(0.25 * std::abs(mid), 0.5 * (c.paper_hi - c.paper_lo));
+    if (r > 0.0) c.relevant = r;
 }
 
 Claim from_estimate(std::string quantity, std::string where, std::string paper, double lo,
@@ -127,9 +145,9 @@ Claim loading_modulus_against_curve(const SeriesIV& iv, const SeriesII& ii) {
                          "§5.3.2", "G^ep,+ is the curve's slope: 0", 0.0, 0.0, pooled,
                          text + window);
 }
-}  // namespace
 
-std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings& s) {
+// Every row from one set of measurements (the pooled runs, or one packing's), not yet judged.
+std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
     std::vector<Claim> out;
     const auto& ss = m.small_strain;
     const std::string fit_samples =
@@ -162,13 +180,57 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
         }
         out.push_back(g), out.push_back(b), out.push_back(l);
     }
+    {
+        // The paper gives no window for G'; over 0–0.15 % our Series II chord is near its 183.
+        const auto w =
+            std::find_if(ss.window_fits.begin(), ss.window_fits.end(), [&](const WindowFit& f) {
+                return std::abs(f.strain - k_paper_like_window) < 1e-9 * k_paper_like_window;
+            });
+        Claim g = make_claim("G0 with G' over 0 ≤ γ ≤ 0.15 % (p0)", "§5.3.1, Eq. G_gammapp",
+                             "about 183 p0 (no window given)", 183, 183);
+        Claim b = make_claim("B2 with G' over 0 ≤ γ ≤ 0.15 % (D50² p0)", "§5.3.1, Eq. G_gammapp",
+                             "50–80 D50² p0 (no window given)", 50, 80);
+        if (w != ss.window_fits.end() && w->fit) {
+            g.measured = b.measured = true;
+            g.value = w->fit->G0(), g.standard_error = w->fit->fit.se_a;
+            b.value = w->fit->B2(), b.standard_error = w->fit->fit.se_b;
+            g.t_critical = b.t_critical = w->fit->fit.t_critical;
+            g.samples = b.samples = w->fit->fit.n;
+            g.samples_text = b.samples_text =
+                std::to_string(w->fit->fit.n) + " shapes, G' over the window";
+        } else {
+            g.note = b.note = "the moduli runs do not reach γ = 0.15 %";
+        }
+        out.push_back(g), out.push_back(b);
+        // The γ'' range of the campaign: −(2π n_max/l2)² D50² at the largest shape. The paper's
+        // cell is about 134 D50 high; its n = 8 reaches −0.140.
+        Claim range = make_claim("most negative γ''D50²/γ explored (n = 8), Series III",
+                                 "§4.2, Fig. Gammapp", "0 to −0.140", -0.140, -0.140);
+        range.relevant = 0.005;
+        if (!ss.points.empty() && ss.points.back().n > 0) {
+            range.measured = true;
+            range.value = ss.points.back().ratio_pp;
+            range.samples = 2;  // the ratio is set by the cell height: no sampling error
+            range.samples_text = "the largest shape's γ' = 0 slices (set by the cell height)";
+        }
+        out.push_back(range);
+    }
     const auto& t = m.series_iv.rows;
     out.push_back(
         table2("B1 at dγ = 0 (D50 p0)", "−14 D50 p0", -14, t, &analysis::Table2Row::B1_zero));
-    out.push_back(table2("B1 at |dγ'|D50/dγ = +0.4 (D50 p0)", "−3 D50 p0", -3, t,
-                         &analysis::Table2Row::B1_plus));
-    out.push_back(table2("B1 at |dγ'|D50/dγ = −0.4 (D50 p0)", "−11 D50 p0", -11, t,
-                         &analysis::Table2Row::B1_minus));
+    // B1 at ±0.4 against the uniform controls (the conditions' own dγ alone, same amplitude,
+    // rate and duration), then by the rule that subtracts condition 1's G^ep± dγ (measured over
+    // twice the reading levels' dγ): the difference is the amplitude dependence of G^ep.
+    out.push_back(table2("B1 at |dγ'|D50/dγ = +0.4, against its uniform control (D50 p0)",
+                         "−3 D50 p0", -3, t, &analysis::Table2Row::B1_plus_control));
+    out.push_back(table2("B1 at |dγ'|D50/dγ = −0.4, against its uniform control (D50 p0)",
+                         "−11 D50 p0", -11, t, &analysis::Table2Row::B1_minus_control));
+    out.push_back(table2("B1 at |dγ'|D50/dγ = +0.4, less condition 1's G^ep,+ dγ (D50 p0)",
+                         "−3 D50 p0", -3, t, &analysis::Table2Row::B1_plus));
+    out.push_back(table2("B1 at |dγ'|D50/dγ = −0.4, less condition 1's G^ep,− dγ (D50 p0)",
+                         "−11 D50 p0", -11, t, &analysis::Table2Row::B1_minus));
+    // Table 2's B1 values differ by 3–11 D50 p0 between the ratios: half of that matters.
+    for (std::size_t i = out.size() - 5; i < out.size(); ++i) out[i].relevant = 5.5;
     out.push_back(table2("B2^ep,+ (dγ''/γo > 0) (D50² p0)", "−100 D50² p0", -100, t,
                          &analysis::Table2Row::B2_plus));
     out.push_back(table2("B2^ep,− (dγ''/γo < 0) (D50² p0)", "−16 D50² p0", -16, t,
@@ -191,7 +253,8 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
     }
     out.push_back(loading_modulus_against_curve(m.series_iv, m.series_ii));
     if (!m.series_iv.why_not.empty())
-        for (std::size_t i = out.size() - 8; i < out.size(); ++i) out[i].note = m.series_iv.why_not;
+        for (std::size_t i = out.size() - 10; i < out.size(); ++i)
+            out[i].note = m.series_iv.why_not;
 
     const auto& ii = m.series_ii;
     const std::string runs = std::to_string(ii.runs) + " Series II runs (seeds)";
@@ -295,9 +358,15 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
         const std::string groups = std::to_string(l.strengths.size()) +
                                    " slices reaching γ = 4 %, as deviations from the means of " +
                                    std::to_string(l.strength_groups) + " groups (n, |γ'/γ| bin)";
+        // The paper's r is itself a sample of 96: its own 95 % interval (Fisher's z) is the
+        // range a reproduction can be asked to meet.
+        const double z = std::atanh(0.54), half = 1.959963984540054 / std::sqrt(96.0 - 3.0);
+        char paper_r[96];
+        std::snprintf(paper_r, sizeof paper_r, "0.54 (96 samples; its 95 %% interval [%.2f, %.2f])",
+                      std::tanh(z - half), std::tanh(z + half));
         Claim corr = make_claim("correlation of local strengths σ21 at γ = 1 % and 4 %, Series III",
-                                "§5.6, Fig. scatter_shear", "0.54 (96 samples of ~70 particles)",
-                                0.54, 0.54);
+                                "§5.6, Fig. scatter_shear", paper_r, std::tanh(z - half),
+                                std::tanh(z + half));
         Claim spread = make_claim(
             "spread of local strengths at 4 % / at 1 % (sd about the group means), Series III",
             "§5.6", "the range grows with strain: > 1", 1.0, inf);
@@ -340,7 +409,70 @@ std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings
             out.push_back(d);
         }
     }
-    for (auto& c : out) judge(c);
+    return out;
+}
+
+// The row's value on each packing alone, and the interval over the packings: the packing is the
+// unit of replication (shapes, slices, increments and snapshots of one packing are not
+// independent). λ is taken from the packings' mean G0 and B2 (a packing's own B2 may be <= 0),
+// the correlation through Fisher's z.
+void take_over_packings(std::vector<Claim>& rows, const Measurements& m, const ScaleSettings& s) {
+    std::vector<std::vector<Claim>> each;
+    for (const auto& p : m.per_packing) each.push_back(claims_of(p, s));
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        Claim& c = rows[i];
+        const bool fisher = c.quantity.starts_with("correlation of local strengths");
+        std::vector<double> values;
+        for (const auto& e : each)
+            if (i < e.size() && e[i].measured && std::isfinite(e[i].value))
+                values.push_back(fisher ? std::atanh(e[i].value) : e[i].value);
+        const int packings = static_cast<int>(values.size());
+        if (packings < 2) {
+            c.measured = false;
+            c.note = "measured on fewer than two packings alone";
+            continue;
+        }
+        const Estimate over = estimate_of(values);
+        c.measured = true, c.over_packings = true;
+        c.value = fisher ? std::tanh(over.mean) : over.mean;
+        c.standard_error =
+            fisher ? (1.0 - c.value * c.value) * over.standard_error : over.standard_error;
+        c.samples = packings;
+        c.t_critical = analysis::student_t_quantile(0.975, packings - 1);
+        c.samples_text = std::to_string(packings) + " packings; on each: " + c.samples_text;
+    }
+    const auto find = [&](std::string_view prefix) -> Claim* {
+        for (auto& c : rows)
+            if (c.quantity.starts_with(prefix)) return &c;
+        return nullptr;
+    };
+    Claim* g0 = find("G0, small-strain");
+    Claim* b2 = find("B2, small-strain");
+    Claim* lambda = find("microband spacing λ");
+    if (!g0 || !b2 || !lambda) return;
+    lambda->measured = g0->measured && b2->measured && b2->value > 0.0;
+    if (!lambda->measured) {
+        lambda->note = "B2 over the packings is not positive";
+        return;
+    }
+    lambda->value = 2 * M_PI * std::sqrt(b2->value / g0->value);
+    lambda->standard_error =
+        0.5 * lambda->value *
+        std::hypot(b2->standard_error / b2->value, g0->standard_error / g0->value);
+    lambda->samples = b2->samples, lambda->t_critical = b2->t_critical;
+    lambda->samples_text = b2->samples_text + "; λ from the packings' mean G0 and B2";
+}
+}  // namespace
+
+std::vector<Claim> compare_with_paper(const Measurements& m, const ScaleSettings& s) {
+    std::vector<Claim> out = claims_of(m, s);
+    if (m.per_packing.size() >= 2) take_over_packings(out, m, s);
+    for (auto& c : out) {
+        if (!c.over_packings && c.measured && c.note.empty())
+            c.note = "one packing: the interval is over samples within it, a lower bound";
+        default_relevance(c);
+        judge(c);
+    }
     return out;
 }
 

@@ -15,6 +15,7 @@ struct Samples {
     std::vector<double> G, ratio;
 };
 
+// G' of each γ' ≈ 0 slice over 0 <= γ <= limit, by shape.
 void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samples>& by_n) {
     for (const auto& sl : run.slices) {
         analysis::FoldedCurve c;
@@ -24,7 +25,12 @@ void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samp
             continue;  // a slice at sin θ = 0 never strains
         }
         if (c.ratio_p >= k_zero_first_gradient) continue;
-        const double G = initial_slope(c.gamma, c.sigma21, limit);
+        // A run that stops short of the window has no G' over it. The slice mean of γ at a
+        // γ' = 0 level is sinc(πn/M) of the peak, 1.1 % short at n = 8 on 96 slices: 5 % slack.
+        if (c.gamma.empty() || std::abs(c.gamma.back()) < 0.95 * limit) continue;
+        // Output strains land a hair off the multiples of their interval: 1 % of slack keeps the
+        // sample at the window's end in it.
+        const double G = initial_slope(c.gamma, c.sigma21, limit * 1.01);
         if (!std::isfinite(G)) continue;
         by_n[n].G.push_back(G);
         by_n[n].ratio.push_back(c.ratio_pp);
@@ -61,32 +67,62 @@ double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? NAN : v[v.size() / 2];
 }
-}  // namespace
 
-SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
-                                 const std::vector<PayloadData>& series_iii,
-                                 const ScaleSettings& s) {
+std::map<int, Samples> samples_by_shape(const std::vector<PayloadData>& series_ii,
+                                        const std::vector<PayloadData>& series_iii, double limit) {
     std::map<int, Samples> by_n;
-    for (const auto& r : series_ii) add_samples(r, 0, s.small_strain_limit, by_n);
-    for (const auto& r : series_iii)
-        add_samples(r, r.spec["loading"]["n"].get<int>(), s.small_strain_limit, by_n);
-    SmallStrain out;
-    out.windows = modulus_windows(series_ii, s);
-    std::vector<double> x, y;
+    for (const auto& r : series_ii) add_samples(r, 0, limit, by_n);
+    for (const auto& r : series_iii) add_samples(r, r.spec["loading"]["n"].get<int>(), limit, by_n);
+    return by_n;
+}
+
+std::vector<ModulusPoint> points_of(const std::map<int, Samples>& by_n) {
+    std::vector<ModulusPoint> out;
     for (const auto& [n, samples] : by_n) {
         ModulusPoint p;
         p.n = n;
         p.ratio_pp = n == 0 ? 0.0 : median(samples.ratio);
         p.G = estimate_of(samples.G);
-        out.points.push_back(p);
-        x.push_back(p.ratio_pp);
-        y.push_back(p.G.mean);
+        out.push_back(p);
     }
+    return out;
+}
+
+// G' ≈ G0 + B2 γ''/γ over the shapes' mean G'.
+std::optional<analysis::SmallStrainModuli> fit_points(const std::vector<ModulusPoint>& points,
+                                                      std::string& why_not) {
+    std::vector<double> x, y;
+    for (const auto& p : points) x.push_back(p.ratio_pp), y.push_back(p.G.mean);
     try {
-        out.fit = analysis::fit_small_strain_moduli(x, y);
-        out.spacing = analysis::microband_spacing(*out.fit);
+        return analysis::fit_small_strain_moduli(x, y);
     } catch (const analysis::FitError& e) {
-        out.why_not = e.what();
+        why_not = e.what();
+        return std::nullopt;
+    }
+}
+}  // namespace
+
+SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
+                                 const std::vector<PayloadData>& series_iii,
+                                 const ScaleSettings& s) {
+    SmallStrain out;
+    out.windows = modulus_windows(series_ii, s);
+    out.points = points_of(samples_by_shape(series_ii, series_iii, s.small_strain_limit));
+    out.fit = fit_points(out.points, out.why_not);
+    if (out.fit) {
+        try {
+            out.spacing = analysis::microband_spacing(*out.fit);
+        } catch (const analysis::FitError& e) {
+            out.why_not = e.what();
+        }
+    }
+    // The paper gives no window for G0 and G' falls fast with it: the fit at every window.
+    for (double f : kModulusWindowFactors) {
+        WindowFit w;
+        w.strain = f * s.small_strain_limit;
+        std::string why;
+        w.fit = fit_points(points_of(samples_by_shape(series_ii, series_iii, w.strain)), why);
+        if (w.fit) out.window_fits.push_back(w);
     }
     return out;
 }

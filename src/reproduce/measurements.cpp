@@ -1,6 +1,9 @@
 #include "reproduce/measurements.hpp"
 
 #include <cmath>
+#include <iterator>
+#include <map>
+#include <utility>
 
 #include "reproduce/measure_parts.hpp"
 
@@ -29,10 +32,36 @@ Estimate estimate_of(const std::vector<double>& values) {
     return e;
 }
 
-Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) {
-    Measurements m;
+namespace {
+// One packing's (or the pooled) payloads, by what reads them.
+struct RunSet {
     std::vector<PayloadData> ii, iii, iv, moduli_ii, moduli_iii;
     std::vector<std::filesystem::path> series_i;
+
+    void append(RunSet&& o) {
+        for (auto [to, from] : {std::pair{&ii, &o.ii},
+                                {&iii, &o.iii},
+                                {&iv, &o.iv},
+                                {&moduli_ii, &o.moduli_ii},
+                                {&moduli_iii, &o.moduli_iii}})
+            std::move(from->begin(), from->end(), std::back_inserter(*to));
+        series_i.insert(series_i.end(), o.series_i.begin(), o.series_i.end());
+    }
+};
+
+void measure_runs(const RunSet& r, const ScaleSettings& s, Measurements& m) {
+    m.series_i = measure_series_i(r.series_i, s);
+    m.series_ii = measure_series_ii(r.ii, s);
+    m.small_strain = measure_small_strain(r.moduli_ii, r.moduli_iii, s);
+    m.series_iii = measure_series_iii(r.iii, m.series_ii, s);
+    m.series_iii_local = measure_series_iii_local(r.iii, m.series_iii.edges_p);
+    m.series_iv = measure_series_iv(r.iv);
+}
+}  // namespace
+
+Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) {
+    Measurements m;
+    std::map<long long, RunSet> by_packing;
     for (std::size_t i = 0; i < plan.jobs.size() && i < outcomes.size(); ++i) {
         const auto& job = plan.jobs[i];
         if (!outcomes[i].ok) {
@@ -40,8 +69,9 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
             continue;
         }
         if (job.series_name == "assembly") continue;
+        RunSet& packing = by_packing[job.spec.value("seed", 0LL)];
         if (job.series_name == "I") {  // read by measure_series_i: void cells and profiles
-            series_i.push_back(outcomes[i].payload);
+            packing.series_i.push_back(outcomes[i].payload);
             continue;
         }
         try {
@@ -49,20 +79,26 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
             if (m.code_version.empty()) m.code_version = d.summary.value("code_version", "");
             const bool moduli = job.series_name == "moduli";
             const std::string series = job.spec["series"].get<std::string>();
-            (series == "II"    ? (moduli ? moduli_ii : ii)
-             : series == "III" ? (moduli ? moduli_iii : iii)
-                               : iv)
+            (series == "II"    ? (moduli ? packing.moduli_ii : packing.ii)
+             : series == "III" ? (moduli ? packing.moduli_iii : packing.iii)
+                               : packing.iv)
                 .push_back(std::move(d));
         } catch (const std::exception& e) {
             m.failed_jobs.push_back(job.name + ": unreadable payload: " + e.what());
         }
     }
-    m.series_i = measure_series_i(series_i, plan.settings);
-    m.series_ii = measure_series_ii(ii, plan.settings);
-    m.small_strain = measure_small_strain(moduli_ii, moduli_iii, plan.settings);
-    m.series_iii = measure_series_iii(iii, m.series_ii, plan.settings);
-    m.series_iii_local = measure_series_iii_local(iii, m.series_iii.edges_p);
-    m.series_iv = measure_series_iv(iv);
+    // Each packing on its own (the unit of replication: claims.cpp takes their spread), then
+    // all of them pooled (the tables and figures).
+    RunSet pooled;
+    if (by_packing.size() >= 2)
+        for (auto& [seed, runs] : by_packing) {
+            Measurements& p = m.per_packing.emplace_back();
+            p.code_version = m.code_version;
+            measure_runs(runs, plan.settings, p);
+            m.packing_seeds.push_back(seed);
+        }
+    for (auto& [seed, runs] : by_packing) pooled.append(std::move(runs));
+    measure_runs(pooled, plan.settings, m);
     return m;
 }
 

@@ -61,9 +61,16 @@ struct ModulusWindow {
     Estimate secant;  ///< σ21/p0 at the window's end over its strain
 };
 
+/// (G0, B2) fitted with G' taken over 0 <= γ <= strain (the shapes' runs reaching it).
+struct WindowFit {
+    double strain = 0.0;
+    std::optional<analysis::SmallStrainModuli> fit;
+};
+
 struct SmallStrain {
     std::vector<ModulusPoint> points;
     std::vector<ModulusWindow> windows;  ///< Series II, from its moduli runs
+    std::vector<WindowFit> window_fits;  ///< at each of kModulusWindowFactors that the runs reach
     std::optional<analysis::SmallStrainModuli> fit;
     std::optional<analysis::MicrobandSpacing> spacing;
     std::string why_not;  ///< why fit or spacing is missing
@@ -151,6 +158,11 @@ struct Measurements {
     SeriesIV series_iv;
     std::string code_version;
     std::vector<std::string> failed_jobs;  ///< "name: error"
+    /// With two or more packings: the same measurements from each packing's runs alone, in the
+    /// order of packing_seeds. The packing is the unit of replication: every interval of the
+    /// claims is taken over these (claims.hpp).
+    std::vector<Measurements> per_packing;
+    std::vector<long long> packing_seeds;
 };
 
 Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes);

@@ -69,13 +69,53 @@ std::string samples_cell(const Claim& c) {
     return cell(s);
 }
 
+// The smallest difference from the paper's value the interval can detect, and the one that matters.
+std::string resolution_cell(const Claim& c) {
+    if (!c.measured || !std::isfinite(c.detectable)) return "—";
+    std::string out = "±";
+    out += num(c.detectable, "%.2g");
+    if (std::isfinite(c.relevant)) {
+        out += " (matters: ";
+        out += num(c.relevant, "%.2g");
+        out += ")";
+    }
+    return out;
+}
+
 void claims_table(std::ostream& o, const std::vector<Claim>& claims) {
-    o << "| Statement | Paper | Ours (mean ± s.e.) | 95 % interval | Samples | Verdict |\n"
-      << "|---|---|---|---|---|---|\n";
+    o << "| Statement | Paper | Ours (mean ± s.e.) | 95 % interval | Detectable difference | "
+         "Samples | Verdict |\n"
+      << "|---|---|---|---|---|---|---|\n";
     for (const auto& c : claims)
         o << "| " << cell(c.quantity + (c.where.empty() ? "" : " — " + c.where)) << " | "
           << paper_cell(c) << " | " << ours_cell(c) << " | " << interval_cell(c) << " | "
-          << samples_cell(c) << " | **" << to_string(c.verdict) << "** |\n";
+          << resolution_cell(c) << " | " << samples_cell(c) << " | **" << to_string(c.verdict)
+          << "** |\n";
+}
+
+// (G0, B2) with G' over each window: the paper names none, and G' falls fast with it.
+void window_fits_table(std::ostream& o, const Measurements& m) {
+    const auto& pooled = m.small_strain.window_fits;
+    if (pooled.empty()) return;
+    o << "\n(G0, B2) with each shape's G' taken over 0 ≤ γ ≤ the window"
+      << (m.per_packing.size() >= 2 ? "; mean ± s.e. over the packings, each fitted alone"
+                                    : "; the fit's own errors (one packing)")
+      << ":\n\n| window γ | G0 (p0) | B2 (D50² p0) | λ (D50) |\n|---|---|---|---|\n";
+    for (const auto& w : pooled) {
+        std::vector<double> g0, b2;
+        for (const auto& p : m.per_packing)
+            for (const auto& f : p.small_strain.window_fits)
+                if (f.fit && std::abs(f.strain - w.strain) <= 1e-9 * w.strain)
+                    g0.push_back(f.fit->G0()), b2.push_back(f.fit->B2());
+        Estimate G0 = estimate_of(g0), B2 = estimate_of(b2);
+        if (g0.size() < 2) {
+            G0 = {w.fit->G0(), w.fit->fit.se_a, w.fit->fit.n};
+            B2 = {w.fit->B2(), w.fit->fit.se_b, w.fit->fit.n};
+        }
+        const double lambda = B2.mean > 0 ? 2 * M_PI * std::sqrt(B2.mean / G0.mean) : NAN;
+        o << "| " << num(w.strain) << " | " << estimate_cell(G0) << " | " << estimate_cell(B2)
+          << " | " << num(lambda) << " |\n";
+    }
 }
 
 // Series II's modulus over strain windows: the paper's G0 names no window, and the modulus falls
@@ -163,10 +203,16 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
         o << "\n";
     }
     o << "## The paper's statements and ours\n\n"
-      << "Verdict: **agrees** when our 95 % interval (mean ± t·s.e., Student t with the samples' "
-         "degrees of freedom, or the fit's own t) overlaps the paper's value or range, "
-         "**disagrees** otherwise; a value resting on fewer than two samples, or not produced by "
-         "this campaign, is **not measured at this scale**. Units: stresses p0, lengths D50.\n\n";
+      << "Verdict: **agrees** when our 95 % interval overlaps the paper's value or range and is "
+         "narrow enough to have disagreed: its half-width t·s.e. (the detectable difference, the "
+         "smallest distance from the paper's value it would exclude) is at most the difference "
+         "that matters (a fourth of the paper's value or half its range, unless the row says "
+         "otherwise); **inconclusive** when it overlaps but is wider; **disagrees** when it "
+         "misses. The packing is the unit of replication: with two or more packings every row "
+         "is measured on each packing alone and the interval is Student's t over the packings "
+         "(packings − 1 degrees of freedom), whatever the number of slices, shapes or increments "
+         "within each. A value resting on fewer than two samples, or not produced by this "
+         "campaign, is **not measured at this scale**. Units: stresses p0, lengths D50.\n\n";
     claims_table(o, claims);
     o << "\n## Small-strain moduli G' per shape\n\n"
       << "| n | γ''D50²/γ | G'/p0 (mean ± s.e. (samples)) |\n|---|---|---|\n";
@@ -182,6 +228,7 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
         o << "\nNo fit: " << m.small_strain.why_not << "\n";
     }
     modulus_windows_table(o, m.small_strain.windows);
+    window_fits_table(o, m);
     o << "\n## Table 2 per γo (Series IV, " << m.series_iv.increments << " increments)\n\n"
       << "Each cell: mean ± s.e. (samples). G in p0, B1 in D50 p0, B2 in D50² p0. An increment "
          "whose reading levels stop straining (dγ = 0: conditions 2, 3) has the relaxation its "
@@ -193,15 +240,19 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
       << " increments), is read as measured. Series II's slope is the least-squares slope of each "
          "run's σ21/p0 over γo ± "
       << num(k_stage_slope_half_width) << ", the curve G^ep,+ should follow.\n\n"
+      << "B1 (±0.4) subtract condition 1's G^ep± dγ; B1 (±0.4, control) subtract the uniform "
+         "control of the same seed, γo and condition (its dγ alone over its duration; "
+      << m.series_iv.uniform_controls << " controls).\n\n"
       << "| γo | G^ep,+ | Series II slope | G^ep,− | B1 (dγ = 0) | B1 (+0.4) | B1 (−0.4) | "
-         "B2^ep,+ | B2^ep,− |\n"
-      << "|---|---|---|---|---|---|---|---|---|\n";
+         "B1 (+0.4, control) | B1 (−0.4, control) | B2^ep,+ | B2^ep,− |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& r : m.series_iv.rows) {
         const Estimate* slope = stage_slope_at(m.series_ii, r.gamma_o);
         o << "| " << num(r.gamma_o) << " | " << estimate_cell(r.G_plus) << " | "
           << (slope ? estimate_cell(*slope) : std::string("—")) << " | " << estimate_cell(r.G_minus)
           << " | " << estimate_cell(r.B1_zero) << " | " << estimate_cell(r.B1_plus) << " | "
-          << estimate_cell(r.B1_minus) << " | " << estimate_cell(r.B2_plus) << " | "
+          << estimate_cell(r.B1_minus) << " | " << estimate_cell(r.B1_plus_control) << " | "
+          << estimate_cell(r.B1_minus_control) << " | " << estimate_cell(r.B2_plus) << " | "
           << estimate_cell(r.B2_minus) << " |\n";
     }
     if (!m.series_iv.why_not.empty()) o << "\n" << m.series_iv.why_not << "\n";
@@ -226,8 +277,9 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
           << " disks instead of 10,020; its height l2 is shorter, so a shape n gives a larger "
              "|γ''/γ| = (2πn/l2)² than the paper's n (see the G' table for the ratios reached; "
              "the paper's range is 0 to −0.140).\n";
-    o << "- Samples are the slices of each run; slices of one run share its packing, so their "
-         "standard errors are lower bounds when the seeds are few.\n"
+    o << "- The tables below the claims pool every packing's samples (slices, increments), whose "
+         "standard errors are lower bounds: samples of one packing are not independent. The "
+         "claims' intervals are over packings.\n"
       << "- Series IV reads each increment at its condition's reading levels and takes the "
          "increment the "
          "schedule imposed (as `demlab analyze table2`); Table 2's single values are compared with "

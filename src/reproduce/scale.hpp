@@ -63,7 +63,7 @@ struct ScaleSettings {
 
 /// The strain windows of Series II's modulus table (SmallStrain::windows), as multiples of
 /// small_strain_limit; the Series II moduli runs go to the largest.
-inline constexpr double kModulusWindowFactors[] = {0.2, 0.4, 1.0, 2.0, 4.0};
+inline constexpr double kModulusWindowFactors[] = {0.2, 0.4, 1.0, 2.0, 3.0, 4.0};
 
 ScaleSettings settings_for(Scale s);
 

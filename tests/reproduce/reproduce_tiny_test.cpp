@@ -298,3 +298,43 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
             << j.name;
     }
 }
+
+// The packing is the unit of replication: with several packings a row's interval is Student's t
+// over the packings' own values, however many slices each pooled, and a row whose interval is too
+// wide to have disagreed is inconclusive, not agreeing.
+TEST(ReproduceTiny, IntervalsAreOverPackingsAndTooWideOnesAreInconclusive) {
+    const auto with_rates = [](std::vector<double> rates) {
+        Measurements m;
+        m.series_ii.runs = static_cast<int>(rates.size());
+        m.series_ii.max_dilation_rate = {0.31, 1e-5, 300};  // pooled: many correlated samples
+        for (double r : rates) {
+            Measurements& p = m.per_packing.emplace_back();
+            p.series_ii.runs = 1;
+            p.series_ii.max_dilation_rate = {r, 0.0, 1};
+            m.packing_seeds.push_back(static_cast<long long>(m.packing_seeds.size() + 1));
+        }
+        const auto claims = compare_with_paper(m, settings_for(Scale::full));
+        const auto it = std::find_if(claims.begin(), claims.end(), [](const Claim& c) {
+            return c.quantity.starts_with("largest dilation rate");
+        });
+        EXPECT_NE(it, claims.end());
+        return *it;
+    };
+    const Claim narrow = with_rates({0.30, 0.31, 0.32});
+    EXPECT_TRUE(narrow.over_packings);
+    EXPECT_EQ(narrow.samples, 3);
+    EXPECT_NEAR(narrow.value, 0.31, 1e-12);
+    EXPECT_NEAR(narrow.standard_error, 0.01 / std::sqrt(3.0), 1e-12);
+    EXPECT_NEAR(narrow.t_critical, 4.302652729911275, 1e-6);  // t(0.975, 2), not the pooled 300
+    EXPECT_NEAR(narrow.detectable, narrow.t_critical * narrow.standard_error, 1e-12);
+    EXPECT_NEAR(narrow.relevant, 0.075, 1e-12);  // a fourth of the paper's 0.30
+    EXPECT_EQ(narrow.verdict, Verdict::agrees);
+    // Mean 0.31 again, but ±0.43 at 95 %: it would "agree" with 0.7 as well.
+    const Claim wide = with_rates({0.11, 0.31, 0.51});
+    EXPECT_GT(wide.detectable, wide.relevant);
+    EXPECT_EQ(wide.verdict, Verdict::inconclusive);
+    // Measured on one packing only: no interval over packings.
+    const Claim one = with_rates({0.31, NAN});
+    EXPECT_FALSE(one.measured);
+    EXPECT_EQ(one.verdict, Verdict::not_measured);
+}

@@ -62,8 +62,10 @@ TEST(Canonical, DefaultsFollowSeriesAndCondition) {
     c = iv(2);
     EXPECT_EQ(c.at(ptr("/loading/increment")), (json{{"hold", false}, {"size", 1e-3}}));
     c = iv(5);
-    EXPECT_EQ(c.at(ptr("/loading/increment")),
-              (json{{"gradient_ratio", 0.4}, {"hold", false}, {"size", 1e-3}}));
+    EXPECT_EQ(
+        c.at(ptr("/loading/increment")),
+        (json{
+            {"gradient_ratio", 0.4}, {"hold", false}, {"size", 1e-3}, {"uniform_control", false}}));
 }
 
 TEST(Canonical, AccuracyLeavesRateTimeStepAndDampingToTheRunner) {
