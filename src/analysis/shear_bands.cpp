@@ -51,6 +51,46 @@ std::size_t row_near(const std::vector<double>& mean, double g) {
 
 }  // namespace
 
+CumulativeBand cumulative_band(const StrainProfiles& p, double at_gamma, double near,
+                               double search) {
+    validate(p, BandOptions{});
+    if (!(search > 0.0)) throw std::invalid_argument("search must be > 0");
+    if (!(at_gamma > 0.0) || at_gamma > 1.01 * p.mean_gamma.back())
+        throw std::invalid_argument("at_gamma " + std::to_string(at_gamma) +
+                                    " is outside the profiles' mean strains (0, " +
+                                    std::to_string(p.mean_gamma.back()) + "]");
+    const std::size_t row = row_near(p.mean_gamma, at_gamma);
+    const auto m = static_cast<int>(p.x2.size());
+    CumulativeBand b;
+    b.gamma_mean = p.mean_gamma[row];
+    std::vector<double> q(p.gamma[row]);
+    for (double& v : q) v /= b.gamma_mean;
+    std::vector<double> sorted(q);
+    std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.end());
+    b.baseline = sorted[static_cast<std::size_t>(m / 2)];
+    int top = -1;
+    for (int k = 0; k < m; ++k)
+        if (periodic_distance(p.x2[static_cast<std::size_t>(k)], near, p.l2) <= search &&
+            (top < 0 || q[static_cast<std::size_t>(k)] > q[static_cast<std::size_t>(top)]))
+            top = k;
+    if (top < 0) top = static_cast<int>(std::max_element(q.begin(), q.end()) - q.begin());
+    b.position = p.x2[static_cast<std::size_t>(top)];
+    b.peak = q[static_cast<std::size_t>(top)];
+    const double half = b.baseline + 0.5 * (b.peak - b.baseline), h = p.l2 / m;
+    const auto at = [&](int k) { return q[static_cast<std::size_t>(((k % m) + m) % m)]; };
+    // Walk out from the peak each way to the first slice below half height; interpolate.
+    double width = 0.0;
+    for (int dir : {-1, 1}) {
+        int k = top, steps = 0;
+        while (at(k + dir) >= half && steps < m) k += dir, ++steps;
+        const double inner = at(k), outer = at(k + dir);
+        const double frac = inner > outer ? (inner - half) / (inner - outer) : 0.0;
+        width += (steps + frac) * h;
+    }
+    b.thickness = std::min(width, p.l2);
+    return b;
+}
+
 std::vector<Band> bands_of(const std::vector<double>& r, double l2, double threshold) {
     const auto m = static_cast<int>(r.size());
     const double h = l2 / m;

@@ -67,6 +67,24 @@ BandAnalysis find_bands(const StrainProfiles& profiles, const BandOptions& optio
 /// The bands of one increment profile r (slices of height l2 / r.size()).
 std::vector<Band> bands_of(const std::vector<double>& ratio, double l2, double threshold);
 
+/// The band as the paper measures it (§4.1, Fig. displacements_250b): in the cumulative shear
+/// profile q(x2) = γ(x2)/γ̄ of the row at mean strain `at_gamma` (strains relative to the
+/// undeformed assembly), the peak of q within `search` D50 (periodic) of `near`, and the full
+/// width at half of its height above the cell's median q (interpolated between slice centres).
+/// Old bands that are no longer active stay in q as residual humps beside it.
+struct CumulativeBand {
+    double gamma_mean = 0.0;  ///< γ̄ of the row used
+    double position = 0.0;    ///< D50, the peak's slice centre
+    double peak = 0.0;        ///< q at the peak
+    double baseline = 0.0;    ///< median q
+    double thickness = 0.0;   ///< D50
+};
+
+/// Throws std::invalid_argument as find_bands does for bad profiles, and naming `at_gamma` when
+/// it is beyond the last row by more than 1 %, or `search` when it is not > 0.
+CumulativeBand cumulative_band(const StrainProfiles& profiles, double at_gamma, double near,
+                               double search);
+
 /// One point of a phase-plane loop: strains relative to the reference row.
 struct LoopPoint {
     double x2 = 0.0, dgamma = 0.0, dgamma_p = 0.0;

@@ -316,18 +316,27 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         Claim fr = from_estimate("area fraction of void cells shearing > 2× the mean, Series I",
                                  "§4.1, Fig. micro_bands", "shown, not stated", -inf, inf,
                                  i.fraction_above_2, per_snapshot);
-        Claim band = from_estimate("persistent shear band thickness, Series I (D50)",
-                                   "§4.1, Fig. displacements_250", "about 20 D50", 15.0, 25.0,
-                                   i.band_thickness,
-                                   std::to_string(i.band_thickness.n) + " of " +
-                                       std::to_string(i.runs) + " Series I runs");
+        Claim band = from_estimate(
+            "persistent shear band thickness in the cumulative γ(x2) at γ̄ = 2.5 %, Series I (D50)",
+            "§4.1, Fig. displacements_250", "about 20 D50", 15.0, 25.0, i.band_thickness_cumulative,
+            std::to_string(i.band_thickness_cumulative.n) + " of " + std::to_string(i.runs) +
+                " Series I runs");
+        Claim incremental = from_estimate(
+            "persistent shear band thickness in the last window's increment, Series I (D50)",
+            "§4.1", "not the paper's statistic", -inf, inf, i.band_thickness,
+            std::to_string(i.band_thickness.n) + " of " + std::to_string(i.runs) +
+                " Series I runs");
         sp.note = th.note = fr.note = i.why_not_microbands;
-        band.note = i.why_not_band;
+        band.note = incremental.note = i.why_not_band;
         if (band.note.empty())
             band.note =
-                "full width at half of the peak local/mean increment, in the last window; a band "
-                "cannot be thicker than a fraction of the cell height (the paper's: 134 D50)";
-        for (Claim* c : {&sp, &th, &fr, &band}) out.push_back(std::move(*c));
+                "full width at half height above the median of γ/γ̄ relative to γ = 0, about the "
+                "band active at the end; old bands stay in the profile beside it";
+        if (incremental.note.empty())
+            incremental.note =
+                "full width at half of the peak local/mean increment over the "
+                "last window, where the band is at its narrowest";
+        for (Claim* c : {&sp, &th, &fr, &band, &incremental}) out.push_back(std::move(*c));
     }
     {
         // Series III's local responses (§5.4–§5.6, measure_series_iii_local.cpp).

@@ -12,8 +12,13 @@ namespace demlab::reproduce {
 namespace {
 
 struct Samples {
-    std::vector<double> spacing, thickness, f2, f3, band, since;
+    std::vector<double> spacing, thickness, f2, f3, band, since, band_cumulative;
 };
+
+// §4.1: band C "has a thickness of about 20 D50" in the profile of γ relative to the undeformed
+// assembly at γ̄ = 2.5 % (Fig. displacements_250b).
+constexpr double k_band_profile_strain = 0.025;
+constexpr double k_band_search = 10.0;  // D50 about the persistent track's last position
 
 void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samples& out) {
     for (const auto& snap : read_void_cells(path)) {
@@ -37,6 +42,11 @@ void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samp
     if (best) {
         out.band.push_back(best->thicknesses.back());
         out.since.push_back(best->persistent_since);
+        if (p.mean_gamma.back() >= k_band_profile_strain)
+            out.band_cumulative.push_back(analysis::cumulative_band(p, k_band_profile_strain,
+                                                                    best->positions.back(),
+                                                                    k_band_search)
+                                              .thickness);
     }
 }
 
@@ -59,6 +69,7 @@ SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const S
     out.fraction_above_2 = estimate_of(x.f2);
     out.fraction_above_3 = estimate_of(x.f3);
     out.band_thickness = estimate_of(x.band);
+    out.band_thickness_cumulative = estimate_of(x.band_cumulative);
     out.persistent_since = estimate_of(x.since);
     if (runs.empty()) {
         out.why_not_microbands = out.why_not_band = "no Series I run at this scale";

@@ -145,6 +145,8 @@ struct SeriesI {
     Estimate microband_spacing, microband_thickness;  ///< D50, along x2
     Estimate fraction_above_2, fraction_above_3;      ///< area fractions of |L12/γ̇| > 2, > 3
     Estimate band_thickness;                          ///< D50, the persistent band's last window
+    /// D50, the persistent band in the cumulative γ(x2)/γ̄ at γ̄ = 2.5 % (the paper's statistic)
+    Estimate band_thickness_cumulative;
     Estimate persistent_since;                        ///< γ̄ where it became persistent
     std::string why_not_microbands, why_not_band;
 };

@@ -113,6 +113,29 @@ TEST(ShearBands, PhaseLoopOfABand) {
     EXPECT_NEAR(loop.front().dgamma, loop.back().dgamma, 0.05 * peak);  // back to the far field
 }
 
+// The paper's statistic: the width of the band in the cumulative profile at a given mean strain,
+// with a residual hump of an old band beside it and the band across the seam.
+TEST(ShearBands, CumulativeBandThicknessIsTheFullWidthAtHalfHeightAboveTheMedian) {
+    const double sigma = 20.0 / 2.354820045;  // FWHM 20 D50
+    for (double centre : {40.0, 2.0}) {
+        SCOPED_TRACE("centre " + std::to_string(centre));
+        const auto p = accumulate(60, 5e-4, [&](double x2, double g) {
+            const double old = g < 0.01 ? 3.0 * gauss(x2, centre + 50.0, 3.0) : 0.0;
+            return 0.2 + old + (g >= 0.01 ? 4.0 * gauss(x2, centre, sigma) : 0.0);
+        });
+        const CumulativeBand b = cumulative_band(p, 0.025, centre + 3.0, 10.0);
+        EXPECT_NEAR(b.gamma_mean, 0.025, 1e-12);
+        EXPECT_NEAR(std::remainder(b.position - centre, kL2), 0.0, 0.5 * kL2 / kSlices + 1e-9);
+        // The baseline sits above 0.2's share, so the width is that of the Gaussian at a level a
+        // little above half its height: between 0.9 and 1 of 20.
+        EXPECT_GT(b.thickness, 18.0);
+        EXPECT_LT(b.thickness, 20.5);
+        EXPECT_GT(b.peak, 2.0 * b.baseline);
+    }
+    const auto p = accumulate(10, 5e-4, [](double, double) { return 1.0; });
+    EXPECT_THROW(cumulative_band(p, 0.025, 0.0, 10.0), std::invalid_argument);  // beyond the rows
+}
+
 TEST(ShearBands, BadInputIsRefused) {
     auto p = accumulate(5, 5e-4, [](double, double) { return 1.0; });
     EXPECT_TRUE(find_bands(p).tracks.empty());
