@@ -57,7 +57,7 @@ add_library(demlab_server_core STATIC
   common/sha256.cpp common/util.cpp common/log.cpp
   ops/backup.cpp ops/retention.cpp
   catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog.cpp
-  jobs/spec_gateway.cpp jobs/job_runner.cpp jobs/worker_pool.cpp
+  jobs/spec_gateway.cpp jobs/job_runner.cpp jobs/worker_pool.cpp jobs/crash_record.cpp
   jobs/run_files.cpp jobs/slurm_cli.cpp jobs/slurm_job_files.cpp jobs/slurm_executor.cpp
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp

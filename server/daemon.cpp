@@ -14,6 +14,7 @@
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "jobs/crash_record.hpp"
 #include "ops/backup.hpp"
 #include "ops/retention.hpp"
 
@@ -169,7 +170,9 @@ int run_daemon(DaemonConfig cfg) {
     }
     if (!on_slurm) {
         // Threads: every running attempt of an older boot died with it.
-        auto rep = cat.recover(boot_id, cfg.workers.max_attempts);
+        auto rep = cat.recover(boot_id, cfg.workers.max_attempts,
+                               jobs::read_crash_record(cfg.data_dir, /*clear=*/false));
+        jobs::read_crash_record(cfg.data_dir, /*clear=*/true);  // charged now
         if (rep.requeued + rep.cancelled + rep.failed > 0) {
             log::warn(
                 "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},
@@ -190,6 +193,7 @@ int run_daemon(DaemonConfig cfg) {
         }
     }
 
+    jobs::install_crash_record(cfg.data_dir);
     std::unique_ptr<jobs::JobRunner> runner;
     if (on_slurm) {
         // The nodes run the physics (`demlab run`); this process only follows them.

@@ -129,6 +129,8 @@ int main(int argc, char** argv) {
     app.add_option("--fake-step-ms", cfg.fake.step_ms, "fake runner: milliseconds per step")
         ->check(CLI::Range(0, 60000))
         ->capture_default_str();
+    app.add_option("--fake-fault-label", cfg.fake.fault_label,
+                   "fake runner: jobs with this label fault their worker (crash-budget tests)");
 
     // --- executor: where jobs run (docs/cluster.md) ---
     app.add_option("--executor", cfg.executor,

@@ -103,6 +103,15 @@ void close_attempt(Db& db, const std::string& id, int attempt, const std::string
         .run();
 }
 
+// Attempts that the job itself used up: system errors and worker faults, not stops.
+int charged_attempts(Db& db, const std::string& id) {
+    auto s =
+        db.prepare(std::string("SELECT count(*) FROM attempts WHERE job_id=? AND outcome IN ") +
+                   k_charged_outcomes);
+    s.bind(1, id);
+    return s.step() ? static_cast<int>(s.i64(0)) : 0;
+}
+
 // True if `attempt` is the job's current attempt and it is still active (the fence).
 bool fenced_ok(Db& db, const std::string& id, int attempt) {
     auto s = db.prepare("SELECT attempts, state FROM jobs WHERE id=?");
@@ -481,7 +490,7 @@ bool Catalog::finish_failure(const std::string& id, int attempt, const std::stri
         close_attempt(db, id, attempt, "failed", code);
         auto st = job_state(db, id);
         bool cancel_pending = st && *st == "cancelling";
-        if (retry && attempt < max_attempts && !cancel_pending) {
+        if (retry && charged_attempts(db, id) < max_attempts && !cancel_pending) {
             db.prepare(
                   "UPDATE jobs SET state='queued', error_code=?, error_kind=?, "
                   "error_message=?, updated_at=?, revision=revision+1 WHERE id=?")
@@ -577,6 +586,11 @@ void Catalog::flag_integrity(const std::string& id) {
 }
 
 RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
+    return recover(boot_id, max_attempts, std::set<std::string>{});
+}
+
+RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts,
+                                const std::set<std::string>& crashed) {
     return writer_.run([&](Db& db) {
         RecoveryReport rep;
         std::int64_t now = now_ms();
@@ -593,13 +607,15 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
         for (const auto& r : rows) {
             // Only one daemon holds the data directory (lock file), so every active attempt
             // from another boot belongs to a dead process: its lease is void now.
+            const bool faulted = crashed.contains(r.id);
             db.prepare(
-                  "UPDATE attempts SET ended_at=?, outcome='lost', error_code="
+                  "UPDATE attempts SET ended_at=?, outcome=?, error_code="
                   "'demlab.system.007' WHERE job_id=? AND ended_at IS NULL AND "
                   "boot_id<>?")
                 .bind(1, now)
-                .bind(2, r.id)
-                .bind(3, boot_id)
+                .bind(2, faulted ? "crashed" : "lost")
+                .bind(3, r.id)
+                .bind(4, boot_id)
                 .run();
             if (r.state == "cancelling") {
                 db.prepare(
@@ -611,11 +627,12 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
                     .run();
                 state_event(db, r.id, "cancelled", {{"reason", "cancel recorded before restart"}});
                 ++rep.cancelled;
-            } else if (r.attempts >= max_attempts) {
+            } else if (faulted && charged_attempts(db, r.id) >= max_attempts) {
                 db.prepare(
                       "UPDATE jobs SET state='failed', error_code='demlab.system.007',"
-                      " error_kind='system', error_message='the daemon stopped during every "
-                      "attempt', finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
+                      " error_kind='system', error_message='the worker running this job "
+                      "faulted, or failed with a system error, on every attempt', finished_at=?, "
+                      "updated_at=?, revision=revision+1 WHERE id=?")
                     .bind(1, now)
                     .bind(2, now)
                     .bind(3, r.id)

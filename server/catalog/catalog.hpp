@@ -69,6 +69,10 @@ struct RecoveryReport {
     int requeued = 0, cancelled = 0, failed = 0;
 };
 
+/// Attempt outcomes that count against a job's crash budget (max_attempts): a system error
+/// while the daemon stayed up, or a fault of the worker running it.
+inline constexpr const char* k_charged_outcomes = "('failed','crashed')";
+
 class Catalog {
   public:
     Catalog(const std::filesystem::path& db_file, WriterOptions options);
@@ -101,6 +105,13 @@ class Catalog {
     std::vector<std::string> cancelling_job_ids();
     void flag_integrity(const std::string& id);
     /// Startup reconciliation of work left by an earlier boot (see docs/api.md, "Recovery").
+    /// Attempts the stop cut short are 'lost' and cost the job nothing (a kill -9, a power cut
+    /// or a drain is the daemon's, not the job's), except those of `crashed` jobs, whose worker
+    /// faulted (server/jobs/crash_record): they are 'crashed' and count against max_attempts
+    /// with the attempts that failed with a system error.
+    RecoveryReport recover(const std::string& boot_id, int max_attempts,
+                           const std::set<std::string>& crashed);
+    /// recover() after a stop no worker fault caused.
     RecoveryReport recover(const std::string& boot_id, int max_attempts);
 
     // --- pins and retention ---

@@ -1,6 +1,7 @@
 #include "jobs/job_runner.hpp"
 
 #include <chrono>
+#include <csignal>
 #include <fstream>
 #include <stdexcept>
 #include <thread>
@@ -51,6 +52,8 @@ class FakeRunner final : public JobRunner {
                 throw run::Cancelled();
             }
             std::this_thread::sleep_for(std::chrono::milliseconds(o_.step_ms));
+            if (step == 2 && !o_.fault_label.empty() && spec.value("label", "") == o_.fault_label)
+                std::raise(SIGSEGV);
             run::Progress p;
             p.step = step + 1;
             p.planned_steps = o_.steps;

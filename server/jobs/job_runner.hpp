@@ -30,6 +30,9 @@ std::unique_ptr<JobRunner> make_real_runner();
 struct FakeRunnerOptions {
     int steps = 20;    ///< steps per job
     int step_ms = 50;  ///< sleep per step
+    /// A job whose spec has this label faults its worker thread (SIGSEGV) at its third step:
+    /// the crash-budget tests' poison job. Empty: none.
+    std::string fault_label;
 };
 std::unique_ptr<JobRunner> make_fake_runner(FakeRunnerOptions options);
 

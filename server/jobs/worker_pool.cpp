@@ -7,6 +7,7 @@
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "jobs/crash_record.hpp"
 
 namespace demlab::server::jobs {
 
@@ -153,6 +154,11 @@ void WorkerPool::run_one(catalog::Claim claim) {
               {{"attempt", claim.attempt}, {"owner", claim.job.owner}});
     std::string final_state;
     auto spec = nlohmann::json::parse(claim.job.spec);
+    const CrashScope crash_scope(claim.job.id);  // a fault in this thread is this job's
+    const auto requeued = [&] {
+        const auto j = catalog_.get_job(claim.job.id);
+        return j && j->state == "queued";
+    };
     try {
         run::Result res = runner_.execute(spec, opt, control);
         catalog::ResultRow row;
@@ -199,16 +205,15 @@ void WorkerPool::run_one(catalog::Claim claim) {
         catalog_.finish_failure(claim.job.id, claim.attempt, e.code(), system ? "system" : "user",
                                 e.what(), system, options_.max_attempts);
         final_state = "failed";
-        bool retried = system && claim.attempt < options_.max_attempts;
         log::write(system ? log::Level::error : log::Level::warn,
-                   retried ? "job.retry" : "job.failed", e.what(), claim.job.id, e.code(),
+                   requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id, e.code(),
                    {{"attempt", claim.attempt}, {"kind", system ? "system" : "user"}});
     } catch (const std::exception& e) {
         catalog_.finish_failure(claim.job.id, claim.attempt, codes::internal, "system", e.what(),
                                 true, options_.max_attempts);
         final_state = "failed";
-        log::error(claim.attempt < options_.max_attempts ? "job.retry" : "job.failed", e.what(),
-                   claim.job.id, codes::internal, {{"attempt", claim.attempt}, {"kind", "system"}});
+        log::error(requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id, codes::internal,
+                   {{"attempt", claim.attempt}, {"kind", "system"}});
     }
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
     std::lock_guard lk(mu_);

@@ -172,6 +172,13 @@ bool Daemon::start(int timeout_ms) {
 int Daemon::terminate(int timeout_ms) {
     if (pid_ <= 0) return -1;
     ::kill(pid_, SIGTERM);
+    const int st = wait_exit(timeout_ms);
+    if (st < 0) kill9();
+    return st;
+}
+
+int Daemon::wait_exit(int timeout_ms) {
+    if (pid_ <= 0) return -1;
     auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
     while (std::chrono::steady_clock::now() < deadline) {
         int st = 0;
@@ -181,7 +188,6 @@ int Daemon::terminate(int timeout_ms) {
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    kill9();
     return -1;
 }
 

@@ -47,6 +47,9 @@ class Daemon {
     int terminate(int timeout_ms = 30000);
     /// SIGKILL and reap.
     void kill9();
+    /// Waits for the daemon to exit by itself (a crash); its exit status as terminate() gives
+    /// it, or -1 when it is still running at the timeout.
+    int wait_exit(int timeout_ms);
     bool running() const { return pid_ > 0; }
     std::uint16_t port() const { return port_; }
     std::string log() const;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -364,6 +365,59 @@ TEST(ServiceCore, CancelSurvivesKillBeforeTheWorkerNoticed) {
     auto j = http(dm2.port(), "GET", "/v1/jobs/" + a).json();
     EXPECT_EQ(j["state"], "cancelled");
     EXPECT_FALSE(std::filesystem::exists(d.path() / "payloads" / (a + ".h5")));
+}
+
+// A kill -9 is the daemon's stop, not the jobs': a storm of them, more than --max-attempts while
+// a job runs, fails no job (each resumes from its checkpoint).
+TEST(ServiceCore, KillStormFailsNoJob) {
+    TempDir d;
+    std::vector<std::string> args = fake(20, 60, 2);
+    args.insert(args.end(), {"--max-attempts", "2"});
+    std::vector<std::string> ids;
+    std::mt19937 rng(7);
+    for (int kill = 0; kill < 8; ++kill) {
+        Daemon dm(d.path(), args);
+        ASSERT_TRUE(dm.start()) << dm.log();
+        if (kill == 0)
+            for (int i = 0; i < 6; ++i) ids.push_back(submit(dm.port(), tiny_spec(100 + i)));
+        std::this_thread::sleep_for(std::chrono::milliseconds(150 + rng() % 400));
+        dm.kill9();
+    }
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    int most_attempts = 0;
+    for (const auto& id : ids) {
+        EXPECT_EQ(wait_state(dm.port(), id, {"succeeded", "failed"}, 60000), "succeeded")
+            << dm.log();
+        most_attempts = std::max(
+            most_attempts, http(dm.port(), "GET", "/v1/jobs/" + id).json()["attempts"].get<int>());
+    }
+    EXPECT_GT(most_attempts, 2) << "no job was interrupted more often than --max-attempts";
+}
+
+// A job that faults its worker takes the daemon down with it; the next boot charges that job
+// (and only it) from the crash record, and after --max-attempts faults it fails for good while
+// the job beside it, interrupted by the same crashes, succeeds.
+TEST(ServiceCore, AFaultingJobUsesUpItsAttemptsAndNoOtherJobs) {
+    TempDir d;
+    std::vector<std::string> args = fake(10, 50, 2);
+    args.insert(args.end(), {"--max-attempts", "2", "--fake-fault-label", "poison"});
+    nlohmann::json poison = tiny_spec(1);
+    poison["label"] = "poison";
+    std::string bad, good;
+    for (int boot = 0; boot < 2; ++boot) {
+        Daemon dm(d.path(), args);
+        ASSERT_TRUE(dm.start()) << dm.log();
+        if (boot == 0) good = submit(dm.port(), tiny_spec(2)), bad = submit(dm.port(), poison);
+        EXPECT_GE(dm.wait_exit(30000), 0) << "the poison job did not fault the daemon";
+    }
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const auto j = http(dm.port(), "GET", "/v1/jobs/" + bad).json();
+    EXPECT_EQ(j["state"], "failed") << j.dump();
+    EXPECT_EQ(j["error"]["code"], "demlab.system.007") << j.dump();
+    EXPECT_EQ(wait_state(dm.port(), good, {"succeeded", "failed"}, 30000), "succeeded");
+    EXPECT_FALSE(std::filesystem::exists(d.path() / "crashed-jobs"));  // charged, then cleared
 }
 
 TEST(ServiceCore, KillDuringRunResumesAndEqualsUninterruptedRun) {

@@ -131,7 +131,7 @@ TEST(Catalog, QueuedCountsFollowEveryStateChange) {
     expect_queued_counts_match(c);
     while (auto cl = c.claim_next("boot2", 10000)) {
         catalog::ResultRow r;
-        r.payload_path = "p";
+        r.payload_path = std::string(1, 'p');  // not = "p": a false -Wrestrict in GCC 12
         r.payload_sha256 = "0";
         EXPECT_TRUE(c.finish_success(cl->job.id, cl->attempt, r));
         expect_queued_counts_match(c);
@@ -279,14 +279,60 @@ TEST(Catalog, RecoveryCancelsCancellingAndFailsAfterMaxAttempts) {
     ASSERT_TRUE(c.claim_next("boot1", 1000));
     ASSERT_TRUE(c.claim_next("boot1", 1000));
     EXPECT_EQ(c.request_cancel(a, "alice", false), catalog::CancelOutcome::cancelling);
+    // A restart costs the job nothing, however often; a fault of its worker is charged.
     auto rep = c.recover("boot2", /*max_attempts=*/1);
     EXPECT_EQ(rep.cancelled, 1);
-    EXPECT_EQ(rep.failed, 1);
+    EXPECT_EQ(rep.failed, 0);
+    EXPECT_EQ(rep.requeued, 1);
     EXPECT_EQ(c.get_job(a)->state, "cancelled");
+    EXPECT_EQ(c.get_job(b)->state, "queued");
+    ASSERT_TRUE(c.claim_next("boot2", 1000));
+    rep = c.recover("boot3", /*max_attempts=*/1, {b});
+    EXPECT_EQ(rep.failed, 1);
     auto jb = c.get_job(b);
     EXPECT_EQ(jb->state, "failed");
     EXPECT_EQ(jb->error_code, "demlab.system.007");
     EXPECT_EQ(jb->error_kind, "system");
+}
+
+// The crash budget counts what the job did (system errors, faults of its worker), never the
+// daemon's stops: kill -9 and drains between them are free.
+TEST(Catalog, OnlyTheJobsOwnFailuresUseUpItsAttempts) {
+    TempDir d;
+    catalog::Catalog c(d.path() / "c.sqlite", {});
+    const std::string id = submit(c, "alice", 1);
+    int boot = 0;
+    // Built with += : GCC 12 warns falsely (-Wrestrict) on "literal" + std::to_string(...).
+    const auto boot_id = [&] {
+        std::string b = "boot";
+        b += std::to_string(boot);
+        return b;
+    };
+    const auto restart = [&] {
+        ++boot;
+        c.recover(boot_id(), 2);
+    };
+    for (int i = 0; i < 5; ++i) {  // five kill -9 mid-run
+        ASSERT_TRUE(c.claim_next(boot_id(), 1000));
+        restart();
+        ASSERT_EQ(c.get_job(id)->state, "queued") << "restart " << i;
+    }
+    auto cl = c.claim_next(boot_id(), 1000);
+    ASSERT_TRUE(cl);
+    EXPECT_TRUE(c.requeue_interrupted(id, cl->attempt, "daemon shutdown"));  // a drain
+    cl = c.claim_next(boot_id(), 1000);
+    ASSERT_TRUE(cl);
+    c.finish_failure(id, cl->attempt, "demlab.system.002", "system", "disk", true, 2);
+    EXPECT_EQ(c.get_job(id)->state, "queued");  // first charged attempt of two
+    cl = c.claim_next(boot_id(), 1000);
+    ASSERT_TRUE(cl);
+    restart();  // and another restart in between
+    cl = c.claim_next(boot_id(), 1000);
+    ASSERT_TRUE(cl);
+    c.finish_failure(id, cl->attempt, "demlab.system.002", "system", "disk", true, 2);
+    const auto j = c.get_job(id);
+    EXPECT_EQ(j->state, "failed");
+    EXPECT_EQ(j->attempts, 9);
 }
 
 TEST(Catalog, CancelRules) {
