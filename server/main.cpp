@@ -68,6 +68,16 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_MAX_CONNECTIONS")
         ->check(CLI::Range(1, 100000))
         ->capture_default_str();
+    app.add_option("--max-connections-per-address", cfg.http.max_connections_per_address,
+                   "concurrent connections from one client address")
+        ->envname("DEMLAB_MAX_CONNECTIONS_PER_ADDRESS")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    app.add_option("--max-body-in-flight", cfg.http.max_body_bytes_in_flight,
+                   "bytes of request bodies received at once (503 above)")
+        ->envname("DEMLAB_MAX_BODY_IN_FLIGHT")
+        ->check(CLI::Range(std::size_t(1) << 20, std::size_t(1) << 36))
+        ->capture_default_str();
     app.add_option("--max-queued-per-user", cfg.service.max_queued_per_user, "queued jobs per user")
         ->envname("DEMLAB_MAX_QUEUED_PER_USER")
         ->check(CLI::Range(1, 10000000))

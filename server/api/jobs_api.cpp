@@ -16,6 +16,11 @@ using nlohmann::json;
 namespace {
 // Deepest nesting a request body may have: an experiment is ~4 levels deep, a campaign ~6.
 constexpr int kMaxBodyDepth = 64;
+// JSON values (objects, arrays, scalars) one request body may hold. An experiment has ~100 and a
+// campaign's sweep lists a few thousand; an imported packing is one string. Each parsed value
+// costs nlohmann ~50-250 bytes, so a 30 MiB body of [[],[],...] (10 million values) took the
+// daemon from 41 MB to 2.7 GB before this budget.
+constexpr std::size_t kMaxBodyValues = 100000;
 
 Response bad_param(const std::string& name, const std::string& value, const std::string& allowed) {
     return problem(400, codes::bad_parameter, "Invalid query parameter",
@@ -78,13 +83,22 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     // a double cannot hold (1e400 became inf and reached the catch-all 500).
     struct Refused {
         std::string why;
+        int status = 400;
     };
     try {
-        const json::parser_callback_t guard = [](int depth, json::parse_event_t event,
-                                                 json& parsed) {
+        std::size_t values = 0;
+        const json::parser_callback_t guard = [&values](int depth, json::parse_event_t event,
+                                                        json& parsed) {
             if (depth > kMaxBodyDepth)
                 throw Refused{"the request body nests deeper than " +
                               std::to_string(kMaxBodyDepth) + " levels"};
+            if ((event == json::parse_event_t::value ||
+                 event == json::parse_event_t::object_start ||
+                 event == json::parse_event_t::array_start) &&
+                ++values > kMaxBodyValues)
+                throw Refused{"the request body holds more than " + std::to_string(kMaxBodyValues) +
+                                  " JSON values",
+                              413};
             if (event == json::parse_event_t::value && parsed.is_number_float() &&
                 !std::isfinite(parsed.get<double>()))
                 throw Refused{
@@ -103,6 +117,9 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
                        "the request body holds a number outside the range of a double (about "
                        "±1.8e308)");
     } catch (const Refused& r) {
+        if (r.status == 413)
+            return problem(413, codes::body_too_large, "Request body too large", r.why,
+                           {{"limit_values", kMaxBodyValues}});
         return problem(400, codes::malformed_json, "Malformed JSON", r.why);
     }
     if (!body.is_object()) {

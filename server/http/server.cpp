@@ -6,7 +6,9 @@
 #include <boost/beast/http.hpp>
 #include <chrono>
 #include <cstdio>
+#include <mutex>
 #include <thread>
+#include <unordered_map>
 
 #include "api/codes.hpp"
 #include "api/problem.hpp"
@@ -29,6 +31,30 @@ struct Shared {
     asio::thread_pool handlers;
     std::atomic<int> connections{0};
     std::atomic<bool> stopping{false};
+    std::atomic<std::size_t> body_bytes{0};  ///< reserved by requests being received
+    std::mutex per_address_mu;
+    std::unordered_map<std::string, int> per_address;
+
+    /// Counts a connection from `address`; false (nothing counted) at its cap.
+    bool admit(const std::string& address) {
+        std::lock_guard lk(per_address_mu);
+        int& n = per_address[address];
+        if (n >= opt.max_connections_per_address) return false;
+        ++n;
+        return true;
+    }
+    void leave(const std::string& address) {
+        std::lock_guard lk(per_address_mu);
+        if (auto it = per_address.find(address); it != per_address.end() && --it->second <= 0)
+            per_address.erase(it);
+    }
+    bool reserve_body(std::size_t bytes) {
+        std::size_t now = body_bytes.load();
+        do {
+            if (now + bytes > opt.max_body_bytes_in_flight) return false;
+        } while (!body_bytes.compare_exchange_weak(now, now + bytes));
+        return true;
+    }
     Shared(HttpOptions o, api::Services& s)
         : opt(std::move(o)),
           svc(s),
@@ -37,11 +63,19 @@ struct Shared {
 
 class Session : public std::enable_shared_from_this<Session> {
   public:
-    Session(tcp::socket socket, Shared& sh)
-        : stream_(std::move(socket)), timer_(stream_.get_executor()), sh_(sh) {
+    /// `address` was admitted (Shared::admit) for this session, which leaves it when it ends.
+    Session(tcp::socket socket, Shared& sh, std::string address)
+        : stream_(std::move(socket)),
+          timer_(stream_.get_executor()),
+          sh_(sh),
+          address_(std::move(address)) {
         ++sh_.connections;
     }
-    ~Session() { --sh_.connections; }
+    ~Session() {
+        release_body();
+        sh_.leave(address_);
+        --sh_.connections;
+    }
 
     void start() {
         asio::dispatch(stream_.get_executor(),
@@ -54,13 +88,56 @@ class Session : public std::enable_shared_from_this<Session> {
         parser_->header_limit(static_cast<std::uint32_t>(sh_.opt.max_header_bytes));
         parser_->body_limit(sh_.opt.max_body_bytes);
         timed_out_ = false;
-        // Idle connections wait up to idle_timeout for a first byte; once a request started,
-        // it must complete within read_timeout (slow clients get 408).
-        int ms = first ? sh_.opt.read_timeout_ms : sh_.opt.idle_timeout_ms;
-        arm_timer(ms);
+        if (first || buffer_.size() > 0) return read_request();
+        // A keep-alive connection waits up to idle_timeout for the next request's first byte;
+        // from there the request has read_timeout, as the first one had (a slow second request
+        // held the connection for the whole idle timeout).
+        arm_timer(sh_.opt.idle_timeout_ms);
+        stream_.socket().async_wait(tcp::socket::wait_read,
+                                    [self = shared_from_this()](beast::error_code ec) {
+                                        self->timer_.cancel();
+                                        if (ec || self->timed_out_) return self->close();
+                                        self->read_request();
+                                    });
+    }
+
+    void read_request() {
+        timed_out_ = false;
+        arm_timer(sh_.opt.read_timeout_ms);
+        bhttp::async_read_header(stream_, buffer_, *parser_,
+                                 [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                                     self->on_header(ec);
+                                 });
+    }
+
+    // The head is in: reserve the body's bytes against the daemon's budget, then read it.
+    void on_header(beast::error_code ec) {
+        if (ec) return on_read(ec);
+        std::size_t want = 0;
+        if (const auto length = parser_->content_length())
+            want = static_cast<std::size_t>(*length);
+        else if (parser_->chunked())
+            want = sh_.opt.max_body_bytes;
+        want = std::min(want, sh_.opt.max_body_bytes);  // larger ones fail with 413 below
+        if (want > 0 && !sh_.reserve_body(want)) {
+            timer_.cancel();
+            auto r = api::problem(503, codes::too_many_connections, "Too many request bodies",
+                                  "request bodies being received exceed the daemon's budget of " +
+                                      std::to_string(sh_.opt.max_body_bytes_in_flight) +
+                                      " bytes; retry shortly");
+            r.set("Retry-After", "1");
+            return reply_and_close(std::move(r));
+        }
+        reserved_ = want;
         bhttp::async_read(
             stream_, buffer_, *parser_,
             [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
+    }
+
+    void release_body() {
+        if (reserved_ == 0) return;
+        sh_.body_bytes -= reserved_;
+        reserved_ = 0;
     }
 
     void arm_timer(int ms) {
@@ -117,9 +194,14 @@ class Session : public std::enable_shared_from_this<Session> {
         if (!ep_ec) req->remote = ep.address().to_string();
         head_only_ = req->method == "HEAD";
         // The router may block (it waits for group commits), so it runs on the handler pool.
-        asio::post(sh_.handlers, [self = shared_from_this(), req] {
+        // The body's reservation ends with the request, when the router is done with it.
+        asio::post(sh_.handlers, [self = shared_from_this(), req]() mutable {
             auto resp = std::make_shared<api::Response>(api::route(*req, self->sh_.svc));
-            asio::post(self->stream_.get_executor(), [self, resp] { self->write(resp); });
+            req.reset();
+            asio::post(self->stream_.get_executor(), [self, resp] {
+                self->release_body();
+                self->write(resp);
+            });
         });
     }
 
@@ -265,6 +347,8 @@ class Session : public std::enable_shared_from_this<Session> {
     api::SseStream sse_;
     std::chrono::steady_clock::time_point last_sent_;
     std::shared_ptr<std::array<char, 8192>> drain_buf_;
+    std::string address_;
+    std::size_t reserved_ = 0;  ///< body bytes this request holds of Shared::body_bytes
 };
 
 }  // namespace
@@ -285,8 +369,12 @@ struct HttpServer::impl {
                 if (!shared.stopping) accept();
                 return;
             }
-            if (shared.connections.load() >= shared.opt.max_connections) {
-                // Over the connection cap: a short 503 and close, without a session.
+            beast::error_code aec;
+            const auto remote = sock.remote_endpoint(aec);
+            const std::string address = aec ? std::string("?") : remote.address().to_string();
+            if (shared.connections.load() >= shared.opt.max_connections || !shared.admit(address)) {
+                // Over the connection cap, or over this address's: a short 503 and close,
+                // without a session.
                 static const std::string body =
                     "{\"type\":\"urn:demlab:problem:demlab.limits.006\",\"title\":\"Too many "
                     "connections\",\"status\":503,\"code\":\"demlab.limits.006\"}";
@@ -298,7 +386,7 @@ struct HttpServer::impl {
                 asio::write(sock, asio::buffer(busy), wec);
                 sock.close(wec);
             } else {
-                std::make_shared<Session>(std::move(sock), shared)->start();
+                std::make_shared<Session>(std::move(sock), shared, address)->start();
             }
             accept();
         });

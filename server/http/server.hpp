@@ -17,10 +17,18 @@ struct HttpOptions {
     int handler_threads = 16;   ///< threads that run the router (may block on commits)
     std::size_t max_body_bytes = 32u << 20;
     std::size_t max_header_bytes = 16u << 10;
-    int read_timeout_ms = 10000;  ///< a whole request (head + body) must arrive within this
+    /// Every request (head + body), the first on a connection or a later one, must arrive within
+    /// this once its first byte has.
+    int read_timeout_ms = 10000;
     int idle_timeout_ms = 60000;  ///< keep-alive connections idle longer are closed
     int write_timeout_ms = 30000;
     int max_connections = 1024;
+    /// One client address may hold at most this many connections, so that it cannot lock the
+    /// others out (its further connections get 503).
+    int max_connections_per_address = 64;
+    /// Request bodies being received at once, in bytes (Content-Length, or max_body_bytes for a
+    /// chunked body, reserved when the head has arrived): beyond it a request gets 503.
+    std::size_t max_body_bytes_in_flight = 128u << 20;
 };
 
 class HttpServer {

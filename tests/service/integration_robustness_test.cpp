@@ -1,8 +1,14 @@
 // Hostile and heavy clients against the real daemon: bad input of every kind, slow clients,
 // tokens and ownership, path traversal, 50 concurrent clients. The daemon must stay up.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "harness.hpp"
@@ -232,4 +238,124 @@ TEST(ServiceRobustness, SecondDaemonOnSameDataDirIsRefused) {
     Daemon b(d.path(), base_args());
     EXPECT_FALSE(b.start(3000));
     EXPECT_NE(a.log().find("another demlabd"), std::string::npos);
+}
+
+namespace {
+// A TCP connection to the daemon from a chosen loopback source address (all of 127/8 is local,
+// so 127.0.0.2 is "another client").
+int connect_from(const char* source, std::uint16_t port) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in src{};
+    src.sin_family = AF_INET;
+    ::inet_pton(AF_INET, source, &src.sin_addr);
+    sockaddr_in dst{};
+    dst.sin_family = AF_INET;
+    dst.sin_port = htons(port);
+    ::inet_pton(AF_INET, "127.0.0.1", &dst.sin_addr);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0 ||
+        ::connect(fd, reinterpret_cast<sockaddr*>(&dst), sizeof dst) != 0) {
+        ::close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+// Reads what arrives within timeout_ms (until the peer closes, or a whole reply to one request
+// when `one_reply`); returns it.
+std::string read_some(int fd, int timeout_ms, bool one_reply) {
+    std::string out;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (std::chrono::steady_clock::now() < deadline) {
+        pollfd p{fd, POLLIN, 0};
+        if (::poll(&p, 1, 20) <= 0) continue;
+        char buf[4096];
+        const auto n = ::recv(fd, buf, sizeof buf, 0);
+        if (n <= 0) break;
+        out.append(buf, static_cast<std::size_t>(n));
+        const auto head = out.find("\r\n\r\n");
+        if (one_reply && head != std::string::npos) {
+            const auto cl = out.find("Content-Length: ");
+            if (cl != std::string::npos && out.size() >= head + 4 + std::stoul(out.substr(cl + 16)))
+                break;
+        }
+    }
+    return out;
+}
+
+void send_text(int fd, const std::string& s) {
+    ASSERT_EQ(::send(fd, s.data(), s.size(), MSG_NOSIGNAL), static_cast<ssize_t>(s.size()));
+}
+}  // namespace
+
+// A keep-alive connection whose second request stalls half-way is answered 408 and closed at the
+// read timeout, not held for the idle timeout; one client address at its connection cap does not
+// keep another client from being served; and request bodies in flight are bounded.
+TEST(ServiceRobustness, SlowClientsAndGreedyAddressesDoNotHoldTheDaemon) {
+    TempDir d;
+    auto args = base_args();  // read timeout 600 ms
+    for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+        if (args[i] == "--idle-timeout-ms") args[i + 1] = "20000";
+        if (args[i] == "--max-body") args[i + 1] = "1048576";
+    }
+    args.insert(args.end(),
+                {"--max-connections-per-address", "4", "--max-body-in-flight", "1048576"});
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const std::string health = "GET /v1/health HTTP/1.1\r\nHost: x\r\n\r\n";
+    {
+        const int fd = connect_from("127.0.0.1", dm.port());
+        ASSERT_GE(fd, 0);
+        send_text(fd, health);
+        EXPECT_NE(read_some(fd, 3000, true).find("200 OK"), std::string::npos);
+        send_text(fd, "GET /v1/health HTTP/1.1\r\nHo");  // the second request stalls
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::string rest = read_some(fd, 10000, false);
+        const double waited =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        EXPECT_NE(rest.find("408"), std::string::npos) << rest;
+        EXPECT_LT(waited, 3.0) << "the stalled request held the connection for " << waited << " s";
+        ::close(fd);
+    }
+    {
+        std::vector<int> held;
+        for (int i = 0; i < 4; ++i) {
+            held.push_back(connect_from("127.0.0.1", dm.port()));
+            send_text(held.back(), health);  // served, then idle on keep-alive
+            EXPECT_NE(read_some(held.back(), 3000, true).find("200 OK"), std::string::npos);
+        }
+        const int fifth = connect_from("127.0.0.1", dm.port());
+        send_text(fifth, health);
+        EXPECT_NE(read_some(fifth, 3000, false).find("503"), std::string::npos);
+        ::close(fifth);
+        const int other = connect_from("127.0.0.2", dm.port());
+        ASSERT_GE(other, 0);
+        send_text(other, health);
+        EXPECT_NE(read_some(other, 3000, true).find("200 OK"), std::string::npos)
+            << "a client at its cap locked another address out";
+        ::close(other);
+        for (int fd : held) ::close(fd);
+    }
+    {
+        // Two bodies announced at 600 KB each against a 1 MiB budget: the second waits its turn
+        // with a 503 while the first is still arriving.
+        const std::string head =
+            "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: "
+            "application/json\r\nContent-Length: 600000\r\n\r\n{";
+        const int a = connect_from("127.0.0.3", dm.port());
+        send_text(a, head);
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        const int b = connect_from("127.0.0.4", dm.port());
+        send_text(b, head);
+        const std::string rb = read_some(b, 3000, false);
+        EXPECT_NE(rb.find("503"), std::string::npos) << rb;
+        EXPECT_NE(rb.find("Retry-After"), std::string::npos) << rb;
+        ::close(a), ::close(b);
+    }
+    // A body of a million empty arrays is refused by count, not parsed into memory.
+    std::string many = "{\"zz\":[";
+    for (int i = 0; i < 200000; ++i) many += i ? ",[]" : "[]";
+    many += "]}";
+    const Reply big = http(dm.port(), "POST", "/v1/jobs", many);
+    expect_problem(big, 413, "demlab.request.003");
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/health").status, 200);
 }
