@@ -181,15 +181,20 @@ int run_daemon(DaemonConfig cfg) {
         active.clear();
     }
     // A partial payload with a checkpoint is the state a requeued job resumes from; one without
-    // belongs to an attempt that cannot resume, and is removed -- unless its job may still be
-    // writing it on a cluster node.
+    // belongs to an attempt that cannot resume, and is removed, as are both of a job that has
+    // ended (cancelled or failed while the daemon was down) -- unless its job may still be
+    // writing it on a cluster node, or the operator keeps them.
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(cfg.data_dir / "payloads", ec)) {
         if (e.path().extension() != ".partial") continue;
         const auto job_id = e.path().stem().stem().string();  // <id>.h5.partial
         if (active.count(job_id)) continue;
-        if (!std::filesystem::exists(cfg.data_dir / "checkpoints" / (job_id + ".ckpt"), ec)) {
+        const auto ckpt = cfg.data_dir / "checkpoints" / (job_id + ".ckpt");
+        const auto job = cat.get_job(job_id);
+        const bool ended = job && catalog::is_terminal(job->state);
+        if (!std::filesystem::exists(ckpt, ec) || (ended && !cfg.workers.keep_failed_files)) {
             std::filesystem::remove(e.path(), ec);
+            std::filesystem::remove(ckpt, ec);
         }
     }
 
@@ -236,6 +241,7 @@ int run_daemon(DaemonConfig cfg) {
         if (cluster) cluster->stop();
     };
     cfg.service.data_dir = cfg.data_dir;
+    cfg.service.max_particles = cfg.workers.max_particles;
     cfg.service.assembly_cache = cfg.workers.assembly_cache;
     cfg.service.runner_name = runner ? runner->name() : "slurm: demlab run on cluster nodes";
     api::Services svc{cat, *spec, *control, reg, payloads.get(), cfg.service};

@@ -91,10 +91,17 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.add_option("--max-particles", cfg.workers.max_particles,
-                   "per-job particle limit (0 = none)")
+                   "per-job particle limit, refused at submission (0 = none)")
         ->envname("DEMLAB_MAX_PARTICLES")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    app.add_option("--max-payload-bytes", cfg.service.max_payload_bytes,
+                   "per-job payload estimated from the spec, refused at submission (0 = none)")
+        ->envname("DEMLAB_MAX_PAYLOAD_BYTES")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.add_flag("--keep-failed-files", cfg.workers.keep_failed_files,
+                 "keep the partial payload and checkpoint of cancelled and failed jobs");
     app.add_option("--max-wall-time-s", cfg.workers.max_wall_time_s, "per-job wall time (0 = none)")
         ->envname("DEMLAB_MAX_WALL_TIME_S")
         ->check(CLI::NonNegativeNumber)

@@ -22,6 +22,41 @@ constexpr int kMaxBodyDepth = 64;
 // daemon from 41 MB to 2.7 GB before this budget.
 constexpr std::size_t kMaxBodyValues = 100000;
 
+// The daemon's limits, judged from the spec before the 202: a job the server would refuse to
+// finish is refused before it queues (and before minutes of packing or gigabytes of disk).
+std::optional<json> over_limits(const jobs::SpecCheck& c, const ServiceConfig& cfg) {
+    if (cfg.max_particles > 0 && c.particles > cfg.max_particles) {
+        const bool imported = c.canonical->at("assembly").contains("import");
+        return json{
+            {"type", std::string("urn:demlab:problem:") + codes::too_many_particles},
+            {"title", "Too many particles"},
+            {"status", 422},
+            {"code", codes::too_many_particles},
+            {"pointer", imported ? "/assembly/import/content" : "/assembly/generate/particles"},
+            {"detail", "the assembly has " + std::to_string(c.particles) +
+                           " particles; this server allows at most " +
+                           std::to_string(cfg.max_particles) + " (--max-particles)"},
+            {"limit", cfg.max_particles}};
+    }
+    if (cfg.max_payload_bytes > 0 && c.payload_bytes > cfg.max_payload_bytes) {
+        return json{
+            {"type", std::string("urn:demlab:problem:") + codes::payload_too_large},
+            {"title", "Payload too large"},
+            {"status", 422},
+            {"code", codes::payload_too_large},
+            {"pointer", "/outputs"},
+            {"detail", "the outputs asked for make a payload of about " +
+                           std::to_string(c.payload_bytes) + " bytes; this server stores at most " +
+                           std::to_string(cfg.max_payload_bytes) +
+                           " per job (--max-payload-bytes): record less often "
+                           "(profile_interval, timeseries_interval), fewer slices or "
+                           "snapshots"},
+            {"estimate", c.payload_bytes},
+            {"limit", cfg.max_payload_bytes}};
+    }
+    return std::nullopt;
+}
+
 Response bad_param(const std::string& name, const std::string& value, const std::string& allowed) {
     return problem(400, codes::bad_parameter, "Invalid query parameter",
                    "parameter '" + name + "' = '" + value + "' is invalid; allowed: " + allowed,
@@ -190,6 +225,10 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
                 for (auto& p : check.problems) p["experiment_index"] = i;
             }
             return validation_problem(check.problems);
+        }
+        if (auto refused = over_limits(check, svc.config)) {
+            if (is_campaign) (*refused)["experiment_index"] = i;
+            return validation_problem(json::array({std::move(*refused)}));
         }
         catalog::NewJob nj;
         nj.index = jobs::index_fields(*check.canonical);

@@ -23,6 +23,9 @@ struct ServiceConfig {
     bool visibility_own = false;  ///< false: users see all lab jobs; true: only their own
     int max_queued_per_user = 10000;
     int max_campaign_jobs = 5000;
+    /// Refused at submission (422) from the spec's estimate (spec::estimate_job); 0: no limit.
+    std::int64_t max_particles = 200000;
+    std::int64_t max_payload_bytes = std::int64_t(2) << 30;
     std::string code_version = "unknown";
     std::string runner_name = "none";
     int sse_poll_ms = 200;

@@ -7,6 +7,7 @@
 #if DEMLAB_HAVE_SPEC
 #include "spec/campaign.hpp"
 #include "spec/canonical.hpp"
+#include "spec/job_estimate.hpp"
 #include "spec/problem.hpp"
 #include "spec/validate.hpp"
 #endif
@@ -56,6 +57,9 @@ class RealGateway final : public SpecGateway {
         try {
             out.canonical = demlab::spec::canonicalize_experiment(raw);
             out.hash = demlab::spec::spec_hash(*out.canonical);
+            const auto cost = demlab::spec::estimate_job(*out.canonical);
+            out.particles = cost.particles;
+            out.payload_bytes = cost.payload_bytes;
         } catch (const demlab::spec::SpecError& e) {
             out.canonical.reset();
             out.problems = problem_array(e.problems());

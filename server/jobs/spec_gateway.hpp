@@ -3,6 +3,7 @@
 // campaign. The real implementation forwards to src/spec; a permissive stand-in is used only in
 // builds without that module (it accepts any JSON object and hashes its sorted dump).
 
+#include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -17,6 +18,8 @@ struct SpecCheck {
     std::optional<nlohmann::json> canonical;            ///< set when valid
     std::string hash;                                   ///< SHA-256 of the canonical form
     nlohmann::json problems = nlohmann::json::array();  ///< RFC 9457 objects
+    /// What the job will cost (spec::estimate_job), -1 where unknown (the stand-in gateway).
+    std::int64_t particles = -1, payload_bytes = -1;
 };
 
 class SpecGateway {

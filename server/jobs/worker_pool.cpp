@@ -215,6 +215,16 @@ void WorkerPool::run_one(catalog::Claim claim) {
         log::error(requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id, codes::internal,
                    {{"attempt", claim.attempt}, {"kind", "system"}});
     }
+    // A job that ends cancelled or failed (not queued again) resumes from nothing: its partial
+    // payload and checkpoint would only fill the disk.
+    if ((final_state == "cancelled" || final_state == "failed") && !requeued() &&
+        !options_.keep_failed_files) {
+        std::error_code ec;
+        const auto partial = std::filesystem::path(opt.payload.string() + ".partial");
+        for (const auto& f :
+             {partial, std::filesystem::path(partial.string() + ".flushing"), opt.checkpoint})
+            std::filesystem::remove(f, ec);
+    }
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
     std::lock_guard lk(mu_);
     running_.erase(claim.job.id);

@@ -26,6 +26,7 @@ add_library(demlab_spec STATIC
   canonical.cpp
   campaign.cpp
   experiment_spec.cpp
+  job_estimate.cpp
 )
 target_include_directories(demlab_spec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # GCC 12 false positives in system headers, kept out of the other files: -Wrestrict inside

@@ -60,6 +60,7 @@ constexpr std::array k_catalogue = {
     CodeInfo{quota_exceeded, 429, "Quota exceeded"},
     CodeInfo{too_many_connections, 503, "Too many connections"},
     CodeInfo{wall_time_exceeded, 422, "Wall time exceeded"},
+    CodeInfo{payload_too_large, 422, "Payload too large"},
 
     CodeInfo{unstable_time_step, 422, "Unstable time step"},
     CodeInfo{servo_failure, 422, "Stress servo failed"},

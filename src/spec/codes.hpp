@@ -76,6 +76,7 @@ inline constexpr std::string_view rate_limited = "demlab.limits.004";
 inline constexpr std::string_view quota_exceeded = "demlab.limits.005";
 inline constexpr std::string_view too_many_connections = "demlab.limits.006";
 inline constexpr std::string_view wall_time_exceeded = "demlab.limits.007";
+inline constexpr std::string_view payload_too_large = "demlab.limits.008";
 
 // numerics: a run stopped because the simulation went wrong (user error: not retried)
 inline constexpr std::string_view unstable_time_step = "demlab.numerics.001";

@@ -1,9 +1,10 @@
 // Every series of proto/examples runs end to end, and its payload holds what the format promises.
-#include <cmath>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
+#include <cmath>
 
+#include "spec/job_estimate.hpp"
 #include "store/payload_reader.hpp"
 #include "support/run_support.hpp"
 
@@ -42,6 +43,24 @@ void expect_time_breakdown(const nlohmann::json& summary, bool constrained) {
     else
         EXPECT_EQ(t["body_force_controller"].get<double>(), 0.0);
 }
+
+// The payload the daemon's admission control estimates from the spec (spec::estimate_job) bounds
+// the one the run writes from above, closely: its datasets' bytes to 0.9-1.25 (a Series IV
+// increment shorter than 1/profile_interval steps writes fewer rows than the estimate counts).
+void expect_estimate_matches(const nlohmann::json& canonical, const std::filesystem::path& path) {
+    const auto estimate = spec::estimate_job(canonical);
+    auto r = store::PayloadReader::open(path);
+    double bytes = 0.0;
+    for (const auto& d : r.list()) {
+        double n = 1.0;
+        for (auto x : d.dims) n *= static_cast<double>(x);
+        const double size = d.dtype == "int32" ? 4 : d.dtype == "uint8" ? 1 : 8;
+        bytes += n * size;
+    }
+    const double ratio = static_cast<double>(estimate.payload_bytes) / bytes;
+    EXPECT_GT(ratio, 0.9) << "estimated " << estimate.payload_bytes << ", written " << bytes;
+    EXPECT_LT(ratio, 1.25) << "estimated " << estimate.payload_bytes << ", written " << bytes;
+}
 }  // namespace
 
 TEST(SeriesRuns, SeriesIShearsFreelyAtConstantSigma22) {
@@ -49,6 +68,7 @@ TEST(SeriesRuns, SeriesIShearsFreelyAtConstantSigma22) {
     const auto p = test::scratch("series_I");
     const auto r = test::run_spec(test::canonical(test::example("series_I")), p, c);
     expect_payload_basics(p, "I");
+    expect_estimate_matches(test::canonical(test::example("series_I")), p);
     EXPECT_GT(r.summary["peak_sigma21"].get<double>(), 0.1);
     EXPECT_GT(c.reports, 0);
     EXPECT_FALSE(std::filesystem::exists(p.string() + ".partial"));
@@ -60,6 +80,7 @@ TEST(SeriesRuns, SeriesIIHoldsAUniformProfileWithZeroNetBodyForce) {
     const auto p = test::scratch("series_II");
     const auto r = test::run_spec(test::canonical(test::example("series_II")), p, c);
     expect_payload_basics(p, "II");
+    expect_estimate_matches(test::canonical(test::example("series_II")), p);
     // 400 disks: slice means of ~25 particles carry particle-scale noise; the end state is judged.
     EXPECT_LT(r.summary["final_tracking_error"].get<double>(), 0.10);
     auto rd = store::PayloadReader::open(p);
@@ -78,6 +99,7 @@ TEST(SeriesRuns, SeriesIIIFollowsTheSinusoidAndBalancesSlabs) {
     spec["outputs"]["slices"] = 16;
     const auto r = test::run_spec(test::canonical(spec), p, c);
     expect_payload_basics(p, "III");
+    expect_estimate_matches(test::canonical(spec), p);
     // Slab balance with the measured body forces: an identity of the force bookkeeping.
     EXPECT_LT(r.summary["max_slab_residual"].get<double>(), 1e-12);
     // Mean displacement of each slice follows the target within 10% of the amplitude here (the
@@ -121,6 +143,7 @@ TEST(SeriesRuns, SeriesIVRunsAnIncrementAfterTheUniformStage) {
     const auto p = test::scratch("series_IV");
     const auto r = test::run_spec(test::canonical(test::example("series_IV_condition1_unloading")), p, c);
     expect_payload_basics(p, "IV");
+    expect_estimate_matches(test::canonical(test::example("series_IV_condition1_unloading")), p);
     EXPECT_TRUE(r.summary.contains("dsigma21"));
     EXPECT_LT(r.summary["dsigma21"].get<double>(), 0.0);  // unloading lowers the stress
 }

@@ -359,3 +359,41 @@ TEST(ServiceRobustness, SlowClientsAndGreedyAddressesDoNotHoldTheDaemon) {
     expect_problem(big, 413, "demlab.request.003");
     EXPECT_EQ(http(dm.port(), "GET", "/v1/health").status, 200);
 }
+
+// Work beyond the daemon's limits is refused before the 202, from the spec's own estimate; and a
+// job that ends cancelled leaves no partial payload or checkpoint behind.
+TEST(ServiceRobustness, LimitsAreJudgedBeforeTheJobQueuesAndEndedJobsLeaveNoFiles) {
+    TempDir d;
+    auto args = base_args();
+    for (std::size_t i = 0; i + 1 < args.size(); ++i)
+        if (args[i] == "--fake-steps") args[i + 1] = "400";  // 5 ms a step: 2 s a job
+    args.insert(args.end(), {"--max-particles", "1000", "--max-payload-bytes", "2000000"});
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    json big = tiny_spec(1);
+    big["assembly"]["generate"]["particles"] = 2000;
+    auto r = http(dm.port(), "POST", "/v1/jobs", big.dump());
+    expect_problem(r, 422, "demlab.limits.002");
+    EXPECT_EQ(r.json()["errors"][0]["pointer"], "/assembly/generate/particles") << r.body;
+    json dense = tiny_spec(1);
+    dense["outputs"]["profile_interval"] = 1e-5;  // ~50 MB of profiles over 0.05
+    dense["outputs"]["slices"] = 64;
+    dense["loading"]["gamma_max"] = 0.05;
+    r = http(dm.port(), "POST", "/v1/jobs", dense.dump());
+    expect_problem(r, 422, "demlab.limits.008");
+    EXPECT_GT(r.json()["errors"][0]["estimate"].get<double>(), 2e6) << r.body;
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs").json()["items"].size(), 0u);  // nothing queued
+
+    const Reply accepted = http(dm.port(), "POST", "/v1/jobs", tiny_spec(1).dump());
+    ASSERT_EQ(accepted.status, 202) << accepted.body;
+    const std::string id = accepted.json()["id"];
+    ASSERT_EQ(wait_state(dm.port(), id, {"running"}, 10000), "running");
+    const auto ckpt = d.path() / "checkpoints" / (id + ".ckpt");
+    for (int i = 0; i < 200 && !std::filesystem::exists(ckpt); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ASSERT_TRUE(std::filesystem::exists(ckpt)) << "the job never checkpointed";
+    EXPECT_EQ(http(dm.port(), "DELETE", "/v1/jobs/" + id).status, 202);
+    ASSERT_EQ(wait_state(dm.port(), id, {"cancelled"}, 10000), "cancelled");
+    EXPECT_FALSE(std::filesystem::exists(ckpt)) << "a cancelled job kept its checkpoint";
+    EXPECT_FALSE(std::filesystem::exists(d.path() / "payloads" / (id + ".h5.partial")));
+}
