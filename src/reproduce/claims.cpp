@@ -252,8 +252,18 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         out.push_back(c);
     }
     out.push_back(loading_modulus_against_curve(m.series_iv, m.series_ii));
+    {
+        // §6.2: "the loading modulus of −1.0 p0 that was measured at strains greater than 4 %"
+        // (Fig. G_load_unload b, condition 1+).
+        std::vector<analysis::Table2Row> late;
+        for (const auto& r : t)
+            if (r.gamma_o >= 0.04 - 1e-12) late.push_back(r);
+        out.push_back(table2("G^ep,+ at γo ≥ 4 % (Series IV, condition 1+) (p0)", "−1.0 p0", -1.0,
+                             late, &analysis::Table2Row::G_plus));
+        out.back().where = "§6.2, Fig. G_load_unload";
+    }
     if (!m.series_iv.why_not.empty())
-        for (std::size_t i = out.size() - 10; i < out.size(); ++i)
+        for (std::size_t i = out.size() - 11; i < out.size(); ++i)
             out[i].note = m.series_iv.why_not;
 
     const auto& ii = m.series_ii;
@@ -280,6 +290,30 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         if (p.measured && ii.gamma_at_peak.mean > 0.95 * s.gamma_max_ii)
             p.note = "the run ends before the peak: this is σ21 at its end";
         out.push_back(p);
+    }
+    {
+        Claim part = from_estimate(
+            "strain where the constrained and unconstrained stresses part (Series II − I > 0.01)",
+            "§4.2, Fig. compare_con_uncon", "about 0.4 %", 0.004, 0.004, m.i_vs_ii.stresses_part_at,
+            "mean curves of the Series I and II runs");
+        part.note = m.i_vs_ii.why_not;
+        if (part.note.empty())
+            part.note =
+                "the smallest γ from which Series II's σ21 stays above Series I's by more "
+                "than 0.01 p0";
+        out.push_back(part);
+    }
+    {
+        Claim steep = from_estimate(
+            "σ21 at |γ'D50/γ| ≥ 0.4 less Series II's, at fixed γ, Series III (p0)", "§5.2",
+            "γ'' hardening entirely counteracted: ≤ 0", -inf, 0.0,
+            m.series_iii.steep_gradient_excess, "shapes with a bin at |γ'D50/γ| ≥ 0.4");
+        if (steep.measured) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "at γ = %.3g", m.series_iii.gamma_ref);
+            steep.note = buf;
+        }
+        out.push_back(steep);
     }
     {
         Claim h = make_claim("dσ21/d(γ''D50²/γ) at fixed γ, Series III with γ' ≈ 0 (p0)",
@@ -336,7 +370,20 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             incremental.note =
                 "full width at half of the peak local/mean increment over the "
                 "last window, where the band is at its narrowest";
-        for (Claim* c : {&sp, &th, &fr, &band, &incremental}) out.push_back(std::move(*c));
+        const std::string runs_i = std::to_string(i.runs) + " Series I runs";
+        Claim first = from_estimate(
+            "mean strain of the first shear band (any), Series I", "§4.1, Fig. displacements_250",
+            "non-persistent bands from about 0.5 %", 0.005, 0.005, i.first_band_at, runs_i);
+        Claim since = from_estimate("mean strain from which the band is persistent, Series I",
+                                    "§4.1", "band C persistent from 1.85 %", 0.0185, 0.0185,
+                                    i.persistent_since, runs_i);
+        char window[128];
+        std::snprintf(window, sizeof window,
+                      "bands found in windows of %.3g of γ̄, started every %.3g (the resolution)",
+                      s.band_window, s.band_step);
+        first.note = since.note = i.why_not_band.empty() ? window : i.why_not_band;
+        for (Claim* c : {&sp, &th, &fr, &band, &incremental, &first, &since})
+            out.push_back(std::move(*c));
     }
     {
         // Series III's local responses (§5.4–§5.6, measure_series_iii_local.cpp).

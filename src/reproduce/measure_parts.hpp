@@ -29,5 +29,8 @@ SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesI
 SeriesIIILocal measure_series_iii_local(const std::vector<PayloadData>& runs,
                                         const std::vector<double>& edges_p);
 SeriesIV measure_series_iv(const std::vector<PayloadData>& runs);
+/// Where Series I's and Series II's mean σ21 curves part (SeriesComparison).
+SeriesComparison compare_series_i_ii(const std::vector<PayloadData>& series_ii,
+                                     const std::vector<std::filesystem::path>& series_i);
 
 }  // namespace demlab::reproduce

@@ -12,7 +12,7 @@ namespace demlab::reproduce {
 namespace {
 
 struct Samples {
-    std::vector<double> spacing, thickness, f2, f3, band, since, band_cumulative;
+    std::vector<double> spacing, thickness, f2, f3, band, since, band_cumulative, first_band;
 };
 
 // §4.1: band C "has a thickness of about 20 D50" in the profile of γ relative to the undeformed
@@ -35,6 +35,11 @@ void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samp
     o.window = s.band_window;
     o.step = s.band_step;
     const analysis::BandAnalysis a = analysis::find_bands(p, o);
+    // The first band of any kind (the paper's band A, non-persistent, from about 0.5 %).
+    double first = NAN;
+    for (const auto& t : a.tracks)
+        if (!(t.first_active >= first)) first = t.first_active;
+    if (std::isfinite(first)) out.first_band.push_back(first);
     // The persistent band: active in the last window, the longest-running if several.
     const analysis::BandTrack* best = nullptr;
     for (const auto& t : a.tracks)
@@ -71,6 +76,7 @@ SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const S
     out.band_thickness = estimate_of(x.band);
     out.band_thickness_cumulative = estimate_of(x.band_cumulative);
     out.persistent_since = estimate_of(x.since);
+    out.first_band_at = estimate_of(x.first_band);
     if (runs.empty()) {
         out.why_not_microbands = out.why_not_band = "no Series I run at this scale";
         return out;

@@ -89,6 +89,15 @@ SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesI
         x.push_back(r != ratios.end() ? *r : 0.5 * (b.ratio_pp_lo + b.ratio_pp_hi));
         y.push_back(v);
     }
+    if (!x.empty() && x.front() == 0.0) {  // Series II's σ21 at gamma_ref was found
+        std::vector<double> excess;
+        for (const auto& b : out.bins) {
+            if (b.ratio_p_lo != 0.4) continue;
+            const double v = value_at(b, out.gamma_ref, se);
+            if (std::isfinite(v)) excess.push_back(v - y.front());
+        }
+        out.steep_gradient_excess = estimate_of(excess);
+    }
     try {
         out.hardening = analysis::fit_line(x, y);
     } catch (const analysis::FitError& e) {

@@ -52,6 +52,7 @@ struct RunSet {
 void measure_runs(const RunSet& r, const ScaleSettings& s, Measurements& m) {
     m.series_i = measure_series_i(r.series_i, s);
     m.series_ii = measure_series_ii(r.ii, s);
+    m.i_vs_ii = compare_series_i_ii(r.ii, r.series_i);
     m.small_strain = measure_small_strain(r.moduli_ii, r.moduli_iii, s);
     m.series_iii = measure_series_iii(r.iii, m.series_ii, s);
     m.series_iii_local = measure_series_iii_local(r.iii, m.series_iii.edges_p);

@@ -83,6 +83,10 @@ struct SeriesIII {
     std::vector<analysis::AveragedCurve> bins;
     /// Slope of σ21 at gamma_ref against γ''/γ (Series II included as 0): < 0 is hardening.
     std::optional<analysis::LineFit> hardening;
+    /// §5.2: at |γ'D50/γ| >= 0.4 the hardening of a negative γ'' "is entirely counteracted by
+    /// the softening influence of the first gradient": σ21 of those bins at gamma_ref less
+    /// Series II's, over the shapes.
+    Estimate steep_gradient_excess;
     double gamma_ref = 0.0;
     std::string why_not;
 };
@@ -148,11 +152,22 @@ struct SeriesI {
     /// D50, the persistent band in the cumulative γ(x2)/γ̄ at γ̄ = 2.5 % (the paper's statistic)
     Estimate band_thickness_cumulative;
     Estimate persistent_since;                        ///< γ̄ where it became persistent
+    Estimate first_band_at;  ///< γ̄ at the start of the first window with any band
     std::string why_not_microbands, why_not_band;
 };
 
+/// §4.2, Fig. compare_con_uncon: the unconstrained (Series I) and constrained (Series II) curves
+/// "begin to differ at a strain of about 0.4 %": the smallest γ from which Series II's σ21 stays
+/// above Series I's by more than k_stresses_part (mean curves of the runs measured together).
+struct SeriesComparison {
+    Estimate stresses_part_at;
+    std::string why_not;
+};
+inline constexpr double k_stresses_part = 0.01;  ///< p0
+
 struct Measurements {
     SeriesI series_i;
+    SeriesComparison i_vs_ii;
     SeriesII series_ii;
     SmallStrain small_strain;
     SeriesIII series_iii;
