@@ -3,6 +3,7 @@
 // tested without sockets. The Beast session (http/server.cpp) converts to and from these.
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
@@ -34,11 +35,20 @@ struct SseStream {
     std::int64_t last_event_id = 0;
 };
 
+/// A body streamed from a file, [begin, begin + length): the front end reads and sends it in
+/// chunks, so a download holds a chunk of memory, not the file (8 slow downloads of a 196 MB
+/// payload took RSS to 1.57 GB when bodies were strings).
+struct FileBody {
+    std::filesystem::path path;
+    std::uint64_t begin = 0, length = 0;
+};
+
 struct Response {
     int status = 200;
     std::vector<std::pair<std::string, std::string>> headers;
     std::string body;
     std::optional<SseStream> sse;
+    std::optional<FileBody> file;  ///< instead of body
     std::string route;  ///< route template for metrics, e.g. "/v1/jobs/{id}"
 
     Response& set(std::string name, std::string value);

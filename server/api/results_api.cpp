@@ -211,12 +211,8 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
         r.set("Content-Range", "bytes " + std::to_string(begin) + "-" + std::to_string(end - 1) +
                                    "/" + std::to_string(size));
     }
-    if (req.method != "HEAD") {
-        std::ifstream in(file, std::ios::binary);
-        in.seekg(static_cast<std::streamoff>(begin));
-        r.body.resize(end - begin);
-        in.read(r.body.data(), static_cast<std::streamsize>(end - begin));
-    }
+    // Streamed by the front end (HEAD gets the same Content-Length and no bytes).
+    r.file = api::FileBody{file, begin, end - begin};
     return r;
 }
 

@@ -1,5 +1,8 @@
 #include "http/server.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
@@ -72,6 +75,7 @@ class Session : public std::enable_shared_from_this<Session> {
         ++sh_.connections;
     }
     ~Session() {
+        close_file();
         release_body();
         sh_.leave(address_);
         --sh_.connections;
@@ -207,6 +211,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
     void write(std::shared_ptr<api::Response> r) {
         if (r->sse) return start_sse(r);
+        if (r->file) return start_file(r);
         auto res = std::make_shared<bhttp::response<bhttp::string_body>>();
         res->version(11);
         res->result(static_cast<unsigned>(r->status));
@@ -262,6 +267,48 @@ class Session : public std::enable_shared_from_this<Session> {
         beast::error_code ec;
         stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
         stream_.socket().close(ec);
+    }
+
+    // --- file bodies, streamed a chunk at a time ---
+    void start_file(std::shared_ptr<api::Response> r) {
+        file_ = *r->file;
+        file_sent_ = 0;
+        file_fd_ = ::open(file_.path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (file_fd_ < 0) return close();  // verified a moment ago: gone since, nothing to say
+        const bool keep = keep_alive_ && !close_after_ && !sh_.stopping;
+        std::string head = "HTTP/1.1 ";
+        head += std::to_string(r->status);
+        head += " ";
+        head += std::string(
+            bhttp::obsolete_reason(bhttp::int_to_status(static_cast<unsigned>(r->status))));
+        head += "\r\nServer: demlabd\r\n";
+        for (const auto& [k, v] : r->headers) head += k + ": " + v + "\r\n";
+        head += "Content-Length: ";
+        head += std::to_string(file_.length);
+        head += keep ? "\r\nConnection: keep-alive\r\n\r\n" : "\r\nConnection: close\r\n\r\n";
+        send_raw(std::move(head), [keep](Session& s) { s.send_file_chunk(keep); });
+    }
+
+    void send_file_chunk(bool keep) {
+        constexpr std::uint64_t k_chunk = 256u << 10;
+        const std::uint64_t left = head_only_ ? 0 : file_.length - file_sent_;
+        if (left == 0) {
+            close_file();
+            if (!keep) return close_after_write();
+            return do_read(false);
+        }
+        std::string chunk(static_cast<std::size_t>(std::min(left, k_chunk)), '\0');
+        const auto n = ::pread(file_fd_, chunk.data(), chunk.size(),
+                               static_cast<off_t>(file_.begin + file_sent_));
+        if (n <= 0) return close();  // truncated under us: the client sees a short body
+        chunk.resize(static_cast<std::size_t>(n));
+        file_sent_ += static_cast<std::uint64_t>(n);
+        send_raw(std::move(chunk), [keep](Session& s) { s.send_file_chunk(keep); });
+    }
+
+    void close_file() {
+        if (file_fd_ >= 0) ::close(file_fd_);
+        file_fd_ = -1;
     }
 
     // --- server-sent events ---
@@ -349,6 +396,9 @@ class Session : public std::enable_shared_from_this<Session> {
     std::shared_ptr<std::array<char, 8192>> drain_buf_;
     std::string address_;
     std::size_t reserved_ = 0;  ///< body bytes this request holds of Shared::body_bytes
+    api::FileBody file_;
+    std::uint64_t file_sent_ = 0;
+    int file_fd_ = -1;
 };
 
 }  // namespace

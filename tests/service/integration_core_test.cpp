@@ -89,6 +89,10 @@ TEST(ServiceCore, SubmitProgressResultPayloadVerifiedByHash) {
     EXPECT_EQ(demlab::server::sha256_hex(p.body), sha);
     EXPECT_EQ(p.header("etag"), "\"" + sha + "\"");
     EXPECT_EQ(std::stoul(p.header("content-length")), p.body.size());
+    auto head = http(dm.port(), "HEAD", "/v1/results/" + id + "/payload");
+    EXPECT_EQ(head.status, 200);
+    EXPECT_EQ(head.header("content-length"), std::to_string(p.body.size()));  // not 0
+    EXPECT_TRUE(head.body.empty());
     auto part =
         http(dm.port(), "GET", "/v1/results/" + id + "/payload", "", {{"Range", "bytes=2-5"}});
     EXPECT_EQ(part.status, 206);
@@ -502,6 +506,10 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     ASSERT_EQ(wait_state(dm2.port(), b, {"succeeded", "failed"}, 120000), "succeeded");
     auto la = http(dm2.port(), "GET", "/v1/results/" + a).json();
     auto lb = http(dm2.port(), "GET", "/v1/results/" + b).json();
+    // The payload streams from disk in chunks: the bytes are the catalogued file.
+    const auto whole = http(dm2.port(), "GET", "/v1/results/" + a + "/payload");
+    EXPECT_GT(whole.body.size(), 512u << 10) << "too small to cross the 256 KiB chunks";
+    EXPECT_EQ(demlab::server::sha256_hex(whole.body), la["payload"]["sha256"]);
     // Wall time and the per-attempt counters describe the attempt, not the result.
     auto physics_of = [](nlohmann::json s) {
         for (const char* k : {"wall_time_s", "time_breakdown_s", "steps_this_attempt",
