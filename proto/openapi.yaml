@@ -49,7 +49,7 @@ paths:
         - {name: created_before, in: query, schema: {type: string, format: date-time}}
         - {name: sort, in: query, schema: {type: string, enum: ["created_at:asc", "created_at:desc"]}}
         - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 1000, default: 50}}
-        - {name: cursor, in: query, schema: {type: string}, description: opaque, from next_cursor}
+        - {name: cursor, in: query, schema: {type: string}, description: "opaque, from next_cursor"}
       responses:
         "200": {description: a page, content: {application/json: {schema: {$ref: "#/components/schemas/JobPage"}}}}
         "400": {$ref: "#/components/responses/Problem"}
@@ -99,10 +99,19 @@ paths:
       responses:
         "200": {description: summary, content: {application/json: {schema: {$ref: "#/components/schemas/Result"}}}}
         "409": {$ref: "#/components/responses/Problem"}
+  /v1/results/{id}/data:
+    parameters: [{$ref: "#/components/parameters/Id"}]
+    get:
+      summary: The payload's datasets (path, shape, type, units, description)
+      responses:
+        "200": {description: the dataset list, content: {application/json: {schema: {type: object, properties: {datasets: {type: array, items: {type: object}}}}}}}
+        "404": {$ref: "#/components/responses/Problem"}
+        "410": {$ref: "#/components/responses/Problem"}
+        "501": {$ref: "#/components/responses/Problem"}
   /v1/results/{id}/data/{dataset}:
     parameters:
       - {$ref: "#/components/parameters/Id"}
-      - {name: dataset, in: path, required: true, schema: {type: string}, description: "dataset path inside the payload, e.g. profiles/sigma21"}
+      - {name: dataset, in: path, required: true, schema: {type: string}, description: "dataset path inside the payload, e.g. profiles/sigma21: its '/' may be sent as is (the route takes the rest of the path) or percent-encoded as %2F"}
     get:
       summary: A dataset or slice as JSON (default) or CSV
       parameters:
