@@ -4,10 +4,12 @@ set(_cache ${CMAKE_BINARY_DIR}/test-cache)
 foreach(t series_runs resume series_iv_increment objectivity stress_uniformity accuracy void_cells
           rate_convergence slice_profiles refused_input)
   set(_timeout "")
+  set(_labels protocol)
   if(t STREQUAL "rate_convergence")
     set(_timeout TIMEOUT 1800)
+    set(_labels protocol_slow)  # ctest -L matches a regex: -L protocol and -L slow both take it
   endif()
-  demlab_add_test(protocol_${t} SOURCES ${t}_test.cpp LIBS demlab_run LABELS physics ${_timeout})
+  demlab_add_test(protocol_${t} SOURCES ${t}_test.cpp LIBS demlab_run LABELS ${_labels} ${_timeout})
   target_include_directories(protocol_${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(protocol_${t} PRIVATE DEMLAB_TEST_CACHE="${_cache}"
                                                   DEMLAB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
