@@ -85,13 +85,20 @@ void verify(const std::filesystem::path& final_path) {
     EXPECT_EQ(r.read("/assembly/x").data, (std::vector<double>{1, 2, 3}));
 }
 
-// Counts in `refused` the iterations that ended in PartialUnusable.
-void run_kills(bool keep_flushing, int& refused) {
+// Counts in `refused` the iterations that ended in PartialUnusable and in `resumed` those whose
+// partial was reopened, appended to and verified.
+void run_kills(bool keep_flushing, int& refused, int& resumed) {
     int iterations = 6;
     if (const char* env = std::getenv("DEMLAB_CRASH_ITERATIONS")) iterations = std::atoi(env);
+    // A run with no kill point tests nothing.
+    ASSERT_GE(iterations, 1) << "DEMLAB_CRASH_ITERATIONS must be at least 1";
     testing::TempDir dir;
-    refused = 0;
-    for (int it = 0; it < iterations && !::testing::Test::HasFatalFailure(); ++it) {
+    refused = resumed = 0;
+    // Kills that land in a flush refuse the partial by design; go on (up to 40 kill points) until
+    // one has landed between flushes, so that resuming is tested too.
+    for (int it = 0;
+         (it < iterations || (resumed == 0 && it < 40)) && !::testing::Test::HasFatalFailure();
+         ++it) {
         SCOPED_TRACE("iteration " + std::to_string(it));
         const auto final_path = dir / ("crash" + std::to_string(it) + ".h5");
         int fds[2];
@@ -127,20 +134,26 @@ void run_kills(bool keep_flushing, int& refused) {
             continue;
         }
         verify(final_path);
+        ++resumed;
         std::filesystem::remove(final_path);
     }
 }
 
 TEST(CrashSafety, SigkillBetweenFlushesKeepsFlushedRows) {
-    int refused = 0;
-    run_kills(false, refused);
+    int refused = 0, resumed = 0;
+    run_kills(false, refused, resumed);
     EXPECT_EQ(refused, 0);
+    EXPECT_GE(resumed, 1) << "no kill was followed by a resume: the test saw nothing";
 }
 
+// Every kill ends either in a refused partial (torn by a flush, restart needed) or in a resumed
+// and verified one; at least one must resume, or a reader that refused everything would pass.
 TEST(CrashSafety, SigkillDuringFlushesNeverGivesWrongRows) {
-    int refused = 0;
-    run_kills(true, refused);
-    std::cout << "[ info     ] partial refused (restart needed) after " << refused << " kills\n";
+    int refused = 0, resumed = 0;
+    run_kills(true, refused, resumed);
+    std::cout << "[ info     ] partial refused (restart needed) after " << refused << " kills, "
+              << resumed << " resumed\n";
+    EXPECT_GE(resumed, 1) << "every kill was refused: nothing about resuming was tested";
 }
 
 }  // namespace
