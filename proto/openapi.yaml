@@ -119,7 +119,8 @@ paths:
         - {name: cols, in: query, schema: {type: string, pattern: "^[0-9]+:[0-9]+$"}}
         - {name: format, in: query, schema: {type: string, enum: [json, csv]}}
       responses:
-        "200": {description: data, content: {application/json: {schema: {type: object}}, text/csv: {schema: {type: string}}}}
+        "200": {description: "data; ETag names the payload and the slice", content: {application/json: {schema: {type: object}}, text/csv: {schema: {type: string}}}}
+        "304": {description: "not modified: If-None-Match holds the slice's ETag"}
         "400": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "501": {$ref: "#/components/responses/Problem"}

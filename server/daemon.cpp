@@ -11,6 +11,7 @@
 #include <iostream>
 #include <set>
 
+#include "api/payload_cache.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
@@ -214,7 +215,10 @@ int run_daemon(DaemonConfig cfg) {
     }
     metrics::Registry reg;
     auto spec = jobs::make_spec_gateway();
-    auto payloads = api::make_payload_access();
+    std::unique_ptr<api::PayloadAccess> payloads = api::make_payload_access();
+    if (payloads && cfg.dataset_cache_bytes > 0)
+        payloads = std::make_unique<api::CachedPayloadAccess>(std::move(payloads),
+                                                              cfg.dataset_cache_bytes);
     cfg.workers.data_dir = cfg.data_dir;
     cfg.workers.boot_id = boot_id;
     std::unique_ptr<jobs::WorkerPool> pool;

@@ -18,6 +18,8 @@ struct DaemonConfig {
     http::HttpOptions http;
     jobs::WorkerOptions workers;
     api::ServiceConfig service;
+    /// Decoded datasets of succeeded payloads kept for the data endpoint (0: none).
+    std::size_t dataset_cache_bytes = 256u << 20;
     std::string sqlite_synchronous = "FULL";
     std::string runner = "real";       ///< "real" (demlab::run::execute) or "fake" (tests only)
     std::string executor = "threads";  ///< "threads" (worker pool) or "slurm" (docs/cluster.md)

@@ -100,6 +100,10 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_MAX_PAYLOAD_BYTES")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    app.add_option("--dataset-cache-bytes", cfg.dataset_cache_bytes,
+                   "decoded datasets kept in memory for GET /v1/results/{id}/data (0 = none)")
+        ->envname("DEMLAB_DATASET_CACHE_BYTES")
+        ->capture_default_str();
     app.add_flag("--keep-failed-files", cfg.workers.keep_failed_files,
                  "keep the partial payload and checkpoint of cancelled and failed jobs");
     app.add_option("--max-wall-time-s", cfg.workers.max_wall_time_s, "per-job wall time (0 = none)")

@@ -290,9 +290,28 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
             *out = *p;
         }
     }
-    Block b = svc.payloads->read(file, info->path, rr.first, rr.second, cr.first, cr.second);
     bool csv = t.get("format").value_or("") == "csv" ||
                req.header("Accept").find("text/csv") != std::string::npos;
+    // The payload is immutable: its hash and the slice name the answer.
+    // Built with += : GCC 12 warns falsely (-Wrestrict) on chains of literal + temporary.
+    std::string slice = dataset;
+    for (const auto v : {rr.first, rr.second, cr.first, cr.second}) {
+        slice += '|';
+        slice += std::to_string(v);
+    }
+    slice += csv ? "|csv" : "|json";
+    std::string etag(1, '"');
+    etag += res.payload_sha256.substr(0, 32);
+    etag += '-';
+    etag += std::to_string(std::hash<std::string>{}(slice));
+    etag += '"';
+    if (req.if_none_match(etag)) {
+        Response r;
+        r.status = 304;
+        r.set("ETag", etag);
+        return r;
+    }
+    Block b = svc.payloads->read(file, info->path, rr.first, rr.second, cr.first, cr.second);
     std::uint64_t nr = rr.second - rr.first, nc = info->dims.size() >= 2 ? cr.second - cr.first : 1;
     if (csv) {
         std::string out;
@@ -307,6 +326,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
         r.status = 200;
         r.body = std::move(out);
         r.set("Content-Type", "text/csv");
+        r.set("ETag", etag);
         return r;
     }
     json data = json::array();
@@ -319,14 +339,16 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
             data.push_back(b.values[i]);
         }
     }
-    return json_reply(200, {{"dataset", dataset},
-                            {"dims", info->dims},
-                            {"rows", {rr.first, rr.second}},
-                            {"cols", {cr.first, cr.second}},
-                            {"dtype", info->dtype},
-                            {"units", info->units},
-                            {"description", info->description},
-                            {"data", data}});
+    Response r = json_reply(200, {{"dataset", dataset},
+                                  {"dims", info->dims},
+                                  {"rows", {rr.first, rr.second}},
+                                  {"cols", {cr.first, cr.second}},
+                                  {"dtype", info->dtype},
+                                  {"units", info->units},
+                                  {"description", info->description},
+                                  {"data", data}});
+    r.set("ETag", etag);
+    return r;
 }
 
 }  // namespace demlab::server::api

@@ -535,6 +535,16 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
         auto db = http(dm2.port(), "GET", "/v1/results/" + b + "/data/" + path).json();
         EXPECT_EQ(da["data"], db["data"]) << path;
     }
+    // Dataset answers carry an ETag (the payload is immutable): a revalidation is a 304, and a
+    // repeated slice (served from the dataset cache) equals the first.
+    const std::string slice = "/v1/results/" + a + "/data/timeseries/sigma21?rows=1:4";
+    const auto first = http(dm2.port(), "GET", slice);
+    ASSERT_EQ(first.status, 200) << first.body;
+    ASSERT_FALSE(first.header("etag").empty());
+    EXPECT_EQ(http(dm2.port(), "GET", slice).body, first.body);
+    EXPECT_EQ(http(dm2.port(), "GET", slice, "", {{"If-None-Match", first.header("etag")}}).status,
+              304);
+    EXPECT_NE(http(dm2.port(), "GET", slice + "&format=csv").header("etag"), first.header("etag"));
 #endif
 }
 

@@ -1,14 +1,20 @@
 // Small pure pieces: SHA-256, cursors, SSE framing, metrics text, problems, targets, times.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <fstream>
+#include <thread>
+
 #include "api/codes.hpp"
 #include "api/cursor.hpp"
 #include "api/http_types.hpp"
+#include "api/payload_cache.hpp"
 #include "api/problem.hpp"
 #include "api/sse.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 #include "metrics/metrics.hpp"
+#include "test_util.hpp"
 
 using namespace demlab::server;
 
@@ -186,3 +192,66 @@ TEST(ProblemCodes, EveryDaemonCodeIsInTheCatalogueWithItsStatus) {
     }
 }
 #endif
+
+namespace {
+// A payload reader that counts its reads: one 6 x 4 dataset and one 1-D dataset of 5.
+struct CountingPayloads final : demlab::server::api::PayloadAccess {
+    int lists = 0, reads = 0;
+    std::vector<demlab::server::api::DatasetInfo> list(const std::filesystem::path&) override {
+        ++lists;
+        return {{"/p/m", {6, 4}, "float64", "1", "matrix"}, {"/p/v", {5}, "float64", "1", "v"}};
+    }
+    demlab::server::api::Block read(const std::filesystem::path&, const std::string& dataset,
+                                    std::uint64_t r0, std::uint64_t r1, std::uint64_t c0,
+                                    std::uint64_t c1) override {
+        ++reads;
+        const std::uint64_t cols = dataset == "/p/m" ? 4 : 1;
+        demlab::server::api::Block b;
+        b.dims = cols > 1 ? std::vector<std::uint64_t>{r1 - r0, c1 - c0}
+                          : std::vector<std::uint64_t>{r1 - r0};
+        for (auto i = r0; i < r1; ++i)
+            for (auto j = c0; j < c1; ++j) b.values.push_back(static_cast<double>(10 * i + j));
+        return b;
+    }
+};
+}  // namespace
+
+// Slices of a kept dataset are cut from memory, equal to what the file gives; the budget evicts
+// the least recently used; a replaced file (other size or mtime) is read again.
+TEST(DatasetCache, SlicesComeFromMemoryAndEqualTheFile) {
+    demlab::test::TempDir d;
+    const auto file = d.path() / "x.h5";
+    { std::ofstream(file) << "payload"; }
+    auto inner = std::make_unique<CountingPayloads>();
+    CountingPayloads* raw = inner.get();
+    CountingPayloads reference;
+    demlab::server::api::CachedPayloadAccess cache(std::move(inner), 1 << 20);
+    const auto a = cache.read(file, "/p/m", 1, 3, 2, 4);
+    const auto b = cache.read(file, "/p/m", 0, 6, 0, 1);
+    const auto v = cache.read(file, "/p/v", 2, 5, 0, 1);
+    EXPECT_EQ(a.values, reference.read(file, "/p/m", 1, 3, 2, 4).values);
+    EXPECT_EQ(a.dims, (std::vector<std::uint64_t>{2, 2}));
+    EXPECT_EQ(b.values, reference.read(file, "/p/m", 0, 6, 0, 1).values);
+    EXPECT_EQ(v.values, reference.read(file, "/p/v", 2, 5, 0, 1).values);
+    EXPECT_EQ(v.dims, (std::vector<std::uint64_t>{3}));
+    EXPECT_EQ(raw->reads, 2);  // one whole read per dataset
+    EXPECT_EQ(cache.hits(), 1u);
+    cache.list(file);
+    cache.list(file);
+    EXPECT_EQ(raw->lists, 1);
+    // The same name with other content is another payload.
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    { std::ofstream(file) << "another payload"; }
+    cache.read(file, "/p/m", 0, 1, 0, 1);
+    EXPECT_EQ(raw->reads, 3);
+    // A budget of one matrix (6 x 4 doubles, 192 bytes; a quarter of it bounds an entry):
+    // reading the vector evicts nothing it does not have to, and a too-large dataset bypasses.
+    auto small_inner = std::make_unique<CountingPayloads>();
+    CountingPayloads* small_raw = small_inner.get();
+    demlab::server::api::CachedPayloadAccess small(std::move(small_inner), 100);
+    small.read(file, "/p/m", 0, 1, 0, 1);
+    small.read(file, "/p/m", 0, 1, 0, 1);
+    EXPECT_EQ(small_raw->reads, 2) << "a dataset over a quarter of the budget must not be kept";
+    small.read(file, "/p/v", 0, 1, 0, 1);  // 40 bytes: over 25 as well
+    EXPECT_EQ(small_raw->reads, 3);
+}

@@ -1,0 +1,102 @@
+#include "api/payload_cache.hpp"
+
+#include <algorithm>
+
+namespace demlab::server::api {
+
+CachedPayloadAccess::CachedPayloadAccess(std::unique_ptr<PayloadAccess> inner,
+                                         std::size_t budget_bytes)
+    : inner_(std::move(inner)), budget_(budget_bytes) {}
+
+std::string CachedPayloadAccess::key_of(const std::filesystem::path& file) const {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(file, ec);
+    const auto mtime = std::filesystem::last_write_time(file, ec).time_since_epoch().count();
+    std::string key = file.string();
+    key += '|';
+    key += std::to_string(ec ? 0 : size);
+    key += '|';
+    key += std::to_string(mtime);
+    return key;
+}
+
+std::vector<DatasetInfo> CachedPayloadAccess::list(const std::filesystem::path& file) {
+    const std::string key = key_of(file);
+    {
+        std::lock_guard lk(mu_);
+        if (auto it = lists_.find(key); it != lists_.end()) return it->second;
+    }
+    auto listing = inner_->list(file);
+    std::lock_guard lk(mu_);
+    if (lists_.size() > 4096) lists_.clear();  // a bound, not a policy: listings are small
+    lists_[key] = listing;
+    return listing;
+}
+
+Block CachedPayloadAccess::read(const std::filesystem::path& file, const std::string& dataset,
+                                std::uint64_t r0, std::uint64_t r1, std::uint64_t c0,
+                                std::uint64_t c1) {
+    const std::string key = key_of(file) + "|" + dataset;
+    std::shared_ptr<const Block> whole;
+    {
+        std::lock_guard lk(mu_);
+        if (auto it = blocks_.find(key); it != blocks_.end()) {
+            whole = it->second.block;
+            order_.remove(key);
+            order_.push_front(key);
+            ++hits_;
+        }
+    }
+    if (!whole) {
+        std::uint64_t rows = 0, cols = 1;
+        for (const auto& d : list(file)) {
+            std::string p = d.path;
+            if (p == dataset || (!p.empty() && p.substr(1) == dataset)) {
+                rows = d.dims.empty() ? 1 : d.dims[0];
+                cols = d.dims.size() >= 2 ? d.dims[1] : 1;
+            }
+        }
+        {
+            std::lock_guard lk(mu_);
+            ++misses_;
+        }
+        const std::size_t bytes = static_cast<std::size_t>(rows * cols) * sizeof(double);
+        if (rows == 0 || bytes > budget_ / 4) return inner_->read(file, dataset, r0, r1, c0, c1);
+        auto b = std::make_shared<Block>(inner_->read(file, dataset, 0, rows, 0, cols));
+        whole = b;
+        std::lock_guard lk(mu_);
+        if (!blocks_.contains(key)) {
+            blocks_[key] = {whole, bytes};
+            order_.push_front(key);
+            bytes_ += bytes;
+            while (bytes_ > budget_ && !order_.empty()) {
+                const auto victim = blocks_.find(order_.back());
+                bytes_ -= victim->second.bytes;
+                blocks_.erase(victim);
+                order_.pop_back();
+            }
+        }
+    }
+    // The slice, cut from the whole dataset (row-major; a 1-D dataset has one column).
+    const std::uint64_t cols = whole->dims.size() >= 2 ? whole->dims[1] : 1;
+    Block out;
+    out.dims = whole->dims.size() >= 2 ? std::vector<std::uint64_t>{r1 - r0, c1 - c0}
+                                       : std::vector<std::uint64_t>{r1 - r0};
+    out.values.reserve(static_cast<std::size_t>((r1 - r0) * (c1 - c0)));
+    for (std::uint64_t i = r0; i < r1; ++i)
+        for (std::uint64_t j = c0; j < c1; ++j)
+            out.values.push_back(whole->values[static_cast<std::size_t>(i * cols + j)]);
+    return out;
+}
+
+std::uint64_t CachedPayloadAccess::hits() const {
+    std::lock_guard lk(mu_);
+    return hits_;
+}
+
+std::uint64_t CachedPayloadAccess::misses() const {
+    std::lock_guard lk(mu_);
+    return misses_;
+}
+
+}  // namespace demlab::server::api
