@@ -191,6 +191,13 @@ int Daemon::wait_exit(int timeout_ms) {
     return -1;
 }
 
+std::int64_t Daemon::rss_bytes() const {
+    std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("VmRSS:", 0) == 0) return std::atoll(line.c_str() + 6) * 1024;
+    return 0;
+}
+
 void Daemon::kill9() {
     if (pid_ <= 0) return;
     ::kill(pid_, SIGKILL);

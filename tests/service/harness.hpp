@@ -51,6 +51,9 @@ class Daemon {
     /// it, or -1 when it is still running at the timeout.
     int wait_exit(int timeout_ms);
     bool running() const { return pid_ > 0; }
+    pid_t pid() const { return pid_; }
+    /// The daemon's resident set (VmRSS) in bytes, 0 if it cannot be read.
+    std::int64_t rss_bytes() const;
     std::uint16_t port() const { return port_; }
     std::string log() const;
     const std::filesystem::path& data() const { return data_; }

@@ -9,6 +9,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <iostream>
+#include <random>
 #include <thread>
 
 #include "harness.hpp"
@@ -396,4 +398,104 @@ TEST(ServiceRobustness, LimitsAreJudgedBeforeTheJobQueuesAndEndedJobsLeaveNoFile
     ASSERT_EQ(wait_state(dm.port(), id, {"cancelled"}, 10000), "cancelled");
     EXPECT_FALSE(std::filesystem::exists(ckpt)) << "a cancelled job kept its checkpoint";
     EXPECT_FALSE(std::filesystem::exists(d.path() / "payloads" / (id + ".h5.partial")));
+}
+
+// A generated corpus of 2,000+ bad requests of every kind the issue lists, against one daemon:
+// every answer is a 4xx problem (or the connection closed on a malformed head), never a 5xx;
+// the daemon still answers its health check and its RSS stays bounded.
+TEST(ServiceRobustness, CorpusOfTwoThousandBadRequestsGetsNoFiveHundred) {
+    TempDir d;
+    auto args = base_args();
+    for (std::size_t i = 0; i + 1 < args.size(); ++i)
+        if (args[i] == "--max-body") args[i + 1] = "400000";
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const auto port = dm.port();
+    std::mt19937 rng(2026);
+    const std::string spec = tiny_spec(1).dump();
+    const std::vector<std::string> fields = {"seed",     "series",   "label",
+                                             "assembly", "loading",  "outputs",
+                                             "numerics", "material", "schema_version"};
+    const std::vector<std::string> numbers = {
+        "1e400",  "-1e400", "1E+999999999", "NaN", "-1", "9007199254740993",
+        "1e-400", "0x10",   ".5",           "01"};
+    std::vector<std::pair<std::string, std::string>> corpus;  // {raw request, what}
+    auto post = [](const std::string& body, const std::string& ctype = "application/json") {
+        return "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Type: " + ctype +
+               "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+    };
+    auto get = [](const std::string& target) {
+        return "GET " + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+    };
+    for (int depth : {65, 100, 1000, 5000, 30000})
+        for (const auto& f : fields) {
+            const std::string nest = std::string(static_cast<std::size_t>(depth), '[') +
+                                     std::string(static_cast<std::size_t>(depth), ']');
+            corpus.push_back(
+                {post(spec.substr(0, spec.size() - 1) + ",\"" + f + "\":" + nest + "}"),
+                 "deep " + f});
+        }
+    for (const auto& n : numbers)
+        for (const auto& f : fields)
+            corpus.push_back(
+                {post(spec.substr(0, spec.size() - 1) + ",\"" + f + "\":" + n + "}"), "number"});
+    const std::vector<std::string> bad_utf8 = {
+        "%ff", "%c0%ae", "%ed%a0%80", "%f8%88%80%80", "%e2%82", "%00", "%0d%0a", "%7f", "%c3%28"};
+    const std::vector<std::string> prefixes = {"/v1/jobs/", "/v1/results/", "/assets/",
+                                               "/v1/campaigns/", "/v1/results/x/data/"};
+    for (const auto& p : prefixes)
+        for (const auto& b : bad_utf8)
+            for (int k = 0; k < 8; ++k)
+                corpus.push_back(
+                    {get(p + std::string(static_cast<std::size_t>(k), 'a') + b), "bad path"});
+    for (const auto& b : bad_utf8)
+        for (const std::string q : {"limit=1&x=", "cursor=", "state=", "label=", "owner="})
+            for (int k = 0; k < 6; ++k)
+                corpus.push_back(
+                    {get("/v1/jobs?" + q + std::string(static_cast<std::size_t>(k), 'z') + b),
+                     "bad query"});
+    for (int k = 0; k < 300; ++k) {  // forged cursors and traversals
+        std::string junk(8 + rng() % 40, 'x');
+        for (auto& c : junk) c = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdef0123456789-_"[rng() % 44];
+        corpus.push_back({get("/v1/jobs?cursor=" + junk), "forged cursor"});
+        corpus.push_back({get("/v1/results/..%2f..%2f" + junk + "/payload"), "traversal"});
+    }
+    for (int k = 0; k < 200; ++k) {  // invalid UTF-8 and control characters inside bodies
+        std::string s = spec;
+        s.insert(s.size() - 1, ",\"label\":\"a\xff\xfe" + std::to_string(k) + "\"");
+        corpus.push_back({post(s), "utf8 body"});
+        corpus.push_back({post(std::string(1 + k % 50, '{')), "truncated"});
+    }
+    for (int k = 0; k < 100; ++k) {  // headers: CR/LF smuggling, oversized, wrong types
+        corpus.push_back({"GET /v1/health HTTP/1.1\r\nHost: x\r\nX-A: b\rc\r\n\r\n", "bare CR"});
+        corpus.push_back({post(spec, "text/plain"), "media type"});
+        corpus.push_back(
+            {"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n" +
+                 std::string("ffffff\r\n") + std::string(100 + k, 'a'),
+             "chunked"});
+        corpus.push_back({"GET /v1/jobs HTTP/1.1\r\nHost: x\r\nX-Big: " +
+                              std::string(4000 + 10 * k, 'h') + "\r\n\r\n",
+                          "big header"});
+    }
+    ASSERT_GE(corpus.size(), 2000u);
+    int fives = 0, closed = 0;
+    for (const auto& [raw, what] : corpus) {
+        const std::string reply = raw_exchange(port, raw, 5000);
+        if (reply.size() < 12) {
+            ++closed;
+            continue;
+        }
+        const int status = std::atoi(reply.substr(9, 3).c_str());
+        if (status >= 500) {
+            ++fives;
+            ADD_FAILURE() << what << " got " << reply.substr(0, 200);
+        }
+        EXPECT_GE(status, 400) << what << ": " << reply.substr(0, 200);
+    }
+    EXPECT_EQ(fives, 0);
+    std::cout << "[ info     ] " << corpus.size() << " bad requests, " << closed
+              << " closed without a reply, 0 5xx; daemon RSS " << dm.rss_bytes() / (1 << 20)
+              << " MiB\n";
+    EXPECT_EQ(http(port, "GET", "/v1/health").status, 200);
+    EXPECT_LT(dm.rss_bytes(), std::int64_t(500) << 20);
 }
