@@ -95,6 +95,11 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_MAX_PARTICLES")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    app.add_option("--max-stored-bytes-per-user", cfg.service.max_stored_bytes_per_user,
+                   "payload bytes one user may keep stored, with what they submit (0 = none)")
+        ->envname("DEMLAB_MAX_STORED_BYTES_PER_USER")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     app.add_option("--max-payload-bytes", cfg.service.max_payload_bytes,
                    "per-job payload estimated from the spec, refused at submission (0 = none)")
         ->envname("DEMLAB_MAX_PAYLOAD_BYTES")

@@ -218,6 +218,7 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     } else {
         raws.push_back(body);
     }
+    std::int64_t adding = 0;  // payload bytes these jobs will store (their estimates)
     for (std::size_t i = 0; i < raws.size(); ++i) {
         auto check = svc.spec.load_experiment(raws[i]);
         if (!check.canonical) {
@@ -226,6 +227,7 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
             }
             return validation_problem(check.problems);
         }
+        adding += std::max<std::int64_t>(0, check.payload_bytes);
         if (auto refused = over_limits(check, svc.config)) {
             if (is_campaign) (*refused)["experiment_index"] = i;
             return validation_problem(json::array({std::move(*refused)}));
@@ -236,6 +238,23 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
         nj.spec_hash = check.hash;
         nj.priority = priority;
         sub.jobs.push_back(std::move(nj));
+    }
+    if (svc.config.max_stored_bytes_per_user > 0) {
+        // The quota counts what is stored and what these jobs will store (their estimates).
+        const std::int64_t stored = svc.catalog.stored_bytes(who.name);
+        if (stored + adding > svc.config.max_stored_bytes_per_user) {
+            auto r = problem(429, codes::quota, "Stored-bytes quota exceeded",
+                             "user '" + who.name + "' stores " + std::to_string(stored) +
+                                 " payload bytes and this request adds about " +
+                                 std::to_string(adding) + "; the quota is " +
+                                 std::to_string(svc.config.max_stored_bytes_per_user) +
+                                 " (--max-stored-bytes-per-user): unpin or let retention remove "
+                                 "old results",
+                             {{"stored", stored},
+                              {"adding", adding},
+                              {"limit", svc.config.max_stored_bytes_per_user}});
+            return r;
+        }
     }
     sub.make_response = [&](const std::vector<std::string>& ids,
                             const std::optional<std::string>& campaign_id,

@@ -26,6 +26,9 @@ struct ServiceConfig {
     /// Refused at submission (422) from the spec's estimate (spec::estimate_job); 0: no limit.
     std::int64_t max_particles = 200000;
     std::int64_t max_payload_bytes = std::int64_t(2) << 30;
+    /// Payload bytes one user may keep stored, counting the estimates of what they submit
+    /// (429 demlab.limits.005 beyond); 0: no quota.
+    std::int64_t max_stored_bytes_per_user = 0;
     std::string code_version = "unknown";
     std::string runner_name = "none";
     int sse_poll_ms = 200;

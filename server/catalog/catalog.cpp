@@ -755,6 +755,15 @@ std::optional<UserRow> Catalog::user_by_token_hash(const std::string& token_sha2
     return UserRow{s.text(0), s.text(1), s.i64(2), s.opt_i64(3)};
 }
 
+std::int64_t Catalog::stored_bytes(const std::string& owner) {
+    auto db = readers_.acquire();
+    auto s = db->prepare(
+        "SELECT coalesce(sum(r.payload_size), 0) FROM results r JOIN jobs j ON j.id = r.job_id "
+        "WHERE j.owner=? AND j.purged_at IS NULL");
+    s.bind(1, owner);
+    return s.step() ? s.i64(0) : 0;
+}
+
 std::int64_t Catalog::active_user_count() {
     auto db = readers_.acquire();
     auto s = db->prepare("SELECT count(*) FROM users WHERE revoked_at IS NULL");

@@ -137,6 +137,8 @@ class Catalog {
     std::vector<UserRow> list_users();
     std::optional<UserRow> user_by_token_hash(const std::string& token_sha256);
     std::int64_t active_user_count();
+    /// Bytes of the payloads `owner`'s jobs keep on disk (results not purged by retention).
+    std::int64_t stored_bytes(const std::string& owner);
 
     // --- metrics / misc ---
     std::vector<std::pair<std::string, std::int64_t>> state_counts();

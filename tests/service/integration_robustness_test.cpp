@@ -499,3 +499,26 @@ TEST(ServiceRobustness, CorpusOfTwoThousandBadRequestsGetsNoFiveHundred) {
     EXPECT_EQ(http(port, "GET", "/v1/health").status, 200);
     EXPECT_LT(dm.rss_bytes(), std::int64_t(500) << 20);
 }
+
+// The stored-bytes quota counts what a user keeps and what a submission will add (its payload
+// estimates): a campaign over the quota is refused with 429 before anything queues.
+TEST(ServiceRobustness, StoredBytesQuotaCountsWhatASubmissionWillAdd) {
+    TempDir d;
+    auto args = base_args();
+    args.insert(args.end(), {"--max-stored-bytes-per-user", "12000"});
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    // One tiny job is ~8 KB by the estimate: one fits, a campaign of three does not.
+    const Reply one = http(dm.port(), "POST", "/v1/jobs", tiny_spec(1).dump());
+    ASSERT_EQ(one.status, 202) << one.body;
+    const json campaign = {{"schema_version", 1},
+                           {"campaign",
+                            {{"name", "over quota"},
+                             {"base", tiny_spec(2)},
+                             {"sweep", {{"seed", {2, 3, 4}}}},
+                             {"mode", "product"}}}};
+    const Reply many = http(dm.port(), "POST", "/v1/jobs", campaign.dump());
+    expect_problem(many, 429, "demlab.limits.005");
+    EXPECT_GT(many.json()["adding"].get<double>(), 12000.0) << many.body;
+    EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs").json()["items"].size(), 1u);
+}
