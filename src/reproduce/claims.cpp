@@ -204,8 +204,8 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         out.push_back(g), out.push_back(b);
         // The γ'' range of the campaign: −(2π n_max/l2)² D50² at the largest shape. The paper's
         // cell is about 134 D50 high; its n = 8 reaches −0.140.
-        Claim range = make_claim("most negative γ''D50²/γ explored (n = 8), Series III",
-                                 "§4.2, Fig. Gammapp", "0 to −0.140", -0.140, -0.140);
+        Claim range = make_claim("most negative γ''D50²/γ explored (the largest n), Series III",
+                                 "§4.2, Fig. Gammapp", "0 to −0.140 (n = 8)", -0.140, -0.140);
         range.relevant = 0.005;
         if (!ss.points.empty() && ss.points.back().n > 0) {
             range.measured = true;
@@ -293,15 +293,23 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
     }
     {
         Claim part = from_estimate(
-            "strain where the constrained and unconstrained stresses part (Series II − I > 0.01)",
+            "strain where the constrained and unconstrained stresses begin to differ (Series II "
+            "− I > 0.01)",
             "§4.2, Fig. compare_con_uncon", "about 0.4 %", 0.004, 0.004, m.i_vs_ii.stresses_part_at,
             "mean curves of the Series I and II runs");
-        part.note = m.i_vs_ii.why_not;
+        Claim apart = from_estimate(
+            "strain from which the constrained and unconstrained stresses stay apart (Series II "
+            "− I > 0.01)",
+            "§4.2, Fig. compare_con_uncon", "abrupt divergence at 2.1 %", 0.021, 0.021,
+            m.i_vs_ii.stresses_diverge_from, "mean curves of the Series I and II runs");
+        part.note = apart.note = m.i_vs_ii.why_not;
         if (part.note.empty())
-            part.note =
-                "the smallest γ from which Series II's σ21 stays above Series I's by more "
-                "than 0.01 p0";
-        out.push_back(part);
+            part.note = "the first γ where Series II's σ21 exceeds Series I's by more than 0.01 p0";
+        if (apart.note.empty())
+            apart.note =
+                "the smallest γ from which Series II's σ21 stays above Series I's by "
+                "more than 0.01 p0";
+        out.push_back(part), out.push_back(apart);
     }
     {
         Claim steep = from_estimate(
@@ -310,7 +318,7 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             m.series_iii.steep_gradient_excess, "shapes with a bin at |γ'D50/γ| ≥ 0.4");
         if (steep.measured) {
             char buf[64];
-            std::snprintf(buf, sizeof buf, "at γ = %.3g", m.series_iii.gamma_ref);
+            std::snprintf(buf, sizeof buf, "at γ = %.3g", m.series_iii.gamma_steep);
             steep.note = buf;
         }
         out.push_back(steep);
@@ -479,6 +487,9 @@ void take_over_packings(std::vector<Claim>& rows, const Measurements& m, const S
         Claim& c = rows[i];
         const bool fisher = c.quantity.starts_with("correlation of local strengths");
         std::vector<double> values;
+        std::string per_packing_text;  // what one packing's value rests on
+        for (const auto& e : each)
+            if (i < e.size() && per_packing_text.empty()) per_packing_text = e[i].samples_text;
         for (const auto& e : each)
             if (i < e.size() && e[i].measured && std::isfinite(e[i].value))
                 values.push_back(fisher ? std::atanh(e[i].value) : e[i].value);
@@ -495,7 +506,7 @@ void take_over_packings(std::vector<Claim>& rows, const Measurements& m, const S
             fisher ? (1.0 - c.value * c.value) * over.standard_error : over.standard_error;
         c.samples = packings;
         c.t_critical = analysis::student_t_quantile(0.975, packings - 1);
-        c.samples_text = std::to_string(packings) + " packings; on each: " + c.samples_text;
+        c.samples_text = std::to_string(packings) + " packings; on each: " + per_packing_text;
     }
     const auto find = [&](std::string_view prefix) -> Claim* {
         for (auto& c : rows)

@@ -57,7 +57,10 @@ SeriesComparison compare_series_i_ii(const std::vector<PayloadData>& series_ii,
         out.why_not = "Series II is not above Series I at the end of the runs";
         return out;
     }
-    out.stresses_part_at = estimate_of({static_cast<double>(k) * k_grid});
+    out.stresses_diverge_from = estimate_of({static_cast<double>(k) * k_grid});
+    std::size_t first = 0;
+    while (first < points && !(b[first] - a[first] > k_stresses_part)) ++first;
+    out.stresses_part_at = estimate_of({static_cast<double>(first) * k_grid});
     return out;
 }
 

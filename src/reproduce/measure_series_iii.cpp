@@ -89,12 +89,16 @@ SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesI
         x.push_back(r != ratios.end() ? *r : 0.5 * (b.ratio_pp_lo + b.ratio_pp_hi));
         y.push_back(v);
     }
-    if (!x.empty() && x.front() == 0.0) {  // Series II's σ21 at gamma_ref was found
+    // Slices with |γ'D50/γ| >= 0.4 sit near sin θ = 0 and never reach gamma_ref: compare them at
+    // a fifth of gamma_max_iii (1 % at full scale), which those of n >= 2 reach.
+    out.gamma_steep = grid[8];
+    if (ref.gamma.size() > 1) {
+        const double ii_steep = analysis::interpolate(ref.gamma, ref.mean, out.gamma_steep);
         std::vector<double> excess;
         for (const auto& b : out.bins) {
             if (b.ratio_p_lo != 0.4) continue;
-            const double v = value_at(b, out.gamma_ref, se);
-            if (std::isfinite(v)) excess.push_back(v - y.front());
+            const double v = value_at(b, out.gamma_steep, se);
+            if (std::isfinite(v) && std::isfinite(ii_steep)) excess.push_back(v - ii_steep);
         }
         out.steep_gradient_excess = estimate_of(excess);
     }

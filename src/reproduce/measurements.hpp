@@ -87,6 +87,7 @@ struct SeriesIII {
     /// the softening influence of the first gradient": σ21 of those bins at gamma_ref less
     /// Series II's, over the shapes.
     Estimate steep_gradient_excess;
+    double gamma_steep = 0.0;  ///< the γ of steep_gradient_excess
     double gamma_ref = 0.0;
     std::string why_not;
 };
@@ -157,10 +158,11 @@ struct SeriesI {
 };
 
 /// §4.2, Fig. compare_con_uncon: the unconstrained (Series I) and constrained (Series II) curves
-/// "begin to differ at a strain of about 0.4 %": the smallest γ from which Series II's σ21 stays
-/// above Series I's by more than k_stresses_part (mean curves of the runs measured together).
+/// "begin to differ at a strain of about 0.4 %" and "abruptly diverge at a strain of 2.1 %": the
+/// first γ where Series II's σ21 exceeds Series I's by more than k_stresses_part, and the
+/// smallest γ from which it stays so (mean curves of the runs measured together).
 struct SeriesComparison {
-    Estimate stresses_part_at;
+    Estimate stresses_part_at, stresses_diverge_from;
     std::string why_not;
 };
 inline constexpr double k_stresses_part = 0.01;  ///< p0
