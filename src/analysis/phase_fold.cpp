@@ -32,6 +32,7 @@ void require_increasing(std::span<const double> v, const char* name, std::size_t
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double g) {
     auto hi = std::lower_bound(x.begin(), x.end(), g);
     if (hi == x.begin()) return y.front();
+    if (hi == x.end()) return y.back();  // beyond the last point: its value, not past the end
     const auto k = static_cast<std::size_t>(hi - x.begin());
     const double x0 = x[k - 1], x1 = x[k];
     return x1 > x0 ? y[k - 1] + (y[k] - y[k - 1]) * (g - x0) / (x1 - x0) : y[k];

@@ -28,7 +28,7 @@ struct PhasePoint {
 PhasePoint fold(const PhasePoint& p);
 
 /// Linear interpolation of y(x) at g inside [x.front(), x.back()] (x non-decreasing, not empty;
-/// g below x.front() gives y.front()).
+/// g below x.front() gives y.front(), beyond x.back() y.back()).
 double interpolate(const std::vector<double>& x, const std::vector<double>& y, double g);
 
 /// A folded sample: one slice of one run, γ increasing from its first point.

@@ -92,7 +92,7 @@ SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesI
     // Slices with |γ'D50/γ| >= 0.4 sit near sin θ = 0 and never reach gamma_ref: compare them at
     // a fifth of gamma_max_iii (1 % at full scale), which those of n >= 2 reach.
     out.gamma_steep = grid[8];
-    if (ref.gamma.size() > 1) {
+    if (ref.gamma.size() > 1 && ref.gamma.back() >= out.gamma_steep) {
         const double ii_steep = analysis::interpolate(ref.gamma, ref.mean, out.gamma_steep);
         std::vector<double> excess;
         for (const auto& b : out.bins) {

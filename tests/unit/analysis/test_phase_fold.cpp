@@ -140,3 +140,15 @@ TEST(PhaseFold, BadInputIsRefusedWithTheArgumentNamed) {
 
 }  // namespace
 }  // namespace demlab::analysis
+
+namespace demlab::analysis {
+// Outside its points the interpolation holds the end values (beyond the last it read past the
+// end of y: a heap overflow under ASan when a Series II curve ended before the asked strain).
+TEST(PhaseFold, InterpolationHoldsTheEndValues) {
+    const std::vector<double> x{0.0, 1.0, 2.0}, y{10.0, 20.0, 40.0};
+    EXPECT_DOUBLE_EQ(interpolate(x, y, -1.0), 10.0);
+    EXPECT_DOUBLE_EQ(interpolate(x, y, 1.5), 30.0);
+    EXPECT_DOUBLE_EQ(interpolate(x, y, 2.0), 40.0);
+    EXPECT_DOUBLE_EQ(interpolate(x, y, 5.0), 40.0);
+}
+}  // namespace demlab::analysis
