@@ -171,9 +171,9 @@ int run_daemon(DaemonConfig cfg) {
     }
     if (!on_slurm) {
         // Threads: every running attempt of an older boot died with it.
-        auto rep = cat.recover(boot_id, cfg.workers.max_attempts,
-                               jobs::read_crash_record(cfg.data_dir, /*clear=*/false));
-        jobs::read_crash_record(cfg.data_dir, /*clear=*/true);  // charged now
+        auto rep =
+            cat.recover(boot_id, cfg.workers.max_attempts, jobs::read_crash_record(cfg.data_dir));
+        jobs::clear_crash_record(cfg.data_dir);  // charged now
         if (rep.requeued + rep.cancelled + rep.failed > 0) {
             log::warn(
                 "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},

@@ -69,12 +69,7 @@ Response handle_campaign_analysis(const Request& req, const std::string& id, Ser
         f.after = std::pair{page.back().created_at, page.back().id};
     }
     const std::string etag = "\"a" + sha256_hex(fingerprint).substr(0, 32) + "\"";
-    if (req.if_none_match(etag)) {
-        Response r;
-        r.status = 304;
-        r.set("ETag", etag);
-        return r;
-    }
+    if (req.if_none_match(etag)) return not_modified(etag);
     json body = svc.analyse(inputs);
     body["campaign"] = id;
     body["jobs"] = {{"total", total},

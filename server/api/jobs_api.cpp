@@ -27,32 +27,24 @@ constexpr std::size_t kMaxBodyValues = 100000;
 std::optional<json> over_limits(const jobs::SpecCheck& c, const ServiceConfig& cfg) {
     if (cfg.max_particles > 0 && c.particles > cfg.max_particles) {
         const bool imported = c.canonical->at("assembly").contains("import");
-        return json{
-            {"type", std::string("urn:demlab:problem:") + codes::too_many_particles},
-            {"title", "Too many particles"},
-            {"status", 422},
-            {"code", codes::too_many_particles},
-            {"pointer", imported ? "/assembly/import/content" : "/assembly/generate/particles"},
-            {"detail", "the assembly has " + std::to_string(c.particles) +
-                           " particles; this server allows at most " +
-                           std::to_string(cfg.max_particles) + " (--max-particles)"},
-            {"limit", cfg.max_particles}};
+        return problem_object(
+            422, codes::too_many_particles, "Too many particles",
+            "the assembly has " + std::to_string(c.particles) +
+                " particles; this server allows at most " + std::to_string(cfg.max_particles) +
+                " (--max-particles)",
+            {{"pointer", imported ? "/assembly/import/content" : "/assembly/generate/particles"},
+             {"limit", cfg.max_particles}});
     }
     if (cfg.max_payload_bytes > 0 && c.payload_bytes > cfg.max_payload_bytes) {
-        return json{
-            {"type", std::string("urn:demlab:problem:") + codes::payload_too_large},
-            {"title", "Payload too large"},
-            {"status", 422},
-            {"code", codes::payload_too_large},
-            {"pointer", "/outputs"},
-            {"detail", "the outputs asked for make a payload of about " +
-                           std::to_string(c.payload_bytes) + " bytes; this server stores at most " +
-                           std::to_string(cfg.max_payload_bytes) +
-                           " per job (--max-payload-bytes): record less often "
-                           "(profile_interval, timeseries_interval), fewer slices or "
-                           "snapshots"},
-            {"estimate", c.payload_bytes},
-            {"limit", cfg.max_payload_bytes}};
+        return problem_object(
+            422, codes::payload_too_large, "Payload too large",
+            "the outputs asked for make a payload of about " + std::to_string(c.payload_bytes) +
+                " bytes; this server stores at most " + std::to_string(cfg.max_payload_bytes) +
+                " per job (--max-payload-bytes): record less often (profile_interval, "
+                "timeseries_interval), fewer slices or snapshots",
+            {{"pointer", "/outputs"},
+             {"estimate", c.payload_bytes},
+             {"limit", cfg.max_payload_bytes}});
     }
     return std::nullopt;
 }
@@ -328,12 +320,7 @@ Response handle_get_job(const Request& req, const std::string& id, Services& svc
         return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     std::string etag = "\"r" + std::to_string(job->revision) + "\"";
-    if (req.if_none_match(etag)) {
-        Response r;
-        r.status = 304;
-        r.set("ETag", etag);
-        return r;
-    }
+    if (req.if_none_match(etag)) return not_modified(etag);
     // The one job (not the listing) carries the canonical spec it runs, defaults filled in.
     auto body = catalog::job_to_json(*job);
     body["spec"] = nlohmann::json::parse(job->spec, nullptr, false);

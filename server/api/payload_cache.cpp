@@ -21,7 +21,11 @@ std::string CachedPayloadAccess::key_of(const std::filesystem::path& file) const
 }
 
 std::vector<DatasetInfo> CachedPayloadAccess::list(const std::filesystem::path& file) {
-    const std::string key = key_of(file);
+    return list_for(key_of(file), file);
+}
+
+std::vector<DatasetInfo> CachedPayloadAccess::list_for(const std::string& key,
+                                                       const std::filesystem::path& file) {
     {
         std::lock_guard lk(mu_);
         if (auto it = lists_.find(key); it != lists_.end()) return it->second;
@@ -36,7 +40,8 @@ std::vector<DatasetInfo> CachedPayloadAccess::list(const std::filesystem::path& 
 Block CachedPayloadAccess::read(const std::filesystem::path& file, const std::string& dataset,
                                 std::uint64_t r0, std::uint64_t r1, std::uint64_t c0,
                                 std::uint64_t c1) {
-    const std::string key = key_of(file) + "|" + dataset;
+    const std::string file_key = key_of(file);
+    const std::string key = file_key + "|" + dataset;
     std::shared_ptr<const Block> whole;
     {
         std::lock_guard lk(mu_);
@@ -49,12 +54,10 @@ Block CachedPayloadAccess::read(const std::filesystem::path& file, const std::st
     }
     if (!whole) {
         std::uint64_t rows = 0, cols = 1;
-        for (const auto& d : list(file)) {
-            std::string p = d.path;
-            if (p == dataset || (!p.empty() && p.substr(1) == dataset)) {
-                rows = d.dims.empty() ? 1 : d.dims[0];
-                cols = d.dims.size() >= 2 ? d.dims[1] : 1;
-            }
+        for (const auto& d : list_for(file_key, file)) {
+            if (d.path != dataset) continue;
+            rows = d.dims.empty() ? 1 : d.dims[0];
+            cols = d.dims.size() >= 2 ? d.dims[1] : 1;
         }
         {
             std::lock_guard lk(mu_);
@@ -62,8 +65,7 @@ Block CachedPayloadAccess::read(const std::filesystem::path& file, const std::st
         }
         const std::size_t bytes = static_cast<std::size_t>(rows * cols) * sizeof(double);
         if (rows == 0 || bytes > budget_ / 4) return inner_->read(file, dataset, r0, r1, c0, c1);
-        auto b = std::make_shared<Block>(inner_->read(file, dataset, 0, rows, 0, cols));
-        whole = b;
+        whole = std::make_shared<Block>(inner_->read(file, dataset, 0, rows, 0, cols));
         std::lock_guard lk(mu_);
         if (!blocks_.contains(key)) {
             blocks_[key] = {whole, bytes};

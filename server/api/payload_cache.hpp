@@ -38,6 +38,8 @@ private:
         std::size_t bytes = 0;
     };
     std::string key_of(const std::filesystem::path& file) const;
+    std::vector<DatasetInfo> list_for(const std::string& file_key,
+                                      const std::filesystem::path& file);
 
     std::unique_ptr<PayloadAccess> inner_;
     const std::size_t budget_;

@@ -45,14 +45,20 @@ nlohmann::json bounded(const nlohmann::json& v, int depth) {
 }
 }  // namespace
 
-Response problem(int status, const std::string& code, const std::string& title,
-                 const std::string& detail, const nlohmann::json& extra) {
+nlohmann::json problem_object(int status, const std::string& code, const std::string& title,
+                              const std::string& detail, const nlohmann::json& extra) {
     nlohmann::json body = {{"type", "urn:demlab:problem:" + code},
                            {"title", title},
                            {"status", status},
                            {"detail", cut(detail)},
                            {"code", code}};
     for (const auto& [k, v] : extra.items()) body[k] = bounded(v, 0);
+    return body;
+}
+
+Response problem(int status, const std::string& code, const std::string& title,
+                 const std::string& detail, const nlohmann::json& extra) {
+    const nlohmann::json body = problem_object(status, code, title, detail, extra);
     Response r;
     r.status = status;
     // Invalid UTF-8 from a request is replaced, not thrown on (it had reached the catch-all 500).
@@ -72,6 +78,13 @@ Response validation_problem(const nlohmann::json& problems) {
     }
     if (status < 400 || status > 499) status = 422;
     return problem(status, code, "Invalid experiment", detail, {{"errors", problems}});
+}
+
+Response not_modified(const std::string& etag) {
+    Response r;
+    r.status = 304;
+    r.set("ETag", etag);
+    return r;
 }
 
 Response json_reply(int status, const nlohmann::json& body) {

@@ -9,6 +9,11 @@
 
 namespace demlab::server::api {
 
+/// The RFC 9457 object of problem() (detail and `extra` bounded), e.g. for a validation list.
+nlohmann::json problem_object(int status, const std::string& code, const std::string& title,
+                              const std::string& detail,
+                              const nlohmann::json& extra = nlohmann::json::object());
+
 /// Builds an application/problem+json response. `extra` members are merged into the body.
 Response problem(int status, const std::string& code, const std::string& title,
                  const std::string& detail, const nlohmann::json& extra = nlohmann::json::object());
@@ -19,5 +24,8 @@ Response validation_problem(const nlohmann::json& problems);
 
 /// A JSON reply with Content-Type application/json.
 Response json_reply(int status, const nlohmann::json& body);
+
+/// 304 Not Modified for a conditional request whose If-None-Match holds `etag`.
+Response not_modified(const std::string& etag);
 
 }  // namespace demlab::server::api

@@ -157,12 +157,8 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
         svc.verified[key] = res.payload_sha256;
     }
     std::string etag = "\"" + res.payload_sha256 + "\"";
-    if (req.if_none_match(etag)) {  // also "*": the payload exists (RFC 9110 13.1.2)
-        Response r;
-        r.status = 304;
-        r.set("ETag", etag);
-        return r;
-    }
+    // also "*": the payload exists (RFC 9110 13.1.2)
+    if (req.if_none_match(etag)) return not_modified(etag);
     std::uint64_t begin = 0, end = size;  // [begin, end)
     int status = 200;
     std::string range = req.header("Range");
@@ -305,12 +301,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     etag += '-';
     etag += std::to_string(std::hash<std::string>{}(slice));
     etag += '"';
-    if (req.if_none_match(etag)) {
-        Response r;
-        r.status = 304;
-        r.set("ETag", etag);
-        return r;
-    }
+    if (req.if_none_match(etag)) return not_modified(etag);
     Block b = svc.payloads->read(file, info->path, rr.first, rr.second, cr.first, cr.second);
     std::uint64_t nr = rr.second - rr.first, nc = info->dims.size() >= 2 ? cr.second - cr.first : 1;
     if (csv) {

@@ -269,6 +269,19 @@ class Session : public std::enable_shared_from_this<Session> {
         stream_.socket().close(ec);
     }
 
+    // The status line, Server and the response's headers of a reply written without Beast's
+    // serializer (streams: SSE, files); the caller ends the head.
+    static std::string raw_head(const api::Response& r) {
+        std::string head = "HTTP/1.1 ";
+        head += std::to_string(r.status);
+        head += ' ';
+        head += std::string(
+            bhttp::obsolete_reason(bhttp::int_to_status(static_cast<unsigned>(r.status))));
+        head += "\r\nServer: demlabd\r\n";
+        for (const auto& [k, v] : r.headers) head += k + ": " + v + "\r\n";
+        return head;
+    }
+
     // --- file bodies, streamed a chunk at a time ---
     void start_file(std::shared_ptr<api::Response> r) {
         file_ = *r->file;
@@ -276,13 +289,7 @@ class Session : public std::enable_shared_from_this<Session> {
         file_fd_ = ::open(file_.path.c_str(), O_RDONLY | O_CLOEXEC);
         if (file_fd_ < 0) return close();  // verified a moment ago: gone since, nothing to say
         const bool keep = keep_alive_ && !close_after_ && !sh_.stopping;
-        std::string head = "HTTP/1.1 ";
-        head += std::to_string(r->status);
-        head += " ";
-        head += std::string(
-            bhttp::obsolete_reason(bhttp::int_to_status(static_cast<unsigned>(r->status))));
-        head += "\r\nServer: demlabd\r\n";
-        for (const auto& [k, v] : r->headers) head += k + ": " + v + "\r\n";
+        std::string head = raw_head(*r);
         head += "Content-Length: ";
         head += std::to_string(file_.length);
         head += keep ? "\r\nConnection: keep-alive\r\n\r\n" : "\r\nConnection: close\r\n\r\n";
@@ -314,8 +321,7 @@ class Session : public std::enable_shared_from_this<Session> {
     // --- server-sent events ---
     void start_sse(std::shared_ptr<api::Response> r) {
         sse_ = *r->sse;
-        std::string head = "HTTP/1.1 200 OK\r\nServer: demlabd\r\n";
-        for (const auto& [k, v] : r->headers) head += k + ": " + v + "\r\n";
+        std::string head = raw_head(*r);
         head += "Connection: close\r\n\r\n" + api::sse_retry(2000);
         last_sent_ = std::chrono::steady_clock::now();
         send_raw(std::move(head), [](Session& s) { s.sse_poll(); });

@@ -54,17 +54,17 @@ void install_crash_record(const std::filesystem::path& data_dir) {
         ::sigaction(k_signals[i], &sa, &g_previous[i]);
 }
 
-std::set<std::string> read_crash_record(const std::filesystem::path& data_dir, bool clear) {
+std::set<std::string> read_crash_record(const std::filesystem::path& data_dir) {
     std::set<std::string> out;
-    const auto p = data_dir / k_file;
-    std::ifstream in(p);
+    std::ifstream in(data_dir / k_file);
     for (std::string line; std::getline(in, line);)
         if (!line.empty()) out.insert(line);
-    if (clear) {
-        std::error_code ec;
-        std::filesystem::remove(p, ec);
-    }
     return out;
+}
+
+void clear_crash_record(const std::filesystem::path& data_dir) {
+    std::error_code ec;
+    std::filesystem::remove(data_dir / k_file, ec);
 }
 
 CrashScope::CrashScope(const std::string& job_id) {

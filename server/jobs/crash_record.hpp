@@ -15,8 +15,10 @@ namespace demlab::server::jobs {
 /// Installs the fatal-signal handlers (once per process) writing to data_dir/crashed-jobs.
 void install_crash_record(const std::filesystem::path& data_dir);
 
-/// The job ids recorded by earlier boots (empty when none); `clear` removes the record.
-std::set<std::string> read_crash_record(const std::filesystem::path& data_dir, bool clear);
+/// The job ids recorded by earlier boots (empty when none).
+std::set<std::string> read_crash_record(const std::filesystem::path& data_dir);
+/// Removes the record, once its jobs have been charged.
+void clear_crash_record(const std::filesystem::path& data_dir);
 
 /// While alive, names `job_id` as what this thread runs (the handler reads it).
 class CrashScope {

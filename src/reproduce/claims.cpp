@@ -146,6 +146,17 @@ Claim loading_modulus_against_curve(const SeriesIV& iv, const SeriesII& ii) {
                          text + window);
 }
 
+// The G0 and B2 rows from a fit G' = G0 + B2 γ''/γ, with the fit's own errors and t.
+void from_moduli_fit(const analysis::SmallStrainModuli& f, const std::string& samples, Claim& g,
+                     Claim& b) {
+    g.measured = b.measured = true;
+    g.value = f.G0(), g.standard_error = f.fit.se_a;
+    b.value = f.B2(), b.standard_error = f.fit.se_b;
+    g.t_critical = b.t_critical = f.fit.t_critical;
+    g.samples = b.samples = f.fit.n;
+    g.samples_text = b.samples_text = samples;
+}
+
 // Every row from one set of measurements (the pooled runs, or one packing's), not yet judged.
 std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
     std::vector<Claim> out;
@@ -161,12 +172,7 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         Claim l =
             make_claim("microband spacing λ = 2π√(B2/G0) (D50)", "§6.1", "3.3–4.2 D50", 3.3, 4.2);
         if (ss.fit) {
-            g.measured = b.measured = true;
-            g.value = ss.fit->G0(), g.standard_error = ss.fit->fit.se_a;
-            b.value = ss.fit->B2(), b.standard_error = ss.fit->fit.se_b;
-            g.t_critical = b.t_critical = ss.fit->fit.t_critical;
-            g.samples = b.samples = ss.fit->fit.n;
-            g.samples_text = b.samples_text = fit_samples;
+            from_moduli_fit(*ss.fit, fit_samples, g, b);
         } else {
             g.note = b.note = ss.why_not;
         }
@@ -191,13 +197,8 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         Claim b = make_claim("B2 with G' over 0 ≤ γ ≤ 0.15 % (D50² p0)", "§5.3.1, Eq. G_gammapp",
                              "50–80 D50² p0 (no window given)", 50, 80);
         if (w != ss.window_fits.end() && w->fit) {
-            g.measured = b.measured = true;
-            g.value = w->fit->G0(), g.standard_error = w->fit->fit.se_a;
-            b.value = w->fit->B2(), b.standard_error = w->fit->fit.se_b;
-            g.t_critical = b.t_critical = w->fit->fit.t_critical;
-            g.samples = b.samples = w->fit->fit.n;
-            g.samples_text = b.samples_text =
-                std::to_string(w->fit->fit.n) + " shapes, G' over the window";
+            from_moduli_fit(*w->fit, std::to_string(w->fit->fit.n) + " shapes, G' over the window",
+                            g, b);
         } else {
             g.note = b.note = "the moduli runs do not reach γ = 0.15 %";
         }
@@ -216,6 +217,7 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         out.push_back(range);
     }
     const auto& t = m.series_iv.rows;
+    const std::size_t first_table2_row = out.size();
     out.push_back(
         table2("B1 at dγ = 0 (D50 p0)", "−14 D50 p0", -14, t, &analysis::Table2Row::B1_zero));
     // B1 at ±0.4 against the uniform controls (the conditions' own dγ alone, same amplitude,
@@ -230,7 +232,7 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
     out.push_back(table2("B1 at |dγ'|D50/dγ = −0.4, less condition 1's G^ep,− dγ (D50 p0)",
                          "−11 D50 p0", -11, t, &analysis::Table2Row::B1_minus));
     // Table 2's B1 values differ by 3–11 D50 p0 between the ratios: half of that matters.
-    for (std::size_t i = out.size() - 5; i < out.size(); ++i) out[i].relevant = 5.5;
+    for (std::size_t i = first_table2_row; i < out.size(); ++i) out[i].relevant = 5.5;
     out.push_back(table2("B2^ep,+ (dγ''/γo > 0) (D50² p0)", "−100 D50² p0", -100, t,
                          &analysis::Table2Row::B2_plus));
     out.push_back(table2("B2^ep,− (dγ''/γo < 0) (D50² p0)", "−16 D50² p0", -16, t,
@@ -263,7 +265,7 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         out.back().where = "§6.2, Fig. G_load_unload";
     }
     if (!m.series_iv.why_not.empty())
-        for (std::size_t i = out.size() - 11; i < out.size(); ++i)
+        for (std::size_t i = first_table2_row; i < out.size(); ++i)
             out[i].note = m.series_iv.why_not;
 
     const auto& ii = m.series_ii;

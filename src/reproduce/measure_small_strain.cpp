@@ -15,8 +15,13 @@ struct Samples {
     std::vector<double> G, ratio;
 };
 
-// G' of each γ' ≈ 0 slice over 0 <= γ <= limit, by shape.
-void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samples>& by_n) {
+// A γ' ≈ 0 slice of a moduli run of shape n, folded once and read at every window.
+struct ZeroGradientCurve {
+    int n = 0;
+    analysis::FoldedCurve curve;
+};
+
+void add_curves(const PayloadData& run, int n, std::vector<ZeroGradientCurve>& out) {
     for (const auto& sl : run.slices) {
         analysis::FoldedCurve c;
         try {
@@ -24,10 +29,18 @@ void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samp
         } catch (const analysis::FitError&) {
             continue;  // a slice at sin θ = 0 never strains
         }
-        if (c.ratio_p >= k_zero_first_gradient) continue;
+        if (c.ratio_p < k_zero_first_gradient && !c.gamma.empty()) out.push_back({n, std::move(c)});
+    }
+}
+
+// G' of each slice over 0 <= γ <= limit, by shape.
+std::map<int, Samples> samples_by_shape(const std::vector<ZeroGradientCurve>& curves,
+                                        double limit) {
+    std::map<int, Samples> by_n;
+    for (const auto& [n, c] : curves) {
         // A run that stops short of the window has no G' over it. The slice mean of γ at a
         // γ' = 0 level is sinc(πn/M) of the peak, 1.1 % short at n = 8 on 96 slices: 5 % slack.
-        if (c.gamma.empty() || std::abs(c.gamma.back()) < 0.95 * limit) continue;
+        if (std::abs(c.gamma.back()) < 0.95 * limit) continue;
         // Output strains land a hair off the multiples of their interval: 1 % of slack keeps the
         // sample at the window's end in it.
         const double G = initial_slope(c.gamma, c.sigma21, limit * 1.01);
@@ -35,6 +48,7 @@ void add_samples(const PayloadData& run, int n, double limit, std::map<int, Samp
         by_n[n].G.push_back(G);
         by_n[n].ratio.push_back(c.ratio_pp);
     }
+    return by_n;
 }
 
 std::vector<ModulusWindow> modulus_windows(const std::vector<PayloadData>& series_ii,
@@ -68,14 +82,6 @@ double median(std::vector<double> v) {
     return v.empty() ? NAN : v[v.size() / 2];
 }
 
-std::map<int, Samples> samples_by_shape(const std::vector<PayloadData>& series_ii,
-                                        const std::vector<PayloadData>& series_iii, double limit) {
-    std::map<int, Samples> by_n;
-    for (const auto& r : series_ii) add_samples(r, 0, limit, by_n);
-    for (const auto& r : series_iii) add_samples(r, r.spec["loading"]["n"].get<int>(), limit, by_n);
-    return by_n;
-}
-
 std::vector<ModulusPoint> points_of(const std::map<int, Samples>& by_n) {
     std::vector<ModulusPoint> out;
     for (const auto& [n, samples] : by_n) {
@@ -107,7 +113,10 @@ SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
                                  const ScaleSettings& s) {
     SmallStrain out;
     out.windows = modulus_windows(series_ii, s);
-    out.points = points_of(samples_by_shape(series_ii, series_iii, s.small_strain_limit));
+    std::vector<ZeroGradientCurve> curves;
+    for (const auto& r : series_ii) add_curves(r, 0, curves);
+    for (const auto& r : series_iii) add_curves(r, r.spec["loading"]["n"].get<int>(), curves);
+    out.points = points_of(samples_by_shape(curves, s.small_strain_limit));
     out.fit = fit_points(out.points, out.why_not);
     if (out.fit) {
         try {
@@ -121,7 +130,7 @@ SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
         WindowFit w;
         w.strain = f * s.small_strain_limit;
         std::string why;
-        w.fit = fit_points(points_of(samples_by_shape(series_ii, series_iii, w.strain)), why);
+        w.fit = fit_points(points_of(samples_by_shape(curves, w.strain)), why);
         if (w.fit) out.window_fits.push_back(w);
     }
     return out;
