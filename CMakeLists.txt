@@ -17,7 +17,7 @@ option(DEMLAB_BUILD_TESTS "Build the tests" ON)
 option(DEMLAB_BUILD_BENCH "Build the benchmarks" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(Boost 1.81 REQUIRED CONFIG COMPONENTS headers)
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)   # Debian 12 default (libboost-dev)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -29,7 +29,7 @@ find_package(valijson CONFIG REQUIRED)   # unpacked into .deps/ by scripts/setup
 add_library(demlab_warnings INTERFACE)
 target_compile_options(demlab_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${DEMLAB_WERROR}>:-Werror>)
-# Boost 1.81 + GCC 12 + C++20: <utility> must precede asio headers (see TOOLCHAIN.md).
+# Boost 1.74 + GCC 12 + C++20: <utility> must precede asio headers (docs/building.md).
 target_compile_options(demlab_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-include utility>)
 if(DEMLAB_NATIVE)
   target_compile_options(demlab_warnings INTERFACE -march=native)
