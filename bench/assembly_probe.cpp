@@ -1,5 +1,8 @@
 // Makes one assembly and prints its statistics and the time it took.
-// Usage: assembly_probe [particles] [seed] [threads]
+// Usage: assembly_probe [particles] [seed] [threads] [compaction_friction tolerance [d_min d_max
+//        [kn_over_p0]]] (kn_over_p0 0: the default indentation target)
+// With a friction and a wide tolerance (e.g. 0.5 1) it reports the void ratio one compaction at
+// that friction reaches: the reachable range of target_void_ratio (docs/physics.md).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +14,15 @@ int main(int argc, char** argv) {
     if (argc > 1) p.particles = std::atoll(argv[1]);
     if (argc > 2) p.seed = std::strtoull(argv[2], nullptr, 10);
     if (argc > 3) p.threads = std::atoi(argv[3]);
+    if (argc > 5) {
+        p.compaction_friction = std::atof(argv[4]);
+        p.void_ratio_tolerance = std::atof(argv[5]);
+    }
+    if (argc > 7) {
+        p.d_min = std::atof(argv[6]);
+        p.d_max = std::atof(argv[7]);
+    }
+    if (argc > 8) p.kn_over_p0 = std::atof(argv[8]);
     const auto t0 = std::chrono::steady_clock::now();
     auto a = demlab::assembly::generate(p, [](const std::string& stage, std::int64_t steps) {
         if (steps % 20000 == 0)

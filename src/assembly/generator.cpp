@@ -13,6 +13,12 @@ namespace {
 constexpr double kStartPacking = 0.40;  // random placement without overlaps (far below RSA jamming)
 constexpr double kCompactionDamping = 0.7;
 constexpr int kCheckInterval = 200;
+// Jamming from a gas takes tens of per cent of strain at a rate capped in physical time, so its
+// steps grow as sqrt(kn); and a frictionless packing much stiffer than this never settled near
+// jamming (kn/p0 = 1e5, 500 disks: unbalanced force still 1e-2 after 5e6 steps). Stiffer packings
+// are jammed at this stiffness and then stiffened under the stress servo.
+constexpr double kStiffestCompaction = 1000.0;  // kn/p0
+constexpr double kStiffeningFactor = 4.0;       // per re-equilibrated stage
 
 void require(bool ok, const std::string& what) {
     if (!ok) throw std::invalid_argument(what);
@@ -101,6 +107,25 @@ AssemblyStats measure(const dem::Simulation& sim) {
     return s;
 }
 
+// Rebuilds `sim` with the contact law `law`, keeping positions and cell (the time step follows the
+// stiffness), and equilibrates it again under the stress servo.
+void restiffen(dem::Simulation& sim, const dem::ContactLaw& law, const GenerateParams& p,
+               double m_min, double max_rate, const GenerateProgress& progress, std::int64_t& steps,
+               const std::string& stage) {
+    dem::Numerics n2 = sim.numerics();
+    n2.dt = p.time_step_fraction * std::sqrt(m_min / std::max(law.kn, law.kt));
+    std::vector<dem::Disk> now(sim.size());
+    for (std::size_t i = 0; i < sim.size(); ++i) {
+        const dem::Vec2 x = sim.position(i);
+        now[sim.ids()[i]] = {x.x, x.y, sim.radius(i)};
+    }
+    dem::Cell cell(sim.cell().l1(), sim.cell().l2(), sim.cell().shear());
+    steps += sim.steps();
+    sim = dem::Simulation(now, cell, law, n2);
+    set_servo(sim, false, max_rate);
+    equilibrate(sim, p.max_unbalanced, p.max_steps, progress, stage);
+}
+
 // One compaction at a given friction: returns the equilibrated frictional-stage simulation.
 struct Attempt {
     double friction;  // during compaction
@@ -122,7 +147,8 @@ dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diam
 
     // Initial stiffness guess from the indentation target (kn/p0 ~ 0.82/indentation in 2D at
     // z ~ 4, see METHOD §0); refined after compaction because the overlaps scale as 1/kn.
-    double kn = p.kn_over_p0 > 0.0 ? p.kn_over_p0 : 0.82 / p.indentation;
+    const double kn_target = p.kn_over_p0 > 0.0 ? p.kn_over_p0 : 0.82 / p.indentation;
+    const double kn = std::min(kn_target, kStiffestCompaction);
     dem::ContactLaw law{kn, kn * p.kt_over_kn, compaction_friction, 0.0, false};
     double d_small = *std::min_element(diameters.begin(), diameters.end());
     const double m_min = M_PI * 0.25 * d_small * d_small;
@@ -143,6 +169,11 @@ dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diam
     }
     set_servo(sim, false, kCompactionRate);
     equilibrate(sim, p.max_unbalanced, p.max_steps, progress, "compaction");
+    while (law.kn < kn_target) {
+        law.kn = std::min(kn_target, law.kn * kStiffeningFactor);
+        law.kt = law.kn * p.kt_over_kn;
+        restiffen(sim, law, p, m_min, kCompactionRate, progress, steps, "stiffening");
+    }
 
     if (p.kn_over_p0 <= 0.0) {
         for (int it = 0; it < 6; ++it) {
@@ -150,19 +181,8 @@ dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diam
             if (std::abs(overlap / p.indentation - 1.0) < 0.02) break;
             law.kn *= overlap / p.indentation;
             law.kt = law.kn * p.kt_over_kn;
-            // The time step follows the stiffness: rebuild with the same state but a new dt.
-            dem::Numerics n2 = sim.numerics();
-            n2.dt = p.time_step_fraction * std::sqrt(m_min / std::max(law.kn, law.kt));
-            std::vector<dem::Disk> now(sim.size());
-            for (std::size_t i = 0; i < sim.size(); ++i) {
-                const dem::Vec2 x = sim.position(i);
-                now[sim.ids()[i]] = {x.x, x.y, sim.radius(i)};
-            }
-            dem::Cell cell(sim.cell().l1(), sim.cell().l2(), sim.cell().shear());
-            steps += sim.steps();
-            sim = dem::Simulation(now, cell, law, n2);
-            set_servo(sim, false, kCompactionRate);
-            equilibrate(sim, p.max_unbalanced, p.max_steps, progress, "stiffness calibration");
+            restiffen(sim, law, p, m_min, kCompactionRate, progress, steps,
+                      "stiffness calibration");
         }
     }
     // Test friction, then equilibrium again; quasi-static damping from here on.
@@ -209,8 +229,8 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
     require(p.particles >= 16 && p.particles <= 200000,
             "assembly.generate.particles must be in 16..200000");
     require(p.aspect >= 0.2 && p.aspect <= 10.0, "assembly.generate.aspect must be in 0.2..10");
-    require(p.target_void_ratio >= 0.1 && p.target_void_ratio <= 0.5,
-            "assembly.generate.target_void_ratio must be in 0.1..0.5");
+    require(p.target_void_ratio >= 0.16 && p.target_void_ratio <= 0.25,
+            "assembly.generate.target_void_ratio must be in 0.16..0.25 (what compaction reaches)");
     require(p.kn_over_p0 > 0.0 || (p.indentation >= 1e-5 && p.indentation <= 0.05),
             "material.stiffness.indentation must be in 1e-5..0.05");
     require(p.time_step_fraction > 0.0 && p.time_step_fraction <= 0.35,

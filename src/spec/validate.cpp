@@ -56,6 +56,28 @@ void check_diameters(const json& request, const json& schema, std::vector<Proble
                                d_min, allowed));
 }
 
+// A generated packing overlaps by about 0.8 D50 p0 / kn: below kn/p0 = 50 the overlaps (> 1.5 % of
+// D50) fill the voids that the schema's void ratios need. Measured, 400 disks: at kn/p0 = 10
+// compaction friction 0 .. 0.5 reaches e = -0.01 .. 0.03, at 30 0.10 .. 0.17, at 100 0.15 .. 0.24
+// (docs/physics.md). Refused before any work instead of after eight compactions.
+constexpr double kSoftestGeneratedKn = 50.0;
+
+void check_generated_stiffness(const json& request, std::vector<Problem>& out) {
+    const json::json_pointer kn_ptr("/material/stiffness/kn_over_p0");
+    if (!request.contains(json::json_pointer("/assembly/generate")) || !request.contains(kn_ptr))
+        return;
+    const json& kn = request[kn_ptr];
+    if (!kn.is_number() || kn.get<double>() >= kSoftestGeneratedKn) return;
+    const std::string allowed = ">= 50 for a generated assembly";
+    out.push_back(make_problem(
+        codes::below_minimum, kn_ptr.to_string(),
+        kn_ptr.to_string() + ": " + detail::value_text(kn) +
+            " is too soft for a generated packing: its overlaps (about 0.8/kn of D50) leave no "
+            "void ratio in 0.16..0.25 reachable (allowed >= 50 with assembly.generate; softer "
+            "contacts only for an imported or stored assembly)",
+        kn, allowed));
+}
+
 // The servo's per-step gain is servo_gain * time_step_fraction / kServoGainReferenceFraction
 // (run::servo_gain_per_step): above 1 it would correct more than the whole stress error per step.
 // (With accuracy the runner picks the step and caps the gain at 1; the schema says so.)
@@ -189,6 +211,7 @@ std::vector<Problem> validate_experiment(const json& request) {
     if (request.is_object()) {
         const json& schema = schema_json("experiment");
         check_diameters(request, schema, problems);
+        check_generated_stiffness(request, problems);
         check_snapshots(request, schema, ctx, problems);
         check_accuracy(request, ctx, problems);
         check_servo_gain(request, schema, problems);

@@ -58,6 +58,27 @@ TEST(Generator, SmallPackingIsDenseIsotropicCalibratedAndInEquilibrium) {
     EXPECT_EQ(a.sim.contact_law().friction, params.friction);
 }
 
+// Stiff packings: kn/p0 = 1e5 never settled when jammed at that stiffness (5e6 steps, unbalanced
+// force 1e-2 at 500 disks); jammed at 1e3 and stiffened it takes ~0.4e6 steps. 1e7 is the
+// schema's maximum.
+TEST(Generator, StiffPackingsReachP0InEquilibrium) {
+    for (const double kn : {1e5, 1e7}) {
+        auto params = test::small_params(200, 3);
+        params.kn_over_p0 = kn;
+        params.max_steps = 2'000'000;
+        const AssemblyStats s = generate(params).stats;
+        EXPECT_EQ(s.kn_over_p0, kn);
+        EXPECT_NEAR(s.sigma11, -1.0, 0.01) << kn;
+        EXPECT_NEAR(s.sigma22, -1.0, 0.01) << kn;
+        EXPECT_LT(s.unbalanced_force_ratio, params.max_unbalanced) << kn;
+        EXPECT_NEAR(s.void_ratio, params.target_void_ratio, params.void_ratio_tolerance) << kn;
+        // Overlaps scale as p0 / kn (about 0.8 D50 p0 / kn at z ~ 4, docs/physics.md).
+        EXPECT_GT(s.mean_overlap * kn, 0.4) << kn;
+        EXPECT_LT(s.mean_overlap * kn, 1.6) << kn;
+        EXPECT_LT(s.steps, 1'500'000) << kn;
+    }
+}
+
 TEST(Generator, SameSeedSameBitsOtherSeedOtherPacking) {
     auto p = test::small_params(120, 11);
     const auto a = generate(p);

@@ -1,10 +1,11 @@
 // Packings at the edges: the widest size ratio the schema allows, a target stress near zero
-// (a packing near jamming), and a loose packing.
+// (a packing near jamming), and a void ratio the compactions miss.
 #include <gtest/gtest.h>
 
 #include <chrono>
 
-#include "spec/codes.hpp"
+#include "assembly/generator.hpp"
+#include "support/test_assembly.hpp"
 #include "tiny_packing.hpp"
 
 using namespace demlab;
@@ -35,23 +36,22 @@ TEST(StabilityPacking, TargetStressNearZeroIsHeldByTheServo) {
     EXPECT_LT(run.series.mean_overlap.back(), 1e-5);
 }
 
-// A void ratio that even the bisection's highest compaction friction (0.5) cannot reach: refused
-// with the field named, after eight compactions of 64 disks (~3 s; frictional packings of these
-// sizes stop at e ~ 0.27).
-TEST(StabilityPacking, UnreachableLooseVoidRatioIsRefusedWithTheFieldNamed) {
-    auto s = test::base_spec("III");
-    s["assembly"]["generate"]["particles"] = 64;
-    s["assembly"]["generate"]["target_void_ratio"] = 0.5;
-    s["loading"]["n"] = 1;
-    s["loading"]["gamma_max"] = 1e-4;
-    test::QuietControl c;
+// A void ratio outside what compaction reaches (frictionless 0.17-0.18, friction 0.5 about
+// 0.25) is refused by the schema before any work (proto/examples/invalid/
+// unreachable_void_ratio.json). Inside the range, a target the compactions still miss (here one
+// asked to 1e-7, closer than placements scatter) fails after eight compactions of 64 disks
+// (~3 s), naming the field.
+TEST(StabilityPacking, MissedVoidRatioFailsWithTheFieldNamed) {
     const auto t0 = std::chrono::steady_clock::now();
+    assembly::GenerateParams p = test::small_params(64, 1);
+    p.target_void_ratio = 0.2;
+    p.void_ratio_tolerance = 1e-7;
     try {
-        test::run_spec(test::canonical(s), test::scratch("stability_loose"), c);
-        FAIL() << "a void ratio of 0.5 was reached";
-    } catch (const run::RunError& e) {
-        EXPECT_EQ(e.code(), spec::codes::compaction_failed);
+        assembly::generate(p, {});
+        FAIL() << "a void ratio was hit to 1e-7";
+    } catch (const std::runtime_error& e) {
         EXPECT_NE(std::string(e.what()).find("target_void_ratio"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("8 compactions"), std::string::npos) << e.what();
         RecordProperty("message", e.what());
     }
     RecordProperty(
