@@ -45,6 +45,7 @@ paths:
         - {name: gamma_o, in: query, schema: {type: number}}
         - {name: condition, in: query, schema: {type: string}}
         - {name: campaign, in: query, schema: {type: string}}
+        - {name: label, in: query, schema: {type: string}, description: "the spec's label, exactly"}
         - {name: created_after, in: query, schema: {type: string, format: date-time}}
         - {name: created_before, in: query, schema: {type: string, format: date-time}}
         - {name: sort, in: query, schema: {type: string, enum: ["created_at:asc", "created_at:desc"]}}

@@ -13,16 +13,21 @@ namespace demlab::client {
 
 using nlohmann::json;
 
+std::string problem_line(const json& e) {
+    const std::string pointer = e.value("pointer", "");
+    const std::string detail = e.value("detail", e.value("title", ""));
+    // The schema's details already begin with their pointer ("/series: ..."): say it once.
+    if (pointer.empty() || detail.rfind(pointer + ":", 0) == 0) return detail;
+    return pointer + ": " + detail;
+}
+
 int report_error(const HttpResult& r) {
     auto j = json::parse(r.body, nullptr, false);
     if (j.is_object() && j.contains("code")) {
         std::cerr << "demlab: " << r.status << " " << j.value("code", "") << ": "
                   << j.value("detail", j.value("title", "")) << "\n";
         if (j.contains("errors")) {
-            for (const auto& e : j["errors"]) {
-                std::cerr << "  " << e.value("pointer", "") << ": "
-                          << e.value("detail", e.value("title", "")) << "\n";
-            }
+            for (const auto& e : j["errors"]) std::cerr << "  " << problem_line(e) << "\n";
         }
     } else {
         std::cerr << "demlab: HTTP " << r.status << ": " << r.body.substr(0, 500) << "\n";

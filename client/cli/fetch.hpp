@@ -1,11 +1,15 @@
 #pragma once
 // Downloading a result payload (`demlab fetch`, and `demlab export JOB_ID`), plus the printing of
 // a daemon's problem+json reply that every subcommand shares.
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cli/http_client.hpp"
 
 namespace demlab::client {
+
+/// One entry of a problem's `errors` as "pointer: detail", the pointer said once.
+std::string problem_line(const nlohmann::json& error);
 
 /// Prints a problem+json (or any error body) to stderr; returns exit code 1.
 int report_error(const HttpResult& r);

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -18,9 +19,11 @@
 #include "cli/fetch.hpp"
 #include "cli/http_client.hpp"
 #include "cli/reproduce_command.hpp"
+#include "cli/suggest.hpp"
 #include "jobs/job_runner.hpp"
 #include "jobs/run_files.hpp"
 #include "jobs/spec_gateway.hpp"
+#include "version/code_version.hpp"
 
 using demlab::client::ConnectionError;
 using demlab::client::HttpClient;
@@ -70,12 +73,16 @@ int exit_for_state(const std::string& s) {
     return k_failed;
 }
 
-std::string read_file(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::invalid_argument("cannot read '" + path + "'");
+std::string read_stream(std::istream& in) {
     std::stringstream ss;
     ss << in.rdbuf();
     return ss.str();
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::invalid_argument("cannot read '" + path + "'");
+    return read_stream(in);
 }
 
 class Progress {
@@ -84,17 +91,24 @@ class Progress {
     void update(double frac, double strain, double eta, const std::string& stage) {
         if (tty_) {
             int width = 30, filled = static_cast<int>(frac * width + 0.5);
-            std::fprintf(stderr, "\r[%s%s] %5.1f%%  strain %.5f  ETA %s  %-10s",
+            // \x1b[K clears what a longer previous frame (another stage's name) left behind.
+            std::fprintf(stderr, "\r[%s%s] %5.1f%%  strain %.5f  ETA %s  %s\x1b[K",
                          std::string(static_cast<std::size_t>(filled), '#').c_str(),
                          std::string(static_cast<std::size_t>(width - filled), '-').c_str(),
                          100 * frac, strain, fmt_eta(eta).c_str(), stage.c_str());
             std::fflush(stderr);
             dirty_ = true;
+            last_strain_ = strain;
         } else if (frac >= next_report_ || frac >= 1.0) {
             std::fprintf(stderr, "progress %5.1f%% strain %.5f ETA %s\n", 100 * frac, strain,
                          fmt_eta(eta).c_str());
             next_report_ = frac + 0.1;
         }
+    }
+    /// The last frame of a run that ended well: 100 %, its final strain, no stage left over.
+    void done(std::optional<double> final_strain) {
+        if (!tty_) return;
+        update(1.0, final_strain.value_or(last_strain_), 0, "done");
     }
     void line(const std::string& s) {
         if (dirty_) std::fprintf(stderr, "\n");
@@ -118,8 +132,22 @@ class Progress {
     }
     bool tty_;
     bool dirty_ = false;
+    double last_strain_ = 0;
     double next_report_ = 0;
 };
+
+/// Where a finished job's run ended (the catalog's strain of a succeeded job), if it says.
+std::optional<double> final_strain_of(HttpClient& c, const std::string& id) {
+    try {
+        auto r = c.request("GET", "/v1/jobs/" + url_encode(id));
+        auto j = json::parse(r.body, nullptr, false);
+        if (r.status == 200 && j.is_object() && j["strain"].is_number())
+            return j["strain"].get<double>();
+    } catch (const std::exception&) {
+        // Only the progress bar's last frame depends on it.
+    }
+    return std::nullopt;
+}
 
 /// Follows a job's event stream until its terminal state; reconnects with Last-Event-ID.
 int wait_job(HttpClient& c, const std::string& id, bool quiet) {
@@ -137,6 +165,7 @@ int wait_job(HttpClient& c, const std::string& id, bool quiet) {
                                d.value("eta_s", 0.0), d.value("stage", ""));
                 } else if (ev.type == "state") {
                     std::string st = d.value("state", "");
+                    if (!quiet && st == "succeeded") bar.done(final_strain_of(c, id));
                     if (!quiet) bar.line("job " + id + ": " + st);
                     if (st == "succeeded" || st == "failed" || st == "cancelled") {
                         final_state = st;
@@ -167,18 +196,20 @@ int wait_job(HttpClient& c, const std::string& id, bool quiet) {
 }
 
 void print_table(const json& items) {
-    std::printf("%-22s %-10s %-8s %6s %5s %7s %6s %-10s %s\n", "ID", "STATE", "OWNER", "SERIES",
-                "N", "GAMMA_O", "PROG", "ATTEMPTS", "CREATED");
+    std::printf("%-22s %-10s %-8s %6s %5s %7s %6s %-8s %-20s %s\n", "ID", "STATE", "OWNER",
+                "SERIES", "N", "GAMMA_O", "PROG", "ATTEMPTS", "CREATED", "LABEL");
     for (const auto& j : items) {
         const auto& idx = j["index"];
         auto s = [&](const char* k) {
             if (!idx.contains(k)) return std::string("-");
             return idx[k].is_string() ? idx[k].get<std::string>() : idx[k].dump();
         };
-        std::printf("%-22s %-10s %-8s %6s %5s %7s %5.0f%% %-10d %s\n", j.value("id", "").c_str(),
-                    j.value("state", "").c_str(), j.value("owner", "").c_str(), s("series").c_str(),
-                    s("n").c_str(), s("gamma_o").c_str(), 100 * j.value("progress", 0.0),
-                    j.value("attempts", 0), j.value("created_at", "").c_str());
+        // The label goes last: it is free text of any length.
+        std::printf("%-22s %-10s %-8s %6s %5s %7s %5.0f%% %-8d %-20s %s\n",
+                    j.value("id", "").c_str(), j.value("state", "").c_str(),
+                    j.value("owner", "").c_str(), s("series").c_str(), s("n").c_str(),
+                    s("gamma_o").c_str(), 100 * j.value("progress", 0.0), j.value("attempts", 0),
+                    j.value("created_at", "").c_str(), idx.value("label", "").c_str());
     }
 }
 
@@ -276,6 +307,7 @@ int main(int argc, char** argv) {
     CLI::App app{"demlab - submit and follow DEM experiments on demlabd, or run one locally.",
                  "demlab"};
     app.footer(k_exit_help);
+    app.set_version_flag("--version", std::string("demlab ") + demlab::code_version());
     app.require_subcommand(1);
     std::string server, token;
     app.add_option("--server", server, "demlabd URL (env DEMLAB_SERVER)");
@@ -287,7 +319,7 @@ int main(int argc, char** argv) {
     std::map<std::string, std::string> filters;
 
     auto* submit = app.add_subcommand("submit", "submit an experiment or campaign JSON file");
-    submit->add_option("spec", spec_path, "SPEC.json")->required();
+    submit->add_option("spec", spec_path, "SPEC.json, or - for standard input")->required();
     submit->add_flag("--wait", wait, "wait for the job(s) to finish");
     submit->add_flag("--force", force, "run even if an identical spec already succeeded");
     submit->add_option("--priority", priority, "-10..10")->check(CLI::Range(-10, 10));
@@ -304,7 +336,7 @@ int main(int argc, char** argv) {
 
     auto* list = app.add_subcommand("list", "list jobs");
     for (const char* f : {"state", "owner", "series", "n", "phi", "gamma_o", "condition",
-                          "campaign", "created_after", "created_before", "sort"}) {
+                          "campaign", "label", "created_after", "created_before", "sort"}) {
         list->add_option(std::string("--") + f, filters[f], std::string("filter: ") + f);
     }
     list->add_option("--limit", limit, "rows per page (1..1000)")->check(CLI::Range(1, 1000));
@@ -319,10 +351,10 @@ int main(int argc, char** argv) {
 
     auto* data = app.add_subcommand("data", "print a dataset (or slice) of a result");
     data->add_option("id", id)->required();
-    data->add_option("dataset", dataset, "e.g. profiles/sigma21")->required();
+    data->add_option("dataset", dataset, "e.g. /profiles/sigma21 (leading / optional)")->required();
     data->add_option("--rows", rows, "a:b (half-open)");
     data->add_option("--cols", cols, "c:d (half-open)");
-    data->add_flag("--csv", csv, "CSV instead of JSON");
+    data->add_flag("--csv", csv, "CSV with a 'name [units]' header row instead of JSON");
 
     auto* fetch = app.add_subcommand("fetch", "download a result payload (SHA-256 verified)");
     fetch->add_option("id", id)->required();
@@ -362,6 +394,10 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
+        if (auto hint = demlab::client::unknown_command_hint(app, argc, argv)) {
+            std::cerr << *hint << "\n";
+            return k_usage;
+        }
         int rc = app.exit(e);
         return rc == 0 ? 0 : k_usage;
     }
@@ -387,10 +423,8 @@ int main(int argc, char** argv) {
             auto gateway = demlab::server::jobs::make_spec_gateway();
             auto check = gateway->load_experiment(raw);
             if (!check.canonical) {
-                for (const auto& p : check.problems) {
-                    std::cerr << "demlab: " << p.value("pointer", "") << ": "
-                              << p.value("detail", "") << "\n";
-                }
+                for (const auto& p : check.problems)
+                    std::cerr << "demlab: " << demlab::client::problem_line(p) << "\n";
                 return k_failed;
             }
             if (!demlab::server::jobs::have_real_runner()) {
@@ -404,7 +438,7 @@ int main(int argc, char** argv) {
 
         HttpClient c(server, token);
         if (submit->parsed()) {
-            std::string body = read_file(spec_path);
+            std::string body = spec_path == "-" ? read_stream(std::cin) : read_file(spec_path);
             std::map<std::string, std::string> h;
             if (!idem.empty()) h["Idempotency-Key"] = idem;
             std::string target = "/v1/jobs";
@@ -499,6 +533,8 @@ int main(int argc, char** argv) {
             if (!cols.empty())
                 q += (q.empty() ? "" : "&") + std::string("cols=") + url_encode(cols);
             if (csv) q += (q.empty() ? "" : "&") + std::string("format=csv");
+            // h5py's absolute form ("/timeseries/sigma21") names the same dataset.
+            dataset.erase(0, std::min(dataset.find_first_not_of('/'), dataset.size()));
             auto r = c.request("GET", "/v1/results/" + url_encode(id) + "/data/" + dataset +
                                           (q.empty() ? "" : "?" + q));
             if (r.status != 200) return report_error(r);

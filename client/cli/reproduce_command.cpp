@@ -20,7 +20,9 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
                      "packings (seeds 1..N) instead of the scale's own (full: 6); every "
                      "interval in the report is over packings")
         ->check(CLI::Range(1, 1000));
-    c.app->add_option("--docs", c.docs, "the Markdown report (figures go to its figures/ folder)");
+    c.app->add_option("--docs", c.docs,
+                      "the Markdown report (default OUT/reproduction.md; figures go to its "
+                      "figures/ folder)");
     c.app->add_option("--python", c.python, "Python with matplotlib for the figures");
     c.app->add_flag("--plan-only", c.plan_only, "print the plan and run nothing");
     c.app->add_flag("--reuse-payloads", c.reuse_payloads,
@@ -35,7 +37,8 @@ int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
         reproduce::ReproduceOptions o;
         o.scale = reproduce::parse_scale(c.scale);
         o.out_dir = c.out_dir.empty() ? "reproduction-" + c.scale : c.out_dir;
-        o.docs_file = c.docs;
+        o.docs_file =
+            c.docs.empty() ? o.out_dir / "reproduction.md" : std::filesystem::path(c.docs);
         o.threads = c.threads;
         o.packings = c.packings;
         o.python = c.python;

@@ -10,7 +10,7 @@ struct ReproduceCommand {
     CLI::App* app = nullptr;
     std::string scale = "tiny";
     std::string out_dir;  ///< default: reproduction-<scale>
-    std::string docs = "docs/reproduction.md";
+    std::string docs;     ///< default: <out>/reproduction.md (never the checkout's own docs/)
     std::string python = "/usr/bin/python3";
     int threads = 1;
     int packings = 0;  ///< 0: the scale's own

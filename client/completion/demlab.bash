@@ -2,6 +2,17 @@
 # share/bash-completion/completions/demlab; or `source` this file. Kept in step with the CLI's
 # subcommands by tests/completion (which compares it with `demlab --help`).
 
+# Job ids from the server the command line names (its --server/--token, else the CLI's own
+# defaults), newest first; nothing if it does not answer within two seconds.
+_demlab_job_ids() {
+    local args=() j
+    for ((j = 1; j < cword; j++)); do
+        case ${words[j]} in --server | --token) args+=("${words[j]}" "${words[j + 1]}") ;; esac
+    done
+    timeout 2 "${words[0]}" "${args[@]}" list --json --limit 200 2>/dev/null |
+        sed -n 's/^{.*"id":"\([^"]*\)".*/\1/p'
+}
+
 _demlab() {
     local cur prev words cword
     if declare -F _init_completion >/dev/null; then
@@ -43,7 +54,7 @@ _demlab() {
         status) opts="--json --help" ;;
         wait) opts="-q --quiet --help" ;;
         list)
-            opts="--state --owner --series --n --phi --gamma_o --condition --campaign
+            opts="--state --owner --series --n --phi --gamma_o --condition --campaign --label
                   --created_after --created_before --sort --limit --all --json --help"
             ;;
         cancel | get) opts="--help" ;;
@@ -80,7 +91,7 @@ _demlab() {
             return
             ;;
         --state)
-            COMPREPLY=($(compgen -W "queued running succeeded failed cancelled" -- "$cur"))
+            COMPREPLY=($(compgen -W "queued running cancelling succeeded failed cancelled" -- "$cur"))
             return
             ;;
         --series)
@@ -104,14 +115,19 @@ _demlab() {
             return
             ;;
         --priority | --idempotency-key | --threads | --snapshot | --rows | --cols | --limit | \
-            --owner | --n | --phi | --gamma_o | --condition | --campaign | --created_after | \
+            --owner | --n | --phi | --gamma_o | --condition | --campaign | --label | --created_after | \
             --created_before | --sort | --server | --token | --edges-pp | --edges-p | --grid | --max-samples)
             return
             ;;
     esac
 
+    # The job id: the first word after status, wait, cancel, get, data or fetch.
+    local positional=0 j
+    for ((j = i + 1; j < cword; j++)); do [[ ${words[j]} == -* ]] || ((positional++)); done
     if [[ $cur == -* ]]; then
         COMPREPLY=($(compgen -W "$opts" -- "$cur"))
+    elif [[ $cmd =~ ^(status|wait|cancel|get|data|fetch)$ ]] && ((positional == 0)); then
+        COMPREPLY=($(compgen -W "$(_demlab_job_ids)" -- "$cur"))
     elif [[ -n $files ]]; then
         COMPREPLY=($(compgen -f -X "!*.$files" -- "$cur") $(compgen -d -- "$cur"))
     fi

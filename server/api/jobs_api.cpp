@@ -357,6 +357,7 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     f.series = t.get("series");
     f.condition = t.get("condition");
     f.campaign = t.get("campaign");
+    f.label = t.get("label");
     if (auto v = t.get("n")) {
         auto n = to_int(*v);
         if (!n || *n < 0) return bad_param("n", *v, "non-negative integer");
@@ -400,6 +401,7 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
                {"series", f.series.value_or("")},
                {"condition", f.condition.value_or("")},
                {"campaign", f.campaign.value_or("")},
+               {"label", f.label.value_or("")},
                {"n", f.n ? *f.n : -1},
                {"phi", f.phi ? *f.phi : -1.0},
                {"gamma_o", f.gamma_o ? *f.gamma_o : -1.0},

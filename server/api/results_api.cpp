@@ -1,4 +1,5 @@
 // Endpoints of the results resource: summary, dataset slices, the HDF5 payload.
+#include <algorithm>
 #include <charconv>
 #include <fstream>
 #include <sstream>
@@ -232,8 +233,34 @@ Response handle_data_list(const std::string& id, Services& svc, const Caller& wh
     return json_reply(200, {{"job_id", id}, {"datasets", items}});
 }
 
+namespace {
+
+// The header row pandas and spreadsheets expect, in `demlab export`'s "name [units]" form: a 1-D
+// dataset is one column named after it, a 2-D one is name_<column> for each column of the slice.
+std::string csv_header(const std::string& dataset, const std::string& units, bool two_d,
+                       std::uint64_t first_col, std::uint64_t cols) {
+    const std::string base = dataset.substr(dataset.rfind('/') + 1);
+    const std::string suffix = units.empty() ? std::string() : " [" + units + "]";
+    std::string out;
+    for (std::uint64_t j = 0; j < cols; ++j) {
+        if (j) out += ',';
+        out += base;
+        if (two_d) {
+            out += '_';
+            out += std::to_string(first_col + j);
+        }
+        out += suffix;
+    }
+    out += '\n';
+    return out;
+}
+
+}  // namespace
+
 Response handle_data(const Request& req, const Target& t, const std::string& id,
-                     const std::string& dataset, Services& svc, const Caller& who) {
+                     std::string dataset, Services& svc, const Caller& who) {
+    // h5py names datasets by absolute path ("/timeseries/sigma21"): accept that form too.
+    dataset.erase(0, std::min(dataset.find_first_not_of('/'), dataset.size()));
     if (!safe_dataset_path(dataset)) {
         return problem(400, codes::bad_parameter, "Invalid dataset path",
                        "dataset paths are '/'-separated names of [A-Za-z0-9_.-] without '.' or "
@@ -305,7 +332,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     Block b = svc.payloads->read(file, info->path, rr.first, rr.second, cr.first, cr.second);
     std::uint64_t nr = rr.second - rr.first, nc = info->dims.size() >= 2 ? cr.second - cr.first : 1;
     if (csv) {
-        std::string out;
+        std::string out = csv_header(dataset, info->units, info->dims.size() >= 2, cr.first, nc);
         for (std::uint64_t i = 0; i < nr; ++i) {
             for (std::uint64_t j = 0; j < nc; ++j) {
                 if (j) out += ',';

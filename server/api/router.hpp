@@ -27,7 +27,7 @@ Response handle_events(const Request& req, const Target& t, const std::string& i
                        const Caller& who);
 Response handle_result(const std::string& id, Services& svc, const Caller& who);
 Response handle_data(const Request& req, const Target& t, const std::string& id,
-                     const std::string& dataset, Services& svc, const Caller& who);
+                     std::string dataset, Services& svc, const Caller& who);
 Response handle_data_list(const std::string& id, Services& svc, const Caller& who);
 Response handle_payload(const Request& req, const std::string& id, Services& svc,
                         const Caller& who);

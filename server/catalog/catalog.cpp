@@ -24,7 +24,7 @@ constexpr const char* k_job_cols =
     "id, owner, state, priority, spec, spec_hash, campaign_id, series, n, phi, gamma_o, "
     "condition, seed, created_at, updated_at, started_at, finished_at, progress, strain, eta_s, "
     "particle_steps_per_s, step, planned_steps, stage, attempts, cancel_requested, error_code, "
-    "error_kind, error_message, integrity_flag, revision, pinned_by, pinned_at, purged_at";
+    "error_kind, error_message, integrity_flag, revision, pinned_by, pinned_at, purged_at, label";
 
 JobRow read_job(const Stmt& s) {
     JobRow j;
@@ -62,6 +62,7 @@ JobRow read_job(const Stmt& s) {
     j.pinned_by = s.opt_text(31);
     j.pinned_at = s.opt_i64(32);
     j.purged_at = s.opt_i64(33);
+    j.index.label = s.opt_text(34);
     return j;
 }
 
@@ -205,8 +206,8 @@ SubmitOutcome Catalog::submit(const SubmitRequest& req) {
         }
         auto ins = db.prepare(
             "INSERT INTO jobs(id, owner, state, priority, spec, spec_hash, campaign_id, series, n, "
-            "phi, gamma_o, condition, seed, created_at, updated_at) "
-            "VALUES (?,?,'queued',?,?,?,?,?,?,?,?,?,?,?,?)");
+            "phi, gamma_o, condition, seed, created_at, updated_at, label) "
+            "VALUES (?,?,'queued',?,?,?,?,?,?,?,?,?,?,?,?,?)");
         for (const auto& j : req.jobs) {
             std::string id = new_id("j");
             ins.reset();
@@ -223,7 +224,8 @@ SubmitOutcome Catalog::submit(const SubmitRequest& req) {
                 .bind(11, j.index.condition)
                 .bind(12, j.index.seed)
                 .bind(13, now)
-                .bind(14, now);
+                .bind(14, now)
+                .bind(15, j.index.label);
             ins.run();
             state_event(db, id, "queued");
             out.job_ids.push_back(id);
@@ -263,6 +265,7 @@ std::vector<JobRow> Catalog::list_jobs(const JobFilter& f) {
     if (f.series) add("series=?", *f.series);
     if (f.condition) add("condition=?", *f.condition);
     if (f.campaign) add("campaign_id=?", *f.campaign);
+    if (f.label) add("label=?", *f.label);
     if (f.n) add("n=?", *f.n);
     // Reals compare with a small tolerance: 0.1 typed by a user must match 0.1 stored.
     if (f.phi) add("abs(phi-?) <= 1e-9", *f.phi);
@@ -467,13 +470,19 @@ bool Catalog::finish_success(const std::string& id, int attempt, const ResultRow
             .bind(8, r.code_version)
             .bind(9, now)
             .run();
-        // A cancel that raced with the last step loses: the work is done and durable.
+        // A cancel that raced with the last step loses: the work is done and durable. The
+        // strain shown from now on is where the run ended, not its last throttled sample.
+        std::optional<double> final_strain;
+        if (r.summary.is_object() && r.summary.contains("gamma_final") &&
+            r.summary["gamma_final"].is_number())
+            final_strain = r.summary["gamma_final"].get<double>();
         db.prepare(
-              "UPDATE jobs SET state='succeeded', progress=1, eta_s=0, finished_at=?, "
-              "updated_at=?, revision=revision+1 WHERE id=?")
-            .bind(1, now)
+              "UPDATE jobs SET state='succeeded', progress=1, eta_s=0, strain=COALESCE(?, strain), "
+              "finished_at=?, updated_at=?, revision=revision+1 WHERE id=?")
+            .bind(1, final_strain)
             .bind(2, now)
-            .bind(3, id)
+            .bind(3, now)
+            .bind(4, id)
             .run();
         close_attempt(db, id, attempt, "succeeded", std::nullopt);
         state_event(db, id, "succeeded");
@@ -885,6 +894,7 @@ nlohmann::json job_to_json(const JobRow& j) {
     if (j.index.gamma_o) idx["gamma_o"] = *j.index.gamma_o;
     if (j.index.condition) idx["condition"] = *j.index.condition;
     if (j.index.seed) idx["seed"] = *j.index.seed;
+    if (j.index.label) idx["label"] = *j.index.label;
     o["index"] = idx;
     if (j.error_code && j.state != "succeeded") {
         o["error"] = {{"code", *j.error_code},

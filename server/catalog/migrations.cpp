@@ -130,6 +130,13 @@ CREATE INDEX jobs_retention ON jobs(state, finished_at)
 DROP INDEX jobs_campaign;
 CREATE INDEX jobs_campaign ON jobs(campaign_id) WHERE campaign_id IS NOT NULL;
 )sql",
+        // 5: the spec's label as a listing column, so `GET /v1/jobs?label=` filters in SQL.
+        R"sql(
+ALTER TABLE jobs ADD COLUMN label TEXT;
+UPDATE jobs SET label = json_extract(spec, '$.label')
+  WHERE json_valid(spec) AND json_type(spec, '$.label') = 'text';
+CREATE INDEX jobs_label ON jobs(label) WHERE label IS NOT NULL;
+)sql",
     };
     return all;
 }

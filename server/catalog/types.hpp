@@ -23,6 +23,7 @@ struct IndexFields {
     std::optional<double> gamma_o;
     std::optional<std::string> condition;
     std::optional<std::int64_t> seed;
+    std::optional<std::string> label;  ///< the spec's free-text label, if any
 };
 
 /// A job to insert.
@@ -88,7 +89,7 @@ struct CampaignRow {
 /// Listing filters (all optional; AND-ed).
 struct JobFilter {
     std::vector<std::string> states;  ///< OR-ed
-    std::optional<std::string> owner, series, condition, campaign;
+    std::optional<std::string> owner, series, condition, campaign, label;
     std::optional<std::int64_t> n;
     std::optional<double> phi, gamma_o;
     std::optional<std::int64_t> created_after, created_before;  ///< ms, exclusive bounds

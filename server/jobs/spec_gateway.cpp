@@ -194,6 +194,8 @@ catalog::IndexFields index_fields(const nlohmann::json& canonical) {
     if (auto* v = find_key(canonical, "seed"); v && v->is_number_integer()) {
         f.seed = v->get<std::int64_t>();
     }
+    if (auto it = canonical.find("label"); it != canonical.end() && it->is_string())
+        f.label = it->get<std::string>();
     return f;
 }
 

@@ -49,6 +49,20 @@ expect "lammps-dump" demlab export p.h5 --format l
 expect "csv lammps-dump xdmf xyz" demlab export p.h5 -f ""
 expect "--snapshot" demlab export p.h5 --sn
 expect "succeeded" demlab list --state su
+expect "cancelled cancelling" demlab list --state canc
+# Job ids come from `demlab list --json` of the server the line names: a stand-in CLI answers.
+stub=$(mktemp -d)
+cat >"$stub/demlab" <<'STUB'
+#!/usr/bin/env bash
+[[ "$*" == "--server http://h:1 list --json --limit 200" ]] || exit 3
+echo '{"campaign_id":"c9","id":"j0123","index":{"n":8},"state":"running"}'
+echo '{"campaign_id":null,"id":"j0456","index":{},"state":"succeeded"}'
+STUB
+chmod +x "$stub/demlab"
+PATH="$stub:$PATH" expect "j0123 j0456" demlab --server http://h:1 status ""
+PATH="$stub:$PATH" expect "j0456" demlab --server http://h:1 cancel j04
+PATH="$stub:$PATH" expect "" demlab --server http://h:1 data j0123 ""   # a dataset, not an id
+rm -rf "$stub"
 
 # Every subcommand and every long option of the CLI is offered.
 commands=$("$demlab" --help | sed -n '/^Subcommands:/,/^$/p' | awk 'NR > 1 && NF {print $1}')

@@ -2,6 +2,7 @@
 // cancel (queued, running, while the daemon is down); crash recovery; drain; SSE resume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -160,6 +161,28 @@ TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
     EXPECT_NE(out6.find(id + ".h5"), std::string::npos) << out6;
     auto [rc7, out7] = run_command(cli + " export nosuchjob --format csv 2>&1");
     EXPECT_EQ(rc7, 1) << out7;
+    // A spec from standard input; the listing shows its label.
+    auto labelled = tiny_spec(8);
+    labelled["label"] = "from stdin";
+    {
+        std::ofstream f(d.path() / "labelled.json");
+        f << labelled.dump();
+    }
+    auto [rc8, out8] = run_command("cat " + (d.path() / "labelled.json").string() + " | " + cli +
+                                   " submit - --wait -q");
+    EXPECT_EQ(rc8, 0) << out8;
+    auto [rc9, out9] = run_command(cli + " list --label 'from stdin'");
+    EXPECT_EQ(rc9, 0) << out9;
+    EXPECT_NE(out9.find("LABEL"), std::string::npos) << out9;
+    EXPECT_NE(out9.find("from stdin"), std::string::npos) << out9;
+    EXPECT_EQ(out9.find(id), std::string::npos) << "the unlabelled job is filtered out: " << out9;
+    // --version, and a mistyped subcommand names the one meant.
+    auto [rc10, out10] = run_command(std::string(DEMLAB_CLI_PATH) + " --version");
+    EXPECT_EQ(rc10, 0);
+    EXPECT_EQ(out10.rfind("demlab 0.", 0), 0u) << out10;
+    auto [rc11, out11] = run_command(cli + " sumbit x.json 2>&1");
+    EXPECT_EQ(rc11, 3);
+    EXPECT_NE(out11.find("Did you mean 'submit'?"), std::string::npos) << out11;
 }
 
 TEST(ServiceCore, ExportByJobIdOfARealRunReadsBack) {
@@ -254,8 +277,13 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
     auto c = http(dm.port(), "GET", "/v1/campaigns/" + cid).json();
     EXPECT_EQ(c["states"]["succeeded"], 4);
     EXPECT_EQ(c["done"], true);
-    std::string other = submit(dm.port(), tiny_spec(99, "III", 32));
+    auto labelled = tiny_spec(99, "III", 32);
+    labelled["label"] = "lone probe";
+    std::string other = submit(dm.port(), labelled);
     EXPECT_EQ(wait_state(dm.port(), other, {"succeeded"}, 20000), "succeeded");
+    const auto by_label = http(dm.port(), "GET", "/v1/jobs?label=lone%20probe").json();
+    ASSERT_EQ(by_label["count"], 1) << by_label.dump();
+    EXPECT_EQ(by_label["items"][0]["index"]["label"], "lone probe");
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=III").json()["count"], 5);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?series=II").json()["count"], 0);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs?n=4").json()["count"], 1);
@@ -545,6 +573,20 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     EXPECT_EQ(http(dm2.port(), "GET", slice, "", {{"If-None-Match", first.header("etag")}}).status,
               304);
     EXPECT_NE(http(dm2.port(), "GET", slice + "&format=csv").header("etag"), first.header("etag"));
+    // The CLI takes h5py's absolute path and its CSV starts with a "name [units]" header.
+    std::string units;
+    for (const auto& ds : list_a["datasets"])
+        if (ds["path"] == "/timeseries/sigma21") units = ds["units"];
+    ASSERT_FALSE(units.empty());
+    auto [rc, csv] = run_command(std::string(DEMLAB_CLI_PATH) +
+                                 " --server http://127.0.0.1:" + std::to_string(dm2.port()) +
+                                 " data " + a + " /timeseries/sigma21 --rows 0:3 --csv");
+    EXPECT_EQ(rc, 0) << csv;
+    EXPECT_EQ(csv.substr(0, csv.find('\n')), "sigma21 [" + units + "]") << csv;
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;
+    // A finished job shows where its run ended, not its last throttled progress sample.
+    EXPECT_EQ(http(dm2.port(), "GET", "/v1/jobs/" + a).json()["strain"],
+              la["summary"]["gamma_final"]);
 #endif
 }
 

@@ -128,8 +128,11 @@ TEST(ServiceRobustness, HostileBodiesPathsAndQueriesGetFourHundreds) {
         expect_problem(http(port, "POST", "/v1/jobs", body), 400, "demlab.request.001");
     }
     // Decoded CR/LF never reaches a header; a path that is not UTF-8 is a bad target.
-    for (int k = 0; k < 3; ++k)
-        EXPECT_EQ(http(port, "POST", "/v1/jobs", tiny_spec(k + 1).dump()).status, 202);
+    for (int k = 0; k < 3; ++k) {
+        json labelled = tiny_spec(k + 1);
+        labelled["label"] = "a b&c";  // the filter's value goes back, encoded, in Link
+        EXPECT_EQ(http(port, "POST", "/v1/jobs", labelled.dump()).status, 202);
+    }
     auto split = http(port, "GET", "/v1/jobs?limit=1&x=%0d%0aSet-Cookie:%20pwn=1");
     EXPECT_EQ(split.status, 400) << split.body;
     EXPECT_TRUE(split.header("set-cookie").empty());
@@ -187,9 +190,10 @@ TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
     EXPECT_EQ(list.find(alice), std::string::npos) << "token stored or printed in clear";
     auto st = wait_state(port, id, {"succeeded"}, 10000, root);
     EXPECT_EQ(st, "succeeded");
-    // Dataset paths are validated: traversal is refused, whatever the encoding.
+    // Dataset paths are validated: traversal is refused, whatever the encoding. (A leading '/' is
+    // h5py's absolute form of a path inside the payload, not a file path.)
     for (const char* p :
-         {"../catalog.sqlite", "%2e%2e/%2e%2e/etc/passwd", "a/../../x", "/etc/passwd"}) {
+         {"../catalog.sqlite", "%2e%2e/%2e%2e/etc/passwd", "a/../../x", "/x/%2e%2e/%2e%2e/y"}) {
         auto r = http(port, "GET", "/v1/results/" + id + "/data/" + std::string(p), "", as(root));
         EXPECT_TRUE(r.status == 400 || r.status == 404) << p << " -> " << r.status;
         EXPECT_EQ(r.header("content-type"), "application/problem+json") << p;

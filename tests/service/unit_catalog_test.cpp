@@ -503,12 +503,18 @@ TEST(Catalog, ListFiltersAndKeysetOrder) {
     for (int i = 0; i < 6; ++i) {
         auto r = one_job("alice", i);
         r.jobs[0].canonical_spec = tiny_spec(i, i % 2 ? "IV" : "III", 4 + i);
+        if (i % 3 == 0) r.jobs[0].canonical_spec["label"] = "every third";
         r.jobs[0].index = jobs::index_fields(r.jobs[0].canonical_spec);
         ids.push_back(c.submit(r).job_ids[0]);
     }
     catalog::JobFilter f;
     f.series = "IV";
     EXPECT_EQ(c.list_jobs(f).size(), 3u);
+    f = {};
+    f.label = "every third";
+    auto labelled = c.list_jobs(f);
+    ASSERT_EQ(labelled.size(), 2u);
+    EXPECT_EQ(labelled[0].index.label, "every third");
     f = {};
     f.n = 6;
     auto one = c.list_jobs(f);
