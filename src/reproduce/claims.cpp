@@ -399,27 +399,31 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         // Series III's local responses (§5.4–§5.6, measure_series_iii_local.cpp).
         const SeriesIIILocal& l = m.series_iii_local;
         const std::string per_run = std::to_string(l.rotation_ratio.n) + " Series III runs";
-        Claim rot =
-            from_estimate("median particle rotation / mean-field rotation −γ/2, Series III slices",
-                          "abstract, §5.5", "nearly equal (ratio 1)", 1.0, 1.0, l.rotation_ratio,
-                          per_run + "; per run, least squares over its slices at 0.99 γmax");
+        Claim rot = from_estimate(
+            "mean particle rotation / mean-field rotation −γ/2, Series III slices at the largest "
+            "n, rattlers excluded",
+            "abstract, §5.5", "nearly equal (ratio 1)", 1.0, 1.0, l.rotation_ratio,
+            per_run + "; per run, least squares over its slices at 0.99 γmax");
         const std::string spins =
             std::to_string(l.spin_ratio.n) +
-            " Series III runs; rotation increments between 0.96 and 0.99 γmax, per run the "
-            "median over its strongly strained slices";
-        Claim spin =
-            from_estimate("standard deviation of particle spins / mean-field spin, Series III",
-                          "§5.5", "about 12", 12.0, 12.0, l.spin_ratio, spins);
+            " Series III runs of the largest n; rotation increments between 0.96 and 0.99 γmax "
+            "of the particles with 2 or more contacts at both, per run the median over its "
+            "strongly strained slices";
+        Claim spin = from_estimate(
+            "standard deviation of particle spins / mean-field spin, Series III, rattlers "
+            "excluded",
+            "§5.5", "about 12", 12.0, 12.0, l.spin_ratio, spins);
         Claim robust = from_estimate(
             "robust spread (1.4826 × MAD) of particle spins / mean-field spin, Series III", "§5.5",
             "about 12 (as a standard deviation)", 12.0, 12.0, l.spin_ratio_robust, spins);
         rot.note = spin.note = robust.note = l.why_not_rotation;
         if (rot.note.empty())
             rot.note =
-                "the slice mean is no estimate at ~30 particles a slice: a freely spinning "
-                "rattler moves it by more than the mean-field rotation";
+                "rattlers (fewer than 2 contacts, counted from the snapshot's overlaps) are left "
+                "out: one spins freely and moves the mean of a ~30-particle slice by more than "
+                "the mean-field rotation";
         if (spin.note.empty())
-            spin.note = "heavy-tailed: rattlers spin freely (see the robust spread)";
+            spin.note = "heavy-tailed even without rattlers (see the robust spread)";
         out.push_back(rot), out.push_back(spin), out.push_back(robust);
         const std::string groups = std::to_string(l.strengths.size()) +
                                    " slices reaching γ = 4 %, as deviations from the means of " +

@@ -65,9 +65,9 @@ void write_csv_tables(const Measurements& m, const std::filesystem::path& dir) {
     const SeriesIIILocal& l = m.series_iii_local;
     {
         auto o = open_csv(dir / "rotations.csv");
-        o << "n,phi,height,rotation_median,mean_field_rotation\n";
+        o << "n,phi,height,rotation_mean,mean_field_rotation\n";
         for (const auto& r : l.rotations)
-            o << r.n << ',' << r.phi << ',' << r.height << ',' << r.rotation_median << ','
+            o << r.n << ',' << r.phi << ',' << r.height << ',' << r.rotation_mean << ','
               << r.mean_field << '\n';
     }
     {

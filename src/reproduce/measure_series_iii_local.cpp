@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
 
 #include "analysis/rotations.hpp"
 #include "reproduce/measure_parts.hpp"
@@ -29,17 +30,18 @@ double at_strain(const analysis::FoldedCurve& c, double g) {
     return NAN;
 }
 
-// The last two snapshots of a run, per slice of its profiles: the median particle rotation
-// against the mean-field rotation −γ/2, and the spread of the particles' rotation increments
-// (their spins times the interval) against the mean-field increment |Δγ|/2. The median: a
-// rattler spins freely, by up to radians over the run, and one of them moves the mean of a
-// slice of ~30 particles (the profiles' rotation_mean) by more than the mean-field rotation; the
-// paper averaged 40,000 particles.
+// The last two snapshots of the runs of the largest n (the paper's four tests at n = 8), per
+// slice of their profiles: the mean rotation of the particles against the mean-field rotation
+// −γ/2, and the spread of their rotation increments (spins times the interval) against the
+// mean-field increment |Δγ|/2. Rattlers (fewer than 2 contacts, from the snapshot's geometry)
+// are left out: one spins freely, by up to radians over a run, and moves the mean of a slice of
+// ~30 particles by more than the mean-field rotation.
 void rotations(const std::vector<PayloadData>& runs, SeriesIIILocal& out) {
     std::vector<double> ratio_per_run, spin_per_run, robust_per_run;
     int largest_n = 0;
     for (const auto& r : runs) largest_n = std::max(largest_n, r.spec["loading"]["n"].get<int>());
     for (const auto& r : runs) {
+        if (r.spec["loading"]["n"].get<int>() != largest_n) continue;
         if (r.snapshots.size() < 2 || r.slices.empty() || r.profile_lambda.empty()) {
             out.why_not_rotation = "a Series III run without two outputs.snapshots";
             continue;
@@ -49,20 +51,25 @@ void rotations(const std::vector<PayloadData>& runs, SeriesIIILocal& out) {
         // Proportional loading (A = 0): each slice's γ scales with the driving measure.
         const double lambda_end = r.profile_lambda.back();
         std::vector<std::vector<double>> theta(m), spin(m);
+        auto rattler = [](const Snapshot& snap, std::size_t id) {
+            return id < snap.contacts.size() && snap.contacts[id] < 2;
+        };
         for (std::size_t id = 0; id < b.y.size() && id < a.rotation.size(); ++id) {
+            if (rattler(b, id)) continue;
             const double s = b.y[id] / b.l2;
             const std::size_t j = std::min(m - 1, static_cast<std::size_t>(std::max(0.0, s) * m));
             theta[j].push_back(b.rotation[id]);
-            spin[j].push_back(b.rotation[id] - a.rotation[id]);
+            if (!rattler(a, id)) spin[j].push_back(b.rotation[id] - a.rotation[id]);
         }
-        std::vector<double> gamma_b, median_theta, height, spread_ratio, robust_ratio;
+        std::vector<double> gamma_b, mean_theta, height, spread_ratio, robust_ratio;
         double top = 0.0;
         for (const auto& sl : r.slices) top = std::max(top, std::abs(sl.gamma.back()));
         for (std::size_t j = 0; j < m; ++j) {
             if (theta[j].size() < 3) continue;
             const double g_end = r.slices[j].gamma.back();
             gamma_b.push_back(g_end * b.lambda / lambda_end);
-            median_theta.push_back(median(theta[j]));
+            mean_theta.push_back(std::accumulate(theta[j].begin(), theta[j].end(), 0.0) /
+                                 static_cast<double>(theta[j].size()));
             height.push_back((j + 0.5) / static_cast<double>(m));
             // Spins where the slice is strained at no less than half the run's largest rate.
             if (top > 0.0 && std::abs(g_end) >= 0.5 * top && b.lambda > a.lambda) {
@@ -72,7 +79,7 @@ void rotations(const std::vector<PayloadData>& runs, SeriesIIILocal& out) {
             }
         }
         try {
-            ratio_per_run.push_back(analysis::rotation_ratio(gamma_b, median_theta));
+            ratio_per_run.push_back(analysis::rotation_ratio(gamma_b, mean_theta));
         } catch (const analysis::FitError& e) {
             out.why_not_rotation = e.what();
             continue;
@@ -81,11 +88,9 @@ void rotations(const std::vector<PayloadData>& runs, SeriesIIILocal& out) {
             spin_per_run.push_back(median(spread_ratio));
             robust_per_run.push_back(median(robust_ratio));
         }
-        const int n = r.spec["loading"]["n"].get<int>();
-        if (n == largest_n)
-            for (std::size_t k = 0; k < gamma_b.size(); ++k)
-                out.rotations.push_back({n, r.spec["loading"].value("phi", 0.0), height[k],
-                                         median_theta[k], -0.5 * gamma_b[k]});
+        for (std::size_t k = 0; k < gamma_b.size(); ++k)
+            out.rotations.push_back({largest_n, r.spec["loading"].value("phi", 0.0), height[k],
+                                     mean_theta[k], -0.5 * gamma_b[k]});
     }
     out.rotation_ratio = estimate_of(ratio_per_run);
     out.spin_ratio = estimate_of(spin_per_run);

@@ -95,8 +95,9 @@ struct SeriesIII {
 /// Series III's local responses (§5.4–§5.6), from the same runs as SeriesIII.
 struct SeriesIIILocal {
     int runs = 0;
-    /// §5.5, from each run's last two snapshots: per run, the ratio of its slices' median particle
-    /// rotation to the mean-field rotation −γ/2 (analysis::rotation_ratio); the mean over runs.
+    /// §5.5, from the last two snapshots of each run of the largest n, rattlers (< 2 contacts)
+    /// excluded: per run, the ratio of its slices' mean particle rotation to the mean-field
+    /// rotation −γ/2 (analysis::rotation_ratio); the mean over runs.
     Estimate rotation_ratio;
     /// §5.5: per run, the median over its slices strained at least half as fast as its fastest of
     /// the spread of the rotation increments between the snapshots over |Δγ|/2
@@ -105,7 +106,7 @@ struct SeriesIIILocal {
     /// One slice of a run of the largest n, in the last row (the rotation figure).
     struct RotationPoint {
         int n = 0;
-        double phi = 0.0, height = 0.0, rotation_median = 0.0, mean_field = 0.0;
+        double phi = 0.0, height = 0.0, rotation_mean = 0.0, mean_field = 0.0;
     };
     std::vector<RotationPoint> rotations;
     /// §5.6: folded slices that reach γ = 4 %: σ21/p0 at 1 % and 4 %, and less the mean of their

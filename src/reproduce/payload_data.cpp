@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "analysis/contact_count.hpp"
 #include "analysis/moduli_fit.hpp"
 #include "store/payload_reader.hpp"
 
@@ -27,8 +28,16 @@ PayloadData read_payload(const std::filesystem::path& path) {
         const std::string group = info.path.substr(0, info.path.size() - tail.size());
         if (group.find('/', 11) != std::string::npos) continue;  // not a snapshot's own dataset
         const auto a = r.attributes(group);
-        d.snapshots.push_back({a.at("lambda").get<double>(), a.at("l2").get<double>(),
-                               r.read(group + "/y").data, r.read(info.path).data});
+        Snapshot s{a.at("lambda").get<double>(),
+                   a.at("l2").get<double>(),
+                   r.read(group + "/y").data,
+                   r.read(info.path).data,
+                   {}};
+        const analysis::SnapshotCell cell{a.at("l1").get<double>(), s.l2,
+                                          a.at("offset").get<double>()};
+        s.contacts = analysis::contact_counts(r.read(group + "/x").data, s.y,
+                                              r.read(group + "/r").data, cell);
+        d.snapshots.push_back(std::move(s));
     }
     if (!r.has_dataset("/profiles/gamma_imposed")) return d;
     d.profile_lambda = r.read("/profiles/lambda").data;

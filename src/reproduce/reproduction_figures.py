@@ -112,7 +112,7 @@ def main(csv_dir, fig_dir, prefix):
     rot = rows(os.path.join(csv_dir, "rotations.csv"))
     if rot:
         f = [r["mean_field_rotation"] for r in rot]
-        ax.plot(f, [r["rotation_median"] for r in rot], "o", markersize=3, label="slice medians at 0.99 γmax")
+        ax.plot(f, [r["rotation_mean"] for r in rot], "o", markersize=3, label="slice means at 0.99 γmax, rattlers excluded")
         lim = [min(f), max(f)]
         ax.plot(lim, lim, "k--", label="mean rotation = −γ/2")
         ax.set_title(f"Series III, n = {int(rot[0]['n'])}: particle rotations")

@@ -9,3 +9,6 @@ demlab_add_test(reproduce_modulus_windows SOURCES modulus_windows_test.cpp LIBS 
 # G^ep,+ against Series II's slope at each γo, on synthetic curves (no runs).
 demlab_add_test(reproduce_loading_modulus SOURCES loading_modulus_test.cpp LIBS demlab_reproduce
                 LABELS reproduce_unit)  # -L unit and -L reproduce both match
+# Series III's rotation and spin statistics leave rattlers out (synthetic snapshots, no runs).
+demlab_add_test(reproduce_rotations SOURCES rotations_test.cpp LIBS demlab_reproduce
+                LABELS reproduce_unit)
