@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "assembly/generator.hpp"
+#include "dem/simulation.hpp"
 #include "run/assembly_source.hpp"
 #include "spec/canonical.hpp"
-#include "dem/simulation.hpp"
 
 namespace demlab::bench {
 
@@ -17,7 +17,8 @@ namespace demlab::bench {
 /// (generated and stored there on first use, exactly as `demlab run` would).
 inline dem::Simulation cached_assembly(std::int64_t particles, std::uint64_t seed,
                                        const std::filesystem::path& cache, int threads) {
-    nlohmann::json raw = {{"series", "I"}, {"seed", seed},
+    nlohmann::json raw = {{"series", "I"},
+                          {"seed", seed},
                           {"assembly", {{"generate", {{"particles", particles}}}}},
                           {"loading", {{"gamma_max", 0.01}}}};
     const auto spec = spec::parse_experiment(spec::canonicalize_experiment(raw));

@@ -49,7 +49,7 @@ struct Response {
     std::string body;
     std::optional<SseStream> sse;
     std::optional<FileBody> file;  ///< instead of body
-    std::string route;  ///< route template for metrics, e.g. "/v1/jobs/{id}"
+    std::string route;             ///< route template for metrics, e.g. "/v1/jobs/{id}"
 
     Response& set(std::string name, std::string value);
     std::string header(const std::string& name) const;

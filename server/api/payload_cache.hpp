@@ -21,7 +21,7 @@
 namespace demlab::server::api {
 
 class CachedPayloadAccess final : public PayloadAccess {
-public:
+  public:
     CachedPayloadAccess(std::unique_ptr<PayloadAccess> inner, std::size_t budget_bytes);
 
     std::vector<DatasetInfo> list(const std::filesystem::path& file) override;
@@ -32,7 +32,7 @@ public:
     std::uint64_t hits() const;    ///< reads served from memory
     std::uint64_t misses() const;  ///< reads that went to the file
 
-private:
+  private:
     struct Entry {
         std::shared_ptr<const Block> block;  // the whole dataset
         std::size_t bytes = 0;
@@ -44,9 +44,9 @@ private:
     std::unique_ptr<PayloadAccess> inner_;
     const std::size_t budget_;
     mutable std::mutex mu_;
-    std::map<std::string, std::vector<DatasetInfo>> lists_;     // by file key
-    std::map<std::string, Entry> blocks_;                       // by file key + "|" + dataset
-    std::list<std::string> order_;                              // most recent first
+    std::map<std::string, std::vector<DatasetInfo>> lists_;  // by file key
+    std::map<std::string, Entry> blocks_;                    // by file key + "|" + dataset
+    std::list<std::string> order_;                           // most recent first
     std::size_t bytes_ = 0;
     std::uint64_t hits_ = 0, misses_ = 0;
 };

@@ -22,7 +22,7 @@ void clear_crash_record(const std::filesystem::path& data_dir);
 
 /// While alive, names `job_id` as what this thread runs (the handler reads it).
 class CrashScope {
-public:
+  public:
     explicit CrashScope(const std::string& job_id);
     ~CrashScope();
     CrashScope(const CrashScope&) = delete;

@@ -25,17 +25,17 @@ struct WorkerOptions {
     std::filesystem::path data_dir;        ///< payloads/ and checkpoints/ live here
     std::filesystem::path assembly_cache;  ///< passed to the runner
     std::string boot_id;
-    int max_attempts = 3;            ///< system errors retried until this many attempts
-    std::int64_t lease_ms = 30000;   ///< attempt lease, renewed every lease/3
-    std::int64_t max_steps = 0;      ///< per-job limit passed to the runner (0 = none)
+    int max_attempts = 3;           ///< system errors retried until this many attempts
+    std::int64_t lease_ms = 30000;  ///< attempt lease, renewed every lease/3
+    std::int64_t max_steps = 0;     ///< per-job limit passed to the runner (0 = none)
     /// Per-job limit passed to the runner (0 = none); submissions are held to it too.
     std::int64_t max_particles = 200000;
     double max_wall_time_s = 172800;  ///< per-job wall-time limit, 48 h (0 = none)
     /// Keep the partial payload and checkpoint of a job that ended cancelled or failed (for an
     /// operator's post-mortem); by default they are deleted.
     bool keep_failed_files = false;
-    int runner_threads = 1;          ///< force-loop threads per job
-    int progress_event_ms = 500;     ///< at most one progress event per job per this interval
+    int runner_threads = 1;       ///< force-loop threads per job
+    int progress_event_ms = 500;  ///< at most one progress event per job per this interval
     std::string code_version;
 };
 

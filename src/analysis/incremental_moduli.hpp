@@ -42,7 +42,7 @@ struct IncrementSample {
     bool hold = false;       ///< the condition's hold (no increment): a control, not a modulus
     /// Conditions 4 and 5's uniform control (their dA alone, same duration): not a modulus.
     bool uniform_control = false;
-    long long seed = 0;      ///< packing: a hold corrects the increments of its own seed
+    long long seed = 0;  ///< packing: a hold corrects the increments of its own seed
 };
 
 /// Mean and standard error over n samples (n = 0: not measured, mean NaN; n = 1: se 0).
@@ -56,7 +56,7 @@ struct Table2Row {
     double gamma_o = 0.0;
     Estimate G_plus, G_minus;  ///< p0
     Estimate B1_zero, B1_plus,
-        B1_minus;                ///< D50 p0: dγ = 0, ratio +0.4 (loading), −0.4 (unloading)
+        B1_minus;  ///< D50 p0: dγ = 0, ratio +0.4 (loading), −0.4 (unloading)
     /// B1 at ratio ±0.4 against the uniform controls: (dσ21 − dσ21 of the control of the same
     /// seed, γo and condition) / |dγ'|, where such controls were run.
     Estimate B1_plus_control, B1_minus_control;

@@ -44,38 +44,38 @@ struct ControllerParams {
     double node_spacing = 1.0;  ///< D50, >= 0.25
     /// projection: strain over which a node's displacement error is relaxed (dimensionless).
     double tracking_strain = 1e-4;
-    double omega_c = 0.5;   ///< pid: angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
-    double zeta = 0.8;      ///< pid: damping ratio
-    double integral = 0.5;  ///< pid: integral gain as a fraction of omega_c
-    int update_interval = 1;    ///< steps between updates; the forces are held in between
+    double omega_c = 0.5;     ///< pid: angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
+    double zeta = 0.8;        ///< pid: damping ratio
+    double integral = 0.5;    ///< pid: integral gain as a fraction of omega_c
+    int update_interval = 1;  ///< steps between updates; the forces are held in between
 };
 
 class BodyForceController {
-public:
-  /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the pid gains; strain_rate: the
-  /// loading's driving rate (1/time), sets the projection's relaxation time tracking_strain /
-  /// strain_rate.
-  BodyForceController(const ControllerParams& params, double t_c, double l2, double strain_rate);
+  public:
+    /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the pid gains; strain_rate: the
+    /// loading's driving rate (1/time), sets the projection's relaxation time tracking_strain /
+    /// strain_rate.
+    BodyForceController(const ControllerParams& params, double t_c, double l2, double strain_rate);
 
-  /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
-  void set_profile(int n, double phi);
-  /// Computes and writes the body forces of this step into sim (enables them on first use).
-  void apply(dem::Simulation& sim, double B, double B_rate);
+    /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
+    void set_profile(int n, double phi);
+    /// Computes and writes the body forces of this step into sim (enables them on first use).
+    void apply(dem::Simulation& sim, double B, double B_rate);
 
-  /// Worst |hat mean of the target − hat mean of u1| over the nodes (D50), from the particle
-  /// field as it is now (the constraint's own RVE scale; apply() sees it before the step).
-  double node_tracking_error(const dem::Simulation& sim, double B) const;
+    /// Worst |hat mean of the target − hat mean of u1| over the nodes (D50), from the particle
+    /// field as it is now (the constraint's own RVE scale; apply() sees it before the step).
+    double node_tracking_error(const dem::Simulation& sim, double B) const;
 
-  /// Worst node error |e_j| of the last application (D50).
-  double max_node_error() const { return max_error_; }
-  /// Sum of the body forces applied (zero up to round-off by construction).
-  double net_force() const { return net_force_; }
-  int nodes() const { return static_cast<int>(integral_.size()); }
+    /// Worst node error |e_j| of the last application (D50).
+    double max_node_error() const { return max_error_; }
+    /// Sum of the body forces applied (zero up to round-off by construction).
+    double net_force() const { return net_force_; }
+    int nodes() const { return static_cast<int>(integral_.size()); }
 
-  std::vector<double> save() const;
-  void restore(std::span<const double> state);
+    std::vector<double> save() const;
+    void restore(std::span<const double> state);
 
-private:
+  private:
     /// Hat-weighted sums at one node: mass and mass u1 over every particle, mass and mass v1 over
     /// those in contact (sim.touching()).
     using NodeSums = dem::kernel::NodeSums;
@@ -100,7 +100,7 @@ private:
     void distribute(dem::Simulation& sim);
 
     ControllerParams params_;
-    double omega_ = 0.0;  // 1/time
+    double omega_ = 0.0;       // 1/time
     double relax_rate_ = 0.0;  // 1/time: the projection's displacement relaxation
     double dt_ = 0.0;          // the step of the last update
     int n_ = 0;

@@ -44,7 +44,8 @@ bool on_reading_level(double theta, double sin_theta, double half_width) {
 
 double Increment::peak_strain(double k) const { return std::abs(dA) + std::abs(dB) * k; }
 
-Loading::Loading(const LoadingParams& params, double l2_start) : params_(params), l2_start_(l2_start) {
+Loading::Loading(const LoadingParams& params, double l2_start)
+    : params_(params), l2_start_(l2_start) {
     if (!(params.rate > 0.0)) throw std::invalid_argument("loading.rate must be > 0");
     if ((params.series == Series::III || params.series == Series::IV) && params.n < 1)
         throw std::invalid_argument("loading.n must be a positive integer");
@@ -137,13 +138,26 @@ void Loading::advance(double dt, double /*l2_now*/) {
 
 void Loading::restart_increment() {
     if (params_.series != Series::IV || stage_ != 1 || stage_time_ != 0.0 || done_)
-        throw std::logic_error("Loading::restart_increment: not at the start of a Series IV increment");
+        throw std::logic_error(
+            "Loading::restart_increment: not at the start of a Series IV increment");
     enter_stage(1);
 }
 
 std::vector<double> Loading::save() const {
-    return {static_cast<double>(stage_), done_ ? 1.0 : 0.0, lambda_, A_, B_, shear_rate_, B_rate_,
-            stage_time_, stage_duration_, inc_.dA, inc_.dB, inc_.sin_theta, A_at_stage_, B_at_stage_,
+    return {static_cast<double>(stage_),
+            done_ ? 1.0 : 0.0,
+            lambda_,
+            A_,
+            B_,
+            shear_rate_,
+            B_rate_,
+            stage_time_,
+            stage_duration_,
+            inc_.dA,
+            inc_.dB,
+            inc_.sin_theta,
+            A_at_stage_,
+            B_at_stage_,
             l2_start_};
 }
 

@@ -21,16 +21,16 @@ enum class Series { I, II, III, IV };
 
 struct LoadingParams {
     Series series = Series::I;
-    double rate = 1e-4;         ///< driving strain rate (1/time)
-    double gamma_max = 0.05;    ///< I–III: end of the driving measure
-    int n = 1;                  ///< III/IV: wave number
-    double phi = 0.0;           ///< III/IV: phase (rad)
-    double gamma_o = 0.0;       ///< IV: strain of the uniform stage
-    int condition = 1;          ///< IV: 1..5
-    int sign = 1;               ///< IV: conditions 1 and 3
-    double size = 1e-3;         ///< IV: driving increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
-    double gradient_ratio = 0.4;///< IV: |dgamma'| D50 / dgamma for conditions 4 and 5
-    bool hold = false;          ///< IV: the condition's control: its duration, dA = dB = 0
+    double rate = 1e-4;           ///< driving strain rate (1/time)
+    double gamma_max = 0.05;      ///< I–III: end of the driving measure
+    int n = 1;                    ///< III/IV: wave number
+    double phi = 0.0;             ///< III/IV: phase (rad)
+    double gamma_o = 0.0;         ///< IV: strain of the uniform stage
+    int condition = 1;            ///< IV: 1..5
+    int sign = 1;                 ///< IV: conditions 1 and 3
+    double size = 1e-3;           ///< IV: driving increment (dgamma, |dgamma'| D50, dgamma'' D50^2)
+    double gradient_ratio = 0.4;  ///< IV: |dgamma'| D50 / dgamma for conditions 4 and 5
+    bool hold = false;            ///< IV: the condition's control: its duration, dA = dB = 0
     /// IV, conditions 4 and 5: the control without the gradient: the condition's duration and
     /// dA, with dB = 0, so that dsigma21 less this run's is B1 |dgamma'| alone.
     bool uniform_control = false;
@@ -58,7 +58,7 @@ Increment series_iv_increment(const LoadingParams& p, double k);
 bool on_reading_level(double theta, double sin_theta, double half_width);
 
 class Loading {
-public:
+  public:
     /// l2_start: cell height at gamma = 0 (sets B from Gamma for Series III).
     Loading(const LoadingParams& params, double l2_start);
 
@@ -88,7 +88,8 @@ public:
     void restore(std::span<const double> state);
     /// Series IV branch restored from a uniform stage stored by another condition: the state was
     /// saved on entering the increment, with that condition's (dA, dB). Recomputes the increment
-    /// from this schedule's own parameters. Throws std::logic_error unless the increment has just begun.
+    /// from this schedule's own parameters. Throws std::logic_error unless the increment has just
+    /// begun.
     void restart_increment();
 
     /// Series IV: the wave number 2 pi n / l2 at gamma = 0 and this schedule's increment (dA, dB,
@@ -103,7 +104,7 @@ public:
                                        : increment().peak_strain(wave_number());
     }
 
-private:
+  private:
     void enter_stage(int stage);
 
     LoadingParams params_;

@@ -35,7 +35,7 @@ struct Claim {
     double detectable = std::numeric_limits<double>::quiet_NaN();  ///< t·se, set by the judge
     bool over_packings = false;  ///< the interval is over packings (else within one)
     std::string samples_text;    ///< what the samples are
-    std::string note;          ///< why not measured, or a caveat
+    std::string note;            ///< why not measured, or a caveat
     Verdict verdict = Verdict::not_measured;
 };
 

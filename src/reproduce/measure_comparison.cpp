@@ -13,9 +13,9 @@ namespace {
 constexpr double k_grid = 1e-4;  // the campaign's output interval
 
 // The runs' mean σ21 on the grid 0, k_grid, ... up to the shortest run's end.
-std::vector<double> mean_curve(const std::vector<std::pair<std::vector<double>,
-                                                           std::vector<double>>>& runs,
-                               std::size_t points) {
+std::vector<double> mean_curve(
+    const std::vector<std::pair<std::vector<double>, std::vector<double>>>& runs,
+    std::size_t points) {
     std::vector<double> mean(points, 0.0);
     for (const auto& [g, s] : runs)
         for (std::size_t k = 0; k < points; ++k)

@@ -135,10 +135,10 @@ struct SeriesIIILocal {
 };
 
 struct SeriesIV {
-    std::size_t increments = 0;    ///< not counting the holds
-    std::size_t holds = 0;         ///< controls (incremental_moduli subtracts them where needed)
+    std::size_t increments = 0;  ///< not counting the holds
+    std::size_t holds = 0;       ///< controls (incremental_moduli subtracts them where needed)
     std::size_t uniform_controls = 0;  ///< conditions 4 and 5's dA alone (B1 at ±0.4)
-    std::size_t without_hold = 0;  ///< increments that need a hold and have none
+    std::size_t without_hold = 0;      ///< increments that need a hold and have none
     std::size_t read_as_measured = 0;  ///< increments that need no hold (dγ ≠ 0)
     std::vector<analysis::Table2Row> rows;
     std::string why_not;
@@ -153,8 +153,8 @@ struct SeriesI {
     Estimate band_thickness;                          ///< D50, the persistent band's last window
     /// D50, the persistent band in the cumulative γ(x2)/γ̄ at γ̄ = 2.5 % (the paper's statistic)
     Estimate band_thickness_cumulative;
-    Estimate persistent_since;                        ///< γ̄ where it became persistent
-    Estimate first_band_at;  ///< γ̄ at the start of the first window with any band
+    Estimate persistent_since;  ///< γ̄ where it became persistent
+    Estimate first_band_at;     ///< γ̄ at the start of the first window with any band
     std::string why_not_microbands, why_not_band;
 };
 

@@ -19,7 +19,7 @@ struct ReproduceOptions {
     int packings = 0;                 ///< seeds 1..packings; 0: the scale's own
     std::string command;              ///< as typed, for the report
     std::string python = "/usr/bin/python3";
-    bool plan_only = false;  ///< print the plan and an estimate, run nothing
+    bool plan_only = false;       ///< print the plan and an estimate, run nothing
     bool reuse_payloads = false;  ///< PoolOptions::reuse_payloads
 };
 

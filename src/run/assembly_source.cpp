@@ -82,10 +82,12 @@ void store_in_cache(const std::filesystem::path& cache, const std::string& id,
     w.write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
     const auto state = sim.save_state();
     w.write_blob("/assembly/dem_state", state, {"1", "complete DEM state (demlab checkpoint v1)"});
-    w.finalize(0.0, meta.value("steps", std::int64_t{0}), {{"l1", sim.cell().l1()}, {"l2", sim.cell().l2()}});
+    w.finalize(0.0, meta.value("steps", std::int64_t{0}),
+               {{"l1", sim.cell().l1()}, {"l2", sim.cell().l2()}});
     const std::string text = meta.dump(2);
-    store::write_file_atomically(cache / (id + ".json"),
-                                 std::span(reinterpret_cast<const std::byte*>(text.data()), text.size()));
+    store::write_file_atomically(
+        cache / (id + ".json"),
+        std::span(reinterpret_cast<const std::byte*>(text.data()), text.size()));
 }
 
 std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cache,
@@ -124,7 +126,8 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
                        ErrorKind::user);
     double r_min = 1e300;
     for (const auto& d : a.disks) r_min = std::min(r_min, d.r);
-    const double kn = spec.material.kn_over_p0.value_or(0.82 / spec.material.indentation.value_or(0.0011));
+    const double kn =
+        spec.material.kn_over_p0.value_or(0.82 / spec.material.indentation.value_or(0.0011));
     dem::ContactLaw law{kn, kn * spec.material.kt_over_kn, spec.material.friction, 0.0, false};
     dem::Numerics num;
     num.dt = spec.numerics.time_step_fraction.value_or(0.1) *
@@ -160,8 +163,10 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
     sim.zero_velocities();
     sim.set_reference();
     const std::string id = spec::sha256_hex(spec.assembly.import_content);
-    nlohmann::json meta = {{"source", "import"}, {"particles", sim.size()},
-                           {"void_ratio", assembly::void_ratio(sim)}, {"kn_over_p0", kn}};
+    nlohmann::json meta = {{"source", "import"},
+                           {"particles", sim.size()},
+                           {"void_ratio", assembly::void_ratio(sim)},
+                           {"kn_over_p0", kn}};
     return {std::move(sim), id, meta, false};
 }
 // A stored packing was made, and is at rest, with its own contact stiffness; the run would shear
@@ -261,13 +266,19 @@ std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double
 
 std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
     const auto p = generate_params(spec, 1);
-    const nlohmann::json key = {{"recipe", kAssemblyRecipe},   {"particles", p.particles},
-                                {"d_min", p.d_min},            {"d_max", p.d_max},
-                                {"aspect", p.aspect},          {"target_void_ratio", p.target_void_ratio},
+    const nlohmann::json key = {{"recipe", kAssemblyRecipe},
+                                {"particles", p.particles},
+                                {"d_min", p.d_min},
+                                {"d_max", p.d_max},
+                                {"aspect", p.aspect},
+                                {"target_void_ratio", p.target_void_ratio},
                                 {"compaction_friction", p.compaction_friction},
-                                {"max_unbalanced", p.max_unbalanced}, {"friction", p.friction},
-                                {"kt_over_kn", p.kt_over_kn},  {"kn_over_p0", p.kn_over_p0},
-                                {"indentation", p.indentation}, {"skin", p.skin},
+                                {"max_unbalanced", p.max_unbalanced},
+                                {"friction", p.friction},
+                                {"kt_over_kn", p.kt_over_kn},
+                                {"kn_over_p0", p.kn_over_p0},
+                                {"indentation", p.indentation},
+                                {"skin", p.skin},
                                 {"seed", p.seed}};
     return spec::sha256_hex(key.dump());
 }

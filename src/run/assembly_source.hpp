@@ -4,9 +4,8 @@
 
 #include <filesystem>
 #include <functional>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "assembly/generator.hpp"
 #include "spec/experiment_spec.hpp"
@@ -14,9 +13,9 @@
 namespace demlab::run {
 
 struct PreparedAssembly {
-    dem::Simulation sim;       ///< at rest at p0, reference set, the spec's friction
-    std::string id;            ///< content hash (64 hex) of what made it
-    nlohmann::json metadata;   ///< stats: particles, void ratio, coordination, kn/p0, ...
+    dem::Simulation sim;      ///< at rest at p0, reference set, the spec's friction
+    std::string id;           ///< content hash (64 hex) of what made it
+    nlohmann::json metadata;  ///< stats: particles, void ratio, coordination, kn/p0, ...
     bool from_cache = false;
 };
 

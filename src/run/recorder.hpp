@@ -13,8 +13,8 @@
 #include "measure/profiles.hpp"
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
-#include "spec/experiment_spec.hpp"
 #include "run/void_cell_recorder.hpp"
+#include "spec/experiment_spec.hpp"
 #include "store/payload_writer.hpp"
 
 namespace demlab::run {
@@ -32,7 +32,7 @@ struct Instant {
 };
 
 class Recorder {
-public:
+  public:
     Recorder(const spec::ExperimentSpec& spec, store::PayloadWriter& writer);
     /// Creates the tables (idempotent: a resumed payload keeps its rows).
     void create_tables();
@@ -73,7 +73,7 @@ public:
     std::vector<double> save() const;
     void restore(std::span<const double> state);
 
-private:
+  private:
     double reading_sigma21(const measure::SliceProfiles& p, const Instant& now) const;
     void write_timeseries(const dem::Simulation& sim, const Instant& now,
                           const protocol::BodyForceController* controller);

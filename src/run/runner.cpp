@@ -32,7 +32,8 @@ constexpr std::uint32_t kStateVersion = 7;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
 // Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
-std::vector<std::byte> pack(const std::vector<std::byte>& dem, const std::vector<std::vector<double>>& parts) {
+std::vector<std::byte> pack(const std::vector<std::byte>& dem,
+                            const std::vector<std::vector<double>>& parts) {
     std::vector<std::byte> out;
     auto put_u64 = [&](std::uint64_t v) {
         const auto* p = reinterpret_cast<const std::byte*>(&v);
@@ -66,14 +67,17 @@ Unpacked unpack(const std::vector<std::byte>& in) {
     Unpacked u;
     const auto n = get_u64();
     if (in.size() - pos < n) throw std::runtime_error("checkpoint state truncated");
-    u.dem.assign(in.begin() + static_cast<std::ptrdiff_t>(pos), in.begin() + static_cast<std::ptrdiff_t>(pos + n));
+    u.dem.assign(in.begin() + static_cast<std::ptrdiff_t>(pos),
+                 in.begin() + static_cast<std::ptrdiff_t>(pos + n));
     pos += n;
     const auto parts = get_u64();
     for (std::uint64_t k = 0; k < parts; ++k) {
         const auto len = get_u64();
-        if ((in.size() - pos) / sizeof(double) < len) throw std::runtime_error("checkpoint state truncated");
+        if ((in.size() - pos) / sizeof(double) < len)
+            throw std::runtime_error("checkpoint state truncated");
         std::vector<double> v(len);
-        if (len > 0) std::memcpy(v.data(), in.data() + pos, len * sizeof(double));  // empty: no pointer
+        if (len > 0)
+            std::memcpy(v.data(), in.data() + pos, len * sizeof(double));  // empty: no pointer
         pos += len * sizeof(double);
         u.parts.push_back(std::move(v));
     }
@@ -82,10 +86,14 @@ Unpacked unpack(const std::vector<std::byte>& in) {
 
 protocol::Series to_protocol(spec::Series s) {
     switch (s) {
-        case spec::Series::I: return protocol::Series::I;
-        case spec::Series::II: return protocol::Series::II;
-        case spec::Series::III: return protocol::Series::III;
-        case spec::Series::IV: return protocol::Series::IV;
+        case spec::Series::I:
+            return protocol::Series::I;
+        case spec::Series::II:
+            return protocol::Series::II;
+        case spec::Series::III:
+            return protocol::Series::III;
+        case spec::Series::IV:
+            return protocol::Series::IV;
     }
     return protocol::Series::I;
 }
@@ -120,7 +128,9 @@ std::string prefix_key(const nlohmann::json& canonical) {
     return spec::sha256_hex(std::string("series-iv-prefix-1:") + code_version() + ":" + c.dump());
 }
 
-double now_s(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double now_s(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 }  // namespace
 
 double servo_gain_per_step(double servo_gain, double time_step_fraction) {
@@ -138,8 +148,9 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     const std::string hash = spec::spec_hash(canonical_spec);
     const int threads = std::max(1, options.threads > 0 ? options.threads : spec.numerics.threads);
     const std::filesystem::path payload = options.payload;
-    const std::filesystem::path ckpt_path =
-        options.checkpoint.empty() ? std::filesystem::path(payload.string() + ".ckpt") : options.checkpoint;
+    const std::filesystem::path ckpt_path = options.checkpoint.empty()
+                                                ? std::filesystem::path(payload.string() + ".ckpt")
+                                                : options.checkpoint;
     if (options.max_particles > 0 && spec.assembly.kind == spec::AssemblyKind::generate &&
         spec.assembly.generate.particles > options.max_particles)
         throw RunError(
@@ -167,7 +178,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     if (options.resume) {
         try {
             resume = store::load_checkpoint(ckpt_path);
-            if (resume && (resume->spec_hash != hash || resume->version != kStateVersion)) resume.reset();
+            if (resume && (resume->spec_hash != hash || resume->version != kStateVersion))
+                resume.reset();
         } catch (const store::Error&) {
             resume.reset();  // torn or corrupt: start again
         }
@@ -177,11 +189,14 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     const auto prefix_ckpt = options.assembly_cache / ("prefix-" + prefix + ".ckpt");
     const auto prefix_h5 = options.assembly_cache / ("prefix-" + prefix + ".h5");
     if (!resume && !prefix.empty() && !options.assembly_cache.empty() &&
-        std::filesystem::exists(prefix_ckpt) && std::filesystem::exists(store::partial_path_for(prefix_h5))) {
+        std::filesystem::exists(prefix_ckpt) &&
+        std::filesystem::exists(store::partial_path_for(prefix_h5))) {
         try {
             resume = store::load_checkpoint(prefix_ckpt);
-            if (resume && resume->version != kStateVersion) throw std::runtime_error("stored prefix has an older state layout");
-            std::filesystem::copy_file(store::partial_path_for(prefix_h5), store::partial_path_for(payload),
+            if (resume && resume->version != kStateVersion)
+                throw std::runtime_error("stored prefix has an older state layout");
+            std::filesystem::copy_file(store::partial_path_for(prefix_h5),
+                                       store::partial_path_for(payload),
                                        std::filesystem::copy_options::overwrite_existing);
             prefix_reused = resume.has_value();
         } catch (const std::exception&) {
@@ -242,8 +257,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     // calibration picks both; otherwise the canonical spec holds them.
     std::optional<AccuracyChoice> accuracy;
     if (spec.accuracy) accuracy = choose_for_accuracy(spec.accuracy->sigma21_abs, spec.series);
-    const double inertial = accuracy ? accuracy->setting.inertial_number
-                                     : spec.loading.inertial_number.value_or(1e-4);
+    const double inertial =
+        accuracy ? accuracy->setting.inertial_number : spec.loading.inertial_number.value_or(1e-4);
     const double rate = spec.loading.strain_rate && !accuracy
                             ? *spec.loading.strain_rate
                             : inertial * std::sqrt(std::abs(sigma22));  // d = rho = 1
@@ -263,7 +278,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             sim.set_time_step(tsf * sim.contact_time());
         } catch (const std::invalid_argument& e) {
             throw RunError(std::string(spec::codes::unstable_time_step),
-                           std::string("/numerics/time_step_fraction: ") + e.what(), ErrorKind::user);
+                           std::string("/numerics/time_step_fraction: ") + e.what(),
+                           ErrorKind::user);
         }
         dem::CellControl& c = sim.control();
         c.isotropic = false;
@@ -330,11 +346,13 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             " D50 need at least " + std::to_string(2 * loading.params().n) +
             " body-force nodes, the cell has " + std::to_string(controller->nodes()) +
             ": the imposed profile is aliased (lower n or numerics.body_force.node_spacing)");
-    const std::int64_t planned = static_cast<std::int64_t>(std::ceil(loading.duration() / sim.dt()));
+    const std::int64_t planned =
+        static_cast<std::int64_t>(std::ceil(loading.duration() / sim.dt()));
     if (options.max_steps > 0 && planned > options.max_steps)
         throw RunError(std::string(spec::codes::too_many_steps),
                        "/loading: the run needs about " + std::to_string(planned) +
-                           " steps, above this server's limit of " + std::to_string(options.max_steps),
+                           " steps, above this server's limit of " +
+                           std::to_string(options.max_steps),
                        ErrorKind::user);
 
     if (!writer) {
@@ -355,13 +373,15 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     // so a resumed run reports what an uninterrupted one does.
     std::int64_t experiment_start = sim.steps();
     if (resume) {
-        if (state.parts.size() != 5 || state.parts[4].size() != 1) throw RunError(std::string(spec::codes::checkpoint_invalid),
-                                                    "checkpoint state is malformed", ErrorKind::system);
+        if (state.parts.size() != 5 || state.parts[4].size() != 1)
+            throw RunError(std::string(spec::codes::checkpoint_invalid),
+                           "checkpoint state is malformed", ErrorKind::system);
         loading.restore(state.parts[0]);
         if (controller && !state.parts[1].empty()) controller->restore(state.parts[1]);
         recorder.restore(state.parts[2]);
         if (!state.parts[3].empty()) {
-            assembly_meta = nlohmann::json::parse(std::string(state.parts[3].begin(), state.parts[3].end()));
+            assembly_meta =
+                nlohmann::json::parse(std::string(state.parts[3].begin(), state.parts[3].end()));
             assembly_id = assembly_meta.value("id", "");
         }
         experiment_start = static_cast<std::int64_t>(state.parts[4][0]);
@@ -380,8 +400,10 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             y[k] = sim.position(i).y;
             r[k] = sim.radius(i);
         }
-        writer->write_array("/assembly/x", x, {n}, {"D50", "initial x1 of each disk centre, by particle id"});
-        writer->write_array("/assembly/y", y, {n}, {"D50", "initial x2 of each disk centre, by particle id"});
+        writer->write_array("/assembly/x", x, {n},
+                            {"D50", "initial x1 of each disk centre, by particle id"});
+        writer->write_array("/assembly/y", y, {n},
+                            {"D50", "initial x2 of each disk centre, by particle id"});
         writer->write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
         writer->set_attribute("/assembly", "id", assembly_id);
         writer->set_attribute("/assembly", "metadata", assembly_meta.dump());
@@ -422,8 +444,10 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         f.version = kStateVersion;
         f.spec_hash = hash;
         f.row_counts = writer->row_counts();
-        f.state = pack(sim.save_state(), {loading.save(), controller ? controller->save() : std::vector<double>{},
-                                          recorder.save(), meta_part,
+        f.state = pack(sim.save_state(), {loading.save(),
+                                          controller ? controller->save() : std::vector<double>{},
+                                          recorder.save(),
+                                          meta_part,
                                           {static_cast<double>(experiment_start)}});
         store::save_checkpoint(where, f);
         phases.checkpoints += now_s(start);
@@ -446,7 +470,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     // A stored prefix was saved inside a step's iteration, before that step's outputs: record them
     // now, as the run that made the prefix did.
     recorder.set_lambda_end(loading.lambda_end());
-    if (!resume || prefix_reused) recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
+    if (!resume || prefix_reused)
+        recorder.record_due(sim, instant(), controller ? &*controller : nullptr);
     std::int64_t last_ckpt = sim.steps();
     int stage_before = loading.stage();
     auto last_report = Clock::now();
@@ -463,13 +488,14 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         } catch (const dem::CellTooSmall& e) {
             // The geometry check above leaves a margin; a cell that still closes on its periodic
             // images (a strongly compacting packing) is the user's, not an internal error.
-            throw RunError(std::string(spec::codes::cell_too_small), std::string("/assembly: ") + e.what(),
-                           ErrorKind::user);
+            throw RunError(std::string(spec::codes::cell_too_small),
+                           std::string("/assembly: ") + e.what(), ErrorKind::user);
         }
         ++done_steps;
         loading.advance(sim.dt(), sim.cell().l2());
         if (loading.stage() != stage_before) {
-            // End of Series IV's uniform stage: the baseline profile, and a prefix for later branches.
+            // End of Series IV's uniform stage: the baseline profile, and a prefix for later
+            // branches.
             Instant end0 = instant();
             end0.stage = 0;
             end0.lambda = loading.params().gamma_o;
@@ -477,13 +503,15 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             recorder.set_baseline_sigma21(recorder.last_reading_sigma21());
             if (!prefix.empty() && !options.assembly_cache.empty() && !prefix_reused) {
                 checkpoint_to(prefix_ckpt);
-                std::filesystem::copy_file(writer->partial_path(), store::partial_path_for(prefix_h5),
+                std::filesystem::copy_file(writer->partial_path(),
+                                           store::partial_path_for(prefix_h5),
                                            std::filesystem::copy_options::overwrite_existing);
             }
             stage_before = loading.stage();
         }
         recorder.set_lambda_end(loading.lambda_end());
-        timed(phases.measurement, [&] { recorder.record_due(sim, instant(), controller ? &*controller : nullptr); });
+        timed(phases.measurement,
+              [&] { recorder.record_due(sim, instant(), controller ? &*controller : nullptr); });
         if (sim.steps() % kPollInterval == 0) {
             const dem::Stress& s = sim.contact_stress();
             if (!std::isfinite(s.s21) || !std::isfinite(s.s22) || sim.kinetic_energy() > ke_limit)
@@ -492,12 +520,16 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                                    " (kinetic energy " + std::to_string(sim.kinetic_energy()) +
                                    "): lower numerics.time_step_fraction or the loading rate",
                                ErrorKind::user);
-            const double dt_wall = std::chrono::duration<double>(Clock::now() - last_report).count();
-            const double rate_ps = dt_wall > 0 ? n_particles * static_cast<double>(sim.steps() - last_report_step) / dt_wall : 0.0;
+            const double dt_wall =
+                std::chrono::duration<double>(Clock::now() - last_report).count();
+            const double rate_ps =
+                dt_wall > 0
+                    ? n_particles * static_cast<double>(sim.steps() - last_report_step) / dt_wall
+                    : 0.0;
             last_report = Clock::now();
             last_report_step = sim.steps();
-            report(loading.stage() == 0 ? "shear" : "increment", loading.fraction(), loading.lambda(),
-                   sim.steps() - experiment_start, planned, rate_ps);
+            report(loading.stage() == 0 ? "shear" : "increment", loading.fraction(),
+                   loading.lambda(), sim.steps() - experiment_start, planned, rate_ps);
             if (control.cancel_requested()) {
                 checkpoint_to(ckpt_path);
                 throw Cancelled();
@@ -522,7 +554,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         {"body_force_controller", phases.controller},
         {"measurement_and_output", phases.measurement},
         {"checkpoints", phases.checkpoints},
-        {"other", wall - phases.assembly - phases.stepping - phases.measurement - phases.checkpoints},
+        {"other",
+         wall - phases.assembly - phases.stepping - phases.measurement - phases.checkpoints},
     };
     const dem::Stress& s = sim.contact_stress();
     nlohmann::json summary = {

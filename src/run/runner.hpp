@@ -4,27 +4,26 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace demlab::run {
 
 /// Progress of a running job, reported every few hundred steps.
 struct Progress {
-    double fraction = 0.0;          ///< 0..1 of the planned steps
-    double strain = 0.0;            ///< current cell shear strain (or the driving measure)
-    std::int64_t step = 0;          ///< steps done
-    std::int64_t planned_steps = 0; ///< steps planned (estimate for servo-driven stages)
-    double eta_s = 0.0;             ///< seconds to go, estimated from the recent rate
+    double fraction = 0.0;           ///< 0..1 of the planned steps
+    double strain = 0.0;             ///< current cell shear strain (or the driving measure)
+    std::int64_t step = 0;           ///< steps done
+    std::int64_t planned_steps = 0;  ///< steps planned (estimate for servo-driven stages)
+    double eta_s = 0.0;              ///< seconds to go, estimated from the recent rate
     double particle_steps_per_s = 0.0;
-    std::string stage;              ///< "assembly", "shear", "increment", ...
+    std::string stage;  ///< "assembly", "shear", "increment", ...
 };
 
 /// Host hooks. Implementations must be thread-safe: the runner calls them from its own thread.
 class Control {
-public:
+  public:
     virtual ~Control() = default;
     virtual void on_progress(const Progress& p) = 0;
     /// Polled every few hundred steps; when true the runner checkpoints and throws Cancelled.
@@ -39,36 +38,38 @@ public:
 enum class ErrorKind { user, system };
 
 class RunError : public std::runtime_error {
-public:
+  public:
     RunError(std::string code, std::string message, ErrorKind kind)
         : std::runtime_error(std::move(message)), code_(std::move(code)), kind_(kind) {}
-    const std::string& code() const { return code_; }   ///< stable code from proto/problems.md
+    const std::string& code() const { return code_; }  ///< stable code from proto/problems.md
     ErrorKind kind() const { return kind_; }
 
-private:
+  private:
     std::string code_;
     ErrorKind kind_;
 };
 
 /// Thrown after a cancel request was honoured (a checkpoint has been written).
 class Cancelled : public std::runtime_error {
-public:
+  public:
     Cancelled() : std::runtime_error("cancelled") {}
 };
 
 struct Options {
-    std::filesystem::path payload;        ///< final HDF5 path; written as payload + ".partial", renamed at the end
-    std::filesystem::path checkpoint;     ///< checkpoint file; empty = payload + ".ckpt"
-    std::filesystem::path assembly_cache; ///< directory of cached assemblies (<hash>.h5 + <hash>.json); empty = none
-    int threads = 1;                      ///< threads for the force loop (results do not depend on it)
-    bool resume = true;                   ///< resume from an existing checkpoint if one matches the spec hash
-    std::int64_t max_steps = 0;           ///< refuse runs planned longer than this (0 = no limit)
-    std::int64_t max_particles = 0;       ///< refuse assemblies larger than this (0 = no limit)
+    std::filesystem::path
+        payload;  ///< final HDF5 path; written as payload + ".partial", renamed at the end
+    std::filesystem::path checkpoint;  ///< checkpoint file; empty = payload + ".ckpt"
+    std::filesystem::path
+        assembly_cache;  ///< directory of cached assemblies (<hash>.h5 + <hash>.json); empty = none
+    int threads = 1;     ///< threads for the force loop (results do not depend on it)
+    bool resume = true;  ///< resume from an existing checkpoint if one matches the spec hash
+    std::int64_t max_steps = 0;      ///< refuse runs planned longer than this (0 = no limit)
+    std::int64_t max_particles = 0;  ///< refuse assemblies larger than this (0 = no limit)
 };
 
 struct Result {
-    nlohmann::json summary;          ///< key metrics (peak sigma21/p0, strain at peak, ...), provenance
-    std::filesystem::path payload;   ///< the final HDF5 file
+    nlohmann::json summary;  ///< key metrics (peak sigma21/p0, strain at peak, ...), provenance
+    std::filesystem::path payload;  ///< the final HDF5 file
     std::int64_t steps = 0;
     double wall_time_s = 0.0;
 };

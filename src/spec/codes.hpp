@@ -21,10 +21,10 @@ inline constexpr std::string_view body_too_large = "demlab.request.003";
 inline constexpr std::string_view bad_query_parameter = "demlab.request.004";
 inline constexpr std::string_view method_not_allowed = "demlab.request.005";
 inline constexpr std::string_view not_acceptable = "demlab.request.006";
-inline constexpr std::string_view request_timeout = "demlab.request.007";       // daemon
-inline constexpr std::string_view header_too_large = "demlab.request.008";      // daemon
-inline constexpr std::string_view range_not_satisfiable = "demlab.request.009"; // daemon
-inline constexpr std::string_view malformed_http = "demlab.request.010";        // daemon
+inline constexpr std::string_view request_timeout = "demlab.request.007";        // daemon
+inline constexpr std::string_view header_too_large = "demlab.request.008";       // daemon
+inline constexpr std::string_view range_not_satisfiable = "demlab.request.009";  // daemon
+inline constexpr std::string_view malformed_http = "demlab.request.010";         // daemon
 
 // validation: schema rules
 inline constexpr std::string_view wrong_type = "demlab.validation.101";
@@ -91,9 +91,9 @@ inline constexpr std::string_view internal_error = "demlab.system.002";
 inline constexpr std::string_view unavailable = "demlab.system.003";
 inline constexpr std::string_view checkpoint_invalid = "demlab.system.004";
 inline constexpr std::string_view out_of_memory = "demlab.system.005";
-inline constexpr std::string_view payload_integrity = "demlab.system.006";  // daemon
-inline constexpr std::string_view lost_in_restarts = "demlab.system.007";   // daemon
-inline constexpr std::string_view not_in_build = "demlab.system.008";       // daemon
+inline constexpr std::string_view payload_integrity = "demlab.system.006";      // daemon
+inline constexpr std::string_view lost_in_restarts = "demlab.system.007";       // daemon
+inline constexpr std::string_view not_in_build = "demlab.system.008";           // daemon
 inline constexpr std::string_view cluster_submit_failed = "demlab.system.009";  // daemon, slurm
 inline constexpr std::string_view cluster_job_lost = "demlab.system.010";       // daemon, slurm
 

@@ -91,9 +91,9 @@ enum class BodyForceLaw { projection, pid };
 /// /numerics/body_force.
 struct BodyForce {
     BodyForceLaw law = BodyForceLaw::projection;
-    double node_spacing = 1.0;  ///< D50
+    double node_spacing = 1.0;      ///< D50
     double tracking_strain = 1e-4;  ///< projection: strain over which node errors relax
-    double omega_c = 0.5;      ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
+    double omega_c = 0.5;           ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;
     double integral = 0.5;
     int update_interval = 1;

@@ -58,8 +58,8 @@ JobEstimate estimate_job(const nlohmann::json& c) {
     }
     e.snapshots = static_cast<std::int64_t>(o.value("snapshots", nlohmann::json::array()).size());
     const std::int64_t slices = o.at("slices").get<std::int64_t>(), n = e.particles;
-    std::int64_t values = 3 * n + e.profile_rows * (20 * slices + 6) + e.timeseries_rows * 23 +
-                          e.snapshots * 9 * n;
+    std::int64_t values =
+        3 * n + e.profile_rows * (20 * slices + 6) + e.timeseries_rows * 23 + e.snapshots * 9 * n;
     if (o.value("void_cells", false)) values += e.snapshots * 15 * n;
     if (o.value("contact_forces", false)) values += e.snapshots * 2 * n * 7;
     e.payload_bytes = 8 * values;

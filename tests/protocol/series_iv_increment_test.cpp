@@ -105,8 +105,8 @@ void expect_only_the_requested_measure_moves(const Case& cc) {
     for (int seed : cc.seeds) {
         const auto payload = test::scratch("series_IV_c" + std::to_string(cc.condition) + "_" +
                                            std::to_string(cc.sign) + "_" + std::to_string(seed));
-        const auto result = test::run_spec(increment_spec(cc.condition, cc.sign, seed, cc.wave),
-                                           payload, control);
+        const auto result =
+            test::run_spec(increment_spec(cc.condition, cc.sign, seed, cc.wave), payload, control);
         const Measured m = measured_increments(payload, cc.condition, cc.wave);
         const std::array<double, 3> measures{m.dgamma, m.dgamma_p, m.dgamma_pp};
         SCOPED_TRACE("condition " + std::to_string(cc.condition) + " sign " +

@@ -25,7 +25,8 @@ void expect_payload_basics(const std::filesystem::path& path, const std::string&
     ASSERT_GT(s21.data.size(), 3u);
     for (double v : s21.data) EXPECT_TRUE(std::isfinite(v));
     const auto s22 = r.read("/timeseries/sigma22");
-    for (std::size_t k = 1; k < s22.data.size(); ++k) EXPECT_NEAR(s22.data[k], -1.0, 0.02) << "row " << k;
+    for (std::size_t k = 1; k < s22.data.size(); ++k)
+        EXPECT_NEAR(s22.data[k], -1.0, 0.02) << "row " << k;
 }
 // The phases of the run's wall time: none negative, together the whole, and a controller only
 // where the series has one.
@@ -141,7 +142,8 @@ TEST(SeriesRuns, SeriesIIIFollowsTheSinusoidAndBalancesSlabs) {
 TEST(SeriesRuns, SeriesIVRunsAnIncrementAfterTheUniformStage) {
     test::QuietControl c;
     const auto p = test::scratch("series_IV");
-    const auto r = test::run_spec(test::canonical(test::example("series_IV_condition1_unloading")), p, c);
+    const auto r =
+        test::run_spec(test::canonical(test::example("series_IV_condition1_unloading")), p, c);
     expect_payload_basics(p, "IV");
     expect_estimate_matches(test::canonical(test::example("series_IV_condition1_unloading")), p);
     EXPECT_TRUE(r.summary.contains("dsigma21"));

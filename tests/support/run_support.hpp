@@ -3,9 +3,8 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "run/runner.hpp"
 #include "spec/canonical.hpp"
@@ -18,10 +17,12 @@ inline nlohmann::json example(const std::string& name) {
     return nlohmann::json::parse(in);
 }
 
-inline nlohmann::json canonical(const nlohmann::json& raw) { return spec::canonicalize_experiment(raw); }
+inline nlohmann::json canonical(const nlohmann::json& raw) {
+    return spec::canonicalize_experiment(raw);
+}
 
 class QuietControl : public run::Control {
-public:
+  public:
     void on_progress(const run::Progress& p) override {
         ++reports;
         last = p;
@@ -44,8 +45,8 @@ inline std::filesystem::path scratch(const std::string& name) {
     return p;
 }
 
-inline run::Result run_spec(const nlohmann::json& canonical_spec, const std::filesystem::path& payload,
-                            run::Control& control) {
+inline run::Result run_spec(const nlohmann::json& canonical_spec,
+                            const std::filesystem::path& payload, run::Control& control) {
     run::Options o;
     o.payload = payload;
     o.assembly_cache = std::filesystem::path(DEMLAB_TEST_CACHE) / "assemblies";
