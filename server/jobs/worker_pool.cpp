@@ -159,6 +159,19 @@ void WorkerPool::run_one(catalog::Claim claim) {
         const auto j = catalog_.get_job(claim.job.id);
         return j && j->state == "queued";
     };
+    // A job that ends cancelled or failed (not queued again) resumes from nothing: its partial
+    // payload and checkpoint would only fill the disk. Where the end is known before it is
+    // committed they go first, so that no client sees an ended job with files left.
+    bool files_discarded = false;
+    const auto discard_files = [&] {
+        if (options_.keep_failed_files) return;
+        std::error_code ec;
+        const auto partial = std::filesystem::path(opt.payload.string() + ".partial");
+        for (const auto& f :
+             {partial, std::filesystem::path(partial.string() + ".flushing"), opt.checkpoint})
+            std::filesystem::remove(f, ec);
+        files_discarded = true;
+    };
     try {
         run::Result res = runner_.execute(spec, opt, control);
         catalog::ResultRow row;
@@ -182,11 +195,13 @@ void WorkerPool::run_one(catalog::Claim claim) {
                     {"sha256", row.payload_sha256}});
     } catch (const run::Cancelled&) {
         if (r->cancel) {
+            discard_files();
             catalog_.finish_cancelled(claim.job.id, claim.attempt);
             final_state = "cancelled";
             log::info("job.cancelled", "cancelled at a checkpoint", claim.job.id, {},
                       {{"attempt", claim.attempt}});
         } else if (r->wall_exceeded) {
+            discard_files();
             catalog_.finish_failure(claim.job.id, claim.attempt, codes::wall_time_exceeded, "user",
                                     "the job ran longer than the per-job wall-time limit of " +
                                         std::to_string(options_.max_wall_time_s) + " s",
@@ -202,6 +217,7 @@ void WorkerPool::run_one(catalog::Claim claim) {
         }
     } catch (const run::RunError& e) {
         bool system = e.kind() == run::ErrorKind::system;
+        if (!system) discard_files();  // a user error is not retried
         catalog_.finish_failure(claim.job.id, claim.attempt, e.code(), system ? "system" : "user",
                                 e.what(), system, options_.max_attempts);
         final_state = "failed";
@@ -215,16 +231,9 @@ void WorkerPool::run_one(catalog::Claim claim) {
         log::error(requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id, codes::internal,
                    {{"attempt", claim.attempt}, {"kind", "system"}});
     }
-    // A job that ends cancelled or failed (not queued again) resumes from nothing: its partial
-    // payload and checkpoint would only fill the disk.
-    if ((final_state == "cancelled" || final_state == "failed") && !requeued() &&
-        !options_.keep_failed_files) {
-        std::error_code ec;
-        const auto partial = std::filesystem::path(opt.payload.string() + ".partial");
-        for (const auto& f :
-             {partial, std::filesystem::path(partial.string() + ".flushing"), opt.checkpoint})
-            std::filesystem::remove(f, ec);
-    }
+    // A system error may be retried: its files go only once it is known not to be.
+    if (!files_discarded && (final_state == "cancelled" || final_state == "failed") && !requeued())
+        discard_files();
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
     std::lock_guard lk(mu_);
     running_.erase(claim.job.id);
