@@ -81,5 +81,20 @@ echo "# real job $rid: $st"
 "$lg" "$rport" get 1 500 "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
 # Open loop: 50 clients offering 500 slice queries/s between them for 3 s.
 "$lg" "$rport" get "$clients" 30 "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96" 500
+# Issue 26's case: 20 concurrent readers while another job runs and writes its payload (a longer
+# Series I on the same daemon's one worker).
+wspec='{"schema_version":1,"series":"I","seed":2,"label":"service bench: a job writing",
+  "assembly":{"generate":{"particles":400}},"loading":{"gamma_max":0.05},
+  "outputs":{"slices":96,"profile_interval":0.0001,"timeseries_interval":0.0001}}'
+wid=$(curl -s -X POST -H 'Content-Type: application/json' --data "$wspec" "http://127.0.0.1:$rport/v1/jobs" |
+  /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["id"])')
+for _ in $(seq 100); do
+  st=$(curl -s "http://127.0.0.1:$rport/v1/jobs/$wid" | /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])')
+  [ "$st" = running ] && break
+  sleep 0.1
+done
+"$lg" "$rport" get 20 "$per" "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
+st=$(curl -s "http://127.0.0.1:$rport/v1/jobs/$wid" | /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])')
+echo "# the writing job $wid was $st when the 20 readers finished (must be running)"
 kill "$rpid" 2>/dev/null || true
 echo "# reproduce: bench/service/run.sh $clients $per   (DEMLAB_SQLITE_SYNCHRONOUS=NORMAL to compare)"

@@ -25,9 +25,24 @@ struct Block {
     std::vector<double> values;
 };
 
+/// The body of an answer made from an immutable payload, with its content type.
+struct RenderedAnswer {
+    std::string content_type, body;
+};
+
 class PayloadAccess {
   public:
     virtual ~PayloadAccess() = default;
+    /// An answer kept earlier under `key` (which must name the payload's content and the whole
+    /// request: hash, dataset, slice, format), or null. The default keeps none.
+    virtual std::shared_ptr<const RenderedAnswer> rendered(const std::string& key) {
+        (void)key;
+        return nullptr;
+    }
+    virtual void keep_rendered(const std::string& key,
+                               std::shared_ptr<const RenderedAnswer> answer) {
+        (void)key, (void)answer;
+    }
     virtual std::vector<DatasetInfo> list(const std::filesystem::path& file) = 0;
     /// rows/cols are half-open [begin, end) ranges already validated against dims.
     virtual Block read(const std::filesystem::path& file, const std::string& dataset,

@@ -91,6 +91,33 @@ Block CachedPayloadAccess::read(const std::filesystem::path& file, const std::st
     return out;
 }
 
+std::shared_ptr<const RenderedAnswer> CachedPayloadAccess::rendered(const std::string& key) {
+    std::lock_guard lk(mu_);
+    const auto it = answers_.find(key);
+    if (it == answers_.end()) return nullptr;
+    answer_order_.splice(answer_order_.begin(), answer_order_, it->second.at);
+    ++hits_;
+    return it->second.answer;
+}
+
+void CachedPayloadAccess::keep_rendered(const std::string& key,
+                                        std::shared_ptr<const RenderedAnswer> answer) {
+    const std::size_t budget = budget_ / 4;
+    const std::size_t bytes = answer->body.size() + key.size();
+    if (bytes > budget / 4) return;  // a few large answers would push out everything else
+    std::lock_guard lk(mu_);
+    if (answers_.contains(key)) return;
+    answer_order_.push_front(key);
+    answers_[key] = {std::move(answer), answer_order_.begin()};
+    answer_bytes_ += bytes;
+    while (answer_bytes_ > budget && !answer_order_.empty()) {
+        const auto victim = answers_.find(answer_order_.back());
+        answer_bytes_ -= victim->second.answer->body.size() + victim->first.size();
+        answers_.erase(victim);
+        answer_order_.pop_back();
+    }
+}
+
 std::uint64_t CachedPayloadAccess::hits() const {
     std::lock_guard lk(mu_);
     return hits_;

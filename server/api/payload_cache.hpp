@@ -29,6 +29,12 @@ class CachedPayloadAccess final : public PayloadAccess {
                std::uint64_t row_begin, std::uint64_t row_end, std::uint64_t col_begin,
                std::uint64_t col_end) override;
 
+    /// Rendered answers share the budget's last quarter, least recently used out: rendering a
+    /// 50 × 96 slice as JSON cost more than cutting it (20 readers: p99 22 ms, one core free).
+    std::shared_ptr<const RenderedAnswer> rendered(const std::string& key) override;
+    void keep_rendered(const std::string& key,
+                       std::shared_ptr<const RenderedAnswer> answer) override;
+
     std::uint64_t hits() const;    ///< reads served from memory
     std::uint64_t misses() const;  ///< reads that went to the file
 
@@ -49,6 +55,14 @@ class CachedPayloadAccess final : public PayloadAccess {
     std::list<std::string> order_;                           // most recent first
     std::size_t bytes_ = 0;
     std::uint64_t hits_ = 0, misses_ = 0;
+    using AnswerOrder = std::list<std::string>;  // most recent first
+    struct KeptAnswer {
+        std::shared_ptr<const RenderedAnswer> answer;
+        AnswerOrder::iterator at;
+    };
+    std::map<std::string, KeptAnswer> answers_;
+    AnswerOrder answer_order_;
+    std::size_t answer_bytes_ = 0;
 };
 
 }  // namespace demlab::server::api

@@ -329,6 +329,24 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     etag += std::to_string(std::hash<std::string>{}(slice));
     etag += '"';
     if (req.if_none_match(etag)) return not_modified(etag);
+    // The same slice again (a dashboard's many viewers): the answer made the first time.
+    std::string answer_key = res.payload_sha256;
+    answer_key += '|';
+    answer_key += slice;
+    if (auto kept = svc.payloads->rendered(answer_key)) {
+        Response r;
+        r.status = 200;
+        r.body = kept->body;
+        r.set("Content-Type", kept->content_type);
+        r.set("ETag", etag);
+        return r;
+    }
+    const auto keep = [&](Response r) {
+        svc.payloads->keep_rendered(answer_key,
+                                    std::make_shared<const RenderedAnswer>(
+                                        RenderedAnswer{r.header("Content-Type"), r.body}));
+        return r;
+    };
     Block b = svc.payloads->read(file, info->path, rr.first, rr.second, cr.first, cr.second);
     std::uint64_t nr = rr.second - rr.first, nc = info->dims.size() >= 2 ? cr.second - cr.first : 1;
     if (csv) {
@@ -345,7 +363,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
         r.body = std::move(out);
         r.set("Content-Type", "text/csv");
         r.set("ETag", etag);
-        return r;
+        return keep(std::move(r));
     }
     json data = json::array();
     for (std::uint64_t i = 0; i < nr; ++i) {
@@ -366,7 +384,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
                                   {"description", info->description},
                                   {"data", data}});
     r.set("ETag", etag);
-    return r;
+    return keep(std::move(r));
 }
 
 }  // namespace demlab::server::api

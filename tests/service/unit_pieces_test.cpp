@@ -269,3 +269,32 @@ TEST(DatasetCache, SlicesComeFromMemoryAndEqualTheFile) {
     small.read(file, "/p/v", 0, 1, 0, 1);  // 40 bytes: over 25 as well
     EXPECT_EQ(small_raw->reads, 3);
 }
+
+// Rendered answers: kept by key, least recently used out within a quarter of the budget, and
+// none larger than a quarter of that; the default PayloadAccess keeps nothing.
+TEST(DatasetCache, RenderedAnswersAreKeptByKeyWithinTheirShareOfTheBudget) {
+    using demlab::server::api::RenderedAnswer;
+    demlab::server::api::CachedPayloadAccess cache(std::make_unique<CountingPayloads>(), 4000);
+    auto answer = [](char c) {
+        return std::make_shared<const RenderedAnswer>(
+            RenderedAnswer{"application/json", std::string(200, c)});
+    };
+    EXPECT_EQ(cache.rendered("h|a"), nullptr);
+    cache.keep_rendered("h|a", answer('a'));
+    cache.keep_rendered("h|b", answer('b'));
+    ASSERT_NE(cache.rendered("h|a"), nullptr);  // a is now the most recent
+    EXPECT_EQ(cache.rendered("h|a")->body, std::string(200, 'a'));
+    EXPECT_EQ(cache.rendered("h|b")->content_type, "application/json");
+    cache.rendered("h|a");
+    for (char c : {'c', 'd', 'e'}) cache.keep_rendered(std::string("h|") + c, answer(c));
+    // 1,000 bytes for answers of ~203 bytes: four fit, b (least recent) went first.
+    EXPECT_EQ(cache.rendered("h|b"), nullptr);
+    EXPECT_NE(cache.rendered("h|a"), nullptr);
+    EXPECT_NE(cache.rendered("h|e"), nullptr);
+    cache.keep_rendered("h|big", std::make_shared<const RenderedAnswer>(
+                                     RenderedAnswer{"text/csv", std::string(300, 'x')}));
+    EXPECT_EQ(cache.rendered("h|big"), nullptr) << "over a quarter of the answers' share";
+    CountingPayloads plain;
+    plain.keep_rendered("h|a", answer('a'));
+    EXPECT_EQ(plain.rendered("h|a"), nullptr);
+}
