@@ -164,6 +164,13 @@ paths:
       summary: Assembly cache metadata
       responses:
         "200": {description: list}
+  /v1/tokens/rotate:
+    post:
+      summary: Replace the caller's bearer token (self-service); the new one is in the answer, once
+      responses:
+        "200": {description: "{user, token, expires_at}: the old token no longer works; expires_at is the rotation time plus the lifetime 'demlabd user add --expires-in-days' gave (null without one)"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
   /v1/health:
     get:
       security: []

@@ -43,7 +43,8 @@ bool is_loopback(const std::string& a) {
     return a == "localhost" || a == "::1" || a.rfind("127.", 0) == 0;
 }
 
-int user_add(const std::filesystem::path& data_dir, const std::string& name, bool admin) {
+int user_add(const std::filesystem::path& data_dir, const std::string& name, bool admin,
+             double expires_in_days) {
     if (!valid_user_name(name)) {
         std::cerr << "demlabd: invalid user name '" << name
                   << "' (1-64 characters of [A-Za-z0-9_.-], not 'local')\n";
@@ -52,10 +53,14 @@ int user_add(const std::filesystem::path& data_dir, const std::string& name, boo
     std::filesystem::create_directories(data_dir);
     catalog::Catalog cat(catalog_file(data_dir), {});
     std::string token = random_hex(32);  // 256 bits from getrandom(2)
-    cat.add_user(name, sha256_hex(token), admin ? "admin" : "user");
+    std::optional<std::int64_t> lifetime;
+    if (expires_in_days > 0) lifetime = static_cast<std::int64_t>(expires_in_days * 86400000.0);
+    cat.add_user(name, sha256_hex(token), admin ? "admin" : "user", lifetime);
     std::cout << token << "\n";
     std::cerr << "demlabd: user '" << name << "' (" << (admin ? "admin" : "user")
-              << ") added; the token above is shown only once\n";
+              << ") added; the token above is shown only once";
+    if (lifetime) std::cerr << "; it expires at " << rfc3339(now_ms() + *lifetime);
+    std::cerr << "\n";
     return 0;
 }
 
@@ -63,7 +68,8 @@ int user_list(const std::filesystem::path& data_dir) {
     catalog::Catalog cat(catalog_file(data_dir), {});
     for (const auto& u : cat.list_users()) {
         std::cout << u.name << "\t" << u.role << "\t" << rfc3339(u.created_at) << "\t"
-                  << (u.revoked_at ? "revoked " + rfc3339(*u.revoked_at) : "active") << "\n";
+                  << (u.revoked_at ? "revoked " + rfc3339(*u.revoked_at) : "active") << "\t"
+                  << (u.expires_at ? "expires " + rfc3339(*u.expires_at) : "no expiry") << "\n";
     }
     return 0;
 }
@@ -155,6 +161,12 @@ int run_daemon(DaemonConfig cfg) {
                                          "loopback-only); add one with 'demlabd user add NAME "
                                          "--data DIR'");
         return 3;
+    }
+    if (cat.active_user_count() == 0) {
+        log::warn("daemon.single_user",
+                  "quickstart mode: no users, so every client that reaches " + cfg.http.address +
+                      " acts as the one user 'local' and may cancel any job; on a shared "
+                      "machine add users first ('demlabd user add NAME --data DIR')");
     }
     const bool on_slurm = cfg.executor == "slurm";
     std::set<std::string> active;

@@ -33,7 +33,9 @@ struct DaemonConfig {
 int run_daemon(DaemonConfig cfg);
 
 /// `demlabd user ...` against the data directory's catalog. Returns an exit code.
-int user_add(const std::filesystem::path& data_dir, const std::string& name, bool admin);
+/// `expires_in_days` > 0 gives the token (and every rotation of it) that lifetime.
+int user_add(const std::filesystem::path& data_dir, const std::string& name, bool admin,
+             double expires_in_days = 0);
 int user_list(const std::filesystem::path& data_dir);
 int user_revoke(const std::filesystem::path& data_dir, const std::string& name);
 

@@ -260,6 +260,11 @@ int main(int argc, char** argv) {
         user->add_subcommand("add", "add a user (or re-issue its token); prints the token once");
     add->add_option("name", uname, "user name")->required();
     add->add_flag("--admin", admin, "give the admin role");
+    double expires_in_days = 0;
+    add->add_option("--expires-in-days", expires_in_days,
+                    "the token expires this many days from now (and each rotation of it, "
+                    "'demlab token rotate', lasts as long); default: no expiry")
+        ->check(CLI::PositiveNumber);
     user->add_subcommand("list", "list users");
     auto* revoke = user->add_subcommand("revoke", "revoke a user's token");
     revoke->add_option("name", uname, "user name")->required();
@@ -317,7 +322,8 @@ int main(int argc, char** argv) {
         }
         if (verify->parsed()) return demlab::server::verify_backup_cmd(backup_dir);
         if (user->parsed()) {
-            if (add->parsed()) return demlab::server::user_add(cfg.data_dir, uname, admin);
+            if (add->parsed())
+                return demlab::server::user_add(cfg.data_dir, uname, admin, expires_in_days);
             if (revoke->parsed()) return demlab::server::user_revoke(cfg.data_dir, uname);
             return demlab::server::user_list(cfg.data_dir);
         }

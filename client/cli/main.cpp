@@ -356,6 +356,11 @@ int main(int argc, char** argv) {
     data->add_option("--cols", cols, "c:d (half-open)");
     data->add_flag("--csv", csv, "CSV with a 'name [units]' header row instead of JSON");
 
+    auto* token_cmd = app.add_subcommand("token", "manage your own bearer token");
+    token_cmd->require_subcommand(1);
+    auto* rotate = token_cmd->add_subcommand(
+        "rotate", "replace your token by a new one (printed once; the old one stops working)");
+
     auto* fetch = app.add_subcommand("fetch", "download a result payload (SHA-256 verified)");
     fetch->add_option("id", id)->required();
     fetch->add_option("-o,--output", out_path, "FILE.h5")->required();
@@ -543,6 +548,19 @@ int main(int argc, char** argv) {
             return k_ok;
         }
         if (fetch->parsed()) return demlab::client::fetch_payload(c, id, out_path);
+        if (rotate->parsed()) {
+            auto r = c.request("POST", "/v1/tokens/rotate");
+            if (r.status != 200) return report_error(r);
+            const auto j = json::parse(r.body);
+            std::cout << j.value("token", "") << "\n";
+            std::cerr << "demlab: new token for '" << j.value("user", "") << "'"
+                      << (j["expires_at"].is_string()
+                              ? ", expires " + j["expires_at"].get<std::string>()
+                              : std::string())
+                      << "; the old one no longer works: put the new one in DEMLAB_TOKEN or "
+                         "~/.config/demlab/config (token = ...)\n";
+            return k_ok;
+        }
     } catch (const ConnectionError& e) {
         std::cerr << "demlab: " << e.what() << "\n";
         return k_usage;

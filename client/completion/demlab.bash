@@ -24,7 +24,7 @@ _demlab() {
         cword=$COMP_CWORD
     fi
 
-    local commands="submit status wait list cancel get data fetch run export analyze reproduce"
+    local commands="submit status wait list cancel get data fetch run export analyze reproduce token"
     local global="--server --token --help"
 
     # The subcommand: the first word after demlab that is not an option or its value.
@@ -58,6 +58,14 @@ _demlab() {
                   --created_after --created_before --sort --limit --all --json --help"
             ;;
         cancel | get) opts="--help" ;;
+        token)
+            if [[ $cur == -* ]]; then
+                COMPREPLY=($(compgen -W "--help" -- "$cur"))
+            else
+                COMPREPLY=($(compgen -W "rotate" -- "$cur"))
+            fi
+            return
+            ;;
         data) opts="--rows --cols --csv --help" ;;
         fetch) opts="-o --output --help" ;;
         run) opts="-o --output --threads --checkpoint --no-resume --assembly-cache --progress-file --result-file --max-steps --max-particles --help"; files=json ;;

@@ -28,7 +28,7 @@ std::vector<std::string> split_path(const std::string& path) {
 
 /// Bearer-token authentication; with no users configured every request is "local".
 std::optional<Caller> authenticate(const Request& req, Services& svc, Response& err) {
-    if (svc.catalog.active_user_count() == 0) return Caller{"local", true};
+    if (svc.catalog.active_user_count() == 0) return Caller{"local", true, {}};
     std::string auth = req.header("Authorization");
     const std::string prefix = "Bearer ";
     if (auth.size() <= prefix.size() || !iequals(auth.substr(0, prefix.size()), prefix)) {
@@ -37,14 +37,18 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
         err.set("WWW-Authenticate", "Bearer realm=\"demlab\"");
         return std::nullopt;
     }
-    auto user = svc.catalog.user_by_token_hash(sha256_hex(auth.substr(prefix.size())));
-    if (!user) {
+    const std::string token_sha256 = sha256_hex(auth.substr(prefix.size()));
+    auto user = svc.catalog.user_by_token_hash(token_sha256);
+    if (!user || (user->expires_at && *user->expires_at <= now_ms())) {
         err = problem(401, codes::credentials_invalid, "Invalid token",
-                      "the bearer token is unknown or revoked");
+                      user ? "the bearer token expired at " + rfc3339(*user->expires_at) +
+                                 "; ask an admin for a new one ('demlabd user add'), or rotate "
+                                 "tokens before they expire ('demlab token rotate')"
+                           : std::string("the bearer token is unknown or revoked"));
         err.set("WWW-Authenticate", "Bearer realm=\"demlab\", error=\"invalid_token\"");
         return std::nullopt;
     }
-    return Caller{user->name, user->role == "admin"};
+    return Caller{user->name, user->role == "admin", token_sha256};
 }
 
 Response not_found(const std::string& path) {
@@ -93,6 +97,10 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
     if (!who) {
         route_name = "auth";
         return err;
+    }
+    if (seg.size() == 3 && seg[1] == "tokens" && seg[2] == "rotate") {
+        route_name = "/v1/tokens/rotate";
+        return m == "POST" ? handle_rotate_token(svc, *who) : method_not_allowed("POST");
     }
     if (seg.size() == 2 && seg[1] == "jobs") {
         route_name = "/v1/jobs";

@@ -11,9 +11,12 @@ namespace demlab::server::api {
 struct Caller {
     std::string name;
     bool admin = false;
+    std::string token_sha256;  ///< empty in quickstart mode (no tokens)
 };
 
 Response route(const Request& req, Services& svc);
+/// POST /v1/tokens/rotate: the caller's token is replaced; the new one is in the answer, once.
+Response handle_rotate_token(Services& svc, const Caller& who);
 
 // Endpoint handlers (one file per resource), exposed for the router and tests.
 Response handle_submit(const Request& req, const Target& t, Services& svc, const Caller& who);

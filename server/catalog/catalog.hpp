@@ -131,11 +131,18 @@ class Catalog {
     std::vector<std::pair<std::string, std::int64_t>> campaign_state_counts(const std::string& id);
 
     // --- users ---
-    void add_user(const std::string& name, const std::string& token_sha256,
-                  const std::string& role);
+    /// Adds `name` or re-issues its token; with a lifetime the token expires that long from now.
+    void add_user(const std::string& name, const std::string& token_sha256, const std::string& role,
+                  std::optional<std::int64_t> token_lifetime_ms = std::nullopt);
     bool revoke_user(const std::string& name);
     std::vector<UserRow> list_users();
+    /// The active user of a token, expired or not (the caller tells an expired token apart).
     std::optional<UserRow> user_by_token_hash(const std::string& token_sha256);
+    /// Replaces the token `old_sha256` of `name` by `new_sha256`, expiring one lifetime from now
+    /// when the user has one. False when the old token is no longer the user's (a concurrent
+    /// rotation or a revocation won).
+    bool rotate_token(const std::string& name, const std::string& old_sha256,
+                      const std::string& new_sha256);
     std::int64_t active_user_count();
     /// Bytes of the payloads `owner`'s jobs keep on disk (results not purged by retention).
     std::int64_t stored_bytes(const std::string& owner);

@@ -137,6 +137,12 @@ UPDATE jobs SET label = json_extract(spec, '$.label')
   WHERE json_valid(spec) AND json_type(spec, '$.label') = 'text';
 CREATE INDEX jobs_label ON jobs(label) WHERE label IS NOT NULL;
 )sql",
+        // 6: tokens that expire. The lifetime is kept so that a rotation (POST
+        // /v1/tokens/rotate) gives the new token as long as the admin gave the first.
+        R"sql(
+ALTER TABLE users ADD COLUMN expires_at INTEGER;
+ALTER TABLE users ADD COLUMN token_lifetime_ms INTEGER;
+)sql",
     };
     return all;
 }

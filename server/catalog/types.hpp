@@ -71,6 +71,8 @@ struct UserRow {
     std::string name, role;
     std::int64_t created_at = 0;
     std::optional<std::int64_t> revoked_at;
+    std::optional<std::int64_t> expires_at;         ///< ms; the token is refused from then on
+    std::optional<std::int64_t> token_lifetime_ms;  ///< what a rotation gives the new token
 };
 
 struct EventRow {

@@ -201,6 +201,63 @@ TEST(ServiceRobustness, TokensOwnershipAndQuickstartBindRule) {
     EXPECT_EQ(dm.terminate(), 0);
 }
 
+// Tokens that expire, and self-service rotation: the rotated token replaces the old one at once
+// and lasts the lifetime the admin gave; quickstart mode has no token to rotate.
+TEST(ServiceRobustness, TokensExpireAndRotateThemselves) {
+    TempDir d;
+    {
+        Daemon quick(d.path(), base_args());
+        ASSERT_TRUE(quick.start()) << quick.log();
+        expect_problem(http(quick.port(), "POST", "/v1/tokens/rotate"), 409,
+                       "demlab.resource.002");
+        EXPECT_NE(quick.log().find("single_user"), std::string::npos) << quick.log();
+        EXPECT_EQ(quick.terminate(), 0);
+    }
+    auto add = [&](const std::string& name, const std::string& extra) {
+        auto [rc, out] = run_command(std::string(DEMLABD_PATH) + " --data " + d.path().string() +
+                                     " user add " + name + extra + " 2>/dev/null");
+        EXPECT_EQ(rc, 0) << out;
+        return out.substr(0, out.find('\n'));
+    };
+    // 1e-4 days = 8.6 s: long enough to use under the sanitizers, short enough to see expire.
+    const std::string brief = add("brief", " --expires-in-days 1e-4");
+    const std::string lasting = add("lasting", "");
+    Daemon dm(d.path(), base_args());
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const auto port = dm.port();
+    auto as = [](const std::string& t) {
+        return std::map<std::string, std::string>{{"Authorization", "Bearer " + t}};
+    };
+    EXPECT_EQ(http(port, "GET", "/v1/jobs", "", as(brief)).status, 200);
+    const auto rotated = http(port, "POST", "/v1/tokens/rotate", "", as(lasting));
+    ASSERT_EQ(rotated.status, 200) << rotated.body;
+    EXPECT_EQ(rotated.header("cache-control"), "no-store");
+    const std::string fresh = rotated.json()["token"];
+    EXPECT_EQ(fresh.size(), 64u);
+    EXPECT_TRUE(rotated.json()["expires_at"].is_null());
+    expect_problem(http(port, "GET", "/v1/jobs", "", as(lasting)), 401, "demlab.auth.002");
+    EXPECT_EQ(http(port, "GET", "/v1/jobs", "", as(fresh)).status, 200);
+    // The brief token's rotation gets another 8.6 s; the token it replaced stops at once.
+    const auto renewed = http(port, "POST", "/v1/tokens/rotate", "", as(brief));
+    ASSERT_EQ(renewed.status, 200) << renewed.body;
+    EXPECT_TRUE(renewed.json()["expires_at"].is_string()) << renewed.body;
+    const std::string renewed_token = renewed.json()["token"];
+    expect_problem(http(port, "GET", "/v1/jobs", "", as(brief)), 401, "demlab.auth.002");
+    // The CLI: `demlab token rotate` prints the new token.
+    auto [rc, out] = run_command(std::string(DEMLAB_CLI_PATH) + " --server http://127.0.0.1:" +
+                                 std::to_string(port) + " --token " + fresh +
+                                 " token rotate 2>/dev/null");
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_EQ(out.size(), 65u) << out;
+    EXPECT_EQ(http(port, "GET", "/v1/jobs", "", as(out.substr(0, 64))).status, 200);
+    std::this_thread::sleep_for(std::chrono::milliseconds(9000));
+    const auto late = http(port, "GET", "/v1/jobs", "", as(renewed_token));
+    expect_problem(late, 401, "demlab.auth.002");
+    EXPECT_NE(late.json()["detail"].get<std::string>().find("expired at"), std::string::npos)
+        << late.body;
+    EXPECT_EQ(dm.terminate(), 0);
+}
+
 TEST(ServiceRobustness, FiftyConcurrentClientsSubmitAndQuery) {
     TempDir d;
     auto args = base_args();
