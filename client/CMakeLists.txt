@@ -2,10 +2,11 @@
 add_executable(demlab cli/main.cpp cli/http_client.cpp cli/fetch.cpp cli/export_command.cpp cli/analyze.cpp cli/analyze_voids.cpp cli/analyze_bands.cpp
                cli/reproduce_command.cpp cli/suggest.cpp)
 target_include_directories(demlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# demlab_server_core supplies the spec gateway, the runner adapter (`demlab run`) and SHA-256;
-# it contains no HTTP code. demlab_interop: `demlab export`; demlab_analysis: `demlab analyze`;
-# demlab_reproduce: `demlab reproduce`.
-target_link_libraries(demlab PRIVATE demlab_server_core demlab_interop demlab_analysis demlab_reproduce demlab_version
+# The client depends on src/ only (never on server/): demlab_job (the spec gateway and the run
+# files of `demlab run`), demlab_interop (`demlab export`), demlab_analysis (`demlab analyze`),
+# demlab_reproduce (`demlab reproduce`).
+target_link_libraries(demlab PRIVATE demlab_job demlab_interop demlab_analysis demlab_reproduce
+                      demlab_version
                       CLI11::CLI11
                       Boost::headers demlab_warnings)
 

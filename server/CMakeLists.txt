@@ -1,18 +1,4 @@
-# demlabd: the HTTP job daemon. Modules of src/ are optional at configure time so the service
-# builds before they land: each present one is linked and announced by DEMLAB_HAVE_<M>=1.
-foreach(m spec run store reproduce)
-  string(TOUPPER ${m} M)
-  if(TARGET demlab_${m})
-    set(DEMLAB_HAVE_${M} 1)
-  else()
-    set(DEMLAB_HAVE_${M} 0)
-  endif()
-endforeach()
-set(DEMLAB_HAVE_SPEC ${DEMLAB_HAVE_SPEC} PARENT_SCOPE)
-set(DEMLAB_HAVE_RUN ${DEMLAB_HAVE_RUN} PARENT_SCOPE)
-set(DEMLAB_HAVE_STORE ${DEMLAB_HAVE_STORE} PARENT_SCOPE)
-message(STATUS "demlabd: spec=${DEMLAB_HAVE_SPEC} run=${DEMLAB_HAVE_RUN} store=${DEMLAB_HAVE_STORE} reproduce=${DEMLAB_HAVE_REPRODUCE}")
-
+# demlabd: the HTTP job daemon, over the modules of src/ (spec, job, run, store, reproduce).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(_openapi_cpp ${CMAKE_CURRENT_BINARY_DIR}/openapi_json.cpp)
 add_custom_command(
@@ -54,11 +40,11 @@ set_source_files_properties(${_dashboard_cpp} PROPERTIES COMPILE_OPTIONS -Wno-ov
 
 # Everything but Beast: catalog, queue, workers, router and endpoints (unit-testable).
 add_library(demlab_server_core STATIC
-  common/sha256.cpp common/util.cpp common/log.cpp
+  common/hmac.cpp common/util.cpp common/log.cpp
   ops/backup.cpp ops/retention.cpp
   catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog.cpp
-  jobs/spec_gateway.cpp jobs/job_runner.cpp jobs/worker_pool.cpp jobs/crash_record.cpp
-  jobs/run_files.cpp jobs/slurm_cli.cpp jobs/slurm_job_files.cpp jobs/slurm_executor.cpp
+  jobs/index_fields.cpp jobs/job_runner.cpp jobs/worker_pool.cpp jobs/crash_record.cpp
+  jobs/slurm_cli.cpp jobs/slurm_job_files.cpp jobs/slurm_executor.cpp
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp
   api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/tokens_api.cpp api/payload_access.cpp api/payload_cache.cpp
@@ -66,15 +52,8 @@ add_library(demlab_server_core STATIC
 target_include_directories(demlab_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            ${DEMLAB_SOURCE_DIR}/src)
 target_link_libraries(demlab_server_core PUBLIC nlohmann_json::nlohmann_json SQLite::SQLite3
-                      Threads::Threads PRIVATE demlab_warnings)
-target_compile_definitions(demlab_server_core PUBLIC DEMLAB_HAVE_SPEC=${DEMLAB_HAVE_SPEC}
-                           DEMLAB_HAVE_RUN=${DEMLAB_HAVE_RUN} DEMLAB_HAVE_STORE=${DEMLAB_HAVE_STORE}
-                           DEMLAB_HAVE_REPRODUCE=${DEMLAB_HAVE_REPRODUCE})
-foreach(m spec run store reproduce)
-  if(TARGET demlab_${m})
-    target_link_libraries(demlab_server_core PUBLIC demlab_${m})
-  endif()
-endforeach()
+                      Threads::Threads demlab_spec demlab_job demlab_run demlab_store
+                      demlab_reproduce PRIVATE OpenSSL::Crypto demlab_warnings)
 
 # The only Beast translation unit of the daemon.
 add_library(demlab_server_http STATIC http/server.cpp)

@@ -217,16 +217,11 @@ int run_daemon(DaemonConfig cfg) {
         // The nodes run the physics (`demlab run`); this process only follows them.
     } else if (cfg.runner == "fake") {
         runner = jobs::make_fake_runner(cfg.fake);
-    } else if (jobs::have_real_runner()) {
-        runner = jobs::make_real_runner();
     } else {
-        log::error("daemon.no_runner",
-                   "this build has no experiment runner (src/run); only '--runner fake' (for "
-                   "tests) is available");
-        return 3;
+        runner = jobs::make_real_runner();
     }
     metrics::Registry reg;
-    auto spec = jobs::make_spec_gateway();
+    auto spec = job::make_spec_gateway();
     std::unique_ptr<api::PayloadAccess> payloads = api::make_payload_access();
     if (payloads && cfg.dataset_cache_bytes > 0)
         payloads = std::make_unique<api::CachedPayloadAccess>(std::move(payloads),
@@ -294,7 +289,7 @@ int run_daemon(DaemonConfig cfg) {
                {"runner", cfg.service.runner_name},
                {"executor", cfg.executor},
                {"workers", control->worker_count()},
-               {"spec", spec->is_real() ? "demlab::spec" : "stand-in"},
+               {"spec", "demlab::spec"},
                {"auth", cat.active_user_count() == 0 ? "quickstart(local)" : "bearer"},
                {"retention_failed_days", days(cfg.retention.failed_ms)},
                {"retention_succeeded_days", days(cfg.retention.succeeded_ms)}});

@@ -1,5 +1,5 @@
 # libdemlab: one static library per module, in dependency order; demlab::core bundles them.
-set(DEMLAB_MODULES version spec dem assembly store interop measure protocol analysis run reproduce)
+set(DEMLAB_MODULES version spec dem assembly store interop measure protocol analysis run job reproduce)
 add_library(demlab_core INTERFACE)
 add_library(demlab::core ALIAS demlab_core)
 foreach(m ${DEMLAB_MODULES})

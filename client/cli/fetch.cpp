@@ -7,7 +7,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "common/sha256.hpp"
+#include "spec/sha256.hpp"
 
 namespace demlab::client {
 
@@ -55,7 +55,7 @@ int fetch_payload(HttpClient& c, const std::string& id, const std::string& out_p
     std::string want = json::parse(meta.body)["payload"].value("sha256", "");
     auto r = c.request("GET", "/v1/results/" + url_encode(id) + "/payload");
     if (r.status != 200) return report_error(r);
-    std::string got = demlab::server::sha256_hex(r.body);
+    std::string got = demlab::spec::sha256_hex(r.body);
     if (got != want) {
         std::cerr << "demlab: SHA-256 mismatch for " << id << ": catalog " << want
                   << ", downloaded " << got << "; nothing written\n";

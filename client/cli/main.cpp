@@ -20,9 +20,9 @@
 #include "cli/http_client.hpp"
 #include "cli/reproduce_command.hpp"
 #include "cli/suggest.hpp"
-#include "jobs/job_runner.hpp"
-#include "jobs/run_files.hpp"
-#include "jobs/spec_gateway.hpp"
+#include "job/run_files.hpp"
+#include "job/spec_gateway.hpp"
+#include "run/runner.hpp"
 #include "version/code_version.hpp"
 
 using demlab::client::ConnectionError;
@@ -234,8 +234,8 @@ class CliControl final : public demlab::run::Control {
         if (p.fraction < 1.0 && now - last_write_ < std::chrono::milliseconds(500)) return;
         last_write_ = now;
         try {
-            demlab::server::jobs::write_text_atomically(
-                progress_file_, demlab::server::jobs::progress_to_json(p).dump(), false);
+            demlab::job::write_text_atomically(progress_file_,
+                                               demlab::job::progress_to_json(p).dump(), false);
         } catch (const std::exception&) {
             // Progress is advisory: a full or flaky shared disk must not fail the run.
         }
@@ -254,7 +254,7 @@ class CliControl final : public demlab::run::Control {
 
 int run_locally(const json& canonical, const std::string& out_path, int threads,
                 const RunFiles& f) {
-    namespace jobs = demlab::server::jobs;
+    namespace job = demlab::job;
     struct sigaction sa {};
     sa.sa_handler = on_terminate;
     sigemptyset(&sa.sa_mask);
@@ -263,12 +263,11 @@ int run_locally(const json& canonical, const std::string& out_path, int threads,
     auto write_result = [&](const json& r) {
         if (f.result.empty()) return;
         try {
-            jobs::write_text_atomically(f.result, r.dump(), true);
+            job::write_text_atomically(f.result, r.dump(), true);
         } catch (const std::exception& e) {
             std::cerr << "demlab: " << e.what() << "\n";
         }
     };
-    auto runner = jobs::make_real_runner();
     demlab::run::Options opt;
     opt.payload = out_path;
     opt.checkpoint = f.checkpoint;
@@ -279,23 +278,23 @@ int run_locally(const json& canonical, const std::string& out_path, int threads,
     opt.max_particles = f.max_particles;
     CliControl ctl(isatty(STDERR_FILENO), f.progress);
     try {
-        auto res = runner->execute(canonical, opt, ctl);
-        write_result(jobs::result_succeeded(res));
+        auto res = demlab::run::execute(canonical, opt, ctl);
+        write_result(job::result_succeeded(res));
         std::cerr << "demlab: wrote " << res.payload.string() << " (" << res.steps << " steps, "
                   << res.wall_time_s << " s)\n";
         std::cout << res.summary.dump(2) << "\n";
         return k_ok;
     } catch (const demlab::run::RunError& e) {
         bool system = e.kind() == demlab::run::ErrorKind::system;
-        write_result(jobs::result_failed(e.code(), system ? "system" : "user", e.what()));
+        write_result(job::result_failed(e.code(), system ? "system" : "user", e.what()));
         std::cerr << "demlab: run failed: " << e.code() << ": " << e.what() << "\n";
         return k_failed;
     } catch (const demlab::run::Cancelled&) {
-        write_result(jobs::result_interrupted());
+        write_result(job::result_interrupted());
         std::cerr << "demlab: interrupted; checkpoint written, rerun to resume\n";
         return k_cancelled;
     } catch (const std::exception& e) {
-        write_result(jobs::result_failed("demlab.system.002", "system", e.what()));
+        write_result(job::result_failed("demlab.system.002", "system", e.what()));
         std::cerr << "demlab: run failed: " << e.what() << "\n";
         return k_failed;
     }
@@ -425,16 +424,12 @@ int main(int argc, char** argv) {
                 std::cerr << "demlab: " << spec_path << " is not valid JSON\n";
                 return k_usage;
             }
-            auto gateway = demlab::server::jobs::make_spec_gateway();
+            auto gateway = demlab::job::make_spec_gateway();
             auto check = gateway->load_experiment(raw);
             if (!check.canonical) {
                 for (const auto& p : check.problems)
                     std::cerr << "demlab: " << demlab::client::problem_line(p) << "\n";
                 return k_failed;
-            }
-            if (!demlab::server::jobs::have_real_runner()) {
-                std::cerr << "demlab: this build has no experiment runner (src/run)\n";
-                return k_usage;
             }
             return run_locally(*check.canonical, out_path, threads, run_files);
         }

@@ -5,25 +5,18 @@
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
-
-#if DEMLAB_HAVE_REPRODUCE
 #include "reproduce/campaign_analysis.hpp"
-#endif
 
 namespace demlab::server::api {
 
 using nlohmann::json;
 
 CampaignAnalyser make_campaign_analyser() {
-#if DEMLAB_HAVE_REPRODUCE
     return [](const std::vector<AnalysisInput>& inputs) {
         std::vector<reproduce::NamedPayload> named;
         for (const auto& in : inputs) named.push_back({in.job_id, in.file});
         return reproduce::analyse_payloads(named);
     };
-#else
-    return {};
-#endif
 }
 
 Response handle_campaign_analysis(const Request& req, const std::string& id, Services& svc,
@@ -32,10 +25,10 @@ Response handle_campaign_analysis(const Request& req, const std::string& id, Ser
     if (!c || !may_read(svc, who, c->owner))
         return problem(404, codes::not_found, "Campaign not found",
                        "no campaign with id '" + id + "'");
-    if (!svc.analyse)
+    if (!svc.analyse)  // a Services made without one (the router's unit tests)
         return problem(501, codes::not_implemented, "Campaign analysis unavailable",
-                       "this build of demlabd has no analysis module (src/reproduce); fetch the "
-                       "payloads and run `demlab analyze campaign`");
+                       "this demlabd serves no campaign analysis; fetch the payloads and run "
+                       "`demlab analyze campaign`");
     std::vector<AnalysisInput> inputs;
     json purged = json::array();
     std::int64_t pending = 0, failed = 0, total = 0;

@@ -2,14 +2,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/sha256.hpp"
+#include "common/hmac.hpp"
 #include "common/util.hpp"
 
 namespace demlab::server::api {
 
 namespace {
+// 128 bits of HMAC-SHA256 over the cursor's payload.
 std::string mac(const std::string& secret, const std::string& payload) {
-    return sha256_hex(secret + "." + payload).substr(0, 32);
+    return hmac_sha256_hex(secret, payload).substr(0, 32);
 }
 }  // namespace
 
@@ -25,11 +26,7 @@ std::optional<CursorPosition> decode_cursor(const std::string& cursor, const std
     std::string payload = cursor.substr(0, dot);
     std::string tag = cursor.substr(dot + 1);
     // Constant-time comparison: the MAC must not leak through timing.
-    std::string want = mac(secret, payload);
-    if (tag.size() != want.size()) return std::nullopt;
-    unsigned diff = 0;
-    for (std::size_t i = 0; i < want.size(); ++i) diff |= unsigned(tag[i] ^ want[i]);
-    if (diff != 0) return std::nullopt;
+    if (!constant_time_equal(tag, mac(secret, payload))) return std::nullopt;
     auto raw = base64url_decode(payload);
     if (!raw) return std::nullopt;
     auto j = nlohmann::json::parse(*raw, nullptr, false);

@@ -8,6 +8,7 @@
 #include "api/router.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "jobs/index_fields.hpp"
 
 namespace demlab::server::api {
 
@@ -24,7 +25,7 @@ constexpr std::size_t kMaxBodyValues = 100000;
 
 // The daemon's limits, judged from the spec before the 202: a job the server would refuse to
 // finish is refused before it queues (and before minutes of packing or gigabytes of disk).
-std::optional<json> over_limits(const jobs::SpecCheck& c, const ServiceConfig& cfg) {
+std::optional<json> over_limits(const job::SpecCheck& c, const ServiceConfig& cfg) {
     if (cfg.max_particles > 0 && c.particles > cfg.max_particles) {
         const bool imported = c.canonical->at("assembly").contains("import");
         return problem_object(

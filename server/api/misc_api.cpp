@@ -63,7 +63,7 @@ Response handle_health(Services& svc) {
     return json_reply(200, {{"status", svc.draining ? "draining" : "ok"},
                             {"code_version", svc.config.code_version},
                             {"runner", svc.config.runner_name},
-                            {"spec_validation", svc.spec.is_real() ? "demlab::spec" : "stand-in"},
+                            {"spec_validation", "demlab::spec"},
                             {"workers", svc.jobs.worker_count()},
                             {"busy_workers", svc.jobs.busy_workers()},
                             {"payload_reader", svc.payloads != nullptr},

@@ -5,13 +5,10 @@
 #include <mutex>
 #include <string>
 
-#if DEMLAB_HAVE_STORE
 #include "store/payload_reader.hpp"
-#endif
 
 namespace demlab::server::api {
 
-#if DEMLAB_HAVE_STORE
 namespace {
 // HDF5 is serialised by its global lock anyway; one mutex here also covers object
 // destruction, which the library's lock does not order against other threads' use.
@@ -82,8 +79,5 @@ class StorePayloads final : public PayloadAccess {
 }  // namespace
 
 std::unique_ptr<PayloadAccess> make_payload_access() { return std::make_unique<StorePayloads>(); }
-#else
-std::unique_ptr<PayloadAccess> make_payload_access() { return nullptr; }
-#endif
 
 }  // namespace demlab::server::api

@@ -1,7 +1,5 @@
 #pragma once
-// Read access to result payloads (HDF5) for the data endpoint. Implemented over
-// demlab::store::PayloadReader when src/store is linked; null otherwise (the endpoint then
-// answers 501).
+// Read access to result payloads (HDF5) for the data endpoint, over demlab::store::PayloadReader.
 
 #include <cstdint>
 #include <filesystem>
@@ -50,7 +48,7 @@ class PayloadAccess {
                        std::uint64_t col_end) = 0;
 };
 
-/// The store-backed implementation, or nullptr when this build lacks src/store.
+/// The store-backed implementation.
 std::unique_ptr<PayloadAccess> make_payload_access();
 
 }  // namespace demlab::server::api

@@ -216,11 +216,6 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
 Response handle_data_list(const std::string& id, Services& svc, const Caller& who) {
     auto f = find_result(id, svc, who);
     if (auto* r = std::get_if<Response>(&f)) return *r;
-    if (!svc.payloads) {
-        return problem(501, codes::not_implemented, "Dataset access unavailable",
-                       "this build of demlabd has no payload reader (src/store); download the "
-                       "payload instead");
-    }
     auto& res = std::get<Found>(f).result;
     json items = json::array();
     for (const auto& d : svc.payloads->list(svc.config.data_dir / res.payload_path)) {
@@ -269,11 +264,6 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     }
     auto f = find_result(id, svc, who);
     if (auto* r = std::get_if<Response>(&f)) return *r;
-    if (!svc.payloads) {
-        return problem(501, codes::not_implemented, "Dataset access unavailable",
-                       "this build of demlabd has no payload reader (src/store); download the "
-                       "payload instead");
-    }
     auto& res = std::get<Found>(f).result;
     std::filesystem::path file = svc.config.data_dir / res.payload_path;
     auto listing = svc.payloads->list(file);

@@ -11,7 +11,7 @@
 
 #include "api/payload_access.hpp"
 #include "catalog/catalog.hpp"
-#include "jobs/spec_gateway.hpp"
+#include "job/spec_gateway.hpp"
 #include "jobs/worker_pool.hpp"
 #include "metrics/metrics.hpp"
 
@@ -40,21 +40,21 @@ struct AnalysisInput {
     std::string job_id;
     std::filesystem::path file;
 };
-/// The paper's analyses over payloads (reproduce::analyse_payloads), or empty when this build
-/// lacks src/reproduce (the endpoint then answers 501).
+/// The paper's analyses over payloads (reproduce::analyse_payloads); a Services made without
+/// one (the router's unit tests) answers 501 on the analysis endpoint.
 using CampaignAnalyser = std::function<nlohmann::json(const std::vector<AnalysisInput>&)>;
 CampaignAnalyser make_campaign_analyser();
 
 struct Services {
-    Services(catalog::Catalog& c, jobs::SpecGateway& s, jobs::JobControl& j, metrics::Registry& m,
+    Services(catalog::Catalog& c, job::SpecGateway& s, jobs::JobControl& j, metrics::Registry& m,
              PayloadAccess* p, ServiceConfig cfg)
         : catalog(c), spec(s), jobs(j), metrics(m), payloads(p), config(std::move(cfg)) {}
     catalog::Catalog& catalog;
-    jobs::SpecGateway& spec;
+    job::SpecGateway& spec;
     jobs::JobControl& jobs;
     metrics::Registry& metrics;
-    PayloadAccess* payloads = nullptr;
-    CampaignAnalyser analyse;  ///< set by the daemon (make_campaign_analyser)
+    PayloadAccess* payloads = nullptr;  ///< the daemon always sets it (data endpoints)
+    CampaignAnalyser analyse;           ///< set by the daemon (make_campaign_analyser)
     ServiceConfig config;
     std::atomic<bool> draining{false};
     /// Payload SHA-256 verified against the catalog, keyed by "path|size|mtime".

@@ -10,7 +10,6 @@ namespace demlab::server::jobs {
 
 namespace {
 
-#if DEMLAB_HAVE_RUN
 class RealRunner final : public JobRunner {
   public:
     run::Result execute(const nlohmann::json& spec, const run::Options& options,
@@ -19,7 +18,6 @@ class RealRunner final : public JobRunner {
     }
     std::string name() const override { return "demlab::run::execute"; }
 };
-#endif
 
 class FakeRunner final : public JobRunner {
   public:
@@ -90,15 +88,7 @@ class FakeRunner final : public JobRunner {
 
 }  // namespace
 
-bool have_real_runner() { return DEMLAB_HAVE_RUN != 0; }
-
-std::unique_ptr<JobRunner> make_real_runner() {
-#if DEMLAB_HAVE_RUN
-    return std::make_unique<RealRunner>();
-#else
-    throw std::logic_error("this build of demlabd does not include src/run");
-#endif
-}
+std::unique_ptr<JobRunner> make_real_runner() { return std::make_unique<RealRunner>(); }
 
 std::unique_ptr<JobRunner> make_fake_runner(FakeRunnerOptions options) {
     return std::make_unique<FakeRunner>(options);

@@ -1,6 +1,6 @@
 #pragma once
-// How a worker runs one experiment. The daemon uses demlab::run::execute (RealRunner) whenever
-// src/run is linked. FakeRunner is a test double selected only by `--runner fake`: it sleeps
+// How a worker runs one experiment. The daemon uses demlab::run::execute (RealRunner).
+// FakeRunner is a test double selected only by `--runner fake`: it sleeps
 // through a fixed number of steps, reports progress, honours cancel with a checkpoint and
 // resume, and writes a small deterministic payload, so service tests can exercise cancel,
 // drain and recovery with exact timing without running physics.
@@ -21,10 +21,7 @@ class JobRunner {
     virtual std::string name() const = 0;
 };
 
-/// True when this build links src/run.
-bool have_real_runner();
-
-/// demlab::run::execute; throws std::logic_error when the build lacks src/run.
+/// demlab::run::execute.
 std::unique_ptr<JobRunner> make_real_runner();
 
 struct FakeRunnerOptions {

@@ -6,11 +6,14 @@
 #include "api/codes.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
-#include "jobs/run_files.hpp"
+#include "job/run_files.hpp"
 
 namespace demlab::server::jobs {
 
 namespace fs = std::filesystem;
+using job::progress_from_json;
+using job::read_json_file;
+using job::write_text_atomically;
 
 namespace {
 

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <vector>
 
 namespace demlab::spec {
 namespace {
@@ -138,6 +141,19 @@ std::string to_hex(const std::array<std::uint8_t, 32>& digest) {
 std::string sha256_hex(std::string_view bytes) {
     Sha256 hasher;
     hasher.update(bytes);
+    return hasher.final_hex();
+}
+
+std::string sha256_file_hex(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot read " + path.string() + " for hashing");
+    Sha256 hasher;
+    std::vector<char> block(1 << 20);
+    while (in) {
+        in.read(block.data(), static_cast<std::streamsize>(block.size()));
+        if (in.gcount() > 0) hasher.update(block.data(), static_cast<std::size_t>(in.gcount()));
+    }
+    if (in.bad()) throw std::runtime_error("read error in " + path.string() + " while hashing");
     return hasher.final_hex();
 }
 

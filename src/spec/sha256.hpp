@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <string_view>
 
@@ -34,6 +35,10 @@ class Sha256 {
 
 /// SHA-256 of bytes as 64 lower-case hex characters.
 std::string sha256_hex(std::string_view bytes);
+
+/// SHA-256 of a whole file, read in 1 MiB blocks. Throws std::runtime_error naming the file if
+/// it cannot be read.
+std::string sha256_file_hex(const std::filesystem::path& path);
 
 /// Lower-case hex of a digest.
 std::string to_hex(const std::array<std::uint8_t, 32>& digest);

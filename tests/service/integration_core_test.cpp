@@ -186,9 +186,6 @@ TEST(ServiceCore, CliSubmitWaitFetchAndExitCodes) {
 }
 
 TEST(ServiceCore, ExportByJobIdOfARealRunReadsBack) {
-#if !DEMLAB_HAVE_RUN
-    GTEST_SKIP() << "src/run (demlab::run::execute) is not in this build: no real payload";
-#else
     // The real runner on the series_II example's 400-disk packing of seed 1, pre-made in
     // tests/protocol/data/assemblies (no compaction here), sheared to 0.0004 (~2,600 steps).
     namespace fs = std::filesystem;
@@ -260,7 +257,6 @@ TEST(ServiceCore, ExportByJobIdOfARealRunReadsBack) {
     }
     ASSERT_EQ(tilt.size(), 2u) << o;
     EXPECT_GT(tilt[1], tilt[0]) << "the cell is sheared between the snapshots";
-#endif
 }
 
 TEST(ServiceCore, CampaignFiltersAndPagination) {
@@ -305,9 +301,6 @@ TEST(ServiceCore, CampaignFiltersAndPagination) {
 // pre-made 400-disk packing of seed 1 is folded, binned and measured (rotations from its two
 // snapshots); the ETag names the set of payloads, so asking again with it is 304.
 TEST(ServiceCore, CampaignAnalysisOfARealSeriesIIICampaign) {
-#if !DEMLAB_HAVE_RUN || !DEMLAB_HAVE_REPRODUCE
-    GTEST_SKIP() << "src/run or src/reproduce is not in this build";
-#else
     namespace fs = std::filesystem;
     const fs::path src = DEMLAB_SOURCE_DIR;
     TempDir d;
@@ -359,7 +352,6 @@ TEST(ServiceCore, CampaignAnalysisOfARealSeriesIIICampaign) {
     EXPECT_EQ(again.status, 304);
     EXPECT_EQ(http(dm.port(), "GET", "/v1/campaigns/nosuch/analysis").status, 404);
     EXPECT_EQ(http(dm.port(), "POST", "/v1/campaigns/" + cid + "/analysis").status, 405);
-#endif
 }
 
 TEST(ServiceCore, CancelQueuedAndRunning) {
@@ -485,10 +477,6 @@ TEST(ServiceCore, KillDuringRunResumesAndEqualsUninterruptedRun) {
 }
 
 TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
-#if !DEMLAB_HAVE_RUN
-    GTEST_SKIP() << "src/run (demlab::run::execute) is not in this build yet; this test runs "
-                    "the real runner through kill -9 and compares payload datasets";
-#else
     // Long enough to be caught mid-run (~32,000 steps, a few seconds), with checkpoints every
     // 8,000 steps: a flush of the payload (fsync) takes a few ms, a checkpoint interval ~0.5 s.
     nlohmann::json spec = tiny_spec(1);
@@ -587,7 +575,6 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     // A finished job shows where its run ended, not its last throttled progress sample.
     EXPECT_EQ(http(dm2.port(), "GET", "/v1/jobs/" + a).json()["strain"],
               la["summary"]["gamma_final"]);
-#endif
 }
 
 TEST(ServiceCore, SigtermDrainsRequeuesAndRestartCompletes) {

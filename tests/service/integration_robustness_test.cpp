@@ -208,8 +208,7 @@ TEST(ServiceRobustness, TokensExpireAndRotateThemselves) {
     {
         Daemon quick(d.path(), base_args());
         ASSERT_TRUE(quick.start()) << quick.log();
-        expect_problem(http(quick.port(), "POST", "/v1/tokens/rotate"), 409,
-                       "demlab.resource.002");
+        expect_problem(http(quick.port(), "POST", "/v1/tokens/rotate"), 409, "demlab.resource.002");
         EXPECT_NE(quick.log().find("single_user"), std::string::npos) << quick.log();
         EXPECT_EQ(quick.terminate(), 0);
     }
@@ -244,9 +243,9 @@ TEST(ServiceRobustness, TokensExpireAndRotateThemselves) {
     const std::string renewed_token = renewed.json()["token"];
     expect_problem(http(port, "GET", "/v1/jobs", "", as(brief)), 401, "demlab.auth.002");
     // The CLI: `demlab token rotate` prints the new token.
-    auto [rc, out] = run_command(std::string(DEMLAB_CLI_PATH) + " --server http://127.0.0.1:" +
-                                 std::to_string(port) + " --token " + fresh +
-                                 " token rotate 2>/dev/null");
+    auto [rc, out] = run_command(std::string(DEMLAB_CLI_PATH) +
+                                 " --server http://127.0.0.1:" + std::to_string(port) +
+                                 " --token " + fresh + " token rotate 2>/dev/null");
     EXPECT_EQ(rc, 0) << out;
     EXPECT_EQ(out.size(), 65u) << out;
     EXPECT_EQ(http(port, "GET", "/v1/jobs", "", as(out.substr(0, 64))).status, 200);

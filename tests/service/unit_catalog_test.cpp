@@ -12,7 +12,8 @@
 #include "catalog/migrations.hpp"
 #include "catalog/writer.hpp"
 #include "common/sha256.hpp"
-#include "jobs/spec_gateway.hpp"
+#include "jobs/index_fields.hpp"
+#include "spec/canonical.hpp"
 #include "test_util.hpp"
 
 using namespace demlab::server;
@@ -28,7 +29,7 @@ catalog::SubmitRequest one_job(const std::string& owner, int seed, int priority 
     catalog::NewJob j;
     j.canonical_spec = tiny_spec(seed);
     j.spec_hash = sha256_hex(j.canonical_spec.dump());
-    j.index = jobs::index_fields(j.canonical_spec);
+    j.index = jobs::index_fields(demlab::spec::canonicalize_experiment(j.canonical_spec));
     j.priority = priority;
     r.jobs.push_back(j);
     r.body_sha256 = j.spec_hash;
@@ -502,9 +503,12 @@ TEST(Catalog, ListFiltersAndKeysetOrder) {
     std::vector<std::string> ids;
     for (int i = 0; i < 6; ++i) {
         auto r = one_job("alice", i);
+        // The catalog keeps what it is given: the listing columns are set directly.
         r.jobs[0].canonical_spec = tiny_spec(i, i % 2 ? "IV" : "III", 4 + i);
-        if (i % 3 == 0) r.jobs[0].canonical_spec["label"] = "every third";
-        r.jobs[0].index = jobs::index_fields(r.jobs[0].canonical_spec);
+        r.jobs[0].index.series = i % 2 ? "IV" : "III";
+        r.jobs[0].index.n = 4 + i;
+        r.jobs[0].index.seed = i;
+        if (i % 3 == 0) r.jobs[0].index.label = "every third";
         ids.push_back(c.submit(r).job_ids[0]);
     }
     catalog::JobFilter f;

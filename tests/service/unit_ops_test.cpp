@@ -14,9 +14,10 @@
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
-#include "jobs/spec_gateway.hpp"
+#include "jobs/index_fields.hpp"
 #include "ops/backup.hpp"
 #include "ops/retention.hpp"
+#include "spec/canonical.hpp"
 #include "test_util.hpp"
 
 using namespace demlab::server;
@@ -49,7 +50,7 @@ std::string submit(catalog::Catalog& c, const std::string& owner, int seed) {
     catalog::NewJob j;
     j.canonical_spec = tiny_spec(seed);
     j.spec_hash = sha256_hex(j.canonical_spec.dump());
-    j.index = jobs::index_fields(j.canonical_spec);
+    j.index = jobs::index_fields(demlab::spec::canonicalize_experiment(j.canonical_spec));
     r.jobs.push_back(j);
     r.body_sha256 = j.spec_hash;
     r.make_response = [](const std::vector<std::string>& ids, const std::optional<std::string>&,

@@ -169,7 +169,6 @@ TEST(Ids, TimeSortableAndUnique) {
     EXPECT_EQ(random_hex(32).size(), 64u);
 }
 
-#if DEMLAB_HAVE_SPEC
 #include "spec/codes.hpp"
 
 // The daemon's codes are the contract's (proto/problems.md via spec::codes): same code, same
@@ -205,7 +204,6 @@ TEST(ProblemCodes, EveryDaemonCodeIsInTheCatalogueWithItsStatus) {
         EXPECT_EQ(info->status, status) << code;
     }
 }
-#endif
 
 namespace {
 // A payload reader that counts its reads: one 6 x 4 dataset and one 1-D dataset of 5.

@@ -1,4 +1,4 @@
-// The router as a pure function: real catalog on a temp file, fake spec gateway and job control.
+// The router as a pure function: real catalog on a temp file, the spec gateway, fake job control.
 #include <gtest/gtest.h>
 
 #include "api/router.hpp"
@@ -11,34 +11,6 @@ using demlab::test::tiny_spec;
 using nlohmann::json;
 
 namespace {
-
-/// Accepts objects whose "n" is an integer 1..64; canonical = the object.
-class FakeSpec final : public jobs::SpecGateway {
-  public:
-    jobs::SpecCheck load_experiment(const json& raw) override {
-        jobs::SpecCheck c;
-        auto ptr = json::json_pointer("/loading/n");
-        if (!raw.is_object() || !raw.contains(ptr) || !raw[ptr].is_number_integer() ||
-            raw[ptr].get<int>() < 1 || raw[ptr].get<int>() > 64) {
-            c.problems.push_back({{"code", "demlab.validation.104"},
-                                  {"status", 422},
-                                  {"pointer", "/loading/n"},
-                                  {"detail", "n must be an integer in [1, 64]"}});
-            return c;
-        }
-        c.canonical = raw;
-        c.hash = sha256_hex(raw.dump());
-        return c;
-    }
-    std::vector<json> expand_campaign(const json& raw, json& problems) override {
-        if (!raw["campaign"].contains("experiments")) {
-            problems.push_back({{"code", "demlab.validation.102"}, {"status", 422}});
-            return {};
-        }
-        return raw["campaign"]["experiments"].get<std::vector<json>>();
-    }
-    bool is_real() const override { return false; }
-};
 
 class FakeJobs final : public jobs::JobControl {
   public:
@@ -69,7 +41,8 @@ class RouterTest : public ::testing::Test {
 
     TempDir dir;
     catalog::Catalog cat;
-    FakeSpec spec;
+    std::unique_ptr<demlab::job::SpecGateway> gateway = demlab::job::make_spec_gateway();
+    demlab::job::SpecGateway& spec = *gateway;
     FakeJobs jobs_;
     metrics::Registry reg;
     api::Services svc;
@@ -98,7 +71,7 @@ TEST_F(RouterTest, ErrorsAreProblemJsonWithStableCodes) {
     std::vector<Case> cases = {
         {"POST", "/v1/jobs", "{not json", 400, "demlab.request.001"},
         {"POST", "/v1/jobs", "[1,2]", 422, "demlab.validation.101"},
-        {"POST", "/v1/jobs", R"({"loading": {"n": 1000}})", 422, "demlab.validation.104"},
+        {"POST", "/v1/jobs", tiny_spec(1, "III", 1000).dump(), 422, "demlab.validation.104"},
         {"POST", "/v1/jobs", R"({"campaign": {}})", 422, "demlab.validation.102"},
         {"GET", "/v1/jobs/doesnotexist", "", 404, "demlab.resource.001"},
         {"GET", "/v1/nothing", "", 404, "demlab.resource.001"},
@@ -227,7 +200,7 @@ TEST_F(RouterTest, DrainingRefusesSubmissionsButServesReads) {
 }
 
 TEST_F(RouterTest, CampaignExpandsIntoJobs) {
-    json body = {{"campaign", {{"name", "sweep"}, {"experiments", {tiny_spec(1), tiny_spec(2)}}}}};
+    json body = demlab::test::tiny_campaign("sweep", {4, 8}, 1);
     auto r = call("POST", "/v1/jobs", body.dump());
     ASSERT_EQ(r.status, 202) << r.body;
     std::string cid = j(r)["id"];
@@ -237,7 +210,7 @@ TEST_F(RouterTest, CampaignExpandsIntoJobs) {
     EXPECT_EQ(c["job_count"], 2);
     EXPECT_EQ(c["states"]["queued"], 2);
     EXPECT_EQ(j(call("GET", "/v1/jobs?campaign=" + cid))["count"], 2);
-    // No analyser in this Services (a build without src/reproduce): 501, named; the analyser is
+    // No analyser in this Services: 501, named; the analyser is
     // handed every finished payload, and a campaign whose jobs are queued has none yet.
     auto none = call("GET", "/v1/campaigns/" + cid + "/analysis");
     EXPECT_EQ(none.status, 501);
@@ -254,10 +227,11 @@ TEST_F(RouterTest, CampaignExpandsIntoJobs) {
     EXPECT_EQ(j(a)["jobs"]["pending"], 2);
     svc.analyse = nullptr;
     // One bad member rejects the whole campaign, naming the member.
-    json bad = {{"campaign", {{"experiments", {tiny_spec(1), tiny_spec(2, "III", 0)}}}}};
+    json bad = demlab::test::tiny_campaign("bad", {8, 0}, 1);
     auto b = call("POST", "/v1/jobs", bad.dump());
     EXPECT_EQ(b.status, 422);
-    EXPECT_EQ(j(b)["errors"][0]["experiment_index"], 1);
+    EXPECT_EQ(j(b)["errors"][0]["code"], "demlab.validation.302");
+    EXPECT_EQ(j(b)["errors"][0]["pointer"], "/campaign/members/1/loading/n");
 }
 
 TEST_F(RouterTest, AuthTokensOwnershipAndRoles) {

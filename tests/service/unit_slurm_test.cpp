@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "catalog/catalog.hpp"
-#include "jobs/run_files.hpp"
+#include "job/run_files.hpp"
 #include "jobs/slurm_cli.hpp"
 #include "jobs/slurm_executor.hpp"
 #include "jobs/slurm_job_files.hpp"
@@ -15,6 +15,7 @@
 
 using namespace demlab::server;
 using namespace demlab::server::jobs;
+using namespace demlab::job;
 namespace fs = std::filesystem;
 
 TEST(Slurm, StatesFoldOntoWhatTheExecutorDoes) {

@@ -1,7 +1,8 @@
 #pragma once
-// The daemon's view of demlab::spec: validate + canonicalise + hash an experiment, expand a
-// campaign. The real implementation forwards to src/spec; a permissive stand-in is used only in
-// builds without that module (it accepts any JSON object and hashes its sorted dump).
+// What a job is made from: a raw experiment request validated, canonicalised and hashed by
+// demlab::spec, with its estimated cost, and campaigns expanded into experiments. The CLI
+// (`demlab run`) and demlabd (POST /v1/jobs) both go through this one gateway; it is an
+// interface only so that the router's unit tests can stand in for it.
 
 #include <cstdint>
 #include <memory>
@@ -10,15 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "catalog/types.hpp"
-
-namespace demlab::server::jobs {
+namespace demlab::job {
 
 struct SpecCheck {
     std::optional<nlohmann::json> canonical;            ///< set when valid
     std::string hash;                                   ///< SHA-256 of the canonical form
     nlohmann::json problems = nlohmann::json::array();  ///< RFC 9457 objects
-    /// What the job will cost (spec::estimate_job), -1 where unknown (the stand-in gateway).
+    /// What the job will cost (spec::estimate_job); -1 where a stand-in does not say.
     std::int64_t particles = -1, payload_bytes = -1;
 };
 
@@ -29,15 +28,9 @@ class SpecGateway {
     /// Expands {"campaign": ...} into raw experiment specs; problems appended on error.
     virtual std::vector<nlohmann::json> expand_campaign(const nlohmann::json& raw,
                                                         nlohmann::json& problems) = 0;
-    virtual bool is_real() const = 0;
 };
 
-/// The gateway for this build (src/spec when linked, else the stand-in).
+/// The gateway over demlab::spec.
 std::unique_ptr<SpecGateway> make_spec_gateway();
 
-/// Extracts the listing columns (series, n, phi, gamma_o, condition, seed) from a canonical
-/// spec: each is the first key of that name found breadth-first, so it works whether the
-/// schema nests them under "protocol"/"assembly" or keeps them at the top.
-catalog::IndexFields index_fields(const nlohmann::json& canonical);
-
-}  // namespace demlab::server::jobs
+}  // namespace demlab::job

@@ -1,4 +1,4 @@
-#include "jobs/run_files.hpp"
+#include "job/run_files.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace demlab::server::jobs {
+namespace demlab::job {
 
 namespace {
 
@@ -98,4 +98,4 @@ nlohmann::json result_failed(const std::string& code, const std::string& kind,
 
 nlohmann::json result_interrupted() { return {{"outcome", "interrupted"}}; }
 
-}  // namespace demlab::server::jobs
+}  // namespace demlab::job

@@ -2,7 +2,8 @@
 // The files through which a `demlab run` on a cluster node talks to demlabd: a progress file
 // (rewritten every half second while it runs) and a result file (written once, at the end). Both
 // live on storage shared by the server and the nodes; the node never touches the catalog. One
-// definition of the formats serves both sides (client/cli writes, jobs/slurm_executor reads).
+// definition of the formats serves both sides (client/cli writes, server/jobs/slurm_executor
+// reads).
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -11,7 +12,7 @@
 
 #include "run/runner.hpp"
 
-namespace demlab::server::jobs {
+namespace demlab::job {
 
 /// Replaces `path` with `text`: temporary file in the same directory, rename over the target.
 /// With durable=true the file and its directory are fsynced (results, exit status). Throws
@@ -33,4 +34,4 @@ nlohmann::json result_failed(const std::string& code, const std::string& kind,
                              const std::string& message);
 nlohmann::json result_interrupted();
 
-}  // namespace demlab::server::jobs
+}  // namespace demlab::job
