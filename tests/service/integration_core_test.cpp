@@ -634,10 +634,28 @@ TEST(ServiceCore, PythonClientSubmitWaitListFetch) {
     Daemon dm(d.path(), fake(5, 20));
     ASSERT_TRUE(dm.start()) << dm.log();
     std::string src = DEMLAB_SOURCE_DIR;
-    auto [rc, out] =
-        run_command("DEMLAB_SERVER=http://127.0.0.1:" + std::to_string(dm.port()) +
-                    " /usr/bin/python3 " + src + "/tests/service/python_client_check.py " + src +
-                    "/client/python " + d.path().string() + " 2>&1");
+    // DEMLABD: the check adds users at its end (401/403 by type) with this binary.
+    auto [rc, out] = run_command("DEMLAB_SERVER=http://127.0.0.1:" + std::to_string(dm.port()) +
+                                 " DEMLABD=" + DEMLABD_PATH + " /usr/bin/python3 " + src +
+                                 "/tests/service/python_client_check.py " + src +
+                                 "/client/python " + d.path().string() + " 2>&1");
     EXPECT_EQ(rc, 0) << out;
     EXPECT_NE(out.find("python client ok"), std::string::npos) << out;
+}
+
+// The Python client over a real payload: datasets as numpy arrays of the listing's shapes, equal
+// to the fetched HDF5 file (64 disks, a few seconds; the packing from the build's cache).
+TEST(ServiceCore, PythonClientReadsRealDatasetsAsArrays) {
+    if (!std::filesystem::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+    TempDir d;
+    Daemon dm(d.path(), {"--workers", "1", "--assembly-cache", DEMLAB_TEST_CACHE});
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const std::string src = DEMLAB_SOURCE_DIR;
+    auto [rc, out] =
+        run_command("DEMLAB_SERVER=http://127.0.0.1:" + std::to_string(dm.port()) +
+                    " /usr/bin/python3 " + src + "/tests/service/python_client_real_check.py " +
+                    src + "/client/python " + d.path().string() + " 2>&1");
+    if (rc == 77) GTEST_SKIP() << out;
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("python client real ok"), std::string::npos) << out;
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""Submits a small Series III campaign (n = 2, 4, 8), waits for it, loads the profiles of each
-payload with h5py and plots sigma21 against gamma into a PNG.
+"""Submits a small Series III campaign (n = 2, 4, 8), waits for it, reads each job's time series
+through the data endpoint, checks them against the payload opened with h5py, and plots sigma21
+against the peak strain Gamma into a PNG.
 
     /usr/bin/python3 client/python/examples/series3_sweep.py [--server URL] [--out sigma21.png]
 
@@ -38,17 +39,6 @@ def campaign(particles, gamma_max):
                          "sweep": {"loading.n": [2, 4, 8]}, "mode": "product"}}
 
 
-def find(h5, names):
-    """First dataset whose path ends with one of `names` (payload layout: docs/payload-format.md)."""
-    hits = []
-    h5.visititems(lambda p, o: hits.append(p) if isinstance(o, h5py.Dataset) else None)
-    for n in names:
-        for p in hits:
-            if p.endswith(n):
-                return h5[p][()]
-    raise KeyError(f"none of {names} in payload (has {hits})")
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--server")
@@ -57,29 +47,28 @@ def main():
     ap.add_argument("--particles", type=int, default=200)
     ap.add_argument("--gamma-max", type=float, default=0.002)
     a = ap.parse_args()
-    c = Client(a.server, a.token)
-    acc = c.submit(campaign(a.particles, a.gamma_max))
-    print("campaign", acc["id"], "jobs", ", ".join(acc["job_ids"]))
     fig, ax = plt.subplots(figsize=(6, 4))
-    with tempfile.TemporaryDirectory() as tmp:
-        for jid in acc["job_ids"]:
-            job = c.wait(jid)
-            if job["state"] != "succeeded":
-                print(f"job {jid} ended {job['state']}: {job.get('error')}", file=sys.stderr)
+    with Client(a.server, a.token) as c, tempfile.TemporaryDirectory() as tmp:
+        camp = c.submit(campaign(a.particles, a.gamma_max))
+        print("campaign", camp.id, "jobs", ", ".join(camp.job_ids))
+        for job, status in zip(camp.jobs, camp.wait()):
+            if not status.succeeded:
+                print(f"job {job.id} ended {status.state}: {status.error}", file=sys.stderr)
                 continue
-            path = os.path.join(tmp, jid + ".h5")
-            c.fetch(jid, path)
+            # The time series come straight from the data endpoint as numpy arrays ...
+            # Series III is driven by the peak strain Gamma (/timeseries/lambda); the cell
+            # shear /timeseries/gamma stays 0 (docs/payload-format.md).
+            peak = job.data("/timeseries/lambda")
+            sigma21 = job.data("/timeseries/sigma21")
+            # ... and the whole payload, for h5py, is streamed to disk with its SHA-256 checked.
+            path = os.path.join(tmp, job.id + ".h5")
+            job.fetch(path)
             with h5py.File(path, "r") as f:
-                gamma = np.asarray(find(f, ["timeseries/gamma", "gamma"])).ravel()
-                sigma21 = np.asarray(find(f, ["timeseries/sigma21", "sigma21"]))
-                if sigma21.ndim > 1:  # profiles: average over slices
-                    sigma21 = sigma21.mean(axis=tuple(range(1, sigma21.ndim)))
-                m = min(len(gamma), len(sigma21))
-                n = job["index"].get("n", "?")
-                ax.plot(gamma[:m], sigma21[:m], label=f"n = {n}")
-    ax.set_xlabel("gamma")
+                assert np.array_equal(f["timeseries/sigma21"][()], sigma21)
+            ax.plot(peak, sigma21, label=f"n = {status.index.get('n', '?')}")
+    ax.set_xlabel("Gamma (peak strain)")
     ax.set_ylabel("sigma21 / p0")
-    ax.set_title("Series III: sigma21 vs gamma")
+    ax.set_title("Series III: sigma21 vs Gamma")
     ax.legend()
     fig.tight_layout()
     fig.savefig(a.out, dpi=120)
