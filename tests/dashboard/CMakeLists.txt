@@ -9,3 +9,9 @@ add_test(NAME dashboard.e2e
 set_tests_properties(dashboard.e2e PROPERTIES LABELS dashboard TIMEOUT 180 PROCESSORS 2)
 add_test(NAME dashboard.analysis COMMAND ${DEMLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/analysis_test.mjs)
 set_tests_properties(dashboard.analysis PROPERTIES LABELS dashboard TIMEOUT 30)
+# Layout and behaviour (issue 28): results first, particle view, live runs, an outage (the daemon
+# stopped and restarted on its port), the form's refusals, phones (390 px) and axe-core checks.
+add_test(NAME dashboard.ux
+         COMMAND ${DEMLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/ux_test.mjs $<TARGET_FILE:demlabd>
+                 ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(dashboard.ux PROPERTIES LABELS dashboard TIMEOUT 240 PROCESSORS 2)

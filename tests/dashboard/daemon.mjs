@@ -10,21 +10,37 @@ import { join } from 'node:path';
 export async function startDaemon(demlabd, extra = [], { assemblies } = {}) {
     const data = mkdtempSync(join(tmpdir(), 'demlab-dash-'));
     if (assemblies) cpSync(assemblies, join(data, 'assemblies'), { recursive: true });
-    const proc = spawn(demlabd, ['--data', data, '--port', '0', '--log-level', 'warn', ...extra],
-        { stdio: ['ignore', 'ignore', 'pipe'] });
-    let log = '';
-    proc.stderr.on('data', (d) => { log += d; });
     const portFile = join(data, 'demlabd.port');
-    for (let i = 0; i < 300 && !existsSync(portFile); ++i) {
-        if (proc.exitCode !== null) throw new Error(`demlabd exited ${proc.exitCode}: ${log}`);
-        await new Promise((r) => setTimeout(r, 100));
+    let proc = null;
+    let log = '';
+    let port = 0;
+    // Starts demlabd on `port` (0: a free one, written to the port file) and waits for /v1/health.
+    async function spawnOn(want) {
+        rmSync(portFile, { force: true });
+        proc = spawn(demlabd, ['--data', data, '--port', String(want), '--log-level', 'warn', ...extra],
+            { stdio: ['ignore', 'ignore', 'pipe'] });
+        proc.stderr.on('data', (d) => { log += d; });
+        for (let i = 0; i < 300 && !existsSync(portFile); ++i) {
+            if (proc.exitCode !== null) throw new Error(`demlabd exited ${proc.exitCode}: ${log}`);
+            await new Promise((r) => setTimeout(r, 100));
+        }
+        port = Number(readFileSync(portFile, 'utf8').trim());
+        for (let i = 0; i < 100; ++i) {
+            try { if ((await fetch(`http://127.0.0.1:${port}/v1/health`)).ok) break; } catch { /* not yet */ }
+            await new Promise((r) => setTimeout(r, 100));
+        }
     }
-    const port = Number(readFileSync(portFile, 'utf8').trim());
+    // SIGTERM (drain: running jobs checkpoint and requeue) and the exit status.
+    async function terminate() {
+        if (proc.exitCode === null && proc.signalCode === null) {
+            const exited = new Promise((r) => proc.on('exit', r));
+            proc.kill('SIGTERM');
+            await exited;
+        }
+        return proc.exitCode;
+    }
+    await spawnOn(0);
     const base = `http://127.0.0.1:${port}`;
-    for (let i = 0; i < 100; ++i) {
-        try { if ((await fetch(`${base}/v1/health`)).ok) break; } catch { /* not yet */ }
-        await new Promise((r) => setTimeout(r, 100));
-    }
     return {
         base, data,
         log: () => log,
@@ -35,14 +51,15 @@ export async function startDaemon(demlabd, extra = [], { assemblies } = {}) {
             if (!token) throw new Error(`no token in: ${out}`);
             return token;
         },
+        /// An outage: the daemon stops (drained, exit status returned); its data directory stays.
+        pause: terminate,
+        /// The end of the outage: the same data directory, on the same port (same base URL).
+        resume: () => spawnOn(port),
         /// SIGTERM (drain) and the daemon's exit status (ASan builds exit non-zero on leaks).
         async stop() {
-            if (proc.exitCode === null) {
-                proc.kill('SIGTERM');
-                await new Promise((r) => proc.on('exit', r));
-            }
+            const rc = await terminate();
             rmSync(data, { recursive: true, force: true });
-            return proc.exitCode;
+            return rc;
         },
     };
 }

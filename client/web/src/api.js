@@ -15,6 +15,38 @@ export class ApiError extends Error {
     }
 }
 
+// Whether the daemon answers: fetch() rejecting (refused, reset) means it does not; any HTTP
+// answer, even an error, means it does. Pages keep what they show while it is down and the
+// banner of main.js says so, instead of replacing their content with "Failed to fetch".
+let online = true;
+const watchers = new Set();
+export function onConnection(fn) { watchers.add(fn); return () => watchers.delete(fn); }
+export const isOnline = () => online;
+function setOnline(v) {
+    if (v === online) return;
+    online = v;
+    watchers.forEach((fn) => fn(v));
+}
+
+/// True for a failure to reach the daemon (as opposed to its answer): worth retrying.
+export function isOutage(e) {
+    return e instanceof TypeError || (e instanceof ApiError && [502, 503, 504].includes(e.status));
+}
+
+/// Retry delays: 0.5 s doubling to 8 s, so a restarted daemon is found within seconds and a
+/// long outage costs one request per 8 s.
+export const backoff = (attempt) => Math.min(8000, 500 * 2 ** attempt);
+
+async function send(path, init) {
+    let res;
+    try { res = await fetch(path, init); } catch (e) {
+        if (e.name !== 'AbortError') setOnline(false);
+        throw e;
+    }
+    setOnline(true);
+    return res;
+}
+
 function headers(extra = {}) {
     const hd = { ...extra };
     if (token()) hd.Authorization = `Bearer ${token()}`;
@@ -32,7 +64,7 @@ export async function request(method, path, { body, accept = 'application/json',
         init.body = typeof body === 'string' ? body : JSON.stringify(body);
         init.headers['Content-Type'] = 'application/json';
     }
-    const res = await fetch(path, init);
+    const res = await send(path, init);
     if (!res.ok) throw new ApiError(res.status, await problemOf(res));
     if (raw) return res;
     return res.status === 204 ? null : res.json();
@@ -60,47 +92,62 @@ export async function datasetCsv(id, path, { rows, cols } = {}) {
 }
 
 /// Follows GET /v1/jobs/{id}/events. fetch() instead of EventSource because EventSource cannot
-/// send the Authorization header. Reconnects with Last-Event-ID until the job is final or the
-/// returned stop() is called. onEvent(type, data, id).
-export function followEvents(id, onEvent, onError = () => {}) {
+/// send the Authorization header. Reconnects with Last-Event-ID (so nothing is replayed twice
+/// and nothing is missed) until the job is final or the returned stop() is called, backing off
+/// while the daemon is away. onEvent(type, data, id); onError(e) for each failed attempt;
+/// onOpen() whenever a stream is open again (pages clear their error then). A 4xx answer (not
+/// signed in, no such job) ends it: retrying cannot change that.
+export function followEvents(id, onEvent, onError = () => {}, onOpen = () => {}) {
     const ctrl = new AbortController();
     let last = 0;
     let stopped = false;
     let final = false;
+    let failures = 0;
+    const readStream = async (res) => {
+        const reader = res.body.pipeThrough(new TextDecoderStream()).getReader();
+        let buf = '';
+        for (;;) {
+            const { value, done } = await reader.read();
+            if (done) return;
+            buf += value;
+            let cut;
+            while ((cut = buf.indexOf('\n\n')) >= 0) {
+                const ev = parseFrame(buf.slice(0, cut));
+                buf = buf.slice(cut + 2);
+                if (!ev) continue;
+                if (ev.id) last = ev.id;
+                if (ev.type === 'state' && FINAL_STATES.includes(ev.data.state)) final = true;
+                onEvent(ev.type, ev.data, ev.id);
+            }
+        }
+    };
     const run = async () => {
         while (!stopped && !final) {
             try {
                 const hd = headers({ Accept: 'text/event-stream' });
                 if (last) hd['Last-Event-ID'] = String(last);
-                const res = await fetch(`/v1/jobs/${id}/events`, { headers: hd, signal: ctrl.signal });
-                if (!res.ok) { onError(new ApiError(res.status, await problemOf(res))); return; }
-                const reader = res.body.pipeThrough(new TextDecoderStream()).getReader();
-                let buf = '';
-                for (;;) {
-                    const { value, done } = await reader.read();
-                    if (done) break;
-                    buf += value;
-                    let cut;
-                    while ((cut = buf.indexOf('\n\n')) >= 0) {
-                        const frame = buf.slice(0, cut);
-                        buf = buf.slice(cut + 2);
-                        const ev = parseFrame(frame);
-                        if (!ev) continue;
-                        if (ev.id) last = ev.id;
-                        if (ev.type === 'state' && ['succeeded', 'failed', 'cancelled'].includes(ev.data.state)) final = true;
-                        onEvent(ev.type, ev.data, ev.id);
-                    }
+                const res = await send(`/v1/jobs/${id}/events`, { headers: hd, signal: ctrl.signal });
+                if (!res.ok) {
+                    const err = new ApiError(res.status, await problemOf(res));
+                    if (!isOutage(err)) { onError(err); return; }
+                    throw err;
                 }
+                failures = 0;
+                onOpen();
+                await readStream(res);
             } catch (e) {
                 if (stopped) return;
                 onError(e);
+                failures += 1;
             }
-            if (!final && !stopped) await new Promise((r) => setTimeout(r, 1000));
+            if (!final && !stopped) await new Promise((r) => setTimeout(r, backoff(failures)));
         }
     };
     run();
     return () => { stopped = true; ctrl.abort(); };
 }
+
+export const FINAL_STATES = ['succeeded', 'failed', 'cancelled'];
 
 function parseFrame(frame) {
     let type = 'message', id = 0;

@@ -23,7 +23,7 @@ export function campaignPage(root, id) {
             const c = await get(`/v1/campaigns/${id}`);
             const done = Object.entries(c.states).filter(([s]) => ['succeeded', 'failed', 'cancelled'].includes(s)).reduce((a, [, n]) => a + n, 0);
             clear(head, h('div.row', {}, h('strong', {}, c.name || '(unnamed)'), ` owner ${c.owner} · ${c.job_count} jobs · `,
-                progressBar(done / Math.max(1, c.job_count), c.done), ` ${done} of ${c.job_count} finished · `,
+                progressBar(done / Math.max(1, c.job_count), c.done, 'campaign progress'), ` ${done} of ${c.job_count} finished · `,
                 Object.entries(c.states).map(([s, n]) => h('span.state', { className: `state ${s}` }, `${s} ${n}`)), ' ',
                 h('a', { href: `#/jobs?campaign=${id}` }, 'jobs table')));
             const list = await get(`/v1/jobs?campaign=${id}&limit=1000&sort=created_at:asc`);
@@ -55,7 +55,7 @@ function jobTable(items) {
         h('tbody', {}, items.map((j) => h('tr', {}, h('td', {}, h('a', { href: `#/job/${j.id}` }, j.id)),
             h('td', {}, h('span.state', { className: `state ${j.state}` }, j.state)), h('td', {}, j.index.series ?? '–'),
             ['n', 'phi', 'gamma_o', 'condition', 'seed'].map((k) => h('td.num', {}, fmt(j.index[k]))),
-            h('td', {}, progressBar(j.state === 'succeeded' ? 1 : j.progress, j.state === 'succeeded'))))));
+            h('td', {}, progressBar(j.state === 'succeeded' ? 1 : j.progress, j.state === 'succeeded', `progress of job ${j.id}`))))));
 }
 
 async function seriesIII(root, jobs) {

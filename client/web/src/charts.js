@@ -23,7 +23,7 @@ export function disposeAll() {
 /// A plot panel: title, chart and its download buttons (PNG, SVG, and CSV of the datasets it
 /// shows, via csv()). Returns {el, chart, set(option)}.
 export function plotPanel(title, { name, csv, height } = {}) {
-    const box = h('div.chart', { style: height ? { height: `${height}px` } : {} });
+    const box = h('div.chart', { role: 'img', 'aria-label': title, style: height ? { height: `${height}px` } : {} });
     const file = name || title.replace(/[^A-Za-z0-9]+/g, '_');
     const panel = { option: null, csv };
     const csvButton = h('button', { onclick: () => panel.csv && panel.csv(), title: 'download the plotted data as CSV', hidden: !csv }, 'CSV');
@@ -40,6 +40,12 @@ export function plotPanel(title, { name, csv, height } = {}) {
     panel.set = (option) => {
         panel.option = option;
         panel.chart.setOption(option, true);
+        // What is drawn, readable without the canvas (tests; and a hint for assistive tools).
+        const names = (option.series || []).map((s) => s.name).filter(Boolean);
+        panel.el.dataset.series = names.join('|');
+        panel.el.dataset.xName = option.xAxis?.name ?? '';
+        panel.el.dataset.yName = option.yAxis?.name ?? '';
+        box.setAttribute('aria-label', `${title}: ${option.yAxis?.name ?? ''} against ${option.xAxis?.name ?? ''}`);
     };
     return panel;
 }
@@ -89,7 +95,7 @@ export function lineOption({ x, y, series, scatter = false }) {
         series: series.map((s) => ({
             type: s.scatter || scatter ? 'scatter' : 'line', name: s.name, data: s.data,
             showSymbol: !!(s.scatter || scatter), symbolSize: s.symbolSize || 4, sampling: 'lttb',
-            lineStyle: { width: 1.5 }, itemStyle: s.color ? { color: s.color } : undefined,
+            lineStyle: { width: 1.5, type: s.dashed ? 'dashed' : 'solid' }, itemStyle: s.color ? { color: s.color } : undefined,
             large: s.data.length > 2000,
         })),
     };

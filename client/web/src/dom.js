@@ -55,9 +55,10 @@ export function saveBlob(blob, name) {
     setTimeout(() => URL.revokeObjectURL(url), 10000);
 }
 
-export function progressBar(fraction, done = false) {
+/// A progress bar; `label` is its accessible name (a screen reader has nothing else to go by).
+export function progressBar(fraction, done = false, label = 'progress') {
     const pct = Math.max(0, Math.min(100, Math.round((fraction || 0) * 100)));
-    const bar = h(`div.bar${done ? '.done' : ''}`, { role: 'progressbar', 'aria-valuenow': pct,
+    const bar = h(`div.bar${done ? '.done' : ''}`, { role: 'progressbar', 'aria-valuenow': pct, 'aria-label': label,
         'aria-valuemin': 0, 'aria-valuemax': 100, title: `${pct}%` },
         h('div', { style: { width: `${pct}%` } }));
     return bar;

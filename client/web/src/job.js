@@ -1,61 +1,99 @@
-// Job page: state (live from the event stream), state history, canonical spec, downloads, and the
-// plots of its payload. Every plot asks the slice endpoints for exactly what it draws.
-import { get, request, followEvents, token } from './api.js';
+// Job page: state and progress (live from the event stream), then the result's physics plots
+// first; the spec, the state history, the dataset table and raw arrays sit behind folds below.
+// Every plot asks the slice endpoints for exactly what it draws.
+import { get, request, followEvents, token, isOutage, backoff, FINAL_STATES as FINAL } from './api.js';
 import { h, clear, fmt, fmtDuration, progressBar, setProgress, saveBlob } from './dom.js';
 import { problemText } from './problem.js';
 import { resultPlots } from './job_plots.js';
 
-const FINAL = ['succeeded', 'failed', 'cancelled'];
+/// The progress line of a job. Assembly generation ("assembly: compaction", …) has no planned
+/// step count or ETA (the server sends 0 for both), and a final job's step counters are the
+/// last throttled sample of the run, not where it ended: both are left out rather than shown as
+/// "step 82000 / 0 · ETA 0 s" or a stale "step 96000 / 108578".
+export function progressText(j) {
+    const parts = [];
+    if (j.state === 'queued') parts.push('waiting for a worker');
+    else if (j.state === 'succeeded') parts.push(`final strain γ = ${fmt(j.strain)}`);
+    else if (FINAL.includes(j.state)) { if (j.strain != null) parts.push(`stopped at γ = ${fmt(j.strain)}`); }
+    else if (j.stage && j.stage.startsWith('assembly')) {
+        parts.push(j.stage);
+        if (j.step) parts.push(`step ${fmt(j.step)}`);
+    } else {
+        if (j.stage) parts.push(j.stage);
+        parts.push(`γ = ${fmt(j.strain)}`);
+        if (j.step) parts.push(j.planned_steps ? `step ${fmt(j.step)} / ${fmt(j.planned_steps)}` : `step ${fmt(j.step)}`);
+        if (j.planned_steps && j.progress > 0) parts.push(`ETA ${fmtDuration(j.eta_s)}`);
+    }
+    if (j.error) parts.push(`error ${j.error.code}: ${j.error.message}`);
+    return parts.join(' · ');
+}
 
 export function jobPage(root, id) {
     const title = h('h1', {}, `Job ${id}`);
-    const summary = h('div.card');
+    const summary = h('div.card', {}, h('p.muted', {}, 'Loading…'));
     const history = h('ol', { 'data-testid': 'history' });
     const spec = h('pre', { 'data-testid': 'spec' }, '…');
-    const plots = h('div');
-    clear(root, title, summary, h('h2', {}, 'State history'), history, h('h2', {}, 'Canonical spec'), spec, plots);
+    const plots = h('div', { 'data-testid': 'results' });
+    clear(root, title, summary, plots,
+        h('details.fold', { 'data-testid': 'spec-fold' }, h('summary', {}, 'Canonical spec'), spec),
+        h('details.fold', {}, h('summary', {}, 'State history'), history));
 
-    const bar = progressBar(0);
+    const bar = progressBar(0, false, `progress of job ${id}`);
     const stateEl = h('span.state');
-    const info = h('span.muted');
-    const msg = h('div.error');
+    const info = h('span', { 'data-testid': 'progress-info' });
+    const owner = h('span.muted');
+    const msg = h('div.error', { 'data-testid': 'job-error' });
     const cancelBtn = h('button', { onclick: cancel }, 'Cancel');
+    const times = h('div.row.muted');
     let job = null;
     let plotted = false;
     let stop = () => {};
+    let left = false;
 
     function show(j) {
         job = j;
         stateEl.textContent = j.state;
         stateEl.className = `state ${j.state}`;
         setProgress(bar, j.state === 'succeeded' ? 1 : j.progress, j.state === 'succeeded');
-        const eta = FINAL.includes(j.state) ? '' : ` · ETA ${fmtDuration(j.eta_s)}`;
-        info.textContent = ` owner ${j.owner} · strain ${fmt(j.strain)} · step ${fmt(j.step)} / ${fmt(j.planned_steps)}${eta}` +
-            (j.error ? ` · error ${j.error.code}: ${j.error.message}` : '');
+        info.textContent = progressText(j);
+        owner.textContent = `owner ${j.owner}`;
         cancelBtn.hidden = FINAL.includes(j.state) || j.state === 'cancelling';
+        clear(times, 'campaign ', j.campaign_id ? h('a', { href: `#/campaign/${j.campaign_id}` }, j.campaign_id) : '–',
+            ` · created ${j.created_at} · started ${j.started_at || '–'} · finished ${j.finished_at || '–'} · attempts ${j.attempts}`);
+        if (j.index?.label) title.textContent = `Job ${id} — ${j.index.label}`;
+        if (j.spec && !plotted) spec.textContent = specText(j.spec);
         if (j.state === 'succeeded' && !plotted) { plotted = true; loadResult(); }
     }
 
-    async function load() {
+    function onEvent(type, d) {
+        if (type === 'state') {
+            history.append(h('li', {}, h('span.state', { className: `state ${d.state}` }, d.state),
+                d.attempt ? ` attempt ${d.attempt}` : '', d.reason ? ` — ${d.reason}` : '',
+                d.error ? ` — ${d.error.code}` : ''));
+            show({ ...job, state: d.state });
+            if (FINAL.includes(d.state)) resync();
+        } else if (type === 'progress') {
+            show({ ...job, progress: d.progress, strain: d.strain, eta_s: d.eta_s, step: d.step,
+                planned_steps: d.planned_steps, stage: d.stage ?? job.stage });
+        }
+    }
+
+    // The job as the server has it now: after a final state, and after an outage (the stream
+    // resumes from Last-Event-ID, but fields like attempts come only with the job).
+    const resync = () => get(`/v1/jobs/${id}`).then(show).catch(() => {});
+
+    async function load(attempt = 0) {
         try {
             const j = await get(`/v1/jobs/${id}`);
-            clear(summary, h('div.row', {}, stateEl, bar, info, cancelBtn),
-                h('div.row', {}, 'campaign ', j.campaign_id ? h('a', { href: `#/campaign/${j.campaign_id}` }, j.campaign_id) : '–',
-                    ` · created ${j.created_at} · started ${j.started_at || '–'} · finished ${j.finished_at || '–'} · attempts ${j.attempts}`), msg);
+            if (left) return;
+            clear(summary, h('div.row', {}, stateEl, bar, info, owner, cancelBtn), times, msg);
             show(j);
-            stop = followEvents(id, (type, d) => {
-                if (type === 'state') {
-                    history.append(h('li', {}, h('span.state', { className: `state ${d.state}` }, d.state),
-                        d.attempt ? ` attempt ${d.attempt}` : '', d.reason ? ` — ${d.reason}` : '',
-                        d.error ? ` — ${d.error.code}` : ''));
-                    show({ ...job, state: d.state });
-                    if (FINAL.includes(d.state)) get(`/v1/jobs/${id}`).then(show).catch(() => {});
-                } else if (type === 'progress') {
-                    show({ ...job, progress: d.progress, strain: d.strain, eta_s: d.eta_s, step: d.step, planned_steps: d.planned_steps });
-                }
-            }, (e) => { msg.textContent = problemText(e); });
-            if (j.state !== 'succeeded') spec.textContent = 'The canonical spec is shown with the result, once the job has succeeded.';
+            stop = followEvents(id, onEvent,
+                (e) => { if (!isOutage(e)) msg.textContent = problemText(e); },
+                () => { msg.textContent = ''; if (job) resync(); });
         } catch (e) {
+            // While the daemon is away the banner says so; try again rather than give up.
+            if (isOutage(e) && !left) { setTimeout(() => load(attempt + 1), backoff(attempt)); return; }
             clear(summary, h('p.error', {}, problemText(e)));
             spec.textContent = '';
         }
@@ -69,8 +107,7 @@ export function jobPage(root, id) {
     async function loadResult() {
         try {
             const res = await get(`/v1/results/${id}`);
-            // An imported assembly's file text can be megabytes: show its start only.
-            spec.textContent = JSON.stringify(res.spec, (k, v) => (typeof v === 'string' && v.length > 300 ? `${v.slice(0, 120)}… (${v.length} characters)` : v), 2);
+            spec.textContent = specText(res.spec);
             const dl = h('button', { onclick: () => downloadPayload(res) }, `Download HDF5 (${(res.payload.size_bytes / 1e6).toFixed(2)} MB)`);
             summary.append(h('div.row', {}, dl, h('span.muted', {}, `SHA-256 ${res.payload.sha256.slice(0, 16)}… · wall ${fmt(res.provenance.wall_time_s)} s · ${res.provenance.steps} steps · ${res.provenance.code_version}`)));
             await resultPlots(plots, id, res);
@@ -90,5 +127,10 @@ export function jobPage(root, id) {
     }
 
     load();
-    return () => stop();
+    return () => { left = true; stop(); };
+}
+
+/// The spec as indented JSON. An imported assembly's file text can be megabytes: its start only.
+function specText(s) {
+    return JSON.stringify(s, (k, v) => (typeof v === 'string' && v.length > 300 ? `${v.slice(0, 120)}… (${v.length} characters)` : v), 2);
 }

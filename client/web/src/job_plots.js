@@ -1,5 +1,7 @@
-// The plots of one result: stress–strain and dilation, profiles at a strain chosen with a slider,
-// the γ–γ′ phase plane, a snapshot's particles, the void-cell map, and the dataset list.
+// The plots of one result, physics first: σ21/p0 and dilation against γ, then the profiles at a
+// strain chosen with a slider (measured beside imposed) and the γ–γ′ phase plane, then a
+// snapshot's particles. Raw void-cell arrays and the dataset table are behind folds, fetched
+// only when opened.
 import { get, dataset, datasetCsv } from './api.js';
 import { h, fmt, saveBlob } from './dom.js';
 import { plotPanel, lineOption, heatOption } from './charts.js';
@@ -7,6 +9,7 @@ import { ParticleView } from './particles.js';
 import { problemText } from './problem.js';
 
 const zip = (xs, ys) => xs.map((x, i) => [x, ys[i]]);
+const IMPOSED = '#c0392b';
 
 /// CSV text of named columns (equal lengths), for the CSV button of a plot.
 export function csvOf(columns) {
@@ -21,66 +24,85 @@ export async function resultPlots(root, id, res) {
     const list = await get(`/v1/results/${id}/data`);
     const ds = new Map(list.datasets.map((d) => [d.path.replace(/^\//, ''), d]));
     const has = (p) => ds.has(p);
-    const grid = h('div.plots');
-    root.append(h('h2', {}, 'Plots'), grid);
     const errors = h('div.error');
-    root.append(errors);
     const guard = (p) => p.catch((e) => errors.append(h('p', {}, problemText(e))));
+    // Sections are placed now, in reading order, whatever order their fetches finish in.
+    const response = h('div.plots');
+    const profiles = h('section');
+    const particles = h('section', {}, h('h2', {}, 'Particles'));
+    root.append(h('h2', {}, 'Stress and dilation'), response, profiles, particles, errors);
 
-    if (has('timeseries/gamma') && has('timeseries/sigma21')) guard(timeseriesPlots(grid, id, ds));
-    if (has('profiles/gamma') && has('profiles/x2')) guard(profilePlots(root, grid, id, ds));
+    if (has('timeseries/gamma') && has('timeseries/sigma21')) guard(timeseriesPlots(response, id, ds));
+    // Series I is free shear: its payload's targets are zeros that nothing imposed.
+    const constrained = res?.spec?.series !== 'I';
+    if (has('profiles/gamma') && has('profiles/x2')) guard(profilePlots(profiles, id, ds, constrained));
     const snaps = [...new Set([...ds.keys()].filter((p) => /^snapshots\/\d{4}\/x$/.test(p)).map((p) => p.split('/')[1]))].sort();
-    root.append(h('h2', {}, 'Particles'));
-    if (snaps.length) guard(particlePanel(root, id, ds, snaps, res.spec));
-    else root.append(h('p.muted', { 'data-testid': 'no-snapshots' }, 'No snapshot recorded (outputs.snapshots is empty in the spec).'));
-    voidPanel(root, id, ds, grid);
-    datasetTable(root, id, list.datasets);
+    if (snaps.length) guard(particlePanel(particles, id, ds, snaps, res));
+    else particles.append(h('p.muted', { 'data-testid': 'no-snapshots' }, 'No snapshot recorded (outputs.snapshots is empty in the spec).'));
+    root.append(voidFold(id, ds), datasetFold(id, list.datasets));
 }
 
 async function timeseriesPlots(grid, id, ds) {
-    const [g, s, v] = await Promise.all([dataset(id, 'timeseries/gamma'), dataset(id, 'timeseries/sigma21'),
-        ds.has('timeseries/volumetric_strain') ? dataset(id, 'timeseries/volumetric_strain') : null]);
-    const ss = plotPanel('σ21/p0 against γ', { name: 'stress_strain',
-        csv: () => saveBlob(csvOf({ gamma: g.data, sigma21: s.data }), 'stress_strain.csv') });
-    grid.append(ss.el);
-    ss.set(lineOption({ x: 'γ', y: `σ21 (${s.units})`, series: [{ name: 'σ21/p0', data: zip(g.data, s.data) }] }));
+    const ss = plotPanel('Shear stress σ21/p0 against γ', { name: 'stress_strain' });
     ss.el.dataset.testid = 'stress-strain';
+    grid.append(ss.el);
+    const dil = ds.has('timeseries/volumetric_strain') ? plotPanel('Dilation against γ', { name: 'dilation' }) : null;
+    if (dil) grid.append(dil.el);
+    const [g, s, v] = await Promise.all([dataset(id, 'timeseries/gamma'), dataset(id, 'timeseries/sigma21'),
+        dil ? dataset(id, 'timeseries/volumetric_strain') : null]);
+    ss.set(lineOption({ x: 'γ', y: 'σ21 (p0)', series: [{ name: 'σ21/p0', data: zip(g.data, s.data) }] }));
+    ss.setCsv(() => saveBlob(csvOf({ gamma: g.data, sigma21: s.data }), 'stress_strain.csv'));
     ss.el.dataset.points = String(g.data.length);
-    if (v) {
-        const dil = plotPanel('Dilation (volumetric strain) against γ', { name: 'dilation',
-            csv: () => saveBlob(csvOf({ gamma: g.data, volumetric_strain: v.data }), 'dilation.csv') });
-        grid.append(dil.el);
-        dil.set(lineOption({ x: 'γ', y: `volumetric strain (${v.units})`, series: [{ name: 'dilation', data: zip(g.data, v.data), color: '#b5651d' }] }));
+    if (dil) {
+        dil.set(lineOption({ x: 'γ', y: 'volumetric strain εv', series: [{ name: 'dilation', data: zip(g.data, v.data), color: '#b5651d' }] }));
+        dil.setCsv(() => saveBlob(csvOf({ gamma: g.data, volumetric_strain: v.data }), 'dilation.csv'));
     }
 }
 
-async function profilePlots(root, grid, id, ds) {
+// The profile panels: what each plots (first dataset present of `measured`), what it is
+// compared with (`imposed`, when the payload has it), and the axis title with symbol and unit.
+const PROFILES = [
+    { key: 'u1', title: 'Displacement u1(x2)', axis: 'u1 (D50)', measured: ['u1'] },
+    { key: 'u1_fluct', title: 'u1 about the affine map', axis: 'u1 − affine (D50)', measured: ['u1_fluct'], imposed: 'u1_fluct_target', needsImposed: true },
+    { key: 'gamma', title: 'Shear strain γ(x2)', axis: 'γ', measured: ['gamma_measured', 'gamma_imposed'], imposed: 'gamma_imposed' },
+    { key: 'sigma21', title: 'Shear stress σ21(x2)', axis: 'σ21 (p0)', measured: ['sigma21_strip', 'sigma21_surface'] },
+];
+
+/// The panels this payload can fill: {key, title, axis, measured: name, imposed: name | null}.
+function profileFields(ds, constrained) {
+    const have = (n) => n && ds.has(`profiles/${n}`);
+    return PROFILES.map((f) => {
+        const measured = f.measured.find(have);
+        const imposed = constrained && have(f.imposed) && f.imposed !== measured ? f.imposed : null;
+        return measured && (imposed || !f.needsImposed) ? { ...f, measured, imposed } : null;
+    }).filter(Boolean);
+}
+
+async function profilePlots(section, id, ds, constrained) {
     const gammas = (await dataset(id, 'profiles/gamma')).data;
     const rows = gammas.length;
     if (!rows) return;
-    const pick = (...names) => names.find((n) => ds.has(`profiles/${n}`));
-    const fields = [
-        ['u1', 'u1(x2)', pick('u1')],
-        ['gamma', 'γ(x2)', pick('gamma_measured', 'gamma_imposed')],
-        ['sigma21', 'σ21(x2)', pick('sigma21_strip', 'sigma21_surface')],
-    ].filter((f) => f[2]);
-    const slider = h('input', { type: 'range', min: 0, max: rows - 1, value: rows - 1, style: { width: '320px' }, 'data-testid': 'strain-slider' });
-    const label = h('span');
-    const bar = h('div.card.row', {}, 'Profiles at output ', slider, label);
-    grid.before(bar);
-    const panels = fields.map(([key, title, name]) => {
-        const p = plotPanel(`${title} — profiles/${name}`, { name: `profile_${key}` });
+    const fields = profileFields(ds, constrained);
+    const slider = h('input', { type: 'range', min: 0, max: rows - 1, value: rows - 1, 'data-testid': 'strain-slider',
+        'aria-label': 'profile output (strain)' });
+    const label = h('output', { 'aria-live': 'polite' });
+    const grid = h('div.plots');
+    section.append(h('h2', {}, 'Profiles'), h('div.card.row', {}, h('label', {}, 'Profiles at output ', slider), label), grid);
+    const panels = fields.map((f) => {
+        const p = plotPanel(f.title, { name: `profile_${f.key}` });
+        p.el.dataset.testid = `profile-${f.key}`;
         grid.append(p.el);
-        return { key, name, p };
+        return { ...f, p };
     });
-    const gp = pick('gamma_measured'), gpp = pick('gamma_p_measured');
-    const phase = gp && gpp ? plotPanel('Phase plane γ–γ′ (every slice; the chosen output highlighted)', { name: 'phase_plane' }) : null;
+    const gp = ds.has('profiles/gamma_measured') && ds.has('profiles/gamma_p_measured');
+    const gpImposed = constrained && ds.has('profiles/gamma_imposed') && ds.has('profiles/gamma_p_imposed');
+    const phase = gp ? plotPanel('Phase plane γ–γ′ (every slice; the chosen output highlighted)', { name: 'phase_plane' }) : null;
     if (phase) grid.append(phase.el);
     // The whole γ and γ′ histories (rows × slices), fetched once if not too large.
     let history = null;
-    const dims = ds.get(`profiles/${gp}`)?.dims || [0, 0];
+    const dims = ds.get('profiles/gamma_measured')?.dims || [0, 0];
     if (phase && dims[0] * (dims[1] || 1) <= 200000) {
-        const [a, b] = await Promise.all([dataset(id, `profiles/${gp}`), dataset(id, `profiles/${gpp}`)]);
+        const [a, b] = await Promise.all([dataset(id, 'profiles/gamma_measured'), dataset(id, 'profiles/gamma_p_measured')]);
         history = a.data.flatMap((row, i) => row.map((v, j) => [v, b.data[i][j]]));
     }
     let pending = 0;
@@ -88,22 +110,26 @@ async function profilePlots(root, grid, id, ds) {
         const mine = ++pending;
         label.textContent = `${k + 1} of ${rows}: γ = ${fmt(gammas[k])}`;
         const rowsQ = `${k}:${k + 1}`;
-        const x2 = (await dataset(id, 'profiles/x2', { rows: rowsQ })).data[0];
-        const vals = await Promise.all(panels.map(({ name }) => dataset(id, `profiles/${name}`, { rows: rowsQ })));
+        const names = [...new Set(['x2', ...panels.flatMap((f) => [f.measured, f.imposed]).filter(Boolean),
+            ...(phase ? ['gamma_measured', 'gamma_p_measured'] : []), ...(phase && gpImposed ? ['gamma_imposed', 'gamma_p_imposed'] : [])])];
+        const got = await Promise.all(names.map((n) => dataset(id, `profiles/${n}`, { rows: rowsQ })));
         if (mine !== pending) return;  // the slider moved on
-        panels.forEach(({ key, name, p }, i) => {
-            const v = vals[i].data[0];
-            p.set({ ...lineOption({ x: `${name} (${vals[i].units})`, y: 'x2 (D50)', series: [{ name, data: zip(v, x2) }] }) });
-            p.setCsv(() => saveBlob(csvOf({ x2, [name]: v }), `profile_${key}_row${k}.csv`));
-        });
+        const row = Object.fromEntries(names.map((n, i) => [n, got[i].data[0]]));
+        const x2 = row.x2;
+        for (const f of panels) {
+            const series = [{ name: f.imposed ? 'measured' : f.measured, data: zip(row[f.measured], x2) }];
+            if (f.imposed) series.push({ name: 'imposed', data: zip(row[f.imposed], x2), color: IMPOSED, dashed: true });
+            f.p.set(lineOption({ x: f.axis, y: 'x2 (D50)', series }));
+            const cols = { x2, [f.measured]: row[f.measured], ...(f.imposed ? { [f.imposed]: row[f.imposed] } : {}) };
+            f.p.setCsv(() => saveBlob(csvOf(cols), `profile_${f.key}_row${k}.csv`));
+        }
         if (phase) {
-            const [a, b] = await Promise.all([dataset(id, `profiles/${gp}`, { rows: rowsQ }), dataset(id, `profiles/${gpp}`, { rows: rowsQ })]);
-            const now = zip(a.data[0], b.data[0]);
             const series = [];
             if (history) series.push({ name: 'all outputs', data: history, scatter: true, symbolSize: 2, color: '#b8c4d0' });
-            series.push({ name: `γ = ${fmt(gammas[k])}`, data: now, scatter: true, symbolSize: 6, color: '#c0392b' });
-            phase.set(lineOption({ x: 'γ', y: `γ′ (${b.units})`, series, scatter: true }));
-            phase.setCsv(() => saveBlob(csvOf({ gamma: a.data[0], gamma_p: b.data[0] }), `phase_plane_row${k}.csv`));
+            series.push({ name: `measured, γ = ${fmt(gammas[k])}`, data: zip(row.gamma_measured, row.gamma_p_measured), scatter: true, symbolSize: 6, color: '#2f6fb0' });
+            if (gpImposed) series.push({ name: 'imposed', data: zip(row.gamma_imposed, row.gamma_p_imposed), scatter: true, symbolSize: 6, color: IMPOSED });
+            phase.set(lineOption({ x: 'γ', y: 'γ′ (1/D50)', series, scatter: true }));
+            phase.setCsv(() => saveBlob(csvOf({ gamma: row.gamma_measured, gamma_p: row.gamma_p_measured }), `phase_plane_row${k}.csv`));
         }
     }
     let t = null;
@@ -111,21 +137,38 @@ async function profilePlots(root, grid, id, ds) {
     await drawRow(rows - 1);
 }
 
-async function particlePanel(root, id, ds, snaps, spec) {
-    const strains = (spec?.outputs?.snapshots || []).slice().sort((a, b) => a - b);
+const COLOURS = [['u1', 'displacement u1'], ['u2', 'displacement u2'], ['rotation', 'rotation'], ['body_force', 'body force b1']];
+
+/// The periodic cell a snapshot's wrapped centres live in: basis (l1, 0), (offset, l2), with
+/// the offset A·l2 reduced into [−l1/2, l1/2] (src/dem/cell.hpp). l1 is the assembly's (fixed
+/// under shear); l2 and A are the time series' at the row nearest the snapshot's strain.
+async function cellAt(id, ds, res, gamma) {
+    const l1 = res.summary?.assembly?.l1;
+    if (!l1 || !ds.has('timeseries/l2') || !ds.has('timeseries/gamma')) return null;
+    const [g, l2s, as] = await Promise.all(['gamma', 'l2', 'A'].map((k) => (ds.has(`timeseries/${k}`) ? dataset(id, `timeseries/${k}`) : null)));
+    let k = 0;
+    g.data.forEach((v, i) => { if (Math.abs(v - gamma) < Math.abs(g.data[k] - gamma)) k = i; });
+    const l2 = l2s.data[k], shift = (as ? as.data[k] : 0) * l2;
+    return { l1, l2, offset: shift - Math.round(shift / l1) * l1 };
+}
+
+async function particlePanel(section, id, ds, snaps, res) {
+    const strains = (res.spec?.outputs?.snapshots || []).slice().sort((a, b) => a - b);
+    // The last snapshot opens: the first is usually the reference (γ = 0), where every
+    // displacement is 0 and every disk the same colour.
     const snapSel = h('select', { 'data-testid': 'snapshot' }, snaps.map((s, i) => h('option', { value: s }, `${s} (γ = ${fmt(strains[i])})`)));
+    snapSel.value = snaps.at(-1);
     const colourSel = h('select', { 'data-testid': 'colour' });
     const time = h('span.muted', { 'data-testid': 'draw-time' });
     const view = new ParticleView();
     const name = () => `snapshot_${snapSel.value}_${colourSel.value}`;
-    const tools = h('div.row', {}, 'snapshot ', snapSel, ' colour ', colourSel,
+    const tools = h('div.row', {}, h('label', {}, 'snapshot ', snapSel), h('label', {}, 'colour ', colourSel),
         h('button', { onclick: () => view.savePng(name()) }, 'PNG'),
         h('button', { onclick: () => view.saveSvg(name()) }, 'SVG'),
         h('button', { onclick: async () => saveBlob(await datasetCsv(id, `snapshots/${snapSel.value}/${colourSel.value}`), `${name()}.csv`) }, 'CSV'), time);
-    root.append(h('div.card', { 'data-testid': 'particle-view' }, tools, view.el, view.legend));
+    section.append(h('div.card', { 'data-testid': 'particle-view' }, tools, view.el, view.colourBar, view.legend));
     const cache = new Map();
-    const fetchCol = (p) => { if (!cache.has(p)) cache.set(p, dataset(id, p).then((d) => d.data)); return cache.get(p); };
-    const COLOURS = [['u1', 'displacement u1'], ['u2', 'displacement u2'], ['rotation', 'rotation'], ['body_force', 'body force']];
+    const fetchCol = (p) => { if (!cache.has(p)) cache.set(p, dataset(id, p)); return cache.get(p); };
     function fillColours() {
         const cur = colourSel.value;
         colourSel.replaceChildren(...COLOURS.filter(([k]) => ds.has(`snapshots/${snapSel.value}/${k}`)).map(([k, l]) => h('option', { value: k }, l)));
@@ -134,7 +177,8 @@ async function particlePanel(root, id, ds, snaps, spec) {
     async function draw() {
         const s = snapSel.value, c = colourSel.value;
         const [x, y, r, v] = await Promise.all(['x', 'y', 'r', c].map((k) => fetchCol(`snapshots/${s}/${k}`)));
-        const ms = view.setData({ x, y, r, values: v, label: COLOURS.find((e) => e[0] === c)[1] });
+        const cell = await cellAt(id, ds, res, strains[snaps.indexOf(s)] ?? 0).catch(() => null);
+        const ms = view.setData({ x: x.data, y: y.data, r: r.data, values: v.data, label: COLOURS.find((e) => e[0] === c)[1], units: v.units, cell });
         time.textContent = `drawn in ${ms.toFixed(0)} ms`;
     }
     snapSel.addEventListener('change', () => { fillColours(); draw(); });
@@ -143,33 +187,37 @@ async function particlePanel(root, id, ds, snaps, spec) {
     await draw();
 }
 
-function voidPanel(root, id, ds, grid) {
+/// Void-cell tables (any dataset whose path has "void"), folded: raw per-cell arrays, 2-D ones
+/// as heat maps and 1-D ones as curves, fetched and drawn the first time the fold opens.
+function voidFold(id, ds) {
     const voids = [...ds.keys()].filter((p) => /void/i.test(p));
-    root.append(h('h2', {}, 'Void cells'));
-    if (!voids.length) {
-        root.append(h('p.muted', { 'data-testid': 'void-cells' }, 'Void cells are not recorded in this payload.'));
-        return;
-    }
-    // Whatever void-cell tables the payload holds: 2-D ones as heat maps, 1-D ones as curves.
-    for (const p of voids) {
-        const panel = plotPanel(`Void cells — ${p}`, { name: p.replace(/\//g, '_'), csv: async () => saveBlob(await datasetCsv(id, p), `${p.replace(/\//g, '_')}.csv`) });
-        grid.append(panel.el);
-        dataset(id, p).then((d) => {
-            if (Array.isArray(d.data[0])) {
-                const cells = d.data.flatMap((row, i) => row.map((v, j) => [j, i, v]));
-                panel.set(heatOption({ x: 'column', y: 'row', xs: d.data[0].map((_, j) => j), ys: d.data.map((_, i) => i), cells, label: d.units }));
-            } else {
-                panel.set(lineOption({ x: 'row', y: d.units, series: [{ name: p, data: d.data.map((v, i) => [i, v]) }] }));
-            }
-        });
-    }
+    if (!voids.length) return h('p.muted', { 'data-testid': 'void-cells' }, 'Void cells are not recorded in this payload.');
+    const grid = h('div.plots');
+    const fold = h('details.fold', { 'data-testid': 'void-fold' }, h('summary', {}, `Void cells (${voids.length} raw arrays)`), grid);
+    fold.addEventListener('toggle', () => { if (fold.open && !grid.childElementCount) voids.forEach((p) => voidPanel(grid, id, p)); });
+    return fold;
 }
 
-function datasetTable(root, id, list) {
+function voidPanel(grid, id, p) {
+    const file = p.replace(/\//g, '_');
+    const panel = plotPanel(`Void cells — ${p}`, { name: file, csv: async () => saveBlob(await datasetCsv(id, p), `${file}.csv`) });
+    grid.append(panel.el);
+    dataset(id, p).then((d) => {
+        if (Array.isArray(d.data[0])) {
+            const cells = d.data.flatMap((row, i) => row.map((v, j) => [j, i, v]));
+            panel.set(heatOption({ x: 'column', y: 'row', xs: d.data[0].map((_, j) => j), ys: d.data.map((_, i) => i), cells, label: d.units }));
+        } else {
+            panel.set(lineOption({ x: 'row', y: d.units, series: [{ name: p, data: d.data.map((v, i) => [i, v]) }] }));
+        }
+    }).catch((e) => panel.el.append(h('p.error', {}, problemText(e))));
+}
+
+function datasetFold(id, list) {
     const rows = list.map((d) => h('tr', {},
         h('td', {}, d.path), h('td', {}, d.dims.join(' × ')), h('td', {}, d.dtype), h('td', {}, d.units),
         h('td.muted', {}, d.description),
-        h('td', {}, d.dims.length <= 2 ? h('button', { onclick: async () => saveBlob(await datasetCsv(id, d.path.replace(/^\//, '')), `${d.path.replace(/^\//, '').replace(/\//g, '_')}.csv`) }, 'CSV') : '')));
-    root.append(h('h2', {}, 'Datasets'), h('table', { 'data-testid': 'datasets' },
-        h('thead', {}, h('tr', {}, ['path', 'dims', 'dtype', 'units', 'description', ''].map((t) => h('th', {}, t)))), h('tbody', {}, rows)));
+        h('td', {}, d.dims.length <= 2 ? h('button', { 'aria-label': `CSV of ${d.path}`, onclick: async () => saveBlob(await datasetCsv(id, d.path.replace(/^\//, '')), `${d.path.replace(/^\//, '').replace(/\//g, '_')}.csv`) }, 'CSV') : '')));
+    return h('details.fold', { 'data-testid': 'datasets-fold' }, h('summary', {}, `Datasets (${list.length})`),
+        h('div.table-wrap', {}, h('table', { 'data-testid': 'datasets' },
+            h('thead', {}, h('tr', {}, ['path', 'dims', 'dtype', 'units', 'description', 'download'].map((t) => h('th', {}, t)))), h('tbody', {}, rows))));
 }

@@ -1,16 +1,18 @@
 // Jobs page: the catalog as a table with the server's filters, live progress bars and ETA from
 // each active job's event stream, and cancel (the server decides who may; its 401/403 is shown).
-import { get, request, query, followEvents } from './api.js';
+// While the daemon is away the table keeps its last rows (main.js shows the banner) and the
+// refresh backs off.
+import { get, request, query, followEvents, isOutage, backoff, FINAL_STATES as FINAL } from './api.js';
 import { h, clear, fmt, fmtDuration, progressBar, setProgress } from './dom.js';
 import { problemText } from './problem.js';
 
 const FILTERS = [
     ['state', 'select', ['', 'queued', 'running', 'succeeded', 'failed', 'cancelling', 'cancelled']],
-    ['owner', 'text'], ['series', 'select', ['', 'I', 'II', 'III', 'IV']], ['n', 'number'],
+    ['label', 'text'], ['owner', 'text'], ['series', 'select', ['', 'I', 'II', 'III', 'IV']], ['n', 'number'],
     ['phi', 'number'], ['gamma_o', 'number'], ['campaign', 'text'],
 ];
-const FINAL = ['succeeded', 'failed', 'cancelled'];
 const MAX_STREAMS = 4;  // HTTP/1.1 browsers allow ~6 connections per host; keep some for fetches
+const REFRESH_MS = 3000;
 
 export function jobsPage(root, params) {
     const inputs = {};
@@ -18,7 +20,7 @@ export function jobsPage(root, params) {
         FILTERS.map(([name, type, opts]) => {
             const input = type === 'select'
                 ? h('select', { name }, opts.map((o) => h('option', { value: o }, o || 'any')))
-                : h('input', { name, type, step: 'any', size: 10 });
+                : h('input', { name, type, step: 'any', size: 10, id: `filter-${name}` });
             input.value = params.get(name) || '';
             inputs[name] = input;
             return h('label', {}, name, input);
@@ -27,9 +29,10 @@ export function jobsPage(root, params) {
     const status = h('p.muted');
     const tbody = h('tbody');
     const table = h('table', { 'data-testid': 'jobs' },
-        h('thead', {}, h('tr', {}, ['job', 'owner', 'state', 'series', 'n', 'phi', 'γo', 'campaign',
-            'progress', 'strain', 'ETA', 'created', ''].map((t) => h('th', {}, t)))), tbody);
-    clear(root, h('h1', {}, 'Jobs'), filterBar, status, table);
+        h('thead', {}, h('tr', {}, ['job', 'label', 'owner', 'state', 'series', 'n', 'phi', 'γo', 'campaign',
+            'progress', 'strain γ', 'ETA', 'created', 'action'].map((t) => h('th', {}, t)))), tbody);
+    // The table scrolls inside its box on a narrow screen, not the whole page.
+    clear(root, h('h1', {}, 'Jobs'), filterBar, status, h('div.table-wrap', {}, table));
 
     const rows = new Map();     // id -> {tr, bar, strain, eta, state, cancel, msg}
     const streams = new Map();  // id -> stop()
@@ -41,20 +44,28 @@ export function jobsPage(root, params) {
         location.hash = `#/jobs${query(q)}`;
     }
 
+    let failures = 0;
+    let left = false;
     async function refresh() {
         const q = { limit: 100 };
         for (const [k, el] of Object.entries(inputs)) if (el.value !== '') q[k] = el.value;
         try {
             const list = await get(`/v1/jobs${query(q)}`);
+            failures = 0;
             status.textContent = `${list.count} job(s)${list.next_cursor ? ' (first 100)' : ''}`;
             status.className = 'muted';
             render(list.items);
         } catch (e) {
-            status.textContent = problemText(e);
-            status.className = 'error';
-            tbody.replaceChildren();
-            rows.clear();
+            if (isOutage(e)) {
+                failures += 1;  // keep the rows: the banner says they are the last known
+            } else {
+                status.textContent = problemText(e);
+                status.className = 'error';
+                tbody.replaceChildren();
+                rows.clear();
+            }
         }
+        if (!left) timer = setTimeout(refresh, failures ? backoff(failures) : REFRESH_MS);
     }
 
     function render(items) {
@@ -74,7 +85,11 @@ export function jobsPage(root, params) {
             streams.set(job.id, followEvents(job.id, (type, d) => {
                 if (type === 'progress') update(row, { ...row.job, progress: d.progress, strain: d.strain, eta_s: d.eta_s });
                 if (type === 'state') update(row, { ...row.job, state: d.state, progress: d.state === 'succeeded' ? 1 : row.job.progress });
-                if (type === 'state' && FINAL.includes(d.state)) streams.delete(job.id);
+                // The job as it ended: its final strain (the server sets it on success).
+                if (type === 'state' && FINAL.includes(d.state)) {
+                    streams.delete(job.id);
+                    get(`/v1/jobs/${job.id}`).then((j) => update(row, j)).catch(() => {});
+                }
             }));
         }
     }
@@ -82,14 +97,15 @@ export function jobsPage(root, params) {
     function makeRow(job) {
         const r = { job };
         r.state = h('span.state');
-        r.bar = progressBar(0);
-        r.strain = h('td.num');
+        r.bar = progressBar(0, false, `progress of job ${job.id}`);
+        r.strain = h('td.num', { 'data-col': 'strain' });
         r.eta = h('td.num');
         r.msg = h('div.error');
-        r.cancel = h('button', { onclick: () => cancel(r) }, 'Cancel');
+        r.cancel = h('button', { onclick: () => cancel(r), 'aria-label': `Cancel job ${job.id}` }, 'Cancel');
         const ix = job.index || {};
         r.tr = h('tr', { 'data-job': job.id },
             h('td', {}, h('a', { href: `#/job/${job.id}` }, job.id)),
+            h('td.label', { title: ix.label || '', 'data-col': 'label' }, ix.label || '–'),
             h('td', {}, job.owner), h('td', {}, r.state), h('td', {}, ix.series ?? '–'),
             h('td.num', {}, fmt(ix.n)), h('td.num', {}, fmt(ix.phi)), h('td.num', {}, fmt(ix.gamma_o)),
             h('td', {}, job.campaign_id ? h('a', { href: `#/campaign/${job.campaign_id}` }, job.campaign_id) : '–'),
@@ -119,6 +135,5 @@ export function jobsPage(root, params) {
     }
 
     refresh();
-    timer = setInterval(refresh, 3000);
-    return () => { clearInterval(timer); streams.forEach((s) => s()); };
+    return () => { left = true; clearTimeout(timer); streams.forEach((s) => s()); };
 }

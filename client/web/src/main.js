@@ -1,7 +1,7 @@
 // The dashboard's entry: a hash router over the pages, and the sign-in (a user's bearer token,
 // kept for this browser tab only).
 import { clear, h } from './dom.js';
-import { token, setToken, whoami } from './api.js';
+import { token, setToken, whoami, onConnection, request, backoff } from './api.js';
 import { disposeAll } from './charts.js';
 import { problemText } from './problem.js';
 import { jobsPage } from './jobs.js';
@@ -45,6 +45,24 @@ function routeTo() {
     else leave = jobsPage(root, params);
 }
 
+// The outage banner: shown while the daemon does not answer. Pages retry on their own; this
+// also polls /v1/health so that the banner goes even on a page that sends nothing by itself.
+function watchConnection() {
+    const banner = document.getElementById('conn');
+    let polling = false;
+    onConnection(async (up) => {
+        banner.hidden = up;
+        if (up || polling) return;
+        polling = true;
+        for (let i = 0; polling; ++i) {
+            await new Promise((r) => setTimeout(r, backoff(i)));
+            try { await request('GET', '/v1/health'); polling = false; } catch { /* still away */ }
+        }
+    });
+    onConnection((up) => { if (up) polling = false; });
+}
+
 window.addEventListener('hashchange', routeTo);
+watchConnection();
 showWho();
 routeTo();

@@ -23,19 +23,36 @@ function range(values) {
     return m > 0 ? m : 1;
 }
 
+/// The colour bar under the view: the same stops as the disks, ticks at ∓max and 0, and the
+/// quantity with its unit as the caption.
+function colourBar() {
+    const ramp = h('div.ramp', { style: { background: `linear-gradient(to right, ${STOPS.map((c) => `rgb(${c})`).join(', ')})` } });
+    const lo = h('span'), hi = h('span'), caption = h('div.caption');
+    const el = h('div.colour-bar', { 'data-testid': 'colour-bar' }, ramp, h('div.ticks', {}, lo, h('span', {}, '0'), hi), caption);
+    return { el, set(max, label, units) {
+        lo.textContent = `−${max.toPrecision(3)}`;
+        hi.textContent = `+${max.toPrecision(3)}`;
+        caption.textContent = units && units !== '1' ? `${label} (${units})` : label;
+    } };
+}
+
 export class ParticleView {
     constructor() {
-        this.canvas = h('canvas', { 'data-testid': 'particles' });
+        this.canvas = h('canvas', { 'data-testid': 'particles', role: 'img', 'aria-label': 'particles of the snapshot' });
         this.legend = h('div.legend');
+        this.bar = colourBar();
+        this.colourBar = this.bar.el;
         this.el = h('div.particles', {}, this.canvas);
         this.view = null;   // {cx, cy, scale}: data centre and pixels per D50
         this.drawMs = 0;
         this.installHandlers();
     }
 
-    /// x, y, r: arrays (D50); values: the colouring quantity (same length) and its label.
-    setData({ x, y, r, values, label }) {
+    /// x, y, r: arrays (D50); values: the colouring quantity (same length), its label and
+    /// units; cell: {l1, l2, offset} of the periodic cell (D50) to outline, or null.
+    setData({ x, y, r, values, label, units = '', cell = null }) {
         this.x = x; this.y = y; this.r = r;
+        this.cell = cell;
         this.values = values;
         this.label = label;
         this.max = range(values);
@@ -46,7 +63,9 @@ export class ParticleView {
         }
         this.bounds = { x0, x1, y0, y1 };
         if (!this.view) this.fit();
-        this.legend.textContent = `${x.length} disks · colour: ${label} (blue −${this.max.toPrecision(3)} … red +${this.max.toPrecision(3)}) · wheel: zoom, drag: pan, double-click: fit`;
+        this.bar.set(this.max, label, units);
+        this.canvas.setAttribute('aria-label', `${x.length} disks coloured by ${label}`);
+        this.legend.textContent = `${x.length} disks · colour: ${label}, range ±${this.max.toPrecision(3)} (99th percentile of |value|)${cell ? ' · dashed: the periodic cell' : ''} · wheel: zoom, drag: pan, double-click: fit`;
         return this.draw();
     }
 
@@ -92,11 +111,26 @@ export class ParticleView {
             g.lineWidth = 0.5;
             for (const p of bins) g.stroke(p);
         }
+        if (this.cell) this.outlineCell(g, sx, sy);
         this.drawMs = performance.now() - t0;
         c.dataset.drawMs = this.drawMs.toFixed(1);
         c.dataset.disks = String(x.length);
         c.dataset.draws = String(Number(c.dataset.draws || 0) + 1);  // lets tests and benches wait for a draw
         return this.drawMs;
+    }
+
+    /// The cell as a dashed parallelogram: corners (0,0), (l1,0), (l1+offset,l2), (offset,l2).
+    outlineCell(g, sx, sy) {
+        const { l1, l2, offset } = this.cell;
+        g.save();
+        g.strokeStyle = '#1d2733';
+        g.lineWidth = 1.2;
+        g.setLineDash([6, 4]);
+        g.beginPath();
+        g.moveTo(sx(0), sy(0)); g.lineTo(sx(l1), sy(0)); g.lineTo(sx(l1 + offset), sy(l2)); g.lineTo(sx(offset), sy(l2));
+        g.closePath();
+        g.stroke();
+        g.restore();
     }
 
     installHandlers() {

@@ -15,6 +15,9 @@ export function unitOf(desc = '') {
     return '';
 }
 
+/// An element id from a JSON pointer: "/loading/gamma_max" -> "f-loading-gamma_max".
+const idOf = (ptr) => `f${ptr.replace(/[^A-Za-z0-9_]/g, '-')}`;
+
 function rangeOf(s) {
     const lo = s.exclusiveMinimum ?? s.minimum, hi = s.exclusiveMaximum ?? s.maximum;
     if (lo === undefined && hi === undefined) return '';
@@ -60,20 +63,23 @@ export class SchemaForm {
     choice(key, s, ptr) {
         const names = s.oneOf.map((b) => b.required[0]);
         const dflt = s.default ? Object.keys(s.default)[0] : '';
-        const sel = h('select', { name: `${ptr}:choice` }, h('option', { value: '' }, dflt ? `default (${dflt})` : '—'),
+        const sel = h('select', { name: `${ptr}:choice`, id: idOf(`${ptr}:choice`) }, h('option', { value: '' }, dflt ? `default (${dflt})` : '—'),
             names.map((n) => h('option', { value: n }, n)));
         const bodies = s.oneOf.map((b, i) => {
             const sub = b.properties[names[i]];
             const inner = sub.type === 'object' && sub.properties
                 ? this.objectChildren(sub, `${ptr}/${names[i]}`)
                 : [this.leaf(names[i], sub, `${ptr}/${names[i]}`, true)];
-            return h('div', { hidden: true, 'data-branch': names[i] }, ...inner);
+            const body = h('div', { hidden: true, 'data-branch': names[i] }, ...inner);
+            body.required = sub.required || [];  // what the chosen branch cannot do without
+            return body;
         });
         sel.addEventListener('change', () => bodies.forEach((b) => { b.hidden = b.dataset.branch !== sel.value; }));
         const fs = h('fieldset', { 'data-pointer': ptr }, h('legend', {}, key), h('div.muted', {}, s.description || ''),
-            h('div.field-error.group-error'), h('label', {}, 'choose: ', sel), ...bodies);
+            h('div.field-error.group-error', { 'data-error-for': ptr }), h('label', { for: sel.id }, `${key}: choose one `), sel, ...bodies);
         fs.xs = s;
         fs.choice = sel;
+        fs.bodies = bodies;
         this.groups.set(ptr, fs);
         return fs;
     }
@@ -90,11 +96,12 @@ export class SchemaForm {
             input = h('input', { type: 'text', placeholder: ph, size: 18, inputMode: s.type === 'string' ? 'text' : 'decimal' });
         }
         input.name = ptr;
+        input.id = idOf(ptr);
         const unit = unitOf(s.description);
         const range = rangeOf(s);
         const err = h('div.field-error', { 'data-error-for': ptr });
         const wrap = h('div.field', { 'data-pointer': ptr },
-            h('label', {}, key, required ? ' *' : ''), h('div', {}, input, err),
+            h('label', { for: input.id }, key, required ? ' *' : ''), h('div', {}, input, err),
             h('div', {}, h('span.unit', {}, [unit, range, s.type === 'array' ? 'comma-separated list' : ''].filter(Boolean).join(' · ')),
                 h('div.help', {}, s.description || '')));
         wrap.xs = s;
@@ -156,6 +163,23 @@ export class SchemaForm {
             }
         }
         this.applyVisibility();
+    }
+
+    /// Problems the form can tell before sending: a chosen branch of an "exactly one of" whose
+    /// required fields are empty. Left empty, the branch would be dropped from the request and
+    /// the server would quietly use its default instead of what was chosen (an empty "import"
+    /// generated the default packing). [{pointer, detail}]
+    checkChoices() {
+        const out = [];
+        for (const [ptr, fs] of this.groups) {
+            if (!fs.choice || !fs.choice.value || fs.closest('[hidden]')) continue;
+            const branch = fs.choice.value;
+            const body = fs.bodies.find((b) => b.dataset.branch === branch);
+            const missing = body.required.filter((k) => this.fields.get(`${ptr}/${branch}/${k}`)?.read() === undefined);
+            for (const k of missing) out.push({ pointer: `${ptr}/${branch}/${k}`, detail: `${branch} needs ${k}` });
+            if (missing.length) out.push({ pointer: ptr, detail: `"${branch}" is chosen but ${missing.join(' and ')} ${missing.length > 1 ? 'are' : 'is'} empty: fill ${missing.length > 1 ? 'them' : 'it'}, or choose another ${ptr.split('/').pop()}.` });
+        }
+        return out;
     }
 
     clearErrors() {

@@ -25,6 +25,14 @@ export function submitPage(root) {
         e.preventDefault();
         form.clearErrors();
         clear(out);
+        // Refused here, not sent: the server would fill the empty branch with its default.
+        const local = form.checkChoices();
+        if (local.length) {
+            form.showErrors(local);
+            clear(out, h('p.error', { role: 'alert' }, `Not submitted: ${local.at(-1).detail}`));
+            el.querySelector(`[data-pointer="${local.at(-1).pointer}"]`)?.scrollIntoView({ block: 'center' });
+            return;
+        }
         send.disabled = true;
         try {
             const r = await request('POST', `/v1/jobs${force.checked ? '?force=true' : ''}`, { body: form.value() });

@@ -1,0 +1,252 @@
+// Browser tests of the dashboard's layout and behaviour (issue 28): results first, profiles
+// beside their imposed targets, the particle view's first frame, live runs, outages, the form's
+// empty-branch refusal, the jobs list, phones (390 × 844) and accessibility (axe-core).
+// Usage: node ux_test.mjs DEMLABD OUT_DIR   (ctest -L dashboard runs it)
+// Screenshots go to OUT_DIR/screenshots/ux/ ({jobs,job,submit}_{1280,390}.png among them).
+import { mkdirSync, readFileSync, rmSync } from 'node:fs';
+import { join } from 'node:path';
+import { createRequire } from 'node:module';
+import assert from 'node:assert/strict';
+import { startDaemon, launchChromium } from './daemon.mjs';
+
+const [demlabd, outDir] = process.argv.slice(2);
+const shots = join(outDir || '.', 'screenshots', 'ux');
+rmSync(shots, { recursive: true, force: true });
+mkdirSync(shots, { recursive: true });
+const t0 = Date.now();
+const log = (m) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s] ${m}`);
+const axeSource = readFileSync(createRequire(new URL('../../client/web/package.json', import.meta.url)).resolve('axe-core/axe.min.js'), 'utf8');
+const DESKTOP = { width: 1280, height: 800 }, PHONE = { width: 390, height: 844 };
+
+// The cached 200-disk assembly of data/assemblies (seed 3): these jobs start shearing at once.
+// Series II by default: a constrained run has imposed profiles to draw beside the measured ones
+// (Series I's targets are zeros nothing imposed, and the page leaves them out).
+const spec = ({ label, gamma_max = 0.002, outputs = {}, particles = 200, seed = 3, series = 'II' }) => ({
+    schema_version: 1, series, seed, label, assembly: { generate: { particles } },
+    loading: { gamma_max }, outputs: { profile_interval: gamma_max / 4, timeseries_interval: gamma_max / 10, slices: 8, ...outputs },
+});
+
+const daemon = await startDaemon(demlabd, ['--workers', '2'], { assemblies: new URL('./data/assemblies', import.meta.url).pathname });
+const browser = await launchChromium();
+let failed = false;
+const pageErrors = [];
+try {
+    const api = async (method, path, body) => {
+        const res = await fetch(daemon.base + path, { method, body: body && JSON.stringify(body), headers: { 'Content-Type': 'application/json' } });
+        return { status: res.status, body: await res.json().catch(() => null) };
+    };
+    const waitState = async (id, states, ms = 60000) => {
+        for (const end = Date.now() + ms; Date.now() < end; await new Promise((r) => setTimeout(r, 200))) {
+            const j = (await api('GET', `/v1/jobs/${id}`)).body;
+            if (states.includes(j.state)) return j;
+        }
+        throw new Error(`job ${id} not ${states} in ${ms} ms`);
+    };
+    const newPage = async (viewport = DESKTOP) => {
+        const p = await browser.ctx.newPage();
+        await p.setViewportSize(viewport);
+        p.on('pageerror', (e) => pageErrors.push(String(e)));
+        return p;
+    };
+    /// axe-core's violations on the page as it is (injected by evaluate: the page's CSP allows
+    /// no inline script tag, and DevTools evaluation is not subject to it).
+    const axe = async (p, what) => {
+        await p.evaluate(axeSource);
+        const r = await p.evaluate(() => window.axe.run(document, { resultTypes: ['violations'] }));
+        const v = r.violations.map((x) => `${x.id} (${x.impact}): ${x.help} — ${x.nodes.slice(0, 3).map((n) => n.target.join(' ')).join(', ')}`);
+        assert.deepEqual(v, [], `axe violations on ${what}`);
+    };
+    const noSideScroll = async (p, what) => {
+        const [sw, iw] = await p.evaluate(() => [document.scrollingElement.scrollWidth, window.innerWidth]);
+        assert.ok(sw <= iw, `${what}: scrollWidth ${sw} > innerWidth ${iw} (the page scrolls sideways)`);
+    };
+
+    // A finished job with everything the job page can show: void cells (16 raw arrays) and two
+    // snapshots, the first the reference at γ = 0.
+    const full = await api('POST', '/v1/jobs', spec({ label: 'ux results first', outputs: { snapshots: [0, 0.002], void_cells: true } }));
+    assert.equal(full.status, 202, JSON.stringify(full.body));
+    const done = await waitState(full.body.id, ['succeeded']);
+    const jobUrl = `${daemon.base}/#/job/${done.id}`;
+
+    // --- 1. Results first: the σ21–γ plot starts within the first 1280 × 800 screen. ---
+    const page = await newPage(DESKTOP);
+    await page.goto(jobUrl);
+    const ss = await page.waitForSelector('[data-testid=stress-strain][data-points]', { timeout: 20000 });
+    await page.waitForSelector('canvas[data-testid=particles][data-draws]', { timeout: 20000 });
+    const top = await ss.evaluate((el) => el.getBoundingClientRect().top);
+    assert.ok(top < DESKTOP.height, `σ21–γ plot's top at ${top} px, below the first screen (${DESKTOP.height} px)`);
+    const order = await page.evaluate(() => [...document.querySelectorAll('[data-plot]')].map((e) => e.dataset.plot).slice(0, 2));
+    assert.deepEqual(order, ['stress_strain', 'dilation'], 'the physics comes first');
+    for (const fold of ['spec-fold', 'void-fold', 'datasets-fold']) {
+        assert.equal(await page.$eval(`[data-testid=${fold}]`, (d) => d.tagName === 'DETAILS' && !d.open), true, `${fold} is a closed fold`);
+    }
+    assert.equal(await page.locator('[data-testid=void-fold] .plot').count(), 0, 'void arrays are not fetched before the fold opens');
+    await page.click('[data-testid=void-fold] > summary');
+    await page.waitForFunction(() => document.querySelectorAll('[data-testid=void-fold] .plot[data-series]').length >= 10);
+    await page.click('[data-testid=void-fold] > summary');
+    log(`results first: σ21–γ top at ${top.toFixed(0)} px; spec, void cells and datasets folded`);
+
+    // --- 2. Profiles: imposed beside measured; axes with symbols and units. ---
+    const listing = (await api('GET', `/v1/results/${done.id}/data`)).body.datasets.map((d) => d.path);
+    assert.ok(listing.includes('/profiles/gamma_imposed'), 'the payload has an imposed profile');
+    const gp = await page.waitForSelector('[data-testid=profile-gamma][data-series]');
+    assert.equal(await gp.getAttribute('data-series'), 'measured|imposed');
+    assert.equal(await gp.getAttribute('data-x-name'), 'γ');
+    assert.equal(await gp.getAttribute('data-y-name'), 'x2 (D50)');
+    if (listing.includes('/profiles/u1_fluct_target')) {
+        assert.equal(await page.getAttribute('[data-testid=profile-u1_fluct]', 'data-series'), 'measured|imposed');
+    }
+    assert.equal(await page.getAttribute('[data-testid=profile-sigma21]', 'data-x-name'), 'σ21 (p0)');
+    assert.equal(await page.getAttribute('[data-testid=stress-strain]', 'data-y-name'), 'σ21 (p0)');
+    await page.waitForSelector('[data-plot=phase_plane][data-series]');
+    assert.equal(await page.getAttribute('[data-plot=phase_plane]', 'data-y-name'), 'γ′ (1/D50)');
+    log('profiles: measured and imposed, axes γ, x2 (D50), σ21 (p0), γ′ (1/D50)');
+
+    // --- 3. Particle view: opens on the last snapshot; its first frame has several colours. ---
+    assert.equal(await page.$eval('[data-testid=snapshot]', (s) => s.value), '0001', 'the last snapshot opens');
+    const colours = await page.$eval('canvas[data-testid=particles]', (c) => {
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        const count = new Map();
+        for (let i = 0; i < d.length; i += 4) {
+            const [r, g, b] = [d[i], d[i + 1], d[i + 2]];
+            if (Math.max(r, g, b) - Math.min(r, g, b) < 30) continue;  // white, greys, outlines
+            const k = (r << 16) | (g << 8) | b;
+            count.set(k, (count.get(k) || 0) + 1);
+        }
+        return [...count.values()].filter((n) => n >= 50).length;
+    });
+    assert.ok(colours > 1, `the first frame has ${colours} disk colour(s): uniform`);
+    const bar = await page.textContent('[data-testid=colour-bar]');
+    assert.match(bar, /D50/, 'the colour bar gives the unit');
+    assert.match(await page.textContent('[data-testid=particle-view] .legend'), /periodic cell/);
+    log(`particle view: last snapshot, ${colours} disk colours, colour bar "${bar}"`);
+
+    // --- 4a. A finished job shows no stale step counters. ---
+    const info = await page.textContent('[data-testid=progress-info]');
+    assert.match(info, /final strain γ = 0\.00200/);
+    assert.doesNotMatch(info, /step|ETA/, `finished: "${info}"`);
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.screenshot({ path: join(shots, 'job_1280.png') });
+    await page.screenshot({ path: join(shots, 'job_1280_full.png'), fullPage: true });
+
+    // --- 7. Jobs list: label column, label filter, final strain. ---
+    await page.goto(`${daemon.base}/#/jobs?label=${encodeURIComponent('ux results first')}`);
+    const row = await page.waitForSelector(`tr[data-job="${done.id}"]`);
+    assert.equal(await row.$eval('[data-col=label]', (td) => td.textContent), 'ux results first');
+    assert.equal(Number(await row.$eval('[data-col=strain]', (td) => td.textContent)).toPrecision(4), done.strain.toPrecision(4));
+    assert.ok(done.strain > 0.0019, `final strain ${done.strain}`);
+    assert.equal(await page.locator('tbody tr').count(), 1, 'filtered by label');
+    await page.goto(`${daemon.base}/#/jobs`);
+    await page.waitForSelector(`tr[data-job="${done.id}"]`);
+    await page.screenshot({ path: join(shots, 'jobs_1280.png') });
+    log('jobs list: label column and filter, final strain');
+
+    // --- 6. The form refuses a chosen but empty assembly branch, and sends nothing. ---
+    const posts = [];
+    page.on('request', (r) => { if (r.method() === 'POST') posts.push(r.url()); });
+    await page.goto(`${daemon.base}/#/submit`);
+    await page.screenshot({ path: join(shots, 'submit_1280.png') });
+    await page.selectOption('select[name="/assembly:choice"]', 'import');
+    await page.click('button[type=submit]');
+    const groupErr = await page.waitForSelector('[data-error-for="/assembly"]:not(:empty)');
+    assert.match(await groupErr.textContent(), /import.*empty/);
+    assert.match(await page.textContent('[data-testid=submit-result]'), /Not submitted/);
+    assert.notEqual(await page.textContent('[data-error-for="/assembly/import/content"]'), '');
+    await page.waitForTimeout(300);
+    assert.deepEqual(posts, [], 'nothing was submitted');
+    log(`form: empty import refused ("${await groupErr.textContent()}")`);
+
+    // --- 9. Accessibility: every form control has a label; axe finds nothing (both sizes). ---
+    await page.goto(`${daemon.base}/#/submit`);
+    await page.waitForSelector('select[name="/series"]');
+    const unnamed = await page.$$eval('main input, main select, main textarea', (els) => els
+        .filter((e) => !e.labels?.length && !e.getAttribute('aria-label')).map((e) => e.name || e.outerHTML.slice(0, 60)));
+    assert.deepEqual(unnamed, [], 'form controls without a label');
+    for (const [vp, name] of [[DESKTOP, '1280'], [PHONE, '390']]) {
+        await page.setViewportSize(vp);
+        for (const [what, url, ready] of [['jobs', '#/jobs', `tr[data-job="${done.id}"]`], ['submit', '#/submit', 'select[name="/series"]'],
+            ['job', `#/job/${done.id}`, 'canvas[data-testid=particles][data-draws]']]) {
+            await page.goto(`${daemon.base}/${url}`);
+            await page.waitForSelector(ready, { timeout: 20000 });
+            await page.waitForTimeout(300);
+            await axe(page, `${what} at ${name} px`);
+        }
+    }
+    log('accessibility: labels, axe-core clean at 1280 and 390 px');
+
+    // --- 8. Phone: no page scrolls sideways at 390 × 844. ---
+    const phone = await newPage(PHONE);
+    for (const [what, url, ready] of [['jobs', '#/jobs', `tr[data-job="${done.id}"]`], ['job', `#/job/${done.id}`, 'canvas[data-testid=particles][data-draws]'],
+        ['submit', '#/submit', 'select[name="/series"]']]) {
+        await phone.goto(`${daemon.base}/${url}`);
+        await phone.waitForSelector(ready, { timeout: 20000 });
+        await phone.waitForTimeout(300);
+        await noSideScroll(phone, `${what} at 390 px`);
+        await phone.screenshot({ path: join(shots, `${what}_390.png`) });
+    }
+    log('phone: no horizontal scroll on jobs, job and submit');
+
+    // --- 4b. A running job: spec at once; assembly stage without "/ 0" or "ETA 0 s". ---
+    // 3000 disks of a seed with no cached assembly: it compacts for many seconds (cancelled).
+    const gen = await api('POST', '/v1/jobs', spec({ label: 'ux assembly stage', particles: 3000, seed: 11 }));
+    assert.equal(gen.status, 202);
+    await page.setViewportSize(DESKTOP);
+    await page.goto(`${daemon.base}/#/job/${gen.body.id}`);
+    // In its (closed) fold, so attached rather than visible; there before any result.
+    await page.waitForSelector('[data-testid=spec]:has-text("\\"particles\\": 3000")', { state: 'attached', timeout: 5000 });
+    const stage = await page.waitForSelector('[data-testid=progress-info]:has-text("assembly: compaction")', { timeout: 30000 });
+    await page.waitForSelector('[data-testid=progress-info]:has-text("step")', { timeout: 10000 });
+    const stageText = await stage.textContent();
+    assert.doesNotMatch(stageText, /\/ 0\b|ETA/, `assembly stage: "${stageText}"`);
+    await page.screenshot({ path: join(shots, 'job_assembly.png') });
+    await api('DELETE', `/v1/jobs/${gen.body.id}`);
+    await waitState(gen.body.id, ['cancelled', 'failed']);
+    log(`running job: spec shown at once; "${stageText}"`);
+
+    // --- 5. Outage: the daemon stops and comes back on the same port. ---
+    const long = await api('POST', '/v1/jobs', spec({ label: 'ux outage', gamma_max: 0.3 }));
+    assert.equal(long.status, 202);
+    const jobs = await newPage(DESKTOP);
+    await jobs.goto(`${daemon.base}/#/jobs`);
+    await jobs.waitForSelector(`tr[data-job="${long.body.id}"]`);
+    await page.goto(`${daemon.base}/#/job/${long.body.id}`);
+    const progressBar = '.card [role=progressbar]';
+    await page.waitForFunction((sel) => Number(document.querySelector(sel)?.getAttribute('aria-valuenow')) >= 1, progressBar, { timeout: 30000 });
+    const rowsBefore = await jobs.locator('tbody tr').count();
+    assert.equal(await daemon.pause(), 0, 'demlabd drained and exited');
+    const before = Number(await page.getAttribute(progressBar, 'aria-valuenow'));
+    await page.waitForSelector('[data-testid=reconnecting]:visible', { timeout: 10000 });
+    await jobs.waitForSelector('[data-testid=reconnecting]:visible', { timeout: 15000 });
+    await page.waitForTimeout(1500);
+    assert.equal(await jobs.locator('tbody tr').count(), rowsBefore, 'the jobs table keeps its rows');
+    assert.doesNotMatch(await jobs.textContent('main'), /Failed to fetch/);
+    assert.doesNotMatch(await page.textContent('main'), /Failed to fetch/);
+    assert.equal(await page.locator('[data-testid=progress-info]').count(), 1, 'the job page keeps its data');
+    await page.screenshot({ path: join(shots, 'job_reconnecting.png') });
+    await jobs.screenshot({ path: join(shots, 'jobs_reconnecting.png') });
+    log(`daemon stopped: banner shown, data kept (progress ${before} %)`);
+    await daemon.resume();
+    await page.waitForSelector('[data-testid=reconnecting]', { state: 'hidden', timeout: 20000 });
+    await jobs.waitForSelector('[data-testid=reconnecting]', { state: 'hidden', timeout: 20000 });
+    await page.waitForFunction(([sel, b]) => Number(document.querySelector(sel).getAttribute('aria-valuenow')) > b, [progressBar, before], { timeout: 60000 });
+    assert.equal(await page.textContent('[data-testid=job-error]'), '', 'no stale error');
+    await page.waitForSelector('.card .state.succeeded', { timeout: 90000 });
+    log('daemon back: banner gone, live progress resumed to success');
+
+    assert.deepEqual(pageErrors, [], 'no uncaught errors in the pages');
+    log(`passed; screenshots in ${shots}`);
+} catch (e) {
+    failed = true;
+    console.error(e);
+    for (const [i, p] of browser.ctx.pages().entries()) {
+        await p.screenshot({ path: join(shots, `failure_${i}.png`), fullPage: true }).catch(() => {});
+        console.error(`page ${i} ${p.url()}: ${(await p.textContent('main').catch(() => '')).replace(/\s+/g, ' ').slice(0, 600)}`);
+    }
+    console.error(`daemon log:\n${daemon.log().slice(-4000)}`);
+} finally {
+    await browser.close();
+    const rc = await daemon.stop();
+    if (rc !== 0) { failed = true; console.error(`demlabd exited with ${rc}:\n${daemon.log().slice(-4000)}`); }
+}
+console.log(`ux test ${failed ? 'FAILED' : 'passed'} in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+process.exit(failed ? 1 : 0);
