@@ -77,7 +77,12 @@ Response validation_problem(const nlohmann::json& problems) {
         detail = problems[0].value("detail", detail);
     }
     if (status < 400 || status > 499) status = 422;
-    return problem(status, code, "Invalid experiment", detail, {{"errors", problems}});
+    nlohmann::json extra = {{"errors", problems}};
+    // The first problem's pointer at the top level too, as docs/api.md promises: a client can
+    // point at the field without walking errors[].
+    if (!problems.empty() && problems[0].is_object() && problems[0].contains("pointer"))
+        extra["pointer"] = problems[0]["pointer"];
+    return problem(status, code, "Invalid experiment", detail, extra);
 }
 
 Response not_modified(const std::string& etag) {

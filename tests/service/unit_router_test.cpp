@@ -96,6 +96,10 @@ TEST_F(RouterTest, ErrorsAreProblemJsonWithStableCodes) {
     }
     auto m = call("POST", "/v1/jobs", "{}", {{"Content-Type", "text/plain"}});
     EXPECT_EQ(m.status, 415);
+    // A validation problem names its field at the top level as well as in errors[].
+    const auto bad_n = j(call("POST", "/v1/jobs", tiny_spec(1, "III", 1000).dump()));
+    EXPECT_EQ(bad_n["pointer"], "/loading/n") << bad_n.dump();
+    EXPECT_EQ(bad_n["errors"][0]["pointer"], "/loading/n");
 }
 
 TEST_F(RouterTest, IdempotencyKeyReplaysOrConflicts) {
