@@ -49,6 +49,9 @@ SERIES_III_WAVE = {"n": 8, "phi": 0.0}  # the mode of the Series III scene
 REFERENCE = {"I": 1e-5, "fraction": 0.05, "damping": 0.1}
 REFERENCE_SETTING = {k: v for k, v in REFERENCE.items() if v != DEFAULT[k]}  # as a ladder knob
 
+# The reference's own check: the same numerics at a third of its rate (--slower-reference). Its
+# error against the reference says how far the reference itself is from the quasi-static limit.
+SLOWER_REFERENCE = dict(REFERENCE, I=REFERENCE["I"] / 3)
 FORMER_DEFAULT = {"fraction": 0.1, "damping": 0.1}
 LADDER = (
     [{"I": i} for i in (1e-3, 3e-4, 3e-5)]
@@ -251,6 +254,8 @@ def main():
     ap.add_argument("--validate", type=float, help="tolerance of a held-out accuracy-targeted run")
     ap.add_argument("--seed", type=int, default=2, help="packing seed of the held-out case")
     ap.add_argument("--jobs", type=int, default=1, help="runs at once (one core each)")
+    ap.add_argument("--slower-reference", action="store_true",
+                    help="also run the reference's numerics at a third of its rate (3x its cost)")
     ap.add_argument("--seeds", type=int, nargs="+",
                     help="several packings: per-seed errors and the plateau past the peak, as "
                          "means with standard errors over the seeds (Series II)")
@@ -263,9 +268,11 @@ def main():
     if a.seeds:
         return over_seeds(a)
     print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
-          f"--series {' '.join(a.series)} --gamma-max {a.gamma_max} --jobs {a.jobs}")
+          f"--series {' '.join(a.series)} --gamma-max {a.gamma_max} --jobs {a.jobs}"
+          f"{' --slower-reference' if a.slower_reference else ''}")
     rows = []
-    settings = [{}] + LADDER
+    settings = [{}] + LADDER + ([{k: v for k, v in SLOWER_REFERENCE.items() if v != DEFAULT[k]}]
+                                if a.slower_reference else [])
     tasks = []  # the references first: they are the longest runs
     for series in a.series:
         tasks.append((spec_for(series, a.particles, a.gamma_max, REFERENCE_SETTING),
