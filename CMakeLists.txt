@@ -22,7 +22,8 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)   # HMAC of demlabd's pagination cursors
+# libcrypto: HMAC of demlabd's pagination cursors; libssl: the CLI's https:// (Beast over TLS).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto SSL)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(valijson CONFIG REQUIRED)   # unpacked into .deps/ by scripts/setup
 

@@ -7,7 +7,7 @@ target_include_directories(demlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # demlab_reproduce (`demlab reproduce`).
 target_link_libraries(demlab PRIVATE demlab_job demlab_interop demlab_analysis demlab_reproduce
                       demlab_version
-                      CLI11::CLI11
+                      CLI11::CLI11 OpenSSL::SSL OpenSSL::Crypto
                       Boost::headers demlab_warnings)
 
 install(TARGETS demlab RUNTIME DESTINATION bin)

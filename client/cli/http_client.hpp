@@ -27,8 +27,11 @@ struct SseEvent {
 
 class HttpClient {
   public:
-    /// `base_url` like "http://127.0.0.1:8080"; `token` may be empty (quickstart mode).
-    HttpClient(const std::string& base_url, std::string token, int timeout_ms = 30000);
+    /// `base_url` like "http://127.0.0.1:8080" or "https://lab.example:443"; `token` may be empty
+    /// (quickstart mode). For https, `ca_file` (PEM; else $DEMLAB_CACERT) replaces the system's CA
+    /// store.
+    HttpClient(const std::string& base_url, std::string token, int timeout_ms = 30000,
+               std::string ca_file = {});
 
     HttpResult request(const std::string& method, const std::string& target,
                        const std::string& body = {},
@@ -42,7 +45,8 @@ class HttpClient {
     const std::string& base_url() const { return base_; }
 
   private:
-    std::string base_, host_, port_, token_;
+    std::string base_, host_, port_, token_, ca_file_;
+    bool tls_ = false;
     int timeout_ms_;
 };
 

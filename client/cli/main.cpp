@@ -40,7 +40,7 @@ const char* k_exit_help =
     "Exit codes: 0 succeeded (or request done), 1 failed (job failed or request rejected),\n"
     "            2 cancelled, 3 usage or connection error.\n"
     "Server and token: --server/--token, else DEMLAB_SERVER/DEMLAB_TOKEN, else\n"
-    "~/.config/demlab/config ('server = http://host:port', 'token = ...'),\n"
+    "~/.config/demlab/config ('server = https://host:port', 'token = ...', 'cacert = FILE'),\n"
     "else http://127.0.0.1:8080 without a token.";
 
 std::map<std::string, std::string> read_config_file() {
@@ -311,6 +311,10 @@ int main(int argc, char** argv) {
     std::string server, token;
     app.add_option("--server", server, "demlabd URL (env DEMLAB_SERVER)");
     app.add_option("--token", token, "bearer token (env DEMLAB_TOKEN)");
+    std::string cacert;
+    app.add_option("--cacert", cacert,
+                   "PEM file of the CA that signed an https:// server's certificate (env "
+                   "DEMLAB_CACERT; default: the system's CAs)");
 
     std::string spec_path, id, dataset, out_path, rows, cols, idem;
     bool wait = false, force = false, as_json = false, csv = false, quiet = false, all = false;
@@ -416,6 +420,9 @@ int main(int argc, char** argv) {
     if (token.empty() && std::getenv("DEMLAB_TOKEN")) token = std::getenv("DEMLAB_TOKEN");
     if (server.empty()) server = cfg.count("server") ? cfg["server"] : "http://127.0.0.1:8080";
     if (token.empty() && cfg.count("token")) token = cfg["token"];
+    if (cacert.empty() && !std::getenv("DEMLAB_CACERT") && cfg.count("cacert"))
+        cacert = cfg["cacert"];
+    if (!cacert.empty()) ::setenv("DEMLAB_CACERT", cacert.c_str(), 1);  // read by HttpClient
 
     try {
         if (runc->parsed()) {

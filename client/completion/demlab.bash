@@ -7,7 +7,7 @@
 _demlab_job_ids() {
     local args=() j
     for ((j = 1; j < cword; j++)); do
-        case ${words[j]} in --server | --token) args+=("${words[j]}" "${words[j + 1]}") ;; esac
+        case ${words[j]} in --server | --token | --cacert) args+=("${words[j]}" "${words[j + 1]}") ;; esac
     done
     timeout 2 "${words[0]}" "${args[@]}" list --json --limit 200 2>/dev/null |
         sed -n 's/^{.*"id":"\([^"]*\)".*/\1/p'
@@ -25,13 +25,13 @@ _demlab() {
     fi
 
     local commands="submit status wait list cancel get data fetch run export analyze reproduce token"
-    local global="--server --token --help"
+    local global="--server --token --cacert --version --help"
 
     # The subcommand: the first word after demlab that is not an option or its value.
     local cmd="" i
     for ((i = 1; i < cword; i++)); do
         case ${words[i]} in
-            --server | --token) ((i++)) ;;
+            --server | --token | --cacert) ((i++)) ;;
             -*) ;;
             *) cmd=${words[i]}; break ;;
         esac
@@ -42,6 +42,7 @@ _demlab() {
         "")
             case $prev in
                 --server | --token) return ;;
+                --cacert) COMPREPLY=($(compgen -f -- "$cur")); return ;;
             esac
             if [[ $cur == -* ]]; then
                 COMPREPLY=($(compgen -W "$global" -- "$cur"))

@@ -9,6 +9,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <random>
 #include <thread>
@@ -254,6 +257,53 @@ TEST(ServiceRobustness, TokensExpireAndRotateThemselves) {
     expect_problem(late, 401, "demlab.auth.002");
     EXPECT_NE(late.json()["detail"].get<std::string>().find("expired at"), std::string::npos)
         << late.body;
+    EXPECT_EQ(dm.terminate(), 0);
+}
+
+// The CLI over https:// through a TLS-terminating proxy (tests/service/tls_relay.py, as
+// docs/operations.md recommends): the server's certificate is verified against --cacert (or
+// DEMLAB_CACERT) and its name against the URL's host; without the CA, or under another name, the
+// CLI refuses to talk (exit 3) and the token never leaves it. The event stream works over TLS.
+TEST(ServiceRobustness, CliSpeaksHttpsAndVerifiesTheServer) {
+    TempDir d;
+    const std::string dir = d.path().string();
+    auto [gen_rc, gen_out] = run_command(
+        "openssl req -x509 -newkey rsa:2048 -nodes -keyout " + dir + "/key.pem -out " + dir +
+        "/cert.pem -days 2 -subj /CN=localhost -addext subjectAltName=DNS:localhost 2>&1");
+    if (gen_rc != 0) GTEST_SKIP() << "no openssl command: " << gen_out;
+    Daemon dm(d.path(), base_args());
+    ASSERT_TRUE(dm.start()) << dm.log();
+    // "echo $$; exec": the first line is the relay's pid, the second its port.
+    const std::string relay_cmd = "echo $$; exec /usr/bin/python3 " +
+                                  std::string(DEMLAB_SOURCE_DIR) + "/tests/service/tls_relay.py " +
+                                  dir + "/cert.pem " + dir + "/key.pem " +
+                                  std::to_string(dm.port());
+    FILE* relay = ::popen(relay_cmd.c_str(), "r");
+    ASSERT_NE(relay, nullptr);
+    int relay_pid = 0, relay_port = 0;
+    ASSERT_EQ(std::fscanf(relay, "%d port %d", &relay_pid, &relay_port), 2);
+    const std::string cli =
+        std::string(DEMLAB_CLI_PATH) + " --server https://localhost:" + std::to_string(relay_port);
+    auto [rc, out] = run_command(cli + " --cacert " + dir + "/cert.pem list 2>&1");
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("LABEL"), std::string::npos) << out;
+    auto [untrusted_rc, untrusted] = run_command(cli + " list 2>&1");
+    EXPECT_EQ(untrusted_rc, 3) << untrusted;
+    EXPECT_NE(untrusted.find("certificate verify failed"), std::string::npos) << untrusted;
+    auto [wrong_rc, wrong] = run_command(
+        std::string(DEMLAB_CLI_PATH) + " --server https://127.0.0.1:" + std::to_string(relay_port) +
+        " --cacert " + dir + "/cert.pem list 2>&1");
+    EXPECT_EQ(wrong_rc, 3) << "the certificate names localhost, not 127.0.0.1: " << wrong;
+    {
+        std::ofstream f(d.path() / "spec.json");
+        f << tiny_spec(4).dump();
+    }
+    auto [wait_rc, waited] = run_command("DEMLAB_CACERT=" + dir + "/cert.pem " + cli + " submit " +
+                                         dir + "/spec.json --wait 2>&1");
+    EXPECT_EQ(wait_rc, 0) << waited;
+    EXPECT_NE(waited.find("succeeded"), std::string::npos) << waited;
+    ::kill(relay_pid, SIGTERM);
+    ::pclose(relay);
     EXPECT_EQ(dm.terminate(), 0);
 }
 
