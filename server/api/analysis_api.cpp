@@ -1,11 +1,11 @@
 // GET /v1/campaigns/{id}/analysis: the paper's campaign analyses over the payloads of a
 // campaign's succeeded jobs, computed on request (the ETag names the set of payloads, so a
 // client that polls a finished campaign gets 304 without a recomputation).
-#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
 #include "reproduce/campaign_analysis.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::api {
 
@@ -23,10 +23,10 @@ Response handle_campaign_analysis(const Request& req, const std::string& id, Ser
                                   const Caller& who) {
     const auto c = svc.catalog.get_campaign(id);
     if (!c || !may_read(svc, who, c->owner))
-        return problem(404, codes::not_found, "Campaign not found",
+        return problem(404, spec::codes::not_found, "Campaign not found",
                        "no campaign with id '" + id + "'");
     if (!svc.analyse)  // a Services made without one (the router's unit tests)
-        return problem(501, codes::not_implemented, "Campaign analysis unavailable",
+        return problem(501, spec::codes::not_in_build, "Campaign analysis unavailable",
                        "this demlabd serves no campaign analysis; fetch the payloads and run "
                        "`demlab analyze campaign`");
     std::vector<AnalysisInput> inputs;

@@ -2,8 +2,8 @@
 // shows comes from /v1 with the user's token, so the server's rules decide what it sees.
 #include "api/dashboard_api.hpp"
 
-#include "api/codes.hpp"
 #include "api/problem.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::api {
 
@@ -13,7 +13,7 @@ bool is_dashboard_path(const std::string& path) {
 
 Response handle_dashboard(const Request& req, const std::string& path) {
     if (req.method != "GET" && req.method != "HEAD") {
-        auto r = problem(405, codes::method_not_allowed, "Method not allowed",
+        auto r = problem(405, spec::codes::method_not_allowed, "Method not allowed",
                          "allowed methods: GET, HEAD");
         r.set("Allow", "GET, HEAD");
         return r;
@@ -43,7 +43,7 @@ Response handle_dashboard(const Request& req, const std::string& path) {
         r.body = std::string(a.body);
         return r;
     }
-    return problem(404, codes::not_found, "Not found", "no dashboard file at '" + path + "'");
+    return problem(404, spec::codes::not_found, "Not found", "no dashboard file at '" + path + "'");
 }
 
 }  // namespace demlab::server::api

@@ -2,13 +2,13 @@
 #include <charconv>
 #include <cmath>
 
-#include "api/codes.hpp"
 #include "api/cursor.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 #include "jobs/index_fields.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::api {
 
@@ -29,7 +29,7 @@ std::optional<json> over_limits(const job::SpecCheck& c, const ServiceConfig& cf
     if (cfg.max_particles > 0 && c.particles > cfg.max_particles) {
         const bool imported = c.canonical->at("assembly").contains("import");
         return problem_object(
-            422, codes::too_many_particles, "Too many particles",
+            422, spec::codes::too_many_particles, "Too many particles",
             "the assembly has " + std::to_string(c.particles) +
                 " particles; this server allows at most " + std::to_string(cfg.max_particles) +
                 " (--max-particles)",
@@ -38,7 +38,7 @@ std::optional<json> over_limits(const job::SpecCheck& c, const ServiceConfig& cf
     }
     if (cfg.max_payload_bytes > 0 && c.payload_bytes > cfg.max_payload_bytes) {
         return problem_object(
-            422, codes::payload_too_large, "Payload too large",
+            422, spec::codes::payload_too_large, "Payload too large",
             "the outputs asked for make a payload of about " + std::to_string(c.payload_bytes) +
                 " bytes; this server stores at most " + std::to_string(cfg.max_payload_bytes) +
                 " per job (--max-payload-bytes): record less often (profile_interval, "
@@ -51,7 +51,7 @@ std::optional<json> over_limits(const job::SpecCheck& c, const ServiceConfig& cf
 }
 
 Response bad_param(const std::string& name, const std::string& value, const std::string& allowed) {
-    return problem(400, codes::bad_parameter, "Invalid query parameter",
+    return problem(400, spec::codes::bad_query_parameter, "Invalid query parameter",
                    "parameter '" + name + "' = '" + value + "' is invalid; allowed: " + allowed,
                    {{"parameter", name}, {"value", value}, {"allowed", allowed}});
 }
@@ -93,7 +93,7 @@ bool valid_idempotency_key(const std::string& k) {
 
 Response handle_submit(const Request& req, const Target& t, Services& svc, const Caller& who) {
     if (svc.draining) {
-        auto r = problem(503, codes::unavailable, "Shutting down",
+        auto r = problem(503, spec::codes::unavailable, "Shutting down",
                          "the daemon is draining for shutdown and accepts no submissions; retry "
                          "after it restarts");
         r.set("Retry-After", "5");
@@ -102,7 +102,7 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     std::string ctype = req.header("Content-Type");
     if (!ctype.empty() && ctype.find("application/json") == std::string::npos &&
         ctype.find("+json") == std::string::npos) {
-        return problem(415, codes::unsupported_media, "Unsupported media type",
+        return problem(415, spec::codes::unsupported_media_type, "Unsupported media type",
                        "POST /v1/jobs takes application/json, not '" + ctype + "'");
     }
     json body;
@@ -137,21 +137,21 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
         body = json::parse(req.body, guard);
     } catch (const json::parse_error& e) {
         return problem(
-            400, codes::malformed_json, "Malformed JSON",
+            400, spec::codes::malformed_json, "Malformed JSON",
             "the request body is not valid JSON (error at byte " + std::to_string(e.byte) + ")",
             {{"byte", e.byte}});
     } catch (const json::out_of_range&) {  // the parser's own "number overflow" (406)
-        return problem(400, codes::malformed_json, "Malformed JSON",
+        return problem(400, spec::codes::malformed_json, "Malformed JSON",
                        "the request body holds a number outside the range of a double (about "
                        "±1.8e308)");
     } catch (const Refused& r) {
         if (r.status == 413)
-            return problem(413, codes::body_too_large, "Request body too large", r.why,
+            return problem(413, spec::codes::body_too_large, "Request body too large", r.why,
                            {{"limit_values", kMaxBodyValues}});
-        return problem(400, codes::malformed_json, "Malformed JSON", r.why);
+        return problem(400, spec::codes::malformed_json, "Malformed JSON", r.why);
     }
     if (!body.is_object()) {
-        return problem(422, "demlab.validation.101", "Invalid experiment",
+        return problem(422, spec::codes::wrong_type, "Invalid experiment",
                        "the request body must be a JSON object (an experiment or a campaign)",
                        {{"pointer", ""}});
     }
@@ -172,7 +172,7 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     std::optional<std::string> idem;
     if (std::string k = req.header("Idempotency-Key"); !k.empty()) {
         if (!valid_idempotency_key(k)) {
-            return problem(400, codes::bad_parameter, "Invalid Idempotency-Key",
+            return problem(400, spec::codes::bad_query_parameter, "Invalid Idempotency-Key",
                            "Idempotency-Key must be 1-200 printable ASCII characters");
         }
         idem = k;
@@ -193,11 +193,11 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
         raws = svc.spec.expand_campaign(body, problems);
         if (!problems.empty()) return validation_problem(problems);
         if (raws.empty()) {
-            return problem(422, "demlab.validation.111", "Empty campaign",
+            return problem(422, spec::codes::item_count, "Empty campaign",
                            "the campaign expands to no experiments", {{"pointer", "/campaign"}});
         }
         if (static_cast<int>(raws.size()) > svc.config.max_campaign_jobs) {
-            return problem(422, codes::campaign_too_large, "Campaign too large",
+            return problem(422, spec::codes::campaign_too_large, "Campaign too large",
                            "the campaign expands to " + std::to_string(raws.size()) +
                                " experiments; the limit is " +
                                std::to_string(svc.config.max_campaign_jobs),
@@ -236,7 +236,7 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
         // The quota counts what is stored and what these jobs will store (their estimates).
         const std::int64_t stored = svc.catalog.stored_bytes(who.name);
         if (stored + adding > svc.config.max_stored_bytes_per_user) {
-            auto r = problem(429, codes::quota, "Stored-bytes quota exceeded",
+            auto r = problem(429, spec::codes::quota_exceeded, "Stored-bytes quota exceeded",
                              "user '" + who.name + "' stores " + std::to_string(stored) +
                                  " payload bytes and this request adds about " +
                                  std::to_string(adding) + "; the quota is " +
@@ -285,10 +285,10 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
     using K = catalog::SubmitOutcome::Kind;
     switch (out.kind) {
         case K::idempotency_conflict:
-            return problem(422, codes::idempotency_conflict, "Idempotency-Key reused",
+            return problem(422, spec::codes::idempotency_key_reused, "Idempotency-Key reused",
                            "this Idempotency-Key was already used with a different request body");
         case K::queue_full: {
-            auto r = problem(429, codes::quota, "Too many queued jobs",
+            auto r = problem(429, spec::codes::quota_exceeded, "Too many queued jobs",
                              "user '" + who.name + "' has " + std::to_string(out.queued_now) +
                                  " queued jobs; the limit is " +
                                  std::to_string(svc.config.max_queued_per_user),
@@ -311,14 +311,14 @@ Response handle_submit(const Request& req, const Target& t, Services& svc, const
             return r;
         }
     }
-    return problem(500, codes::internal, "Internal error", "unexpected submit outcome");
+    return problem(500, spec::codes::internal_error, "Internal error", "unexpected submit outcome");
 }
 
 Response handle_get_job(const Request& req, const std::string& id, Services& svc,
                         const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+        return problem(404, spec::codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     std::string etag = "\"r" + std::to_string(job->revision) + "\"";
     if (req.if_none_match(etag)) return not_modified(etag);
@@ -350,7 +350,7 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     f.owner = t.get("owner");
     if (svc.config.visibility_own && !who.admin) {
         if (f.owner && *f.owner != who.name) {
-            return problem(403, codes::forbidden, "Forbidden",
+            return problem(403, spec::codes::forbidden, "Forbidden",
                            "visibility is 'own': you may list only your own jobs");
         }
         f.owner = who.name;
@@ -414,11 +414,11 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     if (auto c = t.get("cursor")) {
         auto pos = decode_cursor(*c, secret);
         if (!pos) {
-            return problem(400, codes::bad_parameter, "Invalid cursor",
+            return problem(400, spec::codes::bad_query_parameter, "Invalid cursor",
                            "the cursor is malformed or was altered; restart from the first page");
         }
         if (pos->filter_hash != fhash || pos->ascending != f.ascending) {
-            return problem(400, codes::bad_parameter, "Cursor does not match the query",
+            return problem(400, spec::codes::bad_query_parameter, "Cursor does not match the query",
                            "a cursor must be used with the same filters and sort it came from");
         }
         f.after = std::make_pair(pos->created_at, pos->id);
@@ -456,19 +456,20 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
 Response handle_cancel(const std::string& id, Services& svc, const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+        return problem(404, spec::codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     using C = catalog::CancelOutcome;
     C out = svc.catalog.request_cancel(id, who.name, who.admin);
     switch (out) {
         case C::not_found:
-            return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+            return problem(404, spec::codes::not_found, "Job not found",
+                           "no job with id '" + id + "'");
         case C::forbidden:
-            return problem(403, codes::forbidden, "Forbidden",
+            return problem(403, spec::codes::forbidden, "Forbidden",
                            "job '" + id + "' belongs to '" + job->owner +
                                "'; only its owner or an admin may cancel it");
         case C::conflict:
-            return problem(409, codes::conflict, "Job already finished",
+            return problem(409, spec::codes::conflict, "Job already finished",
                            "job '" + id + "' is " + job->state + " and can no longer be cancelled",
                            {{"state", job->state}});
         case C::cancelling:
@@ -480,26 +481,27 @@ Response handle_cancel(const std::string& id, Services& svc, const Caller& who) 
             return json_reply(out == C::cancelling ? 202 : 200, catalog::job_to_json(*now));
         }
     }
-    return problem(500, codes::internal, "Internal error", "unexpected cancel outcome");
+    return problem(500, spec::codes::internal_error, "Internal error", "unexpected cancel outcome");
 }
 
 Response handle_pin(const std::string& id, bool pin, Services& svc, const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+        return problem(404, spec::codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     using P = catalog::PinOutcome;
     switch (svc.catalog.set_pin(id, who.name, pin)) {
         case P::not_found:
-            return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+            return problem(404, spec::codes::not_found, "Job not found",
+                           "no job with id '" + id + "'");
         case P::forbidden:
-            return problem(403, codes::forbidden, "Forbidden",
+            return problem(403, spec::codes::forbidden, "Forbidden",
                            "job '" + id + "' belongs to '" + job->owner +
                                "'; only its owner may pin or unpin it");
         case P::purged: {
             auto cur = svc.catalog.get_job(id);
             std::int64_t at = cur && cur->purged_at ? *cur->purged_at : now_ms();
-            return problem(409, codes::conflict, "Job already purged",
+            return problem(409, spec::codes::conflict, "Job already purged",
                            "the files of job '" + id +
                                "' were already deleted by the retention policy; there is "
                                "nothing left to pin",
@@ -511,14 +513,14 @@ Response handle_pin(const std::string& id, bool pin, Services& svc, const Caller
             return json_reply(200, catalog::job_to_json(*now));
         }
     }
-    return problem(500, codes::internal, "Internal error", "unexpected pin outcome");
+    return problem(500, spec::codes::internal_error, "Internal error", "unexpected pin outcome");
 }
 
 Response handle_events(const Request& req, const Target& t, const std::string& id, Services& svc,
                        const Caller& who) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+        return problem(404, spec::codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     std::int64_t last = 0;
     std::string lei = req.header("Last-Event-ID");

@@ -1,10 +1,10 @@
 // Campaigns, assemblies, health, metrics, OpenAPI.
 #include <fstream>
 
-#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/util.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::api {
 
@@ -13,7 +13,7 @@ using nlohmann::json;
 Response handle_campaign(const std::string& id, Services& svc, const Caller& who) {
     auto c = svc.catalog.get_campaign(id);
     if (!c || !may_read(svc, who, c->owner)) {
-        return problem(404, codes::not_found, "Campaign not found",
+        return problem(404, spec::codes::not_found, "Campaign not found",
                        "no campaign with id '" + id + "'");
     }
     json states = json::object();

@@ -1,5 +1,7 @@
 #include "api/problem.hpp"
 
+#include "spec/codes.hpp"
+
 namespace demlab::server::api {
 
 namespace {
@@ -45,9 +47,11 @@ nlohmann::json bounded(const nlohmann::json& v, int depth) {
 }
 }  // namespace
 
-nlohmann::json problem_object(int status, const std::string& code, const std::string& title,
+nlohmann::json problem_object(int status, std::string_view code, const std::string& title,
                               const std::string& detail, const nlohmann::json& extra) {
-    nlohmann::json body = {{"type", "urn:demlab:problem:" + code},
+    std::string type = "urn:demlab:problem:";
+    type += code;
+    nlohmann::json body = {{"type", type},
                            {"title", title},
                            {"status", status},
                            {"detail", cut(detail)},
@@ -56,7 +60,7 @@ nlohmann::json problem_object(int status, const std::string& code, const std::st
     return body;
 }
 
-Response problem(int status, const std::string& code, const std::string& title,
+Response problem(int status, std::string_view code, const std::string& title,
                  const std::string& detail, const nlohmann::json& extra) {
     const nlohmann::json body = problem_object(status, code, title, detail, extra);
     Response r;
@@ -69,7 +73,7 @@ Response problem(int status, const std::string& code, const std::string& title,
 
 Response validation_problem(const nlohmann::json& problems) {
     int status = 422;
-    std::string code = "demlab.validation.119";
+    std::string code(spec::codes::schema_violation);
     std::string detail = "the experiment does not satisfy the schema";
     if (!problems.empty() && problems[0].is_object()) {
         status = problems[0].value("status", 422);

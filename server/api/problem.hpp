@@ -4,18 +4,19 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "api/http_types.hpp"
 
 namespace demlab::server::api {
 
 /// The RFC 9457 object of problem() (detail and `extra` bounded), e.g. for a validation list.
-nlohmann::json problem_object(int status, const std::string& code, const std::string& title,
+nlohmann::json problem_object(int status, std::string_view code, const std::string& title,
                               const std::string& detail,
                               const nlohmann::json& extra = nlohmann::json::object());
 
 /// Builds an application/problem+json response. `extra` members are merged into the body.
-Response problem(int status, const std::string& code, const std::string& title,
+Response problem(int status, std::string_view code, const std::string& title,
                  const std::string& detail, const nlohmann::json& extra = nlohmann::json::object());
 
 /// Problem for a list of validation problems from demlab::spec (status 422 unless the first

@@ -5,11 +5,11 @@
 #include <sstream>
 #include <variant>
 
-#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::api {
 
@@ -28,24 +28,24 @@ std::variant<Found, Response> find_result(const std::string& id, Services& svc, 
                                           bool need_payload = true) {
     auto job = svc.catalog.get_job(id);
     if (!job || !may_read(svc, who, job->owner)) {
-        return problem(404, codes::not_found, "Job not found", "no job with id '" + id + "'");
+        return problem(404, spec::codes::not_found, "Job not found", "no job with id '" + id + "'");
     }
     if (job->state != "succeeded") {
-        return problem(409, codes::conflict, "No result",
+        return problem(409, spec::codes::conflict, "No result",
                        "job '" + id + "' is " + job->state +
                            "; results exist only for "
                            "succeeded jobs",
                        {{"state", job->state}});
     }
     if (need_payload && job->purged_at) {
-        return problem(410, codes::gone, "Gone",
+        return problem(410, spec::codes::gone, "Gone",
                        "the payload of job '" + id + "' was deleted by the retention policy at " +
                            rfc3339(*job->purged_at) + "; its summary is still at /v1/results/" + id,
                        {{"purged_at", rfc3339(*job->purged_at)}});
     }
     auto res = svc.catalog.get_result(id);
     if (!res) {
-        return problem(500, codes::integrity, "Result missing",
+        return problem(500, spec::codes::payload_integrity, "Result missing",
                        "the catalog has no result row for succeeded job '" + id + "'");
     }
     return Found{*job, *res};
@@ -129,7 +129,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
     auto size = std::filesystem::file_size(file, ec);
     if (ec) {
         svc.catalog.flag_integrity(id);
-        return problem(500, codes::integrity, "Payload missing",
+        return problem(500, spec::codes::payload_integrity, "Payload missing",
                        "the payload of job '" + id +
                            "' is missing from the data directory; "
                            "the job has been flagged");
@@ -148,7 +148,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
         std::string actual = sha256_file_hex(file);
         if (actual != res.payload_sha256 || static_cast<std::int64_t>(size) != res.payload_size) {
             svc.catalog.flag_integrity(id);
-            return problem(500, codes::integrity, "Payload integrity check failed",
+            return problem(500, spec::codes::payload_integrity, "Payload integrity check failed",
                            "the payload of job '" + id +
                                "' does not match the SHA-256 in the "
                                "catalog; the job has been flagged",
@@ -165,7 +165,7 @@ Response handle_payload(const Request& req, const std::string& id, Services& svc
     std::string range = req.header("Range");
     if (!range.empty()) {
         auto bad = [&] {
-            auto r = problem(416, codes::range_not_satisfiable, "Range not satisfiable",
+            auto r = problem(416, spec::codes::range_not_satisfiable, "Range not satisfiable",
                              "only one byte range within the " + std::to_string(size) +
                                  "-byte payload is supported, e.g. 'bytes=0-1023'");
             r.set("Content-Range", "bytes */" + std::to_string(size));
@@ -257,7 +257,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     // h5py names datasets by absolute path ("/timeseries/sigma21"): accept that form too.
     dataset.erase(0, std::min(dataset.find_first_not_of('/'), dataset.size()));
     if (!safe_dataset_path(dataset)) {
-        return problem(400, codes::bad_parameter, "Invalid dataset path",
+        return problem(400, spec::codes::bad_query_parameter, "Invalid dataset path",
                        "dataset paths are '/'-separated names of [A-Za-z0-9_.-] without '.' or "
                        "'..' segments",
                        {{"pointer", "/dataset"}});
@@ -276,12 +276,12 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
     if (!info) {
         json names = json::array();
         for (const auto& d : listing) names.push_back(d.path);
-        return problem(404, codes::not_found, "Dataset not found",
+        return problem(404, spec::codes::not_found, "Dataset not found",
                        "the payload of job '" + id + "' has no dataset '" + dataset + "'",
                        {{"available", names}});
     }
     if (info->dims.size() > 2) {
-        return problem(406, "demlab.request.006", "Not acceptable",
+        return problem(406, spec::codes::not_acceptable, "Not acceptable",
                        "dataset '" + dataset + "' has " + std::to_string(info->dims.size()) +
                            " dimensions; only 1-D and 2-D datasets are served as JSON/CSV, "
                            "download the payload for the rest");
@@ -293,7 +293,7 @@ Response handle_data(const Request& req, const Target& t, const std::string& id,
         if (auto v = t.get(name)) {
             auto p = parse_range(*v);
             if (!p || p->second > total) {
-                return problem(400, codes::bad_parameter, "Invalid slice",
+                return problem(400, spec::codes::bad_query_parameter, "Invalid slice",
                                std::string("'") + name + "=" + *v +
                                    "' is outside the dataset; "
                                    "allowed: a:b with 0 <= a < b <= " +

@@ -3,12 +3,12 @@
 #include <chrono>
 #include <vector>
 
-#include "api/codes.hpp"
 #include "api/dashboard_api.hpp"
 #include "api/problem.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::api {
 
@@ -32,7 +32,7 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
     std::string auth = req.header("Authorization");
     const std::string prefix = "Bearer ";
     if (auth.size() <= prefix.size() || !iequals(auth.substr(0, prefix.size()), prefix)) {
-        err = problem(401, codes::credentials_missing, "Authentication required",
+        err = problem(401, spec::codes::auth_missing, "Authentication required",
                       "send 'Authorization: Bearer <token>' (tokens come from 'demlabd user add')");
         err.set("WWW-Authenticate", "Bearer realm=\"demlab\"");
         return std::nullopt;
@@ -40,7 +40,7 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
     const std::string token_sha256 = sha256_hex(auth.substr(prefix.size()));
     auto user = svc.catalog.user_by_token_hash(token_sha256);
     if (!user || (user->expires_at && *user->expires_at <= now_ms())) {
-        err = problem(401, codes::credentials_invalid, "Invalid token",
+        err = problem(401, spec::codes::auth_invalid, "Invalid token",
                       user ? "the bearer token expired at " + rfc3339(*user->expires_at) +
                                  "; ask an admin for a new one ('demlabd user add'), or rotate "
                                  "tokens before they expire ('demlab token rotate')"
@@ -52,11 +52,11 @@ std::optional<Caller> authenticate(const Request& req, Services& svc, Response& 
 }
 
 Response not_found(const std::string& path) {
-    return problem(404, codes::not_found, "Not found", "no resource at '" + path + "'");
+    return problem(404, spec::codes::not_found, "Not found", "no resource at '" + path + "'");
 }
 
 Response method_not_allowed(const std::string& allowed) {
-    auto r = problem(405, codes::method_not_allowed, "Method not allowed",
+    auto r = problem(405, spec::codes::method_not_allowed, "Method not allowed",
                      "allowed methods: " + allowed);
     r.set("Allow", allowed);
     return r;
@@ -66,7 +66,7 @@ Response dispatch(const Request& req, Services& svc, std::string& route_name) {
     auto t = parse_target(req.target);
     if (!t) {
         route_name = "invalid";
-        return problem(400, codes::bad_http, "Bad request target",
+        return problem(400, spec::codes::malformed_http, "Bad request target",
                        "the request target has an invalid percent-encoding");
     }
     auto seg = split_path(t->path);
@@ -175,9 +175,9 @@ Response route(const Request& req, Services& svc) {
         r = dispatch(req, svc, route_name);
     } catch (const std::exception& e) {
         // Never leak internals: log the detail, answer with a stable code.
-        log::error("http.internal_error", e.what(), {}, codes::internal,
+        log::error("http.internal_error", e.what(), {}, spec::codes::internal_error,
                    {{"method", req.method}, {"route", route_name}});
-        r = problem(500, codes::internal, "Internal error",
+        r = problem(500, spec::codes::internal_error, "Internal error",
                     "the server could not complete the request; see the daemon log");
     }
     r.route = route_name;

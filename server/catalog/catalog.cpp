@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "api/codes.hpp"
 #include "common/log.hpp"
 #include "common/util.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::catalog {
 
@@ -490,9 +490,10 @@ bool Catalog::finish_success(const std::string& id, int attempt, const ResultRow
     });
 }
 
-bool Catalog::finish_failure(const std::string& id, int attempt, const std::string& code,
+bool Catalog::finish_failure(const std::string& id, int attempt, std::string_view error_code,
                              const std::string& kind, const std::string& message, bool retry,
                              int max_attempts) {
+    const std::string code(error_code);
     return writer_.run([&](Db& db) {
         if (!fenced_ok(db, id, attempt)) return false;
         std::int64_t now = now_ms();
@@ -586,12 +587,12 @@ void Catalog::flag_integrity(const std::string& id) {
             .bind(1, now_ms())
             .bind(2, id)
             .run();
-        add_event(db, id, "integrity", {{"job_id", id}, {"code", codes::integrity}});
+        add_event(db, id, "integrity", {{"job_id", id}, {"code", spec::codes::payload_integrity}});
     });
     log::error("payload.integrity",
                "payload missing or its SHA-256 differs from the catalog; "
                "job flagged",
-               id, codes::integrity);
+               id, spec::codes::payload_integrity);
 }
 
 RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts) {
@@ -646,7 +647,8 @@ RecoveryReport Catalog::recover(const std::string& boot_id, int max_attempts,
                     .bind(2, now)
                     .bind(3, r.id)
                     .run();
-                state_event(db, r.id, "failed", {{"error", {{"code", "demlab.system.007"}}}});
+                state_event(db, r.id, "failed",
+                            {{"error", {{"code", spec::codes::lost_in_restarts}}}});
                 ++rep.failed;
             } else {
                 db.prepare(

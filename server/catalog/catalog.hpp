@@ -10,6 +10,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "catalog/types.hpp"
@@ -95,7 +96,7 @@ class Catalog {
     /// Fenced by attempt: a stale attempt cannot finish a job. Returns false if fenced out.
     bool finish_success(const std::string& id, int attempt, const ResultRow& r);
     /// retry=true requeues when attempts < max_attempts (system errors), else fails.
-    bool finish_failure(const std::string& id, int attempt, const std::string& code,
+    bool finish_failure(const std::string& id, int attempt, std::string_view error_code,
                         const std::string& kind, const std::string& message, bool retry,
                         int max_attempts);
     bool finish_cancelled(const std::string& id, int attempt);

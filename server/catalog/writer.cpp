@@ -7,6 +7,7 @@
 
 #include "catalog/migrations.hpp"
 #include "common/log.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::catalog {
 
@@ -78,10 +79,10 @@ void Writer::checkpoint_loop(std::filesystem::path file, WriterOptions options) 
             if (rc == SQLITE_OK) ++checkpoints_;
             if (rc != SQLITE_OK && rc != SQLITE_BUSY) {
                 log::error("catalog.checkpoint_failed", sqlite3_errmsg(db->raw()), {},
-                           "demlab.system.001");
+                           spec::codes::io_error);
             }
         } catch (const std::exception& e) {
-            log::error("catalog.checkpoint_failed", e.what(), {}, "demlab.system.001");
+            log::error("catalog.checkpoint_failed", e.what(), {}, spec::codes::io_error);
         }
     }
 }
@@ -155,7 +156,7 @@ void Writer::loop() {
             } catch (const std::exception& ex) {
                 // Left at NORMAL the next submission would be acknowledged before its fsync.
                 log::error("catalog.synchronous_restore_failed", ex.what(), {},
-                           "demlab.system.001");
+                           spec::codes::io_error);
                 std::terminate();
             }
         }
@@ -177,7 +178,7 @@ void Writer::loop() {
                 try {
                     std::rethrow_exception(e);
                 } catch (const std::exception& ex) {
-                    log::error("catalog.write_failed", ex.what(), {}, "demlab.system.001");
+                    log::error("catalog.write_failed", ex.what(), {}, spec::codes::io_error);
                 }
             }
         }

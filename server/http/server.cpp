@@ -13,11 +13,11 @@
 #include <thread>
 #include <unordered_map>
 
-#include "api/codes.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "api/sse.hpp"
 #include "catalog/types.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::http {
 
@@ -125,7 +125,7 @@ class Session : public std::enable_shared_from_this<Session> {
         want = std::min(want, sh_.opt.max_body_bytes);  // larger ones fail with 413 below
         if (want > 0 && !sh_.reserve_body(want)) {
             timer_.cancel();
-            auto r = api::problem(503, codes::too_many_connections, "Too many request bodies",
+            auto r = api::problem(503, spec::codes::too_many_connections, "Too many request bodies",
                                   "request bodies being received exceed the daemon's budget of " +
                                       std::to_string(sh_.opt.max_body_bytes_in_flight) +
                                       " bytes; retry shortly");
@@ -162,27 +162,28 @@ class Session : public std::enable_shared_from_this<Session> {
         if (timed_out_) {
             // Nothing received at all on an idle keep-alive connection: just close it.
             if (buffer_.size() == 0 && !parser_->got_some()) return close();
-            return reply_and_close(api::problem(408, codes::request_timeout, "Request timeout",
-                                                "the request did not arrive completely within " +
-                                                    std::to_string(sh_.opt.read_timeout_ms) +
-                                                    " ms"));
+            return reply_and_close(
+                api::problem(408, spec::codes::request_timeout, "Request timeout",
+                             "the request did not arrive completely within " +
+                                 std::to_string(sh_.opt.read_timeout_ms) + " ms"));
         }
         if (ec == bhttp::error::body_limit) {
             return reply_and_close(
-                api::problem(413, codes::body_too_large, "Request body too large",
+                api::problem(413, spec::codes::body_too_large, "Request body too large",
                              "the body exceeds the limit of " +
                                  std::to_string(sh_.opt.max_body_bytes) + " bytes",
                              {{"limit", sh_.opt.max_body_bytes}}));
         }
         if (ec == bhttp::error::header_limit) {
             return reply_and_close(
-                api::problem(431, codes::header_too_large, "Request header too large",
+                api::problem(431, spec::codes::header_too_large, "Request header too large",
                              "the header exceeds the limit of " +
                                  std::to_string(sh_.opt.max_header_bytes) + " bytes"));
         }
         if (ec) {
             if (ec == asio::error::operation_aborted || ec == asio::error::eof) return close();
-            return reply_and_close(api::problem(400, codes::bad_http, "Malformed HTTP request",
+            return reply_and_close(api::problem(400, spec::codes::malformed_http,
+                                                "Malformed HTTP request",
                                                 "the request could not be parsed as HTTP/1.1"));
         }
         auto msg = parser_->release();

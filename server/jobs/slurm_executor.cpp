@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cstdlib>
 
-#include "api/codes.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "job/run_files.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::jobs {
 
@@ -168,7 +168,7 @@ void SlurmExecutor::loop() {
             poll_once();
         } catch (const std::exception& e) {
             // One bad poll (catalog busy, a file system hiccup) must not end the dispatcher.
-            log::error("slurm.poll_failed", e.what(), {}, codes::internal);
+            log::error("slurm.poll_failed", e.what(), {}, spec::codes::internal_error);
         }
         std::unique_lock lk(mu_);
         cv_.wait_for(lk, std::chrono::milliseconds(options_.poll_ms),
@@ -214,7 +214,7 @@ void SlurmExecutor::poll_once() {
         } catch (const std::exception& e) {
             // One job's trouble (a payload unreadable for a moment) must not stall the others;
             // it is looked at again on the next poll.
-            log::error("slurm.follow_failed", e.what(), it->first, codes::internal);
+            log::error("slurm.follow_failed", e.what(), it->first, spec::codes::internal_error);
         }
         if (done) {
             it = tracked_.erase(it);
@@ -345,7 +345,7 @@ bool SlurmExecutor::settle(Tracked& t, bool final_phase) {
     }
     if (exit && outcome == "failed") {
         std::string kind = result->value("kind", "system");
-        std::string code = result->value("code", std::string(codes::internal));
+        std::string code = result->value("code", std::string(spec::codes::internal_error));
         bool system = kind == "system";
         catalog_.finish_failure(t.job_id, t.attempt, code, system ? "system" : "user",
                                 result->value("message", ""), system, workers_.max_attempts);
@@ -371,9 +371,9 @@ bool SlurmExecutor::settle(Tracked& t, bool final_phase) {
             "the Slurm job reached its time limit" +
             (options_.time_limit.empty() ? std::string() : " of " + options_.time_limit) +
             "; it stopped at its last checkpoint";
-        catalog_.finish_failure(t.job_id, t.attempt, codes::wall_time_exceeded, "user", msg, false,
-                                workers_.max_attempts);
-        log::warn("job.failed", msg, t.job_id, codes::wall_time_exceeded, where);
+        catalog_.finish_failure(t.job_id, t.attempt, spec::codes::wall_time_exceeded, "user", msg,
+                                false, workers_.max_attempts);
+        log::warn("job.failed", msg, t.job_id, spec::codes::wall_time_exceeded, where);
         finish(t, "failed");
         return true;
     }
@@ -382,11 +382,11 @@ bool SlurmExecutor::settle(Tracked& t, bool final_phase) {
                            : std::string("the Slurm job ended (") + phase_name(t.phase) +
                                  ") without an exit status: node failure or killed" + log_hint;
     bool retried = t.attempt < workers_.max_attempts;
-    catalog_.finish_failure(t.job_id, t.attempt, codes::node_failure, "system", msg, true,
+    catalog_.finish_failure(t.job_id, t.attempt, spec::codes::cluster_job_lost, "system", msg, true,
                             workers_.max_attempts);
     log::error(retried ? "job.retry" : "job.failed",
                msg + (retried ? "; resubmitted, resumes from its checkpoint" : ""), t.job_id,
-               codes::node_failure, where);
+               spec::codes::cluster_job_lost, where);
     finish(t, "failed");
     return true;
 }
@@ -442,10 +442,10 @@ void SlurmExecutor::submit_more() {
             req.extra = options_.sbatch_args;
             t.slurm_id = cli_.sbatch(req);
         } catch (const std::exception& e) {
-            catalog_.finish_failure(job.id, t.attempt, codes::cluster_submit, "system", e.what(),
-                                    true, workers_.max_attempts);
+            catalog_.finish_failure(job.id, t.attempt, spec::codes::cluster_submit_failed, "system",
+                                    e.what(), true, workers_.max_attempts);
             log::error(t.attempt < workers_.max_attempts ? "job.retry" : "job.failed", e.what(),
-                       job.id, codes::cluster_submit, {{"attempt", t.attempt}});
+                       job.id, spec::codes::cluster_submit_failed, {{"attempt", t.attempt}});
             submit_backoff_until_ = Clock::now() + k_submit_backoff;
             return;
         }
@@ -459,7 +459,7 @@ void SlurmExecutor::submit_more() {
         try {
             catalog_.set_executor_ref(job.id, claim->attempt, k_ref_prefix + slurm_id);
         } catch (const std::exception& e) {
-            log::error("slurm.record_failed", e.what(), job.id, codes::internal);
+            log::error("slurm.record_failed", e.what(), job.id, spec::codes::internal_error);
         }
     }
 }

@@ -3,11 +3,11 @@
 #include <chrono>
 #include <cstdio>
 
-#include "api/codes.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 #include "jobs/crash_record.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::jobs {
 
@@ -118,7 +118,7 @@ void WorkerPool::worker_loop(int /*index*/) {
         try {
             claim = catalog_.claim_next(options_.boot_id, options_.lease_ms);
         } catch (const std::exception& e) {
-            log::error("job.claim_failed", e.what(), {}, codes::internal);
+            log::error("job.claim_failed", e.what(), {}, spec::codes::internal_error);
         }
         if (claim) {
             run_one(std::move(*claim));
@@ -202,13 +202,15 @@ void WorkerPool::run_one(catalog::Claim claim) {
                       {{"attempt", claim.attempt}});
         } else if (r->wall_exceeded) {
             discard_files();
-            catalog_.finish_failure(claim.job.id, claim.attempt, codes::wall_time_exceeded, "user",
+            catalog_.finish_failure(claim.job.id, claim.attempt, spec::codes::wall_time_exceeded,
+                                    "user",
                                     "the job ran longer than the per-job wall-time limit of " +
                                         std::to_string(options_.max_wall_time_s) + " s",
                                     false, options_.max_attempts);
             final_state = "failed";
             log::warn("job.failed", "wall-time limit exceeded", claim.job.id,
-                      codes::wall_time_exceeded, {{"attempt", claim.attempt}, {"kind", "user"}});
+                      spec::codes::wall_time_exceeded,
+                      {{"attempt", claim.attempt}, {"kind", "user"}});
         } else {
             catalog_.requeue_interrupted(claim.job.id, claim.attempt, "daemon shutdown");
             final_state = "interrupted";
@@ -225,11 +227,11 @@ void WorkerPool::run_one(catalog::Claim claim) {
                    requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id, e.code(),
                    {{"attempt", claim.attempt}, {"kind", system ? "system" : "user"}});
     } catch (const std::exception& e) {
-        catalog_.finish_failure(claim.job.id, claim.attempt, codes::internal, "system", e.what(),
-                                true, options_.max_attempts);
+        catalog_.finish_failure(claim.job.id, claim.attempt, spec::codes::internal_error, "system",
+                                e.what(), true, options_.max_attempts);
         final_state = "failed";
-        log::error(requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id, codes::internal,
-                   {{"attempt", claim.attempt}, {"kind", "system"}});
+        log::error(requeued() ? "job.retry" : "job.failed", e.what(), claim.job.id,
+                   spec::codes::internal_error, {{"attempt", claim.attempt}, {"kind", "system"}});
     }
     // A system error may be retried: its files go only once it is known not to be.
     if (!files_discarded && (final_state == "cancelled" || final_state == "failed") && !requeued())

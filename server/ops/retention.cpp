@@ -5,6 +5,7 @@
 
 #include "common/log.hpp"
 #include "common/util.hpp"
+#include "spec/codes.hpp"
 
 namespace demlab::server::ops {
 
@@ -67,7 +68,7 @@ SweepReport sweep(catalog::Catalog& cat, const std::filesystem::path& data_dir,
                 } else if (ec) {
                     log::error("retention.delete_failed",
                                "cannot delete " + rel.string() + ": " + ec.message(), j.id,
-                               "demlab.system.001");
+                               spec::codes::io_error);
                 }
             }
             rep.files += n;
@@ -116,7 +117,7 @@ void RetentionTask::loop() {
                        "retention sweep done", {}, {},
                        {{"jobs", rep.jobs}, {"files", rep.files}, {"bytes", rep.bytes}});
         } catch (const std::exception& e) {
-            log::error("retention.failed", e.what(), {}, "demlab.system.002");
+            log::error("retention.failed", e.what(), {}, spec::codes::internal_error);
         }
         std::unique_lock lk(mu_);
         if (cv_.wait_for(lk, std::chrono::milliseconds(interval_ms_), [&] { return stop_; })) {

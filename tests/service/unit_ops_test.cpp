@@ -1,13 +1,13 @@
-// Operations pieces without a daemon: the server's problem codes against proto/problems.md,
+// Operations pieces without a daemon: the server's problem codes come from the one catalogue,
 // structured log lines, retention (injected "now", aged rows, pins), migration of a checked-in
 // schema-1 catalog, backup/restore verification and refusals.
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 
-#include "api/codes.hpp"
 #include "catalog/catalog.hpp"
 #include "catalog/db.hpp"
 #include "catalog/migrations.hpp"
@@ -93,51 +93,22 @@ constexpr std::int64_t k_day = 86400000;
 
 }  // namespace
 
-TEST(OpsCodes, ServerCodesAreInProblemsMdWithTheirStatus) {
-    // Rows "| `code` | status | title | when |" of proto/problems.md.
-    std::map<std::string, int> rows;
-    std::istringstream text(read(k_src / "proto" / "problems.md"));
-    std::string line;
-    while (std::getline(text, line)) {
-        if (!line.starts_with("| `demlab.")) continue;
-        auto end = line.find('`', 3);
-        auto bar = line.find('|', end);
-        rows[line.substr(3, end - 3)] = std::atoi(line.c_str() + bar + 1);
+// One catalogue of problem codes (spec::codes, checked against proto/problems.md by
+// tests/unit/spec): the daemon raises codes only through it, never as a string literal that could
+// drift from the contract.
+TEST(OpsCodes, TheServerWritesNoCodeOutsideTheCatalogue) {
+    const std::regex literal(R"re("demlab\.[a-z]+\.[0-9]{3}")re");
+    int files = 0;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(k_src / "server")) {
+        const auto ext = e.path().extension();
+        if (ext != ".cpp" && ext != ".hpp") continue;
+        ++files;
+        const std::string text = read(e.path());
+        std::smatch m;
+        EXPECT_FALSE(std::regex_search(text, m, literal))
+            << e.path() << " writes " << m.str() << " as a literal: use spec::codes";
     }
-    ASSERT_GT(rows.size(), 40u);
-    const std::vector<std::pair<const char*, int>> used = {{codes::malformed_json, 400},
-                                                           {codes::unsupported_media, 415},
-                                                           {codes::body_too_large, 413},
-                                                           {codes::bad_parameter, 400},
-                                                           {codes::method_not_allowed, 405},
-                                                           {codes::request_timeout, 408},
-                                                           {codes::header_too_large, 431},
-                                                           {codes::range_not_satisfiable, 416},
-                                                           {codes::bad_http, 400},
-                                                           {codes::credentials_missing, 401},
-                                                           {codes::credentials_invalid, 401},
-                                                           {codes::forbidden, 403},
-                                                           {codes::not_found, 404},
-                                                           {codes::conflict, 409},
-                                                           {codes::gone, 410},
-                                                           {codes::idempotency_conflict, 422},
-                                                           {codes::quota, 429},
-                                                           {codes::too_many_connections, 503},
-                                                           {codes::wall_time_exceeded, 422},
-                                                           {codes::campaign_too_large, 422},
-                                                           {codes::io_error, 500},
-                                                           {codes::internal, 500},
-                                                           {codes::unavailable, 503},
-                                                           {codes::integrity, 500},
-                                                           {codes::daemon_restart, 500},
-                                                           {codes::not_implemented, 501},
-                                                           {codes::cluster_submit, 500},
-                                                           {codes::node_failure, 500}};
-    for (const auto& [code, status] : used) {
-        auto it = rows.find(code);
-        ASSERT_NE(it, rows.end()) << code << " is not in proto/problems.md";
-        EXPECT_EQ(it->second, status) << code;
-    }
+    EXPECT_GT(files, 40);
 }
 
 TEST(OpsLog, JsonLinesCarryTheFixedFieldsAndExtras) {

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <thread>
 
-#include "api/codes.hpp"
 #include "api/cursor.hpp"
 #include "api/http_types.hpp"
 #include "api/payload_cache.hpp"
@@ -167,42 +166,6 @@ TEST(Ids, TimeSortableAndUnique) {
     EXPECT_EQ(a.size(), 21u);
     EXPECT_LE(a.substr(0, 13), b.substr(0, 13));
     EXPECT_EQ(random_hex(32).size(), 64u);
-}
-
-#include "spec/codes.hpp"
-
-// The daemon's codes are the contract's (proto/problems.md via spec::codes): same code, same
-// status. A code renumbered on one side only is caught here.
-TEST(ProblemCodes, EveryDaemonCodeIsInTheCatalogueWithItsStatus) {
-    namespace c = demlab::server::codes;
-    const std::pair<const char*, int> daemon[] = {{c::malformed_json, 400},
-                                                  {c::unsupported_media, 415},
-                                                  {c::body_too_large, 413},
-                                                  {c::bad_parameter, 400},
-                                                  {c::method_not_allowed, 405},
-                                                  {c::request_timeout, 408},
-                                                  {c::header_too_large, 431},
-                                                  {c::range_not_satisfiable, 416},
-                                                  {c::bad_http, 400},
-                                                  {c::credentials_missing, 401},
-                                                  {c::credentials_invalid, 401},
-                                                  {c::forbidden, 403},
-                                                  {c::not_found, 404},
-                                                  {c::conflict, 409},
-                                                  {c::idempotency_conflict, 422},
-                                                  {c::quota, 429},
-                                                  {c::too_many_connections, 503},
-                                                  {c::campaign_too_large, 422},
-                                                  {c::internal, 500},
-                                                  {c::unavailable, 503},
-                                                  {c::integrity, 500},
-                                                  {c::daemon_restart, 500},
-                                                  {c::not_implemented, 501}};
-    for (const auto& [code, status] : daemon) {
-        const auto* info = demlab::spec::codes::find(code);
-        ASSERT_NE(info, nullptr) << code << " is not in proto/problems.md";
-        EXPECT_EQ(info->status, status) << code;
-    }
 }
 
 namespace {
