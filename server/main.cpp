@@ -82,6 +82,11 @@ int main(int argc, char** argv) {
         ->envname("DEMLAB_MAX_QUEUED_PER_USER")
         ->check(CLI::Range(1, 10000000))
         ->capture_default_str();
+    app.add_option("--max-running-per-user", cfg.workers.max_running_per_user,
+                   "jobs of one user running at once on this daemon's workers (0 = no cap)")
+        ->envname("DEMLAB_MAX_RUNNING_PER_USER")
+        ->check(CLI::Range(0, 100000))
+        ->capture_default_str();
     app.add_option("--max-attempts", cfg.workers.max_attempts, "attempts for system errors")
         ->envname("DEMLAB_MAX_ATTEMPTS")
         ->check(CLI::Range(1, 100))

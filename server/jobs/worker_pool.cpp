@@ -116,7 +116,7 @@ void WorkerPool::worker_loop(int /*index*/) {
         }
         std::optional<catalog::Claim> claim;
         try {
-            claim = catalog_.claim_next(options_.boot_id, options_.lease_ms);
+            claim = claim_within_caps();
         } catch (const std::exception& e) {
             log::error("job.claim_failed", e.what(), {}, spec::codes::internal_error);
         }
@@ -128,6 +128,23 @@ void WorkerPool::worker_loop(int /*index*/) {
         // Poll every second as a fallback to notifications (e.g. work requeued by retry).
         cv_.wait_for(lk, std::chrono::seconds(1), [&] { return stop_ || wake_ != seen; });
     }
+}
+
+std::optional<catalog::Claim> WorkerPool::claim_within_caps() {
+    std::lock_guard claiming(claim_mu_);
+    std::set<std::string> at_cap;
+    {
+        std::lock_guard lk(mu_);
+        if (options_.max_running_per_user > 0)
+            for (const auto& [owner, n] : running_per_owner_)
+                if (n >= options_.max_running_per_user) at_cap.insert(owner);
+    }
+    auto claim = catalog_.claim_next(options_.boot_id, options_.lease_ms, at_cap);
+    if (claim) {
+        std::lock_guard lk(mu_);
+        ++running_per_owner_[claim->job.owner];
+    }
+    return claim;
 }
 
 void WorkerPool::run_one(catalog::Claim claim) {
@@ -237,8 +254,13 @@ void WorkerPool::run_one(catalog::Claim claim) {
     if (!files_discarded && (final_state == "cancelled" || final_state == "failed") && !requeued())
         discard_files();
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
-    std::lock_guard lk(mu_);
-    running_.erase(claim.job.id);
+    {
+        std::lock_guard lk(mu_);
+        running_.erase(claim.job.id);
+        if (--running_per_owner_[claim.job.owner] <= 0) running_per_owner_.erase(claim.job.owner);
+        ++wake_;  // a slot of this owner is free: a worker waiting on the cap may claim now
+    }
+    cv_.notify_all();
 }
 
 void WorkerPool::monitor_loop() {

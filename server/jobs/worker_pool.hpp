@@ -10,6 +10,8 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,6 +36,9 @@ struct WorkerOptions {
     /// Keep the partial payload and checkpoint of a job that ended cancelled or failed (for an
     /// operator's post-mortem); by default they are deleted.
     bool keep_failed_files = false;
+    /// Jobs of one owner running at once (0 = no cap): one user's campaign of hundreds must not
+    /// take every worker while others wait (the fair-share order alone only interleaves claims).
+    int max_running_per_user = 0;
     int runner_threads = 1;       ///< force-loop threads per job
     int progress_event_ms = 500;  ///< at most one progress event per job per this interval
     std::string code_version;
@@ -82,6 +87,11 @@ class WorkerPool final : public JobControl {
     bool stop_ = false;
     std::uint64_t wake_ = 0;
     std::map<std::string, std::shared_ptr<Running>> running_;
+    std::map<std::string, int> running_per_owner_;  ///< guarded by mu_
+    /// Held from choosing whom to skip until the claim is counted: two workers claiming at once
+    /// must not both take an owner's last free slot.
+    std::mutex claim_mu_;
+    std::optional<catalog::Claim> claim_within_caps();
     std::vector<std::thread> threads_;
     std::thread monitor_;
 };

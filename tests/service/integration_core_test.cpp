@@ -354,6 +354,35 @@ TEST(ServiceCore, CampaignAnalysisOfARealSeriesIIICampaign) {
     EXPECT_EQ(http(dm.port(), "POST", "/v1/campaigns/" + cid + "/analysis").status, 405);
 }
 
+// --max-running-per-user: one user's jobs take at most that many workers at once (quickstart mode
+// is one user). Without the cap the same three jobs do run two at a time on the two workers, so
+// the test can see concurrency when there is some.
+TEST(ServiceCore, RunningJobsPerUserAreCapped) {
+    for (const int cap : {1, 0}) {
+        TempDir d;
+        auto args = fake(6, 60, 2);
+        args.insert(args.end(), {"--max-running-per-user", std::to_string(cap)});
+        Daemon dm(d.path(), args);
+        ASSERT_TRUE(dm.start()) << dm.log();
+        std::vector<std::string> ids;
+        for (int seed = 1; seed <= 3; ++seed) ids.push_back(submit(dm.port(), tiny_spec(seed)));
+        int most = 0;
+        for (int i = 0; i < 400; ++i) {
+            const auto running = http(dm.port(), "GET", "/v1/jobs?state=running").json();
+            most = std::max(most, running["count"].get<int>());
+            if (http(dm.port(), "GET", "/v1/jobs?state=succeeded").json()["count"] == 3) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        for (const auto& id : ids)
+            EXPECT_EQ(wait_state(dm.port(), id, {"succeeded"}, 20000), "succeeded");
+        if (cap == 1)
+            EXPECT_EQ(most, 1) << "the cap of one running job per user was exceeded";
+        else
+            EXPECT_EQ(most, 2) << "without a cap both workers should have run at once";
+        EXPECT_EQ(dm.terminate(), 0);
+    }
+}
+
 TEST(ServiceCore, CancelQueuedAndRunning) {
     TempDir d;
     Daemon dm(d.path(), fake(100, 20, /*workers=*/1));
