@@ -12,19 +12,14 @@
 // Loading and unloading are judged against the stage's direction, and B1 (|dγ'| has no sign) is
 // taken in it: a mirrored campaign (γo < 0, every increment and dσ21 negated) gives the same table.
 //
-// A state reached at a finite loading rate relaxes when its strain stops: at the default inertial
-// number 1e-4 the reading levels of a condition-3 increment (dγ = 0 there) lose ~0.017 p0 over a
-// 1e-3-strain increment whatever its sign (2,000 disks, γo = 1 %), as much as B2^ep dγ'' itself. A
-// hold (the condition's duration and reading levels, no increment) measures that relaxation, and
-// the increments whose reading levels stop straining (dγ = 0: conditions 2 and 3) have the hold of
-// their seed, γo and condition subtracted where one is given. Where the reading levels go on
-// straining, loading or unloading (conditions 1, 4, 5), the increment is read as measured: loading
-// goes on along the stage's curve (G^ep,+ is "simply the slope of the stress-strain curve",
-// §5.3.2) and unloading sticks the sliding contacts, so neither relaxes as a hold does. Measured:
-// on 10,020 disks condition 1+ read so follows Series II's slope at every γo, where a hold put it
-// 15–27 p0 above; on 2,000 disks G^ep,± read so are rate independent from I = 1e-4 to 1e-5 within
-// their errors, where a hold (which grows at slower rates) moved G^ep,− by 12 p0
-// (docs/analysis.md, bench/results/series_iv_rates_2000_*).
+// A state reached at a finite loading rate relaxes when its strain stops, by as much as B2^ep dγ''
+// of an increment. A hold (the condition's duration and reading levels, no increment) measures
+// that relaxation, and the increments whose reading levels stop straining (dγ = 0: conditions 2
+// and 3) have the hold of their seed, γo and condition subtracted where one is given. Where the
+// reading levels go on straining, loading or unloading (conditions 1, 4, 5), the increment is read
+// as measured: loading goes on along the stage's curve (G^ep,+ is "simply the slope of the
+// stress-strain curve", §5.3.2) and unloading sticks the sliding contacts, so neither relaxes as a
+// hold does. The measurements behind this rule: docs/analysis.md, "Series IV: Table 2".
 
 #include <span>
 #include <vector>

@@ -22,12 +22,9 @@ namespace demlab::run {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-// v2: the experiment's first step travels with the state; v3: so do the controller's diagnostics;
-// v4: and the recorder's worst node-scale tracking error; v5: and which particles were in contact
-// (only they get body forces), and a prefix made by a controller that pushed rattlers is stale;
-// v6: the controller sums per particle block on the force loop's threads, which rounds
-// differently above 256 particles, so a v5 prefix would not continue as an uninterrupted run;
-// v7: the projection law (a v6 state was made by the pid law, whatever its spec says now).
+// Raised whenever the packed state, or what produces it, changes: a checkpoint or a stored Series
+// IV prefix of another version is not resumed (it would not continue as an uninterrupted run of
+// this build). What each version changed: docs/payload-format.md, "Checkpoint state versions".
 constexpr std::uint32_t kStateVersion = 7;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
