@@ -26,10 +26,12 @@ CLI::App* add_export_command(CLI::App& app, ExportOptions& opts) {
         ->required()
         ->check(CLI::IsMember(interop::format_names()));
     cmd->add_option("-o,--output", opts.out,
-                    "output file (a directory for csv); default: next to the payload");
+                    "output file (a directory for csv and vtk); default: next to the payload");
     cmd->add_option("--snapshot", opts.snapshot, "export only snapshot K (/snapshots/KKKK)")
         ->check(CLI::NonNegativeNumber);
-    cmd->footer("Formats: docs/interop.md. lammps-dump and xyz need snapshots in the payload.");
+    cmd->footer(
+        "Formats: docs/interop.md. lammps-dump, xyz and vtk (ParaView/VTK: a directory of .vtp "
+        "files and particles.pvd) need snapshots in the payload.");
     return cmd;
 }
 

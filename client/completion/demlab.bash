@@ -96,7 +96,7 @@ _demlab() {
 
     case $prev in
         -f | --format)
-            [[ $cmd == export ]] && COMPREPLY=($(compgen -W "lammps-dump xyz xdmf csv" -- "$cur"))
+            [[ $cmd == export ]] && COMPREPLY=($(compgen -W "lammps-dump xyz xdmf csv vtk" -- "$cur"))
             return
             ;;
         --state)

@@ -6,6 +6,7 @@
 #include "interop/extxyz_export.hpp"
 #include "interop/lammps_dump_export.hpp"
 #include "interop/snapshot.hpp"
+#include "interop/vtk_export.hpp"
 #include "interop/xdmf_export.hpp"
 #include "store/atomic_file.hpp"
 #include "store/payload_reader.hpp"
@@ -37,7 +38,7 @@ std::string h5_reference(const std::filesystem::path& payload, const std::filesy
 }  // namespace
 
 const std::vector<std::string>& format_names() {
-    static const std::vector<std::string> names{"lammps-dump", "xyz", "xdmf", "csv"};
+    static const std::vector<std::string> names{"lammps-dump", "xyz", "xdmf", "csv", "vtk"};
     return names;
 }
 
@@ -63,9 +64,11 @@ std::filesystem::path default_output(const std::filesystem::path& payload, Forma
         case Format::xdmf:
             return base.replace_extension(".xdmf");
         case Format::csv:
+            return payload.parent_path() / (payload.stem().string() + "_csv");
+        case Format::vtk:
             break;
     }
-    return payload.parent_path() / (payload.stem().string() + "_csv");
+    return payload.parent_path() / (payload.stem().string() + "_vtk");
 }
 
 std::vector<std::filesystem::path> export_payload(const ExportRequest& request) {
@@ -100,6 +103,15 @@ std::vector<std::filesystem::path> export_payload(const ExportRequest& request) 
             const auto files = csv_files(reader, request.snapshot);
             std::vector<std::filesystem::path> written;
             for (const auto& f : files) {
+                write_text(out / f.name, f.text);
+                written.push_back(out / f.name);
+            }
+            return written;
+        }
+        case Format::vtk: {
+            // All files are made (and every snapshot checked) before the first is written.
+            std::vector<std::filesystem::path> written;
+            for (const auto& f : vtk_files(reader, request.snapshot)) {
                 write_text(out / f.name, f.text);
                 written.push_back(out / f.name);
             }

@@ -11,7 +11,7 @@
 
 namespace demlab::interop {
 
-enum class Format { lammps_dump, xyz, xdmf, csv };
+enum class Format { lammps_dump, xyz, xdmf, csv, vtk };
 
 /// The --format values, in the order help and errors list them.
 const std::vector<std::string>& format_names();
@@ -27,7 +27,7 @@ struct ExportRequest {
 };
 
 /// Where the export goes without -o: next to the payload, `<stem>.dump`, `<stem>.xyz`,
-/// `<stem>.xdmf`, or the directory `<stem>_csv` for csv.
+/// `<stem>.xdmf`, or the directory `<stem>_csv` (csv) or `<stem>_vtk` (vtk).
 std::filesystem::path default_output(const std::filesystem::path& payload, Format format);
 
 /// Writes the export (each file atomically) and returns the files written. Throws ExportError

@@ -22,7 +22,10 @@ void write_frame(std::ostream& out, const Snapshot& s) {
         << "Properties=species:S:1:pos:R:3:radius:R:1:id:I:1";
     for (const auto* col : extra)
         out << ":" << col->name << ":" << (col->integer ? "I" : "R") << ":1";
-    out << " step=" << s.step << " gamma=" << number_text(s.gamma)
+    // time: the driving measure (lambda for Series III, whose gamma stays 0), named by
+    // time_measure, so a reader that plots frames against time gets them apart.
+    out << " step=" << s.step << " time=" << number_text(s.time())
+        << " time_measure=" << time_measure_name(s.measure) << " gamma=" << number_text(s.gamma)
         << " lambda=" << number_text(s.lambda) << " shear=" << number_text(c.shear) << "\n";
     for (std::size_t i = 0; i < s.size(); ++i) {
         out << "X " << number_text(x.values[i]) << " " << number_text(y.values[i]) << " 0 "

@@ -43,7 +43,27 @@ double number_attribute(const nlohmann::json& attrs, const std::string& group, c
     return attrs[key].get<double>();
 }
 
+// The series a payload names: its root attribute, else the spec's (older or hand-made payloads).
+std::string series_of(const store::PayloadReader& reader) {
+    const auto root = reader.root_attributes();
+    if (root.contains("series") && root["series"].is_string())
+        return root["series"].get<std::string>();
+    if (!root.contains("spec") || !root["spec"].is_string()) return "";
+    const auto spec = nlohmann::json::parse(root["spec"].get<std::string>(), nullptr, false);
+    if (spec.is_object() && spec.contains("series") && spec["series"].is_string())
+        return spec["series"].get<std::string>();
+    return "";
+}
+
 }  // namespace
+
+const char* time_measure_name(TimeMeasure measure) {
+    return measure == TimeMeasure::lambda ? "lambda" : "gamma";
+}
+
+TimeMeasure time_measure(const store::PayloadReader& reader) {
+    return series_of(reader) == "III" ? TimeMeasure::lambda : TimeMeasure::gamma;
+}
 
 const Column& Snapshot::column(const std::string& name) const {
     for (const auto& c : columns)
@@ -94,6 +114,7 @@ Snapshot read_snapshot(const store::PayloadReader& reader, int index, bool requi
     s.step = static_cast<std::int64_t>(number_attribute(attrs, s.group, "step"));
     s.gamma = number_attribute(attrs, s.group, "gamma");
     s.lambda = number_attribute(attrs, s.group, "lambda");
+    s.measure = time_measure(reader);
     if (require_cell) {
         s.cell.l1 = number_attribute(attrs, s.group, "l1");
         s.cell.l2 = number_attribute(attrs, s.group, "l2");
@@ -117,6 +138,7 @@ Snapshot read_snapshot(const store::PayloadReader& reader, int index, bool requi
         Column c;
         c.name = name;
         c.units = info.units;
+        c.dtype = info.dtype;
         c.integer = info.dtype.rfind("int", 0) == 0 || info.dtype.rfind("uint", 0) == 0;
         c.values = reader.read(path).data;
         if (!s.columns.empty() && c.values.size() != s.size()) continue;  // not per particle

@@ -22,9 +22,22 @@ struct CellBox {
 struct Column {
     std::string name;            ///< dataset name inside the snapshot group ("x", "u1", ...)
     std::string units;           ///< its `units` attribute
+    std::string dtype;           ///< its stored type ("float64", "int32", ...)
     bool integer = false;        ///< stored as an integer type (written without a decimal point)
     std::vector<double> values;  ///< one per particle
 };
+
+/// What the exports carry as a snapshot's time: the run's driving measure. Series III holds the
+/// cell's shear (γ stays 0) and advances the peak strain Γ = λ; every other series is driven by
+/// γ (Series IV takes its snapshots in the uniform stage, where λ = γ too).
+enum class TimeMeasure { gamma, lambda };
+
+/// "gamma" or "lambda".
+const char* time_measure_name(TimeMeasure measure);
+
+/// The payload's time measure: from its root attribute `series` ("III": lambda), else the
+/// `series` of its root attribute `spec`; gamma when neither names Series III.
+TimeMeasure time_measure(const store::PayloadReader& reader);
 
 struct Snapshot {
     int index = 0;
@@ -32,11 +45,14 @@ struct Snapshot {
     std::int64_t step = 0;
     double gamma = 0.0;
     double lambda = 0.0;
+    TimeMeasure measure = TimeMeasure::gamma;  ///< the payload's (time_measure)
     CellBox cell;
     /// id, x, y, r first, then the other per-particle datasets (u1, u2, rotation, ...).
     std::vector<Column> columns;
 
     std::size_t size() const { return columns.empty() ? 0 : columns.front().values.size(); }
+    /// The snapshot's time: its gamma or lambda, as `measure` says.
+    double time() const { return measure == TimeMeasure::lambda ? lambda : gamma; }
     /// The column called `name`; throws ExportError if there is none.
     const Column& column(const std::string& name) const;
 };

@@ -107,8 +107,14 @@ class Writer {
         const std::string g = s.group;
         out_ << "      <Grid Name=\"snapshot_" << g.substr(g.rfind('/') + 1)
              << "\" GridType=\"Uniform\">\n";
-        out_ << "        <Time Value=\"" << number_text(s.gamma) << "\"/>\n";
+        // Time is the driving measure: a Series III run's gamma is 0 in every snapshot.
+        out_ << "        <Time Value=\"" << number_text(s.time()) << "\"/>\n";
+        out_ << "        <Information Name=\"time_measure\" Value=\""
+             << time_measure_name(s.measure) << "\"/>\n";
         out_ << "        <Information Name=\"step\" Value=\"" << s.step << "\"/>\n";
+        out_ << "        <Information Name=\"gamma\" Value=\"" << number_text(s.gamma) << "\"/>\n";
+        out_ << "        <Information Name=\"lambda\" Value=\"" << number_text(s.lambda)
+             << "\"/>\n";
         out_ << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
              << "\" NodesPerElement=\"1\">\n";
         // Rows are ordered by particle id (id[k] = k), so /id is the point list 0..n-1 itself.

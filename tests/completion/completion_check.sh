@@ -46,7 +46,7 @@ expect "status submit" demlab s
 expect "--server" demlab --se
 expect "export" demlab --server http://h:1 exp
 expect "lammps-dump" demlab export p.h5 --format l
-expect "csv lammps-dump xdmf xyz" demlab export p.h5 -f ""
+expect "csv lammps-dump vtk xdmf xyz" demlab export p.h5 -f ""
 expect "--snapshot" demlab export p.h5 --sn
 expect "succeeded" demlab list --state su
 expect "cancelled cancelling" demlab list --state canc

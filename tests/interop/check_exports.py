@@ -21,6 +21,22 @@ def snapshot_groups(f):
     return [f["snapshots"][k] for k in sorted(f["snapshots"])] if "snapshots" in f else []
 
 
+def time_measure(f):
+    """What the exports carry as a snapshot's time: the driving measure, lambda (the peak strain)
+    for Series III, whose cell does not shear (gamma stays 0); gamma for the other series."""
+    series = f.attrs.get("series", "")
+    series = series.decode() if isinstance(series, bytes) else str(series)
+    return "lambda" if series == "III" else "gamma"
+
+
+def check_times(f, groups, times, what):
+    """`times` (one per snapshot group) are the groups' driving measure, and frames apart."""
+    m = time_measure(f)
+    same(times, [g.attrs[m] for g in groups], f"{what} times (= {m})")
+    if len(times) > 1 and not np.all(np.diff(np.asarray(times, float)) > 0):
+        fail(f"{what}: times {list(times)} do not increase: the frames cannot be told apart")
+
+
 def per_particle(g):
     """Names of the snapshot's 1-D per-particle datasets (not the contacts subgroup)."""
     n = g["x"].shape[0]
@@ -39,7 +55,7 @@ def same(a, b, what):
 def check_xyz(f, path):
     lines = open(path).read().splitlines()
     groups = snapshot_groups(f)
-    at = 0
+    at, times = 0, []
     for g in groups:
         n = int(lines[at])
         keys = dict(kv.split("=", 1) for kv in shlex.split(lines[at + 1]))
@@ -52,6 +68,9 @@ def check_xyz(f, path):
         same(lattice, [[a["l1"], 0, 0], [a["offset"], a["l2"], 0], [0, 0, 1]], g.name + " Lattice")
         if int(keys["step"]) != a["step"] or float(keys["gamma"]) != a["gamma"]:
             fail(f"{g.name}: step/gamma {keys['step']}/{keys['gamma']}")
+        if float(keys["lambda"]) != a["lambda"] or keys["time_measure"] != time_measure(f):
+            fail(f"{g.name}: lambda/time_measure {keys['lambda']}/{keys.get('time_measure')}")
+        times.append(float(keys["time"]))
         spec = keys["Properties"].split(":")
         cols, at_col = {}, 0
         for name, kind, width in zip(spec[0::3], spec[1::3], spec[2::3]):
@@ -79,6 +98,7 @@ def check_xyz(f, path):
             fail(f"{g.name}: a disk outside the Lattice (reduced {s.min()}..{s.max()})")
     if at != len(lines) or not groups:
         fail(f"{len(groups)} snapshots, {len(lines) - at} lines left over")
+    check_times(f, groups, times, "xyz")
 
 
 def read_csv(path):
@@ -175,10 +195,13 @@ def check_xdmf(f, path):
         children = coll.findall("Grid")
         if len(children) != len(snaps):
             fail(f"{len(children)} snapshot grids, payload has {len(snaps)}")
+        check_times(f, snaps, [float(c.find("Time").get("Value")) for c in children], "xdmf")
         for child, s in zip(children, snaps):
             n = s["x"].shape[0]
-            if float(child.find("Time").get("Value")) != s.attrs["gamma"]:
-                fail(s.name + " Time")
+            info = {i.get("Name"): i.get("Value") for i in child.findall("Information")}
+            if info.get("time_measure") != time_measure(f) or float(info["lambda"]) != s.attrs[
+                    "lambda"] or float(info["gamma"]) != s.attrs["gamma"]:
+                fail(f"{s.name} Information {info}")
             topo = child.find("Topology")
             if topo.get("TopologyType") != "Polyvertex" or int(topo.get("NumberOfElements")) != n:
                 fail(s.name + " topology " + str(topo.attrib))

@@ -44,22 +44,38 @@ TEST(ExportCli, WritesEachFormat) {
     EXPECT_TRUE(std::filesystem::exists(dir / "p_csv/timeseries.csv"));
     EXPECT_TRUE(std::filesystem::exists(dir / "p_csv/profile_u1.csv"));
     EXPECT_TRUE(std::filesystem::exists(dir / "p_csv/snapshot_0001.csv"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "p_vtk/particles.pvd"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "p_vtk/cell.pvd"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "p_vtk/snapshot_0001.vtp"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "p_vtk/cell_0001.vtp"));
+}
+
+TEST(ExportCli, VtkGoesWhereOutSays) {
+    store::testing::TempDir dir;
+    test::write_synthetic_payload(dir / "p.h5");
+    const auto r = demlab({"p.h5", "--format", "vtk", "-o", "sub/frames"}, dir.path());
+    EXPECT_EQ(r.rc, 0) << r.output;
+    EXPECT_NE(r.output.find("particles.pvd"), std::string::npos) << r.output;
+    EXPECT_TRUE(std::filesystem::exists(dir / "sub/frames/particles.pvd"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "sub/frames/snapshot_0000.vtp"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "p_vtk"));
 }
 
 TEST(ExportCli, UnknownFormatNamesTheAllowedValues) {
     store::testing::TempDir dir;
     test::write_synthetic_payload(dir / "p.h5");
-    const auto r = demlab({"p.h5", "--format", "vtk"}, dir.path());
+    const auto r = demlab({"p.h5", "--format", "vtu"}, dir.path());
     EXPECT_EQ(r.rc, 3);
     EXPECT_NE(r.output.find("--format"), std::string::npos) << r.output;
     for (const auto& f : format_names()) EXPECT_NE(r.output.find(f), std::string::npos) << r.output;
-    EXPECT_THROW(parse_format("vtk"), ExportError);
+    EXPECT_THROW(parse_format("vtu"), ExportError);
+    EXPECT_EQ(parse_format("vtk"), Format::vtk);
 }
 
 TEST(ExportCli, SnapshotOutOfRangeListsTheSnapshots) {
     store::testing::TempDir dir;
     test::write_synthetic_payload(dir / "p.h5");
-    for (const auto& f : {"lammps-dump", "xyz", "xdmf", "csv"}) {
+    for (const auto& f : {"lammps-dump", "xyz", "xdmf", "csv", "vtk"}) {
         const auto r = demlab({"p.h5", "--format", f, "--snapshot", "7", "-o", "x"}, dir.path());
         EXPECT_EQ(r.rc, 3) << f << ": " << r.output;
         EXPECT_NE(r.output.find("--snapshot 7 is out of range"), std::string::npos) << r.output;
@@ -74,11 +90,12 @@ TEST(ExportCli, SnapshotOutOfRangeListsTheSnapshots) {
 TEST(ExportCli, SnapshotFormatsNeedSnapshots) {
     store::testing::TempDir dir;
     test::write_synthetic_payload(dir / "p.h5", /*snapshots=*/false);
-    for (const auto& f : {"lammps-dump", "xyz"}) {
+    for (const auto& f : {"lammps-dump", "xyz", "vtk"}) {
         const auto r = demlab({"p.h5", "--format", f}, dir.path());
         EXPECT_EQ(r.rc, 3) << f << ": " << r.output;
         EXPECT_NE(r.output.find("has no snapshots"), std::string::npos) << r.output;
     }
+    EXPECT_FALSE(std::filesystem::exists(dir / "p_vtk"));
     // Profiles alone make a sidecar, and the CSV needs no snapshots.
     EXPECT_EQ(demlab({"p.h5", "--format", "xdmf"}, dir.path()).rc, 0);
     EXPECT_EQ(demlab({"p.h5", "--format", "csv"}, dir.path()).rc, 0);

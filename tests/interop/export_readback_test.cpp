@@ -1,11 +1,15 @@
 // demlab's exports read back by other readers: the LAMMPS dump by LAMMPS itself (read_dump, then
 // LAMMPS' own box values and write_dump), extended XYZ, CSV and the XDMF sidecar by
-// check_exports.py (h5py + xml.etree, comparing with the payload). On a hand-made payload with
-// strongly sheared cells, and on a short real Series I run.
+// check_exports.py (h5py + xml.etree, comparing with the payload), the vtk export by VTK's
+// readers (check_vtk.py, where python3-vtk9 is installed). On a hand-made payload with strongly
+// sheared cells, a hand-made Series III one (gamma 0, lambda the time), and short real Series I
+// and III runs.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 
@@ -22,6 +26,8 @@ namespace {
 const std::filesystem::path kLmp = "/usr/bin/lmp";
 const std::filesystem::path kPython = "/usr/bin/python3";
 const std::string kChecker = std::string(DEMLAB_SOURCE_DIR) + "/tests/interop/check_exports.py";
+const std::string kVtkChecker = std::string(DEMLAB_SOURCE_DIR) + "/tests/interop/check_vtk.py";
+constexpr int kSkipped = 77;  // check_vtk.py without python3-vtk9
 
 std::string slurp(const std::filesystem::path& p) {
     std::ifstream in(p);
@@ -117,6 +123,24 @@ void expect_lammps_agrees(const std::filesystem::path& payload, const std::files
     }
 }
 
+// check_vtk.py reads the vtk export with VTK; without python3-vtk9 it exits 77 and only the
+// text-level checks of the tests below remain (the ctest interop_vtk_readback then skips too).
+void expect_vtk_agrees(const std::filesystem::path& payload, const std::filesystem::path& dir) {
+    ExportRequest req{payload, Format::vtk, dir / "vtk", std::nullopt};
+    export_payload(req);
+    const auto log = dir / "vtk.log";
+    const int rc =
+        crosscheck::run_child({kPython.string(), kVtkChecker, payload.string(), req.out.string()},
+                              dir, log)
+            .exit_code;
+    if (rc == kSkipped) {
+        std::cout << "check_vtk.py skipped: " << slurp(log);
+        return;
+    }
+    EXPECT_EQ(rc, 0) << slurp(log);
+    EXPECT_NE(slurp(log).find("vtk ok"), std::string::npos) << slurp(log);
+}
+
 void expect_python_agrees(const std::filesystem::path& payload, const std::filesystem::path& dir) {
     const std::vector<std::pair<Format, std::string>> formats{
         {Format::xyz, "out.xyz"}, {Format::csv, "csv"}, {Format::xdmf, "sub/out.xdmf"}};
@@ -127,6 +151,37 @@ void expect_python_agrees(const std::filesystem::path& payload, const std::files
         std::string out;
         run({kPython.string(), kChecker, kind, payload.string(), req.out.string()}, dir, &out);
         EXPECT_NE(out.find(kind + " ok"), std::string::npos) << out;
+    }
+    expect_vtk_agrees(payload, dir);
+}
+
+// The number after each `marker` in `text`, in order (`timestep="`, `<Time Value="`, ` time=`).
+std::vector<double> numbers_after(const std::string& text, const std::string& marker) {
+    std::vector<double> out;
+    for (auto at = text.find(marker); at != std::string::npos; at = text.find(marker, at + 1))
+        out.push_back(std::strtod(text.c_str() + at + marker.size(), nullptr));
+    return out;
+}
+
+// The times every time-carrying export gives the snapshots of `payload`: the particles' and the
+// cell's .pvd, the XDMF Time and the xyz header's time, each of which must be `want`; and every
+// snapshot_NNNN.vtp has one point and one vertex per particle.
+void expect_times(const std::filesystem::path& payload, const std::filesystem::path& dir,
+                  const std::vector<double>& want, std::size_t particles) {
+    export_payload({payload, Format::vtk, dir / "t_vtk", std::nullopt});
+    export_payload({payload, Format::xdmf, dir / "t.xdmf", std::nullopt});
+    export_payload({payload, Format::xyz, dir / "t.xyz", std::nullopt});
+    EXPECT_EQ(numbers_after(slurp(dir / "t_vtk/particles.pvd"), "timestep=\""), want);
+    EXPECT_EQ(numbers_after(slurp(dir / "t_vtk/cell.pvd"), "timestep=\""), want);
+    EXPECT_EQ(numbers_after(slurp(dir / "t.xdmf"), "<Time Value=\""), want);
+    EXPECT_EQ(numbers_after(slurp(dir / "t.xyz"), " time="), want);
+    const auto reader = store::PayloadReader::open(payload);
+    for (int k : snapshot_indices(reader)) {
+        const auto vtp = slurp(dir / "t_vtk" / ("snapshot_000" + std::to_string(k) + ".vtp"));
+        const auto n = static_cast<double>(particles);
+        EXPECT_EQ(numbers_after(vtp, "NumberOfPoints=\""), std::vector<double>{n}) << k;
+        EXPECT_EQ(numbers_after(vtp, "NumberOfVerts=\""), std::vector<double>{n}) << k;
+        EXPECT_EQ(numbers_after(vtp, "<DataArray type=\"Int32\" Name=\"id\"").size(), 1u) << k;
     }
 }
 
@@ -141,6 +196,36 @@ TEST(ExportReadBack, PythonReadsXyzCsvAndXdmf) {
     store::testing::TempDir dir;
     test::write_synthetic_payload(dir / "p.h5");
     expect_python_agrees(dir / "p.h5", dir.path());
+}
+
+TEST(ExportReadBack, PythonAndVtkReadASeriesIIIPayload) {
+    store::testing::TempDir dir;
+    test::write_synthetic_series_iii_payload(dir / "p3.h5");
+    expect_python_agrees(dir / "p3.h5", dir.path());
+}
+
+TEST(ExportReadBack, TimeMeasureFollowsTheSeries) {
+    store::testing::TempDir dir;
+    test::write_synthetic_payload(dir / "p.h5");
+    test::write_synthetic_series_iii_payload(dir / "p3.h5");
+    EXPECT_EQ(time_measure(store::PayloadReader::open(dir / "p.h5")), TimeMeasure::gamma);
+    EXPECT_EQ(time_measure(store::PayloadReader::open(dir / "p3.h5")), TimeMeasure::lambda);
+    const auto s = read_snapshot(store::PayloadReader::open(dir / "p3.h5"), 2);
+    EXPECT_EQ(s.gamma, 0.0);
+    EXPECT_EQ(s.time(), test::synthetic_series_iii_cells()[2].lambda);
+}
+
+TEST(ExportReadBack, SeriesIIIFramesCarryLambdaAsTimeOthersGamma) {
+    store::testing::TempDir dir;
+    test::write_synthetic_series_iii_payload(dir / "p3.h5", 25);
+    std::vector<double> lambdas;
+    for (const auto& c : test::synthetic_series_iii_cells()) lambdas.push_back(c.lambda);
+    expect_times(dir / "p3.h5", dir.path(), lambdas, 25);
+
+    test::write_synthetic_payload(dir / "p.h5");
+    std::vector<double> gammas;
+    for (const auto& c : test::synthetic_cells()) gammas.push_back(c.gamma);
+    expect_times(dir / "p.h5", dir.path(), gammas, 40);
 }
 
 TEST(ExportReadBack, ARealSeriesIRunExportsAndReadsBack) {
@@ -162,6 +247,36 @@ TEST(ExportReadBack, ARealSeriesIRunExportsAndReadsBack) {
     expect_python_agrees(payload, dir.path());
 }
 
+TEST(ExportReadBack, ARealSeriesIIIRunCarriesLambdaAsTime) {
+    // Series III holds the cell's shear (gamma stays 0) while the peak strain lambda advances:
+    // the exports' frames must be told apart by lambda.
+    auto spec = test::example("series_III_n8");
+    spec["loading"]["n"] = 2;
+    spec["loading"]["gamma_max"] = 0.0003;
+    spec["outputs"]["timeseries_interval"] = 0.0001;
+    spec["outputs"]["profile_interval"] = 0.0001;
+    spec["outputs"]["slices"] = 8;
+    spec["outputs"]["snapshots"] = {0.0, 0.0001, 0.0002};
+    test::QuietControl c;
+    store::testing::TempDir dir;
+    const auto payload = dir / "run3.h5";
+    test::run_spec(test::canonical(spec), payload, c);
+    const auto reader = store::PayloadReader::open(payload);
+    ASSERT_EQ(snapshot_indices(reader), (std::vector<int>{0, 1, 2}));
+    ASSERT_EQ(time_measure(reader), TimeMeasure::lambda);
+    std::vector<double> lambdas;
+    for (int k : snapshot_indices(reader)) {
+        const auto s = read_snapshot(reader, k);
+        EXPECT_NEAR(s.gamma, 0.0, 1e-12) << k;
+        if (!lambdas.empty()) {
+            EXPECT_GT(s.lambda, lambdas.back()) << k;
+        }
+        lambdas.push_back(s.lambda);
+    }
+    expect_times(payload, dir.path(), lambdas, read_snapshot(reader, 0).size());
+    expect_python_agrees(payload, dir.path());
+}
+
 TEST(ExportReadBack, OneSnapshotOnly) {
     store::testing::TempDir dir;
     test::write_synthetic_payload(dir / "p.h5");
@@ -171,6 +286,15 @@ TEST(ExportReadBack, OneSnapshotOnly) {
     EXPECT_EQ(text.rfind("40\n", 0), 0u);
     EXPECT_NE(text.find("step=2000 "), std::string::npos);
     EXPECT_EQ(text.find("step=1000 "), std::string::npos);
+
+    ExportRequest vtk{dir / "p.h5", Format::vtk, dir / "one_vtk", 1};
+    const auto files = export_payload(vtk);
+    const std::vector<std::filesystem::path> want{vtk.out / "snapshot_0001.vtp",
+                                                  vtk.out / "cell_0001.vtp",
+                                                  vtk.out / "particles.pvd", vtk.out / "cell.pvd"};
+    EXPECT_EQ(files, want);
+    EXPECT_EQ(numbers_after(slurp(vtk.out / "particles.pvd"), "timestep=\""),
+              std::vector<double>{test::synthetic_cells()[1].gamma});
 }
 
 }  // namespace
