@@ -3,9 +3,9 @@
 // schema-1 catalog, backup/restore verification and refusals.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 
 #include "catalog/catalog.hpp"
@@ -97,16 +97,30 @@ constexpr std::int64_t k_day = 86400000;
 // tests/unit/spec): the daemon raises codes only through it, never as a string literal that could
 // drift from the contract.
 TEST(OpsCodes, TheServerWritesNoCodeOutsideTheCatalogue) {
-    const std::regex literal(R"re("demlab\.[a-z]+\.[0-9]{3}")re");
+    // A code literal: "demlab." + lower-case group + "." + three digits + closing quote. Matched
+    // by hand: GCC 12 warns falsely (-Wmaybe-uninitialized) inside std::regex at -O2.
+    auto first_code_literal = [](const std::string& text) -> std::string {
+        for (auto at = text.find("\"demlab."); at != std::string::npos;
+             at = text.find("\"demlab.", at + 1)) {
+            std::size_t i = at + 8, group = i;
+            while (i < text.size() && std::islower(static_cast<unsigned char>(text[i]))) ++i;
+            if (i == group || i + 5 > text.size() || text[i] != '.') continue;
+            const bool digits = std::isdigit(static_cast<unsigned char>(text[i + 1])) &&
+                                std::isdigit(static_cast<unsigned char>(text[i + 2])) &&
+                                std::isdigit(static_cast<unsigned char>(text[i + 3]));
+            if (digits && text[i + 4] == '"') return text.substr(at, i + 5 - at);
+        }
+        return {};
+    };
+    EXPECT_EQ(first_code_literal("x = \"demlab.system.001\";"), "\"demlab.system.001\"");
+    EXPECT_EQ(first_code_literal("see demlab.system.001 and \"demlab.\""), "");
     int files = 0;
     for (const auto& e : std::filesystem::recursive_directory_iterator(k_src / "server")) {
         const auto ext = e.path().extension();
         if (ext != ".cpp" && ext != ".hpp") continue;
         ++files;
-        const std::string text = read(e.path());
-        std::smatch m;
-        EXPECT_FALSE(std::regex_search(text, m, literal))
-            << e.path() << " writes " << m.str() << " as a literal: use spec::codes";
+        const std::string found = first_code_literal(read(e.path()));
+        EXPECT_EQ(found, "") << e.path() << " writes " << found << " as a literal: use spec::codes";
     }
     EXPECT_GT(files, 40);
 }
