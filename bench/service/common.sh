@@ -13,6 +13,18 @@ build_loadgen() {
   echo "$1/build-bench-service/demlab-loadgen"
 }
 
+# submit_job PORT SPEC_JSON: submits and prints the new job's id.
+submit_job() {
+  curl -s -X POST -H 'Content-Type: application/json' --data "$2" "http://127.0.0.1:$1/v1/jobs" |
+    /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["id"])'
+}
+
+# job_state PORT ID: prints the job's state.
+job_state() {
+  curl -s "http://127.0.0.1:$1/v1/jobs/$2" |
+    /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])'
+}
+
 # daemon_port DATA_DIR: waits (up to 5 s) for the daemon started on DATA_DIR with --port 0 and
 # prints the port it bound.
 daemon_port() {

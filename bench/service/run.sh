@@ -69,10 +69,9 @@ rport=$(daemon_port "$real_data")
 spec='{"schema_version":1,"series":"II","seed":1,"label":"service bench: 96 slices x 51 outputs",
   "assembly":{"generate":{"particles":400}},"loading":{"gamma_max":0.005},
   "outputs":{"slices":96,"profile_interval":0.0001,"timeseries_interval":0.0001}}'
-rid=$(curl -s -X POST -H 'Content-Type: application/json' --data "$spec" "http://127.0.0.1:$rport/v1/jobs" |
-  /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["id"])')
+rid=$(submit_job "$rport" "$spec")
 for _ in $(seq 600); do
-  st=$(curl -s "http://127.0.0.1:$rport/v1/jobs/$rid" | /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])')
+  st=$(job_state "$rport" "$rid")
   [ "$st" = succeeded ] || [ "$st" = failed ] && break
   sleep 0.5
 done
@@ -86,15 +85,14 @@ echo "# real job $rid: $st"
 wspec='{"schema_version":1,"series":"I","seed":2,"label":"service bench: a job writing",
   "assembly":{"generate":{"particles":400}},"loading":{"gamma_max":0.05},
   "outputs":{"slices":96,"profile_interval":0.0001,"timeseries_interval":0.0001}}'
-wid=$(curl -s -X POST -H 'Content-Type: application/json' --data "$wspec" "http://127.0.0.1:$rport/v1/jobs" |
-  /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["id"])')
+wid=$(submit_job "$rport" "$wspec")
 for _ in $(seq 100); do
-  st=$(curl -s "http://127.0.0.1:$rport/v1/jobs/$wid" | /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])')
+  st=$(job_state "$rport" "$wid")
   [ "$st" = running ] && break
   sleep 0.1
 done
 "$lg" "$rport" get 20 "$per" "/v1/results/$rid/data/profiles/sigma21_strip?rows=0:50&cols=0:96"
-st=$(curl -s "http://127.0.0.1:$rport/v1/jobs/$wid" | /usr/bin/python3 -c 'import json,sys;print(json.load(sys.stdin)["state"])')
+st=$(job_state "$rport" "$wid")
 echo "# the writing job $wid was $st when the 20 readers finished (must be running)"
 kill "$rpid" 2>/dev/null || true
 echo "# reproduce: bench/service/run.sh $clients $per   (DEMLAB_SQLITE_SYNCHRONOUS=NORMAL to compare)"

@@ -20,6 +20,9 @@ PayloadData read_payload(const std::filesystem::path& path) {
     d.gamma = r.read("/timeseries/gamma").data;
     d.sigma21 = r.read("/timeseries/sigma21").data;
     d.volumetric_strain = r.read("/timeseries/volumetric_strain").data;
+    // Contacts only feed Series III's rotation statistics: other series' snapshots (Series I's
+    // void-cell ones) are not read for them.
+    const bool count_contacts = d.spec.value("series", "") == "III";
     for (const auto& info : r.list()) {  // /snapshots/NNNN/rotation, NNNN in order
         const std::string tail = "/rotation";
         if (info.path.rfind("/snapshots/", 0) != 0 || info.path.size() <= tail.size() ||
@@ -33,10 +36,12 @@ PayloadData read_payload(const std::filesystem::path& path) {
                    r.read(group + "/y").data,
                    r.read(info.path).data,
                    {}};
-        const analysis::SnapshotCell cell{a.at("l1").get<double>(), s.l2,
-                                          a.at("offset").get<double>()};
-        s.contacts = analysis::contact_counts(r.read(group + "/x").data, s.y,
-                                              r.read(group + "/r").data, cell);
+        if (count_contacts) {
+            const analysis::SnapshotCell cell{a.at("l1").get<double>(), s.l2,
+                                              a.at("offset").get<double>()};
+            s.contacts = analysis::contact_counts(r.read(group + "/x").data, s.y,
+                                                  r.read(group + "/r").data, cell);
+        }
         d.snapshots.push_back(std::move(s));
     }
     if (!r.has_dataset("/profiles/gamma_imposed")) return d;

@@ -21,7 +21,8 @@ struct SliceHistory {
 struct Snapshot {
     double lambda = 0.0, l2 = 0.0;
     std::vector<double> y, rotation;
-    std::vector<int> contacts;  ///< per particle, from the geometry (analysis::contact_counts)
+    /// Per particle, from the geometry (analysis::contact_counts); Series III payloads only.
+    std::vector<int> contacts;
 };
 
 struct PayloadData {

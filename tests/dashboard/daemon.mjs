@@ -79,3 +79,23 @@ export async function launchChromium() {
     });
     return { ctx, async close() { await ctx.close(); rmSync(userData, { recursive: true, force: true }); } };
 }
+
+/// What a failed browser test leaves to read: a screenshot and the text of every open page, and
+/// the daemon's log.
+export async function reportFailure(browser, daemon, shots) {
+    for (const [i, p] of browser.ctx.pages().entries()) {
+        await p.screenshot({ path: join(shots, `failure_${i}.png`), fullPage: true }).catch(() => {});
+        console.error(`page ${i} ${p.url()}: ${(await p.textContent('main').catch(() => '')).replace(/\s+/g, ' ').slice(0, 600)}`);
+    }
+    console.error(`daemon log:\n${daemon.log().slice(-4000)}`);
+}
+
+/// Closes the browser and the daemon (a daemon that exits non-zero fails the test) and ends the
+/// process with the test's outcome.
+export async function finishTest(name, { browser, daemon, failed, t0 }) {
+    await browser.close();
+    const rc = await daemon.stop();
+    if (rc !== 0) { failed = true; console.error(`demlabd exited with ${rc}:\n${daemon.log().slice(-4000)}`); }
+    console.log(`${name} ${failed ? 'FAILED' : 'passed'} in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+    process.exit(failed ? 1 : 0);
+}

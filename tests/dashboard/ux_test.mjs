@@ -7,7 +7,7 @@ import { mkdirSync, readFileSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
 import { createRequire } from 'node:module';
 import assert from 'node:assert/strict';
-import { startDaemon, launchChromium } from './daemon.mjs';
+import { startDaemon, launchChromium, reportFailure, finishTest } from './daemon.mjs';
 
 const [demlabd, outDir] = process.argv.slice(2);
 const shots = join(outDir || '.', 'screenshots', 'ux');
@@ -238,15 +238,6 @@ try {
 } catch (e) {
     failed = true;
     console.error(e);
-    for (const [i, p] of browser.ctx.pages().entries()) {
-        await p.screenshot({ path: join(shots, `failure_${i}.png`), fullPage: true }).catch(() => {});
-        console.error(`page ${i} ${p.url()}: ${(await p.textContent('main').catch(() => '')).replace(/\s+/g, ' ').slice(0, 600)}`);
-    }
-    console.error(`daemon log:\n${daemon.log().slice(-4000)}`);
-} finally {
-    await browser.close();
-    const rc = await daemon.stop();
-    if (rc !== 0) { failed = true; console.error(`demlabd exited with ${rc}:\n${daemon.log().slice(-4000)}`); }
+    await reportFailure(browser, daemon, shots);
 }
-console.log(`ux test ${failed ? 'FAILED' : 'passed'} in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
-process.exit(failed ? 1 : 0);
+await finishTest('ux test', { browser, daemon, failed, t0 });
