@@ -1,11 +1,15 @@
 // Makes one assembly and prints its statistics and the time it took.
 // Usage: assembly_probe [particles] [seed] [threads] [compaction_friction tolerance [d_min d_max
 //        [kn_over_p0]]] (kn_over_p0 0: the default indentation target)
+// DEMLAB_RELAXATION=fire selects FIRE relaxation (default: local_damping, as in the spec).
+// Prints the steps and seconds of each stage.
 // With a friction and a wide tolerance (e.g. 0.5 1) it reports the void ratio one compaction at
 // that friction reaches: the reachable range of target_void_ratio (docs/physics.md).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include "assembly/generator.hpp"
 
@@ -23,11 +27,24 @@ int main(int argc, char** argv) {
         p.d_max = std::atof(argv[7]);
     }
     if (argc > 8) p.kn_over_p0 = std::atof(argv[8]);
+    if (const char* r = std::getenv("DEMLAB_RELAXATION"); r && std::string(r) == "fire")
+        p.relaxation = demlab::assembly::Relaxation::fire;
     const auto t0 = std::chrono::steady_clock::now();
-    auto a = demlab::assembly::generate(p, [](const std::string& stage, std::int64_t steps) {
-        if (steps % 20000 == 0)
-            std::fprintf(stderr, "  %s: %lld steps\n", stage.c_str(), (long long)steps);
+    std::string last;
+    std::int64_t last_steps = 0;
+    auto tl = t0;  // a new stage, or a new compaction (steps restart), closes the last one
+    auto a = demlab::assembly::generate(p, [&](const std::string& stage, std::int64_t steps) {
+        if (!last.empty() && (stage != last || steps < last_steps)) {
+            const auto now = std::chrono::steady_clock::now();
+            std::fprintf(stderr, "  %-22s ended at %9lld steps, %.2f s\n", last.c_str(),
+                         (long long)last_steps, std::chrono::duration<double>(now - tl).count());
+            tl = now;
+            last = stage;
+        }
+        if (last.empty()) last = stage;
+        last_steps = steps;
     });
+    std::fprintf(stderr, "  %-22s ended at %9lld steps\n", last.c_str(), (long long)last_steps);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto& s = a.stats;
@@ -38,6 +55,15 @@ int main(int argc, char** argv) {
         "mean overlap %.5f  kn/p0 %.1f  s11 %.5f s22 %.5f s21 %.2e  unbalanced %.2e  mu_c %.3f\n",
         s.mean_overlap, s.kn_over_p0, s.sigma11, s.sigma22, s.sigma21, s.unbalanced_force_ratio,
         s.compaction_friction);
+    // Fabric anisotropy 2 |dev F| / tr F of F = <n n> over the contacts (0: isotropic).
+    double f11 = 0.0, f22 = 0.0, f12 = 0.0;
+    for (const auto& c : a.sim.contact_forces()) {
+        f11 += c.nx * c.nx;
+        f22 += c.ny * c.ny;
+        f12 += c.nx * c.ny;
+    }
+    const double fabric = 2.0 * std::hypot(0.5 * (f11 - f22), f12) / (f11 + f22);
+    std::printf("fabric anisotropy %.4f\n", fabric);
     std::printf("steps %lld  wall %.2f s  (%.1f ns/particle-step)\n", (long long)s.steps, wall,
                 wall * 1e9 / (double(s.steps) * double(s.particles)));
 }

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
+#include "assembly/fire.hpp"
 #include "assembly/random.hpp"
 #include "assembly/size_distribution.hpp"
 
@@ -12,6 +14,13 @@ namespace demlab::assembly {
 namespace {
 constexpr double kStartPacking = 0.40;  // random placement without overlaps (far below RSA jamming)
 constexpr double kCompactionDamping = 0.7;
+// FIRE removes the kinetic energy of a fast compaction as it goes: ten times the rate of the
+// damped protocol reaches the same void ratio and coordination (bench/assembly_relaxation).
+constexpr double kFireCompactionRate = 5e-2;
+constexpr double kDampedCompactionRate = 5e-3;
+// Cap on the servo's strain rate once the packing carries p0 (equilibrium, stiffening); the
+// compaction from a gas has its own, GenerateParams::compaction_rate.
+constexpr double kEquilibriumRate = 5e-3;
 constexpr int kCheckInterval = 200;
 // Jamming from a gas takes tens of per cent of strain at a rate capped in physical time, so its
 // steps grow as sqrt(kn); and a frictionless packing much stiffer than this never settled near
@@ -110,8 +119,8 @@ AssemblyStats measure(const dem::Simulation& sim) {
 // Rebuilds `sim` with the contact law `law`, keeping positions and cell (the time step follows the
 // stiffness), and equilibrates it again under the stress servo.
 void restiffen(dem::Simulation& sim, const dem::ContactLaw& law, const GenerateParams& p,
-               double m_min, double max_rate, const GenerateProgress& progress, std::int64_t& steps,
-               const std::string& stage) {
+               Relaxation how, double m_min, double max_rate, const GenerateProgress& progress,
+               std::int64_t& steps, const std::string& stage) {
     dem::Numerics n2 = sim.numerics();
     n2.dt = p.time_step_fraction * std::sqrt(m_min / std::max(law.kn, law.kt));
     std::vector<dem::Disk> now(sim.size());
@@ -123,6 +132,8 @@ void restiffen(dem::Simulation& sim, const dem::ContactLaw& law, const GenerateP
     steps += sim.steps();
     sim = dem::Simulation(now, cell, law, n2);
     set_servo(sim, false, max_rate);
+    std::optional<FireScope> relaxation;
+    if (how == Relaxation::fire) relaxation.emplace(sim);
     equilibrate(sim, p.max_unbalanced, p.max_steps, progress, stage);
 }
 
@@ -131,13 +142,16 @@ struct Attempt {
     double friction;  // during compaction
     double rate;      // cap on the isotropic compaction strain rate
     std::uint64_t placement_seed;
+    Relaxation relaxation;
 };
 
 dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diameters,
                         const Attempt& attempt, const GenerateProgress& progress,
                         std::int64_t& steps) {
     const double compaction_friction = attempt.friction;
-    const double kCompactionRate = attempt.rate;
+    // The local-damping protocol ran every stage at the compaction rate (5e-3).
+    const double servo_rate = std::min(attempt.rate, kEquilibriumRate);
+    const bool fire = attempt.relaxation == Relaxation::fire;
     double solid = 0.0;
     for (double d : diameters) solid += M_PI * 0.25 * d * d;
     const double l1 = std::sqrt(solid / (kStartPacking * p.aspect));
@@ -160,19 +174,28 @@ dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diam
     dem::Simulation sim(disks, dem::Cell(l1, l2), law, num);
     // Gas to jammed at fixed aspect, then each axis on its own servo so that the final state is
     // isotropic in stress (the aspect moves by a fraction of a percent).
-    set_servo(sim, true, kCompactionRate);
-    while (std::abs(sim.contact_stress().pressure() - 1.0) > 0.02) {
-        sim.run(kCheckInterval);
-        if (progress) progress("compaction", sim.steps());
-        if (sim.steps() > p.max_steps)
-            throw std::runtime_error("assembly: compaction did not reach p0 within max_steps");
+    set_servo(sim, true, attempt.rate);
+    {
+        std::optional<FireScope> relaxation;
+        if (fire) relaxation.emplace(sim);
+        while (std::abs(sim.contact_stress().pressure() - 1.0) > 0.02) {
+            sim.run(kCheckInterval);
+            if (progress) progress("compaction", sim.steps());
+            if (sim.steps() > p.max_steps)
+                throw std::runtime_error("assembly: compaction did not reach p0 within max_steps");
+        }
     }
-    set_servo(sim, false, kCompactionRate);
-    equilibrate(sim, p.max_unbalanced, p.max_steps, progress, "compaction");
+    set_servo(sim, false, servo_rate);
+    {
+        std::optional<FireScope> relaxation;
+        if (fire) relaxation.emplace(sim);
+        equilibrate(sim, p.max_unbalanced, p.max_steps, progress, "compaction equilibrium");
+    }
     while (law.kn < kn_target) {
         law.kn = std::min(kn_target, law.kn * kStiffeningFactor);
         law.kt = law.kn * p.kt_over_kn;
-        restiffen(sim, law, p, m_min, kCompactionRate, progress, steps, "stiffening");
+        restiffen(sim, law, p, attempt.relaxation, m_min, servo_rate, progress, steps,
+                  "stiffening");
     }
 
     if (p.kn_over_p0 <= 0.0) {
@@ -181,7 +204,7 @@ dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diam
             if (std::abs(overlap / p.indentation - 1.0) < 0.02) break;
             law.kn *= overlap / p.indentation;
             law.kt = law.kn * p.kt_over_kn;
-            restiffen(sim, law, p, m_min, kCompactionRate, progress, steps,
+            restiffen(sim, law, p, attempt.relaxation, m_min, servo_rate, progress, steps,
                       "stiffness calibration");
         }
     }
@@ -196,6 +219,10 @@ dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diam
     return sim;
 }
 }  // namespace
+
+const char* relaxation_name(Relaxation r) {
+    return r == Relaxation::fire ? "fire" : "local_damping";
+}
 
 double void_ratio(const dem::Simulation& sim) {
     double solid = 0.0;
@@ -233,6 +260,7 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
             "assembly.generate.target_void_ratio must be in 0.16..0.25 (what compaction reaches)");
     require(p.kn_over_p0 > 0.0 || (p.indentation >= 1e-5 && p.indentation <= 0.05),
             "material.stiffness.indentation must be in 1e-5..0.05");
+    require(p.compaction_rate >= 0.0, "assembly.generate.compaction_rate must be >= 0");
     require(p.time_step_fraction > 0.0 && p.time_step_fraction <= 0.35,
             "numerics.time_step_fraction must be in (0, 0.35]");
     const std::vector<double> diameters =
@@ -240,9 +268,13 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
 
     // Too dense: bisect the compaction friction upwards. Too loose even without friction: small
     // assemblies scatter by +-0.005 in e from placement to placement, so try another placement
-    // compacted more slowly. Every attempt is derived from the seed: the result is deterministic.
+    // compacted more slowly (with FIRE: by local damping). Every attempt is derived from the seed:
+    // the result is deterministic.
     double lo = 0.0, hi = 0.5;
-    Attempt attempt{p.compaction_friction, p.compaction_rate, p.seed ^ 0x5eed5eed5eedULL};
+    const double rate = p.compaction_rate > 0.0            ? p.compaction_rate
+                        : p.relaxation == Relaxation::fire ? kFireCompactionRate
+                                                           : kDampedCompactionRate;
+    Attempt attempt{p.compaction_friction, rate, p.seed ^ 0x5eed5eed5eedULL, p.relaxation};
     std::int64_t spent = 0;
     constexpr int kMaxAttempts = 8;
     for (int k = 1;; ++k) {
@@ -269,7 +301,16 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
         } else {
             attempt.placement_seed =
                 attempt.placement_seed * 6364136223846793005ULL + 1442695040888963407ULL;
-            attempt.rate *= 0.5;
+            if (attempt.relaxation == Relaxation::fire) {
+                // FIRE stops at the nearest rest state; the slow creep of local damping packs
+                // denser (400 disks, seeds 1-8: e 0.1759 +- 0.0022 against 0.1736 +- 0.0035),
+                // and a slower FIRE compaction hardly does. So a packing too loose for the
+                // target is made again the slow way.
+                attempt.relaxation = Relaxation::local_damping;
+                attempt.rate = kDampedCompactionRate;
+            } else {
+                attempt.rate *= 0.5;
+            }
         }
     }
 }

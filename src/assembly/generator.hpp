@@ -13,6 +13,20 @@
 
 namespace demlab::assembly {
 
+/// How the frictionless stages (compaction, equilibrium at p0, stiffening) reach rest.
+enum class Relaxation {
+    /// Cundall local damping 0.7 throughout, compaction_rate 5e-3: the packings of every result so
+    /// far. The long damped creep after reaching p0 (most of the steps) also ages the packing.
+    local_damping,
+    /// FIRE minimisation (assembly/fire.hpp), compaction_rate 5e-2: about 10 times faster at
+    /// 1,000 and 10,020 disks, the same void ratio, coordination, fabric and Series I curve within
+    /// the seed-to-seed spread, but quenched, not aged: on some 400-disk packings halving the
+    /// shear rate moves the hardening branch by more than 1 % of the peak (docs/physics.md).
+    fire,
+};
+/// "fire" or "local_damping", as the spec names them.
+const char* relaxation_name(Relaxation r);
+
 struct GenerateParams {
     std::int64_t particles = 10020;
     double d_min = 0.45;               ///< D50
@@ -21,9 +35,12 @@ struct GenerateParams {
     double target_void_ratio = 0.172;  ///< reached within void_ratio_tolerance by tuning friction
     double void_ratio_tolerance = 0.005;
     double compaction_friction = 0.0;  ///< starting friction during compaction
-    double compaction_rate = 5e-3;     ///< cap on the isotropic strain rate while compacting
-    double max_unbalanced = 1e-4;      ///< equilibrium criterion at the end of each stage
-    double friction = 0.5;             ///< test friction set after compaction
+    /// Cap on the isotropic strain rate while compacting; 0: the relaxation's own (FIRE 5e-2,
+    /// local damping 5e-3).
+    double compaction_rate = 0.0;
+    Relaxation relaxation = Relaxation::local_damping;
+    double max_unbalanced = 1e-4;  ///< equilibrium criterion at the end of each stage
+    double friction = 0.5;         ///< test friction set after compaction
     double kt_over_kn = 1.0;
     double kn_over_p0 = 0.0;          ///< fixed stiffness if > 0 ...
     double indentation = 0.0011;      ///< ... else mean overlap / D50 to calibrate kn for

@@ -38,6 +38,26 @@ double Simulation::kinetic_energy() const {
     return 0.5 * e;
 }
 
+Simulation::PowerSums Simulation::power_sums() const {
+    PowerSums s;
+    for (std::size_t i = 0; i < size(); ++i) {
+        const Kinematics& k = kin_[i];
+        s.power += fx_[i] * k.vx + fy_[i] * k.vy + tq_[i] * k.w;
+        s.force2 += fx_[i] * fx_[i] + fy_[i] * fy_[i] + tq_[i] * tq_[i];
+        s.velocity2 += k.vx * k.vx + k.vy * k.vy + k.w * k.w;
+    }
+    return s;
+}
+
+void Simulation::mix_velocities(double keep, double toward_force) {
+    for (std::size_t i = 0; i < size(); ++i) {
+        Kinematics& k = kin_[i];
+        k.vx = keep * k.vx + toward_force * fx_[i];
+        k.vy = keep * k.vy + toward_force * fy_[i];
+        k.w = keep * k.w + toward_force * tq_[i];
+    }
+}
+
 double Simulation::elastic_energy() const {
     double e = 0.0;
     const double l1 = cell_.l1(), l2 = cell_.l2(), off = cell_.offset();

@@ -289,7 +289,6 @@ void Simulation::run(std::int64_t n) {
             "CellControl.max_rate must be > 0 (it is |servo strain rate|'s cap)");
     if (!(control_.gain > 0.0 && control_.gain <= 1.0))
         throw std::invalid_argument("CellControl.gain must be in (0, 1]");
-    const double dt = numerics_.dt;
     // One thread scatters reactions directly (no per-pair buffer to gather); several threads
     // gather them afterwards in the same order, so the bits do not depend on the thread count.
     const bool scatter = threads == 1;
@@ -357,6 +356,7 @@ void Simulation::run(std::int64_t n) {
             gather = false;
             hook_(*this);
         }
+        const double dt = numerics_.dt;  // read after the hook, which may change it (FIRE)
         cell_.advance(r11, r22, rs, dt);
         const double l1n = cell_.l1(), l2n = cell_.l2(), offn = cell_.offset();
         for_each_particle_block([&](std::size_t b) { particle_pass(b, l1n, l2n, offn, gather); });

@@ -146,6 +146,7 @@ class Simulation {
     void set_pre_integration_hook(std::function<void(Simulation&)> hook) {
         hook_ = std::move(hook);
     }
+    bool has_pre_integration_hook() const { return static_cast<bool>(hook_); }
 
     // ---- parallel work over the particles (for the hook) ---------------------------------
     /// The force loop's particle blocks, fixed by size() alone: a quantity summed within each
@@ -212,6 +213,15 @@ class Simulation {
         kin_[i].vy = v.y;
         kin_[i].w = spin;
     }
+    /// Sums over every degree of freedom (translations and spins, fluctuation velocities) of the
+    /// power F.v, |F|^2 and |v|^2, with this step's contact forces and torques and the velocities
+    /// at n-1/2: what FIRE steers by. Valid inside the pre-integration hook; summed in index order.
+    struct PowerSums {
+        double power = 0.0, force2 = 0.0, velocity2 = 0.0;
+    };
+    PowerSums power_sums() const;
+    /// v <- keep v + toward_force F on every degree of freedom (FIRE's velocity mixing).
+    void mix_velocities(double keep, double toward_force);
     /// Velocity gradient of the affine field used in the last step.
     const VelocityGradient& velocity_gradient() const { return lgrad_; }
 

@@ -50,6 +50,8 @@ assembly::GenerateParams generate_params(const spec::ExperimentSpec& spec, int t
     p.target_void_ratio = g.target_void_ratio;
     p.compaction_friction = g.compaction_friction;
     p.max_unbalanced = g.max_unbalanced;
+    p.relaxation =
+        g.fire_relaxation ? assembly::Relaxation::fire : assembly::Relaxation::local_damping;
     p.friction = spec.material.friction;
     p.kt_over_kn = spec.material.kt_over_kn;
     p.kn_over_p0 = spec.material.kn_over_p0.value_or(0.0);
@@ -266,20 +268,24 @@ std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double
 
 std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
     const auto p = generate_params(spec, 1);
-    const nlohmann::json key = {{"recipe", kAssemblyRecipe},
-                                {"particles", p.particles},
-                                {"d_min", p.d_min},
-                                {"d_max", p.d_max},
-                                {"aspect", p.aspect},
-                                {"target_void_ratio", p.target_void_ratio},
-                                {"compaction_friction", p.compaction_friction},
-                                {"max_unbalanced", p.max_unbalanced},
-                                {"friction", p.friction},
-                                {"kt_over_kn", p.kt_over_kn},
-                                {"kn_over_p0", p.kn_over_p0},
-                                {"indentation", p.indentation},
-                                {"skin", p.skin},
-                                {"seed", p.seed}};
+    nlohmann::json key = {{"recipe", kAssemblyRecipe},
+                          {"particles", p.particles},
+                          {"d_min", p.d_min},
+                          {"d_max", p.d_max},
+                          {"aspect", p.aspect},
+                          {"target_void_ratio", p.target_void_ratio},
+                          {"compaction_friction", p.compaction_friction},
+                          {"max_unbalanced", p.max_unbalanced},
+                          {"friction", p.friction},
+                          {"kt_over_kn", p.kt_over_kn},
+                          {"kn_over_p0", p.kn_over_p0},
+                          {"indentation", p.indentation},
+                          {"skin", p.skin},
+                          {"seed", p.seed}};
+    // Named only when not the default, so that the packings made before the choice existed keep
+    // their ids (and their cache files).
+    if (p.relaxation != assembly::Relaxation::local_damping)
+        key["relaxation"] = assembly::relaxation_name(p.relaxation);
     return spec::sha256_hex(key.dump());
 }
 

@@ -38,6 +38,7 @@ Assembly assembly_from(const json& a) {
         out.generate.target_void_ratio = g.at("target_void_ratio").get<double>();
         out.generate.compaction_friction = g.at("compaction_friction").get<double>();
         out.generate.max_unbalanced = g.at("max_unbalanced").get<double>();
+        out.generate.fire_relaxation = g.at("relaxation").get<std::string>() == "fire";
     } else if (a.contains("stored")) {
         out.kind = AssemblyKind::stored;
         out.stored_id = a.at("stored").at("id").get<std::string>();
