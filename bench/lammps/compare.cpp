@@ -8,6 +8,7 @@
 // bench/speed_vs_error/lammps_front.py.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -20,6 +21,40 @@ namespace {
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+/// Running maxima over 0..gamma of |s12 a - s12 b| / peak: demlab against LAMMPS, and each code
+/// against its own perturbed runs (the largest over them: the noise floor). demlab-LAMMPS is
+/// "within" where it does not exceed the larger of the two codes' floors.
+void print_noise_floor(const demlab::crosscheck::CodeRun& d, const demlab::crosscheck::CodeRun& l,
+                       const std::vector<demlab::crosscheck::CodeRun>& dp,
+                       const std::vector<demlab::crosscheck::CodeRun>& lp, double gamma_max,
+                       double peak, double perturbation) {
+    namespace cc = demlab::crosscheck;
+    const auto own = [&](const cc::CodeRun& base, const std::vector<cc::CodeRun>& runs, double g) {
+        double worst = 0.0;
+        for (const auto& r : runs)
+            worst = std::max(worst, cc::compare_runs(base, r, g).max_diff_s12);
+        return worst / peak;
+    };
+    std::printf(
+        "\n# noise floor: each code against %zu runs of itself, each with one disk moved by %.0e "
+        "D50; max |ds12| / peak over 0..gamma\n%10s %14s %14s %14s %10s %9s\n",
+        dp.size(), perturbation, "gamma %", "demlab-LAMMPS", "demlab-own", "LAMMPS-own", "ratio",
+        "verdict");
+    bool all_within = true;
+    const int rows = std::max(1, static_cast<int>(std::ceil(gamma_max / 0.005 - 1e-6)));
+    for (int k = 1; k <= rows; ++k) {
+        const double g = std::min(0.005 * k, gamma_max);
+        const double cross = cc::compare_runs(d, l, g).max_diff_s12 / peak;
+        const double own_d = own(d, dp, g), own_l = own(l, lp, g);
+        const double floor = std::max(own_d, own_l);
+        const bool within = cross <= floor;
+        all_within = all_within && within;
+        std::printf("%10.2f %14.4f %14.4f %14.4f %10.3g %9s\n", 100.0 * g, cross, own_d, own_l,
+                    floor > 0.0 ? cross / floor : 0.0, within ? "within" : "OUTSIDE");
+    }
+    std::printf("# demlab-LAMMPS %s the noise floor over 0..%.3g%%\n",
+                all_within ? "stays within" : "leaves", 100.0 * gamma_max);
 }
 }  // namespace
 
@@ -36,6 +71,8 @@ int main(int argc, char** argv) {
     std::string work = "build/lammps-compare";
     bool curve = true;
     bool demlab_only = false;
+    int perturbed_runs = 3;
+    double perturbation = 1e-13;
     app.add_option("--particles", particles, "assembly size (cached_assembly)");
     app.add_option("--seed", seed, "assembly seed");
     app.add_option("--gamma-max", opt.gamma_max, "shear strain of the run");
@@ -52,6 +89,11 @@ int main(int argc, char** argv) {
     app.add_option("--workdir", work, "where the LAMMPS files go");
     app.add_flag("!--no-curve", curve, "do not print the sigma21 table");
     app.add_flag("--demlab-only", demlab_only, "run demlab alone (a reference curve)");
+    app.add_option("--perturbed-runs", perturbed_runs,
+                   "runs of each code with one disk (id k) moved, measuring each code's own "
+                   "chaotic spread (0: none)");
+    app.add_option("--perturbation", perturbation,
+                   "x1 displacement (D50) of the moved disk in the perturbed runs");
     CLI11_PARSE(app, argc, argv);
     if (repeats < 1) {
         std::fprintf(stderr, "--repeats must be >= 1\n");
@@ -64,6 +106,12 @@ int main(int argc, char** argv) {
     try {
         const auto packing = demlab::bench::cached_assembly(particles, seed, cache, 1);
         const cc::ShearScene scene = cc::make_shear_scene(packing, opt);
+        // The same scene with disk k moved by `perturbation`: a sheared packing is chaotic, so two
+        // codes can only be asked to agree as closely as one code agrees with itself.
+        std::vector<cc::ShearScene> perturbed;
+        for (int k = 0; k < perturbed_runs; ++k)
+            perturbed.push_back(
+                cc::make_shear_scene(cc::perturbed_copy(packing, k, perturbation), opt));
         const auto n = static_cast<double>(scene.disks.size());
         std::printf(
             "# command: lammps_compare --particles %lld --seed %llu --steps %lld --dgamma %.17g "
@@ -163,6 +211,15 @@ int main(int argc, char** argv) {
             "# servo: max |s22/p0 + 1| demlab %.5f, LAMMPS %.5f; demlab max |s21 - s12| = "
             "%.2e p0\n",
             a.servo_demlab, a.servo_lammps, a.max_asym);
+        if (!perturbed.empty()) {
+            std::vector<cc::CodeRun> dp, lp;
+            for (std::size_t k = 0; k < perturbed.size(); ++k) {
+                dp.push_back(cc::run_demlab(perturbed[k], threads));
+                lp.push_back(
+                    cc::run_lammps(perturbed[k], lmp, work + "/perturbed" + std::to_string(k)));
+            }
+            print_noise_floor(first_d, first_l, dp, lp, gmax, a.peak_s12, perturbation);
+        }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "lammps_compare: %s\n", e.what());
         return 1;

@@ -52,6 +52,18 @@ std::string fmt(double v) {
 }
 }  // namespace
 
+dem::Simulation perturbed_copy(const dem::Simulation& packing, std::size_t id, double dx) {
+    std::vector<dem::Disk> disks(packing.size());
+    for (std::size_t i = 0; i < packing.size(); ++i) {
+        const dem::Vec2 x = packing.position(i);
+        disks[packing.ids()[i]] = {x.x, x.y, packing.radius(i)};
+    }
+    disks.at(id).x += dx;
+    const double density = packing.mass(0) / (M_PI * packing.radius(0) * packing.radius(0));
+    return dem::Simulation(disks, packing.cell(), packing.contact_law(), packing.numerics(),
+                           density);
+}
+
 ShearScene make_shear_scene(const dem::Simulation& packing, const SceneOptions& o) {
     auto bad = [](const std::string& what) { throw std::invalid_argument(what); };
     if (!(o.shear_rate > 0.0) || !std::isfinite(o.shear_rate))

@@ -46,6 +46,10 @@ struct ShearScene {
     std::int64_t sample_every = 0;
 };
 
+/// A copy of `packing` (positions, radii, cell, law, numerics; no contact history, which the scene
+/// drops anyway) with the disk of id `id` moved by dx along x1.
+dem::Simulation perturbed_copy(const dem::Simulation& packing, std::size_t id, double dx);
+
 /// Builds the scene from a demlab packing (its kn, dt, skin, p0 = 1). Throws
 /// std::invalid_argument naming the option for out-of-range options.
 ShearScene make_shear_scene(const dem::Simulation& packing, const SceneOptions& options);

@@ -258,7 +258,7 @@ def main():
                     help="also run the reference's numerics at a third of its rate (3x its cost)")
     ap.add_argument("--seeds", type=int, nargs="+",
                     help="several packings: per-seed errors and the plateau past the peak, as "
-                         "means with standard errors over the seeds (Series II)")
+                         "means with standard errors over the seeds (Series II or III)")
     ap.add_argument("--settings", default="default,former default,I=0.001,I=3e-05",
                     help="with --seeds: the ladder settings to run, by name")
     a = ap.parse_args()
@@ -349,15 +349,15 @@ def modulus_difference(ref, run_, upto=1e-3):
 def over_seeds(a):
     """The chosen settings on several packings, each against its own reference: the
     hardening-branch error and the plateau's mean difference, as mean +- standard error."""
+    series = a.series[0]
+    if a.series != [series] or series not in ("II", "III"):
+        sys.exit("--seeds: one --series, II or III")
+    if series == "III":
+        return over_seeds_iii(a)
     print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
           f"--series II --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
           f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
-    wanted = re.split(r",(?! )", a.settings)  # "former default, I=3e-05" is one name
-    chosen = [s for s in [{}] + LADDER if name(s) in wanted]
-    missing = set(wanted) - {name(s) for s in chosen}
-    if missing:
-        sys.exit(f"--settings: unknown {sorted(missing)} (known: "
-                 f"{', '.join(name(s) for s in [{}] + LADDER)})")
+    chosen = chosen_settings(a)
     out_of = lambda seed, s: os.path.join(a.out, f"II_s{seed}_{name(s).replace(' ', '_')}.h5")
     tasks = []
     for seed in a.seeds:
@@ -401,6 +401,57 @@ def over_seeds(a):
               f"{p.mean():>+12.4f} +- {se(p):.4f} {g.mean():>+10.4f} +- {se(g):.4f} "
               f"{np.max(np.abs(g)):>10.4f} {np.max(np.abs(g5)):>20.4f}"
               f"{'  (plateau within 2 s.e. of 0)' if abs(p.mean()) <= 2 * se(p) else ''}")
+    return 0
+
+
+def chosen_settings(a):
+    wanted = re.split(r",(?! )", a.settings)  # "former default, I=3e-05" is one name
+    chosen = [s for s in [{}] + LADDER if name(s) in wanted]
+    missing = set(wanted) - {name(s) for s in chosen}
+    if missing:
+        sys.exit(f"--settings: unknown {sorted(missing)} (known: "
+                 f"{', '.join(name(s) for s in [{}] + LADDER)})")
+    return chosen
+
+
+def over_seeds_iii(a):
+    """Series III on several packings: each setting's wave-amplitude error against the packing's
+    own reference, as mean +- standard error. A rate that is converged shows no trend with the
+    rate: its error is the packing's run-to-run floor, the same at every rate below it."""
+    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
+          f"--series III --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
+          f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
+    chosen = chosen_settings(a)
+    out_of = lambda seed, s: os.path.join(a.out, f"III_s{seed}_{name(s).replace(' ', '_')}.h5")
+    tasks = []
+    for seed in a.seeds:
+        run(a.probe, spec_for("III", a.particles, 1e-4, {}, seed=seed),
+            os.path.join(a.out, f"prepare_s{seed}.h5"), a.out)
+        tasks.append((spec_for("III", a.particles, a.gamma_max, REFERENCE_SETTING, seed=seed),
+                      os.path.join(a.out, f"III_s{seed}_ref.h5")))
+        tasks += [(spec_for("III", a.particles, a.gamma_max, s, seed=seed), out_of(seed, s))
+                  for s in chosen]
+    results = run_all(a.probe, tasks, a.out, a.jobs)
+    per = {name(s): {"err": [], "cpu": [], "tracking": []} for s in chosen}
+    for seed in a.seeds:
+        _, ref_ts, ref_cpu, _ = results[os.path.join(a.out, f"III_s{seed}_ref.h5")]
+        for s in chosen:
+            summary, ts, cpu, _ = results[out_of(seed, s)]
+            err, peak, peak_a = errors_iii(ref_ts, ts)
+            per[name(s)]["err"].append(err)
+            per[name(s)]["cpu"].append(cpu)
+            per[name(s)]["tracking"].append(summary.get("max_tracking_error", float("nan")))
+            print(f"#   seed {seed:>2} {name(s):>22}: max |d wave|/p0 {err:.4f} (up to lambda "
+                  f"{peak:.4f}; reference peak {peak_a:.4f}, reference CPU {ref_cpu:.0f} s), "
+                  f"CPU {cpu:.1f} s")
+    se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v)))
+    print(f"{'setting':>22} {'cpu s':>7} {'max |d wave|/p0':>20} {'tracking max':>13}  "
+          f"(mean +- standard error over {len(a.seeds)} packings)")
+    for s in chosen:
+        r = per[name(s)]
+        e = np.array(r["err"])
+        print(f"{name(s):>22} {np.mean(r['cpu']):>7.1f} {e.mean():>10.4f} +- {se(e):.4f} "
+              f"{np.nanmax(r['tracking']):>13.2%}")
     return 0
 
 

@@ -20,8 +20,9 @@ enum class Relaxation {
     local_damping,
     /// FIRE minimisation (assembly/fire.hpp), compaction_rate 5e-2: about 10 times faster at
     /// 1,000 and 10,020 disks, the same void ratio, coordination, fabric and Series I curve within
-    /// the seed-to-seed spread, but quenched, not aged: on some 400-disk packings halving the
-    /// shear rate moves the hardening branch by more than 1 % of the peak (docs/physics.md).
+    /// the seed-to-seed spread; quenched, not aged: on some 400-disk packings (not at 1,000
+    /// disks) halving the shear rate moves the hardening branch by over 1 % of the peak
+    /// (docs/physics.md).
     fire,
 };
 /// "fire" or "local_damping", as the spec names them.
