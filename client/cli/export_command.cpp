@@ -29,6 +29,8 @@ CLI::App* add_export_command(CLI::App& app, ExportOptions& opts) {
                     "output file (a directory for csv and vtk); default: next to the payload");
     cmd->add_option("--snapshot", opts.snapshot, "export only snapshot K (/snapshots/KKKK)")
         ->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--ascii", opts.ascii,
+                  "vtk: write the arrays as ASCII text instead of base64 binary");
     cmd->footer(
         "Formats: docs/interop.md. lammps-dump, xyz and vtk (ParaView/VTK: a directory of .vtp "
         "files and particles.pvd) need snapshots in the payload.");
@@ -39,6 +41,7 @@ int run_export(const ExportOptions& opts, const std::string& server, const std::
     interop::ExportRequest req;
     req.out = opts.out;
     req.snapshot = opts.snapshot;
+    req.ascii = opts.ascii;
     try {
         req.format = interop::parse_format(opts.format);
     } catch (const interop::ExportError& e) {

@@ -12,6 +12,7 @@ struct ExportOptions {
     std::string format;
     std::string out;
     std::optional<int> snapshot;
+    bool ascii = false;  ///< vtk: ASCII arrays
 };
 
 /// Adds the subcommand to `app`, filling `opts` when parsed.

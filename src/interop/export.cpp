@@ -75,6 +75,8 @@ std::vector<std::filesystem::path> export_payload(const ExportRequest& request) 
     if (request.snapshot && *request.snapshot < 0)
         throw ExportError("--snapshot must be >= 0 (got " + std::to_string(*request.snapshot) +
                           ")");
+    if (request.ascii && request.format != Format::vtk)
+        throw ExportError("--ascii applies to --format vtk only (the other formats are text)");
     const auto reader = store::PayloadReader::open(request.payload);
     const auto out =
         request.out.empty() ? default_output(request.payload, request.format) : request.out;
@@ -111,7 +113,8 @@ std::vector<std::filesystem::path> export_payload(const ExportRequest& request) 
         case Format::vtk: {
             // All files are made (and every snapshot checked) before the first is written.
             std::vector<std::filesystem::path> written;
-            for (const auto& f : vtk_files(reader, request.snapshot)) {
+            const auto encoding = request.ascii ? VtkEncoding::ascii : VtkEncoding::binary;
+            for (const auto& f : vtk_files(reader, request.snapshot, encoding)) {
                 write_text(out / f.name, f.text);
                 written.push_back(out / f.name);
             }

@@ -24,6 +24,7 @@ struct ExportRequest {
     Format format = Format::csv;
     std::filesystem::path out;    ///< empty: default_output(payload, format)
     std::optional<int> snapshot;  ///< only this snapshot (all when empty)
+    bool ascii = false;           ///< vtk only: ASCII arrays instead of base64 binary
 };
 
 /// Where the export goes without -o: next to the payload, `<stem>.dump`, `<stem>.xyz`,

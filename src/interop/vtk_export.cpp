@@ -1,8 +1,12 @@
 #include "interop/vtk_export.hpp"
 
+#include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <sstream>
+#include <utility>
 
 #include "interop/export_error.hpp"
 #include "interop/text_number.hpp"
@@ -13,10 +17,14 @@ namespace {
 // Values per line in the ASCII arrays, as VTK's own writer does: files stay readable.
 constexpr std::size_t kPerLine = 6;
 
-const char* kHeader =
-    "<?xml version=\"1.0\"?>\n"
-    "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-    "  <PolyData>\n";
+std::string header(VtkEncoding encoding) {
+    std::string h =
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" "
+        "byte_order=\"LittleEndian\"";
+    // Binary arrays start with their byte count, in this type.
+    if (encoding == VtkEncoding::binary) h += " header_type=\"UInt64\"";
+    return h + ">\n  <PolyData>\n";
+}
 
 // VTK's type name of a payload dtype: float64 -> Float64, int32 -> Int32, uint8 -> UInt8.
 std::string vtk_type(const std::string& dtype) {
@@ -38,34 +46,73 @@ std::string vtk_type(const std::string& dtype) {
 
 bool is_integer_type(const std::string& vtk) { return vtk.find("Int") != std::string::npos; }
 
-// `count` values (`value(i)` as text) in lines of kPerLine, indented under their element.
-void write_values(std::ostream& out, std::size_t count,
-                  const std::function<std::string(std::size_t)>& value) {
-    for (std::size_t i = 0; i < count; ++i) {
-        out << (i % kPerLine == 0 ? "          " : " ") << value(i);
-        if (i % kPerLine == kPerLine - 1 || i + 1 == count) out << "\n";
-    }
+void append_little_endian(std::string& bytes, std::uint64_t bits, int width) {
+    for (int b = 0; b < width; ++b) bytes += static_cast<char>((bits >> (8 * b)) & 0xff);
 }
 
-// A DataArray of `type`; names are payload object names ([A-Za-z0-9_.-]) or fixed, so they need
-// no XML escaping.
+// One value as `type`'s little-endian bytes (payload integers are exact in the double).
+void append_value(std::string& bytes, const std::string& type, double v) {
+    if (type == "Float64") return append_little_endian(bytes, std::bit_cast<std::uint64_t>(v), 8);
+    if (type == "Float32") {
+        const auto f = static_cast<float>(v);
+        return append_little_endian(bytes, std::bit_cast<std::uint32_t>(f), 4);
+    }
+    const int width = std::stoi(type.substr(type.find("Int") + 3)) / 8;
+    const auto bits = type[0] == 'U' ? static_cast<std::uint64_t>(v)
+                                     : static_cast<std::uint64_t>(static_cast<std::int64_t>(v));
+    append_little_endian(bytes, bits, width);
+}
+
+std::string base64(const std::string& bytes) {
+    static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    out.reserve((bytes.size() + 2) / 3 * 4);
+    for (std::size_t i = 0; i < bytes.size(); i += 3) {
+        const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
+        std::uint32_t word = 0;
+        for (std::size_t k = 0; k < 3; ++k)
+            word = (word << 8) | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
+        for (std::size_t k = 0; k < 4; ++k)
+            out += k <= n ? digits[(word >> (18 - 6 * k)) & 0x3f] : '=';
+    }
+    return out;
+}
+
+// A DataArray of `type` holding value(0..count-1); names are payload object names
+// ([A-Za-z0-9_.-]) or fixed, so they need no XML escaping. ASCII: integers and shortest
+// round-trip decimals, kPerLine per line. Binary (VTK's inline "binary" format): base64 of the
+// UInt64 byte count followed by the little-endian values.
 void data_array(std::ostream& out, const std::string& type, const std::string& name,
                 std::size_t components, std::size_t count,
-                const std::function<std::string(std::size_t)>& value) {
+                const std::function<double(std::size_t)>& value, VtkEncoding encoding) {
+    const bool binary = encoding == VtkEncoding::binary;
     out << "        <DataArray type=\"" << type << "\"";
     if (!name.empty()) out << " Name=\"" << name << "\"";
     if (components != 1) out << " NumberOfComponents=\"" << components << "\"";
-    out << " format=\"ascii\">\n";
-    write_values(out, count, value);
+    out << " format=\"" << (binary ? "binary" : "ascii") << "\">\n";
+    if (binary) {
+        std::string bytes;
+        for (std::size_t i = 0; i < count; ++i) append_value(bytes, type, value(i));
+        std::string block;
+        append_little_endian(block, bytes.size(), 8);
+        out << "          " << base64(block + bytes) << "\n";
+    } else {
+        const bool integer = is_integer_type(type);
+        for (std::size_t i = 0; i < count; ++i) {
+            const double v = value(i);
+            out << (i % kPerLine == 0 ? "          " : " ")
+                << (integer ? integer_text(v) : number_text(v));
+            if (i % kPerLine == kPerLine - 1 || i + 1 == count) out << "\n";
+        }
+    }
     out << "        </DataArray>\n";
 }
 
-void column_array(std::ostream& out, const std::string& name, const Column& c) {
-    const std::string type = vtk_type(c.dtype);
-    const bool integer = is_integer_type(type);
-    data_array(out, type, name, 1, c.values.size(), [&](std::size_t i) {
-        return integer ? integer_text(c.values[i]) : number_text(c.values[i]);
-    });
+void column_array(std::ostream& out, const std::string& name, const Column& c,
+                  VtkEncoding encoding) {
+    data_array(
+        out, vtk_type(c.dtype), name, 1, c.values.size(),
+        [&](std::size_t i) { return c.values[i]; }, encoding);
 }
 
 // Field data: one tuple each. Strings are VTK's ASCII form of a string array, the character
@@ -125,22 +172,25 @@ std::vector<Field> snapshot_fields(const Snapshot& s) {
 // A cell array (Verts or Lines): VTK XML's offsets are where each cell ends.
 void cell_array(std::ostream& out, const std::string& element,
                 const std::vector<std::size_t>& connectivity,
-                const std::vector<std::size_t>& offsets) {
+                const std::vector<std::size_t>& offsets, VtkEncoding encoding) {
     out << "      <" << element << ">\n";
-    data_array(out, "Int64", "connectivity", 1, connectivity.size(),
-               [&](std::size_t i) { return std::to_string(connectivity[i]); });
-    data_array(out, "Int64", "offsets", 1, offsets.size(),
-               [&](std::size_t i) { return std::to_string(offsets[i]); });
+    for (const auto& [name, v] : {std::pair{"connectivity", &connectivity}, {"offsets", &offsets}})
+        data_array(
+            out, "Int64", name, 1, v->size(),
+            [&](std::size_t i) { return static_cast<double>((*v)[i]); }, encoding);
     out << "      </" << element << ">\n";
 }
 
 void points(std::ostream& out, std::size_t n, const std::function<double(std::size_t)>& x,
-            const std::function<double(std::size_t)>& y) {
+            const std::function<double(std::size_t)>& y, VtkEncoding encoding) {
     out << "      <Points>\n";
-    data_array(out, "Float64", "Points", 3, 3 * n, [&](std::size_t i) {
-        const std::size_t k = i / 3;
-        return i % 3 == 0 ? number_text(x(k)) : i % 3 == 1 ? number_text(y(k)) : "0";
-    });
+    data_array(
+        out, "Float64", "Points", 3, 3 * n,
+        [&](std::size_t i) {
+            const std::size_t k = i / 3;
+            return i % 3 == 0 ? x(k) : i % 3 == 1 ? y(k) : 0.0;
+        },
+        encoding);
     out << "      </Points>\n";
 }
 
@@ -167,7 +217,7 @@ std::string indexed_name(const char* stem, int index, const char* ext) {
 
 }  // namespace
 
-std::string vtp_document(const Snapshot& s) {
+std::string vtp_document(const Snapshot& s, VtkEncoding encoding) {
     const std::size_t n = s.size();
     const Column& x = s.column("x");
     const Column& y = s.column("y");
@@ -184,38 +234,39 @@ std::string vtp_document(const Snapshot& s) {
     fields.push_back(units);
 
     std::ostringstream out;
-    out << kHeader;
+    out << header(encoding);
     comment(out, s, units.values);
     field_data(out, fields);
     out << "    <Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n
         << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
     // radius as the active scalars: ParaView's Point Gaussian can scale the disks by it at once.
     out << "      <PointData Scalars=\"radius\">\n";
-    for (const auto& [name, c] : arrays) column_array(out, name, *c);
+    for (const auto& [name, c] : arrays) column_array(out, name, *c, encoding);
     out << "      </PointData>\n";
     points(
         out, n, [&](std::size_t k) { return x.values[k]; },
-        [&](std::size_t k) { return y.values[k]; });
+        [&](std::size_t k) { return y.values[k]; }, encoding);
     // One vertex per particle: without cells ParaView's Surface view shows nothing.
     std::vector<std::size_t> connectivity(n), offsets(n);
     for (std::size_t k = 0; k < n; ++k) connectivity[k] = k, offsets[k] = k + 1;
-    cell_array(out, "Verts", connectivity, offsets);
+    cell_array(out, "Verts", connectivity, offsets, encoding);
     out << "    </Piece>\n  </PolyData>\n</VTKFile>\n";
     return out.str();
 }
 
-std::string cell_vtp_document(const Snapshot& s) {
+std::string cell_vtp_document(const Snapshot& s, VtkEncoding encoding) {
     const auto& c = s.cell;
     const double cx[] = {0.0, c.l1, c.l1 + c.offset, c.offset};
     const double cy[] = {0.0, 0.0, c.l2, c.l2};
     std::ostringstream out;
-    out << kHeader;
+    out << header(encoding);
     field_data(out, snapshot_fields(s));
     out << "    <Piece NumberOfPoints=\"4\" NumberOfVerts=\"0\" NumberOfLines=\"1\" "
            "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
     points(
-        out, 4, [&](std::size_t k) { return cx[k]; }, [&](std::size_t k) { return cy[k]; });
-    cell_array(out, "Lines", {0, 1, 2, 3, 0}, {5});
+        out, 4, [&](std::size_t k) { return cx[k]; }, [&](std::size_t k) { return cy[k]; },
+        encoding);
+    cell_array(out, "Lines", {0, 1, 2, 3, 0}, {5}, encoding);
     out << "    </Piece>\n  </PolyData>\n</VTKFile>\n";
     return out.str();
 }
@@ -232,7 +283,8 @@ std::string pvd_document(const std::vector<std::string>& files, const std::vecto
     return out.str();
 }
 
-std::vector<VtkFile> vtk_files(const store::PayloadReader& reader, std::optional<int> snapshot) {
+std::vector<VtkFile> vtk_files(const store::PayloadReader& reader, std::optional<int> snapshot,
+                               VtkEncoding encoding) {
     std::vector<Snapshot> snaps;  // all read (and checked) before anything is returned
     for (int k : select_snapshots(reader, snapshot)) snaps.push_back(read_snapshot(reader, k));
     std::vector<VtkFile> out;
@@ -242,8 +294,8 @@ std::vector<VtkFile> vtk_files(const store::PayloadReader& reader, std::optional
         particles.push_back(indexed_name("snapshot", s.index, "vtp"));
         cells.push_back(indexed_name("cell", s.index, "vtp"));
         times.push_back(s.time());
-        out.push_back({particles.back(), vtp_document(s)});
-        out.push_back({cells.back(), cell_vtp_document(s)});
+        out.push_back({particles.back(), vtp_document(s, encoding)});
+        out.push_back({cells.back(), cell_vtp_document(s, encoding)});
     }
     out.push_back({"particles.pvd", pvd_document(particles, times)});
     out.push_back({"cell.pvd", pvd_document(cells, times)});

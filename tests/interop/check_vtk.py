@@ -7,6 +7,7 @@ readers ParaView uses) and compares it with the payload, read with h5py.
       the ctest: TOOL writes the hand-made payloads (a Series I-like one and a Series III-like one,
       gamma 0 with lambda increasing) into DIR, DEMLAB exports each, and each export is checked.
 
+Both encodings are exported (the default, base64 binary arrays, and --ascii) and checked alike.
 Checked, per snapshot: the .pvd's time steps as vtkXMLCollectionReader reports them (= the
 driving measure, lambda for Series III, gamma otherwise; increasing), the number of points and of
 vertex cells (= particles), the points (x, y, 0), the point-data arrays (names, VTK types,
@@ -149,10 +150,23 @@ def ctest(demlab, make_payloads, work):
     subprocess.run([make_payloads, work], check=True)
     for stem in ("series_i", "series_iii"):
         payload = os.path.join(work, stem + ".h5")
-        out = os.path.join(work, stem + "_vtk")  # the default output directory
-        shutil.rmtree(out, ignore_errors=True)
+        out = os.path.join(work, stem + "_vtk")  # the default output directory: binary arrays
+        ascii_out = os.path.join(work, stem + "_vtk_ascii")
+        for d in (out, ascii_out):
+            shutil.rmtree(d, ignore_errors=True)
         subprocess.run([demlab, "export", payload, "--format", "vtk"], check=True)
-        check(payload, out)
+        subprocess.run([demlab, "export", payload, "--format", "vtk", "--ascii", "-o", ascii_out],
+                       check=True)
+        for d, encoding in ((out, "binary"), (ascii_out, "ascii")):
+            for name in os.listdir(d):
+                if name.endswith(".vtp"):
+                    text = open(os.path.join(d, name)).read()
+                    other = "ascii" if encoding == "binary" else "binary"
+                    if (f'<DataArray type="Float64" Name="Points" NumberOfComponents="3" '
+                            f'format="{encoding}">') not in text or \
+                            f'Name="Points" NumberOfComponents="3" format="{other}"' in text:
+                        fail(f"{d}/{name}: Points not written as {encoding}")
+            check(payload, d)
 
 
 def main():

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "interop/export.hpp"
@@ -85,6 +86,22 @@ TEST(ExportCli, SnapshotOutOfRangeListsTheSnapshots) {
     const auto neg = demlab({"p.h5", "--format", "xyz", "--snapshot", "-1"}, dir.path());
     EXPECT_EQ(neg.rc, 3) << neg.output;
     EXPECT_NE(neg.output.find("--snapshot"), std::string::npos) << neg.output;
+}
+
+// --ascii chooses the vtk arrays' encoding; the other formats are text already, so it is refused
+// there (naming the option) before anything is written.
+TEST(ExportCli, AsciiIsForVtkOnly) {
+    store::testing::TempDir dir;
+    test::write_synthetic_payload(dir / "p.h5");
+    const auto r = demlab({"p.h5", "--format", "csv", "--ascii"}, dir.path());
+    EXPECT_EQ(r.rc, 3) << r.output;
+    EXPECT_NE(r.output.find("--ascii applies to --format vtk only"), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "p_csv"));
+    ASSERT_EQ(demlab({"p.h5", "--format", "vtk", "--ascii"}, dir.path()).rc, 0);
+    std::ifstream in(dir / "p_vtk/snapshot_0001.vtp");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("format=\"ascii\""), std::string::npos);
+    EXPECT_EQ(text.find("format=\"binary\""), std::string::npos);
 }
 
 TEST(ExportCli, SnapshotFormatsNeedSnapshots) {
