@@ -70,7 +70,7 @@ _demlab() {
         data) opts="--rows --cols --csv --help" ;;
         fetch) opts="-o --output --help" ;;
         run) opts="-o --output --threads --checkpoint --no-resume --assembly-cache --progress-file --result-file --max-steps --max-particles --help"; files=json ;;
-        export) opts="-f --format -o --output --snapshot --help"; files=h5 ;;
+        export) opts="-f --format -o --output --snapshot --ascii --help"; files=h5 ;;
         reproduce) opts="--scale --out --threads --docs --python --plan-only --reuse-payloads --packings --help" ;;
         analyze)
             local sub="" j

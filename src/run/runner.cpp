@@ -6,13 +6,14 @@
 
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
-#include "run/accuracy.hpp"
 #include "run/assembly_source.hpp"
+#include "run/checkpoint_state.hpp"
 #include "run/recorder.hpp"
+#include "run/series_iv_prefix.hpp"
+#include "run/test_setup.hpp"
 #include "spec/canonical.hpp"
 #include "spec/codes.hpp"
 #include "spec/experiment_spec.hpp"
-#include "spec/sha256.hpp"
 #include "store/checkpoint_file.hpp"
 #include "store/error.hpp"
 #include "store/payload_writer.hpp"
@@ -28,105 +29,62 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint32_t kStateVersion = 7;
 constexpr int kPollInterval = 200;  // steps between progress reports / cancel polls
 
-// Checkpoint state: DEM bytes followed by the loading, controller and recorder vectors.
-std::vector<std::byte> pack(const std::vector<std::byte>& dem,
-                            const std::vector<std::vector<double>>& parts) {
-    std::vector<std::byte> out;
-    auto put_u64 = [&](std::uint64_t v) {
-        const auto* p = reinterpret_cast<const std::byte*>(&v);
-        out.insert(out.end(), p, p + 8);
-    };
-    put_u64(dem.size());
-    out.insert(out.end(), dem.begin(), dem.end());
-    put_u64(parts.size());
-    for (const auto& v : parts) {
-        put_u64(v.size());
-        const auto* p = reinterpret_cast<const std::byte*>(v.data());
-        out.insert(out.end(), p, p + v.size() * sizeof(double));
-    }
-    return out;
-}
-
-struct Unpacked {
-    std::vector<std::byte> dem;
-    std::vector<std::vector<double>> parts;
-};
-
-Unpacked unpack(const std::vector<std::byte>& in) {
-    std::size_t pos = 0;
-    auto get_u64 = [&] {
-        if (in.size() - pos < 8) throw std::runtime_error("checkpoint state truncated");
-        std::uint64_t v;
-        std::memcpy(&v, in.data() + pos, 8);
-        pos += 8;
-        return v;
-    };
-    Unpacked u;
-    const auto n = get_u64();
-    if (in.size() - pos < n) throw std::runtime_error("checkpoint state truncated");
-    u.dem.assign(in.begin() + static_cast<std::ptrdiff_t>(pos),
-                 in.begin() + static_cast<std::ptrdiff_t>(pos + n));
-    pos += n;
-    const auto parts = get_u64();
-    for (std::uint64_t k = 0; k < parts; ++k) {
-        const auto len = get_u64();
-        if ((in.size() - pos) / sizeof(double) < len)
-            throw std::runtime_error("checkpoint state truncated");
-        std::vector<double> v(len);
-        if (len > 0)
-            std::memcpy(v.data(), in.data() + pos, len * sizeof(double));  // empty: no pointer
-        pos += len * sizeof(double);
-        u.parts.push_back(std::move(v));
-    }
-    return u;
-}
-
-protocol::Series to_protocol(spec::Series s) {
-    switch (s) {
-        case spec::Series::I:
-            return protocol::Series::I;
-        case spec::Series::II:
-            return protocol::Series::II;
-        case spec::Series::III:
-            return protocol::Series::III;
-        case spec::Series::IV:
-            return protocol::Series::IV;
-    }
-    return protocol::Series::I;
-}
-
-protocol::LoadingParams loading_params(const spec::ExperimentSpec& spec, double rate) {
-    protocol::LoadingParams p;
-    p.series = to_protocol(spec.series);
-    p.rate = rate;
-    p.gamma_max = spec.loading.gamma_max.value_or(0.0);
-    p.n = spec.loading.n.value_or(1);
-    p.phi = spec.loading.phi.value_or(0.0);
-    p.gamma_o = spec.loading.gamma_o.value_or(0.0);
-    p.condition = spec.loading.condition.value_or(1);
-    if (spec.loading.increment) {
-        p.sign = spec.loading.increment->sign.value_or(1);
-        p.size = spec.loading.increment->size;
-        p.gradient_ratio = spec.loading.increment->gradient_ratio.value_or(0.4);
-        p.hold = spec.loading.increment->hold;
-        p.uniform_control = spec.loading.increment->uniform_control;
-    }
-    return p;
-}
-
-// Series IV branches from a stored uniform stage: the key is the spec without the increment.
-std::string prefix_key(const nlohmann::json& canonical) {
-    nlohmann::json c = canonical;
-    c["loading"].erase("condition");
-    c["loading"].erase("increment");
-    c.erase("label");
-    c["numerics"].erase("threads");
-    // The code version is part of the key: a branch must equal a run from scratch of this build.
-    return spec::sha256_hex(std::string("series-iv-prefix-1:") + code_version() + ":" + c.dump());
-}
-
 double now_s(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Where a run's time goes (model only what a scene needs): wall seconds per phase.
+struct Phases {
+    double assembly = 0, stepping = 0, controller = 0, measurement = 0, checkpoints = 0;
+
+    /// The summary's time_breakdown_s. Stepping includes the neighbour search (`search` seconds)
+    /// and the controller hook; they are reported apart.
+    nlohmann::json breakdown(double wall, double search) const {
+        return {
+            {"assembly", assembly},
+            {"forces_and_integration", stepping - search - controller},
+            {"neighbour_search", search},
+            {"body_force_controller", controller},
+            {"measurement_and_output", measurement},
+            {"checkpoints", checkpoints},
+            {"other", wall - assembly - stepping - measurement - checkpoints},
+        };
+    }
+};
+
+// The initial packing, by particle id, and where it came from.
+void write_initial_assembly(store::PayloadWriter& writer, const dem::Simulation& sim,
+                            const std::string& id, const nlohmann::json& meta) {
+    const std::size_t n = sim.size();
+    std::vector<double> x(n), y(n), r(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto k = static_cast<std::size_t>(sim.ids()[i]);
+        x[k] = sim.position(i).x;
+        y[k] = sim.position(i).y;
+        r[k] = sim.radius(i);
+    }
+    writer.write_array("/assembly/x", x, {n},
+                       {"D50", "initial x1 of each disk centre, by particle id"});
+    writer.write_array("/assembly/y", y, {n},
+                       {"D50", "initial x2 of each disk centre, by particle id"});
+    writer.write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
+    writer.set_attribute("/assembly", "id", id);
+    writer.set_attribute("/assembly", "metadata", meta.dump());
+    writer.set_attribute("/assembly", "l1", sim.cell().l1());
+    writer.set_attribute("/assembly", "l2", sim.cell().l2());
+}
+
+// Series IV's readings: the response after the increment, against the uniform stage's baseline.
+void add_series_iv_summary(nlohmann::json& summary, const Recorder& recorder,
+                           const protocol::Loading& loading) {
+    const double after = recorder.last_reading_sigma21();
+    summary["reading_sigma21_after"] = after;
+    summary["increment_peak_strain"] = loading.increment_peak_strain();
+    const double baseline = recorder.baseline_sigma21();
+    if (std::isfinite(baseline)) {
+        summary["reading_sigma21_baseline"] = baseline;
+        summary["dsigma21"] = after - baseline;
+    }
 }
 }  // namespace
 
@@ -182,23 +140,12 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         }
     }
     bool prefix_reused = false;
-    const std::string prefix = spec.series == spec::Series::IV ? prefix_key(canonical_spec) : "";
-    const auto prefix_ckpt = options.assembly_cache / ("prefix-" + prefix + ".ckpt");
-    const auto prefix_h5 = options.assembly_cache / ("prefix-" + prefix + ".h5");
-    if (!resume && !prefix.empty() && !options.assembly_cache.empty() &&
-        std::filesystem::exists(prefix_ckpt) &&
-        std::filesystem::exists(store::partial_path_for(prefix_h5))) {
-        try {
-            resume = store::load_checkpoint(prefix_ckpt);
-            if (resume && resume->version != kStateVersion)
-                throw std::runtime_error("stored prefix has an older state layout");
-            std::filesystem::copy_file(store::partial_path_for(prefix_h5),
-                                       store::partial_path_for(payload),
-                                       std::filesystem::copy_options::overwrite_existing);
-            prefix_reused = resume.has_value();
-        } catch (const std::exception&) {
-            resume.reset();
-        }
+    const std::string prefix =
+        spec.series == spec::Series::IV ? series_iv_prefix_key(canonical_spec) : "";
+    const SeriesIvPrefix stored_prefix = series_iv_prefix(options.assembly_cache, prefix);
+    if (!resume && !prefix.empty() && !options.assembly_cache.empty()) {
+        resume = reuse_series_iv_prefix(stored_prefix, payload, kStateVersion);
+        prefix_reused = resume.has_value();
     }
 
     std::optional<PreparedAssembly> prepared;
@@ -206,11 +153,11 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     std::optional<store::PayloadWriter> writer;
     std::string assembly_id;
     nlohmann::json assembly_meta;
-    Unpacked state;
+    UnpackedState state;
     if (resume) {
         try {
             writer.emplace(store::PayloadWriter::reopen(payload, resume->row_counts));
-            state = unpack(resume->state);
+            state = unpack_state(resume->state);
             sim_holder.emplace(dem::Simulation::restore_state(state.dem, threads));
         } catch (const std::exception& e) {
             control.on_notice(std::string("checkpoint not used, starting again: ") + e.what());
@@ -234,10 +181,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         sim_holder.emplace(std::move(prepared->sim));
     }
     dem::Simulation& sim = *sim_holder;
-    // Where a run's time goes (issue: model only what a scene needs): wall seconds per phase.
-    struct Phases {
-        double assembly = 0, stepping = 0, controller = 0, measurement = 0, checkpoints = 0;
-    } phases;
+    Phases phases;
     phases.assembly = now_s(t0) - assembly_start_s;
     const double rebuild_s_at_start = sim.neighbour_search_seconds();
     const std::int64_t rebuilds_at_start = sim.neighbour_rebuilds();
@@ -248,86 +192,14 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     };
 
     // ---- numerics and controls of the test ----
-    const double p0 = 1.0;
-    const double sigma22 = spec.loading.sigma22 * p0;
-    // With an accuracy target (validation refuses a rate or time step given alongside it) the
-    // calibration picks both; otherwise the canonical spec holds them.
-    std::optional<AccuracyChoice> accuracy;
-    if (spec.accuracy) accuracy = choose_for_accuracy(spec.accuracy->sigma21_abs, spec.series);
-    const double inertial =
-        accuracy ? accuracy->setting.inertial_number : spec.loading.inertial_number.value_or(1e-4);
-    const double rate = spec.loading.strain_rate && !accuracy
-                            ? *spec.loading.strain_rate
-                            : inertial * std::sqrt(std::abs(sigma22));  // d = rho = 1
-    const double m_d50 = M_PI * 0.25;
-    const double t_c = std::sqrt(m_d50 / sim.contact_law().kn);
-    if (!resume) {
-        dem::ContactLaw law = sim.contact_law();
-        law.friction = spec.material.friction;
-        law.normal_damping = spec.numerics.viscous_damping;
-        law.lammps_conventions = false;
-        sim.set_contact_law(law);
-        sim.set_local_damping(accuracy ? accuracy->setting.local_damping
-                                       : spec.numerics.local_damping.value());
-        const double tsf = accuracy ? accuracy->setting.time_step_fraction
-                                    : spec.numerics.time_step_fraction.value();
-        try {
-            sim.set_time_step(tsf * sim.contact_time());
-        } catch (const std::invalid_argument& e) {
-            throw RunError(std::string(spec::codes::unstable_time_step),
-                           std::string("/numerics/time_step_fraction: ") + e.what(),
-                           ErrorKind::user);
-        }
-        dem::CellControl& c = sim.control();
-        c.isotropic = false;
-        c.mode11 = dem::AxisMode::fixed;
-        c.mode22 = dem::AxisMode::stress;
-        c.target22 = sigma22;
-        c.shear_mode = dem::AxisMode::rate;
-        c.shear_rate = 0.0;
-        c.gain = servo_gain_per_step(spec.numerics.servo_gain, tsf);
-        c.max_rate = 10.0 * rate;
-    }
-    protocol::Loading loading(loading_params(spec, rate), sim.reference_cell().l2());
-    std::optional<protocol::BodyForceController> controller;
-    if (loading.constrained()) {
-        const auto& bf = spec.numerics.body_force;
-        protocol::ControllerParams cp;
-        cp.law = bf.law == spec::BodyForceLaw::pid ? protocol::ControlLaw::pid
-                                                   : protocol::ControlLaw::projection;
-        cp.node_spacing = bf.node_spacing;
-        cp.tracking_strain = bf.tracking_strain;
-        cp.omega_c = bf.omega_c;
-        cp.zeta = bf.zeta;
-        cp.integral = bf.integral;
-        cp.update_interval = bf.update_interval;
-        controller.emplace(cp, t_c, sim.reference_cell().l2(), rate);
-        controller->set_profile(loading.params().n, loading.params().phi);
-    }
-    // Where the run leaves the quasi-static regime the experiments assume, say so (the run goes
-    // on: a rate or stiffness study may want it). I = 0.1 gave an affine, uncontrolled run
-    // (sigma22 off by 39 %, sigma21 0.9999 p0), kn/p0 = 10 mean overlaps of 5.5 % of D50.
-    std::vector<std::string> warnings;
-    {
-        const double inertial_now = rate / std::sqrt(std::abs(sigma22));  // d = rho = 1
-        char buf[256];
-        if (inertial_now > 1e-3) {
-            std::snprintf(buf, sizeof buf,
-                          "/loading/rate: inertial number %.3g is above 1e-3, outside the "
-                          "quasi-static regime: stresses and the constraint depend on the rate",
-                          inertial_now);
-            warnings.emplace_back(buf);
-        }
-        const double kn_p0 = sim.contact_law().kn / std::abs(sigma22);
-        if (kn_p0 < 100.0) {
-            std::snprintf(buf, sizeof buf,
-                          "/material/stiffness: kn/p0 = %.3g gives mean overlaps of ~%.2g D50 "
-                          "(the paper's 0.0011): the disks are far from rigid",
-                          kn_p0, 0.82 / kn_p0);
-            warnings.emplace_back(buf);
-        }
-        for (const std::string& w : warnings) control.on_notice(w);
-    }
+    const TestNumerics numerics = choose_test_numerics(spec, sim);
+    const std::optional<AccuracyChoice>& accuracy = numerics.accuracy;
+    if (!resume) apply_test_numerics(spec, numerics, sim);
+    protocol::Loading loading(loading_params(spec, numerics.rate), sim.reference_cell().l2());
+    std::optional<protocol::BodyForceController> controller =
+        make_controller(spec, loading, numerics, sim);
+    const std::vector<std::string> warnings = regime_warnings(numerics, sim);
+    for (const std::string& w : warnings) control.on_notice(w);
     // What only the packing can tell, refused before the first step (escaping the loop as an
     // std::invalid_argument, the daemon filed it as an internal error and retried it).
     if (const std::string bad =
@@ -388,24 +260,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             loading.restart_increment();
         }
     } else {
-        // The initial packing, by particle id.
-        const std::size_t n = sim.size();
-        std::vector<double> x(n), y(n), r(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            const auto k = static_cast<std::size_t>(sim.ids()[i]);
-            x[k] = sim.position(i).x;
-            y[k] = sim.position(i).y;
-            r[k] = sim.radius(i);
-        }
-        writer->write_array("/assembly/x", x, {n},
-                            {"D50", "initial x1 of each disk centre, by particle id"});
-        writer->write_array("/assembly/y", y, {n},
-                            {"D50", "initial x2 of each disk centre, by particle id"});
-        writer->write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
-        writer->set_attribute("/assembly", "id", assembly_id);
-        writer->set_attribute("/assembly", "metadata", assembly_meta.dump());
-        writer->set_attribute("/assembly", "l1", sim.cell().l1());
-        writer->set_attribute("/assembly", "l2", sim.cell().l2());
+        write_initial_assembly(*writer, sim, assembly_id, assembly_meta);
     }
     const std::string meta_text = assembly_meta.dump();
     const std::vector<double> meta_part(meta_text.begin(), meta_text.end());
@@ -441,7 +296,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         f.version = kStateVersion;
         f.spec_hash = hash;
         f.row_counts = writer->row_counts();
-        f.state = pack(sim.save_state(), {loading.save(),
+        f.state =
+            pack_state(sim.save_state(), {loading.save(),
                                           controller ? controller->save() : std::vector<double>{},
                                           recorder.save(),
                                           meta_part,
@@ -499,9 +355,9 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             recorder.write_profile(sim, end0, controller ? &*controller : nullptr);
             recorder.set_baseline_sigma21(recorder.last_reading_sigma21());
             if (!prefix.empty() && !options.assembly_cache.empty() && !prefix_reused) {
-                checkpoint_to(prefix_ckpt);
+                checkpoint_to(stored_prefix.checkpoint);
                 std::filesystem::copy_file(writer->partial_path(),
-                                           store::partial_path_for(prefix_h5),
+                                           store::partial_path_for(stored_prefix.payload),
                                            std::filesystem::copy_options::overwrite_existing);
             }
             stage_before = loading.stage();
@@ -543,17 +399,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
 
     const double wall = now_s(t0);
     const double search = sim.neighbour_search_seconds() - rebuild_s_at_start;
-    // Stepping includes the neighbour search and the controller hook; they are reported apart.
-    const nlohmann::json time_breakdown = {
-        {"assembly", phases.assembly},
-        {"forces_and_integration", phases.stepping - search - phases.controller},
-        {"neighbour_search", search},
-        {"body_force_controller", phases.controller},
-        {"measurement_and_output", phases.measurement},
-        {"checkpoints", phases.checkpoints},
-        {"other",
-         wall - phases.assembly - phases.stepping - phases.measurement - phases.checkpoints},
-    };
+    const nlohmann::json time_breakdown = phases.breakdown(wall, search);
     const dem::Stress& s = sim.contact_stress();
     nlohmann::json summary = {
         {"series", std::string(spec::to_string(spec.series))},
@@ -586,16 +432,7 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     };
     summary["warnings"] = warnings;
     if (accuracy) summary["accuracy"] = accuracy->to_json();  // also in the payload's summary
-    if (spec.series == spec::Series::IV) {
-        const double after = recorder.last_reading_sigma21();
-        summary["reading_sigma21_after"] = after;
-        summary["increment_peak_strain"] = loading.increment_peak_strain();
-        const double baseline = recorder.baseline_sigma21();
-        if (std::isfinite(baseline)) {
-            summary["reading_sigma21_baseline"] = baseline;
-            summary["dsigma21"] = after - baseline;
-        }
-    }
+    if (spec.series == spec::Series::IV) add_series_iv_summary(summary, recorder, loading);
     writer->finalize(wall, sim.steps(), {{"summary", summary.dump()}});
     std::error_code ec;
     std::filesystem::remove(ckpt_path, ec);
