@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
