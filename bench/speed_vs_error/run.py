@@ -354,26 +354,12 @@ def over_seeds(a):
         sys.exit("--seeds: one --series, II or III")
     if series == "III":
         return over_seeds_iii(a)
-    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
-          f"--series II --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
-          f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
-    chosen = chosen_settings(a)
-    out_of = lambda seed, s: os.path.join(a.out, f"II_s{seed}_{name(s).replace(' ', '_')}.h5")
-    tasks = []
-    for seed in a.seeds:
-        run(a.probe, spec_for("II", a.particles, 1e-4, {}, seed=seed),
-            os.path.join(a.out, f"prepare_s{seed}.h5"), a.out)
-        tasks.append((spec_for("II", a.particles, a.gamma_max, REFERENCE_SETTING, seed=seed),
-                      os.path.join(a.out, f"II_s{seed}_ref.h5")))
-    for seed in a.seeds:
-        tasks += [(spec_for("II", a.particles, a.gamma_max, s, seed=seed), out_of(seed, s))
-                  for s in chosen]
-    results = run_all(a.probe, tasks, a.out, a.jobs)
+    chosen, out_of, results = run_over_seeds(a, "II")
     per = {name(s): {"hard": [], "plateau": [], "cpu": [], "modulus": [], "modulus_5e-4": []}
            for s in chosen}
     se = lambda v: float(np.std(v, ddof=1) / np.sqrt(len(v)))
     for seed in a.seeds:
-        ref = curve(results[os.path.join(a.out, f"II_s{seed}_ref.h5")][1])
+        ref = curve(results[out_of(seed, REFERENCE_SETTING)][1])
         for s in chosen:
             _, ts, cpu, _ = results[out_of(seed, s)]
             e_s, _, _, peak, _ = errors(ref, curve(ts))
@@ -414,27 +400,39 @@ def chosen_settings(a):
     return chosen
 
 
+def run_over_seeds(a, series):
+    """Prints the command, makes each seed's packing, then runs every seed's reference and the
+    chosen settings (references first: they take longest). Returns the settings, the payload
+    path of (seed, setting) and run_all's results by path."""
+    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
+          f"--series {series} --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
+          f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
+    chosen = chosen_settings(a)
+
+    def out_of(seed, setting):
+        label = "ref" if setting is REFERENCE_SETTING else name(setting).replace(" ", "_")
+        return os.path.join(a.out, f"{series}_s{seed}_{label}.h5")
+
+    tasks = []
+    for seed in a.seeds:
+        run(a.probe, spec_for(series, a.particles, 1e-4, {}, seed=seed),
+            os.path.join(a.out, f"prepare_s{seed}.h5"), a.out)
+        tasks.append((spec_for(series, a.particles, a.gamma_max, REFERENCE_SETTING, seed=seed),
+                      out_of(seed, REFERENCE_SETTING)))
+    for seed in a.seeds:
+        tasks += [(spec_for(series, a.particles, a.gamma_max, s, seed=seed), out_of(seed, s))
+                  for s in chosen]
+    return chosen, out_of, run_all(a.probe, tasks, a.out, a.jobs)
+
+
 def over_seeds_iii(a):
     """Series III on several packings: each setting's wave-amplitude error against the packing's
     own reference, as mean +- standard error. A rate that is converged shows no trend with the
     rate: its error is the packing's run-to-run floor, the same at every rate below it."""
-    print(f"# command: /usr/bin/python3 bench/speed_vs_error/run.py --particles {a.particles} "
-          f"--series III --gamma-max {a.gamma_max} --jobs {a.jobs} --seeds "
-          f"{' '.join(map(str, a.seeds))} --settings '{a.settings}'")
-    chosen = chosen_settings(a)
-    out_of = lambda seed, s: os.path.join(a.out, f"III_s{seed}_{name(s).replace(' ', '_')}.h5")
-    tasks = []
-    for seed in a.seeds:
-        run(a.probe, spec_for("III", a.particles, 1e-4, {}, seed=seed),
-            os.path.join(a.out, f"prepare_s{seed}.h5"), a.out)
-        tasks.append((spec_for("III", a.particles, a.gamma_max, REFERENCE_SETTING, seed=seed),
-                      os.path.join(a.out, f"III_s{seed}_ref.h5")))
-        tasks += [(spec_for("III", a.particles, a.gamma_max, s, seed=seed), out_of(seed, s))
-                  for s in chosen]
-    results = run_all(a.probe, tasks, a.out, a.jobs)
+    chosen, out_of, results = run_over_seeds(a, "III")
     per = {name(s): {"err": [], "cpu": [], "tracking": []} for s in chosen}
     for seed in a.seeds:
-        _, ref_ts, ref_cpu, _ = results[os.path.join(a.out, f"III_s{seed}_ref.h5")]
+        _, ref_ts, ref_cpu, _ = results[out_of(seed, REFERENCE_SETTING)]
         for s in chosen:
             summary, ts, cpu, _ = results[out_of(seed, s)]
             err, peak, peak_a = errors_iii(ref_ts, ts)

@@ -50,18 +50,37 @@ void append_little_endian(std::string& bytes, std::uint64_t bits, int width) {
     for (int b = 0; b < width; ++b) bytes += static_cast<char>((bits >> (8 * b)) & 0xff);
 }
 
-// One value as `type`'s little-endian bytes (payload integers are exact in the double).
-void append_value(std::string& bytes, const std::string& type, double v) {
-    if (type == "Float64") return append_little_endian(bytes, std::bit_cast<std::uint64_t>(v), 8);
-    if (type == "Float32") {
-        const auto f = static_cast<float>(v);
-        return append_little_endian(bytes, std::bit_cast<std::uint32_t>(f), 4);
+// How the values of a VTK type become little-endian bytes (payload integers are exact in the
+// double), resolved once per array.
+struct BinaryType {
+    enum Kind { float64, float32, integer } kind;
+    int width;  ///< bytes per value
+    bool is_unsigned;
+
+    explicit BinaryType(const std::string& type)
+        : kind(type == "Float64"   ? float64
+               : type == "Float32" ? float32
+                                   : integer),
+          width(kind == float64   ? 8
+                : kind == float32 ? 4
+                                  : std::stoi(type.substr(type.find("Int") + 3)) / 8),
+          is_unsigned(type[0] == 'U') {}
+
+    void append(std::string& bytes, double v) const {
+        switch (kind) {
+            case float64:
+                return append_little_endian(bytes, std::bit_cast<std::uint64_t>(v), 8);
+            case float32:
+                return append_little_endian(bytes,
+                                            std::bit_cast<std::uint32_t>(static_cast<float>(v)), 4);
+            case integer:
+                break;
+        }
+        const auto bits = is_unsigned ? static_cast<std::uint64_t>(v)
+                                      : static_cast<std::uint64_t>(static_cast<std::int64_t>(v));
+        append_little_endian(bytes, bits, width);
     }
-    const int width = std::stoi(type.substr(type.find("Int") + 3)) / 8;
-    const auto bits = type[0] == 'U' ? static_cast<std::uint64_t>(v)
-                                     : static_cast<std::uint64_t>(static_cast<std::int64_t>(v));
-    append_little_endian(bytes, bits, width);
-}
+};
 
 std::string base64(const std::string& bytes) {
     static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -91,8 +110,10 @@ void data_array(std::ostream& out, const std::string& type, const std::string& n
     if (components != 1) out << " NumberOfComponents=\"" << components << "\"";
     out << " format=\"" << (binary ? "binary" : "ascii") << "\">\n";
     if (binary) {
+        const BinaryType binary_type(type);
         std::string bytes;
-        for (std::size_t i = 0; i < count; ++i) append_value(bytes, type, value(i));
+        bytes.reserve(count * static_cast<std::size_t>(binary_type.width));
+        for (std::size_t i = 0; i < count; ++i) binary_type.append(bytes, value(i));
         std::string block;
         append_little_endian(block, bytes.size(), 8);
         out << "          " << base64(block + bytes) << "\n";
