@@ -6,6 +6,8 @@ add_custom_command(
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_openapi.py
           ${DEMLAB_SOURCE_DIR}/proto/openapi.yaml ${_openapi_cpp}
   DEPENDS ${DEMLAB_SOURCE_DIR}/proto/openapi.yaml ${CMAKE_CURRENT_SOURCE_DIR}/tools/embed_openapi.py
+          ${DEMLAB_SOURCE_DIR}/proto/schemas/experiment.schema.json
+          ${DEMLAB_SOURCE_DIR}/proto/schemas/campaign.schema.json
   COMMENT "Embedding proto/openapi.yaml")
 
 # The web dashboard (client/web): esbuild bundles src/ (ECharts and the experiment schema
