@@ -11,8 +11,12 @@ Series I's does (~I^2). Series I runs at the same rates as the reference.
 
   /usr/bin/python3 bench/constraint/rate_convergence.py [--particles 1000] [--seeds 1,2,3]
       [--rates 1e-4,3e-5,1e-5] [--laws projection,pid] [--gamma-max 0.02] [--out DIR]
-      [--series III --n 2]   (Series III: B grows to the peak strain gamma-max; sigma21 is then
-                              the cell mean, zero by symmetry, so read the tracking columns)
+      [--series III --n 2]   (Series III: B grows to the peak strain gamma-max; its cell-mean
+                              sigma21 is zero by symmetry, so the table reads the slice-stress
+                              wave instead: its amplitude on the imposed mode, mean over
+                              0.1-0.6 gamma-max, "wave")
+      [--tracking-times 1000,3,1]  (projection law at these numerics.body_force.tracking_time
+                              bounds, in inertial times; 1000 does not bind at I >= 1e-5)
 
 Runs whose spec is unchanged are read back from --out instead of rerun.
 """
@@ -30,7 +34,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
-def spec_for(series, seed, rate, law, args):
+def spec_for(series, seed, rate, law, args, tracking_time=None):
     spec = {
         "schema_version": 1,
         "label": f"rate convergence, Series {series}, I = {rate:g}, {law or 'free'}",
@@ -38,7 +42,8 @@ def spec_for(series, seed, rate, law, args):
         "seed": seed,
         "assembly": {"generate": {"particles": args.particles}},
         "loading": {"gamma_max": args.gamma_max, "rate": {"inertial_number": rate}},
-        "outputs": {"slices": 16, "profile_interval": args.gamma_max / 4,
+        "outputs": {"slices": 16 if series != "III" else 32,
+                    "profile_interval": args.gamma_max / (4 if series != "III" else 20),
                     "timeseries_interval": args.gamma_max / 200},
         "numerics": {"threads": args.threads},
     }
@@ -48,11 +53,27 @@ def spec_for(series, seed, rate, law, args):
         spec["numerics"]["body_force"] = {"law": law}
         if args.update_interval:
             spec["numerics"]["body_force"]["update_interval"] = args.update_interval
+        if tracking_time is not None:
+            spec["numerics"]["body_force"]["tracking_time"] = tracking_time
     return spec
 
 
-def measure(path, gamma_max):
+def wave(f, n, gamma_max):
+    """Series III: the slice stress sigma21(x2)/p0's amplitude on the imposed mode (cos and sin of
+    2 pi n x2 / l2), mean over the hardening window 0.1-0.6 gamma_max."""
+    x2, s = f["profiles/x2"][:], f["profiles/sigma21_strip"][:]
+    lam = f["profiles/lambda"][:]
+    p0 = -float(np.mean(f["timeseries/sigma22"][:]))
+    l2 = (x2[:, 1] - x2[:, 0]) * x2.shape[1]
+    th = 2 * np.pi * n * x2 / l2[:, None]
+    amp = np.hypot(2 * np.mean(s * np.cos(th), axis=1), 2 * np.mean(s * np.sin(th), axis=1)) / p0
+    window = (lam >= 0.1 * gamma_max) & (lam <= 0.6 * gamma_max)
+    return float(np.mean(amp[window]))
+
+
+def measure(path, gamma_max, n):
     with h5py.File(path, "r") as f:
+        wave_amplitude = wave(f, n, gamma_max) if "profiles/sigma21_strip" in f else float("nan")
         ts = f["timeseries"]
         lam = ts["lambda"][:]
         s21 = ts["sigma21"][:]
@@ -62,6 +83,7 @@ def measure(path, gamma_max):
         summary = json.loads(f.attrs["summary"])
     late = lam >= 0.5 * gamma_max
     return {
+        "wave": wave_amplitude if summary["series"] == "III" else float("nan"),
         "peak": float(np.max(s21)),
         "s05": float(np.interp(0.005, lam, s21)),
         "ke": float(np.mean(ke[late])),
@@ -84,6 +106,8 @@ def main():
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--rates", default="1e-4,3e-5,1e-5")
     ap.add_argument("--laws", default="projection,pid")
+    ap.add_argument("--tracking-times", default="",
+                    help="projection law at these tracking_time bounds (comma-separated)")
     ap.add_argument("--series", default="II")
     ap.add_argument("--n", type=int, default=2)
     ap.add_argument("--gamma-max", type=float, default=0.02)
@@ -97,49 +121,60 @@ def main():
     seeds = [int(s) for s in args.seeds.split(",")]
     rates = [float(r) for r in args.rates.split(",")]
     laws = [l for l in args.laws.split(",") if l]
-    variants = [(args.series, l) for l in laws] + ([] if args.no_series_i else [("I", "")])
+    times = [float(t) for t in args.tracking_times.split(",") if t]
+    variants = ([(args.series, l, None) for l in laws] +
+                [(args.series, "projection", t) for t in times] +
+                ([] if args.no_series_i else [("I", "", None)]))
+    label = lambda law, tt: (law or "free") + (f"@{tt:g}" if tt is not None else "")
 
     rows = {}
-    for series, law in variants:
+    for series, law, tt in variants:
         for rate in rates:
             per_seed = []
             for seed in seeds:
-                spec = spec_for(series, seed, rate, law, args)
+                spec = spec_for(series, seed, rate, law, args, tt)
                 tag = f"{series}_{law or 'free'}_I{rate:g}_s{seed}_N{args.particles}"
                 if args.update_interval:
                     tag += f"_u{args.update_interval}"
+                if series == "III":
+                    tag += f"_n{args.n}"
+                if tt is not None:
+                    tag += f"_tt{tt:g}"
                 out = os.path.join(args.out, tag + ".h5")
                 run_probe(args.probe, spec, out)
-                per_seed.append(measure(out, args.gamma_max))
-            rows[(series, law, rate)] = per_seed
-            print(f"  done {series} {law or 'free'} I={rate:g}", file=sys.stderr, flush=True)
+                per_seed.append(measure(out, args.gamma_max, args.n))
+            rows[(series, law, tt, rate)] = per_seed
+            print(f"  done {series} {label(law, tt)} I={rate:g}", file=sys.stderr, flush=True)
 
     print(f"# command: /usr/bin/python3 bench/constraint/rate_convergence.py --particles "
           f"{args.particles} --seeds {args.seeds} --rates {args.rates} --laws {args.laws} "
           f"--series {args.series}" + (f" --n {args.n}" if args.series == "III" else "") +
           f" --gamma-max {args.gamma_max}" +
-          (f" --update-interval {args.update_interval}" if args.update_interval else ""))
+          (f" --update-interval {args.update_interval}" if args.update_interval else "") +
+          (f" --tracking-times {args.tracking_times}" if times else ""))
     print(f"# means over seeds {args.seeds}; KE: fluctuation kinetic energy (p0 D50^2), mean over "
           f"the second half; KE/KE_I: against Series I at the same rate")
-    print("series law        I       peak_s21  s21@0.5%  KE        KE/KE_I  rebuilds  "
+    print("series law             I       peak_s21  s21@0.5%  wave    KE        KE/KE_I  rebuilds  "
           "track    nodes    ctrl_s  search_s wall_s")
-    for (series, law, rate), per in rows.items():
+    for (series, law, tt, rate), per in rows.items():
         mean = {k: float(np.mean([p[k] for p in per])) for k in per[0]}
-        ref = rows.get(("I", "", rate))
+        ref = rows.get(("I", "", None, rate))
         ke_i = float(np.mean([p["ke"] for p in ref])) if ref else float("nan")
-        print(f"{series:6s} {law or 'free':10s} {rate:7.1e}  {mean['peak']:.4f}    "
-              f"{mean['s05']:.4f}    {mean['ke']:.2e}  {mean['ke'] / ke_i:7.1f}  "
+        print(f"{series:6s} {label(law, tt):15s} {rate:7.1e}  {mean['peak']:.4f}    "
+              f"{mean['s05']:.4f}    {mean['wave']:.4f}  {mean['ke']:.2e}  {mean['ke'] / ke_i:7.1f}  "
               f"{mean['rebuilds']:8.0f}  {mean['track']:.4f}   {mean['nodes']:.4f}   "
               f"{mean['controller_s']:6.2f}  {mean['search_s']:6.2f}  {mean['wall']:6.1f}")
-    print("# steps between successive rates (mean over seeds; per-seed spread in brackets)")
-    for series, law in variants:
-        for key in ("peak", "s05"):
+    print("# steps between successive rates (mean +- standard error over seeds; per-seed range in "
+          "brackets)")
+    for series, law, tt in variants:
+        for key in ("wave",) if series == "III" else ("peak", "s05"):
             steps = []
             for a, b in zip(rates, rates[1:]):
                 d = [pa[key] - pb[key] for pa, pb in
-                     zip(rows[(series, law, a)], rows[(series, law, b)])]
-                steps.append(f"{np.mean(d):+.4f} [{np.min(d):+.4f}, {np.max(d):+.4f}]")
-            print(f"{series:6s} {law or 'free':10s} {key:5s} " + "  ".join(steps))
+                     zip(rows[(series, law, tt, a)], rows[(series, law, tt, b)])]
+                se = np.std(d, ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
+                steps.append(f"{np.mean(d):+.4f} +- {se:.4f} [{np.min(d):+.4f}, {np.max(d):+.4f}]")
+            print(f"{series:6s} {label(law, tt):15s} {key:5s} " + "  ".join(steps))
 
 
 if __name__ == "__main__":

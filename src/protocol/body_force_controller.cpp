@@ -8,16 +8,23 @@
 
 namespace demlab::protocol {
 
-BodyForceController::BodyForceController(const ControllerParams& params, double t_c, double l2,
-                                         double strain_rate)
+BodyForceController::BodyForceController(const ControllerParams& params, double t_c,
+                                         double inertial_time, double l2, double strain_rate)
     : params_(params), omega_(params.omega_c / t_c) {
     if (!(params.node_spacing >= 0.25))
         throw std::invalid_argument("numerics.body_force.node_spacing must be >= 0.25");
     if (!(params.tracking_strain > 0.0))
         throw std::invalid_argument("numerics.body_force.tracking_strain must be > 0");
+    if (!(params.tracking_time > 0.0) || !(inertial_time > 0.0) || !std::isfinite(inertial_time))
+        throw std::invalid_argument("numerics.body_force.tracking_time must be > 0");
     if (!(strain_rate > 0.0) || !std::isfinite(strain_rate))
         throw std::invalid_argument("the body-force controller needs a positive loading rate");
+    // The bound applies only where it is tighter by more than rounding: at the default rate the
+    // two times are equal, and a last-bit difference must not change a run that it does not
+    // concern (a sheared packing amplifies any difference).
     relax_rate_ = strain_rate / params.tracking_strain;
+    const double slowest = 1.0 / (params.tracking_time * inertial_time);
+    if (relax_rate_ < slowest * (1.0 - 1e-9)) relax_rate_ = slowest;
     if (params.update_interval < 1)
         throw std::invalid_argument("numerics.body_force.update_interval must be >= 1");
     const int nodes = std::max(4, static_cast<int>(std::lround(l2 / params.node_spacing)));

@@ -16,11 +16,19 @@
 //    update, so the constrained modes move with the target and the forces do no work on the
 //    motion inside a node (the constraint only removes the nodes' mean velocity deviation). The
 //    displacement error that remains (particles crossing nodes, the hold between updates) is
-//    relaxed over a fixed strain, tracking_strain, not a fixed time, and its share on the imposed
-//    mode is integrated (critically damped with the relaxation): as the loading slows, the
-//    correction slows with it and the dynamic part of the control vanishes, so a constrained run
-//    has a quasi-static limit. The force is then the slab equilibrium b = -d(sigma21)/dx2 that
-//    the imposed profile needs, and the particle-scale fluctuation of the contact forces.
+//    relaxed over a fixed strain, tracking_strain, and its share on the imposed mode is
+//    integrated (critically damped with the relaxation): the correction slows with the loading,
+//    so its dynamic part does not grow as the loading slows. But the relaxation time never
+//    exceeds tracking_time inertial times (3: the default's time at I = 3.3e-5): a packing under
+//    load creeps away from the profile at a rate of its own, not the loading's, so a correction
+//    that slowed without bound held the nodes ever more loosely (their worst error doubled from
+//    I = 1e-4 to 1e-5) and Series III's stress wave fell without a limit. A tighter bound (one
+//    inertial time) feeds the nodes' particle-scale error back as motion at every rate: Series
+//    II's kinetic energy then stopped falling with the rate (17 times Series I's at I = 1e-5).
+//    With the bound at 3 both series' stresses settle as the rate falls and the kinetic energy
+//    falls with it (docs/physics.md). The force is then the slab equilibrium
+//    b = -d(sigma21)/dx2 that the imposed profile needs, and the particle-scale fluctuation of
+//    the contact forces.
 //  pid (the first design, kept to compare): a = wc^2 e + 2 zeta wc de/dt + wi wc^2 int e dt with
 //    wc fixed in contact times. Its bandwidth does not follow the loading, so it feeds the nodal
 //    means' particle-scale noise back as force at every rate: on 1,000 disks its fluctuation
@@ -44,6 +52,8 @@ struct ControllerParams {
     double node_spacing = 1.0;  ///< D50, >= 0.25
     /// projection: strain over which a node's displacement error is relaxed (dimensionless).
     double tracking_strain = 1e-4;
+    /// projection: the longest relaxation time, in inertial times D50 sqrt(rho / p0).
+    double tracking_time = 3.0;
     double omega_c = 0.5;     ///< pid: angular frequency in units of 1/t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;        ///< pid: damping ratio
     double integral = 0.5;    ///< pid: integral gain as a fraction of omega_c
@@ -52,10 +62,15 @@ struct ControllerParams {
 
 class BodyForceController {
   public:
-    /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the pid gains; strain_rate: the
-    /// loading's driving rate (1/time), sets the projection's relaxation time tracking_strain /
-    /// strain_rate.
-    BodyForceController(const ControllerParams& params, double t_c, double l2, double strain_rate);
+    /// t_c: sqrt(m_D50 / kn) of the run, sets the time scale of the pid gains; inertial_time:
+    /// D50 sqrt(rho / p0), the unit of tracking_time; strain_rate: the loading's driving rate
+    /// (1/time). The projection's relaxation time is min(tracking_strain / strain_rate,
+    /// tracking_time * inertial_time).
+    BodyForceController(const ControllerParams& params, double t_c, double inertial_time, double l2,
+                        double strain_rate);
+
+    /// The projection's relaxation time of a node's displacement error (time).
+    double relaxation_time() const { return 1.0 / relax_rate_; }
 
     /// Target profile: fluctuation part B cos(2 pi n s - phi) and its rate dB/dt.
     void set_profile(int n, double phi);

@@ -99,12 +99,14 @@ std::optional<protocol::BodyForceController> make_controller(const spec::Experim
                                                : protocol::ControlLaw::projection;
     cp.node_spacing = bf.node_spacing;
     cp.tracking_strain = bf.tracking_strain;
+    cp.tracking_time = bf.tracking_time;
     cp.omega_c = bf.omega_c;
     cp.zeta = bf.zeta;
     cp.integral = bf.integral;
     cp.update_interval = bf.update_interval;
     std::optional<protocol::BodyForceController> controller;
-    controller.emplace(cp, t.contact_time, sim.reference_cell().l2(), t.rate);
+    const double inertial_time = 1.0 / std::sqrt(std::abs(t.sigma22));  // D50 sqrt(rho / p0)
+    controller.emplace(cp, t.contact_time, inertial_time, sim.reference_cell().l2(), t.rate);
     controller->set_profile(loading.params().n, loading.params().phi);
     return controller;
 }

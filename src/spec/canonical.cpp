@@ -79,6 +79,10 @@ std::string canonical_dump(const json& canonical) {
     return out;
 }
 
-std::string spec_hash(const json& canonical) { return sha256_hex(canonical_dump(canonical)); }
+std::string spec_hash(const json& canonical) {
+    json identity = canonical;
+    detail::drop_late_defaults(schema_json("experiment"), identity);
+    return sha256_hex(canonical_dump(identity));
+}
 
 }  // namespace demlab::spec

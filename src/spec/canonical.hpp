@@ -30,7 +30,8 @@ nlohmann::json canonicalize_experiment(const nlohmann::json& request);
 /// ".0" appended when that form has neither '.' nor an exponent, so a double reads back as one.
 std::string canonical_dump(const nlohmann::json& canonical);
 
-/// SHA-256 (64 lower-case hex characters) of canonical_dump(canonical).
+/// SHA-256 (64 lower-case hex characters) of canonical_dump(canonical) without the later fields
+/// that hold their defaults (drop_late_defaults): the job's identity.
 std::string spec_hash(const nlohmann::json& canonical);
 
 namespace detail {

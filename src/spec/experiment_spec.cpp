@@ -116,6 +116,7 @@ ExperimentSpec parse_unchecked(const json& c) {
         b.at("law").get<std::string>() == "pid" ? BodyForceLaw::pid : BodyForceLaw::projection;
     s.numerics.body_force.node_spacing = b.at("node_spacing").get<double>();
     s.numerics.body_force.tracking_strain = b.at("tracking_strain").get<double>();
+    s.numerics.body_force.tracking_time = b.at("tracking_time").get<double>();
     s.numerics.body_force.omega_c = b.at("omega_c").get<double>();
     s.numerics.body_force.zeta = b.at("zeta").get<double>();
     s.numerics.body_force.integral = b.at("integral").get<double>();

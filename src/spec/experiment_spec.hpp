@@ -94,6 +94,7 @@ struct BodyForce {
     BodyForceLaw law = BodyForceLaw::projection;
     double node_spacing = 1.0;      ///< D50
     double tracking_strain = 1e-4;  ///< projection: strain over which node errors relax
+    double tracking_time = 3.0;     ///< projection: longest relaxation, D50 sqrt(rho / p0)
     double omega_c = 0.5;           ///< 1 / t_c, t_c = sqrt(m_D50 / kn)
     double zeta = 0.8;
     double integral = 0.5;

@@ -414,6 +414,26 @@ void fill_defaults(const json& schema, json& value, const WalkContext& ctx) {
     }
 }
 
+void drop_late_defaults(const json& schema, json& value) {
+    if (value.is_array() && schema.contains("items")) {
+        for (auto& item : value) drop_late_defaults(schema["items"], item);
+        return;
+    }
+    if (!value.is_object()) return;
+    if (schema.contains("oneOf"))
+        for (const json& branch : schema["oneOf"]) drop_late_defaults(branch, value);
+    if (!schema.contains("properties")) return;
+    for (const auto& [key, ps] : schema["properties"].items()) {
+        if (!value.contains(key)) continue;
+        if (ps.value("x-identity-omits-default", false) && ps.contains("default") &&
+            json(value[key]) == ps["default"]) {
+            value.erase(key);
+            continue;
+        }
+        drop_late_defaults(ps, value[key]);
+    }
+}
+
 std::string escape_token(std::string_view token) {
     std::string s;
     for (char c : token) {

@@ -71,8 +71,8 @@ struct Run {
 
     Run(const Scene& s, Transform t)
         : sim(s.disks, s.cell, s.law, s.numerics),
-          controller(protocol::ControllerParams{}, std::sqrt(M_PI * 0.25 / s.law.kn), s.cell.l2(),
-                     kShearRate) {
+          controller(protocol::ControllerParams{}, std::sqrt(M_PI * 0.25 / s.law.kn), 1.0,
+                     s.cell.l2(), kShearRate) {
         sim.set_reference();
         double rate = kShearRate, phi = kPhi;
         if (t == Transform::rotate180) phi = M_PI - kPhi;
@@ -241,7 +241,7 @@ TEST(BodyForceConstraint, ResultsDoNotDependOnTheThreadCount) {
     auto constrained_run = [&](int threads) {
         auto sim = dem::Simulation::restore_state(start, threads);
         protocol::BodyForceController controller(protocol::ControllerParams{},
-                                                 std::sqrt(M_PI * 0.25 / sim.contact_law().kn),
+                                                 std::sqrt(M_PI * 0.25 / sim.contact_law().kn), 1.0,
                                                  sim.cell().l2(), kShearRate);
         sim.set_reference();
         test::shear_at_constant_sigma22(sim, kShearRate);
@@ -265,4 +265,30 @@ TEST(BodyForceConstraint, ResultsDoNotDependOnTheThreadCount) {
             ASSERT_EQ(many.at(id).second, value.second) << "position, particle " << id;
         }
     }
+}
+
+// The projection law relaxes a node's displacement error over tracking_strain of strain, but
+// never over more than tracking_time inertial times: below I = 1e-4 / 3 the bound holds the time
+// (a packing creeps away from the profile at a rate of its own; with the time unbounded Series
+// III's wave fell 0.006 and then 0.013 p0 per step of rate, docs/physics.md). At the default rate
+// the bound does not bind, to the bit.
+TEST(BodyForceConstraint, TheRelaxationTimeIsBoundedInInertialTimes) {
+    const protocol::ControllerParams params;  // tracking_strain 1e-4, tracking_time 3
+    ASSERT_EQ(params.tracking_strain, 1e-4);
+    ASSERT_EQ(params.tracking_time, 3.0);
+    const double p0 = 1.0, inertial_time = 1.0 / std::sqrt(p0), l2 = 40.0, t_c = 0.04;
+    auto relaxation_at = [&](double inertial_number, protocol::ControllerParams p) {
+        return protocol::BodyForceController(p, t_c, inertial_time, l2,
+                                             inertial_number * std::sqrt(p0))
+            .relaxation_time();
+    };
+    EXPECT_EQ(relaxation_at(1e-3, params), 1e-4 / (1e-3 * std::sqrt(p0)));  // over the strain
+    EXPECT_EQ(relaxation_at(1e-4, params), 1e-4 / (1e-4 * std::sqrt(p0)));  // the default's
+    EXPECT_DOUBLE_EQ(relaxation_at(1e-5, params), 3.0 * inertial_time);     // bounded
+    EXPECT_DOUBLE_EQ(relaxation_at(1e-7, params), 3.0 * inertial_time);
+    protocol::ControllerParams tight = params;
+    tight.tracking_time = 0.5;  // binds at the default rate too
+    EXPECT_DOUBLE_EQ(relaxation_at(1e-4, tight), 0.5 * inertial_time);
+    tight.tracking_time = 0.0;
+    EXPECT_THROW(relaxation_at(1e-4, tight), std::invalid_argument);
 }

@@ -152,6 +152,8 @@ TEST(Hash, ChangesWhenAnySingleValueChanges) {
         {"/assembly/generate/particles", 10021},  // nested default-filled
         {"/material/stiffness", json{{"indentation", 0.0012}}},
         {"/numerics/body_force/zeta", 0.9},  // two levels of defaults
+        {"/numerics/body_force/tracking_time", 2.0},
+        {"/assembly/generate/relaxation", "fire"},
         {"/outputs/contact_forces", true},
         {"/outputs/snapshots", json::array({0.01})},
     };
@@ -166,12 +168,35 @@ TEST(Hash, ChangesWhenAnySingleValueChanges) {
     EXPECT_EQ(hashes.size(), changes.size() + 1);
 }
 
-TEST(Hash, IsSha256OfTheCanonicalText) {
-    const json c = canonicalize_experiment(minimal());
+TEST(Hash, IsSha256OfTheCanonicalTextWithoutTheLaterFieldsAtTheirDefaults) {
+    const json c = canonicalize_experiment(minimal("II"));
     const std::string h = spec_hash(c);
     EXPECT_EQ(h.size(), 64u);
-    EXPECT_EQ(h, sha256_hex(canonical_dump(c)));
+    json identity = c;
+    identity["assembly"]["generate"].erase("relaxation");
+    identity["numerics"]["body_force"].erase("tracking_time");
+    EXPECT_EQ(h, sha256_hex(canonical_dump(identity)));
     EXPECT_EQ(h, spec_hash(canonicalize_experiment(c)));
+}
+
+// A field added after jobs were stored (assembly.generate.relaxation, body_force.tracking_time)
+// does not change the identity of a spec that leaves it at its default: a payload written
+// before the field existed is still the result of today's spec (reproduce --reuse-payloads reads
+// it back instead of running it again), while any other value is another job.
+TEST(Hash, AFieldAddedLaterKeepsTheIdentityOfSpecsAtItsDefault) {
+    const json today = canonicalize_experiment(minimal("II"));
+    ASSERT_EQ(today.at("assembly").at("generate").at("relaxation"), "local_damping");
+    ASSERT_EQ(today.at("numerics").at("body_force").at("tracking_time"), 3.0);
+    json before = today;  // as the canonical form was before either field existed
+    before["assembly"]["generate"].erase("relaxation");
+    before["numerics"]["body_force"].erase("tracking_time");
+    EXPECT_EQ(spec_hash(before), spec_hash(today));
+    json fire = minimal("II");
+    fire["assembly"]["generate"]["relaxation"] = "fire";
+    json slower = minimal("II");
+    slower["numerics"]["body_force"]["tracking_time"] = 1.0;
+    EXPECT_NE(spec_hash(canonicalize_experiment(fire)), spec_hash(today));
+    EXPECT_NE(spec_hash(canonicalize_experiment(slower)), spec_hash(today));
 }
 
 }  // namespace
