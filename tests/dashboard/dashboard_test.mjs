@@ -86,6 +86,12 @@ try {
     // by now, so its two runs take a moment).
     const camp = await api('POST', '/v1/jobs', { schema_version: 1, campaign: { name: 'dashboard test', base: tinySpec('III', { n: 1 }), sweep: { 'loading.phi': [0, 1.5708] } } });
     assert.equal(camp.status, 202, JSON.stringify(camp.body));
+    // A Series IV campaign of single runs without holds (conditions 1 and 2 at one γo): Table 2.
+    const camp4 = await api('POST', '/v1/jobs', { schema_version: 1, campaign: { name: 'dashboard test IV', base: {
+        schema_version: 1, series: 'IV', seed: 3, assembly: { generate: { particles: 200 } },
+        loading: { n: 1, gamma_o: 0.002, increment: { size: 0.0005 } }, outputs: { profile_interval: 0.0005, timeseries_interval: 0.0002, slices: 8 } },
+    sweep: { 'loading.condition': [1, 2] } } });
+    assert.equal(camp4.status, 202, JSON.stringify(camp4.body));
     await page.screenshot({ path: join(shots, 'jobs.png'), fullPage: true });
 
     // --- Its stress–strain plot holds as many points as the dataset has rows. ---
@@ -138,8 +144,40 @@ try {
     await page.goto(`${daemon.base}/#/campaign/${camp.body.id}`);
     await page.waitForSelector('[data-plot=series3_map] canvas', { timeout: 60000 });
     await page.waitForTimeout(300);
+    // Standard errors drawn (one error-bar series per bin), every bin's legend entry visible
+    // (an HTML list, not a scrolling legend), the σ21 map's diverging palette centred on 0.
+    const avgPlot = page.locator('[data-plot=series3_averaged]');
+    await avgPlot.waitFor();
+    const entries = avgPlot.locator('.series-legend li');
+    const bins = await entries.allTextContents();
+    assert.ok(bins.length >= 2, `bins: ${bins}`);
+    const drawn = await avgPlot.getAttribute('data-series');  // the chart's series names (bin names contain '|')
+    for (const b of bins) assert.ok(drawn.includes(b.replace(/ ± s\.e\.$/, '')), `legend entry "${b}" names a curve`);
+    assert.equal(Number(await avgPlot.getAttribute('data-error-bars')), bins.length, 'error bars for every bin');
+    const panelBox = await avgPlot.boundingBox();
+    for (let k = 0; k < bins.length; ++k) {
+        const b = await entries.nth(k).boundingBox();
+        assert.ok(b && b.width > 0 && b.x >= panelBox.x - 1 && b.x + b.width <= panelBox.x + panelBox.width + 1, `legend entry ${k} visible inside its panel`);
+        assert.ok(await entries.nth(k).isVisible());
+    }
+    const vmin = Number(await page.getAttribute('[data-plot=series3_map]', 'data-vmin'));
+    const vmax = Number(await page.getAttribute('[data-plot=series3_map]', 'data-vmax'));
+    assert.ok(vmax > 0 && Math.abs(vmin + vmax) < 1e-12 * vmax, `σ21 map range [${vmin}, ${vmax}] centred on 0`);
     log('campaign page with Series III analysis');
     await page.screenshot({ path: join(shots, 'campaign.png'), fullPage: true });
+
+    // Table 2 from single runs: "one run", not "± 0 (1)"; the footnote says what was done
+    // (no hold in this campaign, so none was subtracted).
+    await page.goto(`${daemon.base}/#/campaign/${camp4.body.id}`);
+    const moduli = await page.waitForSelector('[data-testid=moduli]', { timeout: 90000 });
+    const table2 = await moduli.textContent();
+    assert.match(table2, /\(one run\)/);
+    assert.doesNotMatch(table2, /± 0 \(1\)|±\s*0\.0+ \(1\)/);
+    const note4 = await page.textContent('[data-testid=moduli-note]');
+    assert.match(note4, /no hold in the campaign/);
+    assert.doesNotMatch(note4, /subtracted \(/);
+    log(`Series IV Table 2 of single runs; footnote: "${note4}"`);
+    await page.screenshot({ path: join(shots, 'campaign_iv.png'), fullPage: true });
 
     assert.deepEqual(consoleErrors, [], 'no console errors');
     assert.deepEqual(external, [], 'no request leaves the daemon');

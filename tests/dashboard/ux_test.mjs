@@ -8,6 +8,7 @@ import { join } from 'node:path';
 import { createRequire } from 'node:module';
 import assert from 'node:assert/strict';
 import { startDaemon, launchChromium, reportFailure, finishTest } from './daemon.mjs';
+import { contactsOf, inferOffset, nonAffine } from '../../client/web/src/particle_math.js';
 
 const [demlabd, outDir] = process.argv.slice(2);
 const shots = join(outDir || '.', 'screenshots', 'ux');
@@ -86,6 +87,30 @@ try {
     await page.click('[data-testid=void-fold] > summary');
     log(`results first: σ21–γ top at ${top.toFixed(0)} px; spec, void cells and datasets folded`);
 
+    // --- 1b. Void cells drawn as cells (polygons coloured by their shear), not as arrays. ---
+    const vcv = await page.waitForSelector('[data-testid=void-cell-view] canvas[data-cells]', { timeout: 20000 });
+    const group = await page.$eval('[data-testid=void-snapshot]', (s) => s.value);
+    const vlist = (await api('GET', `/v1/results/${done.id}/data`)).body.datasets;
+    const fcells = vlist.find((d) => d.path === `/snapshots/${group}/void_cells/shear_ratio`).dims[0];
+    assert.ok(fcells > 10, `${fcells} void cells`);
+    assert.equal(Number(await vcv.getAttribute('data-cells')), fcells, 'every void cell drawn as a polygon');
+    const ratioData = (await api('GET', `/v1/results/${done.id}/data/snapshots/${group}/void_cells/shear_ratio`)).body.data;
+    assert.ok(ratioData.some((v) => v !== 0), 'the view opens on an increment that sheared');
+    assert.match(await page.textContent('[data-testid=void-cell-view] [data-testid=colour-bar]'), /shear/);
+    const vcolours = await page.$eval('[data-testid=void-cell-view] canvas', (c) => {
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        const count = new Map();
+        for (let i = 0; i < d.length; i += 4) {
+            if (Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) < 30) continue;
+            const k = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+            count.set(k, (count.get(k) || 0) + 1);
+        }
+        return [...count.values()].filter((n) => n >= 50).length;
+    });
+    assert.ok(vcolours > 1, `void cells drawn in ${vcolours} colour(s)`);
+    await page.locator('[data-testid=void-cell-view]').screenshot({ path: join(shots, 'void_cells.png') });
+    log(`void cells: ${fcells} polygons of increment ${group}, ${vcolours} colours`);
+
     // --- 2. Profiles: imposed beside measured; axes with symbols and units. ---
     const listing = (await api('GET', `/v1/results/${done.id}/data`)).body.datasets.map((d) => d.path);
     assert.ok(listing.includes('/profiles/gamma_imposed'), 'the payload has an imposed profile');
@@ -120,6 +145,92 @@ try {
     assert.match(bar, /D50/, 'the colour bar gives the unit');
     assert.match(await page.textContent('[data-testid=particle-view] .legend'), /periodic cell/);
     log(`particle view: last snapshot, ${colours} disk colours, colour bar "${bar}"`);
+
+    // --- 3b. Colourings by the non-affine displacement and by rotation about the mean. ---
+    const data = async (path, q = '') => (await api('GET', `/v1/results/${done.id}/data/${path}${q}`)).body;
+    const options = await page.$$eval('[data-testid=colour] option', (os) => os.map((o) => o.value));
+    for (const k of ['u1', 'nonaffine_u1', 'nonaffine_u2', 'nonaffine_mag', 'rotation', 'rotation_rel']) assert.ok(options.includes(k), `colouring ${k} offered (${options})`);
+    const redraw = async (select, value) => {
+        const before = await page.getAttribute('canvas[data-testid=particles]', 'data-draws');
+        await page.selectOption(select, value);
+        await page.waitForFunction((b) => document.querySelector('canvas[data-testid=particles]').dataset.draws !== b, before);
+    };
+    await redraw('[data-testid=colour]', 'nonaffine_u1');
+    assert.match(await page.textContent('[data-testid=colour-bar]'), /non-affine.*\(D50\)/);
+    const canvasColours = (sel) => page.$eval(sel, (c) => {
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        const count = new Map();
+        for (let i = 0; i < d.length; i += 4) {
+            if (Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) < 30) continue;
+            const k = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+            count.set(k, (count.get(k) || 0) + 1);
+        }
+        return [...count.values()].filter((n) => n >= 50).length;
+    });
+    assert.ok(await canvasColours('canvas[data-testid=particles]') > 1, 'the non-affine colouring is not uniform');
+
+    // --- 3c. Inspecting a disk: click, keyboard and id; contacts from the geometry. ---
+    const [sx, sy, sr, su1, su2, rx, ry, tg, tl2, tA, tz] = await Promise.all(['0001/x', '0001/y', '0001/r', '0001/u1', '0001/u2', '0000/x', '0000/y']
+        .map((p) => data(`snapshots/${p}`)).concat(['gamma', 'l2', 'A', 'coordination'].map((p) => data(`timeseries/${p}`))));
+    const l1 = done.summary?.assembly?.l1 ?? (await api('GET', `/v1/results/${done.id}`)).body.summary.assembly.l1;
+    const cellRow = (k) => ({ l1, l2: tl2.data[k], A: tA.data[k], offset: tA.data[k] * tl2.data[k] - Math.round(tA.data[k] * tl2.data[k] / l1) * l1 });
+    const last = tg.data.length - 1;
+    // The cell's offset from the snapshot's wrapped centres (the time series' A is γ = A − A_ref).
+    const cellNow = { ...cellRow(last), offset: inferOffset(sx.data, sy.data, sr.data, l1, tl2.data[last]) };
+    // The geometry's contacts agree with the server's coordination number (same snapshot, end of run).
+    const counts = sx.data.map((_, i) => contactsOf(i, sx.data, sy.data, sr.data, cellNow).length);
+    const z = counts.reduce((a, b) => a + b, 0) / counts.length;
+    assert.ok(Math.abs(z - tz.data[last]) < 0.02 * tz.data[last], `mean contacts from the geometry ${z} against the run's coordination ${tz.data[last]}`);
+    // The non-affine displacement (its exactness is geometry_test's): not zero.
+    const na = nonAffine({ x: sx.data, y: sy.data, u1: su1.data, u2: su2.data, cell: cellNow, ref: { ...cellRow(0), offset: inferOffset(rx.data, ry.data, (await data('snapshots/0000/r')).data, l1, tl2.data[0]) }, x0: rx.data, y0: ry.data });
+    const rms = Math.sqrt(na.u1.reduce((a, v) => a + v * v, 0) / na.u1.length);
+    assert.ok(rms > 0 && Number.isFinite(rms), `rms non-affine u1 ${rms}`);
+    // Click on disk 17.
+    const pick = 17;
+    await page.locator('canvas[data-testid=particles]').scrollIntoViewIfNeeded();
+    const vw = JSON.parse(await page.getAttribute('canvas[data-testid=particles]', 'data-view'));
+    const box = await page.locator('canvas[data-testid=particles]').boundingBox();
+    await page.mouse.click(box.x + vw.w / 2 + (sx.data[pick] - vw.cx) * vw.scale, box.y + vw.h / 2 - (sy.data[pick] - vw.cy) * vw.scale);
+    await page.waitForSelector(`[data-testid=disk-info][data-disk="${pick}"]`, { timeout: 5000 });
+    const rowText = async (k) => page.textContent(`[data-testid=disk-table] tr[data-key="${k}"] td`);
+    assert.equal(await rowText('id'), String(pick));
+    assert.match(await rowText('radius'), new RegExp(`^${Number(sr.data[pick]).toPrecision(4)} D50`));
+    assert.equal(Number(await page.getAttribute('[data-testid=disk-info]', 'data-contacts')), counts[pick], 'contacts of the clicked disk');
+    const naText = await rowText('non-affine u1 (u1 less the affine map)');
+    assert.ok(Math.abs(Number(naText.split(' ')[0]) - na.u1[pick]) <= 6e-3 * Math.abs(na.u1[pick]) + 1e-12, `non-affine u1 of disk ${pick}: ${naText} vs ${na.u1[pick]}`);
+    // Keyboard: focus the view, an arrow key moves to a neighbour; the id field picks any disk.
+    await page.focus('canvas[data-testid=particles]');
+    await page.keyboard.press('ArrowRight');
+    await page.waitForFunction((p) => { const d = document.querySelector('[data-testid=disk-info]').dataset.disk; return d !== undefined && d !== String(p); }, pick);
+    const moved = Number(await page.getAttribute('[data-testid=disk-info]', 'data-disk'));
+    assert.ok(sx.data[moved] !== undefined && moved !== pick, `arrow key moved to disk ${moved}`);
+    await page.fill('[data-testid=disk-id]', '5');
+    await page.press('[data-testid=disk-id]', 'Enter');
+    await page.waitForSelector('[data-testid=disk-info][data-disk="5"]', { timeout: 5000 });
+    log(`disk inspection: click → disk ${pick} (${counts[pick]} contacts), arrow → ${moved}, id → 5; mean contacts ${z.toFixed(2)} vs coordination ${tz.data[last].toFixed(2)}`);
+
+    // --- 3d. Zoom: one composited frame per animation frame, no re-rasterising per wheel event;
+    // one sharp raster once the gesture rests. ---
+    const zoom = await page.evaluate(async () => {
+        const c = document.querySelector('canvas[data-testid=particles]');
+        const r = c.getBoundingClientRect();
+        const draws0 = c.dataset.draws, frames0 = Number(c.dataset.frames);
+        const times = [];
+        let prev = await new Promise(requestAnimationFrame);
+        for (let k = 0; k < 30; ++k) {
+            c.dispatchEvent(new WheelEvent('wheel', { deltaY: k < 15 ? -60 : 60, clientX: r.left + r.width / 2, clientY: r.top + r.height / 2, bubbles: true, cancelable: true }));
+            const t = await new Promise(requestAnimationFrame);
+            times.push(t - prev); prev = t;
+        }
+        const during = c.dataset.draws;
+        await new Promise((res) => setTimeout(res, 400));
+        return { draws0, during, after: c.dataset.draws, frames: Number(c.dataset.frames) - frames0, times };
+    });
+    assert.equal(zoom.during, zoom.draws0, 'no re-rasterising during the zoom gesture');
+    assert.ok(zoom.frames >= 25, `${zoom.frames} frames for 30 wheel events`);
+    assert.equal(Number(zoom.after), Number(zoom.draws0) + 1, 'one sharp raster after the gesture');
+    const medFrame = zoom.times.slice().sort((a, b) => a - b)[15];
+    log(`zoom: ${zoom.frames} frames, median frame interval ${medFrame.toFixed(1)} ms (200 disks), 1 raster after`);
 
     // --- 4a. A finished job shows no stale step counters. ---
     const info = await page.textContent('[data-testid=progress-info]');

@@ -6,7 +6,7 @@ import { h, clear, fmt, progressBar, saveBlob } from './dom.js';
 import { csvOf } from './job_plots.js';
 import { plotPanel, lineOption, heatOption } from './charts.js';
 import { problemText } from './problem.js';
-import { foldCurve, averageCurves, contourGrid, imposedIncrement, incrementalModuli } from './campaign_analysis.js';
+import { foldCurve, averageCurves, contourGrid, imposedIncrement, incrementalModuli, estimateText, moduliNote } from './campaign_analysis.js';
 
 export function campaignPage(root, id) {
     const head = h('div.card', {}, '…');
@@ -83,7 +83,13 @@ async function seriesIII(root, jobs) {
     root.append(grid2);
     const lines = plotPanel('Averaged σ21/p0 against γ, one curve per |γ′/γ| bin', { name: 'series3_averaged' });
     grid2.append(lines.el);
-    lines.set(lineOption({ x: 'γ (folded)', y: 'σ21 / p0', series: avg.map((a) => ({ name: `|γ′/γ| ${a.lo.toPrecision(2)}–${a.hi.toPrecision(2)} (${a.samples})`, data: a.gamma.map((x, i) => [x, a.mean[i]]).filter((p) => Number.isFinite(p[1])) })) }));
+    // Each bin's mean with its standard error as error bars (where more than one sample
+    // reaches that strain); the legend is HTML, so every bin's entry stays visible.
+    lines.set(lineOption({ x: 'γ (folded)', y: 'σ21 / p0', htmlLegend: true, series: avg.map((a) => {
+        const ok = a.gamma.map((_, i) => i).filter((i) => Number.isFinite(a.mean[i]));
+        return { name: `|γ′/γ| ${a.lo.toPrecision(2)}–${a.hi.toPrecision(2)} (${a.samples})`, data: ok.map((i) => [a.gamma[i], a.mean[i]]),
+            errors: ok.filter((i) => a.count[i] > 1).map((i) => [a.gamma[i], a.mean[i] - a.se[i], a.mean[i] + a.se[i]]) };
+    }) }));
     const columns = { gamma: grid };
     for (const a of avg) {
         const tag = `${a.lo.toPrecision(3)}_${a.hi.toPrecision(3)}`;
@@ -94,7 +100,7 @@ async function seriesIII(root, jobs) {
     const map = contourGrid(curves);
     const heat = plotPanel('σ21/p0 over γ–|γ′| (mean of the folded samples per cell)', { name: 'series3_map' });
     grid2.append(heat.el);
-    heat.set(heatOption({ x: 'γ', y: '|γ′| (1/D50)', xs: map.xs, ys: map.ys, cells: map.cells, label: 'σ21/p0' }));
+    heat.set(heatOption({ x: 'γ', y: '|γ′| (1/D50)', xs: map.xs, ys: map.ys, cells: map.cells, label: 'σ21/p0', diverging: true }));
     heat.setCsv(() => saveBlob(csvOf({ gamma: map.cells.map((c) => map.xs[c[0]]), gamma_p: map.cells.map((c) => map.ys[c[1]]), sigma21_mean: map.cells.map((c) => c[2]) }), 'series3_map.csv'));
 }
 
@@ -108,11 +114,10 @@ async function seriesIV(root, jobs) {
         else skipped.push(j.id);
     }
     const rows = incrementalModuli(samples);
-    const est = (e) => (e.n ? `${fmt(e.mean)} ± ${fmt(e.se, 2)} (${e.n})` : '–');
+    const est = (e) => estimateText(e, fmt);
     root.append(h('table', { 'data-testid': 'moduli' },
         h('thead', {}, h('tr', {}, ['γo', 'G+ (p0)', 'G− (p0)', 'B1, dγ=0 (D50 p0)', 'B1, +0.4', 'B1, −0.4', 'B2+ (D50² p0)', 'B2−'].map((t) => h('th', {}, t)))),
         h('tbody', {}, rows.map((r) => h('tr', {}, h('td.num', {}, fmt(r.gamma_o)),
             [r.G_plus, r.G_minus, r.B1_zero, r.B1_plus, r.B1_minus, r.B2_plus, r.B2_minus].map((e) => h('td.num', {}, est(e))))))),
-    h('p.muted', {}, `mean ± standard error (samples) over ${samples.length} increments${skipped.length ? `; ${skipped.length} without dσ21 left out` : ''}. ` +
-        `Increments whose reading levels stop straining (conditions 2, 3) are less their hold's relaxation; the others (1, 4, 5) are read as measured.`));
+    h('p.muted', { 'data-testid': 'moduli-note' }, moduliNote(rows, samples.length, skipped.length)));
 }

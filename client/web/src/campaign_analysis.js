@@ -136,3 +136,31 @@ export function incrementalModuli(all) {
             holds_subtracted: count.held, without_hold: count.without, read_as_measured: count.measured };
     });
 }
+
+/// A Table 2 cell: "mean ± se (n)"; a single sample has no standard error, so "mean (one run)".
+export function estimateText(e, fmt = (v, d = 4) => Number(v).toPrecision(d)) {
+    if (!e || !e.n) return '–';
+    if (e.n === 1) return `${fmt(e.mean)} (one run)`;
+    return `${fmt(e.mean)} ± ${fmt(e.se, 2)} (${e.n})`;
+}
+
+/// The footnote of Table 2: what was done to the increments, from the counts of
+/// incrementalModuli's rows (holds subtracted, increments that needed a hold but had none, read
+/// as measured), so that it never claims a subtraction that did not happen.
+export function moduliNote(rows, increments, skipped = 0) {
+    const sum = (k) => rows.reduce((a, r) => a + (r[k] || 0), 0);
+    const held = sum('holds_subtracted'), without = sum('without_hold'), measured = sum('read_as_measured');
+    const cells = rows.some((r) => ['G_plus', 'G_minus', 'B1_zero', 'B1_plus', 'B1_minus', 'B2_plus', 'B2_minus'].some((k) => r[k]?.n === 1));
+    const parts = [`Each cell: mean ± standard error (samples) over ${increments} increment${increments === 1 ? '' : 's'}${cells ? '; "one run": a single sample, no standard error' : ''}${skipped ? `; ${skipped} without dσ21 left out` : ''}.`];
+    const one = (n, a, b) => (n === 1 ? a : b);
+    if (held + without) {
+        const what = [];
+        if (held) what.push(`${held} ${one(held, 'has', 'have')} the relaxation measured by ${one(held, 'its', 'their')} hold subtracted (same seed, γo and condition)`);
+        if (without) what.push(`${without} ${one(without, 'has', 'have')} no hold in the campaign and ${one(without, 'is', 'are')} read as measured, relaxation included`);
+        parts.push(`Of the increments whose reading levels stop straining (dγ = 0: conditions 2, 3), ${what.join('; ')}.`);
+    } else {
+        parts.push('No increment stops straining its reading levels (conditions 2, 3), so no hold is subtracted.');
+    }
+    if (measured) parts.push(`${measured} ${one(measured, 'increment that goes', 'increments that go')} on straining them (conditions 1, 4, 5) ${one(measured, 'is', 'are')} read as measured.`);
+    return parts.join(' ');
+}
