@@ -1,8 +1,9 @@
 // A constrained series has a quasi-static limit: as the loading slows, Series II's stresses settle
-// and its fluctuation kinetic energy falls with the rate, as free shear's (Series I) does.
+// and its fluctuation kinetic energy falls with the rate, as free shear's (Series I) does, and
+// Series III's stress wave settles.
 //
-// Three 1,000-disk packings (seeds 1-3, pre-made in data/assemblies), Series II to 2 % at
-// I = 1e-4, 3e-5 and 1e-5, and Series I at 1e-5. The body-force controller that this replaced (a
+// Three 1,000-disk packings (seeds 1-3, pre-made in data/assemblies), Series II and III (n = 2)
+// to 2 % at I = 1e-4, 3e-5 and 1e-5, and Series I at 1e-5. The body-force controller that this replaced (a
 // PID with gains fixed in contact times, numerics.body_force.law "pid") fails every check below:
 // its peak sigma21/p0 fell by 0.022 and then 0.038 between the rates (per packing, 0.034-0.041 in
 // the second step), sigma21 at 0.5 % by 0.013 and 0.030, and its kinetic energy had a floor at
@@ -28,11 +29,42 @@ constexpr std::array<int, 3> kSeeds = {1, 2, 3};
 constexpr std::array<double, 3> kRates = {1e-4, 3e-5, 1e-5};
 constexpr double kGammaMax = 0.02;
 
+constexpr int kWaveN = 2;  // Series III's mode: wavelength ~20 D50 on these 40-D50 cells
+
 struct Reading {
     double peak = 0.0, at_half_percent = 0.0, kinetic = 0.0, tracking = 0.0;
+    double wave = 0.0;  ///< Series III: slice-stress amplitude on the mode, mean over 0.2-1.2 %
 };
 
+// Series III's measure (its cell-mean sigma21 is zero by symmetry): per profile row, the
+// amplitude of the slice stress sigma21(x2)/p0 on cos and sin of 2 pi n x2 / l2, averaged over
+// the hardening rows, 0.1-0.6 of gamma_max (bench/constraint/rate_convergence.py's "wave").
+double wave_amplitude(store::PayloadReader& r) {
+    const auto lambda = r.read("/profiles/lambda").data;
+    const auto stress = r.read("/profiles/sigma21_strip");
+    const auto x2 = r.read("/profiles/x2").data;
+    const auto s22 = r.read("/timeseries/sigma22").data;
+    const double p0 = -std::accumulate(s22.begin(), s22.end(), 0.0) / s22.size();
+    const std::size_t slices = stress.dims.at(1);
+    double sum = 0.0;
+    int rows = 0;
+    for (std::size_t k = 0; k < lambda.size(); ++k) {
+        if (lambda[k] < 0.1 * kGammaMax || lambda[k] > 0.6 * kGammaMax) continue;
+        const double l2 = (x2[k * slices + 1] - x2[k * slices]) * slices;
+        double c = 0.0, s = 0.0;
+        for (std::size_t j = 0; j < slices; ++j) {
+            const double theta = 2.0 * M_PI * kWaveN * x2[k * slices + j] / l2;
+            c += stress.data[k * slices + j] * std::cos(theta);
+            s += stress.data[k * slices + j] * std::sin(theta);
+        }
+        sum += 2.0 * std::hypot(c, s) / slices / p0;
+        ++rows;
+    }
+    return rows > 0 ? sum / rows : 0.0;
+}
+
 Reading run_at(const std::string& series, int seed, double rate) {
+    const bool wave = series == "III";
     nlohmann::json spec = {
         {"schema_version", 1},
         {"series", series},
@@ -40,12 +72,15 @@ Reading run_at(const std::string& series, int seed, double rate) {
         {"assembly", {{"generate", {{"particles", 1000}}}}},
         {"loading", {{"gamma_max", kGammaMax}, {"rate", {{"inertial_number", rate}}}}},
         {"outputs",
-         {{"slices", 16}, {"profile_interval", kGammaMax}, {"timeseries_interval", 1e-4}}},
+         {{"slices", wave ? 32 : 16},
+          {"profile_interval", wave ? kGammaMax / 20 : kGammaMax},
+          {"timeseries_interval", 1e-4}}},
         // Two threads: the results do not depend on the count (BodyForceConstraint.
         // ResultsDoNotDependOnTheThreadCount), and this is the suite's longest test (~9 min
         // under the sanitizers on one core), which runs alone at the end of ctest -j2.
         {"numerics", {{"threads", 2}}},
     };
+    if (wave) spec["loading"]["n"] = kWaveN;
     test::QuietControl control;
     char name[64];
     std::snprintf(name, sizeof name, "rate_%s_%d_%g", series.c_str(), seed, rate);
@@ -69,6 +104,7 @@ Reading run_at(const std::string& series, int seed, double rate) {
         if (lambda[k] >= 0.5 * kGammaMax) out.kinetic += ke[k], ++late;
     out.kinetic /= late;
     out.tracking = result.summary["final_tracking_error"].get<double>();
+    if (wave) out.wave = wave_amplitude(r);
     return out;
 }
 
@@ -127,4 +163,34 @@ TEST(ConstrainedRateConvergence, SeriesIIHasAQuasiStaticLimit) {
     for (std::size_t k = 0; k < kRates.size(); ++k)
         for (std::size_t s = 0; s < kSeeds.size(); ++s)
             EXPECT_LT(ii[k][s].tracking, 0.01) << "I = " << kRates[k] << ", seed " << kSeeds[s];
+}
+
+// Series III on the same packings (n = 2): its stress wave settles as the loading slows. With the
+// node errors relaxed over a fixed strain only (numerics.body_force.tracking_time 1000, the law
+// before 2026-12-24) the step grew as the rate fell (+0.0042, then +0.0097 p0: the nodes were
+// held ever more loosely while the packing crept at a rate of its own); with the relaxation time
+// bounded at three inertial times it is +0.0043, then +0.0031 (bench/constraint/
+// rate_convergence.py --series III --n 2, bench/results/rate_bound_2026-12-24.txt).
+TEST(ConstrainedRateConvergence, SeriesIIIsStressWaveSettles) {
+    std::array<std::array<Reading, 3>, 3> iii;  // [rate][seed]
+    for (std::size_t s = 0; s < kSeeds.size(); ++s)
+        for (std::size_t k = 0; k < kRates.size(); ++k)
+            iii[k][s] = run_at("III", kSeeds[s], kRates[k]);
+    std::array<double, 3> fast{}, slow{};
+    for (std::size_t s = 0; s < kSeeds.size(); ++s) {
+        fast[s] = iii[0][s].wave - iii[1][s].wave;
+        slow[s] = iii[1][s].wave - iii[2][s].wave;
+    }
+    std::printf(
+        "Series III wave %.4f p0: 1e-4 -> 3e-5 %+.4f (se %.4f), 3e-5 -> 1e-5 %+.4f (se %.4f)\n",
+        iii[0][0].wave, mean(fast), standard_error(fast), mean(slow), standard_error(slow));
+    // The slow step is under 1 % of the wave (~0.54 p0): the unbounded law's was 1.8 %.
+    EXPECT_LT(std::abs(mean(slow)), 0.01 * iii[0][0].wave);
+    EXPECT_TRUE(std::abs(mean(slow)) <= std::abs(mean(fast)) + standard_error(slow))
+        << "the step at the slow end grew";
+    // The profile is still held: the output slices' final tracking error within 10 % of B
+    // (4.5-8.7 % on these packings with the bound, 4.5-9.7 % without).
+    for (std::size_t k = 0; k < kRates.size(); ++k)
+        for (std::size_t s = 0; s < kSeeds.size(); ++s)
+            EXPECT_LT(iii[k][s].tracking, 0.1) << "I = " << kRates[k] << ", seed " << kSeeds[s];
 }
