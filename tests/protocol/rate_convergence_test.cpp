@@ -3,12 +3,12 @@
 // Series III's stress wave settles.
 //
 // Three 1,000-disk packings (seeds 1-3, pre-made in data/assemblies), Series II and III (n = 2)
-// to 2 % at I = 1e-4, 3e-5 and 1e-5, and Series I at 1e-5. The body-force controller that this replaced (a
-// PID with gains fixed in contact times, numerics.body_force.law "pid") fails every check below:
-// its peak sigma21/p0 fell by 0.022 and then 0.038 between the rates (per packing, 0.034-0.041 in
-// the second step), sigma21 at 0.5 % by 0.013 and 0.030, and its kinetic energy had a floor at
-// 300 times Series I's (bench/constraint/rate_convergence.py; docs/physics.md). So does the
-// projection law with its relaxation bounded at one inertial time instead of the default three
+// to 2 % at I = 1e-4, 3e-5 and 1e-5, and Series I at 1e-5. The body-force controller that this
+// replaced (a PID with gains fixed in contact times, numerics.body_force.law "pid") fails every
+// check below: its peak sigma21/p0 fell by 0.022 and then 0.038 between the rates (per packing,
+// 0.034-0.041 in the second step), sigma21 at 0.5 % by 0.013 and 0.030, and its kinetic energy had
+// a floor at 300 times Series I's (bench/constraint/rate_convergence.py; docs/physics.md). So does
+// the projection law with its relaxation bounded at one inertial time instead of the default three
 // (numerics.body_force.tracking_time 1): its kinetic energy stops falling with the rate, 17 times
 // Series I's at 1e-5, and its peak falls by 0.0075 in the slow step.
 #include <gtest/gtest.h>
