@@ -8,6 +8,7 @@
 #include "common/util.hpp"
 #include "jobs/crash_record.hpp"
 #include "spec/codes.hpp"
+#include "store/payload_writer.hpp"
 
 namespace demlab::server::jobs {
 
@@ -183,10 +184,8 @@ void WorkerPool::run_one(catalog::Claim claim) {
     const auto discard_files = [&] {
         if (options_.keep_failed_files) return;
         std::error_code ec;
-        const auto partial = std::filesystem::path(opt.payload.string() + ".partial");
-        for (const auto& f :
-             {partial, std::filesystem::path(partial.string() + ".flushing"), opt.checkpoint})
-            std::filesystem::remove(f, ec);
+        for (const auto& f : store::partial_files_for(opt.payload)) std::filesystem::remove(f, ec);
+        std::filesystem::remove(opt.checkpoint, ec);
         files_discarded = true;
     };
     try {

@@ -50,6 +50,8 @@ SweepReport sweep(catalog::Catalog& cat, const std::filesystem::path& data_dir,
             std::vector<std::filesystem::path> files = {
                 std::filesystem::path("payloads") / (j.id + ".h5"),
                 std::filesystem::path("payloads") / (j.id + ".h5.partial"),
+                std::filesystem::path("payloads") / (j.id + ".h5.partial.journal"),
+                std::filesystem::path("payloads") / (j.id + ".h5.partial.flushing"),
                 std::filesystem::path("payloads") / (j.id + ".h5.ckpt"),
                 std::filesystem::path("checkpoints") / (j.id + ".ckpt")};
             if (j.payload_path && safe_relative(*j.payload_path)) {

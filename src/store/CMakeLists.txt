@@ -6,6 +6,7 @@ add_library(demlab_store STATIC
   hdf5_attributes.cpp
   hdf5_file.cpp
   hdf5_handle.cpp
+  journal_driver.cpp
   object_path.cpp
   payload_reader.cpp
   payload_writer.cpp

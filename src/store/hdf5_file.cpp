@@ -1,12 +1,9 @@
 #include "store/hdf5_file.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
 
 #include "store/hdf5_attributes.hpp"
+#include "store/journal_driver.hpp"
 
 namespace demlab::store::detail {
 
@@ -19,6 +16,8 @@ PlistHandle payload_fapl(const Hdf5Context& ctx, bool clear_status_flags) {
                  "H5Pset_libver_bounds", ctx);
     // A strong close degree closes every object of the file with it: no half-closed files.
     check_status(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), "H5Pset_fclose_degree", ctx);
+    // Flushes and closes all-or-nothing (a kill inside one no longer tears the file).
+    set_journal_driver(fapl.get(), ctx);
     // Keep dirty metadata in memory until H5Fflush: between two flushes the file's metadata on
     // disk stays exactly what the last flush wrote, so a SIGKILL cannot leave it half-updated.
     H5AC_cache_config_t config;
@@ -157,15 +156,6 @@ void verify_readable(hid_t dataset, const Hdf5Context& ctx) {
         check_status(H5Dread(dataset, H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT,
                              buf.data()),
                      "H5Dread (verifying kept rows)", ctx, codes::format);
-    }
-}
-
-void fsync_hdf5_file(hid_t file, const Hdf5Context& ctx) {
-    void* handle = nullptr;
-    check_status(H5Fget_vfd_handle(file, H5P_DEFAULT, &handle), "H5Fget_vfd_handle", ctx);
-    const int fd = *static_cast<int*>(handle);
-    if (::fsync(fd) != 0) {
-        throw Error(codes::io, "fsync failed for " + ctx.file + ": " + std::strerror(errno));
     }
 }
 

@@ -9,8 +9,9 @@
 
 namespace demlab::store::detail {
 
-/// File access properties of every payload: pinned on-disk format (HDF5 1.10) and a metadata
-/// cache that writes nothing between flushes (see payload-format.md, crash safety).
+/// File access properties of every payload: pinned on-disk format (HDF5 1.10), a metadata cache
+/// that writes nothing between flushes and the journalled driver that makes each flush atomic
+/// (see payload-format.md, crash safety).
 /// `clear_status_flags`: open a file whose writer was killed (resume only).
 PlistHandle payload_fapl(const Hdf5Context& ctx, bool clear_status_flags = false);
 
@@ -43,8 +44,5 @@ hsize_t chunk_rows_of(hid_t dataset, const Hdf5Context& ctx);
 
 /// Reads a float64 dataset block by block and discards the data (detects damaged chunk indexes).
 void verify_readable(hid_t dataset, const Hdf5Context& ctx);
-
-/// fsync of the file's descriptor (sec2 driver).
-void fsync_hdf5_file(hid_t file, const Hdf5Context& ctx);
 
 }  // namespace demlab::store::detail

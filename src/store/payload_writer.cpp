@@ -15,6 +15,7 @@
 #include "store/hdf5_attributes.hpp"
 #include "store/hdf5_file.hpp"
 #include "store/hdf5_handle.hpp"
+#include "store/journal_driver.hpp"
 #include "store/object_path.hpp"
 
 namespace demlab::store {
@@ -45,11 +46,11 @@ void validate_attribute_name(const std::string& name) {
             "attribute name '" + name + "' is invalid (1..64 characters of A-Z a-z 0-9 _)");
 }
 
-// "<partial>.flushing" exists while HDF5 writes metadata to the partial file (flush, close,
-// create, reopen). A kill inside that window can leave the file torn, and HDF5 1.10 may crash
-// (not just fail) reading a torn file, so reopen() refuses any partial with the marker without
-// opening it. Between flushes HDF5 writes no metadata at all (see payload_fapl), which is why
-// the marker is only needed around flushes.
+// "<partial>.flushing" exists while create() makes a new partial file: until its first commit
+// the file has no earlier state that the journal could keep (journal_driver.hpp), so a kill
+// there can leave it torn, and HDF5 1.10 may crash (not just fail) reading a torn file; reopen()
+// refuses a partial with the marker without opening it. Flushes, reopen and close need no
+// marker: the journalled driver makes each of them all-or-nothing.
 class FlushMarker {
   public:
     explicit FlushMarker(const std::filesystem::path& partial) : path_(marker_path(partial)) {
@@ -79,12 +80,23 @@ class FlushMarker {
     std::filesystem::path path_;
 };
 
+void remove_or_throw(const std::filesystem::path& path) {
+    if (::unlink(path.c_str()) != 0 && errno != ENOENT) {
+        throw Error(codes::io, "cannot remove " + path.string() + ": " + std::strerror(errno));
+    }
+}
+
 }  // namespace
 
 std::filesystem::path partial_path_for(const std::filesystem::path& final_path) {
     std::filesystem::path p = final_path;
     p += ".partial";
     return p;
+}
+
+std::vector<std::filesystem::path> partial_files_for(const std::filesystem::path& final_path) {
+    const auto partial = partial_path_for(final_path);
+    return {partial, journal_path_for(partial), FlushMarker::marker_path(partial)};
 }
 
 std::string utc_now_rfc3339() {
@@ -221,15 +233,11 @@ PayloadWriter::~PayloadWriter() {
         // Best effort only: rows after the last flush carry no guarantee anyway.
     }
     try {
-        FlushMarker marker(state_->partial_path);
+        // Closing commits (fsynced); if that fails the file stays at its last commit.
         Hdf5Lock lock;
         state_->tables.clear();
-        if (state_->file.close()) {
-            fsync_file(state_->partial_path);
-            marker.clear();
-        }
+        state_->file.close();
     } catch (...) {
-        // The marker stays: reopen() will refuse this partial and the run restarts.
         Hdf5Lock lock;
         state_->tables.clear();
         state_->file.reset();
@@ -247,6 +255,8 @@ PayloadWriter PayloadWriter::create(const std::filesystem::path& final_path, con
     state->final_path = final_path;
     state->partial_path = partial_path_for(final_path);
     FlushMarker marker(state->partial_path);
+    // A journal left by an older partial of this path must never be applied to the new one.
+    remove_or_throw(journal_path_for(state->partial_path));
     Hdf5Lock lock;
     PlistHandle fapl = payload_fapl(state->ctx());
     PlistHandle fcpl = payload_fcpl(state->ctx());
@@ -265,7 +275,8 @@ PayloadWriter PayloadWriter::create(const std::filesystem::path& final_path, con
     detail::write_attribute(root, "created_at",
                             info.created_at.empty() ? utc_now_rfc3339() : info.created_at, ctx);
     check_status(H5Fflush(root, H5F_SCOPE_LOCAL), "H5Fflush", state->ctx());
-    fsync_hdf5_file(root, state->ctx());
+    // The first commit: from here on, writes onto these bytes wait for the next one.
+    commit_journal(root, state->ctx());
     marker.clear();
     return PayloadWriter(std::move(state));
 }
@@ -281,13 +292,20 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
         throw PartialUnusable("cannot resume: partial payload " + name + " does not exist");
     }
     if (std::filesystem::exists(FlushMarker::marker_path(state->partial_path), ec)) {
-        throw PartialUnusable("cannot resume: a flush of " + name + " was interrupted (marker " +
+        throw PartialUnusable("cannot resume: the creation of " + name +
+                              " was interrupted (marker " +
                               FlushMarker::marker_path(state->partial_path).string() +
                               " exists), the file may be torn");
     }
+    try {
+        // A kill inside a commit: the journal takes the file to one commit or the other.
+        recover_journal(state->partial_path);
+    } catch (const Error& e) {
+        throw PartialUnusable("cannot resume from " + name + ": " + e.what());
+    }
     Hdf5Lock lock;
-    // Set before H5Fopen: opening for writing already rewrites the superblock.
-    FlushMarker marker(state->partial_path);
+    // Everything reopen changes (H5Fopen already rewrites the superblock) waits for the commit
+    // at its end: a kill before it leaves the file as it was.
     try {
         PlistHandle fapl = payload_fapl(state->ctx(), /*clear_status_flags=*/true);
         state->file =
@@ -301,8 +319,9 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
                                            ", this demlab writes " +
                                            std::to_string(kFormatVersion));
         }
-        if (attrs.value("complete", nlohmann::json()) != 0) {
-            throw Error(codes::format, name + " is not marked complete = 0");
+        const nlohmann::json complete = attrs.value("complete", nlohmann::json());
+        if (complete != 0 && complete != 1) {
+            throw Error(codes::format, name + " has complete = " + complete.dump());
         }
 
         // Tables are the datasets with an unlimited first dimension. Check everything before
@@ -347,18 +366,16 @@ PayloadWriter PayloadWriter::reopen(const std::filesystem::path& final_path,
             t.buffer.reserve(t.chunk_rows * t.width);
             state->tables.emplace(info.path, std::move(t));
         }
+        // complete = 1 under the partial name: finalize() was killed between its commit and
+        // the rename. Its rows up to the checkpoint are as good as any; the run finishes again.
+        if (complete == 1)
+            detail::write_attribute(root, "complete", std::int64_t{0}, state->ctx("/"));
         check_status(H5Fflush(root, H5F_SCOPE_LOCAL), "H5Fflush", state->ctx());
-        fsync_hdf5_file(root, state->ctx());
-        marker.clear();
+        commit_journal(root, state->ctx());
     } catch (const Error& e) {
         state->tables.clear();
         // Refused before any change (or HDF5 failed cleanly): a clean close keeps it consistent.
-        if (state->file.close()) {
-            try {
-                marker.clear();
-            } catch (const Error&) {
-            }
-        }
+        state->file.close();
         throw PartialUnusable("cannot resume from " + name + ": " + e.what());
     }
     return PayloadWriter(std::move(state));
@@ -493,11 +510,10 @@ void PayloadWriter::set_attribute(const std::string& path, const std::string& na
 void PayloadWriter::flush() {
     state_->require_open();
     Hdf5Lock lock;
-    state_->write_all_buffers();  // raw data only: no marker needed yet
-    FlushMarker marker(state_->partial_path);
+    state_->write_all_buffers();
     check_status(H5Fflush(state_->file.get(), H5F_SCOPE_LOCAL), "H5Fflush", state_->ctx());
-    fsync_hdf5_file(state_->file.get(), state_->ctx());
-    marker.clear();
+    // All or nothing: until the journal is complete the file on disk is the previous commit.
+    commit_journal(state_->file.get(), state_->ctx());
 }
 
 void PayloadWriter::finalize(double wall_time_s, std::int64_t steps,
@@ -512,7 +528,6 @@ void PayloadWriter::finalize(double wall_time_s, std::int64_t steps,
                           key) == std::end(kReservedRootAttributes),
                 "finalize: root attribute '" + key + "' is reserved");
     }
-    FlushMarker marker(state_->partial_path);
     {
         Hdf5Lock lock;
         const hid_t root = state_->file.get();
@@ -538,11 +553,11 @@ void PayloadWriter::finalize(double wall_time_s, std::int64_t steps,
         detail::write_attribute(root, "steps", steps, ctx);
         detail::write_attribute(root, "complete", std::int64_t{1}, ctx);
         state_->tables.clear();
+        // The close commits (journalled, fsynced): a kill before the rename leaves a partial
+        // that reopen() still takes.
         if (!state_->file.close()) throw_hdf5_error(codes::io, "H5Fclose", state_->ctx());
     }
-    fsync_file(state_->partial_path);
     rename_durably(state_->partial_path, state_->final_path);
-    marker.clear();
 }
 
 const std::filesystem::path& PayloadWriter::final_path() const { return state_->final_path; }

@@ -4,9 +4,11 @@
 //
 // Crash safety (verified by tests/unit/store/crash_test.cpp): after flush() returns, the rows,
 // arrays and attributes written so far are on disk (fsynced) and the partial file stays openable
-// even if the process is then killed (SIGKILL) at any point while it goes on appending; reopen()
-// with the row counts recorded at that flush gives back exactly the flushed data. Anything written
-// after the last flush may be lost. reopen() throws PartialUnusable when it cannot guarantee that.
+// even if the process is then killed (SIGKILL) at any point while it goes on appending, or inside
+// a later flush: every flush is all-or-nothing (journal_driver.hpp). reopen() with the row counts
+// recorded at a flush gives back exactly that flush's data, whichever later flush the kill
+// interrupted. Anything written after the last flush may be lost. reopen() throws PartialUnusable
+// when it cannot guarantee that (e.g. a kill inside create()).
 //
 // Thread safety: one writer must not be used by two threads at once, but any number of writers
 // (and readers) on different files may run in different threads: every HDF5 call is serialised
@@ -60,8 +62,10 @@ class PayloadWriter {
     /// Reopens an existing `final_path + ".partial"` to resume after a checkpoint: every table
     /// named in `row_counts` is truncated to that many rows; tables not named there (created
     /// after the checkpoint) are deleted. Throws PartialUnusable when the file is missing or
-    /// unreadable, is complete, has another format_version, lacks a listed table, or a table
-    /// holds fewer rows than recorded; the caller then restarts the payload from scratch.
+    /// unreadable, has another format_version, lacks a listed table, or a table holds fewer rows
+    /// than recorded; the caller then restarts the payload from scratch. A journal left by a kill
+    /// inside a flush is applied (or discarded) first; a partial marked complete (a kill inside
+    /// finalize(), before its rename) is taken and marked incomplete again.
     static PayloadWriter reopen(const std::filesystem::path& final_path,
                                 const std::map<std::string, std::int64_t>& row_counts);
 
@@ -110,7 +114,8 @@ class PayloadWriter {
     void set_attribute(const std::string& path, const std::string& name,
                        const std::vector<double>& value);
 
-    /// Writes buffered rows, flushes HDF5's caches and fsyncs the partial file. Call it before
+    /// Writes buffered rows, flushes HDF5's caches and commits the partial file (journal, fsync):
+    /// a kill at any moment leaves either this flush's file or the previous one's. Call it before
     /// writing each checkpoint, then record row_counts() in the checkpoint.
     void flush();
 
@@ -135,5 +140,9 @@ class PayloadWriter {
 
 /// `final_path + ".partial"`.
 std::filesystem::path partial_path_for(const std::filesystem::path& final_path);
+
+/// Every file a run in progress (or one that died) may hold for `final_path`: the partial, its
+/// journal and its creation marker. What to delete when a job ends without a payload.
+std::vector<std::filesystem::path> partial_files_for(const std::filesystem::path& final_path);
 
 }  // namespace demlab::store

@@ -513,9 +513,9 @@ TEST(ServiceCore, RealRunnerResumeEqualsUninterruptedRun) {
     spec["loading"]["rate"]["inertial_number"] = 2e-4;
     spec["numerics"]["time_step_fraction"] = 0.1;  // the step count above, whatever the default
     spec["numerics"]["checkpoint_interval"] = 8000;
-    // kill -9 lands after a checkpoint and outside a flush of the partial payload (a crash inside
-    // one makes the runner start again, by design, since the file may be torn). The window is
-    // narrow but racy, so the crash is tried up to three times.
+    // kill -9 lands after a checkpoint (a kill inside a flush resumes as well since the flush is
+    // journalled: protocol_resume covers it; ".flushing" now only marks the partial's creation).
+    // The window is narrow but racy, so the crash is tried up to three times.
     TempDir d;
     std::string a;
     auto ckpt_ready = [&](const std::string& id) {

@@ -3,8 +3,9 @@
 // the row counts of the checkpoint.
 //  - Killed between flushes: reopen must succeed and give back exactly the flushed rows.
 //  - Killed while it also flushes again and again (so the kill may land inside a flush): reopen
-//    may refuse the file (PartialUnusable: the caller restarts), but must never hand back rows
-//    that differ from what was written.
+//    must succeed as well (every flush is all-or-nothing) and give back the checkpoint's rows.
+//  - Killed at chosen points inside a flush's commit (DEMLAB_FAULT_KILL_IN_FLUSH): before its
+//    journal is written and half-way through applying it; both resume.
 // DEMLAB_CRASH_ITERATIONS=N runs N kill points per test instead of the default few (stress runs).
 
 #include <gtest/gtest.h>
@@ -94,11 +95,7 @@ void run_kills(bool keep_flushing, int& refused, int& resumed) {
     ASSERT_GE(iterations, 1) << "DEMLAB_CRASH_ITERATIONS must be at least 1";
     testing::TempDir dir;
     refused = resumed = 0;
-    // Kills that land in a flush refuse the partial by design; go on (up to 40 kill points) until
-    // one has landed between flushes, so that resuming is tested too.
-    for (int it = 0;
-         (it < iterations || (resumed == 0 && it < 40)) && !::testing::Test::HasFatalFailure();
-         ++it) {
+    for (int it = 0; it < iterations && !::testing::Test::HasFatalFailure(); ++it) {
         SCOPED_TRACE("iteration " + std::to_string(it));
         const auto final_path = dir / ("crash" + std::to_string(it) + ".h5");
         int fds[2];
@@ -127,8 +124,8 @@ void run_kills(bool keep_flushing, int& refused, int& resumed) {
             for (int row = kCheckpointRows; row < kCheckpointRows + 10; ++row) append(w, row);
             w.finalize(1.0, kCheckpointRows + 10);
         } catch (const PartialUnusable& e) {
-            EXPECT_TRUE(keep_flushing)
-                << "a kill between flushes made the partial unusable: " << e.what();
+            ADD_FAILURE() << "a kill " << (keep_flushing ? "among" : "between")
+                          << " flushes made the partial unusable: " << e.what();
             ++refused;
             std::filesystem::remove(partial_path_for(final_path));
             continue;
@@ -146,14 +143,70 @@ TEST(CrashSafety, SigkillBetweenFlushesKeepsFlushedRows) {
     EXPECT_GE(resumed, 1) << "no kill was followed by a resume: the test saw nothing";
 }
 
-// Every kill ends either in a refused partial (torn by a flush, restart needed) or in a resumed
-// and verified one; at least one must resume, or a reader that refused everything would pass.
-TEST(CrashSafety, SigkillDuringFlushesNeverGivesWrongRows) {
+// The child spends most of its time inside flushes (one every 173 rows), so most kills land in
+// one: before the journal, it took about 90 % of them to a refused partial and a restart of the
+// run. Now every one resumes from the checkpoint's rows.
+TEST(CrashSafety, SigkillDuringFlushesResumesFromTheLastCheckpoint) {
     int refused = 0, resumed = 0;
     run_kills(true, refused, resumed);
-    std::cout << "[ info     ] partial refused (restart needed) after " << refused << " kills, "
-              << resumed << " resumed\n";
-    EXPECT_GE(resumed, 1) << "every kill was refused: nothing about resuming was tested";
+    EXPECT_EQ(refused, 0);
+    EXPECT_GE(resumed, 1);
+}
+
+// A child killed by the fault hook inside its second flush's commit, at `point`.
+void kill_inside_second_flush(const std::filesystem::path& final_path, const char* point) {
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        ::setenv("DEMLAB_FAULT_KILL_IN_FLUSH", point, 1);
+        try {
+            auto w = PayloadWriter::create(final_path, testing::sample_info());
+            w.create_table("/profiles/p", kWidth, {"1", "test profile"});
+            w.create_table("/timeseries/t", 1, {"1", "test series"});
+            w.write_array("/assembly/x", std::vector<double>{1, 2, 3}, {3}, {"D50", "x"});
+            for (int row = 0; row < kCheckpointRows; ++row) append(w, row);
+            w.flush();  // the first commit with a journal: the checkpoint
+            for (int row = kCheckpointRows; row < 3 * kCheckpointRows; ++row) append(w, row);
+            w.create_table("/late/t", 3, {"1", "late"});
+            w.write_array("/assembly/x", std::vector<double>{4, 5, 6}, {3}, {"D50", "x"});
+            w.flush();  // killed in here
+        } catch (...) {
+            ::_exit(2);
+        }
+        ::_exit(0);
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        << "the child was not killed inside its flush (exit status " << WEXITSTATUS(status) << ")";
+}
+
+TEST(CrashSafety, KillInsideAFlushResumesFromThePreviousFlush) {
+    testing::TempDir dir;
+    for (const char* point : {"2", "2:early"}) {
+        SCOPED_TRACE(point);
+        const auto final_path = dir / (std::string("kill-") + point + ".h5");
+        kill_inside_second_flush(final_path, point);
+        if (::testing::Test::HasFatalFailure()) return;
+        const auto journal = partial_files_for(final_path)[1];
+        // Half-way through applying, the file is torn and only the journal can mend it; before
+        // the journal was written, the file is still the first flush's.
+        EXPECT_EQ(std::filesystem::exists(journal), std::string(point) == "2");
+        try {
+            auto w = PayloadWriter::reopen(
+                final_path, {{"/profiles/p", kCheckpointRows}, {"/timeseries/t", kCheckpointRows}});
+            EXPECT_FALSE(std::filesystem::exists(journal));
+            EXPECT_EQ(w.rows("/profiles/p"), kCheckpointRows);
+            for (int row = kCheckpointRows; row < kCheckpointRows + 10; ++row) append(w, row);
+            w.write_array("/assembly/x", std::vector<double>{1, 2, 3}, {3}, {"D50", "x"});
+            w.finalize(1.0, kCheckpointRows + 10);
+        } catch (const PartialUnusable& e) {
+            ADD_FAILURE() << "a kill inside a flush threw the checkpoint away: " << e.what();
+            continue;
+        }
+        verify(final_path);
+        EXPECT_FALSE(PayloadReader::open(final_path).has_dataset("/late/t"));
+    }
 }
 
 }  // namespace

@@ -342,10 +342,10 @@ TEST(PayloadWriter, InterruptedFlushMarkerMakesReopenRefuse) {
         auto w = PayloadWriter::create(final_path, sample_info());
         w.create_table("/timeseries/e", 1, kSigma);
         w.flush();
-        EXPECT_FALSE(std::filesystem::exists(marker));  // only present while HDF5 writes
+        EXPECT_FALSE(std::filesystem::exists(marker));  // only present while create() writes
     }
     EXPECT_FALSE(std::filesystem::exists(marker));
-    std::ofstream(marker).put('x');  // as left by a kill inside flush()
+    std::ofstream(marker).put('x');  // as left by a kill inside create()
     expect_error(
         codes::partial_unusable,
         [&] {
