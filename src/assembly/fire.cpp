@@ -26,6 +26,25 @@ FireScope::FireScope(dem::Simulation& sim, const FireParams& params)
     sim.set_pre_integration_hook([this](dem::Simulation& s) { on_step(s); });
 }
 
+FireScope::FireScope(dem::Simulation& sim, const State& saved, const FireParams& params)
+    : sim_(sim),
+      params_(params),
+      dt0_(saved.dt0),
+      dt_max_(saved.dt_max),
+      dt_min_(saved.dt_min),
+      damping0_(saved.damping0),
+      dt_(saved.dt),
+      alpha_(saved.alpha),
+      positive_steps_(saved.positive_steps) {
+    if (sim.has_pre_integration_hook())
+        throw std::logic_error("FireScope: the simulation already has a pre-integration hook");
+    sim.set_pre_integration_hook([this](dem::Simulation& s) { on_step(s); });
+}
+
+FireScope::State FireScope::state() const {
+    return {dt0_, dt_max_, dt_min_, damping0_, dt_, alpha_, positive_steps_};
+}
+
 FireScope::~FireScope() {
     sim_.set_pre_integration_hook({});
     sim_.set_time_step(dt0_);

@@ -31,7 +31,17 @@ struct FireParams {
 class FireScope {
   public:
     explicit FireScope(dem::Simulation& sim, const FireParams& params = {});
+    /// What a checkpoint keeps of a FIRE in progress (the simulation holds the rest: the time
+    /// step, the damping it runs with).
+    struct State {
+        double dt0 = 0, dt_max = 0, dt_min = 0, damping0 = 0, dt = 0, alpha = 0;
+        std::int32_t positive_steps = 0;
+    };
+    /// Goes on with the FIRE that `saved` was taken from, on a simulation restored from the same
+    /// instant: the steps that follow are those the saved one would have made.
+    FireScope(dem::Simulation& sim, const State& saved, const FireParams& params = {});
     ~FireScope();
+    State state() const;
     FireScope(const FireScope&) = delete;
     FireScope& operator=(const FireScope&) = delete;
 
@@ -42,7 +52,7 @@ class FireScope {
     FireParams params_;
     double dt0_, dt_max_, dt_min_, damping0_;
     double dt_, alpha_;
-    int positive_steps_ = 0;
+    std::int32_t positive_steps_ = 0;
 };
 
 }  // namespace demlab::assembly

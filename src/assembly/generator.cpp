@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 
 #include "assembly/fire.hpp"
 #include "assembly/random.hpp"
@@ -116,28 +119,7 @@ AssemblyStats measure(const dem::Simulation& sim) {
     return s;
 }
 
-// Rebuilds `sim` with the contact law `law`, keeping positions and cell (the time step follows the
-// stiffness), and equilibrates it again under the stress servo.
-void restiffen(dem::Simulation& sim, const dem::ContactLaw& law, const GenerateParams& p,
-               Relaxation how, double m_min, double max_rate, const GenerateProgress& progress,
-               std::int64_t& steps, const std::string& stage) {
-    dem::Numerics n2 = sim.numerics();
-    n2.dt = p.time_step_fraction * std::sqrt(m_min / std::max(law.kn, law.kt));
-    std::vector<dem::Disk> now(sim.size());
-    for (std::size_t i = 0; i < sim.size(); ++i) {
-        const dem::Vec2 x = sim.position(i);
-        now[sim.ids()[i]] = {x.x, x.y, sim.radius(i)};
-    }
-    dem::Cell cell(sim.cell().l1(), sim.cell().l2(), sim.cell().shear());
-    steps += sim.steps();
-    sim = dem::Simulation(now, cell, law, n2);
-    set_servo(sim, false, max_rate);
-    std::optional<FireScope> relaxation;
-    if (how == Relaxation::fire) relaxation.emplace(sim);
-    equilibrate(sim, p.max_unbalanced, p.max_steps, progress, stage);
-}
-
-// One compaction at a given friction: returns the equilibrated frictional-stage simulation.
+// One compaction at a given friction: its result is the equilibrated frictional-stage simulation.
 struct Attempt {
     double friction;  // during compaction
     double rate;      // cap on the isotropic compaction strain rate
@@ -145,78 +127,476 @@ struct Attempt {
     Relaxation relaxation;
 };
 
-dem::Simulation compact(const GenerateParams& p, const std::vector<double>& diameters,
-                        const Attempt& attempt, const GenerateProgress& progress,
-                        std::int64_t& steps) {
-    const double compaction_friction = attempt.friction;
-    // The local-damping protocol ran every stage at the compaction rate (5e-3).
-    const double servo_rate = std::min(attempt.rate, kEquilibriumRate);
-    const bool fire = attempt.relaxation == Relaxation::fire;
-    double solid = 0.0;
-    for (double d : diameters) solid += M_PI * 0.25 * d * d;
-    const double l1 = std::sqrt(solid / (kStartPacking * p.aspect));
-    const double l2 = p.aspect * l1;
-    Random rng(attempt.placement_seed);
-    const std::vector<dem::Disk> disks = place_randomly(diameters, l1, l2, rng);
+bool at_rest(const dem::Simulation& sim, double max_unbalanced) {
+    const dem::CellControl& c = sim.control();
+    const dem::Stress& s = sim.contact_stress();
+    auto near = [](dem::AxisMode m, double v, double t) {
+        return m != dem::AxisMode::stress || std::abs(v - t) < 1e-3;
+    };
+    return near(c.mode11, s.s11, c.target11) && near(c.mode22, s.s22, c.target22) &&
+           near(c.shear_mode, s.s21, c.target21) && sim.unbalanced_force_ratio() < max_unbalanced;
+}
 
+// equilibrate()'s loop, for a stage that began at step `start`: `going_on` is called after every
+// check that does not end it, `progress` after the one that does.
+void relax(dem::Simulation& sim, double max_unbalanced, std::int64_t max_steps, std::int64_t start,
+           const std::string& stage, const std::function<void()>& going_on,
+           const GenerateProgress& progress) {
+    for (;;) {
+        sim.run(kCheckInterval);
+        if (at_rest(sim, max_unbalanced)) {
+            if (progress) progress(stage, sim.steps());
+            return;
+        }
+        if (sim.steps() - start > max_steps)
+            throw std::runtime_error("assembly: '" + stage + "' did not reach equilibrium within " +
+                                     std::to_string(max_steps) + " steps");
+        going_on();
+    }
+}
+
+// The stages of one attempt, in order. A generation stops and resumes only inside their loops.
+enum class Stage : std::uint32_t {
+    compaction,              // gas to p0 at fixed aspect
+    compaction_equilibrium,  // each axis on its own servo
+    stiffening,              // rounds of kn x 4 up to the target, each re-equilibrated
+    calibration,             // rounds of kn scaled to the indentation target
+    friction,                // the test friction, equilibrated by local damping
+};
+
+// What the control flow holds besides the simulation: which attempt, which stage, which round.
+struct Cursor {
+    std::int32_t attempt_number = 1;
+    double lo = 0.0, hi = 0.5;  // bracket of the compaction friction
+    Attempt attempt{};
+    std::int64_t spent = 0;  // steps of the simulations this generation has finished with
+    Stage stage = Stage::compaction;
+    std::int32_t calibration_round = 0;
+    dem::ContactLaw law{};         // the attempt's law, as the stages change it
+    std::int64_t stage_start = 0;  // sim.steps() when the current stage's loop began
+};
+
+// Fixed-layout bytes of a resume state (native byte order: a state is resumed on the machine
+// kind that made it, as the DEM state is).
+class StateWriter {
+  public:
+    template <class T>
+    void put(const T& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
+        const auto* b = reinterpret_cast<const std::byte*>(&v);
+        out_.insert(out_.end(), b, b + sizeof v);
+    }
+    void put_bytes(std::span<const std::byte> bytes) {
+        put(static_cast<std::uint64_t>(bytes.size()));
+        out_.insert(out_.end(), bytes.begin(), bytes.end());
+    }
+    std::vector<std::byte> take() { return std::move(out_); }
+
+  private:
+    std::vector<std::byte> out_;
+};
+
+class StateReader {
+  public:
+    explicit StateReader(std::span<const std::byte> in) : in_(in) {}
+    template <class T>
+    T get() {
+        static_assert(std::is_trivially_copyable_v<T>);
+        T v;
+        std::memcpy(&v, take(sizeof v).data(), sizeof v);
+        return v;
+    }
+    std::span<const std::byte> get_bytes() {
+        return take(static_cast<std::size_t>(get<std::uint64_t>()));
+    }
+    bool done() const { return pos_ == in_.size(); }
+
+  private:
+    std::span<const std::byte> take(std::size_t n) {
+        if (in_.size() - pos_ < n) throw StaleGenerationState("generation state truncated");
+        const auto out = in_.subspan(pos_, n);
+        pos_ += n;
+        return out;
+    }
+    std::span<const std::byte> in_;
+    std::size_t pos_ = 0;
+};
+
+constexpr std::uint64_t kStateMagic = 0x314e4547424c4d44ULL;  // "DMLBGEN1"
+constexpr std::uint32_t kStateVersion = 1;
+constexpr int kMaxAttempts = 8;
+
+// Every parameter that shapes the packing (not the thread count: results do not depend on it).
+std::vector<std::byte> parameter_bytes(const GenerateParams& p) {
+    StateWriter w;
+    w.put(p.particles);
+    for (double v : {p.d_min, p.d_max, p.aspect, p.target_void_ratio, p.void_ratio_tolerance,
+                     p.compaction_friction, p.compaction_rate, p.max_unbalanced, p.friction,
+                     p.kt_over_kn, p.kn_over_p0, p.indentation, p.time_step_fraction, p.skin})
+        w.put(v);
+    w.put(static_cast<std::uint32_t>(p.relaxation));
+    w.put(p.seed);
+    w.put(p.max_steps);
+    return w.take();
+}
+
+// A generation run as a state machine over (attempt, stage, round), so that it can be saved at
+// any check of its loops and continued from there in another process.
+class Generation {
+  public:
+    Generation(const GenerateParams& p, const GenerateProgress& progress,
+               const GenerationCheckpoint& checkpoint);
+    /// Continues from a saved state. Throws StaleGenerationState.
+    void resume(std::span<const std::byte> state);
+    Assembly run();
+
+  private:
+    // FIRE over one stage's loop when the attempt relaxes by FIRE; a resumed one first.
+    class Relaxing {
+      public:
+        explicit Relaxing(Generation& g);
+        ~Relaxing() { g_.fire_.reset(); }
+        Relaxing(const Relaxing&) = delete;
+        Relaxing& operator=(const Relaxing&) = delete;
+
+      private:
+        Generation& g_;
+    };
+
+    void start_attempt();
+    void compact();
+    void compaction();
+    void stiffening();
+    void calibration();
+    void settle(const std::string& stage);
+    void restiffen(const std::string& stage);
+    void next_attempt(double void_ratio);
+    void begin(Stage stage);
+    void pause(const std::string& stage);
+    std::int64_t total_steps() const { return cur_.spent + (sim_ ? sim_->steps() : 0); }
+    double servo_rate() const { return std::min(cur_.attempt.rate, kEquilibriumRate); }
+    std::vector<std::byte> save() const;
+
+    const GenerateParams& p_;
+    const GenerateProgress& progress_;
+    const GenerationCheckpoint& checkpoint_;
+    std::vector<double> diameters_;
+    double kn_target_ = 0.0, m_min_ = 0.0;
+    Cursor cur_;
+    std::int64_t steps_before_ = 0;   // steps a resumed state had run
+    bool resumed_mid_round_ = false;  // resumed inside a stiffening or calibration round
+    std::optional<FireScope::State> fire_resume_;
+    std::optional<dem::Simulation> sim_;
+    std::optional<FireScope> fire_;  // after sim_: destroyed before it
+};
+
+Generation::Relaxing::Relaxing(Generation& g) : g_(g) {
+    if (g.cur_.attempt.relaxation != Relaxation::fire) return;
+    if (g.fire_resume_) {
+        g.fire_.emplace(*g.sim_, *g.fire_resume_);
+        g.fire_resume_.reset();
+    } else {
+        g.fire_.emplace(*g.sim_);
+    }
+}
+
+Generation::Generation(const GenerateParams& p, const GenerateProgress& progress,
+                       const GenerationCheckpoint& checkpoint)
+    : p_(p),
+      progress_(progress),
+      checkpoint_(checkpoint),
+      diameters_(
+          sample_diameters(static_cast<std::size_t>(p.particles), p.d_min, p.d_max, p.seed)) {
     // Initial stiffness guess from the indentation target (kn/p0 ~ 0.82/indentation in 2D at
     // z ~ 4, see METHOD §0); refined after compaction because the overlaps scale as 1/kn.
-    const double kn_target = p.kn_over_p0 > 0.0 ? p.kn_over_p0 : 0.82 / p.indentation;
-    const double kn = std::min(kn_target, kStiffestCompaction);
-    dem::ContactLaw law{kn, kn * p.kt_over_kn, compaction_friction, 0.0, false};
-    double d_small = *std::min_element(diameters.begin(), diameters.end());
-    const double m_min = M_PI * 0.25 * d_small * d_small;
+    kn_target_ = p.kn_over_p0 > 0.0 ? p.kn_over_p0 : 0.82 / p.indentation;
+    const double d_small = *std::min_element(diameters_.begin(), diameters_.end());
+    m_min_ = M_PI * 0.25 * d_small * d_small;
+    const double rate = p.compaction_rate > 0.0            ? p.compaction_rate
+                        : p.relaxation == Relaxation::fire ? kFireCompactionRate
+                                                           : kDampedCompactionRate;
+    cur_.attempt = {p.compaction_friction, rate, p.seed ^ 0x5eed5eed5eedULL, p.relaxation};
+}
+
+std::vector<std::byte> Generation::save() const {
+    StateWriter w;
+    w.put(kStateMagic);
+    w.put(kStateVersion);
+    w.put_bytes(parameter_bytes(p_));
+    w.put(cur_.attempt_number);
+    w.put(cur_.lo);
+    w.put(cur_.hi);
+    w.put(cur_.attempt.friction);
+    w.put(cur_.attempt.rate);
+    w.put(cur_.attempt.placement_seed);
+    w.put(static_cast<std::uint32_t>(cur_.attempt.relaxation));
+    w.put(cur_.spent);
+    w.put(static_cast<std::uint32_t>(cur_.stage));
+    w.put(cur_.calibration_round);
+    w.put(cur_.law.kn);
+    w.put(cur_.law.kt);
+    w.put(cur_.law.friction);
+    w.put(cur_.law.normal_damping);
+    w.put(static_cast<std::uint8_t>(cur_.law.lammps_conventions));
+    w.put(cur_.stage_start);
+    w.put(static_cast<std::uint8_t>(fire_.has_value()));
+    if (fire_) {
+        const FireScope::State f = fire_->state();
+        for (double v : {f.dt0, f.dt_max, f.dt_min, f.damping0, f.dt, f.alpha}) w.put(v);
+        w.put(f.positive_steps);
+    }
+    w.put_bytes(sim_->save_state());
+    return w.take();
+}
+
+void Generation::resume(std::span<const std::byte> state) {
+    StateReader r(state);
+    if (r.get<std::uint64_t>() != kStateMagic || r.get<std::uint32_t>() != kStateVersion)
+        throw StaleGenerationState("not a generation state of this version");
+    const auto params = r.get_bytes();
+    const auto mine = parameter_bytes(p_);
+    if (!std::equal(params.begin(), params.end(), mine.begin(), mine.end()))
+        throw StaleGenerationState("the generation state belongs to other parameters");
+    Cursor c;
+    c.attempt_number = r.get<std::int32_t>();
+    c.lo = r.get<double>();
+    c.hi = r.get<double>();
+    c.attempt.friction = r.get<double>();
+    c.attempt.rate = r.get<double>();
+    c.attempt.placement_seed = r.get<std::uint64_t>();
+    const auto relaxation = r.get<std::uint32_t>();
+    c.spent = r.get<std::int64_t>();
+    const auto stage = r.get<std::uint32_t>();
+    c.calibration_round = r.get<std::int32_t>();
+    c.law.kn = r.get<double>();
+    c.law.kt = r.get<double>();
+    c.law.friction = r.get<double>();
+    c.law.normal_damping = r.get<double>();
+    c.law.lammps_conventions = r.get<std::uint8_t>() != 0;
+    c.stage_start = r.get<std::int64_t>();
+    std::optional<FireScope::State> fire;
+    if (r.get<std::uint8_t>() != 0) {
+        FireScope::State f;
+        for (double* v : {&f.dt0, &f.dt_max, &f.dt_min, &f.damping0, &f.dt, &f.alpha})
+            *v = r.get<double>();
+        f.positive_steps = r.get<std::int32_t>();
+        fire = f;
+    }
+    const auto dem_state = r.get_bytes();
+    if (!r.done() || relaxation > static_cast<std::uint32_t>(Relaxation::fire) ||
+        stage > static_cast<std::uint32_t>(Stage::friction) || c.attempt_number < 1 ||
+        c.attempt_number > kMaxAttempts || c.calibration_round < 0 || c.calibration_round > 5)
+        throw StaleGenerationState("generation state corrupt");
+    c.attempt.relaxation = static_cast<Relaxation>(relaxation);
+    c.stage = static_cast<Stage>(stage);
+    // Only the FIRE stages' loops run with a FIRE in progress.
+    if (fire.has_value() !=
+        (c.attempt.relaxation == Relaxation::fire && c.stage != Stage::friction))
+        throw StaleGenerationState("generation state corrupt: FIRE state");
+    try {
+        sim_.emplace(dem::Simulation::restore_state(dem_state, p_.threads));
+    } catch (const std::exception& e) {
+        throw StaleGenerationState(std::string("generation state: ") + e.what());
+    }
+    if (static_cast<std::int64_t>(sim_->size()) != p_.particles) {
+        sim_.reset();
+        throw StaleGenerationState("generation state corrupt: particle count");
+    }
+    cur_ = c;
+    fire_resume_ = fire;
+    resumed_mid_round_ = c.stage == Stage::stiffening || c.stage == Stage::calibration;
+    steps_before_ = total_steps();
+}
+
+void Generation::pause(const std::string& stage) {
+    if (!checkpoint_) {
+        if (progress_) progress_(stage, sim_->steps());
+        return;
+    }
+    GenerationPause at{total_steps() - steps_before_, false, [this] { return save(); }};
+    try {
+        if (progress_) progress_(stage, sim_->steps());
+    } catch (...) {
+        // The caller stops the generation: its last chance to keep the work. Its own failure
+        // must not replace the stop (a cancel must stay a cancel).
+        at.stopping = true;
+        try {
+            checkpoint_(at);
+        } catch (...) {
+        }
+        throw;
+    }
+    checkpoint_(at);
+}
+
+void Generation::begin(Stage stage) {
+    cur_.stage = stage;
+    cur_.stage_start = sim_->steps();
+}
+
+void Generation::start_attempt() {
+    double solid = 0.0;
+    for (double d : diameters_) solid += M_PI * 0.25 * d * d;
+    const double l1 = std::sqrt(solid / (kStartPacking * p_.aspect));
+    const double l2 = p_.aspect * l1;
+    Random rng(cur_.attempt.placement_seed);
+    const std::vector<dem::Disk> disks = place_randomly(diameters_, l1, l2, rng);
+    const double kn = std::min(kn_target_, kStiffestCompaction);
+    cur_.law = {kn, kn * p_.kt_over_kn, cur_.attempt.friction, 0.0, false};
     dem::Numerics num;
-    num.dt = p.time_step_fraction * std::sqrt(m_min / std::max(law.kn, law.kt));
+    num.dt = p_.time_step_fraction * std::sqrt(m_min_ / std::max(cur_.law.kn, cur_.law.kt));
     num.local_damping = kCompactionDamping;
-    num.skin = p.skin;
-    num.threads = p.threads;
-    dem::Simulation sim(disks, dem::Cell(l1, l2), law, num);
+    num.skin = p_.skin;
+    num.threads = p_.threads;
+    sim_.emplace(disks, dem::Cell(l1, l2), cur_.law, num);
     // Gas to jammed at fixed aspect, then each axis on its own servo so that the final state is
     // isotropic in stress (the aspect moves by a fraction of a percent).
-    set_servo(sim, true, attempt.rate);
-    {
-        std::optional<FireScope> relaxation;
-        if (fire) relaxation.emplace(sim);
-        while (std::abs(sim.contact_stress().pressure() - 1.0) > 0.02) {
-            sim.run(kCheckInterval);
-            if (progress) progress("compaction", sim.steps());
-            if (sim.steps() > p.max_steps)
-                throw std::runtime_error("assembly: compaction did not reach p0 within max_steps");
-        }
-    }
-    set_servo(sim, false, servo_rate);
-    {
-        std::optional<FireScope> relaxation;
-        if (fire) relaxation.emplace(sim);
-        equilibrate(sim, p.max_unbalanced, p.max_steps, progress, "compaction equilibrium");
-    }
-    while (law.kn < kn_target) {
-        law.kn = std::min(kn_target, law.kn * kStiffeningFactor);
-        law.kt = law.kn * p.kt_over_kn;
-        restiffen(sim, law, p, attempt.relaxation, m_min, servo_rate, progress, steps,
-                  "stiffening");
-    }
+    set_servo(*sim_, true, cur_.attempt.rate);
+    cur_.calibration_round = 0;
+    begin(Stage::compaction);
+}
 
-    if (p.kn_over_p0 <= 0.0) {
-        for (int it = 0; it < 6; ++it) {
-            const double overlap = sim.contact_stats().mean_overlap;
-            if (std::abs(overlap / p.indentation - 1.0) < 0.02) break;
-            law.kn *= overlap / p.indentation;
-            law.kt = law.kn * p.kt_over_kn;
-            restiffen(sim, law, p, attempt.relaxation, m_min, servo_rate, progress, steps,
-                      "stiffness calibration");
+void Generation::compaction() {
+    Relaxing relaxing(*this);
+    while (std::abs(sim_->contact_stress().pressure() - 1.0) > 0.02) {
+        sim_->run(kCheckInterval);
+        if (sim_->steps() > p_.max_steps)
+            throw std::runtime_error("assembly: compaction did not reach p0 within max_steps");
+        pause("compaction");
+    }
+}
+
+// Relaxes the current stage from its start to equilibrium.
+void Generation::settle(const std::string& stage) {
+    Relaxing relaxing(*this);
+    relax(
+        *sim_, p_.max_unbalanced, p_.max_steps, cur_.stage_start, stage, [&] { pause(stage); },
+        progress_);
+}
+
+// Rebuilds the simulation with the attempt's law, keeping positions and cell (the time step
+// follows the stiffness), and equilibrates it again under the stress servo.
+void Generation::restiffen(const std::string& stage) {
+    dem::Numerics n2 = sim_->numerics();
+    n2.dt = p_.time_step_fraction * std::sqrt(m_min_ / std::max(cur_.law.kn, cur_.law.kt));
+    std::vector<dem::Disk> now(sim_->size());
+    for (std::size_t i = 0; i < sim_->size(); ++i) {
+        const dem::Vec2 x = sim_->position(i);
+        now[sim_->ids()[i]] = {x.x, x.y, sim_->radius(i)};
+    }
+    const dem::Cell cell(sim_->cell().l1(), sim_->cell().l2(), sim_->cell().shear());
+    cur_.spent += sim_->steps();
+    sim_.emplace(now, cell, cur_.law, n2);
+    set_servo(*sim_, false, servo_rate());
+    cur_.stage_start = 0;
+    settle(stage);
+}
+
+void Generation::stiffening() {
+    if (std::exchange(resumed_mid_round_, false)) settle("stiffening");
+    while (cur_.law.kn < kn_target_) {
+        cur_.law.kn = std::min(kn_target_, cur_.law.kn * kStiffeningFactor);
+        cur_.law.kt = cur_.law.kn * p_.kt_over_kn;
+        restiffen("stiffening");
+    }
+}
+
+void Generation::calibration() {
+    if (p_.kn_over_p0 > 0.0) return;
+    if (std::exchange(resumed_mid_round_, false)) {
+        settle("stiffness calibration");
+        ++cur_.calibration_round;
+    }
+    for (; cur_.calibration_round < 6; ++cur_.calibration_round) {
+        const double overlap = sim_->contact_stats().mean_overlap;
+        if (std::abs(overlap / p_.indentation - 1.0) < 0.02) break;
+        cur_.law.kn *= overlap / p_.indentation;
+        cur_.law.kt = cur_.law.kn * p_.kt_over_kn;
+        restiffen("stiffness calibration");
+    }
+}
+
+// One attempt, from where the cursor is: leaves sim_ at rest with the test friction.
+void Generation::compact() {
+    if (!sim_) start_attempt();
+    if (cur_.stage == Stage::compaction) {
+        compaction();
+        set_servo(*sim_, false, servo_rate());
+        begin(Stage::compaction_equilibrium);
+    }
+    if (cur_.stage == Stage::compaction_equilibrium) {
+        settle("compaction equilibrium");
+        begin(Stage::stiffening);
+    }
+    if (cur_.stage == Stage::stiffening) {
+        stiffening();
+        cur_.calibration_round = 0;
+        begin(Stage::calibration);
+    }
+    if (cur_.stage == Stage::calibration) {
+        calibration();
+        // Test friction, then equilibrium again; quasi-static damping from here on.
+        cur_.law.friction = p_.friction;
+        sim_->set_contact_law(cur_.law);
+        sim_->set_local_damping(kCompactionDamping);
+        begin(Stage::friction);
+    }
+    relax(
+        *sim_, p_.max_unbalanced, p_.max_steps, cur_.stage_start, "friction",
+        [&] { pause("friction"); }, progress_);
+    sim_->zero_velocities();
+    sim_->set_reference();
+    cur_.spent += sim_->steps();
+}
+
+// Too dense: bisect the compaction friction upwards. Too loose even without friction: small
+// assemblies scatter by +-0.005 in e from placement to placement, so try another placement
+// compacted more slowly (with FIRE: by local damping). Every attempt is derived from the seed:
+// the result is deterministic.
+void Generation::next_attempt(double e) {
+    Attempt& a = cur_.attempt;
+    if (e < p_.target_void_ratio) {
+        cur_.lo = a.friction;
+        a.friction = 0.5 * (cur_.lo + cur_.hi);
+    } else if (a.friction > cur_.lo) {
+        cur_.hi = a.friction;
+        a.friction = 0.5 * (cur_.lo + cur_.hi);
+    } else {
+        a.placement_seed = a.placement_seed * 6364136223846793005ULL + 1442695040888963407ULL;
+        if (a.relaxation == Relaxation::fire) {
+            // FIRE stops at the nearest rest state; the slow creep of local damping packs
+            // denser (400 disks, seeds 1-8: e 0.1759 +- 0.0022 against 0.1736 +- 0.0035),
+            // and a slower FIRE compaction hardly does. So a packing too loose for the
+            // target is made again the slow way.
+            a.relaxation = Relaxation::local_damping;
+            a.rate = kDampedCompactionRate;
+        } else {
+            a.rate *= 0.5;
         }
     }
-    // Test friction, then equilibrium again; quasi-static damping from here on.
-    law.friction = p.friction;
-    sim.set_contact_law(law);
-    sim.set_local_damping(kCompactionDamping);
-    equilibrate(sim, p.max_unbalanced, p.max_steps, progress, "friction");
-    sim.zero_velocities();
-    sim.set_reference();
-    steps += sim.steps();
-    return sim;
+    ++cur_.attempt_number;
+    sim_.reset();
+    cur_.stage = Stage::compaction;
+}
+
+Assembly Generation::run() {
+    for (;;) {
+        compact();
+        const double e = void_ratio(*sim_);
+        if (std::abs(e - p_.target_void_ratio) <= p_.void_ratio_tolerance) {
+            AssemblyStats st = measure(*sim_);
+            st.compaction_friction = cur_.attempt.friction;
+            st.steps = cur_.spent;
+            return {std::move(*sim_), st, cur_.spent - steps_before_};
+        }
+        if (cur_.attempt_number == kMaxAttempts)
+            throw std::runtime_error(
+                "assembly: void ratio " + std::to_string(e) + " misses target_void_ratio " +
+                std::to_string(p_.target_void_ratio) + " +- " +
+                std::to_string(p_.void_ratio_tolerance) + " after " + std::to_string(kMaxAttempts) +
+                " compactions (frictionless random packings of these sizes reach e ~ 0.17-0.18)");
+        next_attempt(e);
+    }
 }
 }  // namespace
 
@@ -233,26 +613,17 @@ double void_ratio(const dem::Simulation& sim) {
 std::int64_t equilibrate(dem::Simulation& sim, double max_unbalanced, std::int64_t max_steps,
                          const GenerateProgress& progress, const std::string& stage) {
     const std::int64_t start = sim.steps();
-    const dem::CellControl& c = sim.control();
-    for (;;) {
-        sim.run(kCheckInterval);
-        const dem::Stress& s = sim.contact_stress();
-        auto near = [](dem::AxisMode m, double v, double t) {
-            return m != dem::AxisMode::stress || std::abs(v - t) < 1e-3;
-        };
-        const bool stress_ok = near(c.mode11, s.s11, c.target11) &&
-                               near(c.mode22, s.s22, c.target22) &&
-                               near(c.shear_mode, s.s21, c.target21);
-        if (progress) progress(stage, sim.steps());
-        if (stress_ok && sim.unbalanced_force_ratio() < max_unbalanced) break;
-        if (sim.steps() - start > max_steps)
-            throw std::runtime_error("assembly: '" + stage + "' did not reach equilibrium within " +
-                                     std::to_string(max_steps) + " steps");
-    }
+    relax(
+        sim, max_unbalanced, max_steps, start, stage,
+        [&] {
+            if (progress) progress(stage, sim.steps());
+        },
+        progress);
     return sim.steps() - start;
 }
 
-Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
+Assembly generate(const GenerateParams& p, const GenerateProgress& progress,
+                  const GenerationCheckpoint& checkpoint, std::span<const std::byte> resume_from) {
     require(p.particles >= 16 && p.particles <= 200000,
             "assembly.generate.particles must be in 16..200000");
     require(p.aspect >= 0.2 && p.aspect <= 10.0, "assembly.generate.aspect must be in 0.2..10");
@@ -263,56 +634,9 @@ Assembly generate(const GenerateParams& p, const GenerateProgress& progress) {
     require(p.compaction_rate >= 0.0, "assembly.generate.compaction_rate must be >= 0");
     require(p.time_step_fraction > 0.0 && p.time_step_fraction <= 0.35,
             "numerics.time_step_fraction must be in (0, 0.35]");
-    const std::vector<double> diameters =
-        sample_diameters(static_cast<std::size_t>(p.particles), p.d_min, p.d_max, p.seed);
-
-    // Too dense: bisect the compaction friction upwards. Too loose even without friction: small
-    // assemblies scatter by +-0.005 in e from placement to placement, so try another placement
-    // compacted more slowly (with FIRE: by local damping). Every attempt is derived from the seed:
-    // the result is deterministic.
-    double lo = 0.0, hi = 0.5;
-    const double rate = p.compaction_rate > 0.0            ? p.compaction_rate
-                        : p.relaxation == Relaxation::fire ? kFireCompactionRate
-                                                           : kDampedCompactionRate;
-    Attempt attempt{p.compaction_friction, rate, p.seed ^ 0x5eed5eed5eedULL, p.relaxation};
-    std::int64_t spent = 0;
-    constexpr int kMaxAttempts = 8;
-    for (int k = 1;; ++k) {
-        dem::Simulation sim = compact(p, diameters, attempt, progress, spent);
-        const double e = void_ratio(sim);
-        if (std::abs(e - p.target_void_ratio) <= p.void_ratio_tolerance) {
-            AssemblyStats st = measure(sim);
-            st.compaction_friction = attempt.friction;
-            st.steps = spent;
-            return {std::move(sim), st};
-        }
-        if (k == kMaxAttempts)
-            throw std::runtime_error(
-                "assembly: void ratio " + std::to_string(e) + " misses target_void_ratio " +
-                std::to_string(p.target_void_ratio) + " +- " +
-                std::to_string(p.void_ratio_tolerance) + " after " + std::to_string(kMaxAttempts) +
-                " compactions (frictionless random packings of these sizes reach e ~ 0.17-0.18)");
-        if (e < p.target_void_ratio) {
-            lo = attempt.friction;
-            attempt.friction = 0.5 * (lo + hi);
-        } else if (attempt.friction > lo) {
-            hi = attempt.friction;
-            attempt.friction = 0.5 * (lo + hi);
-        } else {
-            attempt.placement_seed =
-                attempt.placement_seed * 6364136223846793005ULL + 1442695040888963407ULL;
-            if (attempt.relaxation == Relaxation::fire) {
-                // FIRE stops at the nearest rest state; the slow creep of local damping packs
-                // denser (400 disks, seeds 1-8: e 0.1759 +- 0.0022 against 0.1736 +- 0.0035),
-                // and a slower FIRE compaction hardly does. So a packing too loose for the
-                // target is made again the slow way.
-                attempt.relaxation = Relaxation::local_damping;
-                attempt.rate = kDampedCompactionRate;
-            } else {
-                attempt.rate *= 0.5;
-            }
-        }
-    }
+    Generation g(p, progress, checkpoint);
+    if (!resume_from.empty()) g.resume(resume_from);
+    return g.run();
 }
 
 }  // namespace demlab::assembly

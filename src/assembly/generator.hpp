@@ -4,8 +4,11 @@
 // friction set to its test value and re-equilibrated. The result is the full DEM state (contact
 // history included), so a cached assembly restarts exactly.
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -70,14 +73,40 @@ struct AssemblyStats {
 struct Assembly {
     dem::Simulation sim;  ///< at rest, reference set, test friction, sigma = -p0 I
     AssemblyStats stats;
+    /// DEM steps this call of generate() ran: stats.steps, less those before a resumed state.
+    std::int64_t steps_run = 0;
 };
 
-/// Progress callback: (stage name, steps so far).
+/// Progress callback: (stage name, steps so far). It may throw to stop the generation.
 using GenerateProgress = std::function<void(const std::string&, std::int64_t)>;
 
+/// A point where a generation can stop and later go on: every check of its loops (every 200
+/// steps), after the progress callback.
+struct GenerationPause {
+    std::int64_t steps_run = 0;  ///< DEM steps this call of generate() has run so far
+    /// The progress callback threw (a cancel, a drain): the generation ends after this call, and
+    /// whatever this call throws is dropped for the progress callback's exception.
+    bool stopping = false;
+    /// The generation's state here, for generate(..., resume_from): the resumed generation ends
+    /// with the packing the uninterrupted one makes, to the bit. Costs a copy of the DEM state.
+    std::function<std::vector<std::byte>()> state;
+};
+/// Called at every pause; it saves `state()` when it chooses to.
+using GenerationCheckpoint = std::function<void(const GenerationPause&)>;
+
+/// A resume state that is unreadable or belongs to other parameters (nothing has run yet).
+class StaleGenerationState : public std::runtime_error {
+  public:
+    using std::runtime_error::runtime_error;
+};
+
 /// Throws std::invalid_argument naming the field for bad parameters, std::runtime_error when the
-/// packing cannot reach equilibrium within max_steps.
-Assembly generate(const GenerateParams& params, const GenerateProgress& progress = {});
+/// packing cannot reach equilibrium within max_steps. `resume_from` (empty: from zero) is a
+/// GenerationPause::state() of a generation with the same parameters, the thread count aside;
+/// throws StaleGenerationState when it is not.
+Assembly generate(const GenerateParams& params, const GenerateProgress& progress = {},
+                  const GenerationCheckpoint& checkpoint = {},
+                  std::span<const std::byte> resume_from = {});
 
 /// Void ratio of a cell: (cell area - solid area) / solid area, overlaps not subtracted.
 double void_ratio(const dem::Simulation& sim);

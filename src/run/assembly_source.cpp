@@ -1,6 +1,7 @@
 #include "run/assembly_source.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +13,8 @@
 #include "spec/codes.hpp"
 #include "spec/sha256.hpp"
 #include "store/atomic_file.hpp"
+#include "store/checkpoint_file.hpp"
+#include "store/error.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
 #include "version/code_version.hpp"
@@ -90,6 +93,78 @@ void store_in_cache(const std::filesystem::path& cache, const std::string& id,
     store::write_file_atomically(
         cache / (id + ".json"),
         std::span(reinterpret_cast<const std::byte*>(text.data()), text.size()));
+}
+
+// The frame's `version` for a generation state; the state itself carries the generator's own.
+constexpr std::uint32_t kGenerationCheckpointVersion = 1;
+
+// A generation checkpoint is resumed by the build that wrote it only: the packing's id names the
+// parameters, not the generator's code.
+std::string generation_key(const std::string& id) { return id + "@" + code_version(); }
+
+std::vector<std::byte> stored_generation(const std::filesystem::path& file,
+                                         const std::string& key) {
+    try {
+        auto f = store::load_checkpoint(file);
+        if (f && f->version == kGenerationCheckpointVersion && f->spec_hash == key)
+            return std::move(f->state);
+    } catch (const store::Error&) {
+        // torn, corrupt or unreadable: generate from zero
+    }
+    return {};
+}
+
+// Saves the generation's state whenever `policy` says it is due.
+class GenerationSaver {
+  public:
+    GenerationSaver(std::filesystem::path file, std::string key, GenerationCheckpointing policy)
+        : file_(std::move(file)), key_(std::move(key)), policy_(policy) {}
+    void operator()(const assembly::GenerationPause& at) {
+        const double since_s = std::chrono::duration<double>(Clock::now() - saved_time_).count();
+        const bool due =
+            at.stopping ||
+            (policy_.every_steps > 0 && at.steps_run - saved_steps_ >= policy_.every_steps) ||
+            (policy_.every_s > 0 && since_s >= policy_.every_s);
+        if (!due) return;
+        store::CheckpointFile f;
+        f.version = kGenerationCheckpointVersion;
+        f.spec_hash = key_;
+        f.state = at.state();
+        store::save_checkpoint(file_, f);
+        saved_steps_ = at.steps_run;
+        saved_time_ = Clock::now();
+    }
+
+  private:
+    using Clock = std::chrono::steady_clock;
+    std::filesystem::path file_;
+    std::string key_;
+    GenerationCheckpointing policy_;
+    std::int64_t saved_steps_ = 0;
+    Clock::time_point saved_time_ = Clock::now();
+};
+
+// Generates the packing, from its checkpoint in the cache when this build left one there.
+assembly::Assembly generate_resumably(const assembly::GenerateParams& params,
+                                      const std::filesystem::path& cache, const std::string& id,
+                                      const assembly::GenerateProgress& progress,
+                                      const GenerationCheckpointing& policy) {
+    if (cache.empty()) return assembly::generate(params, progress);
+    std::filesystem::create_directories(cache);
+    const auto file = generation_checkpoint_path(cache, id);
+    const std::string key = generation_key(id);
+    GenerationSaver saver(file, key, policy);
+    const assembly::GenerationCheckpoint checkpoint = [&](const assembly::GenerationPause& at) {
+        saver(at);
+    };
+    if (const auto resume = stored_generation(file, key); !resume.empty()) {
+        try {
+            return assembly::generate(params, progress, checkpoint, resume);
+        } catch (const assembly::StaleGenerationState&) {
+            // of other parameters or unreadable (thrown before any step): from zero
+        }
+    }
+    return assembly::generate(params, progress, checkpoint);
 }
 
 std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cache,
@@ -292,7 +367,7 @@ std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
 PreparedAssembly prepare_assembly(
     const spec::ExperimentSpec& spec, const std::filesystem::path& cache, int threads,
     const std::function<void(const std::string&, std::int64_t)>& progress,
-    std::int64_t max_particles) {
+    std::int64_t max_particles, const GenerationCheckpointing& checkpointing) {
     switch (spec.assembly.kind) {
         case spec::AssemblyKind::stored: {
             auto a = load_from_cache(cache, spec.assembly.stored_id, threads);
@@ -313,10 +388,18 @@ PreparedAssembly prepare_assembly(
     }
     refuse_unfit_cell(spec);
     const std::string id = generated_assembly_id(spec);
-    if (auto a = load_from_cache(cache, id, threads)) return std::move(*a);
+    std::error_code ec;
+    if (auto a = load_from_cache(cache, id, threads)) {
+        // Left by a generation killed after it stored the packing, before it removed this.
+        std::filesystem::remove(generation_checkpoint_path(cache, id), ec);
+        return std::move(*a);
+    }
     std::optional<assembly::Assembly> made;
     try {
-        made.emplace(assembly::generate(generate_params(spec, threads), progress));
+        made.emplace(
+            generate_resumably(generate_params(spec, threads), cache, id, progress, checkpointing));
+    } catch (const store::Error&) {
+        throw;  // a checkpoint not written: the system's, not a compaction that failed
     } catch (const dem::CellTooSmall& e) {
         // The estimate above passed, but the compaction (denser on its way, its shear servo
         // offsetting the seam) still brought the images within reach: the same cause.
@@ -335,8 +418,16 @@ PreparedAssembly prepare_assembly(
     meta["id"] = id;
     meta["seed"] = spec.seed;
     meta["source"] = "generate";
-    if (!cache.empty()) store_in_cache(cache, id, made->sim, meta);
-    return {std::move(made->sim), id, meta, false};
+    if (!cache.empty()) {
+        store_in_cache(cache, id, made->sim, meta);
+        std::filesystem::remove(generation_checkpoint_path(cache, id), ec);
+    }
+    return {std::move(made->sim), id, meta, false, made->stats.steps - made->steps_run};
+}
+
+std::filesystem::path generation_checkpoint_path(const std::filesystem::path& cache,
+                                                 const std::string& id) {
+    return cache / (id + ".gen.ckpt");
 }
 
 }  // namespace demlab::run

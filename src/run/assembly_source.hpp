@@ -2,6 +2,7 @@
 // Where a run's initial packing comes from: generated (and cached by content hash, so the
 // 10,020-disk packing is made once per parameter set), a stored one by id, or an imported file.
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -17,7 +18,21 @@ struct PreparedAssembly {
     std::string id;           ///< content hash (64 hex) of what made it
     nlohmann::json metadata;  ///< stats: particles, void ratio, coordination, kn/p0, ...
     bool from_cache = false;
+    /// Generation steps a checkpoint had kept (the generation resumed from it); 0: none.
+    std::int64_t generation_steps_resumed = 0;
 };
+
+/// When a generation saves its checkpoint (<cache>/<id>.gen.ckpt), from which a kill, a restart
+/// or a drain goes on: after `every_s` seconds of wall time, after `every_steps` DEM steps (each
+/// when > 0), and when the generation is stopped (a cancel, a drain).
+struct GenerationCheckpointing {
+    double every_s = 10.0;
+    std::int64_t every_steps = 0;
+};
+
+/// The checkpoint of the generation of packing `id` in `cache`.
+std::filesystem::path generation_checkpoint_path(const std::filesystem::path& cache,
+                                                 const std::string& id);
 
 /// Largest |offset| of the sheared seam (D50) that the spec's loading reaches on a cell l1 x l2:
 /// the cell shear A of the schedule times l2, at most l1 / 2 (the basis is then reduced).
@@ -33,12 +48,14 @@ std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double
 std::string generated_assembly_id(const spec::ExperimentSpec& spec);
 
 /// Builds, loads or imports the assembly of `spec`. The cache directory (may be empty: no cache)
-/// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata). An imported packing
+/// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata), and while a packing
+/// is being made its generation checkpoint (see GenerationCheckpointing): a generation resumes
+/// from it and ends with the packing an uninterrupted one makes, to the bit. An imported packing
 /// of more than max_particles disks (0: no limit) is refused before its equilibration. Throws
-/// RunError.
+/// RunError, Cancelled (from `progress`), store::Error (a checkpoint not written).
 PreparedAssembly prepare_assembly(
     const spec::ExperimentSpec& spec, const std::filesystem::path& cache, int threads,
     const std::function<void(const std::string&, std::int64_t)>& progress,
-    std::int64_t max_particles = 0);
+    std::int64_t max_particles = 0, const GenerationCheckpointing& checkpointing = {});
 
 }  // namespace demlab::run

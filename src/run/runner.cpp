@@ -160,6 +160,9 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             sim_holder.emplace(dem::Simulation::restore_state(state.dem, threads));
         } catch (const std::exception& e) {
             control.on_notice(std::string("checkpoint not used, starting again: ") + e.what());
+            // It described a partial that is now made again: it must not pair with the new one.
+            std::error_code ec;
+            std::filesystem::remove(ckpt_path, ec);
             writer.reset();
             sim_holder.reset();
             resume.reset();
@@ -174,7 +177,14 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                 if (steps % 2000 == 0) report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
                 if (control.cancel_requested()) throw Cancelled();
             },
-            options.max_particles));
+            options.max_particles,
+            {options.generation_checkpoint_s, options.generation_checkpoint_steps > 0
+                                                  ? options.generation_checkpoint_steps
+                                                  : spec.numerics.checkpoint_interval}));
+        if (prepared->generation_steps_resumed > 0)
+            control.on_notice("assembly generation resumed from its checkpoint at step " +
+                              std::to_string(prepared->generation_steps_resumed) + " of " +
+                              std::to_string(prepared->metadata.value("steps", std::int64_t{0})));
         assembly_id = prepared->id;
         assembly_meta = prepared->metadata;
         sim_holder.emplace(std::move(prepared->sim));
@@ -288,8 +298,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                                         loading.params().condition == 1);
         }
     }
-    auto checkpoint_to = [&](const std::filesystem::path& where) {
-        const auto start = Clock::now();
+    // Flushes the partial and describes the state it is at.
+    auto flushed_checkpoint = [&] {
         writer->flush();
         store::CheckpointFile f;
         f.version = kStateVersion;
@@ -301,7 +311,11 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
                                           recorder.save(),
                                           meta_part,
                                           {static_cast<double>(experiment_start)}});
-        store::save_checkpoint(where, f);
+        return f;
+    };
+    auto checkpoint_to = [&](const std::filesystem::path& where) {
+        const auto start = Clock::now();
+        store::save_checkpoint(where, flushed_checkpoint());
         phases.checkpoints += now_s(start);
     };
 
@@ -354,10 +368,9 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             recorder.write_profile(sim, end0, controller ? &*controller : nullptr);
             recorder.set_baseline_sigma21(recorder.last_reading_sigma21());
             if (!prefix.empty() && !options.assembly_cache.empty() && !prefix_reused) {
-                checkpoint_to(stored_prefix.checkpoint);
-                std::filesystem::copy_file(writer->partial_path(),
-                                           store::partial_path_for(stored_prefix.payload),
-                                           std::filesystem::copy_options::overwrite_existing);
+                const auto start = Clock::now();
+                store_series_iv_prefix(stored_prefix, writer->partial_path(), flushed_checkpoint());
+                phases.checkpoints += now_s(start);
             }
             stage_before = loading.stage();
         }

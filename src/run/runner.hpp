@@ -65,6 +65,10 @@ struct Options {
     bool resume = true;  ///< resume from an existing checkpoint if one matches the spec hash
     std::int64_t max_steps = 0;      ///< refuse runs planned longer than this (0 = no limit)
     std::int64_t max_particles = 0;  ///< refuse assemblies larger than this (0 = no limit)
+    /// A generation checkpoints after this many wall seconds (0: never by time) or DEM steps
+    /// (0: the spec's numerics.checkpoint_interval), whichever comes first.
+    double generation_checkpoint_s = 10.0;
+    std::int64_t generation_checkpoint_steps = 0;
 };
 
 struct Result {

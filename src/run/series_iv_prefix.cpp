@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "spec/sha256.hpp"
+#include "store/atomic_file.hpp"
 #include "store/payload_writer.hpp"
 #include "version/code_version.hpp"
 
@@ -31,13 +32,24 @@ std::optional<store::CheckpointFile> reuse_series_iv_prefix(const SeriesIvPrefix
         auto stored = store::load_checkpoint(prefix.checkpoint);
         if (stored && stored->version != state_version)
             throw std::runtime_error("stored prefix has an older state layout");
-        std::filesystem::copy_file(store::partial_path_for(prefix.payload),
-                                   store::partial_path_for(payload),
-                                   std::filesystem::copy_options::overwrite_existing);
+        if (!stored) return std::nullopt;  // removed since the test above
+        // The payload's own leftovers (a journal of its last partial) must not touch the copy.
+        for (const auto& f : store::partial_files_for(payload)) std::filesystem::remove(f);
+        store::copy_file_atomically(store::partial_path_for(prefix.payload),
+                                    store::partial_path_for(payload));
         return stored;
     } catch (const std::exception&) {
         return std::nullopt;
     }
+}
+
+void store_series_iv_prefix(const SeriesIvPrefix& prefix, const std::filesystem::path& partial,
+                            const store::CheckpointFile& checkpoint) {
+    // The checkpoint names the prefix as stored, so it goes last: before it is renamed into place
+    // a reader finds no prefix (or the one stored before, whose partial is the same state: the
+    // key fixes spec and build), after it the partial it pairs with is already whole.
+    store::copy_file_atomically(partial, store::partial_path_for(prefix.payload));
+    store::save_checkpoint(prefix.checkpoint, checkpoint);
 }
 
 }  // namespace demlab::run

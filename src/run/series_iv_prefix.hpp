@@ -29,4 +29,9 @@ std::optional<store::CheckpointFile> reuse_series_iv_prefix(const SeriesIvPrefix
                                                             const std::filesystem::path& payload,
                                                             std::uint32_t state_version);
 
+/// Stores a prefix: `partial` (committed at `checkpoint`'s row counts) and then `checkpoint`, each
+/// replaced atomically, so that a kill at any instant leaves a whole prefix or none to reuse.
+void store_series_iv_prefix(const SeriesIvPrefix& prefix, const std::filesystem::path& partial,
+                            const store::CheckpointFile& checkpoint);
+
 }  // namespace demlab::run

@@ -1,10 +1,13 @@
 #include "store/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -64,24 +67,37 @@ void rename_durably(const std::filesystem::path& from, const std::filesystem::pa
     fsync_directory(parent_dir(to));
 }
 
-void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> data) {
-    // Unique within the process (counter) and across processes (pid); O_EXCL refuses collisions.
+namespace {
+
+// Unique within the process (counter) and across processes (pid); O_EXCL refuses collisions.
+std::filesystem::path temp_path_for(const std::filesystem::path& path) {
     static std::atomic<unsigned> counter{0};
     std::filesystem::path tmp = path;
     tmp += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    return tmp;
+}
 
+void write_all(int fd, const std::byte* data, std::size_t size, const std::filesystem::path& name) {
+    std::size_t done = 0;
+    while (done < size) {
+        const ssize_t n = ::write(fd, data + done, size - done);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            throw_errno("write", name, errno);
+        }
+        done += static_cast<std::size_t>(n);
+    }
+}
+
+// Writes the temporary through `fill(fd)`, fsyncs and closes it, then renames it over `path`;
+// a failure removes the temporary. A kill leaves at most a stray temporary, never a torn `path`.
+template <class Fill>
+void replace_atomically(const std::filesystem::path& path, Fill&& fill) {
+    const std::filesystem::path tmp = temp_path_for(path);
     Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
     if (fd.get() < 0) throw_errno("create", tmp, errno);
     try {
-        std::size_t done = 0;
-        while (done < data.size()) {
-            const ssize_t n = ::write(fd.get(), data.data() + done, data.size() - done);
-            if (n < 0) {
-                if (errno == EINTR) continue;
-                throw_errno("write", tmp, errno);
-            }
-            done += static_cast<std::size_t>(n);
-        }
+        fill(fd.get(), tmp);
         if (::fsync(fd.get()) != 0) throw_errno("fsync", tmp, errno);
         if (const int err = fd.close_checked(); err != 0) throw_errno("close", tmp, err);
         rename_durably(tmp, path);
@@ -89,6 +105,49 @@ void write_file_atomically(const std::filesystem::path& path, std::span<const st
         ::unlink(tmp.c_str());
         throw;
     }
+}
+
+// Fault injection for the crash tests: DEMLAB_FAULT_KILL_IN_COPY=TEXT kills the process with
+// SIGKILL half-way through a copy_file_atomically whose target's file name contains TEXT.
+bool kill_in_copy(const std::filesystem::path& to) {
+    const char* env = std::getenv("DEMLAB_FAULT_KILL_IN_COPY");
+    return env != nullptr && *env != '\0' && to.filename().string().find(env) != std::string::npos;
+}
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> data) {
+    replace_atomically(path, [&](int fd, const std::filesystem::path& tmp) {
+        write_all(fd, data.data(), data.size(), tmp);
+    });
+}
+
+void copy_file_atomically(const std::filesystem::path& from, const std::filesystem::path& to) {
+    Fd in(::open(from.c_str(), O_RDONLY | O_CLOEXEC));
+    if (in.get() < 0) throw_errno("open", from, errno);
+    struct stat st {};
+    if (::fstat(in.get(), &st) != 0) throw_errno("stat", from, errno);
+    const auto size = static_cast<std::uint64_t>(st.st_size);
+    const bool fault = kill_in_copy(to);
+    replace_atomically(to, [&](int fd, const std::filesystem::path& tmp) {
+        std::vector<std::byte> buf(1 << 20);
+        std::uint64_t copied = 0;
+        for (;;) {
+            const ssize_t n = ::read(in.get(), buf.data(), buf.size());
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                throw_errno("read", from, errno);
+            }
+            if (n == 0) break;
+            const auto chunk = static_cast<std::size_t>(n);
+            if (fault && copied < size / 2 && copied + chunk >= size / 2) {
+                write_all(fd, buf.data(), static_cast<std::size_t>(size / 2 - copied), tmp);
+                ::raise(SIGKILL);
+            }
+            write_all(fd, buf.data(), chunk, tmp);
+            copied += chunk;
+        }
+    });
 }
 
 std::vector<std::byte> read_file(const std::filesystem::path& path) {

@@ -13,6 +13,10 @@ namespace demlab::store {
 /// Replaces `path` with `data` atomically. Throws Error(codes::io) naming the path and errno text.
 void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> data);
 
+/// Replaces `to` with a copy of `from` atomically (a kill leaves `to` as it was, or the whole
+/// copy). Throws Error(codes::io).
+void copy_file_atomically(const std::filesystem::path& from, const std::filesystem::path& to);
+
 /// Reads the whole file. Throws Error(codes::io) when it cannot be opened or read.
 std::vector<std::byte> read_file(const std::filesystem::path& path);
 

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "assembly/generator.hpp"
 #include "assembly/io.hpp"
@@ -87,6 +90,117 @@ TEST(Generator, SameSeedSameBitsOtherSeedOtherPacking) {
     p.seed = 12;
     const auto c = generate(p);
     EXPECT_NE(a.sim.position(0).x, c.sim.position(0).x);
+}
+
+// A generation killed at a pause (the checkpoint hook throws: everything since the last saved
+// state is lost, as with a kill -9) and resumed from its last saved state ends with the packing
+// of the uninterrupted generation, to the bit, having run fewer steps. The kills land in every
+// stage: compaction and its equilibrium, the stiffening rounds (kn above the compaction's cap),
+// the indentation calibration rounds, the friction stage, under both relaxations, and in a
+// second compaction attempt.
+struct Killed {};
+
+struct Uninterrupted {
+    Assembly made;
+    std::vector<std::string> stage_at_pause;  // the stage each pause was in, in order
+};
+
+Uninterrupted generate_recording(const GenerateParams& p) {
+    std::string stage;
+    std::vector<std::string> stages;
+    Assembly a = generate(
+        p, [&](const std::string& s, std::int64_t) { stage = s; },
+        [&](const GenerationPause&) { stages.push_back(stage); });
+    return {std::move(a), stages};
+}
+
+// Killed at pause `kill`, having saved its state every `every` pauses; resumed from that.
+Assembly killed_and_resumed(const GenerateParams& p, std::size_t kill, std::size_t every) {
+    std::vector<std::byte> saved;
+    std::size_t pauses = 0;
+    try {
+        generate(p, {}, [&](const GenerationPause& at) {
+            if (++pauses % every == 0) saved = at.state();
+            if (pauses == kill) throw Killed{};
+        });
+        ADD_FAILURE() << "not killed at pause " << kill;
+    } catch (const Killed&) {
+    }
+    return generate(p, {}, {}, saved);
+}
+
+// Kills at the last pause of each run of pauses in one stage (at most `max_kills` of them, spread
+// over the generation), each resumed and compared with the uninterrupted generation.
+AssemblyStats expect_resumes_bit_identically(const GenerateParams& p, const std::string& what,
+                                             const std::set<std::string>& stages,
+                                             std::size_t max_kills) {
+    const Uninterrupted straight = generate_recording(p);
+    const auto reference = straight.made.sim.save_state();
+    EXPECT_EQ(straight.made.steps_run, straight.made.stats.steps);
+    std::vector<std::size_t> kills;  // pause numbers, from 1
+    const auto& at = straight.stage_at_pause;
+    for (std::size_t k = 4; k < at.size(); ++k)
+        if (k + 1 == at.size() || at[k + 1] != at[k]) kills.push_back(k + 1);
+    if (kills.size() > max_kills) {
+        std::vector<std::size_t> spread;
+        for (std::size_t i = 0; i < max_kills; ++i)
+            spread.push_back(kills[(i + 1) * kills.size() / max_kills - 1]);
+        kills = spread;
+    }
+    std::set<std::string> killed_in;
+    for (const std::size_t kill : kills) {
+        const std::string& stage = at[kill - 1];
+        killed_in.insert(stage);
+        SCOPED_TRACE(what + ", killed in " + stage + " at pause " + std::to_string(kill));
+        const Assembly resumed = killed_and_resumed(p, kill, 3);
+        EXPECT_EQ(resumed.sim.save_state(), reference);
+        EXPECT_EQ(resumed.stats.steps, straight.made.stats.steps);
+        EXPECT_EQ(resumed.stats.compaction_friction, straight.made.stats.compaction_friction);
+        EXPECT_GT(resumed.steps_run, 0);
+        EXPECT_LT(resumed.steps_run, straight.made.stats.steps);
+    }
+    for (const std::string& s : stages) EXPECT_TRUE(killed_in.count(s)) << what << ": " << s;
+    return straight.made.stats;
+}
+
+TEST(Generator, AKilledGenerationResumesToTheSamePackingInEveryStage) {
+    auto calibrated = test::small_params(100, 5);  // indentation: calibration rounds
+    // (Their friction stage comes to rest within its first check: no pause there.)
+    const std::set<std::string> stages = {"compaction", "compaction equilibrium",
+                                          "stiffness calibration"};
+    expect_resumes_bit_identically(calibrated, "calibrated, local damping", stages, 8);
+    calibrated.relaxation = Relaxation::fire;
+    expect_resumes_bit_identically(calibrated, "calibrated, FIRE", stages, 8);
+    auto stiff = test::small_params(100, 5);  // above the compaction's kn: stiffening rounds
+    stiff.kn_over_p0 = 4e3;
+    stiff.relaxation = Relaxation::fire;
+    expect_resumes_bit_identically(stiff, "stiffened, FIRE", {"compaction", "stiffening"}, 8);
+    // A void ratio the first compaction misses: later attempts (friction bisected, placements
+    // made again), killed late in the generation, one of the kills in a friction stage.
+    auto retried = test::small_params(100, 5);
+    retried.target_void_ratio = 0.20;
+    retried.void_ratio_tolerance = 0.004;
+    const AssemblyStats made =
+        expect_resumes_bit_identically(retried, "later attempts", {"friction"}, 3);
+    EXPECT_GT(made.compaction_friction, 0.0);  // not the first attempt's
+}
+
+TEST(Generator, AResumeStateOfOtherParametersIsRefusedBeforeAnyStep) {
+    auto p = test::small_params(100, 5);
+    std::vector<std::byte> saved;
+    try {
+        generate(p, {}, [&](const GenerationPause& at) {
+            saved = at.state();
+            throw Killed{};
+        });
+    } catch (const Killed&) {
+    }
+    ASSERT_FALSE(saved.empty());
+    auto other = p;
+    other.seed = 6;
+    EXPECT_THROW(generate(other, {}, {}, saved), StaleGenerationState);
+    saved.resize(saved.size() / 2);
+    EXPECT_THROW(generate(p, {}, {}, saved), StaleGenerationState);
 }
 
 TEST(Generator, BadParametersNameTheField) {

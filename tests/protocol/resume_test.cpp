@@ -1,13 +1,18 @@
 // A run interrupted (cancel after a checkpoint) and resumed gives the same payload datasets as an
 // uninterrupted run.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstring>
 #include <filesystem>
 
 #include "dem/simulation.hpp"
+#include "run/assembly_source.hpp"
+#include "spec/experiment_spec.hpp"
 #include "store/payload_reader.hpp"
+#include "store/payload_writer.hpp"
 #include "support/run_support.hpp"
 
 using namespace demlab;
@@ -39,6 +44,67 @@ TEST(Resume, CancelledAndResumedRunEqualsUninterruptedRun) {
         ++compared;
     }
     EXPECT_GT(compared, 20u);
+}
+
+// A kill inside the payload flush of a checkpoint (the fault hook kills the run half-way through
+// writing the flush's journal into the partial, and, in the second case, before the journal is
+// written) resumes from the checkpoint before it, not from zero, and ends with an uninterrupted
+// run's datasets. Before the journalled flush the partial was refused ("checkpoint not used,
+// starting again: ... .partial.flushing exists, the file may be torn").
+TEST(Resume, KillInsideACheckpointFlushResumesFromThePreviousCheckpoint) {
+    auto spec = test::example("series_III_n8");
+    spec["loading"]["n"] = 2;
+    spec["numerics"]["checkpoint_interval"] = 1000;
+    const auto canonical = test::canonical(spec);
+    test::QuietControl straight;
+    const auto a = test::scratch("flush_kill_a");
+    const auto uninterrupted = test::run_spec(canonical, a, straight);
+
+    for (const char* point : {"2", "2:early"}) {
+        SCOPED_TRACE(point);
+        const auto b = test::scratch(std::string("flush_kill_b") + (point[1] ? "_early" : ""));
+        const pid_t pid = ::fork();
+        ASSERT_GE(pid, 0);
+        if (pid == 0) {
+            ::setenv("DEMLAB_FAULT_KILL_IN_FLUSH", point, 1);  // the second checkpoint's flush
+            test::QuietControl doomed;
+            try {
+                test::run_spec(canonical, b, doomed);
+            } catch (...) {
+                ::_exit(2);
+            }
+            ::_exit(0);
+        }
+        int status = 0;
+        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+            << "the run was not killed inside a flush (exit status " << WEXITSTATUS(status) << ")";
+        ASSERT_TRUE(std::filesystem::exists(b.string() + ".ckpt"));
+
+        struct Notices : test::QuietControl {
+            void on_notice(const std::string& m) override { notices += m + "\n"; }
+            std::string notices;
+        } again;
+        const auto r = test::run_spec(canonical, b, again);
+        EXPECT_EQ(again.notices.find("checkpoint not used"), std::string::npos) << again.notices;
+        EXPECT_TRUE(r.summary["resumed"].get<bool>()) << r.summary.dump();
+        EXPECT_LT(r.summary["steps_this_attempt"].get<std::int64_t>(),
+                  r.summary["steps"].get<std::int64_t>());
+        EXPECT_EQ(r.summary["steps"], uninterrupted.summary["steps"]);
+        for (const auto& f : store::partial_files_for(b))
+            EXPECT_FALSE(std::filesystem::exists(f)) << f;
+
+        auto ra = store::PayloadReader::open(a), rb = store::PayloadReader::open(b);
+        std::size_t compared = 0;
+        ASSERT_EQ(ra.list().size(), rb.list().size());
+        for (const auto& d : ra.list()) {
+            ASSERT_TRUE(rb.has_dataset(d.path)) << d.path;
+            if (d.dtype == "uint8") continue;  // blobs: none in a payload, and read() refuses them
+            EXPECT_EQ(ra.read(d.path).data, rb.read(d.path).data) << d.path;
+            ++compared;
+        }
+        EXPECT_GT(compared, 20u);
+    }
 }
 
 // Stored and cached packings outlive a change of the DEM state's layout: the committed packings
@@ -78,4 +144,115 @@ TEST(Resume, ACancelDuringAssemblyGenerationIsACancel) {
     } catch (const run::RunError& e) {
         FAIL() << "filed as " << e.code() << ": " << e.what();
     }
+}
+
+namespace {
+// A packing no other test makes, generated in a cache of its own.
+struct Generated {
+    spec::ExperimentSpec spec;
+    nlohmann::json canonical;
+    std::filesystem::path cache;
+};
+
+Generated fresh_generation(const std::string& name) {
+    nlohmann::json raw = test::example("series_I");
+    raw["assembly"]["generate"]["particles"] = 100;
+    raw["seed"] = 9003;
+    Generated g;
+    g.canonical = test::canonical(raw);
+    g.spec = spec::parse_experiment(g.canonical);
+    g.cache = std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(g.cache);
+    return g;
+}
+
+const run::GenerationCheckpointing kEvery1000Steps{0.0, 1000};
+
+void expect_same_packing(const run::PreparedAssembly& a, const run::PreparedAssembly& b) {
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.sim.save_state(), b.sim.save_state());
+    EXPECT_EQ(a.metadata, b.metadata);
+}
+}  // namespace
+
+// A kill -9 during assembly generation (the child kills itself from its progress callback, half-way
+// through the generation) loses at most one checkpoint interval: the next attempt resumes from
+// <cache>/<id>.gen.ckpt and ends with the packing (id, DEM state, metadata, cache file) of an
+// uninterrupted generation, having run fewer steps, and removes the checkpoint. Before, every
+// kill restarted the generation from zero (250 s at 10,020 disks), and repeated restarts failed
+// the job.
+TEST(Resume, AKillDuringAssemblyGenerationResumesItsGeneration) {
+    const Generated straight = fresh_generation("gen_straight");
+    int calls = 0;
+    const auto reference = run::prepare_assembly(
+        straight.spec, straight.cache, 1, [&](const std::string&, std::int64_t) { ++calls; }, 0,
+        kEvery1000Steps);
+    EXPECT_EQ(reference.generation_steps_resumed, 0);
+    EXPECT_FALSE(
+        std::filesystem::exists(run::generation_checkpoint_path(straight.cache, reference.id)));
+    ASSERT_GT(calls, 20);
+
+    const Generated killed = fresh_generation("gen_killed");
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        int mine = 0;
+        try {
+            run::prepare_assembly(
+                killed.spec, killed.cache, 1,
+                [&](const std::string&, std::int64_t) {
+                    if (++mine == calls / 2) ::raise(SIGKILL);
+                },
+                0, kEvery1000Steps);
+        } catch (...) {
+            ::_exit(2);
+        }
+        ::_exit(0);
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        << "the generation was not killed (exit status " << WEXITSTATUS(status) << ")";
+    const auto ckpt = run::generation_checkpoint_path(killed.cache, reference.id);
+    ASSERT_TRUE(std::filesystem::exists(ckpt));
+
+    const auto resumed =
+        run::prepare_assembly(killed.spec, killed.cache, 1, {}, 0, kEvery1000Steps);
+    expect_same_packing(reference, resumed);
+    const auto total = reference.metadata.at("steps").get<std::int64_t>();
+    EXPECT_GT(resumed.generation_steps_resumed, 0);
+    EXPECT_LT(resumed.generation_steps_resumed, total);
+    EXPECT_FALSE(std::filesystem::exists(ckpt));
+    const auto stored = [&](const Generated& g) {
+        return store::PayloadReader::open(g.cache / (reference.id + ".h5"))
+            .read_blob("/assembly/dem_state");
+    };
+    EXPECT_EQ(stored(straight), stored(killed));
+    std::filesystem::remove_all(straight.cache);
+    std::filesystem::remove_all(killed.cache);
+}
+
+// A cancel or a drain during generation ends the run cancelled and keeps the generation's work: a
+// checkpoint is written at the stop, whatever the interval, and the next attempt resumes from it.
+TEST(Resume, AStopDuringAssemblyGenerationKeepsItsWork) {
+    const Generated straight = fresh_generation("gen_stop_straight");
+    const auto reference = run::prepare_assembly(straight.spec, straight.cache, 1, {});
+
+    const Generated stopped = fresh_generation("gen_stopped");
+    test::QuietControl control;
+    control.cancel_after = 2;  // the generation reports every 2,000 steps
+    run::Options o;
+    o.payload = test::scratch("gen_stopped");
+    o.assembly_cache = stopped.cache;
+    o.generation_checkpoint_s = 3600;  // no checkpoint but the stop's
+    EXPECT_THROW(run::execute(stopped.canonical, o, control), run::Cancelled);
+    const auto ckpt = run::generation_checkpoint_path(stopped.cache, reference.id);
+    ASSERT_TRUE(std::filesystem::exists(ckpt));
+
+    const auto resumed = run::prepare_assembly(stopped.spec, stopped.cache, 1, {});
+    expect_same_packing(reference, resumed);
+    EXPECT_GE(resumed.generation_steps_resumed, 4000);
+    EXPECT_FALSE(std::filesystem::exists(ckpt));
+    std::filesystem::remove_all(straight.cache);
+    std::filesystem::remove_all(stopped.cache);
 }

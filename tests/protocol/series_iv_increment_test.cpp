@@ -4,6 +4,8 @@
 // amplitude shows up as a change of the measures that should stay put. Branches share one stored
 // uniform stage, and a branch equals a run from scratch.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -245,6 +247,26 @@ TEST(SeriesIVIncrement, AHoldMovesNoMeasure) {
     EXPECT_LT(std::abs(m.dgamma_pp), 0.05 * kSize);
 }
 
+namespace {
+// A copy of the test cache's finished assemblies, without stored prefixes.
+std::filesystem::path cache_without_prefixes(const std::string& name) {
+    const auto cache =
+        std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(cache);
+    std::filesystem::create_directories(cache);
+    for (const auto& e : std::filesystem::directory_iterator(
+             std::filesystem::path(DEMLAB_TEST_CACHE) / "assemblies")) {
+        const std::string file = e.path().filename().string();
+        std::error_code
+            ec;  // files of parallel tests come and go: only the finished assemblies matter
+        if (e.is_regular_file() && !file.starts_with("prefix-") &&
+            file.find(".tmp") == std::string::npos && file.find(".gen.ckpt") == std::string::npos)
+            std::filesystem::copy_file(e.path(), cache / file, ec);
+    }
+    return cache;
+}
+}  // namespace
+
 TEST(SeriesIVIncrement, BranchesShareTheUniformStageAndEqualARunFromScratch) {
     test::QuietControl control;
     const auto first = test::scratch("series_IV_branch_a"),
@@ -254,19 +276,7 @@ TEST(SeriesIVIncrement, BranchesShareTheUniformStageAndEqualARunFromScratch) {
     EXPECT_TRUE(branched.summary["series_iv_prefix_reused"].get<bool>());
 
     // The same condition from scratch: a cache with the assembly but no stored prefixes.
-    const auto fresh_cache =
-        std::filesystem::path(DEMLAB_TEST_CACHE) / ("no-prefix-" + std::to_string(::getpid()));
-    std::filesystem::remove_all(fresh_cache);
-    std::filesystem::create_directories(fresh_cache);
-    for (const auto& e : std::filesystem::directory_iterator(
-             std::filesystem::path(DEMLAB_TEST_CACHE) / "assemblies")) {
-        const std::string name = e.path().filename().string();
-        std::error_code
-            ec;  // files of parallel tests come and go: only the finished assemblies matter
-        if (e.is_regular_file() && !name.starts_with("prefix-") &&
-            name.find(".tmp") == std::string::npos)
-            std::filesystem::copy_file(e.path(), fresh_cache / name, ec);
-    }
+    const auto fresh_cache = cache_without_prefixes("no-prefix");
     run::Options o;
     o.payload = test::scratch("series_IV_branch_scratch");
     o.assembly_cache = fresh_cache;
@@ -285,4 +295,61 @@ TEST(SeriesIVIncrement, BranchesShareTheUniformStageAndEqualARunFromScratch) {
     EXPECT_GT(compared, 30);
     EXPECT_EQ(branched.summary["dsigma21"], scratch.summary["dsigma21"]);
     std::filesystem::remove_all(fresh_cache);
+}
+
+// A kill while the uniform stage is being stored (the fault hook kills the run half-way through
+// copying its partial into the cache) leaves no prefix for a later condition to take up: the next
+// condition runs the stage itself and stores it whole, and the one after branches from that.
+// Before, the prefix's checkpoint was written first and the partial copied in place after it, so
+// the next condition took up the torn copy ("checkpoint not used, starting again").
+TEST(SeriesIVIncrement, AKillWhileStoringThePrefixLeavesNoTornPrefix) {
+    const auto cache = cache_without_prefixes("prefix-kill");
+    auto run_in_cache = [&](int condition, const std::string& name, run::Control& control) {
+        run::Options o;
+        o.payload = test::scratch(name);
+        o.assembly_cache = cache;
+        return std::pair(run::execute(increment_spec(condition, 1), o, control), o.payload);
+    };
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        ::setenv("DEMLAB_FAULT_KILL_IN_COPY", "prefix-", 1);
+        test::QuietControl doomed;
+        try {
+            run_in_cache(4, "series_IV_store_killed", doomed);
+        } catch (...) {
+            ::_exit(2);
+        }
+        ::_exit(0);
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        << "the run was not killed while storing its prefix (exit status " << WEXITSTATUS(status)
+        << ")";
+
+    struct Notices : test::QuietControl {
+        void on_notice(const std::string& m) override { notices += m + "\n"; }
+        std::string notices;
+    } after_kill, branching;
+    const auto [first, first_payload] = run_in_cache(5, "series_IV_after_store_kill", after_kill);
+    EXPECT_EQ(after_kill.notices.find("checkpoint not used"), std::string::npos)
+        << after_kill.notices;
+    EXPECT_FALSE(first.summary["series_iv_prefix_reused"].get<bool>());
+    const auto [branch, branch_payload] =
+        run_in_cache(5, "series_IV_branch_after_store_kill", branching);
+    EXPECT_EQ(branching.notices.find("checkpoint not used"), std::string::npos)
+        << branching.notices;
+    EXPECT_TRUE(branch.summary["series_iv_prefix_reused"].get<bool>());
+
+    auto a = store::PayloadReader::open(first_payload),
+         b = store::PayloadReader::open(branch_payload);
+    int compared = 0;
+    for (const auto& d : a.list()) {
+        if (!d.path.starts_with("/timeseries/") && !d.path.starts_with("/profiles/")) continue;
+        EXPECT_EQ(a.read(d.path).data, b.read(d.path).data) << d.path;
+        ++compared;
+    }
+    EXPECT_GT(compared, 30);
+    std::filesystem::remove_all(cache);
 }
