@@ -1,40 +1,19 @@
 // Time to draw a 10,020-disk snapshot in the dashboard, in headless Chromium.
 // Usage: node bench/dashboard/draw_snapshot.mjs build/server/demlabd [repeats]
-// Makes the snapshot quickly: a 10,020-disk assembly given inline (xyr, disks on a grid, no
-// compaction by the spec; the runner brings it to p0) sheared by 1e-6 with snapshots at 0 and
-// 1e-6, run by a real demlabd on a free port. Then opens the job page and reports (a) the
+// Makes the snapshot quickly (snapshot_job.mjs: a 10,020-disk grid given inline, sheared by
+// 1e-6, run by a real demlabd on a free port). Then opens the job page and reports (a) the
 // particle view's own draw time (all disks, 64 colour bins), (b) choosing the other snapshot ->
 // drawn (x, y, r and the colouring fetched from the slice endpoint, 4 x 10,020 values, + draw),
 // (c) choosing a colouring -> drawn (10,020 values fetched + draw).
 import { startDaemon, launchChromium } from '../../tests/dashboard/daemon.mjs';
+import { runSnapshotJob } from './snapshot_job.mjs';
 
 const [demlabd, repeatsArg] = process.argv.slice(2);
 const repeats = Number(repeatsArg || 5);
-const cols = 60, rows = 167, pitch = 1.45;  // 60 × 167 = 10,020 disks
-let seed = 12345;
-const rand = () => ((seed = (seed * 1103515245 + 12345) % 2147483648) / 2147483648);
-const lines = [`box ${cols * pitch} ${rows * pitch}`, `particles ${cols * rows}`];
-for (let j = 0; j < rows; ++j) {
-    for (let i = 0; i < cols; ++i) lines.push(`${(i + 0.5) * pitch} ${(j + 0.5) * pitch} ${(0.45 + 0.95 * rand()) / 2}`);
-}
-const spec = {
-    schema_version: 1, series: 'II', seed: 1, label: 'bench: 10,020-disk snapshot for the dashboard',
-    assembly: { import: { format: 'xyr', content: lines.join('\n') + '\n' } },
-    loading: { gamma_max: 1e-6 }, outputs: { snapshots: [0, 1e-6], profile_interval: 1e-6, timeseries_interval: 1e-6, slices: 16 },
-};
-
 const daemon = await startDaemon(demlabd, ['--workers', '1']);
 const browser = await launchChromium();
 try {
-    const res = await fetch(`${daemon.base}/v1/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(spec) });
-    const job = await res.json();
-    if (res.status !== 202) throw new Error(JSON.stringify(job));
-    for (;;) {
-        const j = await (await fetch(`${daemon.base}/v1/jobs/${job.id}`)).json();
-        if (j.state === 'succeeded') break;
-        if (['failed', 'cancelled'].includes(j.state)) throw new Error(JSON.stringify(j.error));
-        await new Promise((r) => setTimeout(r, 200));
-    }
+    const job = { id: await runSnapshotJob(daemon, 'bench: 10,020-disk snapshot for the dashboard') };
     const page = await browser.ctx.newPage();
     const tNav = Date.now();
     await page.goto(`${daemon.base}/#/job/${job.id}`);

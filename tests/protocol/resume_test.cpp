@@ -13,6 +13,7 @@
 #include "spec/experiment_spec.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
+#include "support/forked_child.hpp"
 #include "support/run_support.hpp"
 
 using namespace demlab;
@@ -63,21 +64,12 @@ TEST(Resume, KillInsideACheckpointFlushResumesFromThePreviousCheckpoint) {
     for (const char* point : {"2", "2:early"}) {
         SCOPED_TRACE(point);
         const auto b = test::scratch(std::string("flush_kill_b") + (point[1] ? "_early" : ""));
-        const pid_t pid = ::fork();
-        ASSERT_GE(pid, 0);
-        if (pid == 0) {
+        const int status = test::wait_status_of_child([&] {
             ::setenv("DEMLAB_FAULT_KILL_IN_FLUSH", point, 1);  // the second checkpoint's flush
             test::QuietControl doomed;
-            try {
-                test::run_spec(canonical, b, doomed);
-            } catch (...) {
-                ::_exit(2);
-            }
-            ::_exit(0);
-        }
-        int status = 0;
-        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-        ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+            test::run_spec(canonical, b, doomed);
+        });
+        ASSERT_TRUE(test::killed_by_sigkill(status))
             << "the run was not killed inside a flush (exit status " << WEXITSTATUS(status) << ")";
         ASSERT_TRUE(std::filesystem::exists(b.string() + ".ckpt"));
 
@@ -193,25 +185,16 @@ TEST(Resume, AKillDuringAssemblyGenerationResumesItsGeneration) {
     ASSERT_GT(calls, 20);
 
     const Generated killed = fresh_generation("gen_killed");
-    const pid_t pid = ::fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) {
+    const int status = test::wait_status_of_child([&] {
         int mine = 0;
-        try {
-            run::prepare_assembly(
-                killed.spec, killed.cache, 1,
-                [&](const std::string&, std::int64_t) {
-                    if (++mine == calls / 2) ::raise(SIGKILL);
-                },
-                0, kEvery1000Steps);
-        } catch (...) {
-            ::_exit(2);
-        }
-        ::_exit(0);
-    }
-    int status = 0;
-    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        run::prepare_assembly(
+            killed.spec, killed.cache, 1,
+            [&](const std::string&, std::int64_t) {
+                if (++mine == calls / 2) ::raise(SIGKILL);
+            },
+            0, kEvery1000Steps);
+    });
+    ASSERT_TRUE(test::killed_by_sigkill(status))
         << "the generation was not killed (exit status " << WEXITSTATUS(status) << ")";
     const auto ckpt = run::generation_checkpoint_path(killed.cache, reference.id);
     ASSERT_TRUE(std::filesystem::exists(ckpt));

@@ -15,6 +15,7 @@
 #include "measure/bin_average.hpp"
 #include "protocol/loading.hpp"
 #include "store/payload_reader.hpp"
+#include "support/forked_child.hpp"
 #include "support/run_support.hpp"
 
 using namespace demlab;
@@ -310,21 +311,12 @@ TEST(SeriesIVIncrement, AKillWhileStoringThePrefixLeavesNoTornPrefix) {
         o.assembly_cache = cache;
         return std::pair(run::execute(increment_spec(condition, 1), o, control), o.payload);
     };
-    const pid_t pid = ::fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) {
+    const int status = test::wait_status_of_child([&] {
         ::setenv("DEMLAB_FAULT_KILL_IN_COPY", "prefix-", 1);
         test::QuietControl doomed;
-        try {
-            run_in_cache(4, "series_IV_store_killed", doomed);
-        } catch (...) {
-            ::_exit(2);
-        }
-        ::_exit(0);
-    }
-    int status = 0;
-    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        run_in_cache(4, "series_IV_store_killed", doomed);
+    });
+    ASSERT_TRUE(test::killed_by_sigkill(status))
         << "the run was not killed while storing its prefix (exit status " << WEXITSTATUS(status)
         << ")";
 

@@ -1,7 +1,7 @@
 // Draw, paint and zoom frame times of the particle view at 10,020 disks, in headless Chromium.
-// Usage: node tests/dashboard/frame_times.mjs DEMLABD [--bundle APP.js] [--frames N]
-// Makes the snapshot as bench/dashboard/draw_snapshot.mjs does (a 60 × 167 grid of disks given
-// inline, sheared by 1e-6, snapshots at 0 and 1e-6), opens its job page and measures:
+// Usage: node bench/dashboard/frame_times.mjs DEMLABD [--bundle APP.js] [--frames N]
+// Makes the snapshot of snapshot_job.mjs (as draw_snapshot.mjs does), opens its job page and
+// measures:
 //   draw  — the view's own rasterisation of every disk (median of 7 fits, data-draw-ms);
 //   paint — choosing a colouring until its pixels are on screen (fetch + draw + the next frame);
 //   zoom  — N wheel events, one per animation frame, over the view: the intervals between
@@ -9,38 +9,21 @@
 // --bundle serves another app.js for /assets/app.js (e.g. the bundle built from the sources
 // before a change), so that before and after run against the same daemon and payload.
 import { readFileSync } from 'node:fs';
-import { startDaemon, launchChromium } from './daemon.mjs';
+import { startDaemon, launchChromium } from '../../tests/dashboard/daemon.mjs';
+import { runSnapshotJob } from './snapshot_job.mjs';
 
 const args = process.argv.slice(2);
 const demlabd = args[0];
 const opt = (k, d) => { const i = args.indexOf(k); return i > 0 ? args[i + 1] : d; };
 const bundle = opt('--bundle', null), frames = Number(opt('--frames', 60));
-const cols = 60, rows = 167, pitch = 1.45;  // 60 × 167 = 10,020 disks
-let seed = 12345;
-const rand = () => ((seed = (seed * 1103515245 + 12345) % 2147483648) / 2147483648);
-const lines = [`box ${cols * pitch} ${rows * pitch}`, `particles ${cols * rows}`];
-for (let j = 0; j < rows; ++j) for (let i = 0; i < cols; ++i) lines.push(`${(i + 0.5) * pitch} ${(j + 0.5) * pitch} ${(0.45 + 0.95 * rand()) / 2}`);
-const spec = {
-    schema_version: 1, series: 'II', seed: 1, label: 'frame times: 10,020-disk snapshot',
-    assembly: { import: { format: 'xyr', content: lines.join('\n') + '\n' } },
-    loading: { gamma_max: 1e-6 }, outputs: { snapshots: [0, 1e-6], profile_interval: 1e-6, timeseries_interval: 1e-6, slices: 16 },
-};
 const med = (a) => a.slice().sort((x, y) => x - y)[Math.floor(a.length / 2)];
 const pct = (a, p) => a.slice().sort((x, y) => x - y)[Math.min(a.length - 1, Math.floor(p * a.length))];
 
 const daemon = await startDaemon(demlabd, ['--workers', '1']);
 const browser = await launchChromium();
 try {
-    const res = await fetch(`${daemon.base}/v1/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(spec) });
-    const job = await res.json();
-    if (res.status !== 202) throw new Error(JSON.stringify(job));
     const tRun = Date.now();
-    for (;;) {
-        const j = await (await fetch(`${daemon.base}/v1/jobs/${job.id}`)).json();
-        if (j.state === 'succeeded') break;
-        if (['failed', 'cancelled'].includes(j.state)) throw new Error(JSON.stringify(j.error));
-        await new Promise((r) => setTimeout(r, 250));
-    }
+    const job = { id: await runSnapshotJob(daemon, 'frame times: 10,020-disk snapshot') };
     console.log(`10,020-disk job ${job.id} ran in ${((Date.now() - tRun) / 1000).toFixed(1)} s`);
     const page = await browser.ctx.newPage();
     await page.setViewportSize({ width: 1280, height: 800 });
