@@ -49,4 +49,48 @@ struct MicrobandMeasures {
 MicrobandMeasures microband_measures(const std::vector<ShearCell>& cells, double l1, double l2,
                                      double offset, const MicrobandOptions& options = {});
 
+// Orientation and thickness normal to the bands (issue 25): the same sampled field f, its 2D
+// autocorrelation C(Δ) = ⟨f(x) f(x + Δ)⟩ / ⟨f²⟩ on the grid's lags with |Δ| ≤ window (direct sums,
+// periodic through the sheared cell: lag (di, dj) is di l1/n1 e1 + dj (offset, l2)/n2), and the
+// central peak's region above half height, read along 180 rays (C bilinear between lags; r(ψ) the
+// first crossing of ½, or the window when there is none). The band direction θ is the major axis
+// of that region's second moments, M = Σ_ψ r(ψ)⁴/4 û û Δψ; the full widths at half maximum are
+// 2 r along θ and along its normal. For bands of thickness t, area share φ and normal period λ,
+// C(δ) = 1 − |δ| / (t (1 − φ)) for normal lags |δ| ≤ min(t, λ − t) (the overlap t − |δ| of a band
+// with its shift, over λ, less φ², over the variance φ (1 − φ)), so the normal FWHM is t (1 − φ)
+// and thickness_normal = FWHM / (1 − φ), φ the area share above options.threshold. The null: the
+// same cells with their ratios permuted (seeded Fisher–Yates on mt19937_64, so deterministic
+// everywhere), measured by the same procedure and averaged over options.permutations: what cell
+// size and shape alone give.
+
+struct MicrobandAxesOptions {
+    double grid = 0.25;      ///< D50, grid spacing of the sampled field
+    double window = 5.0;     ///< D50, largest lag |Δ| (clamped to half the smaller cell side)
+    double threshold = 2.0;  ///< |ratio| above which a cell counts toward the area share φ
+    int permutations = 4;    ///< null fields averaged (0: no null)
+    unsigned long long seed = 1;
+};
+
+struct MicrobandAxes {
+    double theta = 0.0;             ///< degrees in (−90, 90]: band direction to x1, anticlockwise
+    double fwhm_normal = 0.0;       ///< D50, C's full width at half maximum normal to the bands
+    double fwhm_along = 0.0;        ///< D50, the same along the bands (2 window when truncated)
+    bool along_truncated = false;   ///< C stays above ½ along θ out to the window
+    double area_share = 0.0;        ///< φ
+    double thickness_normal = 0.0;  ///< D50, fwhm_normal / (1 − φ)
+    double anisotropy = 0.0;        ///< fwhm_along / fwhm_normal
+    /// The null (ratios permuted among the cells), mean and standard deviation over permutations.
+    double null_thickness_normal = 0.0, null_thickness_normal_sd = 0.0;
+    double null_anisotropy = 0.0, null_anisotropy_sd = 0.0;
+    double null_fwhm_along = 0.0;
+    double window = 0.0;  ///< D50, the window used
+};
+
+/// All fields NaN (null ones too) when the sampled field is uniform. Throws std::invalid_argument
+/// naming the field for non-positive l1, l2, options.grid or options.window, a non-finite offset
+/// or options.threshold, negative options.permutations, no cells, or a cell with non-positive area
+/// or a non-finite centroid or ratio.
+MicrobandAxes microband_axes(const std::vector<ShearCell>& cells, double l1, double l2,
+                             double offset, const MicrobandAxesOptions& options = {});
+
 }  // namespace demlab::analysis

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "analysis/student_t.hpp"
+#include "reproduce/measure_parts.hpp"
 
 namespace demlab::reproduce {
 
@@ -215,6 +216,22 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             range.samples_text = "the largest shape's γ' = 0 slices (set by the cell height)";
         }
         out.push_back(range);
+        char what[128];
+        std::snprintf(
+            what, sizeof what,
+            "shapes with slices at %.1f ≤ |γ'D50/γ| < %.1f and at γ' ≈ 0, G' over 0–%.2g %%",
+            k_zero_first_gradient, k_moderate_first_gradient, 100 * s.small_strain_limit);
+        Claim first = from_estimate(
+            "G' at 0.1 ≤ |γ'D50/γ| < 0.4 over G' at γ' ≈ 0, less 1, same shape, Series III",
+            "§5.3.1",
+            "γ' had no discernible effect on the initial stiffness (read: within ±2 %, half the "
+            "γ'' effect it did discern)",
+            -0.02, 0.02, ss.first_gradient_effect,
+            std::to_string(ss.first_gradient_shapes) + " " + what);
+        // "No discernible effect" is not "none": what the paper did discern at small strain is
+        // B2 γ''/γ at n = 8, 50–80 × 0.14 / 183 = 4–6 % of G0; half of that it would have seen.
+        first.note = ss.why_not_first_gradient;
+        out.push_back(first);
     }
     const auto& t = m.series_iv.rows;
     const std::size_t first_table2_row = out.size();
@@ -324,6 +341,28 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             steep.note = buf;
         }
         out.push_back(steep);
+        const auto& iii = m.series_iii;
+        char shape[160];
+        std::snprintf(shape, sizeof shape,
+                      "n = %d, %d bins of |γ'D50/γ| (0.1 wide to 0.5, then 0.5–0.7–1–1.5), each "
+                      "read as far as all its slices reach",
+                      iii.loop_n, iii.loop_bins);
+        Claim low = from_estimate(
+            "lowest σ21/p0 level whose contour closes into a loop in the γ–|γ'| plane, Series III",
+            "§5.2, Fig. Gammap_3", "looped contours for about 0.55–0.62", 0.55, 0.55,
+            iii.loop_level_low, shape);
+        Claim high = from_estimate(
+            "highest σ21/p0 level whose contour closes into a loop in the γ–|γ'| plane, Series "
+            "III",
+            "§5.2, Fig. Gammap_3", "looped contours for about 0.55–0.62", 0.62, 0.62,
+            iii.loop_level_high, shape);
+        // Half the width of the paper's range of looped levels.
+        low.relevant = high.relevant = 0.035;
+        low.note = high.note =
+            iii.why_not_loops.empty()
+                ? "above the steepest path's peak and every path's end; below the highest peak"
+                : iii.why_not_loops;
+        out.push_back(low), out.push_back(high);
     }
     {
         Claim h = make_claim("dσ21/d(γ''D50²/γ) at fixed γ, Series III with γ' ≈ 0 (p0)",
@@ -357,6 +396,15 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
                           "§4.1, Fig. micro_bands", "1.5–2.5 D50", 1.5, 2.5, i.microband_thickness,
                           std::to_string(i.microband_thickness.n) + " void-cell snapshots of " +
                               std::to_string(i.runs) + " Series I runs");
+        Claim normal =
+            from_estimate("microband thickness normal to the bands, Series I void cells (D50)",
+                          "§4.1, Fig. micro_bands", "1.5–2.5 D50", 1.5, 2.5,
+                          i.microband_thickness_normal, per_snapshot);
+        char null_text[200];
+        std::snprintf(null_text, sizeof null_text,
+                      "2D autocorrelation's half-height width normal to its long axis (θ = %.2g° "
+                      "to x1); with the shear ratios permuted among the cells (no bands) %.3g",
+                      i.microband_theta.mean, i.microband_null_thickness_normal.mean);
         Claim fr = from_estimate("area fraction of void cells shearing > 2× the mean, Series I",
                                  "§4.1, Fig. micro_bands", "shown, not stated", -inf, inf,
                                  i.fraction_above_2, per_snapshot);
@@ -370,7 +418,8 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             "§4.1", "not the paper's statistic", -inf, inf, i.band_thickness,
             std::to_string(i.band_thickness.n) + " of " + std::to_string(i.runs) +
                 " Series I runs");
-        sp.note = th.note = fr.note = i.why_not_microbands;
+        sp.note = th.note = fr.note = normal.note = i.why_not_microbands;
+        if (normal.note.empty()) normal.note = null_text;
         band.note = incremental.note = i.why_not_band;
         if (band.note.empty())
             band.note =
@@ -392,7 +441,21 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
                       "bands found in windows of %.3g of γ̄, started every %.3g (the resolution)",
                       s.band_window, s.band_step);
         first.note = since.note = i.why_not_band.empty() ? window : i.why_not_band;
-        for (Claim* c : {&sp, &th, &fr, &band, &incremental, &first, &since})
+        char mean_over[96];
+        std::snprintf(mean_over, sizeof mean_over, "; σ21 at each end the mean over ±%.2g of γ̄",
+                      k_stress_window);
+        Claim drop = from_estimate(
+            "change of σ21/p0 over γ̄ = 2.0–2.5 %, Series I (band C becoming persistent)",
+            "§6.2.1, Fig. compare_con_uncon", "−0.053 p0", -0.053, -0.053,
+            i.softening_paper_interval, runs_i + mean_over);
+        Claim drop_own = from_estimate(
+            "change of σ21/p0 over the 0.5 % after this run's band became persistent, Series I",
+            "§6.2.1", "−0.053 p0 (over band C's 2.0–2.5 %)", -0.053, -0.053,
+            i.softening_after_persistent, runs_i + mean_over);
+        drop.note = "the paper's interval; our bands become persistent later (row above)";
+        drop_own.note = "the same event at the strain where it happens in our runs";
+        for (Claim* c :
+             {&sp, &th, &normal, &fr, &band, &incremental, &first, &since, &drop, &drop_own})
             out.push_back(std::move(*c));
     }
     {
@@ -478,6 +541,30 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             }
             out.push_back(d);
         }
+    }
+    {
+        // §6.2.2's 1D band model driven by this campaign's moduli (measure_band_model.cpp).
+        const BandModel& b = m.band_model;
+        char inputs[256];
+        std::snprintf(inputs, sizeof inputs,
+                      "G^ep,+ %.3g p0 (Series II at γ = 1.6 %%), G^ep,− %.3g p0, B2^ep,± %.3g / "
+                      "%.3g D50² p0, B1 %.3g (dγ = 0), %.3g / %.3g (±0.4) D50 p0",
+                      b.G_plus, b.G_minus, b.B2_plus, b.B2_minus, b.B1_zero, b.B1_plus, b.B1_minus);
+        Claim core = from_estimate(
+            "k² = G^ep,+/B2^ep,− at γ = 1.6 % (1/D50²): > 0 lets a loading band core form without "
+            "softening",
+            "§6.2.2", "no band while G^ep,+ > 0: k² < 0 (its 3 p0 / −16 D50² p0 = −0.19)", -inf,
+            0.0, b.core_k2, "the packing's own moduli");
+        Claim weak = from_estimate(
+            "1D band model with our moduli and a weak zone G^ep,+ = −1 p0 over 3 D50: peak/mean "
+            "dγ",
+            "§6.2.2, Fig. profiles_vs_theory a", "a band forms (peak/mean dγ ≥ 2)", 2.0, inf,
+            b.weak_zone_peak_to_mean, "the model solved with the packing's own moduli");
+        const std::string pooled = std::string("pooled moduli: ") + inputs;
+        core.note =
+            b.why_not.empty() ? "harmonic core dγ ∝ cos(kx2) where > 0; " + pooled : b.why_not;
+        weak.note = b.why_not.empty() ? "from the uniform start; " + pooled : b.why_not;
+        out.push_back(core), out.push_back(weak);
     }
     return out;
 }

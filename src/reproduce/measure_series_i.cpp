@@ -7,13 +7,19 @@
 #include "reproduce/band_data.hpp"
 #include "reproduce/measure_parts.hpp"
 #include "reproduce/void_data.hpp"
+#include "store/payload_reader.hpp"
 
 namespace demlab::reproduce {
 namespace {
 
 struct Samples {
     std::vector<double> spacing, thickness, f2, f3, band, since, band_cumulative, first_band;
+    std::vector<double> softening_paper, softening_persistent;
+    std::vector<double> thickness_normal, null_thickness_normal, theta;
 };
+
+// §6.2.1: band C's interval and its length (the stress change while the band takes over).
+constexpr double k_softening_from = 0.020, k_softening_length = 0.005;
 
 // §4.1: band C "has a thickness of about 20 D50" in the profile of γ relative to the undeformed
 // assembly at γ̄ = 2.5 % (Fig. displacements_250b).
@@ -28,7 +34,18 @@ void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samp
         out.thickness.push_back(m.thickness);
         out.f2.push_back(m.area_fraction_above[0]);
         out.f3.push_back(m.area_fraction_above[1]);
+        const auto axes = analysis::microband_axes(snap.cells, snap.l1, snap.l2, snap.offset);
+        out.thickness_normal.push_back(axes.thickness_normal);
+        out.null_thickness_normal.push_back(axes.null_thickness_normal);
+        out.theta.push_back(axes.theta);
     }
+    const auto payload = store::PayloadReader::open(path);
+    const auto gamma = payload.read("/timeseries/gamma").data;
+    const auto sigma21 = payload.read("/timeseries/sigma21").data;
+    const auto change = [&](double from) {
+        return stress_change(gamma, sigma21, from, k_softening_length);
+    };
+    out.softening_paper.push_back(change(k_softening_from));
     const analysis::StrainProfiles p = read_strain_profiles(path);
     if (p.gamma.size() < 2 || p.mean_gamma.back() - p.mean_gamma.front() < s.band_window) return;
     analysis::BandOptions o;
@@ -47,6 +64,7 @@ void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samp
     if (best) {
         out.band.push_back(best->thicknesses.back());
         out.since.push_back(best->persistent_since);
+        out.softening_persistent.push_back(change(best->persistent_since));
         if (p.mean_gamma.back() >= k_band_profile_strain)
             out.band_cumulative.push_back(analysis::cumulative_band(p, k_band_profile_strain,
                                                                     best->positions.back(),
@@ -56,6 +74,20 @@ void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samp
 }
 
 }  // namespace
+
+double stress_change(const std::vector<double>& gamma, const std::vector<double>& sigma21,
+                     double from, double length) {
+    // σ21 at one strain: the mean over the outputs within ±k_stress_window (NaN beyond the run).
+    const auto near = [&](double at) {
+        if (gamma.empty() || at + k_stress_window > gamma.back()) return double(NAN);
+        double sum = 0.0;
+        int count = 0;
+        for (std::size_t k = 0; k < gamma.size() && k < sigma21.size(); ++k)
+            if (std::abs(gamma[k] - at) <= k_stress_window) sum += sigma21[k], ++count;
+        return count > 0 ? sum / count : double(NAN);
+    };
+    return near(from + length) - near(from);
+}
 
 SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const ScaleSettings& s) {
     SeriesI out;
@@ -71,12 +103,17 @@ SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const S
     }
     out.microband_spacing = estimate_of(x.spacing);
     out.microband_thickness = estimate_of(x.thickness);
+    out.microband_thickness_normal = estimate_of(x.thickness_normal);
+    out.microband_null_thickness_normal = estimate_of(x.null_thickness_normal);
+    out.microband_theta = estimate_of(x.theta);
     out.fraction_above_2 = estimate_of(x.f2);
     out.fraction_above_3 = estimate_of(x.f3);
     out.band_thickness = estimate_of(x.band);
     out.band_thickness_cumulative = estimate_of(x.band_cumulative);
     out.persistent_since = estimate_of(x.since);
     out.first_band_at = estimate_of(x.first_band);
+    out.softening_paper_interval = estimate_of(x.softening_paper);
+    out.softening_after_persistent = estimate_of(x.softening_persistent);
     if (runs.empty()) {
         out.why_not_microbands = out.why_not_band = "no Series I run at this scale";
         return out;

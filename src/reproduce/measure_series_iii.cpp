@@ -3,6 +3,7 @@
 // slope of σ21 at a common strain against γ''/γ over the shapes (Series II as γ''/γ = 0).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "reproduce/measure_parts.hpp"
@@ -31,6 +32,47 @@ double value_at(const analysis::AveragedCurve& c, double gamma, double& se) {
         }
     return NAN;
 }
+
+// Fig. Gammap_3's looped contours (SeriesIII::loop_level_*) from the folded curves of one shape.
+void measure_loops(const std::vector<analysis::FoldedCurve>& curves, double gamma_max,
+                   SeriesIII& out) {
+    // Finer |γ'D50/γ| bins than the report's three: the paper's figure draws a radial line for
+    // each ratio. At n = 8 on 96 slices and six phases every bin holds slices of 1–3 phases.
+    const std::vector<double> edges_p = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5};
+    const std::vector<double> edges_pp = {-1e9, 1e9};
+    std::vector<double> grid;
+    for (int i = 0; i <= 100; ++i) grid.push_back(gamma_max * i / 100.0);
+    const auto bins = analysis::average_curves(curves, edges_pp, edges_p, grid, curves.size());
+    double high = -INFINITY, low = -INFINITY, steepest_peak = NAN;
+    for (const auto& b : bins) {  // in order of increasing |γ'D50/γ|
+        // Read each path only as far as all of its samples reach, so the end is a mean, too.
+        std::size_t reach = 0;
+        while (reach < b.gamma.size() && b.count[reach] == b.samples) ++reach;
+        if (reach < 5) continue;  // a path that barely strains draws no contour
+        double peak = -INFINITY;
+        for (std::size_t k = 0; k < reach; ++k) peak = std::max(peak, b.mean[k]);
+        high = std::max(high, peak);
+        low = std::max(low, b.mean[reach - 1]);
+        steepest_peak = peak;
+        ++out.loop_bins;
+    }
+    if (out.loop_bins < 2) {
+        out.why_not_loops = "fewer than two |γ'D50/γ| bins reach five grid strains";
+        return;
+    }
+    low = std::max(low, steepest_peak);
+    if (!(low < high)) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      "no level closes inside the explored plane: the paths end (or the steepest "
+                      "peaks) at σ21/p0 = %.3f, above the highest peak %.3f",
+                      low, high);
+        out.why_not_loops = buf;
+        return;
+    }
+    out.loop_level_low = estimate_of({low});
+    out.loop_level_high = estimate_of({high});
+}
 }  // namespace
 
 SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesII& reference,
@@ -39,12 +81,14 @@ SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesI
     out.runs = static_cast<int>(runs.size());
     std::vector<analysis::FoldedCurve> curves;
     std::map<int, std::vector<double>> ratio_by_n;
+    std::vector<int> curve_n;
     for (const auto& r : runs)
         for (const auto& sl : r.slices) {
             try {
                 curves.push_back(
                     analysis::fold_curve(sl.gamma, sl.gamma_p, sl.gamma_pp, sl.sigma21));
-                ratio_by_n[r.spec["loading"]["n"].get<int>()].push_back(curves.back().ratio_pp);
+                curve_n.push_back(r.spec["loading"]["n"].get<int>());
+                ratio_by_n[curve_n.back()].push_back(curves.back().ratio_pp);
             } catch (const analysis::FitError&) {
                 ++out.skipped;
             }
@@ -102,6 +146,11 @@ SeriesIII measure_series_iii(const std::vector<PayloadData>& runs, const SeriesI
         }
         out.steep_gradient_excess = estimate_of(excess);
     }
+    out.loop_n = ratio_by_n.rbegin()->first;
+    std::vector<analysis::FoldedCurve> largest;
+    for (std::size_t i = 0; i < curves.size(); ++i)
+        if (curve_n[i] == out.loop_n) largest.push_back(curves[i]);
+    measure_loops(largest, s.gamma_max_iii, out);
     try {
         out.hardening = analysis::fit_line(x, y);
     } catch (const analysis::FitError& e) {

@@ -21,7 +21,9 @@ struct ZeroGradientCurve {
     analysis::FoldedCurve curve;
 };
 
-void add_curves(const PayloadData& run, int n, std::vector<ZeroGradientCurve>& out) {
+// The slices of a run whose |γ'D50/γ| lies in [ratio_lo, ratio_hi).
+void add_curves(const PayloadData& run, int n, std::vector<ZeroGradientCurve>& out,
+                double ratio_lo = 0.0, double ratio_hi = k_zero_first_gradient) {
     for (const auto& sl : run.slices) {
         analysis::FoldedCurve c;
         try {
@@ -29,7 +31,8 @@ void add_curves(const PayloadData& run, int n, std::vector<ZeroGradientCurve>& o
         } catch (const analysis::FitError&) {
             continue;  // a slice at sin θ = 0 never strains
         }
-        if (c.ratio_p < k_zero_first_gradient && !c.gamma.empty()) out.push_back({n, std::move(c)});
+        if (ratio_lo <= c.ratio_p && c.ratio_p < ratio_hi && !c.gamma.empty())
+            out.push_back({n, std::move(c)});
     }
 }
 
@@ -125,6 +128,27 @@ SmallStrain measure_small_strain(const std::vector<PayloadData>& series_ii,
             out.why_not = e.what();
         }
     }
+    // §5.3.1: "At the start of loading, the first strain gradient had no discernible effect
+    // upon the material stiffness." Within one shape γ''/γ is fixed, so G' of its slices at
+    // 0.1 <= |γ'D50/γ| < 0.4 against G' of its γ' ≈ 0 slices isolates γ'.
+    std::vector<ZeroGradientCurve> steeper;
+    for (const auto& r : series_iii)
+        add_curves(r, r.spec["loading"]["n"].get<int>(), steeper, k_zero_first_gradient,
+                   k_moderate_first_gradient);
+    const auto flat = samples_by_shape(curves, s.small_strain_limit);
+    std::vector<double> change;
+    for (const auto& [n, samples] : samples_by_shape(steeper, s.small_strain_limit)) {
+        const auto f = flat.find(n);
+        if (n == 0 || f == flat.end()) continue;
+        const double g_flat = estimate_of(f->second.G).mean;
+        change.push_back(estimate_of(samples.G).mean / g_flat - 1.0);
+        ++out.first_gradient_shapes;
+    }
+    out.first_gradient_effect = estimate_of(change);
+    if (change.empty())
+        out.why_not_first_gradient =
+            "no shape has slices with 0.1 <= |γ'D50/γ| < 0.4 that reach "
+            "the small-strain window";
     // The paper gives no window for G0 and G' falls fast with it: the fit at every window.
     for (double f : kModulusWindowFactors) {
         WindowFit w;

@@ -57,6 +57,7 @@ void measure_runs(const RunSet& r, const ScaleSettings& s, Measurements& m) {
     m.series_iii = measure_series_iii(r.iii, m.series_ii, s);
     m.series_iii_local = measure_series_iii_local(r.iii, m.series_iii.edges_p);
     m.series_iv = measure_series_iv(r.iv);
+    m.band_model = measure_band_model(m.series_ii, m.series_iv, s);
 }
 }  // namespace
 

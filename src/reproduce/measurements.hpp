@@ -4,6 +4,7 @@
 // the fit G' ≈ G0 + B2 γ''/γ with the microband spacing; Series III's averaged curves per ratio
 // bin; Series IV's Table 2. Every value carries its standard error and sample count.
 
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -74,6 +75,12 @@ struct SmallStrain {
     std::optional<analysis::SmallStrainModuli> fit;
     std::optional<analysis::MicrobandSpacing> spacing;
     std::string why_not;  ///< why fit or spacing is missing
+    /// §5.3.1, γ' and the initial stiffness: per Series III shape, G' of its slices at
+    /// k_zero_first_gradient <= |γ'D50/γ| < k_moderate_first_gradient over G' of its γ' ≈ 0
+    /// slices, less 1; the mean over the shapes that have both.
+    Estimate first_gradient_effect;
+    int first_gradient_shapes = 0;
+    std::string why_not_first_gradient;
 };
 
 struct SeriesIII {
@@ -89,6 +96,16 @@ struct SeriesIII {
     Estimate steep_gradient_excess;
     double gamma_steep = 0.0;  ///< the γ of steep_gradient_excess
     double gamma_ref = 0.0;
+    /// §5.2, Fig. Gammap_3: the σ21/p0 levels whose contours close into loops in the γ–|γ'|
+    /// plane of the largest n. Along each proportional path (a bin of |γ'D50/γ|) σ21 rises to a
+    /// peak and softens; a level closes inside the explored plane when it lies below the highest
+    /// peak (loop_level_high) and above both the steepest bin's peak and every path's σ21 at
+    /// the end of its reach (loop_level_low). One value per measurement; the interval is over
+    /// packings.
+    Estimate loop_level_low, loop_level_high;
+    int loop_n = 0;     ///< the shape of the loops (the largest n)
+    int loop_bins = 0;  ///< |γ'D50/γ| bins with a curve
+    std::string why_not_loops;
     std::string why_not;
 };
 
@@ -146,15 +163,26 @@ struct SeriesIV {
 
 /// Series I (§4.1): microbands from the void cells at small strain (one sample per run and
 /// snapshot) and the persistent shear band from the strain profiles (one per run that has one).
+/// Half-width of the strain window whose mean σ21 stands for σ21 at one strain in Series I: the
+/// 10,020-disk curve jitters by ~0.005 p0 between outputs 1e-4 apart.
+inline constexpr double k_stress_window = 5e-4;
+
 struct SeriesI {
     int runs = 0;
     Estimate microband_spacing, microband_thickness;  ///< D50, along x2
-    Estimate fraction_above_2, fraction_above_3;      ///< area fractions of |L12/γ̇| > 2, > 3
-    Estimate band_thickness;                          ///< D50, the persistent band's last window
+    /// D50, normal to the bands (analysis::microband_axes), and the same statistic with the
+    /// cells' shear ratios permuted (no bands: what cell size alone gives); θ in degrees to x1.
+    Estimate microband_thickness_normal, microband_null_thickness_normal, microband_theta;
+    Estimate fraction_above_2, fraction_above_3;  ///< area fractions of |L12/γ̇| > 2, > 3
+    Estimate band_thickness;                      ///< D50, the persistent band's last window
     /// D50, the persistent band in the cumulative γ(x2)/γ̄ at γ̄ = 2.5 % (the paper's statistic)
     Estimate band_thickness_cumulative;
     Estimate persistent_since;  ///< γ̄ where it became persistent
     Estimate first_band_at;     ///< γ̄ at the start of the first window with any band
+    /// §6.2.1: over γ̄ = 2.0–2.5 %, as band C became persistent, "the shearing stress decreased
+    /// by −0.053 p0": σ21/p0 at 2.5 % less at 2.0 % (each the mean over ±k_stress_window), and
+    /// the same change over the 0.5 % after this run's own band became persistent.
+    Estimate softening_paper_interval, softening_after_persistent;
     std::string why_not_microbands, why_not_band;
 };
 
@@ -168,6 +196,22 @@ struct SeriesComparison {
 };
 inline constexpr double k_stresses_part = 0.01;  ///< p0
 
+/// §6.2.2's one-dimensional band model (analysis/gradient_model.hpp) with this campaign's moduli
+/// in place of the paper's: Series II's loading modulus at γ = 1.6 % (band B's strain), G^ep,−
+/// at the nearest γo, Table 2's B2^ep,± and B1 (dγ = 0 and the ±0.4 controls, coupled as
+/// analysis::paper_B1_coupled) averaged over the γo levels, an increment of 0.5 % on half the
+/// cell height.
+struct BandModel {
+    double G_plus = NAN, G_minus = NAN, B2_plus = NAN, B2_minus = NAN;
+    double B1_zero = NAN, B1_plus = NAN, B1_minus = NAN;
+    /// k² = G^ep,+/B2^ep,− (1/D50²): > 0 lets a loading band core be harmonic (a band without
+    /// any softening), < 0 does not (the paper's 3 / −16).
+    Estimate core_k2;
+    /// With a weak zone G^ep,+ = −1 p0 over 3 D50 at the band's centre, from the uniform start.
+    Estimate weak_zone_peak_to_mean;
+    std::string why_not;
+};
+
 struct Measurements {
     SeriesI series_i;
     SeriesComparison i_vs_ii;
@@ -176,6 +220,7 @@ struct Measurements {
     SeriesIII series_iii;
     SeriesIIILocal series_iii_local;
     SeriesIV series_iv;
+    BandModel band_model;
     std::string code_version;
     std::vector<std::string> failed_jobs;  ///< "name: error"
     /// With two or more packings: the same measurements from each packing's runs alone, in the

@@ -12,3 +12,7 @@ demlab_add_test(reproduce_loading_modulus SOURCES loading_modulus_test.cpp LIBS 
 # Series III's rotation and spin statistics leave rattlers out (synthetic snapshots, no runs).
 demlab_add_test(reproduce_rotations SOURCES rotations_test.cpp LIBS demlab_reproduce
                 LABELS reproduce_unit)
+# The looped contours, γ' and the initial stiffness, Series I's softening and the 1D band model
+# with a campaign's moduli, on synthetic data (no runs).
+demlab_add_test(reproduce_paper_rows SOURCES paper_rows_test.cpp LIBS demlab_reproduce
+                LABELS reproduce_unit)
