@@ -20,6 +20,9 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
                      "packings (seeds 1..N) instead of the scale's own (full: 6); every "
                      "interval in the report is over packings")
         ->check(CLI::Range(1, 1000));
+    c.app->add_option("--sizes", c.sizes,
+                      "the packings' size law: power_law (the default; a 10,020-disk cell 128.6 "
+                      "D50 high) or paper_cell_height (134 D50, the paper's)");
     c.app->add_option("--docs", c.docs,
                       "the Markdown report (default OUT/reproduction.md; figures go to its "
                       "figures/ folder)");
@@ -41,6 +44,7 @@ int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
             c.docs.empty() ? o.out_dir / "reproduction.md" : std::filesystem::path(c.docs);
         o.threads = c.threads;
         o.packings = c.packings;
+        o.sizes = c.sizes;
         o.python = c.python;
         o.plan_only = c.plan_only;
         o.reuse_payloads = c.reuse_payloads;

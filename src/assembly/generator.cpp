@@ -235,6 +235,7 @@ std::vector<std::byte> parameter_bytes(const GenerateParams& p) {
                      p.kt_over_kn, p.kn_over_p0, p.indentation, p.time_step_fraction, p.skin})
         w.put(v);
     w.put(static_cast<std::uint32_t>(p.relaxation));
+    w.put(static_cast<std::uint32_t>(p.sizes));
     w.put(p.seed);
     w.put(p.max_steps);
     return w.take();
@@ -305,8 +306,8 @@ Generation::Generation(const GenerateParams& p, const GenerateProgress& progress
     : p_(p),
       progress_(progress),
       checkpoint_(checkpoint),
-      diameters_(
-          sample_diameters(static_cast<std::size_t>(p.particles), p.d_min, p.d_max, p.seed)) {
+      diameters_(sample_diameters(static_cast<std::size_t>(p.particles), p.d_min, p.d_max, p.seed,
+                                  p.sizes)) {
     // Initial stiffness guess from the indentation target (kn/p0 ~ 0.82/indentation in 2D at
     // z ~ 4, see METHOD §0); refined after compaction because the overlaps scale as 1/kn.
     kn_target_ = p.kn_over_p0 > 0.0 ? p.kn_over_p0 : 0.82 / p.indentation;

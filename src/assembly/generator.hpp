@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "assembly/size_distribution.hpp"
 #include "dem/simulation.hpp"
 
 namespace demlab::assembly {
@@ -33,8 +34,9 @@ const char* relaxation_name(Relaxation r);
 
 struct GenerateParams {
     std::int64_t particles = 10020;
-    double d_min = 0.45;               ///< D50
-    double d_max = 1.40;               ///< D50
+    double d_min = 0.45;  ///< D50
+    double d_max = 1.40;  ///< D50
+    SizeLaw sizes = SizeLaw::power_law;
     double aspect = 2.5;               ///< l2 / l1
     double target_void_ratio = 0.172;  ///< reached within void_ratio_tolerance by tuning friction
     double void_ratio_tolerance = 0.005;

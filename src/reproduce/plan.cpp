@@ -15,11 +15,19 @@ using nlohmann::json;
 
 namespace {
 
+json generate(const ScaleSettings& s) {
+    json g = {{"particles", s.particles}};
+    // Named only when not the default, so that a campaign's specs (and their payloads) from
+    // before the choice keep their identity.
+    if (s.paper_cell_height_sizes) g["sizes"] = "paper_cell_height";
+    return g;
+}
+
 json base_experiment(const ScaleSettings& s, const char* series) {
     return {{"schema_version", 1},
             {"series", series},
             {"seed", s.seeds.front()},
-            {"assembly", {{"generate", {{"particles", s.particles}}}}},
+            {"assembly", {{"generate", generate(s)}}},
             {"loading", {{"rate", {{"inertial_number", s.inertial_number}}}}},
             {"outputs",
              {{"profile_interval", s.profile_interval},

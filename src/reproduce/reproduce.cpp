@@ -40,6 +40,7 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
     if (options.threads < 1) throw std::invalid_argument("--threads: must be at least 1");
     ScaleSettings settings = settings_for(options.scale);
     if (options.packings != 0) settings = with_packings(settings, options.packings);
+    settings = with_sizes(settings, options.sizes);
     const Plan plan = make_plan(settings);
     print_plan(plan, log);
     ReproduceResult result;

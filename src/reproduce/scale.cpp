@@ -69,6 +69,15 @@ ScaleSettings with_packings(ScaleSettings s, int packings) {
     return s;
 }
 
+ScaleSettings with_sizes(ScaleSettings s, const std::string& sizes) {
+    if (sizes != "power_law" && sizes != "paper_cell_height")
+        throw std::invalid_argument("--sizes: \"" + sizes +
+                                    "\" is not a sizes law (allowed: power_law, "
+                                    "paper_cell_height)");
+    s.paper_cell_height_sizes = sizes == "paper_cell_height";
+    return s;
+}
+
 ScaleSettings settings_for(Scale s) {
     ScaleSettings c;
     c.scale = s;
@@ -129,7 +138,12 @@ ScaleSettings settings_for(Scale s) {
     return c;
 }
 
-double nominal_l2(const ScaleSettings& s) { return std::sqrt(1.65 * s.particles); }
+double nominal_l2(const ScaleSettings& s) {
+    // l2² = aspect (1 + e) N π/4 mean d²: 1.65 N with the power law's mean d² (0.717), and the
+    // paper's 134 D50 at 10,020 disks with the paper_cell_height law's (0.779).
+    const double per_disk = s.paper_cell_height_sizes ? 1.65 * 0.7787 / 0.7174 : 1.65;
+    return std::sqrt(per_disk * s.particles);
+}
 
 double iv_increment_size(const ScaleSettings& s, int condition) {
     protocol::LoadingParams unit;

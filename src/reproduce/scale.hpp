@@ -19,7 +19,10 @@ struct ScaleSettings {
     Scale scale = Scale::tiny;
     int particles = 0;
     std::vector<int> seeds;  ///< one assembly per seed; every series uses all of them
-    int slices = 0;          ///< profile slices: one Series II/III sample per slice
+    /// assembly.generate.sizes of every packing: false "power_law" (the cell of 10,020 disks is
+    /// 128.6 D50 high), true "paper_cell_height" (134 D50, the paper's; its own payloads).
+    bool paper_cell_height_sizes = false;
+    int slices = 0;  ///< profile slices: one Series II/III sample per slice
     double profile_interval = 0.0;
     double timeseries_interval = 0.0;
     double inertial_number = 1e-4;
@@ -88,5 +91,8 @@ std::vector<double> moduli_phases_for(const ScaleSettings& s, int n);
 
 /// `--packings N`: the scale's settings with seeds 1..N (N >= 1).
 ScaleSettings with_packings(ScaleSettings s, int packings);
+/// s with its packings made with the sizes law named (power_law, paper_cell_height); throws
+/// std::invalid_argument naming --sizes and the allowed names.
+ScaleSettings with_sizes(ScaleSettings s, const std::string& sizes);
 
 }  // namespace demlab::reproduce

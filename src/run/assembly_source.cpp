@@ -55,6 +55,8 @@ assembly::GenerateParams generate_params(const spec::ExperimentSpec& spec, int t
     p.max_unbalanced = g.max_unbalanced;
     p.relaxation =
         g.fire_relaxation ? assembly::Relaxation::fire : assembly::Relaxation::local_damping;
+    p.sizes = g.paper_cell_height_sizes ? assembly::SizeLaw::paper_cell_height
+                                        : assembly::SizeLaw::power_law;
     p.friction = spec.material.friction;
     p.kt_over_kn = spec.material.kt_over_kn;
     p.kn_over_p0 = spec.material.kn_over_p0.value_or(0.0);
@@ -292,7 +294,7 @@ void refuse_other_stiffness(const spec::ExperimentSpec& spec, const dem::Contact
 void refuse_unfit_cell(const spec::ExperimentSpec& spec) {
     const auto& g = spec.assembly.generate;
     const auto d = assembly::sample_diameters(static_cast<std::size_t>(g.particles), g.d_min,
-                                              g.d_max, spec.seed);
+                                              g.d_max, spec.seed, generate_params(spec, 1).sizes);
     double solid = 0.0, d_big = 0.0;
     for (double x : d) {
         solid += M_PI * 0.25 * x * x;
@@ -361,6 +363,7 @@ std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
     // their ids (and their cache files).
     if (p.relaxation != assembly::Relaxation::local_damping)
         key["relaxation"] = assembly::relaxation_name(p.relaxation);
+    if (p.sizes != assembly::SizeLaw::power_law) key["sizes"] = assembly::size_law_name(p.sizes);
     return spec::sha256_hex(key.dump());
 }
 

@@ -39,6 +39,8 @@ Assembly assembly_from(const json& a) {
         out.generate.compaction_friction = g.at("compaction_friction").get<double>();
         out.generate.max_unbalanced = g.at("max_unbalanced").get<double>();
         out.generate.fire_relaxation = g.at("relaxation").get<std::string>() == "fire";
+        out.generate.paper_cell_height_sizes =
+            g.at("sizes").get<std::string>() == "paper_cell_height";
     } else if (a.contains("stored")) {
         out.kind = AssemblyKind::stored;
         out.stored_id = a.at("stored").at("id").get<std::string>();

@@ -21,14 +21,15 @@ std::string_view to_string(Series s);
 
 /// /assembly/generate: a generated, isotropically compacted assembly.
 struct GenerateParams {
-    std::int64_t particles = 10020;    ///< number of disks, 16..200000
-    double d_min = 0.45;               ///< smallest diameter / D50, [0.1, 1)
-    double d_max = 1.40;               ///< largest diameter / D50, (1, 10]
-    double aspect = 2.5;               ///< cell l2 / l1, 0.2..10
-    double target_void_ratio = 0.172;  ///< 0.1..0.5
-    double compaction_friction = 0.0;  ///< friction while compacting, 0..1
-    double max_unbalanced = 1e-4;      ///< compaction stop criterion, 1e-7..0.1
-    bool fire_relaxation = false;      ///< relaxation "fire"; false: "local_damping"
+    std::int64_t particles = 10020;        ///< number of disks, 16..200000
+    double d_min = 0.45;                   ///< smallest diameter / D50, [0.1, 1)
+    double d_max = 1.40;                   ///< largest diameter / D50, (1, 10]
+    double aspect = 2.5;                   ///< cell l2 / l1, 0.2..10
+    double target_void_ratio = 0.172;      ///< 0.1..0.5
+    double compaction_friction = 0.0;      ///< friction while compacting, 0..1
+    double max_unbalanced = 1e-4;          ///< compaction stop criterion, 1e-7..0.1
+    bool fire_relaxation = false;          ///< relaxation "fire"; false: "local_damping"
+    bool paper_cell_height_sizes = false;  ///< sizes "paper_cell_height"; false: "power_law"
 };
 
 enum class AssemblyKind { generate, stored, imported };

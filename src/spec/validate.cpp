@@ -56,6 +56,29 @@ void check_diameters(const json& request, const json& schema, std::vector<Proble
                                d_min, allowed));
 }
 
+// "paper_cell_height" is the law that makes the paper's cell 134 D50 high from the paper's range
+// of diameters; on another range its mean d² may be out of the log-normal family's reach, and
+// the name would not say what it is.
+void check_sizes(const json& request, const json& schema, std::vector<Problem>& out) {
+    if (!request.contains(json::json_pointer("/assembly/generate"))) return;
+    const json sizes = effective_value(request, schema, "/assembly/generate/sizes");
+    if (sizes != "paper_cell_height") return;
+    for (const char* field : {"d_min", "d_max"}) {
+        const std::string path = std::string("/assembly/generate/") + field;
+        const json value = effective_value(request, schema, path);
+        const json paper = effective_value(json::object(), schema, path);
+        if (value == paper) continue;
+        out.push_back(make_problem(codes::value_not_allowed, "/assembly/generate/sizes",
+                                   "/assembly/generate/sizes: \"paper_cell_height\" is the paper's "
+                                   "law for its diameters 0.45-1.40 D50, not for " +
+                                       std::string(field) + " " + detail::value_text(value) +
+                                       " (allowed: \"power_law\", or the default " + field + " " +
+                                       detail::value_text(paper) + ")",
+                                   sizes, "\"power_law\" with this " + std::string(field)));
+        return;
+    }
+}
+
 // A generated packing overlaps by about 0.8 D50 p0 / kn: below kn/p0 = 50 the overlaps (> 1.5 % of
 // D50) fill the voids that the schema's void ratios need. Measured, 400 disks: at kn/p0 = 10
 // compaction friction 0 .. 0.5 reaches e = -0.01 .. 0.03, at 30 0.10 .. 0.17, at 100 0.15 .. 0.24
@@ -211,6 +234,7 @@ std::vector<Problem> validate_experiment(const json& request) {
     if (request.is_object()) {
         const json& schema = schema_json("experiment");
         check_diameters(request, schema, problems);
+        check_sizes(request, schema, problems);
         check_generated_stiffness(request, problems);
         check_snapshots(request, schema, ctx, problems);
         check_accuracy(request, ctx, problems);

@@ -36,6 +36,44 @@ TEST(SizeDistribution, RefusesBoundsThatCannotHaveMedianOne) {
     EXPECT_THROW(area_median_exponent(0.5, 0.9), std::invalid_argument);
 }
 
+// The paper's cell (§2.1): 10,020 disks at e = 0.172 with l2 = 2.5 l1 are "about 134 particle
+// diameters" high; the power law makes them 128.6 D50 high (mean d² 0.717), the log-normal law
+// of the same range and median 134 (0.779), and with it n = 8 reaches −(2π 8/134)² = −0.140.
+TEST(SizeDistribution, ThePaperCellHeightLawMakesTheCell134D50High) {
+    const double target = mean_square_diameter_for_height(134.0, 10020, 0.172, 2.5);
+    EXPECT_NEAR(target, 0.7787, 1e-4);
+    const LogNormalSizes law = log_normal_sizes(0.45, 1.40, target);
+    EXPECT_NEAR(log_normal_mean_square(0.45, 1.40, law), target, 1e-9);
+    for (const SizeLaw l : {SizeLaw::power_law, SizeLaw::paper_cell_height}) {
+        const auto d = sample_diameters(10020, 0.45, 1.40, 3, l);
+        double sum = 0.0;
+        for (double x : d) sum += x * x;
+        const double mean_square = sum / static_cast<double>(d.size());
+        const double l2 = std::sqrt(2.5 * 1.172 * 10020 * M_PI * 0.25 * mean_square);
+        EXPECT_NEAR(area_weighted_median(d), 1.0, 1e-12);
+        const auto [lo, hi] = std::minmax_element(d.begin(), d.end());
+        EXPECT_GT(*lo, 0.45 * 0.97);
+        EXPECT_LT(*hi, 1.40 * 1.03);
+        // Sampling error of a 10,020-disk mean of d² is about 0.3 %: the heights are 2 D50 apart.
+        if (l == SizeLaw::power_law) {
+            EXPECT_NEAR(l2, 128.6, 0.8) << size_law_name(l);
+        } else {
+            EXPECT_NEAR(l2, 134.0, 0.8) << size_law_name(l);
+            EXPECT_NEAR(-std::pow(2 * M_PI * 8 / l2, 2), -0.140, 0.002);
+        }
+    }
+    // The default law is unchanged: the same diameters as before the choice existed.
+    EXPECT_EQ(sample_diameters(500, 0.45, 1.40, 9),
+              sample_diameters(500, 0.45, 1.40, 9, SizeLaw::power_law));
+    // Out of the family's reach (a mean d² below the power law's, or above 1): refused by name.
+    for (const double unreachable : {0.70, 1.01}) try {
+            (void)log_normal_sizes(0.45, 1.40, unreachable);
+            ADD_FAILURE() << unreachable << " was accepted";
+        } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find("sizes"), std::string::npos) << e.what();
+        }
+}
+
 TEST(Generator, SmallPackingIsDenseIsotropicCalibratedAndInEquilibrium) {
     auto params = test::small_params(400, 7);
     const Assembly a = generate(params);

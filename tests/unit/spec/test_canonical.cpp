@@ -174,12 +174,14 @@ TEST(Hash, IsSha256OfTheCanonicalTextWithoutTheLaterFieldsAtTheirDefaults) {
     EXPECT_EQ(h.size(), 64u);
     json identity = c;
     identity["assembly"]["generate"].erase("relaxation");
+    identity["assembly"]["generate"].erase("sizes");
     identity["numerics"]["body_force"].erase("tracking_time");
     EXPECT_EQ(h, sha256_hex(canonical_dump(identity)));
     EXPECT_EQ(h, spec_hash(canonicalize_experiment(c)));
 }
 
-// A field added after jobs were stored (assembly.generate.relaxation, body_force.tracking_time)
+// A field added after jobs were stored (assembly.generate.relaxation and sizes,
+// body_force.tracking_time)
 // does not change the identity of a spec that leaves it at its default: a payload written
 // before the field existed is still the result of today's spec (reproduce --reuse-payloads reads
 // it back instead of running it again), while any other value is another job.
@@ -187,8 +189,10 @@ TEST(Hash, AFieldAddedLaterKeepsTheIdentityOfSpecsAtItsDefault) {
     const json today = canonicalize_experiment(minimal("II"));
     ASSERT_EQ(today.at("assembly").at("generate").at("relaxation"), "local_damping");
     ASSERT_EQ(today.at("numerics").at("body_force").at("tracking_time"), 3.0);
-    json before = today;  // as the canonical form was before either field existed
+    ASSERT_EQ(today.at("assembly").at("generate").at("sizes"), "power_law");
+    json before = today;  // as the canonical form was before any of them existed
     before["assembly"]["generate"].erase("relaxation");
+    before["assembly"]["generate"].erase("sizes");
     before["numerics"]["body_force"].erase("tracking_time");
     EXPECT_EQ(spec_hash(before), spec_hash(today));
     json fire = minimal("II");
@@ -197,6 +201,9 @@ TEST(Hash, AFieldAddedLaterKeepsTheIdentityOfSpecsAtItsDefault) {
     slower["numerics"]["body_force"]["tracking_time"] = 1.0;
     EXPECT_NE(spec_hash(canonicalize_experiment(fire)), spec_hash(today));
     EXPECT_NE(spec_hash(canonicalize_experiment(slower)), spec_hash(today));
+    json taller = minimal("II");
+    taller["assembly"]["generate"]["sizes"] = "paper_cell_height";
+    EXPECT_NE(spec_hash(canonicalize_experiment(taller)), spec_hash(today));
 }
 
 }  // namespace

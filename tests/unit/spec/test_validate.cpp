@@ -183,6 +183,25 @@ TEST(Validate, DiameterOrderUsesDefaults) {
     EXPECT_TRUE(has(problems, codes::above_maximum, "/assembly/generate/d_min"));
 }
 
+// "paper_cell_height" is the paper's law for the paper's range of diameters only.
+TEST(Validate, ThePaperCellHeightSizesNeedThePapersDiameters) {
+    json r = minimal();
+    r["assembly"]["generate"]["sizes"] = "paper_cell_height";
+    EXPECT_TRUE(validate_experiment(r).empty());
+    r["assembly"]["generate"]["d_max"] = 1.40;  // the default, given
+    EXPECT_TRUE(validate_experiment(r).empty());
+    r["assembly"]["generate"]["d_min"] = 0.5;
+    const std::vector<Problem> problems = validate_experiment(r);
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0].code, codes::value_not_allowed);
+    EXPECT_EQ(problems[0].pointer, "/assembly/generate/sizes");
+    EXPECT_NE(problems[0].detail.find("d_min 0.5"), std::string::npos) << problems[0].detail;
+    r["assembly"]["generate"]["sizes"] = "power_law";
+    EXPECT_TRUE(validate_experiment(r).empty());
+    r["assembly"]["generate"]["sizes"] = "uniform";
+    EXPECT_TRUE(has(validate_experiment(r), codes::value_not_allowed, "/assembly/generate/sizes"));
+}
+
 TEST(Validate, SnapshotsMustLieWithinTheLoading) {
     json r = minimal("II");
     r["loading"]["gamma_max"] = 0.02;
