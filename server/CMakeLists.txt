@@ -46,6 +46,7 @@ add_library(demlab_server_core STATIC
   ops/backup.cpp ops/retention.cpp
   catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog.cpp
   jobs/index_fields.cpp jobs/job_runner.cpp jobs/worker_pool.cpp jobs/crash_record.cpp
+  jobs/cache_hygiene.cpp
   jobs/slurm_cli.cpp jobs/slurm_job_files.cpp jobs/slurm_executor.cpp
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp

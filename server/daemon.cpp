@@ -6,6 +6,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "jobs/cache_hygiene.hpp"
 #include "jobs/crash_record.hpp"
 #include "ops/backup.hpp"
 #include "ops/retention.hpp"
@@ -141,6 +143,8 @@ int run_daemon(DaemonConfig cfg) {
     pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
     signal(SIGPIPE, SIG_IGN);
 
+    // Files written before this moment by a process now dead are a kill's leftovers.
+    const auto started = std::filesystem::file_time_type::clock::now();
     std::filesystem::create_directories(cfg.data_dir);
     // One daemon per data directory: the catalog's single-writer rule and the recovery
     // reasoning (every running attempt of an older boot is dead) depend on it.
@@ -208,6 +212,24 @@ int run_daemon(DaemonConfig cfg) {
         if (!std::filesystem::exists(ckpt, ec) || (ended && !cfg.workers.keep_failed_files)) {
             std::filesystem::remove(e.path(), ec);
             std::filesystem::remove(ckpt, ec);
+        }
+    }
+    // What kills left half-written, and generation checkpoints no job needs: nothing that a
+    // live writer may still be using (jobs/cache_hygiene.hpp). Under Slurm the writers run on
+    // other hosts, where a temporary's pid says nothing: only those an hour old go.
+    {
+        using namespace std::chrono_literals;
+        auto swept = jobs::sweep_stale_temporaries(
+            {cfg.data_dir / "payloads", cfg.data_dir / "checkpoints", cfg.workers.assembly_cache},
+            on_slurm ? started - 1h : started);
+        for (auto& p : jobs::sweep_assembly_cache(cat, cfg.workers.assembly_cache,
+                                                  !cfg.workers.keep_failed_files))
+            swept.push_back(std::move(p));
+        if (!swept.empty()) {
+            nlohmann::json names = nlohmann::json::array();
+            for (const auto& p : swept) names.push_back(p.filename().string());
+            log::info("daemon.swept", "removed files that killed writes left and no job needs", {},
+                      {}, {{"files", names}});
         }
     }
 

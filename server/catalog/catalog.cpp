@@ -581,6 +581,14 @@ std::vector<std::string> Catalog::cancelling_job_ids() {
     return out;
 }
 
+std::vector<std::pair<std::string, std::string>> Catalog::specs_to_run() {
+    auto db = readers_.acquire();
+    auto s = db->prepare("SELECT id, spec FROM jobs WHERE state IN ('queued','running')");
+    std::vector<std::pair<std::string, std::string>> out;
+    while (s.step()) out.emplace_back(s.text(0), s.text(1));
+    return out;
+}
+
 void Catalog::flag_integrity(const std::string& id) {
     writer_.run([&](Db& db) {
         db.prepare("UPDATE jobs SET integrity_flag=1, updated_at=?, revision=revision+1 WHERE id=?")

@@ -104,6 +104,9 @@ class Catalog {
     /// was recorded meanwhile).
     bool requeue_interrupted(const std::string& id, int attempt, const std::string& reason);
     std::vector<std::string> cancelling_job_ids();
+    /// Id and canonical spec of every job that will still run (queued or running), for what
+    /// those jobs need kept on disk (a packing's generation checkpoint).
+    std::vector<std::pair<std::string, std::string>> specs_to_run();
     void flag_integrity(const std::string& id);
     /// Startup reconciliation of work left by an earlier boot (see docs/api.md, "Recovery").
     /// Attempts the stop cut short are 'lost' and cost the job nothing (a kill -9, a power cut

@@ -6,6 +6,7 @@
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
+#include "jobs/cache_hygiene.hpp"
 #include "jobs/crash_record.hpp"
 #include "spec/codes.hpp"
 #include "store/payload_writer.hpp"
@@ -178,14 +179,22 @@ void WorkerPool::run_one(catalog::Claim claim) {
         return j && j->state == "queued";
     };
     // A job that ends cancelled or failed (not queued again) resumes from nothing: its partial
-    // payload and checkpoint would only fill the disk. Where the end is known before it is
-    // committed they go first, so that no client sees an ended job with files left.
+    // payload and checkpoint would only fill the disk, and so would its packing's generation
+    // checkpoint unless another job will generate the same packing. Where the end is known
+    // before it is committed they go first, so that no client sees an ended job with files left.
     bool files_discarded = false;
     const auto discard_files = [&] {
         if (options_.keep_failed_files) return;
         std::error_code ec;
         for (const auto& f : store::partial_files_for(opt.payload)) std::filesystem::remove(f, ec);
         std::filesystem::remove(opt.checkpoint, ec);
+        try {
+            discard_generation_checkpoint(catalog_, options_.assembly_cache, claim.job.id,
+                                          claim.job.spec);
+        } catch (const std::exception& e) {
+            log::warn("job.notice", std::string("generation checkpoint kept: ") + e.what(),
+                      claim.job.id);
+        }
         files_discarded = true;
     };
     try {

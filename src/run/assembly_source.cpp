@@ -15,6 +15,7 @@
 #include "store/atomic_file.hpp"
 #include "store/checkpoint_file.hpp"
 #include "store/error.hpp"
+#include "store/file_lock.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
 #include "version/code_version.hpp"
@@ -397,6 +398,22 @@ PreparedAssembly prepare_assembly(
         std::filesystem::remove(generation_checkpoint_path(cache, id), ec);
         return std::move(*a);
     }
+    // One generation of a packing at a time (two jobs of a campaign, Slurm nodes on a shared
+    // cache): both made it, and the second one's store failed on the first one's open partial
+    // (a system error, charged to the job). A job that finds it taken waits, polling `progress`
+    // so that a cancel or a drain still ends the wait, then reads what the first stored, or goes
+    // on from its generation checkpoint when the first stopped before the end.
+    std::optional<store::FileLock> making;
+    if (!cache.empty()) {
+        std::filesystem::create_directories(cache);
+        making.emplace(store::FileLock::acquire(packing_lock_path(cache, id), [&] {
+            if (progress) progress("waiting for another job's generation", 0);
+        }));
+        if (auto a = load_from_cache(cache, id, threads)) {
+            std::filesystem::remove(generation_checkpoint_path(cache, id), ec);
+            return std::move(*a);
+        }
+    }
     std::optional<assembly::Assembly> made;
     try {
         made.emplace(
@@ -431,6 +448,40 @@ PreparedAssembly prepare_assembly(
 std::filesystem::path generation_checkpoint_path(const std::filesystem::path& cache,
                                                  const std::string& id) {
     return cache / (id + ".gen.ckpt");
+}
+
+std::filesystem::path packing_lock_path(const std::filesystem::path& cache, const std::string& id) {
+    return cache / (id + ".lock");
+}
+
+bool remove_idle_generation_checkpoint(const std::filesystem::path& cache, const std::string& id) {
+    const auto file = generation_checkpoint_path(cache, id);
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return false;
+    const auto idle = store::FileLock::try_acquire(packing_lock_path(cache, id));
+    return idle && std::filesystem::remove(file, ec);
+}
+
+std::vector<std::filesystem::path> remove_idle_packing_leftovers(
+    const std::filesystem::path& cache) {
+    std::vector<std::filesystem::path> removed;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(cache, ec)) {
+        // <id>.lock, and <id>.h5.partial (with its .journal or .flushing) of a store that was
+        // killed: both exist only while a generation holds the lock.
+        const std::string name = e.path().filename().string();
+        const auto dot = name.find('.');
+        const std::string rest = dot == std::string::npos ? "" : name.substr(dot);
+        if (rest != ".lock" && rest.rfind(".h5.partial", 0) != 0) continue;
+        const std::string id = name.substr(0, dot);
+        if (id.size() != 64 || id.find_first_not_of("0123456789abcdef") != std::string::npos)
+            continue;
+        const auto idle = store::FileLock::try_acquire(packing_lock_path(cache, id));
+        if (!idle) continue;
+        std::error_code rm;
+        if (rest == ".lock" || std::filesystem::remove(e.path(), rm)) removed.push_back(e.path());
+    }  // a lock file goes with the lock taken on it
+    return removed;
 }
 
 }  // namespace demlab::run

@@ -7,6 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "assembly/generator.hpp"
 #include "spec/experiment_spec.hpp"
@@ -34,6 +35,19 @@ struct GenerationCheckpointing {
 std::filesystem::path generation_checkpoint_path(const std::filesystem::path& cache,
                                                  const std::string& id);
 
+/// The lock (store::FileLock) a generation of packing `id` holds while it makes and stores it.
+std::filesystem::path packing_lock_path(const std::filesystem::path& cache, const std::string& id);
+
+/// Removes the generation checkpoint of packing `id` unless a generation holds its lock (one
+/// making it now, in any process); true when a file was removed. For the host, which knows
+/// whether any job still needs the packing.
+bool remove_idle_generation_checkpoint(const std::filesystem::path& cache, const std::string& id);
+
+/// Removes what a killed generation leaves in `cache` besides its checkpoint: the lock file and
+/// the partial packing of a store cut short, of packings that no generation holds; returns them.
+std::vector<std::filesystem::path> remove_idle_packing_leftovers(
+    const std::filesystem::path& cache);
+
 /// Largest |offset| of the sheared seam (D50) that the spec's loading reaches on a cell l1 x l2:
 /// the cell shear A of the schedule times l2, at most l1 / 2 (the basis is then reduced).
 /// Series III does not shear the cell; Series IV's increment adds dA (condition 3: s / k^2).
@@ -50,9 +64,12 @@ std::string generated_assembly_id(const spec::ExperimentSpec& spec);
 /// Builds, loads or imports the assembly of `spec`. The cache directory (may be empty: no cache)
 /// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata), and while a packing
 /// is being made its generation checkpoint (see GenerationCheckpointing): a generation resumes
-/// from it and ends with the packing an uninterrupted one makes, to the bit. An imported packing
-/// of more than max_particles disks (0: no limit) is refused before its equilibration. Throws
-/// RunError, Cancelled (from `progress`), store::Error (a checkpoint not written).
+/// from it and ends with the packing an uninterrupted one makes, to the bit. One generation of a
+/// packing runs at a time (packing_lock_path): another caller waits, calling `progress` with
+/// the stage "waiting for another job's generation" (which may throw Cancelled), and then loads
+/// the stored packing. An imported packing of more than max_particles disks (0: no limit) is
+/// refused before its equilibration. Throws RunError, Cancelled (from `progress`), store::Error
+/// (a checkpoint not written, a lock not taken).
 PreparedAssembly prepare_assembly(
     const spec::ExperimentSpec& spec, const std::filesystem::path& cache, int threads,
     const std::function<void(const std::string&, std::int64_t)>& progress,

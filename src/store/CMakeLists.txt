@@ -1,8 +1,9 @@
 # demlab_store: HDF5 payload writer/reader (C API only, serialised by one process-wide lock),
-# atomic file writes and the framed checkpoint file.
+# atomic file writes, the framed checkpoint file and lock files.
 add_library(demlab_store STATIC
   atomic_file.cpp
   checkpoint_file.cpp
+  file_lock.cpp
   hdf5_attributes.cpp
   hdf5_file.cpp
   hdf5_handle.cpp

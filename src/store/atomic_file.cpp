@@ -70,11 +70,27 @@ void rename_durably(const std::filesystem::path& from, const std::filesystem::pa
 namespace {
 
 // Unique within the process (counter) and across processes (pid); O_EXCL refuses collisions.
+// remove_stale_temporaries() reads the pid back.
 std::filesystem::path temp_path_for(const std::filesystem::path& path) {
     static std::atomic<unsigned> counter{0};
     std::filesystem::path tmp = path;
     tmp += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
     return tmp;
+}
+
+// The writer's pid of a name temp_path_for() made, or 0.
+pid_t temp_writer(const std::string& name) {
+    const auto at = name.rfind(".tmp.");
+    if (at == std::string::npos) return 0;
+    const std::string tail = name.substr(at + 5);  // <pid>.<n>
+    const auto dot = tail.find('.');
+    auto digits = [](const std::string& t) {
+        return !t.empty() && t.size() < 12 &&
+               t.find_first_not_of("0123456789") == std::string::npos;
+    };
+    if (dot == std::string::npos || !digits(tail.substr(0, dot)) || !digits(tail.substr(dot + 1)))
+        return 0;
+    return static_cast<pid_t>(std::stol(tail.substr(0, dot)));
 }
 
 void write_all(int fd, const std::byte* data, std::size_t size, const std::filesystem::path& name) {
@@ -148,6 +164,22 @@ void copy_file_atomically(const std::filesystem::path& from, const std::filesyst
             copied += chunk;
         }
     });
+}
+
+std::vector<std::filesystem::path> remove_stale_temporaries(
+    const std::filesystem::path& dir, std::filesystem::file_time_type before) {
+    std::vector<std::filesystem::path> removed;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+        const pid_t writer = temp_writer(e.path().filename().string());
+        if (writer <= 0 || writer == ::getpid()) continue;
+        if (::kill(writer, 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to ask
+        std::error_code fe;
+        const auto written = std::filesystem::last_write_time(e.path(), fe);
+        if (fe || written >= before || !e.is_regular_file(fe)) continue;
+        if (std::filesystem::remove(e.path(), fe)) removed.push_back(e.path());
+    }
+    return removed;
 }
 
 std::vector<std::byte> read_file(const std::filesystem::path& path) {

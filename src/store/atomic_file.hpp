@@ -29,4 +29,11 @@ void fsync_directory(const std::filesystem::path& dir);
 /// rename(2) `from` to `to` (same file system), then fsync of `to`'s directory.
 void rename_durably(const std::filesystem::path& from, const std::filesystem::path& to);
 
+/// Removes the temporaries (`<target>.tmp.<pid>.<n>`) that atomic writes killed before their
+/// rename left in `dir`, where provably stale: not this process's, no process `pid` alive on
+/// this host, and last modified before `before` (a writer on another host, where the pid says
+/// nothing, is covered by a `before` well in the past). Returns the paths removed.
+std::vector<std::filesystem::path> remove_stale_temporaries(const std::filesystem::path& dir,
+                                                            std::filesystem::file_time_type before);
+
 }  // namespace demlab::store

@@ -1,7 +1,10 @@
 #include "store/atomic_file.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 
 #include "store/error.hpp"
@@ -60,6 +63,31 @@ TEST(AtomicFile, ErrorsNameThePath) {
         EXPECT_EQ(e.code(), codes::io);
         EXPECT_NE(std::string(e.what()).find("absent.bin"), std::string::npos);
     }
+}
+
+// Temporaries a killed write left are removed when their writer is dead and they predate the
+// cut-off; a live writer's, a newer one and a name of another shape stay.
+TEST(AtomicFile, StaleTemporariesOfDeadWritersAreRemoved) {
+    testing::TempDir dir;
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    int status = 0;
+    ::waitpid(child, &status, 0);  // its pid is now no process's
+    const std::string dead = std::to_string(child), alive = std::to_string(::getpid());
+    const auto stale = dir / ("a.ckpt.tmp." + dead + ".0");
+    const auto newer = dir / ("b.ckpt.tmp." + dead + ".1");
+    const std::vector<std::filesystem::path> kept = {newer, dir / ("c.ckpt.tmp." + alive + ".2"),
+                                                     dir / "d.tmp.x.3", dir / "e.ckpt"};
+    for (const auto& p : kept) std::ofstream(p) << "x";
+    std::ofstream(stale) << "x";
+    const auto cutoff = std::filesystem::file_time_type::clock::now();
+    std::filesystem::last_write_time(stale, cutoff - std::chrono::seconds(5));
+    std::filesystem::last_write_time(newer, cutoff + std::chrono::seconds(5));
+    for (const auto& p : kept)
+        if (p != newer) std::filesystem::last_write_time(p, cutoff - std::chrono::seconds(5));
+    EXPECT_EQ(remove_stale_temporaries(dir.path(), cutoff),
+              std::vector<std::filesystem::path>{stale});
+    for (const auto& p : kept) EXPECT_TRUE(std::filesystem::exists(p)) << p;
 }
 
 }  // namespace
