@@ -29,7 +29,7 @@ TEST(Resume, CancelledAndResumedRunEqualsUninterruptedRun) {
 
     const auto b = test::scratch("resume_b");
     test::QuietControl interrupted;
-    interrupted.cancel_after = straight.reports / 2;
+    interrupted.cancel_after_experiment = straight.experiment_reports / 2;
     EXPECT_THROW(test::run_spec(canonical, b, interrupted), run::Cancelled);
     EXPECT_TRUE(std::filesystem::exists(b.string() + ".ckpt"));
     test::QuietControl again;

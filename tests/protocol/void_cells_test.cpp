@@ -99,7 +99,7 @@ TEST(VoidCellsRun, ResumedInsideAnIncrementWritesTheSameCells) {
     test::run_spec(canonical, a, straight);
     const auto b = test::scratch("void_cells_b");
     test::QuietControl interrupted;
-    interrupted.cancel_after = straight.reports / 2;
+    interrupted.cancel_after_experiment = straight.experiment_reports / 2;
     EXPECT_THROW(test::run_spec(canonical, b, interrupted), run::Cancelled);
     test::QuietControl again;
     test::run_spec(canonical, b, again);

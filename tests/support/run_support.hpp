@@ -25,12 +25,19 @@ class QuietControl : public run::Control {
   public:
     void on_progress(const run::Progress& p) override {
         ++reports;
+        if (p.stage.rfind("assembly", 0) != 0) ++experiment_reports;
         last = p;
         if (cancel_after > 0 && reports >= cancel_after) cancel = true;
+        if (cancel_after_experiment > 0 && experiment_reports >= cancel_after_experiment)
+            cancel = true;
     }
     bool cancel_requested() const override { return cancel.load(); }
     int reports = 0;
+    /// Reports of the experiment itself, not of making its packing: the same whether or not the
+    /// packing was in the cache.
+    int experiment_reports = 0;
     int cancel_after = 0;
+    int cancel_after_experiment = 0;
     std::atomic<bool> cancel{false};
     run::Progress last;
 };
