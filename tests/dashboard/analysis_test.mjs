@@ -1,70 +1,69 @@
-// The page's campaign analysis (client/web/src/campaign_analysis.js) against the cases of the C++
-// library it ports (tests/unit/analysis/test_incremental_moduli.cpp, test_phase_fold.cpp).
+// The campaign page's presentation of GET /v1/campaigns/{id}/analysis (client/web/src/
+// campaign_analysis.js): Table 2's cell texts ("one run") and footnote (what was done with the
+// holds) from the server's counts, the Series III bins' labels and the σ21 map's cells from the
+// binned curves, and the CSV columns. Every number is the server's; nothing is computed here.
 // Plain node, no browser: node analysis_test.mjs
 import assert from 'node:assert/strict';
-import { foldCurve, averageCurves, contourGrid, imposedIncrement, incrementalModuli, needsHold } from '../../client/web/src/campaign_analysis.js';
+import { estimateText, moduliNote, table2Columns, binLabel, binMap, binColumns, curveSeries, lineText, measureColumns, TABLE2_COLUMNS }
+    from '../../client/web/src/campaign_analysis.js';
 
-const near = (a, b, tol = 1e-9) => assert.ok(Math.abs(a - b) <= tol, `${a} != ${b}`);
+const fmt = (v, d = 4) => Number(v).toPrecision(d);
 
-// Table 2 of a synthetic material with known moduli: exact increments give them exactly.
-function campaign(m, gammaO) {
-    const s = 1e-3;
-    const respond = (dg, dgp, dgpp) => (dg >= 0 ? m.Gp : m.Gm) * dg + m.B1 * dgp + (dgpp >= 0 ? m.B2p : m.B2m) * dgpp;
-    return [[1, s, 0, 0], [1, -s, 0, 0], [2, 0, s, 0], [3, 0, 0, s], [3, 0, 0, -s], [4, s, 0.4 * s, 0], [5, -s, 0.4 * s, 0]]
-        .map(([condition, dgamma, dgamma_p, dgamma_pp]) => ({ gamma_o: gammaO, condition, dgamma, dgamma_p, dgamma_pp, dsigma21: respond(dgamma, dgamma_p, dgamma_pp) }));
-}
-const rows = incrementalModuli([...campaign({ Gp: 40, Gm: 150, B1: -14, B2p: -100, B2m: -16 }, 0.01),
-    ...campaign({ Gp: 90, Gm: 160, B1: -3, B2p: -50, B2m: -20 }, 0.005)]);
-assert.equal(rows.length, 2);
-assert.equal(rows[0].gamma_o, 0.005);  // sorted by gamma_o
-const r = rows[1];
-near(r.G_plus.mean, 40); near(r.G_minus.mean, 150); near(r.B1_zero.mean, -14);
-near(r.B1_plus.mean, -14); near(r.B1_minus.mean, -14); near(r.B2_plus.mean, -100); near(r.B2_minus.mean, -16);
-assert.equal(r.G_plus.n, 1);
-assert.equal(r.G_plus.se, 0);
-near(rows[0].B1_zero.mean, -3);
-// No condition 1 sample: B1 at ±0.4 cannot be separated (n = 0), as in the library.
-assert.equal(incrementalModuli(campaign({ Gp: 1, Gm: 1, B1: 1, B2p: 1, B2m: 1 }, 0.01).filter((x) => x.condition !== 1))[0].B1_plus.n, 0);
-// Holds (test_incremental_moduli.cpp's HoldsRemoveTheRelaxation...): each seed's and condition's
-// relaxation is subtracted from the increments whose reading levels stop straining (conditions 2
-// and 3), not from those that go on straining them (1, 4, 5), which do not relax; a hold of
-// another seed is not applied, and holds are not samples.
-const relaxed = (seed, shift) => campaign({ Gp: 40, Gm: 150, B1: -14, B2p: -100, B2m: -16 }, 0.01)
-    .map((x) => ({ ...x, seed, dsigma21: x.dsigma21 + (needsHold(x) ? shift * x.condition : 0) }));
-const holds = (seed, shift) => [1, 2, 3, 4, 5].map((condition) =>
-    ({ gamma_o: 0.01, condition, dgamma: 0, dgamma_p: 0, dgamma_pp: 0, dsigma21: shift * condition, hold: true, seed }));
-const held = incrementalModuli([...relaxed(1, -0.004), ...relaxed(2, -0.003), ...holds(1, -0.004), ...holds(2, -0.003)])[0];
-near(held.B2_plus.mean, -100); near(held.G_minus.mean, 150); near(held.B1_minus.mean, -14);
-near(held.G_plus.mean, 40); near(held.B1_plus.mean, -14);
-near(held.B1_zero.mean, -14); near(held.B2_minus.mean, -16);
-assert.equal(held.G_plus.n, 2); assert.equal(held.holds_subtracted, 6); assert.equal(held.without_hold, 0);
-assert.equal(held.read_as_measured, 8);
-const half = incrementalModuli([...relaxed(1, -0.004), ...relaxed(2, -0.003), ...holds(1, -0.004)])[0];
-assert.equal(half.holds_subtracted, 3); assert.equal(half.without_hold, 3); assert.ok(Math.abs(half.B2_plus.mean + 100) > 1);
-// A mirrored campaign (γo < 0, increments and dσ21 negated) gives the same table, B1 included.
-const mirrored = incrementalModuli(campaign({ Gp: 40, Gm: 150, B1: -14, B2p: -100, B2m: -16 }, 0.01)
-    .map((x) => ({ ...x, gamma_o: -x.gamma_o, dgamma: -x.dgamma, dgamma_pp: -x.dgamma_pp, dsigma21: -x.dsigma21 })))[0];
-near(mirrored.G_plus.mean, 40); near(mirrored.G_minus.mean, 150); near(mirrored.B1_zero.mean, -14);
-near(mirrored.B1_plus.mean, -14); near(mirrored.B1_minus.mean, -14); near(mirrored.B2_plus.mean, -100);
-assert.equal(mirrored.read_as_measured, 4);
-assert.equal(imposedIncrement({ seed: 4, loading: { gamma_o: 0.01, condition: 3, increment: { size: 1e-4, hold: true } } }, { dsigma21: 0 }).hold, true);
+// Table 2 cells: a single sample is "one run", not "± 0 (1)"; no sample (the server's null mean) is "–".
+assert.equal(estimateText({ mean: 40, se: 0, n: 1 }, fmt), '40.00 (one run)');
+assert.equal(estimateText({ mean: 40, se: 2, n: 3 }, fmt), '40.00 ± 2.0 (3)');
+assert.equal(estimateText({ mean: null, se: 0, n: 0 }, fmt), '–');
+assert.equal(estimateText(undefined, fmt), '–');
 
-// The imposed increment from a canonical spec (reproduce::imposed_increment).
-const inc = (condition, extra = {}) => imposedIncrement({ loading: { gamma_o: 0.01, condition, increment: { size: 1e-3, sign: -1, ...extra } } }, { dsigma21: 0.5 });
-assert.deepEqual([inc(1).dgamma, inc(2).dgamma_p, inc(3).dgamma_pp], [-1e-3, 1e-3, -1e-3]);
-near(inc(4, { gradient_ratio: 0.4 }).dgamma_p, 4e-4); assert.equal(inc(5).dgamma, -1e-3);
+// The footnote from the server's rows (src/reproduce/campaign_analysis.cpp's series_iv.rows).
+const est = (mean, n = 1) => ({ mean: n ? mean : null, se: 0, n });
+const row = (counts, cells = {}) => ({ gamma_o: 0.002, ...Object.fromEntries(TABLE2_COLUMNS.map(([k]) => [k, est(0, 0)])), ...cells,
+    holds_subtracted: 0, without_hold: 0, read_as_measured: 0, ...counts });
+// The dashboard test's campaign: conditions 1 and 2, no holds: none said to be subtracted.
+const none = moduliNote([row({ without_hold: 1, read_as_measured: 1 }, { G_plus: est(89), B1_zero: est(-136) })], 2);
+assert.doesNotMatch(none, /subtracted \(/);
+assert.match(none, /1 has no hold in the campaign and is read as measured/);
+assert.match(none, /one run/);
+assert.match(none, /over 2 increments/);
+assert.match(none, /1 increment that goes on straining them \(conditions 1, 4, 5\) is read as measured/);
+// With holds: the subtraction is said, with the server's count.
+const held = moduliNote([row({ holds_subtracted: 6, read_as_measured: 8 }, { G_plus: { mean: 40, se: 1, n: 2 } })], 14);
+assert.match(held, /6 have the relaxation measured by their hold subtracted/);
+assert.doesNotMatch(held, /no hold in the campaign/);
+assert.doesNotMatch(held, /one run/);
+// Rows summed over γo levels; only increments that go on straining: no hold needed or subtracted.
+assert.match(moduliNote([row({ holds_subtracted: 1 }), row({ without_hold: 2 })], 3), /1 has the relaxation .* subtracted .*; 2 have no hold/);
+assert.match(moduliNote([row({ read_as_measured: 1 })], 1), /no hold is subtracted/);
 
-// Folding: a negative proportional path is mirrored; the ratio is the median |γ'/γ|.
-const f = foldCurve([0, -1, -2, -3], [0, 0.5, 1, 1.5], [0, -0.1, -0.2, -0.3]);
-assert.deepEqual(f.gamma, [-0, 1, 2, 3]);
-assert.deepEqual(f.sigma21, [-0, 0.1, 0.2, 0.3]);
-near(f.ratio_p, 0.5);
-// Averaging two curves of one bin on a grid; a map cell holds the mean of its points.
-const g = foldCurve([0, 1, 2], [0, 1, 2], [0, 1, 2]), h2 = foldCurve([0, 1, 2], [0, 1, 2], [0, 3, 6]);
-const avg = averageCurves([g, h2], [0.5, 2], [0, 1, 2]);
-assert.equal(avg.length, 1);
-assert.deepEqual(avg[0].mean, [0, 2, 4]);
-assert.equal(avg[0].samples, 2);
-const map = contourGrid([g], 2, 2);
-assert.equal(map.cells.length, 2);
-console.log('campaign analysis: ok');
+// Table 2's CSV: every modulus as mean, se, n, then the counts.
+const t2 = table2Columns([row({ without_hold: 1 }, { G_plus: { mean: 89, se: 0, n: 1 } })]);
+assert.deepEqual(Object.keys(t2).slice(0, 4), ['gamma_o', 'G_plus_mean', 'G_plus_se', 'G_plus_n']);
+assert.deepEqual([t2.G_plus_mean[0], t2.B1_plus04_mean[0], t2.without_hold[0]], [89, '', 1]);
+
+// Series III bins as the server serves them (gamma trimmed where no sample reaches it).
+const bin = (p, pp, gamma, mean, count) => ({ ratio_p: p, ratio_pp: pp, samples: Math.max(...count), gamma, sigma21_mean: mean,
+    sigma21_se: mean.map(() => 0.01), count });
+const bins = [bin([0.1, 0.4], [-0.16, -0.054], [0, 0.001, 0.002], [0, 0.2, 0.3], [8, 8, 1]),
+    bin([0.4, 1e9], [-0.16, -0.054], [0, 0.001], [0, 0.25], [8, 8])];
+assert.equal(binLabel(bins[0]), '|γ′D50/γ| 0.1–0.4, γ″D50²/γ −0.16 … −0.054 (8)');
+assert.equal(binLabel(bins[1]), '|γ′D50/γ| ≥ 0.4, γ″D50²/γ −0.16 … −0.054 (8)');
+const map = binMap(bins);
+assert.deepEqual(map.xs, [0, 0.001, 0.002]);
+assert.deepEqual(map.ys, ['0.1–0.4', '≥ 0.4'], 'one shape: the rows name the |γ′/γ| range only');
+assert.deepEqual(map.cells, [[0, 0, 0], [1, 0, 0.2], [2, 0, 0.3], [0, 1, 0], [1, 1, 0.25]], 'each cell the bin\'s mean at that γ');
+assert.equal(binMap([bins[0], { ...bins[1], ratio_pp: [0, 0.05] }]).ys[1], '≥ 0.4; 0 … 0.05', 'shapes differ: the rows name both');
+// Error bars only where more than one sample reaches the strain.
+const s = curveSeries('b', bins[0]);
+assert.deepEqual(s.data, [[0, 0], [0.001, 0.2], [0.002, 0.3]]);
+assert.deepEqual(s.errors.map((e) => e[0]), [0, 0.001]);
+const cols = binColumns(bins);
+assert.equal(cols.gamma.length, 5);
+assert.deepEqual(cols.ratio_p_hi, [0.4, 0.4, 0.4, 1e9, 1e9]);
+
+// Line fits and the measures' CSV (texts with commas quoted).
+assert.equal(lineText({ slope: -2, se_slope: 0.5, n: 16, r_squared: 0.25 }, fmt), 'slope -2.000 ± 0.50 (16 points, r² 0.25)');
+assert.equal(lineText(null, fmt), '–');
+const m = measureColumns([{ name: 'a, b', value: { mean: 1, se: 0.1, n: 2 }, why: 'no "band"' }, { name: 'fit', value: { slope: 3, se_slope: 1, n: 4 } }]);
+assert.deepEqual(m.quantity, ['"a, b"', 'fit']);
+assert.deepEqual([m.mean, m.se, m.n, m.note], [[1, 3], [0.1, 1], [2, 4], ['"no ""band"""', '']]);
+console.log('campaign analysis presentation: ok');

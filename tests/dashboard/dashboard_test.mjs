@@ -5,6 +5,8 @@ import { mkdirSync, readFileSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
 import assert from 'node:assert/strict';
 import { startDaemon, launchChromium, reportFailure, finishTest } from './daemon.mjs';
+import { estimateText, TABLE2_COLUMNS } from '../../client/web/src/campaign_analysis.js';
+import { fmt } from '../../client/web/src/dom.js';
 
 const [demlabd, outDir] = process.argv.slice(2);
 const shots = join(outDir || '.', 'screenshots');
@@ -92,6 +94,14 @@ try {
         loading: { n: 1, gamma_o: 0.002, increment: { size: 0.0005 } }, outputs: { profile_interval: 0.0005, timeseries_interval: 0.0002, slices: 8 } },
     sweep: { 'loading.condition': [1, 2] } } });
     assert.equal(camp4.status, 202, JSON.stringify(camp4.body));
+    // A Series II campaign of one run, and a Series I campaign (void cells) whose second run is
+    // long: its page is looked at while that run is pending, then the run is cancelled.
+    const camp2 = await api('POST', '/v1/jobs', { schema_version: 1, campaign: { name: 'dashboard test II', base: tinySpec('II'), sweep: { seed: [3] } } });
+    assert.equal(camp2.status, 202, JSON.stringify(camp2.body));
+    const camp1 = await api('POST', '/v1/jobs', { schema_version: 1, campaign: { name: 'dashboard test I pending', base: { ...tinySpec('I'),
+        outputs: { profile_interval: 0.0005, timeseries_interval: 0.0002, slices: 8, snapshots: [0, 0.001, 0.002], void_cells: true } },
+    sweep: { 'loading.gamma_max': [0.002, 1] } } });
+    assert.equal(camp1.status, 202, JSON.stringify(camp1.body));
     await page.screenshot({ path: join(shots, 'jobs.png'), fullPage: true });
 
     // --- Its stress–strain plot holds as many points as the dataset has rows. ---
@@ -140,10 +150,33 @@ try {
     await page.locator('[data-pointer="/material/friction"]').scrollIntoViewIfNeeded();
     await page.screenshot({ path: join(shots, 'submit_error.png') });
 
-    // --- Campaign page (Series III analysis once both jobs are done). ---
+    // --- Campaign page: the server's analysis (GET /v1/campaigns/{id}/analysis), one request;
+    // no dataset or result is fetched for it. ---
+    const waitDone = async (id, ms = 90000) => {
+        for (const end = Date.now() + ms; Date.now() < end; await new Promise((r) => setTimeout(r, 250))) {
+            if ((await api('GET', `/v1/campaigns/${id}`)).body.done) return;
+        }
+        throw new Error(`campaign ${id} not done in ${ms} ms`);
+    };
+    const requests = [];
+    page.on('request', (r) => requests.push(r.url().replace(daemon.base, '')));
+    const campaignRequests = (id) => {
+        const mine = requests.filter((u) => u.startsWith('/v1/'));
+        const analyses = mine.filter((u) => u === `/v1/campaigns/${id}/analysis`).length;
+        assert.ok(analyses >= 1, `the page asks for the campaign's analysis: ${mine}`);
+        assert.deepEqual(mine.filter((u) => u.startsWith('/v1/results/')), [], 'no dataset or result requests for the analysis');
+        return mine;
+    };
+    await waitDone(camp.body.id);
+    const doc3 = (await api('GET', `/v1/campaigns/${camp.body.id}/analysis`)).body;
+    requests.length = 0;
+    const t3 = Date.now();
     await page.goto(`${daemon.base}/#/campaign/${camp.body.id}`);
     await page.waitForSelector('[data-plot=series3_map] canvas', { timeout: 60000 });
+    const drawMs3 = Date.now() - t3;
     await page.waitForTimeout(300);
+    const reqs3 = campaignRequests(camp.body.id);
+    assert.equal(await page.getAttribute('[data-testid=analysis-status]', 'data-complete'), 'true');
     // Standard errors drawn (one error-bar series per bin), every bin's legend entry visible
     // (an HTML list, not a scrolling legend), the σ21 map's diverging palette centred on 0.
     const avgPlot = page.locator('[data-plot=series3_averaged]');
@@ -151,6 +184,7 @@ try {
     const entries = avgPlot.locator('.series-legend li');
     const bins = await entries.allTextContents();
     assert.ok(bins.length >= 2, `bins: ${bins}`);
+    assert.equal(bins.length, doc3.series_iii.bins.length, 'one curve per bin of the server\'s document');
     const drawn = await avgPlot.getAttribute('data-series');  // the chart's series names (bin names contain '|')
     for (const b of bins) assert.ok(drawn.includes(b.replace(/ ± s\.e\.$/, '')), `legend entry "${b}" names a curve`);
     assert.equal(Number(await avgPlot.getAttribute('data-error-bars')), bins.length, 'error bars for every bin');
@@ -163,21 +197,70 @@ try {
     const vmin = Number(await page.getAttribute('[data-plot=series3_map]', 'data-vmin'));
     const vmax = Number(await page.getAttribute('[data-plot=series3_map]', 'data-vmax'));
     assert.ok(vmax > 0 && Math.abs(vmin + vmax) < 1e-12 * vmax, `σ21 map range [${vmin}, ${vmax}] centred on 0`);
-    log('campaign page with Series III analysis');
+    // The map's cells are the bins' mean curves.
+    const mapCells = doc3.series_iii.bins.reduce((a, b) => a + b.gamma.length, 0);
+    assert.ok(mapCells > 0);
+    log(`campaign page with Series III analysis: ${reqs3.length} requests (${reqs3.join(' ')}), drawn in ${drawMs3} ms`);
     await page.screenshot({ path: join(shots, 'campaign.png'), fullPage: true });
 
     // Table 2 from single runs: "one run", not "± 0 (1)"; the footnote says what was done
-    // (no hold in this campaign, so none was subtracted).
+    // (no hold in this campaign, so none was subtracted). Every cell is the server's value.
+    await waitDone(camp4.body.id);
+    const doc4 = (await api('GET', `/v1/campaigns/${camp4.body.id}/analysis`)).body;
+    requests.length = 0;
+    const t4 = Date.now();
     await page.goto(`${daemon.base}/#/campaign/${camp4.body.id}`);
     const moduli = await page.waitForSelector('[data-testid=moduli]', { timeout: 90000 });
+    const drawMs4 = Date.now() - t4;
     const table2 = await moduli.textContent();
+    const shownRows = await page.$$eval('[data-testid=moduli] tbody tr', (trs) => trs.map((tr) => ({ gamma_o: tr.dataset.gammaO,
+        cells: Object.fromEntries([...tr.querySelectorAll('td[data-key]')].map((td) => [td.dataset.key, { text: td.textContent, mean: td.dataset.mean, se: td.dataset.se, n: td.dataset.n }])) })));
+    assert.equal(shownRows.length, doc4.series_iv.rows.length, 'one row per γo of the server\'s Table 2');
+    doc4.series_iv.rows.forEach((r, k) => {
+        assert.equal(shownRows[k].gamma_o, String(r.gamma_o));
+        for (const [key] of TABLE2_COLUMNS) {
+            const c = shownRows[k].cells[key];
+            assert.deepEqual([c.mean, c.se, c.n], [String(r[key].mean ?? ''), String(r[key].se ?? ''), String(r[key].n)], `${key} at γo ${r.gamma_o}`);
+            assert.equal(c.text, estimateText(r[key], fmt), `${key} text`);
+        }
+    });
+    assert.ok(doc4.series_iv.rows.some((r) => TABLE2_COLUMNS.some(([key]) => r[key].n === 1)), 'the campaign has single-run cells');
+    const reqs4 = campaignRequests(camp4.body.id);
     assert.match(table2, /\(one run\)/);
     assert.doesNotMatch(table2, /± 0 \(1\)|±\s*0\.0+ \(1\)/);
     const note4 = await page.textContent('[data-testid=moduli-note]');
     assert.match(note4, /no hold in the campaign/);
     assert.doesNotMatch(note4, /subtracted \(/);
-    log(`Series IV Table 2 of single runs; footnote: "${note4}"`);
+    log(`Series IV Table 2 of single runs (${reqs4.length} requests, drawn in ${drawMs4} ms); footnote: "${note4}"`);
     await page.screenshot({ path: join(shots, 'campaign_iv.png'), fullPage: true });
+
+    // Series II: the mean curve and its measures, the server's numbers.
+    await waitDone(camp2.body.id);
+    const doc2 = (await api('GET', `/v1/campaigns/${camp2.body.id}/analysis`)).body;
+    await page.goto(`${daemon.base}/#/campaign/${camp2.body.id}`);
+    await page.waitForSelector('[data-plot=series2_mean][data-series]', { timeout: 30000 });
+    assert.equal(await page.textContent('[data-testid=series2-measures] tr[data-key=peak_sigma21] td.num'), estimateText(doc2.series_ii.peak_sigma21, fmt));
+    log('Series II section: mean curve and peak');
+
+    // Series I while a job is pending: the analysis of the succeeded run, "complete: false" on
+    // the page; once the other is cancelled, the page asks again and says it is complete.
+    const [, longJob] = camp1.body.job_ids;
+    for (const end = Date.now() + 60000; (await api('GET', `/v1/campaigns/${camp1.body.id}`)).body.states.succeeded !== 1;) {
+        assert.ok(Date.now() < end, 'the short Series I run succeeds');
+        await new Promise((r) => setTimeout(r, 250));
+    }
+    await page.goto(`${daemon.base}/#/campaign/${camp1.body.id}`);
+    await page.waitForSelector('[data-testid=analysis-status][data-complete=false]', { timeout: 20000 });
+    assert.match(await page.textContent('[data-testid=analysis-status]'), /complete: false — 1 job is still pending/);
+    const doc1 = (await api('GET', `/v1/campaigns/${camp1.body.id}/analysis`)).body;
+    assert.equal(doc1.complete, false);
+    assert.equal(await page.textContent('[data-testid=series1-measures] tr[data-key=void_area_fraction_above_2] td.num'),
+        estimateText(doc1.series_i.void_area_fraction_above_2, fmt));
+    await page.screenshot({ path: join(shots, 'campaign_i_pending.png'), fullPage: true });
+    assert.equal((await api('DELETE', `/v1/jobs/${longJob}`)).status < 300, true);
+    await page.waitForSelector('[data-testid=analysis-status][data-complete=true]', { timeout: 30000 });
+    assert.match(await page.textContent('[data-testid=analysis-status]'), /1 failed or cancelled, left out/);
+    log('Series I campaign: complete: false while a job is pending, complete once it is cancelled');
 
     assert.deepEqual(consoleErrors, [], 'no console errors');
     assert.deepEqual(external, [], 'no request leaves the daemon');

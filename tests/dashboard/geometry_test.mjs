@@ -1,11 +1,11 @@
 // The particle view's geometry (client/web/src/particle_math.js: nearest images in the sheared
-// cell, contacts from overlaps, the non-affine displacement, void-cell polygons) and the Table 2
-// texts of the campaign page (campaign_analysis.js: "one run", the footnote on holds).
+// cell, contacts from overlaps, the non-affine displacement, void-cell polygons and their areas)
+// and the void cells' palette (particles.js: the shear ratio against its mean).
 // Plain node, no browser: node geometry_test.mjs
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
-import { nearestImage, contactsOf, nonAffine, deformation, lessMean, voidPolygons, inferOffset } from '../../client/web/src/particle_math.js';
-import { estimateText, moduliNote, incrementalModuli } from '../../client/web/src/campaign_analysis.js';
+import { nearestImage, contactsOf, nonAffine, deformation, lessMean, voidPolygons, inferOffset, polygonArea, areaWeightedMean } from '../../client/web/src/particle_math.js';
+import { shearColour, SHEAR_PALETTE } from '../../client/web/src/particles.js';
 
 const near = (a, b, tol = 1e-9, what = '') => assert.ok(Math.abs(a - b) <= tol, `${what} ${a} != ${b}`);
 let seed = 7;
@@ -81,27 +81,31 @@ const cell = { l1: 20, l2, A, offset: shift - Math.round(shift / 20) * 20 };
     near(xs.reduce((a, b) => a + b) / 4, 0); near(ys.reduce((a, b) => a + b) / 4, 0);
 }
 
-// Table 2 texts: a single sample is "one run", not "± 0 (1)".
+// Void-cell areas and the area-weighted mean of their shear ratios (the mean the palette is
+// against, as analysis::microband_measures weighs the cells).
 {
-    const fmt = (v, d = 4) => Number(v).toPrecision(d);
-    assert.equal(estimateText({ mean: 40, se: 0, n: 1 }, fmt), '40.00 (one run)');
-    assert.equal(estimateText({ mean: 40, se: 2, n: 3 }, fmt), '40.00 ± 2.0 (3)');
-    assert.equal(estimateText({ mean: NaN, se: 0, n: 0 }, fmt), '–');
-    const inc = (condition, extra = {}) => ({ gamma_o: 0.01, condition, dgamma: condition === 1 ? 1e-3 : 0, dgamma_p: condition === 2 ? 1e-3 : 0,
-        dgamma_pp: 0, dsigma21: 0.01, hold: false, seed: 1, ...extra });
-    // No holds in the campaign: the footnote must not say any was subtracted.
-    const none = moduliNote(incrementalModuli([inc(1), inc(2)]), 2);
-    assert.doesNotMatch(none, /subtracted \(/);
-    assert.match(none, /1 has no hold in the campaign/);
-    assert.match(none, /one run/);
-    // With its hold: one subtraction, said so.
-    const held = moduliNote(incrementalModuli([inc(1), inc(2), inc(2, { hold: true, dsigma21: 0.001 })]), 3);
-    assert.match(held, /1 has the relaxation measured by its hold subtracted/);
-    assert.doesNotMatch(held, /no hold in the campaign/);
-    // Only increments that go on straining: no hold is needed or subtracted.
-    assert.match(moduliNote(incrementalModuli([inc(1)]), 1), /no hold is subtracted/);
+    near(polygonArea([[0, 0], [2, 0], [2, 1], [0, 1]]), 2);
+    near(polygonArea([[0, 0], [0, 1], [2, 1], [2, 0]]), 2, 1e-12, 'either orientation');
+    const polys = [[[0, 0], [1, 0], [1, 1], [0, 1]], null, [[0, 0], [3, 0], [3, 1], [0, 1]]];
+    near(areaWeightedMean([2, 100, 1], polys), (2 * 1 + 1 * 3) / 4, 1e-12, 'null polygons skipped');
 }
-console.log('particle geometry and Table 2 texts: ok');
+
+// The void-cell palette: the ratio against the mean, white (neutral) at the mean, the paper's 3×
+// level red, by magnitude (the paper counts |ratio| > 2 and > 3), dark from 4×.
+{
+    assert.equal(shearColour(1), 'rgb(247,247,247)', 'a cell at the mean is neutral');
+    assert.equal(shearColour(3), 'rgb(215,48,39)', 'a cell at 3× the mean is red');
+    assert.equal(shearColour(2), 'rgb(253,174,97)', '2×: orange');
+    assert.equal(shearColour(-3), shearColour(3), 'by magnitude');
+    assert.equal(shearColour(9), 'rgb(103,0,31)', '4× and more');
+    assert.equal(shearColour(0), 'rgb(209,229,240)', 'at rest: pale blue');
+    const rgb = (c) => c.match(/\d+/g).map(Number);
+    const green = [0, 1, 1.5, 2, 2.5, 3, 3.5, 4].map((t) => rgb(shearColour(t))[1]);
+    assert.deepEqual(green.slice(1), [...green.slice(1)].sort((a, b) => b - a), `darker above the mean: ${green}`);
+    assert.deepEqual(SHEAR_PALETTE.ticks.map((t) => t[1]).slice(1, 4), ['1× (mean)', '2×', '3×']);
+    assert.deepEqual(SHEAR_PALETTE.marks, [0.5, 0.75]);
+}
+console.log('particle geometry and the void-cell palette: ok');
 
 // The cell's offset from a snapshot's wrapped centres: a real 200-disk snapshot (data/
 // snapshot_200.json, its cell attributes from the payload) whose cell carries the assembly's own

@@ -9,6 +9,7 @@ import { createRequire } from 'node:module';
 import assert from 'node:assert/strict';
 import { startDaemon, launchChromium, reportFailure, finishTest } from './daemon.mjs';
 import { contactsOf, inferOffset, nonAffine } from '../../client/web/src/particle_math.js';
+import { shearColour } from '../../client/web/src/particles.js';
 
 const [demlabd, outDir] = process.argv.slice(2);
 const shots = join(outDir || '.', 'screenshots', 'ux');
@@ -66,6 +67,9 @@ try {
     // snapshots, the first the reference at γ = 0.
     const full = await api('POST', '/v1/jobs', spec({ label: 'ux results first', outputs: { snapshots: [0, 0.002], void_cells: true } }));
     assert.equal(full.status, 202, JSON.stringify(full.body));
+    // A Series I run with void cells: microbands, for the void cells' palette.
+    const micro = await api('POST', '/v1/jobs', spec({ label: 'ux microbands', series: 'I', outputs: { snapshots: [0.001, 0.002], void_cells: true } }));
+    assert.equal(micro.status, 202, JSON.stringify(micro.body));
     const done = await waitState(full.body.id, ['succeeded']);
     const jobUrl = `${daemon.base}/#/job/${done.id}`;
 
@@ -110,6 +114,46 @@ try {
     assert.ok(vcolours > 1, `void cells drawn in ${vcolours} colour(s)`);
     await page.locator('[data-testid=void-cell-view]').screenshot({ path: join(shots, 'void_cells.png') });
     log(`void cells: ${fcells} polygons of increment ${group}, ${vcolours} colours`);
+
+    // --- 1c. The void cells' palette is the ratio against its area-weighted mean: a cell at the
+    // mean is drawn white (neutral), one at 3× the mean or more in red; the colour bar says what
+    // is shown. On a Series I run (microbands; the constrained Series II run has none at 3×).
+    {
+        const mb = await waitState(micro.body.id, ['succeeded']);
+        const vp = await newPage(DESKTOP);
+        await vp.goto(`${daemon.base}/#/job/${mb.id}`);
+        const vcv = await vp.waitForSelector('[data-testid=void-cell-view] canvas[data-cells][data-view]', { timeout: 20000 });
+        const group = await vp.$eval('[data-testid=void-snapshot]', (s) => s.value);
+        const vcData = async (k) => (await api('GET', `/v1/results/${mb.id}/data/snapshots/${group}/void_cells/${k}`)).body.data;
+        const [ratioData, vArea, vOff, vcx, vcy] = await Promise.all(['shear_ratio', 'area', 'vertex_offsets', 'centroid_x', 'centroid_y'].map(vcData));
+        const drawnCell = (k) => vOff[k + 1] - vOff[k] >= 3;
+        let wsum = 0, asum = 0;
+        ratioData.forEach((v, k) => { if (drawnCell(k)) { wsum += vArea[k] * v; asum += vArea[k]; } });
+        const vmean = wsum / asum;
+        assert.ok(vmean > 0.5 && vmean < 1.5, `area-weighted mean shear ratio ${vmean}`);
+        const vt = ratioData.map((v) => v / vmean);
+        // Cells by area, largest first; each cell's pixel at its centroid as the page drew it
+        // (a cell across the periodic seam is drawn whole, beside the cell).
+        const byArea = vt.map((_, k) => k).filter(drawnCell).sort((a, b) => vArea[b] - vArea[a]);
+        const pixelOf = (k) => vcv.evaluate((c, cell) => {
+            const [px, py] = c.polygonView.centreOf(cell);
+            const d = window.devicePixelRatio || 1;
+            return [...c.getContext('2d').getImageData(Math.round(px * d), Math.round(py * d), 1, 1).data].slice(0, 3);
+        }, k);
+        const rgbOf = (css) => css.match(/\d+/g).map(Number);
+        const atMean = byArea.find((k) => Math.abs(Math.abs(vt[k]) - 1) < 0.03);
+        assert.ok(atMean !== undefined, 'a cell shearing at the mean');
+        assert.deepEqual(await pixelOf(atMean), [247, 247, 247], `cell ${atMean} at ${vt[atMean].toFixed(3)}× the mean is drawn neutral`);
+        const high = byArea.filter((k) => Math.abs(vt[k]) >= 3);
+        assert.ok(high.length, `a cell at 3× the mean or more (largest ${Math.max(...vt.map(Math.abs)).toFixed(2)}×)`);
+        assert.deepEqual(await pixelOf(high[0]), rgbOf(shearColour(vt[high[0]])), `cell ${high[0]} at ${vt[high[0]].toFixed(2)}× drawn in its colour`);
+        assert.ok(rgbOf(shearColour(vt[high[0]]))[1] <= 48, 'that colour is the palette\'s red or darker');
+        const vbar = await vp.textContent('[data-testid=void-cell-view] [data-testid=colour-bar]');
+        assert.match(vbar, /1× \(mean\).*2×.*3×.*÷ the area-weighted mean/);
+        await vp.locator('[data-testid=void-cell-view]').screenshot({ path: join(shots, 'void_cells_series_i.png') });
+        log(`void palette: mean ratio ${vmean.toFixed(3)}; cell at ${vt[atMean].toFixed(2)}× white, cell at ${vt[high[0]].toFixed(2)}× ${shearColour(vt[high[0]])}`);
+        await vp.close();
+    }
 
     // --- 2. Profiles: imposed beside measured; axes with symbols and units. ---
     const listing = (await api('GET', `/v1/results/${done.id}/data`)).body.datasets.map((d) => d.path);

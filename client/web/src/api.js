@@ -58,8 +58,12 @@ async function problemOf(res) {
     try { return JSON.parse(text); } catch { return { title: res.statusText, detail: text }; }
 }
 
-export async function request(method, path, { body, accept = 'application/json', raw = false } = {}) {
+/// fresh: past the browser's cache (an ETag that names only part of what the answer holds, as the
+/// campaign analysis' names its payloads but not its counts of pending jobs, would give the
+/// cached copy back).
+export async function request(method, path, { body, accept = 'application/json', raw = false, fresh = false } = {}) {
     const init = { method, headers: headers({ Accept: accept }) };
+    if (fresh) init.cache = 'no-store';
     if (body !== undefined) {
         init.body = typeof body === 'string' ? body : JSON.stringify(body);
         init.headers['Content-Type'] = 'application/json';

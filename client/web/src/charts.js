@@ -20,6 +20,12 @@ export function disposeAll() {
     charts.clear();
 }
 
+/// Disposes one panel's chart (a page that redraws a section).
+export function disposePanel(panel) {
+    charts.delete(panel.chart);
+    panel.chart.dispose();
+}
+
 /// A plot panel: title, chart and its download buttons (PNG, SVG, and CSV of the datasets it
 /// shows, via csv()). Returns {el, chart, set(option)}.
 export function plotPanel(title, { name, csv, height } = {}) {
@@ -134,19 +140,20 @@ export function lineOption({ x, y, series, scatter = false, htmlLegend = false }
     };
 }
 
-/// Heat map over a regular grid: cells = [[i, j, value]], xs / ys the bin centres. diverging: a
-/// blue–white–red map centred on 0 (range ± the largest |value|), for signed quantities.
-export function heatOption({ x, y, xs, ys, cells, label, diverging = false }) {
+/// Heat map over a regular grid: cells = [[i, j, value]], xs / ys the bin centres (or labels).
+/// diverging: a blue–white–red map centred on 0 (range ± the largest |value|), for signed
+/// quantities; left: the room for the y labels (px).
+export function heatOption({ x, y, xs, ys, cells, label, diverging = false, left = 95 }) {
     const vals = cells.map((c) => c[2]).filter(Number.isFinite);
     const m = Math.max(...vals.map(Math.abs), 1e-12);
     const range = diverging ? { min: -m, max: m, inRange: { color: ['#313695', '#74add1', '#f7f7f7', '#f46d43', '#a50026'] } }
         : { min: Math.min(...vals, 0), max: Math.max(...vals, 1e-12), inRange: { color: ['#313695', '#74add1', '#e0f3f8', '#fee090', '#f46d43', '#a50026'] } };
     return {
         animation: false,
-        grid: { left: 95, right: 90, top: 20, bottom: 55 },
+        grid: { left, right: 90, top: 20, bottom: 55 },
         tooltip: { formatter: (p) => `${x} ${xs[p.data[0]]}<br>${y} ${ys[p.data[1]]}<br>${label} ${p.data[2].toPrecision(4)}` },
         xAxis: { type: 'category', data: xs, name: x, nameLocation: 'middle', nameGap: 30 },
-        yAxis: { type: 'category', data: ys, name: y, nameLocation: 'middle', nameGap: 78 },
+        yAxis: { type: 'category', data: ys, name: y, nameLocation: 'middle', nameGap: left - 17 },
         visualMap: { ...range, calculable: true, precision: 3, orient: 'vertical', right: 0, top: 'middle', text: [label, ''] },
         series: [{ type: 'heatmap', data: cells }],
     };

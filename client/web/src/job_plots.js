@@ -5,8 +5,8 @@
 import { get, dataset, datasetCsv } from './api.js';
 import { h, clear, fmt, saveBlob } from './dom.js';
 import { plotPanel, lineOption, heatOption } from './charts.js';
-import { ParticleView, PolygonView } from './particles.js';
-import { contactsOf, inferOffset, lessMean, nonAffine, voidPolygons } from './particle_math.js';
+import { ParticleView, PolygonView, SHEAR_PALETTE } from './particles.js';
+import { areaWeightedMean, contactsOf, inferOffset, lessMean, nonAffine, polygonArea, voidPolygons } from './particle_math.js';
 import { problemText } from './problem.js';
 
 const zip = (xs, ys) => xs.map((x, i) => [x, ys[i]]);
@@ -290,7 +290,8 @@ async function particlePanel(section, id, ds, snaps, res) {
 /// Void cells drawn as what they are (the paper's microband figure): each cell the polygon through
 /// the centres of the disks around it (snapshots/NNNN/void_cells/vertex_ids, CSR by
 /// vertex_offsets; the disks' centres from the same snapshot, where the increment starts),
-/// coloured by its shearing du1/dx2 over the mean shear increment (shear_ratio).
+/// coloured by its shearing du1/dx2 over the mean shear increment (shear_ratio) against the
+/// area-weighted mean of that ratio: white at the mean, orange and red at the paper's 2× and 3×.
 async function voidCellPanel(section, id, ds, groups, res) {
     const strains = (res.spec?.outputs?.snapshots || []).slice().sort((a, b) => a - b);
     const snaps = [...new Set([...ds.keys()].filter((p) => /^snapshots\/\d{4}\/x$/.test(p)).map((p) => p.split('/')[1]))].sort();
@@ -316,11 +317,20 @@ async function voidCellPanel(section, id, ds, groups, res) {
         if (g !== sel.value) return;
         const box = cell || { l1: Math.max(...x.data) + 1, l2: Math.max(...y.data) + 1, offset: 0 };
         const polys = voidPolygons({ offsets: off.data, ids: ids.data, x: x.data, y: y.data, cell: box, cx: cx.data, cy: cy.data });
-        view.setData({ polys, values: ratio.data, label: 'void-cell shear du1/dx2 ÷ mean shear increment', units: '1', cell });
-        const n = ratio.data.length, above = (t) => ratio.data.filter((v) => v > t).length;
-        note.textContent = `${n} void cells, the polygons through the centres of the disks around them at γ = ${fmt(strainOf(g))}, ` +
-            `coloured by their shearing over the next increment as a multiple of the mean (1 = the mean shear; bands of large ` +
-            `values are microbands); ${above(2)} cells above 2, ${above(3)} above 3. Range ±${view.max.toPrecision(3)} (99th percentile).`;
+        // The ratio against its area-weighted mean (1 for a Series I cell, by construction); an
+        // increment without shear (mean 0) is drawn as it is.
+        const mean = areaWeightedMean(ratio.data, polys);
+        const scale = Number.isFinite(mean) && Math.abs(mean) > 1e-9 ? mean : 1;
+        const t = ratio.data.map((v) => v / scale);
+        view.setData({ polys, values: t, label: 'void-cell shear against the mean', palette: SHEAR_PALETTE, cell,
+            caption: `|du1/dx2| of each cell ÷ the area-weighted mean (shear_ratio ÷ ${scale.toPrecision(3)}); ` +
+                'marks at 2× and 3×, the paper\'s microband levels' });
+        const area = polys.map((p) => (p ? polygonArea(p) : 0)), total = area.reduce((a, b) => a + b, 0);
+        const above = (k) => t.filter((v) => Math.abs(v) > k).length;
+        const share = (k) => (100 * t.reduce((a, v, i) => a + (Math.abs(v) > k ? area[i] : 0), 0) / (total || 1)).toFixed(1);
+        note.textContent = `${t.length} void cells, the polygons through the centres of the disks around them at γ = ${fmt(strainOf(g))}, ` +
+            `coloured by how fast each shears over the next increment as a multiple of the mean (white: the mean; bands of ` +
+            `red cells are microbands); ${above(2)} cells (${share(2)} % of the area) above 2×, ${above(3)} (${share(3)} %) above 3×.`;
     }
     sel.addEventListener('change', draw);
     await draw();

@@ -104,6 +104,24 @@ export function voidPolygons({ offsets, ids, x, y, cell, cx = null, cy = null })
     return out;
 }
 
+/// The area of a polygon [[x, y], ...] (shoelace, either orientation).
+export function polygonArea(p) {
+    let a = 0;
+    for (let i = 0; i < p.length; ++i) {
+        const [x0, y0] = p[i], [x1, y1] = p[(i + 1) % p.length];
+        a += x0 * y1 - x1 * y0;
+    }
+    return Math.abs(a) / 2;
+}
+
+/// The area-weighted mean of per-polygon values (null polygons skipped), as
+/// analysis::microband_measures weighs the void cells' shear ratios.
+export function areaWeightedMean(values, polys) {
+    let s = 0, w = 0;
+    polys.forEach((p, k) => { if (p) { const a = polygonArea(p); s += a * values[k]; w += a; } });
+    return w > 0 ? s / w : NaN;
+}
+
 /// The offset of the cell a snapshot's centres are wrapped into. The API serves the time series'
 /// γ = A − A_ref, not the cell's own shear A (the snapshot's attributes are not served), so the
 /// offset is found from the snapshot itself: (1) its centres are wrapped into the parallelogram

@@ -36,18 +36,43 @@ export function robustRange(values) {
     return m > 0 ? m : 1;
 }
 
+/// Void cells (the paper's microband figure): |shear ratio| over its area-weighted mean on a fixed
+/// scale 0 … 4×, pale blue below the mean, white at the mean (the neutral colour), orange at 2×
+/// and red at 3× (the paper's microband levels), dark red from 4×. 65 bins, so that 1×, 2× and 3×
+/// are bins of their own, exactly the stops' colours.
+const SHEAR_TOP = 4;
+const SHEAR_STOPS = [[209, 229, 240], [247, 247, 247], [253, 174, 97], [215, 48, 39], [103, 0, 31]];
+const SHEAR_BINS = 65;
+export const SHEAR_PALETTE = {
+    colours: Array.from({ length: SHEAR_BINS }, (_, i) => colourOf(SHEAR_STOPS, i / (SHEAR_BINS - 1))),
+    /// The bin of t = ratio / mean: by its magnitude (the paper counts |ratio| > 2 and > 3).
+    binOf: (t) => Math.max(0, Math.min(SHEAR_BINS - 1, Math.round(Math.abs(t) / SHEAR_TOP * (SHEAR_BINS - 1)))),
+    ramp: `linear-gradient(to right, ${SHEAR_STOPS.map((c) => `rgb(${c})`).join(', ')})`,
+    ticks: [[0, '0'], [0.25, '1× (mean)'], [0.5, '2×'], [0.75, '3×'], [1, '≥ 4×']],
+    marks: [0.5, 0.75],
+};
+export const shearColour = (t) => SHEAR_PALETTE.colours[SHEAR_PALETTE.binOf(t)];
+
 /// The colour bar under a view: the same stops as the disks, ticks at the ends and 0, and the
-/// quantity with its unit as the caption.
+/// quantity with its unit as the caption; or (setScale) a palette's own ramp, ticks placed along
+/// it and level marks on it.
 export function colourBar() {
     const ramp = h('div.ramp');
     const lo = h('span'), mid = h('span'), hi = h('span'), caption = h('div.caption');
-    const el = h('div.colour-bar', { 'data-testid': 'colour-bar' }, ramp, h('div.ticks', {}, lo, mid, hi), caption);
+    const ticks = h('div.ticks', {}, lo, mid, hi);
+    const el = h('div.colour-bar', { 'data-testid': 'colour-bar' }, ramp, ticks, caption);
     return { el, set(max, label, units, signed = true) {
         ramp.style.background = rampCss(signed);
         lo.textContent = signed ? `−${max.toPrecision(3)}` : '0';
         mid.textContent = signed ? '0' : `${(max / 2).toPrecision(3)}`;
         hi.textContent = `+${max.toPrecision(3)}`;
         caption.textContent = units && units !== '1' ? `${label} (${units})` : label;
+    }, setScale(palette, text) {
+        ramp.style.background = palette.ramp;
+        ramp.replaceChildren(...(palette.marks || []).map((at) => h('span.mark', { style: { left: `${100 * at}%` } })));
+        ticks.classList.add('placed');
+        ticks.replaceChildren(...palette.ticks.map(([at, t]) => h('span', { style: { left: `${100 * at}%` } }, t)));
+        caption.textContent = text;
     } };
 }
 
@@ -339,9 +364,9 @@ export class ParticleView {
     }
 }
 
-/// Polygons (void cells) filled by value on a plain canvas, fitted to the view, with the same
-/// 64-bin palettes as the disks: one path per colour bin, cell edges in grey, the periodic cell
-/// dashed.
+/// Polygons (void cells) filled by value on a plain canvas, fitted to the view: one path per
+/// colour bin of `palette` ({colours, binOf(value), ramp, ticks}), cell edges in grey, the
+/// periodic cell dashed.
 export class PolygonView {
     constructor(label = 'void cells') {
         this.canvas = h('canvas', { 'data-testid': 'void-canvas', role: 'img', 'aria-label': label });
@@ -349,13 +374,28 @@ export class PolygonView {
         this.colourBar = this.bar.el;
         this.legend = h('div.legend');
         this.el = h('div.particles', {}, this.canvas);
+        this.canvas.polygonView = this;  // tests read where a cell is drawn (centreOf)
         new ResizeObserver(() => { if (this.polys) this.draw(); }).observe(this.canvas);
     }
 
-    setData({ polys, values, label, units = '', cell = null, signed = true, max = null }) {
-        this.polys = polys; this.values = values; this.cell = cell; this.signed = signed;
-        this.max = max || robustRange(values.filter((v, k) => polys[k]));
-        this.bar.set(this.max, label, units, signed);
+    /// Where polygon k's area centroid was last drawn (CSS px from the canvas' corner), or null.
+    centreOf(k) {
+        const p = this.polys?.[k];
+        if (!p || !this.toScreen) return null;
+        let a = 0, x = 0, y = 0;
+        for (let i = 0; i < p.length; ++i) {
+            const [x0, y0] = p[i], [x1, y1] = p[(i + 1) % p.length];
+            const c = x0 * y1 - x1 * y0;
+            a += c; x += (x0 + x1) * c; y += (y0 + y1) * c;
+        }
+        return this.toScreen(x / (3 * a), y / (3 * a));
+    }
+
+    /// values: one per polygon (null polygons are skipped), coloured by palette.binOf(value);
+    /// caption: what the colour bar shows.
+    setData({ polys, values, label, caption, palette, cell = null }) {
+        this.polys = polys; this.values = values; this.cell = cell; this.palette = palette;
+        this.bar.setScale(palette, caption);
         const n = polys.filter(Boolean).length;
         this.canvas.setAttribute('aria-label', `${n} void cells coloured by ${label}`);
         this.canvas.dataset.cells = String(n);
@@ -376,20 +416,21 @@ export class PolygonView {
         if (!(x1 > x0)) return 0;
         const scale = 0.95 * Math.min(w / (x1 - x0), hgt / (y1 - y0));
         const sx = (a) => w / 2 + (a - (x0 + x1) / 2) * scale, sy = (b) => hgt / 2 - (b - (y0 + y1) / 2) * scale;
-        const bins = Array.from({ length: BINS }, () => new Path2D());
+        this.toScreen = (a, b) => [sx(a), sy(b)];
+        c.dataset.view = JSON.stringify({ cx: (x0 + x1) / 2, cy: (y0 + y1) / 2, scale, w, h: hgt });
+        const { colours, binOf } = this.palette;
+        const bins = colours.map(() => new Path2D());
         const edges = new Path2D();
         this.polys.forEach((p, k) => {
             if (!p) return;
-            const t = this.values[k] / this.max;
-            const b = Math.max(0, Math.min(BINS - 1, Math.round((this.signed ? (t + 1) / 2 : t) * (BINS - 1))));
+            const b = binOf(this.values[k]);
             for (const path of [bins[b], edges]) {
                 path.moveTo(sx(p[0][0]), sy(p[0][1]));
                 for (let q = 1; q < p.length; ++q) path.lineTo(sx(p[q][0]), sy(p[q][1]));
                 path.closePath();
             }
         });
-        const palette = PALETTES[this.signed ? 'signed' : 'magnitude'];
-        for (let b = 0; b < BINS; ++b) { g.fillStyle = palette[b]; g.fill(bins[b]); }
+        bins.forEach((path, b) => { g.fillStyle = colours[b]; g.fill(path); });
         g.strokeStyle = 'rgba(0,0,0,.3)';
         g.lineWidth = 0.5;
         g.stroke(edges);
