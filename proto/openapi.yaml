@@ -310,7 +310,8 @@ paths:
         dilatancy against the gradients; Series IV Table 2. Estimates are {mean, se, n}; units
         p0 and D50. `complete` is false while jobs are pending; `skipped` names unreadable
         payloads by job id. Computed on request; the ETag names the set of payloads
-        (If-None-Match gives 304).
+        and the counts of pending, failed or cancelled and purged jobs (If-None-Match gives
+        304).
       responses:
         "200":
           description: analysis document

@@ -1,6 +1,7 @@
 // GET /v1/campaigns/{id}/analysis: the paper's campaign analyses over the payloads of a
-// campaign's succeeded jobs, computed on request (the ETag names the set of payloads, so a
-// client that polls a finished campaign gets 304 without a recomputation).
+// campaign's succeeded jobs, computed on request (the ETag names the set of payloads and the
+// counts of the other jobs, so a client that polls a finished campaign gets 304 without a
+// recomputation).
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
@@ -61,6 +62,10 @@ Response handle_campaign_analysis(const Request& req, const std::string& id, Ser
         if (static_cast<int>(page.size()) < f.limit) break;
         f.after = std::pair{page.back().created_at, page.back().id};
     }
+    // The document also counts the jobs without a payload: a pending job that ends cancelled
+    // changes `complete` with the payloads unchanged.
+    fingerprint += "|pending:" + std::to_string(pending) + "|failed:" + std::to_string(failed) +
+                   "|purged:" + purged.dump();
     const std::string etag = "\"a" + sha256_hex(fingerprint).substr(0, 32) + "\"";
     if (req.if_none_match(etag)) return not_modified(etag);
     json body = svc.analyse(inputs);

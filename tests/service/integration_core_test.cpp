@@ -354,6 +354,39 @@ TEST(ServiceCore, CampaignAnalysisOfARealSeriesIIICampaign) {
     EXPECT_EQ(http(dm.port(), "POST", "/v1/campaigns/" + cid + "/analysis").status, 405);
 }
 
+// The analysis document says how many jobs are pending, failed or purged, so its ETag must name
+// those counts too: with the payloads alone, a campaign whose pending job was then cancelled
+// answered 304 to a revalidation and the client kept `complete: false` for good.
+TEST(ServiceCore, CampaignAnalysisETagChangesWhenAPendingJobEnds) {
+    TempDir d;
+    Daemon dm(d.path(), fake(1000, 50, 1));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const json campaign = {
+        {"schema_version", 1},
+        {"campaign", {{"name", "etag"}, {"base", tiny_spec(1)}, {"sweep", {{"seed", {1, 2}}}}}}};
+    auto r = http(dm.port(), "POST", "/v1/jobs", campaign.dump());
+    ASSERT_EQ(r.status, 202) << r.body;
+    const json accepted = r.json();
+    const std::string cid = accepted["id"];
+    const std::string path = "/v1/campaigns/" + cid + "/analysis";
+    const auto first = http(dm.port(), "GET", path);
+    ASSERT_EQ(first.status, 200) << first.body;
+    EXPECT_EQ(first.json()["complete"], false);
+    const std::string etag = first.header("etag");
+    ASSERT_FALSE(etag.empty());
+    EXPECT_EQ(http(dm.port(), "GET", path, "", {{"If-None-Match", etag}}).status, 304);
+    for (const auto& id : accepted["job_ids"]) {
+        const std::string job = id;
+        http(dm.port(), "DELETE", "/v1/jobs/" + job);
+        ASSERT_EQ(wait_state(dm.port(), job, {"cancelled"}, 20000), "cancelled");
+    }
+    const auto after = http(dm.port(), "GET", path, "", {{"If-None-Match", etag}});
+    ASSERT_EQ(after.status, 200) << "a stale document was revalidated";
+    EXPECT_EQ(after.json()["complete"], true) << after.body;
+    EXPECT_EQ(after.json()["jobs"]["failed_or_cancelled"], 2) << after.body;
+    EXPECT_NE(after.header("etag"), etag);
+}
+
 // --max-running-per-user: one user's jobs take at most that many workers at once (quickstart mode
 // is one user). Without the cap the same three jobs do run two at a time on the two workers, so
 // the test can see concurrency when there is some.
