@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <optional>
 
 #include "protocol/body_force_controller.hpp"
 #include "protocol/loading.hpp"
@@ -85,6 +87,130 @@ void add_series_iv_summary(nlohmann::json& summary, const Recorder& recorder,
         summary["dsigma21"] = after - baseline;
     }
 }
+// Where a run starts: a checkpoint of this spec and build, a stored Series IV uniform stage that
+// another condition of the same prefix made, or a packing (cached, generated or imported).
+struct RunStart {
+    std::optional<store::CheckpointFile> resume;  ///< set when the run continues a saved state
+    bool prefix_reused = false;                   ///< resume is a stored Series IV prefix
+    std::string prefix;                           ///< the Series IV prefix key ("" otherwise)
+    SeriesIvPrefix stored_prefix;
+    std::optional<dem::Simulation> sim;
+    std::optional<store::PayloadWriter> writer;  ///< reopened partial when resuming
+    UnpackedState state;                         ///< of resume
+    std::string assembly_id;
+    nlohmann::json assembly_meta;
+};
+
+RunStart find_start(const nlohmann::json& canonical_spec, const spec::ExperimentSpec& spec,
+                    const std::string& hash, const Options& options,
+                    const std::filesystem::path& ckpt_path, int threads, Control& control,
+                    const std::function<void(const std::string&, std::int64_t)>& on_generation) {
+    RunStart st;
+    if (options.resume) {
+        try {
+            st.resume = store::load_checkpoint(ckpt_path);
+            if (st.resume && (st.resume->spec_hash != hash || st.resume->version != kStateVersion))
+                st.resume.reset();
+        } catch (const store::Error&) {
+            st.resume.reset();  // torn or corrupt: start again
+        }
+    }
+    st.prefix = spec.series == spec::Series::IV ? series_iv_prefix_key(canonical_spec) : "";
+    st.stored_prefix = series_iv_prefix(options.assembly_cache, st.prefix);
+    if (!st.resume && !st.prefix.empty() && !options.assembly_cache.empty()) {
+        st.resume = reuse_series_iv_prefix(st.stored_prefix, options.payload, kStateVersion);
+        st.prefix_reused = st.resume.has_value();
+    }
+    if (st.resume) {
+        try {
+            st.writer.emplace(store::PayloadWriter::reopen(options.payload, st.resume->row_counts));
+            st.state = unpack_state(st.resume->state);
+            st.sim.emplace(dem::Simulation::restore_state(st.state.dem, threads));
+        } catch (const std::exception& e) {
+            control.on_notice(std::string("checkpoint not used, starting again: ") + e.what());
+            // It described a partial that is now made again: it must not pair with the new one.
+            std::error_code ec;
+            std::filesystem::remove(ckpt_path, ec);
+            st.writer.reset();
+            st.sim.reset();
+            st.resume.reset();
+            st.prefix_reused = false;
+        }
+    }
+    if (st.resume) return st;
+    PreparedAssembly prepared = prepare_assembly(
+        spec, options.assembly_cache, threads, on_generation, options.max_particles,
+        {options.generation_checkpoint_s, options.generation_checkpoint_steps > 0
+                                              ? options.generation_checkpoint_steps
+                                              : spec.numerics.checkpoint_interval});
+    if (prepared.generation_steps_resumed > 0)
+        control.on_notice("assembly generation resumed from its checkpoint at step " +
+                          std::to_string(prepared.generation_steps_resumed) + " of " +
+                          std::to_string(prepared.metadata.value("steps", std::int64_t{0})));
+    st.assembly_id = prepared.id;
+    st.assembly_meta = prepared.metadata;
+    st.sim.emplace(std::move(prepared.sim));
+    return st;
+}
+
+// What only the packing and the loading can tell, refused (or noted) before the first step;
+// returns the planned step count. Escaping the loop as an std::invalid_argument, a cell that is
+// too small was filed by the daemon as an internal error and retried.
+std::int64_t refuse_unrunnable(const spec::ExperimentSpec& spec, const dem::Simulation& sim,
+                               const protocol::Loading& loading,
+                               const std::optional<protocol::BodyForceController>& controller,
+                               const Options& options, Control& control) {
+    if (const std::string bad =
+            cell_fit_problem(spec, sim.cell().l1(), sim.cell().l2(), sim.pair_cutoff());
+        !bad.empty())
+        throw RunError(std::string(spec::codes::cell_too_small),
+                       "/assembly: the cell is too small for the loading: " + bad, ErrorKind::user);
+    // With fewer than two nodes per period the nodes' hat means alias the target to another mode.
+    if (controller && controller->nodes() < 2 * loading.params().n)
+        control.on_notice(
+            "/loading/n: " + std::to_string(loading.params().n) +
+            " periods over l2 = " + std::to_string(sim.reference_cell().l2()) +
+            " D50 need at least " + std::to_string(2 * loading.params().n) +
+            " body-force nodes, the cell has " + std::to_string(controller->nodes()) +
+            ": the imposed profile is aliased (lower n or numerics.body_force.node_spacing)");
+    const std::int64_t planned =
+        static_cast<std::int64_t>(std::ceil(loading.duration() / sim.dt()));
+    if (options.max_steps > 0 && planned > options.max_steps)
+        throw RunError(std::string(spec::codes::too_many_steps),
+                       "/loading: the run needs about " + std::to_string(planned) +
+                           " steps, above this server's limit of " +
+                           std::to_string(options.max_steps),
+                       ErrorKind::user);
+    return planned;
+}
+
+// The summary's physics and provenance (the attempt's own counters are added by the caller).
+nlohmann::json summary_of(const spec::ExperimentSpec& spec, const dem::Simulation& sim,
+                          const protocol::Loading& loading, const Recorder& recorder, double a_ref,
+                          std::int64_t experiment_start) {
+    const dem::Stress& s = sim.contact_stress();
+    return {
+        {"series", std::string(spec::to_string(spec.series))},
+        {"particles", sim.size()},
+        {"steps", sim.steps() - experiment_start},
+        {"dt", sim.dt()},
+        {"kn_over_p0", sim.contact_law().kn},
+        {"gamma_final", sim.cell().shear() - a_ref},
+        {"lambda_final", loading.lambda()},
+        {"sigma21_final", s.s21},
+        {"sigma22_final", s.s22},
+        {"peak_sigma21", recorder.peak_sigma21()},
+        {"gamma_at_peak", recorder.gamma_at_peak()},
+        {"volumetric_strain_final", std::log(sim.cell().area() / sim.reference_cell().area())},
+        {"max_tracking_error", recorder.max_tracking_error()},
+        {"final_tracking_error", recorder.last_tracking_error()},
+        {"max_node_tracking_error", recorder.max_node_tracking_error()},
+        {"final_node_tracking_error", recorder.last_node_tracking_error()},
+        {"max_slab_residual", recorder.max_slab_residual()},
+        {"code_version", code_version()},
+    };
+}
+
 }  // namespace
 
 double servo_gain_per_step(double servo_gain, double time_step_fraction) {
@@ -127,69 +253,21 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         control.on_progress(p);
     };
 
-    // ---- initial state: a matching checkpoint, a stored Series IV prefix, or a fresh start ----
-    std::optional<store::CheckpointFile> resume;
-    if (options.resume) {
-        try {
-            resume = store::load_checkpoint(ckpt_path);
-            if (resume && (resume->spec_hash != hash || resume->version != kStateVersion))
-                resume.reset();
-        } catch (const store::Error&) {
-            resume.reset();  // torn or corrupt: start again
-        }
-    }
-    bool prefix_reused = false;
-    const std::string prefix =
-        spec.series == spec::Series::IV ? series_iv_prefix_key(canonical_spec) : "";
-    const SeriesIvPrefix stored_prefix = series_iv_prefix(options.assembly_cache, prefix);
-    if (!resume && !prefix.empty() && !options.assembly_cache.empty()) {
-        resume = reuse_series_iv_prefix(stored_prefix, payload, kStateVersion);
-        prefix_reused = resume.has_value();
-    }
-
-    std::optional<PreparedAssembly> prepared;
-    std::optional<dem::Simulation> sim_holder;
-    std::optional<store::PayloadWriter> writer;
-    std::string assembly_id;
-    nlohmann::json assembly_meta;
-    UnpackedState state;
-    if (resume) {
-        try {
-            writer.emplace(store::PayloadWriter::reopen(payload, resume->row_counts));
-            state = unpack_state(resume->state);
-            sim_holder.emplace(dem::Simulation::restore_state(state.dem, threads));
-        } catch (const std::exception& e) {
-            control.on_notice(std::string("checkpoint not used, starting again: ") + e.what());
-            // It described a partial that is now made again: it must not pair with the new one.
-            std::error_code ec;
-            std::filesystem::remove(ckpt_path, ec);
-            writer.reset();
-            sim_holder.reset();
-            resume.reset();
-            prefix_reused = false;
-        }
-    }
     const double assembly_start_s = now_s(t0);
-    if (!resume) {
-        prepared.emplace(prepare_assembly(
-            spec, options.assembly_cache, threads,
-            [&](const std::string& stage, std::int64_t steps) {
-                if (steps % 2000 == 0) report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
-                if (control.cancel_requested()) throw Cancelled();
-            },
-            options.max_particles,
-            {options.generation_checkpoint_s, options.generation_checkpoint_steps > 0
-                                                  ? options.generation_checkpoint_steps
-                                                  : spec.numerics.checkpoint_interval}));
-        if (prepared->generation_steps_resumed > 0)
-            control.on_notice("assembly generation resumed from its checkpoint at step " +
-                              std::to_string(prepared->generation_steps_resumed) + " of " +
-                              std::to_string(prepared->metadata.value("steps", std::int64_t{0})));
-        assembly_id = prepared->id;
-        assembly_meta = prepared->metadata;
-        sim_holder.emplace(std::move(prepared->sim));
-    }
-    dem::Simulation& sim = *sim_holder;
+    RunStart start = find_start(canonical_spec, spec, hash, options, ckpt_path, threads, control,
+                                [&](const std::string& stage, std::int64_t steps) {
+                                    if (steps % 2000 == 0)
+                                        report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
+                                    if (control.cancel_requested()) throw Cancelled();
+                                });
+    std::optional<store::CheckpointFile>& resume = start.resume;
+    const bool prefix_reused = start.prefix_reused;
+    const std::string& prefix = start.prefix;
+    std::optional<store::PayloadWriter>& writer = start.writer;
+    std::string& assembly_id = start.assembly_id;
+    nlohmann::json& assembly_meta = start.assembly_meta;
+    const UnpackedState& state = start.state;
+    dem::Simulation& sim = *start.sim;
     Phases phases;
     phases.assembly = now_s(t0) - assembly_start_s;
     const double rebuild_s_at_start = sim.neighbour_search_seconds();
@@ -209,29 +287,8 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
         make_controller(spec, loading, numerics, sim);
     const std::vector<std::string> warnings = regime_warnings(numerics, sim);
     for (const std::string& w : warnings) control.on_notice(w);
-    // What only the packing can tell, refused before the first step (escaping the loop as an
-    // std::invalid_argument, the daemon filed it as an internal error and retried it).
-    if (const std::string bad =
-            cell_fit_problem(spec, sim.cell().l1(), sim.cell().l2(), sim.pair_cutoff());
-        !bad.empty())
-        throw RunError(std::string(spec::codes::cell_too_small),
-                       "/assembly: the cell is too small for the loading: " + bad, ErrorKind::user);
-    // With fewer than two nodes per period the nodes' hat means alias the target to another mode.
-    if (controller && controller->nodes() < 2 * loading.params().n)
-        control.on_notice(
-            "/loading/n: " + std::to_string(loading.params().n) +
-            " periods over l2 = " + std::to_string(sim.reference_cell().l2()) +
-            " D50 need at least " + std::to_string(2 * loading.params().n) +
-            " body-force nodes, the cell has " + std::to_string(controller->nodes()) +
-            ": the imposed profile is aliased (lower n or numerics.body_force.node_spacing)");
     const std::int64_t planned =
-        static_cast<std::int64_t>(std::ceil(loading.duration() / sim.dt()));
-    if (options.max_steps > 0 && planned > options.max_steps)
-        throw RunError(std::string(spec::codes::too_many_steps),
-                       "/loading: the run needs about " + std::to_string(planned) +
-                           " steps, above this server's limit of " +
-                           std::to_string(options.max_steps),
-                       ErrorKind::user);
+        refuse_unrunnable(spec, sim, loading, controller, options, control);
 
     if (!writer) {
         store::RootInfo info{canonical_spec.dump(),
@@ -368,9 +425,10 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
             recorder.write_profile(sim, end0, controller ? &*controller : nullptr);
             recorder.set_baseline_sigma21(recorder.last_reading_sigma21());
             if (!prefix.empty() && !options.assembly_cache.empty() && !prefix_reused) {
-                const auto start = Clock::now();
-                store_series_iv_prefix(stored_prefix, writer->partial_path(), flushed_checkpoint());
-                phases.checkpoints += now_s(start);
+                const auto began = Clock::now();
+                store_series_iv_prefix(start.stored_prefix, writer->partial_path(),
+                                       flushed_checkpoint());
+                phases.checkpoints += now_s(began);
             }
             stage_before = loading.stage();
         }
@@ -412,36 +470,16 @@ Result execute(const nlohmann::json& canonical_spec, const Options& options, Con
     const double wall = now_s(t0);
     const double search = sim.neighbour_search_seconds() - rebuild_s_at_start;
     const nlohmann::json time_breakdown = phases.breakdown(wall, search);
-    const dem::Stress& s = sim.contact_stress();
-    nlohmann::json summary = {
-        {"series", std::string(spec::to_string(spec.series))},
-        {"particles", sim.size()},
-        {"steps", sim.steps() - experiment_start},
-        {"steps_this_attempt", done_steps},
-        {"wall_time_s", wall},
-        {"time_breakdown_s", time_breakdown},
-        {"neighbour_rebuilds_this_attempt", sim.neighbour_rebuilds() - rebuilds_at_start},
-        {"dt", sim.dt()},
-        {"kn_over_p0", sim.contact_law().kn},
-        {"gamma_final", sim.cell().shear() - a_ref},
-        {"lambda_final", loading.lambda()},
-        {"sigma21_final", s.s21},
-        {"sigma22_final", s.s22},
-        {"peak_sigma21", recorder.peak_sigma21()},
-        {"gamma_at_peak", recorder.gamma_at_peak()},
-        {"volumetric_strain_final", std::log(sim.cell().area() / sim.reference_cell().area())},
-        {"max_tracking_error", recorder.max_tracking_error()},
-        {"final_tracking_error", recorder.last_tracking_error()},
-        {"max_node_tracking_error", recorder.max_node_tracking_error()},
-        {"final_node_tracking_error", recorder.last_node_tracking_error()},
-        {"max_slab_residual", recorder.max_slab_residual()},
-        {"assembly_id", assembly_id},
-        {"assembly", assembly_meta},
-        {"resumed", resume.has_value() && !prefix_reused},
-        {"series_iv_prefix_reused", prefix_reused},
-        {"code_version", code_version()},
-        {"spec_hash", hash},
-    };
+    nlohmann::json summary = summary_of(spec, sim, loading, recorder, a_ref, experiment_start);
+    summary["steps_this_attempt"] = done_steps;
+    summary["wall_time_s"] = wall;
+    summary["time_breakdown_s"] = time_breakdown;
+    summary["neighbour_rebuilds_this_attempt"] = sim.neighbour_rebuilds() - rebuilds_at_start;
+    summary["assembly_id"] = assembly_id;
+    summary["assembly"] = assembly_meta;
+    summary["resumed"] = resume.has_value() && !prefix_reused;
+    summary["series_iv_prefix_reused"] = prefix_reused;
+    summary["spec_hash"] = hash;
     summary["warnings"] = warnings;
     if (accuracy) summary["accuracy"] = accuracy->to_json();  // also in the payload's summary
     if (spec.series == spec::Series::IV) add_series_iv_summary(summary, recorder, loading);
