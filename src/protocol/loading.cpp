@@ -35,6 +35,14 @@ Increment series_iv_increment(const LoadingParams& p, double k) {
     return inc;
 }
 
+ReadingIncrement reading_increment(const LoadingParams& p) {
+    // At a reading level sin(theta) = s: dgamma = dA - dB k s, |dgamma'| = |dB| k^2 |cos|,
+    // dgamma'' = dB k^3 s; with k = 1 the increment's own units are D50's.
+    const Increment inc = series_iv_increment(p, 1.0);
+    const double s = inc.sin_theta, c = std::sqrt(std::max(0.0, 1.0 - s * s));
+    return {inc.dA - inc.dB * s, std::abs(inc.dB) * c, inc.dB * s};
+}
+
 bool on_reading_level(double theta, double sin_theta, double half_width) {
     const double level = std::asin(sin_theta);  // and pi - level
     const double distance = std::min(std::abs(std::remainder(theta - level, 2.0 * M_PI)),

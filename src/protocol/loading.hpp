@@ -51,6 +51,13 @@ struct Increment {
 };
 Increment series_iv_increment(const LoadingParams& p, double k);
 
+/// What a Series IV condition imposes at its reading levels (Table 1): dgamma, |dgamma'| D50 and
+/// dgamma'' D50^2 there, from series_iv_increment (they do not depend on the wave number).
+struct ReadingIncrement {
+    double dgamma = 0.0, dgamma_p = 0.0, dgamma_pp = 0.0;
+};
+ReadingIncrement reading_increment(const LoadingParams& p);
+
 /// Whether a slice centred at phase theta lies on a reading level of sin(theta) = sin_theta: within
 /// half_width (half a slice, pi n / slices) of such a level, judged on the phase. Near sin = 1 a
 /// test on sin itself (|sin - 1| < sin(half_width)) takes in ~sqrt(4 half_width) radians, where

@@ -7,6 +7,7 @@
 
 #include "analysis/contact_count.hpp"
 #include "analysis/moduli_fit.hpp"
+#include "protocol/loading.hpp"
 #include "store/payload_reader.hpp"
 
 namespace demlab::reproduce {
@@ -68,8 +69,12 @@ analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
                                             const nlohmann::json& summary) {
     const auto& loading = spec.at("loading");
     const auto& inc = loading.at("increment");
-    const double size = inc.value("size", 0.0), ratio = inc.value("gradient_ratio", 0.4);
-    const int sign = inc.value("sign", 1);
+    protocol::LoadingParams p;
+    p.series = protocol::Series::IV;
+    p.condition = loading.at("condition").get<int>();
+    p.size = inc.value("size", 0.0);
+    p.sign = inc.value("sign", 1);
+    p.gradient_ratio = inc.value("gradient_ratio", 0.4);
     analysis::IncrementSample x;
     x.gamma_o = loading.at("gamma_o").get<double>();
     x.condition = loading.at("condition").get<int>();
@@ -77,25 +82,9 @@ analysis::IncrementSample imposed_increment(const nlohmann::json& spec,
     x.hold = inc.value("hold", false);
     x.uniform_control = inc.value("uniform_control", false);
     x.seed = spec.value("seed", 0LL);
-    switch (x.condition) {
-        case 1:
-            x.dgamma = sign * size;
-            break;
-        case 2:
-            x.dgamma_p = size;
-            break;
-        case 3:
-            x.dgamma_pp = sign * size;
-            break;
-        case 4:
-            x.dgamma = size, x.dgamma_p = ratio * size;
-            break;
-        case 5:
-            x.dgamma = -size, x.dgamma_p = ratio * size;
-            break;
-        default:
-            break;  // incremental_moduli names the bad condition
-    }
+    if (x.condition < 1 || x.condition > 5) return x;  // incremental_moduli names it
+    const protocol::ReadingIncrement r = protocol::reading_increment(p);
+    x.dgamma = r.dgamma, x.dgamma_p = r.dgamma_p, x.dgamma_pp = r.dgamma_pp;
     return x;
 }
 

@@ -142,6 +142,40 @@ TEST(SeriesIVIncrement, ConditionThreeAdvancesTheSecondGradientAlone) {
     expect_only_the_requested_measure_moves({3, -1, {1, 2, 3, 4}, 3});
 }
 
+// What the reproduction reads as each condition's imposed increment (reproduce::
+// imposed_increment) is the profile's measures at the reading levels, whatever the wave number,
+// and is Table 1: one measure moves by the size (or the ratio times it), the others stay.
+TEST(SeriesIVIncrement, TheReadingIncrementIsTableOneAtTheReadingLevels) {
+    const double size = 2e-3, ratio = 0.4;
+    const std::array<std::array<double, 3>, 5> table = {{{size, 0, 0},
+                                                         {0, size, 0},
+                                                         {0, 0, size},
+                                                         {size, ratio * size, 0},
+                                                         {-size, ratio * size, 0}}};
+    for (int condition = 1; condition <= 5; ++condition)
+        for (int sign : {1, -1}) {
+            if (sign < 0 && condition != 1 && condition != 3) continue;
+            protocol::LoadingParams p;
+            p.series = protocol::Series::IV;
+            p.condition = condition, p.sign = sign, p.size = size, p.gradient_ratio = ratio;
+            const auto r = protocol::reading_increment(p);
+            const auto& t = table[static_cast<std::size_t>(condition - 1)];
+            const double sgn = condition == 1 || condition == 3 ? sign : 1.0;
+            SCOPED_TRACE("condition " + std::to_string(condition) + " sign " +
+                         std::to_string(sign));
+            EXPECT_DOUBLE_EQ(r.dgamma, sgn * t[0]);
+            EXPECT_DOUBLE_EQ(r.dgamma_p, t[1]);
+            EXPECT_DOUBLE_EQ(r.dgamma_pp, sgn * t[2]);
+            for (double k : {0.09, 0.37, 1.3}) {  // the profile's own measures at the level
+                const auto inc = protocol::series_iv_increment(p, k);
+                const double theta = std::asin(inc.sin_theta);
+                EXPECT_NEAR(inc.dA - inc.dB * k * std::sin(theta), r.dgamma, 1e-12);
+                EXPECT_NEAR(std::abs(inc.dB * k * k * std::cos(theta)), r.dgamma_p, 1e-12);
+                EXPECT_NEAR(inc.dB * k * k * k * std::sin(theta), r.dgamma_pp, 1e-12);
+            }
+        }
+}
+
 // The increment is timed by its largest local strain: no level of the cell is sheared faster than
 // the loading rate (condition 3 at n = 2 on the 10,020-disk cell strains some levels ~200 times its
 // driving increment), and a hold takes the same time with the cell and profile at rest.
