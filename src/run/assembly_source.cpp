@@ -186,9 +186,12 @@ std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cac
 
 // Imported packings are equilibrated at p0 with the spec's material before the test starts.
 // It counts against the server's particle limit before its equilibration, the costly part (an
-// import bypassed the limit, which only generated packings were held to).
+// import bypassed the limit, which only generated packings were held to). The equilibration
+// reports to `progress` (which throws Cancelled on a cancel or drain): it used to run its up to
+// 5e6 steps unseen, deaf to a cancel.
 PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
-                                 std::int64_t max_particles) {
+                                 std::int64_t max_particles,
+                                 const assembly::GenerateProgress& progress) {
     assembly::ImportedAssembly a;
     try {
         a = spec.assembly.import_format == spec::ImportFormat::xyr
@@ -226,7 +229,7 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
         c.target11 = c.target22 = -1.0;
         c.target21 = 0.0;
         c.max_rate = 5e-3;
-        assembly::equilibrate(*made, 1e-4, 5'000'000, {}, "import");
+        assembly::equilibrate(*made, 1e-4, 5'000'000, progress, "import");
     } catch (const dem::CellTooSmall& e) {
         throw RunError(std::string(spec::codes::cell_too_small),
                        std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
@@ -386,7 +389,7 @@ PreparedAssembly prepare_assembly(
             return std::move(*a);
         }
         case spec::AssemblyKind::imported:
-            return import_assembly(spec, threads, max_particles);
+            return import_assembly(spec, threads, max_particles, progress);
         case spec::AssemblyKind::generate:
             break;
     }

@@ -1,7 +1,8 @@
 // Input the core must refuse rather than run wrongly: an imported packing with coincident centres
 // (its equilibration wrote NaN positions and the neighbour search faulted, SIGSEGV), and a stored
 // packing asked to run at another contact stiffness than it was made with (it ran with its own and
-// the payload recorded the spec's).
+// the payload recorded the spec's). And an import's equilibration honours a cancel (it ran unseen
+// and deaf to one).
 #include <gtest/gtest.h>
 
 #include <map>
@@ -132,4 +133,21 @@ TEST(RefusedInput, AnImportAboveTheParticleLimitIsRefused) {
     o.max_particles = 36;
     o.payload = test::scratch("import_limit_ok");
     EXPECT_NO_THROW(run::execute(test::canonical(import_spec(text)), o, c));
+}
+
+// The equilibration of an imported packing reports its progress and honours a cancel where it is:
+// it had no progress callback, so a cancel (or a drain) waited for up to 5e6 steps of it, and then
+// for the shear's first poll, which wrote a checkpoint of a run that never began.
+TEST(ImportedAssembly, ACancelDuringItsEquilibrationEndsItThere) {
+    test::QuietControl control;
+    control.cancel = true;
+    const auto payload = test::scratch("cancel_in_import");
+    try {
+        test::run_spec(test::canonical(import_spec(lattice_xyr({}))), payload, control);
+        FAIL() << "the run was not cancelled";
+    } catch (const run::Cancelled&) {
+        EXPECT_EQ(control.experiment_reports, 0) << "cancelled only once shearing";
+        EXPECT_FALSE(std::filesystem::exists(payload.string() + ".ckpt"))
+            << "cancelled only once shearing";
+    }
 }
