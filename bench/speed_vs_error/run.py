@@ -33,6 +33,7 @@ and the Pareto front (CPU time against the sigma21 error), writes table.csv, par
 pareto.svg into --out.
 """
 import argparse
+import hashlib
 import csv
 import json
 import os
@@ -95,15 +96,31 @@ def run(probe, spec, out_h5, workdir):
     return run_all(probe, [(spec, out_h5)], workdir, 1)[out_h5]
 
 
+# The experiment schema holds the defaults a spec leaves out: a run is reused only under the schema
+# it ran with (a default added or changed since, as numerics.body_force.tracking_time, would
+# otherwise pass an old run off as today's).
+SCHEMA = os.path.join(os.path.dirname(__file__), "..", "..", "proto", "schemas",
+                      "experiment.schema.json")
+
+
+def schema_digest():
+    return hashlib.sha256(open(SCHEMA, "rb").read()).hexdigest()
+
+
 def run_all(probe, tasks, workdir, jobs):
     """Runs (spec, out_h5) tasks, up to `jobs` at once (one core each: single-thread runs on a
     2-core machine slow each other by < 1 %); each child's own CPU time comes from wait4."""
     results, pending, running = {}, [], {}
+    digest = schema_digest()
     for spec, out_h5 in tasks:
         path = os.path.join(workdir, os.path.basename(out_h5) + ".json")
-        if os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec:
+        ran_under = out_h5 + ".schema"
+        if (os.path.exists(out_h5) and os.path.exists(path) and json.load(open(path)) == spec
+                and os.path.exists(ran_under) and open(ran_under).read() == digest):
             results[out_h5] = reuse(out_h5)  # the same spec already ran into this --out
             continue
+        with open(ran_under, "w") as f:
+            f.write(digest)
         # Another spec's result under this name must go before the sidecar names the new spec:
         # should the new run fail, a stale file would otherwise pass for its result.
         if os.path.exists(out_h5):
