@@ -95,7 +95,8 @@ TEST(StabilityRefusal, CellTooNarrowForTheShearIsRefusedBeforeRunning) {
         EXPECT_EQ(e.code(), spec::codes::cell_too_small);
         EXPECT_EQ(e.kind(), run::ErrorKind::user);
         EXPECT_NE(std::string(e.what()).find("/assembly"), std::string::npos) << e.what();
-        EXPECT_EQ(c.reports, 0) << "refused after it started shearing: " << e.what();
+        // Reports of making (or waiting for) the packing are not the run: none of its own.
+        EXPECT_EQ(c.experiment_reports, 0) << "refused after it started shearing: " << e.what();
     }
 }
 
