@@ -44,13 +44,15 @@ set_source_files_properties(${_dashboard_cpp} PROPERTIES COMPILE_OPTIONS -Wno-ov
 add_library(demlab_server_core STATIC
   common/hmac.cpp common/util.cpp common/log.cpp
   ops/backup.cpp ops/retention.cpp
-  catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog.cpp
+  catalog/db.cpp catalog/migrations.cpp catalog/writer.cpp catalog/catalog_file.cpp
+  catalog/catalog_rows.cpp catalog/catalog.cpp catalog/attempts.cpp catalog/results.cpp
+  catalog/users.cpp catalog/retention.cpp
   jobs/index_fields.cpp jobs/job_runner.cpp jobs/worker_pool.cpp jobs/crash_record.cpp
   jobs/cache_hygiene.cpp
   jobs/slurm_cli.cpp jobs/slurm_job_files.cpp jobs/slurm_executor.cpp
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp
-  api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/tokens_api.cpp api/payload_access.cpp api/payload_cache.cpp
+  api/job_json.cpp api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/tokens_api.cpp api/payload_access.cpp api/payload_cache.cpp
   api/dashboard_api.cpp api/analysis_api.cpp ${_openapi_cpp} ${_dashboard_cpp})
 target_include_directories(demlab_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            ${DEMLAB_SOURCE_DIR}/src)

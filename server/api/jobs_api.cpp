@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "api/cursor.hpp"
+#include "api/job_json.hpp"
 #include "api/problem.hpp"
 #include "api/router.hpp"
 #include "common/sha256.hpp"
@@ -323,7 +324,7 @@ Response handle_get_job(const Request& req, const std::string& id, Services& svc
     std::string etag = "\"r" + std::to_string(job->revision) + "\"";
     if (req.if_none_match(etag)) return not_modified(etag);
     // The one job (not the listing) carries the canonical spec it runs, defaults filled in.
-    auto body = catalog::job_to_json(*job);
+    auto body = job_to_json(*job);
     body["spec"] = nlohmann::json::parse(job->spec, nullptr, false);
     auto r = json_reply(200, body);
     r.set("ETag", etag);
@@ -428,7 +429,7 @@ Response handle_list_jobs(const Request&, const Target& t, Services& svc, const 
     bool more = static_cast<int>(rows.size()) > limit;
     if (more) rows.resize(static_cast<std::size_t>(limit));
     json items = json::array();
-    for (const auto& j : rows) items.push_back(catalog::job_to_json(j));
+    for (const auto& j : rows) items.push_back(job_to_json(j));
     json body = {{"items", items}, {"count", items.size()}};
     Response r;
     if (more) {
@@ -478,7 +479,7 @@ Response handle_cancel(const std::string& id, Services& svc, const Caller& who) 
         case C::cancelled:
         case C::already: {
             auto now = svc.catalog.get_job(id);
-            return json_reply(out == C::cancelling ? 202 : 200, catalog::job_to_json(*now));
+            return json_reply(out == C::cancelling ? 202 : 200, job_to_json(*now));
         }
     }
     return problem(500, spec::codes::internal_error, "Internal error", "unexpected cancel outcome");
@@ -510,7 +511,7 @@ Response handle_pin(const std::string& id, bool pin, Services& svc, const Caller
         case P::changed:
         case P::unchanged: {
             auto now = svc.catalog.get_job(id);
-            return json_reply(200, catalog::job_to_json(*now));
+            return json_reply(200, job_to_json(*now));
         }
     }
     return problem(500, spec::codes::internal_error, "Internal error", "unexpected pin outcome");

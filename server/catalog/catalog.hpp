@@ -166,6 +166,4 @@ class Catalog {
     std::string secret_;
 };
 
-nlohmann::json job_to_json(const JobRow& j);
-
 }  // namespace demlab::server::catalog

@@ -1,7 +1,6 @@
 #include "ops/backup.hpp"
 
 #include <fcntl.h>
-#include <sqlite3.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -13,6 +12,7 @@
 #include <set>
 #include <thread>
 
+#include "catalog/catalog_file.hpp"
 #include "catalog/db.hpp"
 #include "catalog/migrations.hpp"
 #include "common/sha256.hpp"
@@ -27,32 +27,6 @@ namespace {
 
 constexpr const char* k_format = "demlab-backup";
 constexpr int k_format_version = 1;
-
-/// Owns a raw connection (the backup API and the copy's edits need one outside Writer).
-struct Conn {
-    sqlite3* db = nullptr;
-    Conn(const fs::path& file, int flags) {
-        int rc = sqlite3_open_v2(file.c_str(), &db, flags, nullptr);
-        if (rc != SQLITE_OK) {
-            std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
-            sqlite3_close_v2(db);
-            db = nullptr;
-            throw OpsError(file.string() + ": cannot open: " + msg);
-        }
-        sqlite3_busy_timeout(db, 10000);
-    }
-    ~Conn() { sqlite3_close_v2(db); }
-    Conn(const Conn&) = delete;
-    Conn& operator=(const Conn&) = delete;
-    void exec(const std::string& sql, const fs::path& file) {
-        char* err = nullptr;
-        if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-            std::string msg = err ? err : sqlite3_errmsg(db);
-            sqlite3_free(err);
-            throw OpsError(file.string() + ": " + msg);
-        }
-    }
-};
 
 bool safe_relative(const std::string& s) {
     if (s.empty() || s.size() > 4096) return false;
@@ -133,39 +107,8 @@ Hashed hash_file(const fs::path& p) {
     return r;
 }
 
-int read_schema_version(sqlite3* db) {
-    catalog::Stmt s(db, "SELECT version FROM schema_version LIMIT 1");
-    return s.step() ? static_cast<int>(s.i64(0)) : 0;
-}
-
-struct PayloadRow {
-    std::string job_id, path, sha256;
-    std::int64_t size = 0;
-};
-
-/// Succeeded, unpurged results whose payload the catalog vouches for.
-std::vector<PayloadRow> finished_payloads(sqlite3* db, int version, bool skip_flagged) {
-    std::string sql =
-        "SELECT r.job_id, r.payload_path, r.payload_size, r.payload_sha256 FROM results r JOIN "
-        "jobs j ON j.id=r.job_id WHERE j.state='succeeded'";
-    if (version >= 2) sql += " AND j.purged_at IS NULL";
-    if (skip_flagged) sql += " AND j.integrity_flag=0";
-    sql += " ORDER BY r.job_id";
-    catalog::Stmt s(db, sql);
-    std::vector<PayloadRow> out;
-    while (s.step()) out.push_back({s.text(0), s.text(1), s.text(3), s.i64(2)});
-    return out;
-}
-
-std::string integrity_check(sqlite3* db) {
-    catalog::Stmt s(db, "PRAGMA integrity_check");
-    return s.step() ? s.text(0) : "no answer";
-}
-
-}  // namespace
-
-BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
-                    const std::string& code_version) {
+BackupReport backup_catalog_and_payloads(const fs::path& data_dir, const fs::path& backup_dir,
+                                         const std::string& code_version) {
     BackupReport rep;
     const fs::path src_file = data_dir / "catalog.sqlite";
     if (!fs::exists(src_file)) {
@@ -181,40 +124,14 @@ BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
     fs::create_directories(backup_dir / "payloads");
     const fs::path dst_file = backup_dir / "catalog.sqlite";
 
-    // 1. The catalog: one backup step over the whole database runs in a single read
-    //    transaction of the source, so the copy is exactly one committed state even while the
-    //    daemon's writer commits (WAL readers do not block the writer, nor it them).
-    {
-        int flags =
-            ::access(src_file.c_str(), W_OK) == 0 ? SQLITE_OPEN_READWRITE : SQLITE_OPEN_READONLY;
-        Conn src(src_file, flags);
-        Conn dst(dst_file, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-        sqlite3_backup* b = sqlite3_backup_init(dst.db, "main", src.db, "main");
-        if (!b) throw OpsError(dst_file.string() + ": " + sqlite3_errmsg(dst.db));
-        int rc;
-        for (int tries = 0;; ++tries) {
-            rc = sqlite3_backup_step(b, -1);
-            if ((rc == SQLITE_BUSY || rc == SQLITE_LOCKED) && tries < 200) {
-                std::this_thread::sleep_for(std::chrono::milliseconds(50));
-                continue;
-            }
-            break;
-        }
-        sqlite3_backup_finish(b);
-        if (rc != SQLITE_DONE) {
-            throw OpsError(src_file.string() + ": online backup failed: " + sqlite3_errstr(rc));
-        }
-        // The copy stands alone: one file, no -wal beside it.
-        dst.exec("PRAGMA journal_mode=DELETE", dst_file);
-        std::string ic = integrity_check(dst.db);
-        if (ic != "ok") throw OpsError(dst_file.string() + ": integrity check: " + ic);
-    }
+    // 1. The catalog: exactly one committed state, even while the daemon's writer commits.
+    catalog::CatalogFile::snapshot(src_file, dst_file);
 
     // 2. The payloads of the finished results in that copy, cross-checked with the catalog.
     json files = json::array();
     {
-        Conn copy(dst_file, SQLITE_OPEN_READWRITE);
-        rep.schema_version = read_schema_version(copy.db);
+        catalog::CatalogFile copy(dst_file, catalog::CatalogFile::Access::read_write);
+        rep.schema_version = copy.schema_version();
         if (rep.schema_version > static_cast<int>(catalog::migrations().size())) {
             throw OpsError(src_file.string() + ": catalog schema version " +
                            std::to_string(rep.schema_version) +
@@ -222,8 +139,8 @@ BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
                            std::to_string(catalog::migrations().size()) +
                            "); use the demlabd that runs on it");
         }
-        std::unique_ptr<Conn> live;  // opened on demand: was a missing payload purged?
-        for (const auto& row : finished_payloads(copy.db, rep.schema_version, false)) {
+        std::unique_ptr<catalog::CatalogFile> live;  // opened on demand: was a payload purged?
+        for (const auto& row : copy.finished_payloads(false)) {
             if (!safe_relative(row.path)) {
                 rep.problems.push_back("job " + row.job_id + ": payload path '" + row.path +
                                        "' is not inside the data directory; left out");
@@ -232,20 +149,15 @@ BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
             fs::path from = data_dir / row.path, to = backup_dir / row.path;
             std::error_code ec;
             if (!fs::exists(from, ec)) {
-                if (!live) live = std::make_unique<Conn>(src_file, SQLITE_OPEN_READONLY);
-                bool purged = false;
-                if (rep.schema_version >= 2) {
-                    catalog::Stmt s(live->db, "SELECT purged_at FROM jobs WHERE id=?");
-                    s.bind(1, row.job_id);
-                    purged = s.step() && !s.is_null(0);
+                if (!live) {
+                    live = std::make_unique<catalog::CatalogFile>(
+                        src_file, catalog::CatalogFile::Access::read_only);
                 }
-                catalog::Stmt u(copy.db, purged ? "UPDATE jobs SET purged_at=? WHERE id=?"
-                                                : "UPDATE jobs SET integrity_flag=1, "
-                                                  "updated_at=? WHERE id=?");
-                u.bind(1, now_ms()).bind(2, row.job_id).run();
-                if (purged) {
+                if (live->is_purged(row.job_id)) {
+                    copy.mark_purged(row.job_id, now_ms());
                     ++rep.purged_meanwhile;
                 } else {
+                    copy.flag_integrity(row.job_id, now_ms());
                     rep.problems.push_back("job " + row.job_id + ": payload " + from.string() +
                                            " is missing; left out and flagged in the copy");
                 }
@@ -255,8 +167,7 @@ BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
             Hashed h = copy_hashed(from, to);
             if (h.sha256 != row.sha256 || static_cast<std::int64_t>(h.size) != row.size) {
                 fs::remove(to, ec);
-                catalog::Stmt u(copy.db, "UPDATE jobs SET integrity_flag=1 WHERE id=?");
-                u.bind(1, row.job_id).run();
+                copy.flag_integrity(row.job_id, now_ms());
                 rep.problems.push_back("job " + row.job_id + ": payload " + from.string() +
                                        " has SHA-256 " + h.sha256 + " (" + std::to_string(h.size) +
                                        " bytes) but the catalog says " + row.sha256 + " (" +
@@ -299,6 +210,17 @@ BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
     fsync_path(backup_dir / "payloads", true);
     fsync_path(backup_dir, true);
     return rep;
+}
+
+}  // namespace
+
+BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
+                    const std::string& code_version) {
+    try {
+        return backup_catalog_and_payloads(data_dir, backup_dir, code_version);
+    } catch (const catalog::DbError& e) {  // the catalog file's own errors name the file
+        throw OpsError(e.what());
+    }
 }
 
 namespace {
@@ -382,15 +304,15 @@ std::vector<std::string> verify_backup(const fs::path& backup_dir) {
     // The catalog copy must agree: every finished result's payload is listed with its hash.
     fs::path cat = backup_dir / "catalog.sqlite";
     try {
-        Conn c(cat, SQLITE_OPEN_READONLY);
-        std::string ic = integrity_check(c.db);
+        catalog::CatalogFile c(cat, catalog::CatalogFile::Access::read_only);
+        std::string ic = c.integrity_check();
         if (ic != "ok") return {cat.string() + ": integrity check: " + ic};
-        int v = read_schema_version(c.db);
+        int v = c.schema_version();
         if (v > static_cast<int>(catalog::migrations().size())) {
             return {cat.string() + ": catalog schema version " + std::to_string(v) +
                     " is newer than this demlabd knows"};
         }
-        for (const auto& row : finished_payloads(c.db, v, true)) {
+        for (const auto& row : c.finished_payloads(true)) {
             auto it = sha_of.find(row.path);
             if (it == sha_of.end()) {
                 problems.push_back(cat.string() + ": job " + row.job_id + "'s payload " + row.path +
@@ -407,7 +329,9 @@ std::vector<std::string> verify_backup(const fs::path& backup_dir) {
     return problems;
 }
 
-RestoreReport restore(const fs::path& backup_dir, const fs::path& data_dir) {
+namespace {
+
+RestoreReport restore_into(const fs::path& backup_dir, const fs::path& data_dir) {
     auto problems = verify_backup(backup_dir);
     if (!problems.empty()) {
         std::string msg = "backup " + backup_dir.string() + " does not verify; nothing restored:";
@@ -439,8 +363,9 @@ RestoreReport restore(const fs::path& backup_dir, const fs::path& data_dir) {
         }
         fsync_path(data_dir / "payloads", true);
         fsync_path(data_dir, true);
-        Conn c(data_dir / "catalog.sqlite", SQLITE_OPEN_READONLY);
-        rep.schema_version = read_schema_version(c.db);
+        rep.schema_version = catalog::CatalogFile(data_dir / "catalog.sqlite",
+                                                  catalog::CatalogFile::Access::read_only)
+                                 .schema_version();
     } catch (...) {
         std::error_code ec;
         if (created) {
@@ -451,6 +376,16 @@ RestoreReport restore(const fs::path& backup_dir, const fs::path& data_dir) {
         throw;
     }
     return rep;
+}
+
+}  // namespace
+
+RestoreReport restore(const fs::path& backup_dir, const fs::path& data_dir) {
+    try {
+        return restore_into(backup_dir, data_dir);
+    } catch (const catalog::DbError& e) {
+        throw OpsError(e.what());
+    }
 }
 
 }  // namespace demlab::server::ops

@@ -7,6 +7,12 @@ add_test(NAME openapi_routes
                  ${PROJECT_SOURCE_DIR}/proto/openapi.yaml ${PROJECT_SOURCE_DIR}/server/api/router.cpp)
 set_tests_properties(openapi_routes PROPERTIES LABELS unit)
 
+# The include layering (src/ and client/ never include server/; no upward edge inside server/;
+# SQLite only in server/catalog), read from the sources.
+add_test(NAME layering
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(layering PROPERTIES LABELS unit)
+
 find_program(DEMLAB_NODE node REQUIRED)
 if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/@apidevtools/swagger-parser/package.json)
   message(WARNING "tests/contract/node_modules is missing: run scripts/setup (npm ci in "

@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "api/job_json.hpp"
 #include "catalog/catalog.hpp"
 #include "catalog/db.hpp"
 #include "catalog/migrations.hpp"
@@ -220,10 +221,10 @@ TEST(OpsRetention, SweepDeletesOnlyExpiredUnpinnedFilesAtTheInjectedNow) {
     EXPECT_TRUE(payload(pinned_ok));
     EXPECT_TRUE(c.get_result(old_ok));
     EXPECT_EQ(c.get_job(queued)->state, "queued");
-    auto jj = catalog::job_to_json(*c.get_job(pinned_ok));
+    auto jj = api::job_to_json(*c.get_job(pinned_ok));
     EXPECT_EQ(jj["pinned"], true);
     EXPECT_EQ(jj["pinned_by"], "alice");
-    EXPECT_FALSE(catalog::job_to_json(*c.get_job(old_ok))["purged_at"].is_null());
+    EXPECT_FALSE(api::job_to_json(*c.get_job(old_ok))["purged_at"].is_null());
     // A purged job cannot be pinned; unpinning exposes a job to the next sweep.
     EXPECT_EQ(c.set_pin(old_ok, "alice", true), catalog::PinOutcome::purged);
     EXPECT_EQ(c.set_pin(pinned_ok, "alice", false), catalog::PinOutcome::changed);
