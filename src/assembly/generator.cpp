@@ -167,6 +167,8 @@ enum class Stage : std::uint32_t {
 // What the control flow holds besides the simulation: which attempt, which stage, which round.
 struct Cursor {
     std::int32_t attempt_number = 1;
+    // Attempts that came out too loose at the bracket's lowest friction (a new placement each).
+    std::int32_t loose_attempts = 0;
     double lo = 0.0, hi = 0.5;  // bracket of the compaction friction
     Attempt attempt{};
     std::int64_t spent = 0;  // steps of the simulations this generation has finished with
@@ -223,8 +225,21 @@ class StateReader {
 };
 
 constexpr std::uint64_t kStateMagic = 0x314e4547424c4d44ULL;  // "DMLBGEN1"
-constexpr std::uint32_t kStateVersion = 1;
+constexpr std::uint32_t kStateVersion = 2;
 constexpr int kMaxAttempts = 8;
+// A too-loose attempt compacts the next placement at half the rate, down to this fraction of the
+// first local-damping attempt's: slower compaction packs denser on large packings, but on small
+// ones the placement dominates (100 disks, seed 1: e 0.178-0.190 over seven attempts with no trend
+// in the rate), and each halving doubled the steps until one attempt ran out of max_steps.
+constexpr double kSlowestRateFraction = 1.0 / 8.0;
+// Frictionless packings of few disks are looser than the target (the finite size of a periodic
+// cell: 100 disks reach e ~ 0.183, 10,020 disks 0.172). After each too-loose frictionless
+// attempt the upper side of the accepted band widens by one void_ratio_tolerance, so a small
+// packing ends as dense as its placements allow instead of failing; a large one is accepted at
+// its first attempt as before. The packing's e is in its metadata.
+double accepted_upper_void_ratio(const GenerateParams& p, int loose_attempts) {
+    return p.target_void_ratio + p.void_ratio_tolerance * (1 + loose_attempts);
+}
 
 // Every parameter that shapes the packing (not the thread count: results do not depend on it).
 std::vector<std::byte> parameter_bytes(const GenerateParams& p) {
@@ -276,6 +291,16 @@ class Generation {
     void pause(const std::string& stage);
     std::int64_t total_steps() const { return cur_.spent + (sim_ ? sim_->steps() : 0); }
     double servo_rate() const { return std::min(cur_.attempt.rate, kEquilibriumRate); }
+    double first_rate() const {
+        return p_.compaction_rate > 0.0            ? p_.compaction_rate
+               : p_.relaxation == Relaxation::fire ? kFireCompactionRate
+                                                   : kDampedCompactionRate;
+    }
+    // The slowest compaction of a too-loose placement (by local damping, FIRE's fallback).
+    double slowest_rate() const {
+        return kSlowestRateFraction *
+               (p_.compaction_rate > 0.0 ? p_.compaction_rate : kDampedCompactionRate);
+    }
     std::vector<std::byte> save() const;
 
     const GenerateParams& p_;
@@ -313,10 +338,7 @@ Generation::Generation(const GenerateParams& p, const GenerateProgress& progress
     kn_target_ = p.kn_over_p0 > 0.0 ? p.kn_over_p0 : 0.82 / p.indentation;
     const double d_small = *std::min_element(diameters_.begin(), diameters_.end());
     m_min_ = M_PI * 0.25 * d_small * d_small;
-    const double rate = p.compaction_rate > 0.0            ? p.compaction_rate
-                        : p.relaxation == Relaxation::fire ? kFireCompactionRate
-                                                           : kDampedCompactionRate;
-    cur_.attempt = {p.compaction_friction, rate, p.seed ^ 0x5eed5eed5eedULL, p.relaxation};
+    cur_.attempt = {p.compaction_friction, first_rate(), p.seed ^ 0x5eed5eed5eedULL, p.relaxation};
 }
 
 std::vector<std::byte> Generation::save() const {
@@ -325,6 +347,7 @@ std::vector<std::byte> Generation::save() const {
     w.put(kStateVersion);
     w.put_bytes(parameter_bytes(p_));
     w.put(cur_.attempt_number);
+    w.put(cur_.loose_attempts);
     w.put(cur_.lo);
     w.put(cur_.hi);
     w.put(cur_.attempt.friction);
@@ -360,6 +383,7 @@ void Generation::resume(std::span<const std::byte> state) {
         throw StaleGenerationState("the generation state belongs to other parameters");
     Cursor c;
     c.attempt_number = r.get<std::int32_t>();
+    c.loose_attempts = r.get<std::int32_t>();
     c.lo = r.get<double>();
     c.hi = r.get<double>();
     c.attempt.friction = r.get<double>();
@@ -386,7 +410,8 @@ void Generation::resume(std::span<const std::byte> state) {
     const auto dem_state = r.get_bytes();
     if (!r.done() || relaxation > static_cast<std::uint32_t>(Relaxation::fire) ||
         stage > static_cast<std::uint32_t>(Stage::friction) || c.attempt_number < 1 ||
-        c.attempt_number > kMaxAttempts || c.calibration_round < 0 || c.calibration_round > 5)
+        c.attempt_number > kMaxAttempts || c.loose_attempts < 0 ||
+        c.loose_attempts >= c.attempt_number || c.calibration_round < 0 || c.calibration_round > 5)
         throw StaleGenerationState("generation state corrupt");
     c.attempt.relaxation = static_cast<Relaxation>(relaxation);
     c.stage = static_cast<Stage>(stage);
@@ -572,8 +597,9 @@ void Generation::next_attempt(double e) {
             a.relaxation = Relaxation::local_damping;
             a.rate = kDampedCompactionRate;
         } else {
-            a.rate *= 0.5;
+            a.rate = std::max(0.5 * a.rate, slowest_rate());
         }
+        ++cur_.loose_attempts;
     }
     ++cur_.attempt_number;
     sim_.reset();
@@ -584,7 +610,8 @@ Assembly Generation::run() {
     for (;;) {
         compact();
         const double e = void_ratio(*sim_);
-        if (std::abs(e - p_.target_void_ratio) <= p_.void_ratio_tolerance) {
+        if (e >= p_.target_void_ratio - p_.void_ratio_tolerance &&
+            e <= accepted_upper_void_ratio(p_, cur_.loose_attempts)) {
             AssemblyStats st = measure(*sim_);
             st.compaction_friction = cur_.attempt.friction;
             st.steps = cur_.spent;

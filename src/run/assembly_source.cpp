@@ -23,8 +23,13 @@
 namespace demlab::run {
 
 namespace {
-// Bump when the generator or the DEM state layout changes: old cache entries then miss.
-constexpr int kAssemblyRecipe = 1;
+// Raised whenever the generator makes other bits from the same parameters, or the DEM state
+// layout changes: a cache file of another recipe is another packing, so it must miss. The test
+// GeneratedPackings.ThePackingsOfTheseIdsAreStillTheOnesStored fails when the packings change
+// under an unchanged id. Recipe 2: packings at an explicit kn/p0 (no indentation calibration)
+// had changed under recipe 1's ids by 2026-12-24 (a 400-disk one at kn/p0 = 1000 took 296,800
+// steps where the committed test packing of 2026-12-16 took 257,800).
+constexpr int kAssemblyRecipe = 2;
 
 nlohmann::json stats_json(const assembly::AssemblyStats& s) {
     return {{"particles", s.particles},

@@ -120,6 +120,23 @@ TEST(Generator, StiffPackingsReachP0InEquilibrium) {
     }
 }
 
+// 100 disks of seed 1 come out too loose at zero friction from every placement (e 0.178-0.190):
+// each attempt halved the compaction rate, so the steps doubled until the eighth compaction ran
+// out of max_steps (16 s, "compaction did not reach p0"). Now the rate stops halving at an
+// eighth and the accepted band widens by one tolerance per too-loose frictionless attempt.
+TEST(Generator, ASmallPackingTooLooseForTheTargetEndsAsDenseAsItsPlacementsAllow) {
+    auto params = test::small_params(100, 1);
+    params.target_void_ratio = GenerateParams{}.target_void_ratio;  // the schema's defaults
+    params.void_ratio_tolerance = GenerateParams{}.void_ratio_tolerance;
+    const Assembly a = generate(params);
+    const AssemblyStats& s = a.stats;
+    EXPECT_GT(s.void_ratio, params.target_void_ratio + params.void_ratio_tolerance);
+    EXPECT_LT(s.void_ratio, params.target_void_ratio + 4 * params.void_ratio_tolerance);
+    EXPECT_LT(s.steps, 1'000'000);
+    EXPECT_NEAR(s.sigma22, -1.0, 0.01);
+    EXPECT_LT(s.unbalanced_force_ratio, params.max_unbalanced);
+}
+
 TEST(Generator, SameSeedSameBitsOtherSeedOtherPacking) {
     auto p = test::small_params(120, 11);
     const auto a = generate(p);

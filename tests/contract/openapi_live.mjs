@@ -20,7 +20,7 @@ if (!demlabd || !contractFile || !assemblies) {
 }
 const t0 = Date.now();
 const api = await loadContract(contractFile);
-const PACKING = '388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64';
+const PACKING = '7c4a1b637300dc5924454d5b5cbc1cf1d06264be6c11f64266a93094eef396ca';
 const MAX_BODY = 65536;
 
 // --- the daemon -------------------------------------------------------------------------------

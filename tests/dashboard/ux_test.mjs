@@ -135,10 +135,18 @@ try {
         // Cells by area, largest first; each cell's pixel at its centroid as the page drew it
         // (a cell across the periodic seam is drawn whole, beside the cell).
         const byArea = vt.map((_, k) => k).filter(drawnCell).sort((a, b) => vArea[b] - vArea[a]);
+        // The commonest colour of the 5 x 5 device pixels there: a cell's outline or a
+        // neighbour's edge may cross its centre, its fill covers most of the patch.
         const pixelOf = (k) => vcv.evaluate((c, cell) => {
             const [px, py] = c.polygonView.centreOf(cell);
             const d = window.devicePixelRatio || 1;
-            return [...c.getContext('2d').getImageData(Math.round(px * d), Math.round(py * d), 1, 1).data].slice(0, 3);
+            const p = c.getContext('2d').getImageData(Math.round(px * d) - 2, Math.round(py * d) - 2, 5, 5).data;
+            const count = new Map();
+            for (let i = 0; i < p.length; i += 4) {
+                const key = `${p[i]},${p[i + 1]},${p[i + 2]}`;
+                count.set(key, (count.get(key) || 0) + 1);
+            }
+            return [...count.entries()].sort((a, b) => b[1] - a[1])[0][0].split(',').map(Number);
         }, k);
         const rgbOf = (css) => css.match(/\d+/g).map(Number);
         const atMean = byArea.find((k) => Math.abs(Math.abs(vt[k]) - 1) < 0.03);

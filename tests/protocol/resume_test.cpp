@@ -99,23 +99,28 @@ TEST(Resume, KillInsideACheckpointFlushResumesFromThePreviousCheckpoint) {
     }
 }
 
-// Stored and cached packings outlive a change of the DEM state's layout: the committed packings
-// were saved in layout 2 (before the contact flags of the body forces) and must restore as they
-// are, not be made again (minutes at 10,020 disks) or reported unknown (a stored assembly).
+// Stored and cached packings outlive a change of the DEM state's layout: a packing saved in layout
+// 2 (before the contact flags of the body forces; data/state_layout_2, a cache file of recipe 1)
+// must restore as it is, not be made again (minutes at 10,020 disks) or be reported unknown (a
+// stored assembly); so must the committed cache files of today's layout.
 TEST(Resume, PackingsSavedInTheOlderStateLayoutStillRestore) {
-    int old_layout = 0;
-    for (const auto& e : std::filesystem::directory_iterator(
-             std::filesystem::path(DEMLAB_TEST_DATA) / "assemblies")) {
-        if (e.path().extension() != ".h5") continue;
-        const auto blob = store::PayloadReader::open(e.path()).read_blob("/assembly/dem_state");
-        std::uint32_t version = 0;
-        ASSERT_GE(blob.size(), 12u);
-        std::memcpy(&version, blob.data() + 8, sizeof version);  // after the 8-byte magic
-        if (version == 2) ++old_layout;
-        const auto sim = dem::Simulation::restore_state(blob, 1);
-        EXPECT_GT(sim.size(), 0u) << e.path();
-        EXPECT_TRUE(sim.touching().empty()) << e.path();  // no body forces in a packing
+    int old_layout = 0, files = 0;
+    for (const char* dir : {"assemblies", "state_layout_2"}) {
+        for (const auto& e :
+             std::filesystem::directory_iterator(std::filesystem::path(DEMLAB_TEST_DATA) / dir)) {
+            if (e.path().extension() != ".h5") continue;
+            ++files;
+            const auto blob = store::PayloadReader::open(e.path()).read_blob("/assembly/dem_state");
+            std::uint32_t version = 0;
+            ASSERT_GE(blob.size(), 12u);
+            std::memcpy(&version, blob.data() + 8, sizeof version);  // after the 8-byte magic
+            if (version == 2) ++old_layout;
+            const auto sim = dem::Simulation::restore_state(blob, 1);
+            EXPECT_GT(sim.size(), 0u) << e.path();
+            EXPECT_TRUE(sim.touching().empty()) << e.path();  // no body forces in a packing
+        }
     }
+    EXPECT_EQ(files, 7);
     EXPECT_GT(old_layout, 0);  // the older layout's path is exercised
 }
 

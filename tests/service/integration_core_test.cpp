@@ -39,7 +39,7 @@ std::vector<std::string> fake(int steps, int step_ms, int workers = 2) {
     std::filesystem::create_directories(packings);
     for (const char* ext : {".h5", ".json"}) {
         const std::string f =
-            std::string("388547156b32d26b8f0314078522c5d01d7a4358aa2f8ad872273d6e90ba9e64") + ext;
+            std::string("7c4a1b637300dc5924454d5b5cbc1cf1d06264be6c11f64266a93094eef396ca") + ext;
         std::filesystem::copy_file(
             std::filesystem::path(DEMLAB_SOURCE_DIR) / "tests/protocol/data/assemblies" / f,
             packings / f);

@@ -1,0 +1,88 @@
+// A packing's id names what made it (run::generated_assembly_id): a cache file found under an id
+// must be the packing the generator makes today from those parameters, or a lab whose cache
+// holds an old file and a fresh machine run the same request on different packings. This test
+// makes small packings along each path of the generator (the indentation calibration, an
+// explicit stiffness, stiffening in stages, FIRE, the paper's cell-height sizes) and compares
+// their bits with tests/golden/generated_packings.json under their ids. When the generator's
+// bits change, raise kAssemblyRecipe (src/run/assembly_source.cpp), which changes every id, and
+// regenerate the file with DEMLAB_REGENERATE_GOLDEN=1.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "run/assembly_source.hpp"
+#include "spec/sha256.hpp"
+#include "support/run_support.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+// The first 16 hex digits of the SHA-256 of the packing's cell and disks, by particle id.
+std::string packing_digest(const demlab::dem::Simulation& sim) {
+    std::vector<double> v(3 * sim.size());
+    for (std::size_t i = 0; i < sim.size(); ++i) {
+        const auto k = 3 * static_cast<std::size_t>(sim.ids()[i]);
+        v[k] = sim.position(i).x;
+        v[k + 1] = sim.position(i).y;
+        v[k + 2] = sim.radius(i);
+    }
+    v.push_back(sim.cell().l1());
+    v.push_back(sim.cell().l2());
+    v.push_back(sim.contact_law().kn);
+    return demlab::spec::sha256_hex(
+               std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double)))
+        .substr(0, 16);
+}
+
+json packing_spec(const json& generate, const json& material) {
+    json s = demlab::test::example("series_I");
+    s["assembly"] = {{"generate", generate}};
+    s.erase("material");
+    if (!material.is_null()) s["material"] = material;
+    return demlab::test::canonical(s);
+}
+
+TEST(GeneratedPackings, ThePackingsOfTheseIdsAreStillTheOnesStored) {
+    const json cases = {
+        {"calibrated", packing_spec({{"particles", 100}}, nullptr)},
+        {"kn_1000", packing_spec({{"particles", 100}}, {{"stiffness", {{"kn_over_p0", 1000}}}})},
+        {"kn_1e4_stiffened",
+         packing_spec({{"particles", 100}}, {{"stiffness", {{"kn_over_p0", 1e4}}}})},
+        {"fire", packing_spec({{"particles", 100}, {"relaxation", "fire"}}, nullptr)},
+        {"paper_cell_height",
+         packing_spec({{"particles", 100}, {"sizes", "paper_cell_height"}}, nullptr)},
+    };
+    json got = json::object();
+    for (const auto& [name, canonical] : cases.items()) {
+        SCOPED_TRACE(name);
+        const auto spec = demlab::spec::parse_experiment(canonical);
+        const auto made = demlab::run::prepare_assembly(spec, "", 1, nullptr);
+        got[name] = {{"id", made.id}, {"packing", packing_digest(made.sim)}};
+    }
+    const std::string path =
+        std::string(DEMLAB_SOURCE_DIR) + "/tests/golden/generated_packings.json";
+    if (std::getenv("DEMLAB_REGENERATE_GOLDEN")) {
+        std::ofstream(path) << got.dump(1) << '\n';
+        GTEST_SKIP() << "regenerated " << path;
+    }
+    std::ifstream in(path);
+    ASSERT_TRUE(in) << "missing " << path << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
+    const json want = json::parse(in);
+    for (const auto& [name, stored] : want.items()) {
+        ASSERT_TRUE(got.contains(name)) << name;
+        if (got[name]["id"] != stored["id"]) {
+            ADD_FAILURE() << name << ": the id changed (" << stored["id"] << " -> "
+                          << got[name]["id"] << "): regenerate " << path
+                          << " with DEMLAB_REGENERATE_GOLDEN=1";
+            continue;
+        }
+        EXPECT_EQ(got[name]["packing"], stored["packing"])
+            << name << ": the generator makes another packing under the same id " << stored["id"]
+            << ": raise kAssemblyRecipe in src/run/assembly_source.cpp";
+    }
+}
+
+}  // namespace
