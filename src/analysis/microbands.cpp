@@ -167,9 +167,6 @@ MicrobandMeasures microband_measures(const std::vector<ShearCell>& cells, double
     return m;
 }
 
-}  // namespace demlab::analysis
-
-namespace demlab::analysis {
 namespace {
 
 // The normalized autocorrelation of a field on the n1 × n2 grid of reduced coordinates, at lags

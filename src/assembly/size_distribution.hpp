@@ -40,6 +40,10 @@ LogNormalSizes log_normal_sizes(double d_min, double d_max, double mean_square);
 /// Mean d² of the truncated log-normal number density (μ, σ) on [d_min, d_max].
 double log_normal_mean_square(double d_min, double d_max, LogNormalSizes law);
 
+/// The law's mean d² (D50²) on [d_min, d_max]: the power law's moment, or the value the paper's
+/// cell height fixes for paper_cell_height (the law is built to have it).
+double law_mean_square_diameter(SizeLaw law, double d_min, double d_max);
+
 /// n diameters drawn from the law with the given seed (one uniform deviate per disk), then scaled
 /// so that the sample's own area-weighted median is exactly 1 (D50 is the unit of length).
 std::vector<double> sample_diameters(std::size_t n, double d_min, double d_max, std::uint64_t seed,

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "assembly/generator.hpp"
+#include "assembly/size_distribution.hpp"
 #include "protocol/loading.hpp"
 
 namespace demlab::reproduce {
@@ -139,10 +141,19 @@ ScaleSettings settings_for(Scale s) {
 }
 
 double nominal_l2(const ScaleSettings& s) {
-    // l2² = aspect (1 + e) N π/4 mean d²: 1.65 N with the power law's mean d² (0.717), and the
-    // paper's 134 D50 at 10,020 disks with the paper_cell_height law's (0.779).
-    const double per_disk = s.paper_cell_height_sizes ? 1.65 * 0.7787 / 0.7174 : 1.65;
-    return std::sqrt(per_disk * s.particles);
+    // l2² = aspect (1 + e) N π/4 mean d² at the generator's defaults. For the power law (mean d²
+    // 0.717) that is 1.6509 N, planned as 1.65 N since 2026-12-21: the height sets Series
+    // IV's increment sizes, so keeping it keeps the plans, their spec hashes and the payloads
+    // stored under them. Another law scales it by its mean d² (paper_cell_height: 0.779, the
+    // paper's 134 D50 at 10,020 disks).
+    const assembly::GenerateParams p;
+    const double law_ratio =
+        s.paper_cell_height_sizes
+            ? assembly::law_mean_square_diameter(assembly::SizeLaw::paper_cell_height, p.d_min,
+                                                 p.d_max) /
+                  assembly::law_mean_square_diameter(assembly::SizeLaw::power_law, p.d_min, p.d_max)
+            : 1.0;
+    return std::sqrt(1.65 * law_ratio * s.particles);
 }
 
 double iv_increment_size(const ScaleSettings& s, int condition) {

@@ -135,12 +135,17 @@ ExperimentRun::ExperimentRun(const nlohmann::json& canonical_spec, spec::Experim
       threads_(std::max(1, options.threads > 0 ? options.threads : spec_.numerics.threads)),
       ckpt_path_(checkpoint_path(options)),
       start_began_(Clock::now()),
-      start_(find_start(canonical_spec, spec_, hash_, options, ckpt_path_, threads_, control,
-                        [this](const std::string& stage, std::int64_t steps) {
-                            if (steps % 2000 == 0)
-                                report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
-                            if (control_.cancel_requested()) throw Cancelled();
-                        })),
+      start_(find_start(
+          canonical_spec, spec_, hash_, options, ckpt_path_, threads_, control,
+          [this, reported = std::string()](const std::string& stage, std::int64_t steps) mutable {
+              // Every 2,000 steps, and once as a stage begins: a wait for another job's
+              // generation polls at step 0 every 50 ms.
+              if (steps % 2000 == 0 && (steps > 0 || stage != reported)) {
+                  report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
+                  reported = stage;
+              }
+              if (control_.cancel_requested()) throw Cancelled();
+          })),
       sim_(*start_.sim) {
     phases_.assembly = seconds_since(start_began_);
     rebuild_s_at_start_ = sim_.neighbour_search_seconds();
@@ -343,8 +348,8 @@ void ExperimentRun::end_uniform_stage() {
 
 // Every kPollInterval steps: a blow-up ends the run, progress is reported, a cancel honoured.
 void ExperimentRun::poll() {
-    const double ke_limit = 1e3 * static_cast<double>(sim_.size());  // p0 D50^2: far above any
-                                                                     // quasi-static state
+    // p0 D50^2: far above any quasi-static state.
+    const double ke_limit = 1e3 * static_cast<double>(sim_.size());
     const dem::Stress& s = sim_.contact_stress();
     if (!std::isfinite(s.s21) || !std::isfinite(s.s22) || sim_.kinetic_energy() > ke_limit)
         throw RunError(std::string(spec::codes::blow_up),

@@ -42,6 +42,8 @@ TEST(SizeDistribution, RefusesBoundsThatCannotHaveMedianOne) {
 TEST(SizeDistribution, ThePaperCellHeightLawMakesTheCell134D50High) {
     const double target = mean_square_diameter_for_height(134.0, 10020, 0.172, 2.5);
     EXPECT_NEAR(target, 0.7787, 1e-4);
+    EXPECT_NEAR(law_mean_square_diameter(SizeLaw::power_law, 0.45, 1.40), 0.7174, 1e-4);
+    EXPECT_DOUBLE_EQ(law_mean_square_diameter(SizeLaw::paper_cell_height, 0.45, 1.40), target);
     const LogNormalSizes law = log_normal_sizes(0.45, 1.40, target);
     EXPECT_NEAR(log_normal_mean_square(0.45, 1.40, law), target, 1e-9);
     for (const SizeLaw l : {SizeLaw::power_law, SizeLaw::paper_cell_height}) {
@@ -54,7 +56,9 @@ TEST(SizeDistribution, ThePaperCellHeightLawMakesTheCell134D50High) {
         const auto [lo, hi] = std::minmax_element(d.begin(), d.end());
         EXPECT_GT(*lo, 0.45 * 0.97);
         EXPECT_LT(*hi, 1.40 * 1.03);
-        // Sampling error of a 10,020-disk mean of d² is about 0.3 %: the heights are 2 D50 apart.
+        // The law's own mean d² (what the reproduction plans l2 from) is the samples' to their
+        // sampling error, about 0.3 % of a 10,020-disk mean of d²: the heights are 2 D50 apart.
+        EXPECT_NEAR(law_mean_square_diameter(l, 0.45, 1.40), mean_square, 0.01 * mean_square);
         if (l == SizeLaw::power_law) {
             EXPECT_NEAR(l2, 128.6, 0.8) << size_law_name(l);
         } else {
