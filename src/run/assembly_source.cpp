@@ -189,12 +189,35 @@ std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cac
     }
 }
 
+// Raised whenever the equilibration of an import makes other bits from the same file and material
+// (its numerics, its stopping rule, the DEM state layout): a cached one of another recipe misses.
+constexpr int kImportRecipe = 1;
+
+// The cache key of an import equilibrated with the spec's material: everything that shapes the
+// state it ends in (not the thread count, which changes no bit).
+std::string equilibrated_import_key(const spec::ExperimentSpec& spec, const dem::ContactLaw& law,
+                                    const dem::Numerics& num) {
+    const nlohmann::json key = {
+        {"recipe", kImportRecipe},
+        {"format", spec.assembly.import_format == spec::ImportFormat::xyr ? "xyr" : "lammps_data"},
+        {"content_sha256", spec::sha256_hex(spec.assembly.import_content)},
+        {"kn", law.kn},
+        {"kt", law.kt},
+        {"friction", law.friction},
+        {"dt", num.dt},
+        {"skin", num.skin}};
+    return "import-" + spec::sha256_hex(key.dump());
+}
+
 // Imported packings are equilibrated at p0 with the spec's material before the test starts.
 // It counts against the server's particle limit before its equilibration, the costly part (an
 // import bypassed the limit, which only generated packings were held to). The equilibration
 // reports to `progress` (which throws Cancelled on a cancel or drain): it used to run its up to
-// 5e6 steps unseen, deaf to a cancel.
-PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
+// 5e6 steps unseen, deaf to a cancel. Its result is cached under equilibrated_import_key, so that
+// the other jobs of a campaign on one imported file, and a job restarted before its first
+// checkpoint, do not equilibrate it again; one equilibration of a key runs at a time.
+PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
+                                 const std::filesystem::path& cache, int threads,
                                  std::int64_t max_particles,
                                  const assembly::GenerateProgress& progress) {
     assembly::ImportedAssembly a;
@@ -223,6 +246,22 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
     num.local_damping = 0.7;
     num.skin = spec.numerics.skin;
     num.threads = threads;
+    const std::string id = spec::sha256_hex(spec.assembly.import_content);
+    const std::string key = equilibrated_import_key(spec, law, num);
+    auto from_cache = [&]() -> std::optional<PreparedAssembly> {
+        auto c = load_from_cache(cache, key, threads);
+        if (c) c->id = id;  // the payload names the file it came from
+        return c;
+    };
+    if (auto c = from_cache()) return std::move(*c);
+    std::optional<store::FileLock> equilibrating;
+    if (!cache.empty()) {
+        std::filesystem::create_directories(cache);
+        equilibrating.emplace(store::FileLock::acquire(packing_lock_path(cache, key), [&] {
+            if (progress) progress("waiting for another job's equilibration", 0);
+        }));
+        if (auto c = from_cache()) return std::move(*c);
+    }
     // An imported packing that cannot be equilibrated is the user's: these escaped as internal
     // errors (retried by the daemon) before.
     std::optional<dem::Simulation> made;
@@ -250,13 +289,14 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec, int threads,
     dem::Simulation& sim = *made;
     sim.zero_velocities();
     sim.set_reference();
-    const std::string id = spec::sha256_hex(spec.assembly.import_content);
     nlohmann::json meta = {{"source", "import"},
                            {"particles", sim.size()},
                            {"void_ratio", assembly::void_ratio(sim)},
                            {"kn_over_p0", kn}};
+    if (!cache.empty()) store_in_cache(cache, key, sim, meta);
     return {std::move(sim), id, meta, false};
 }
+
 // A stored packing was made, and is at rest, with its own contact stiffness; the run would shear
 // it with that stiffness whatever the spec says, and the payload would record a contact law that
 // never ran. The spec's material must describe it (friction alone is the test's own choice).
@@ -394,7 +434,7 @@ PreparedAssembly prepare_assembly(
             return std::move(*a);
         }
         case spec::AssemblyKind::imported:
-            return import_assembly(spec, threads, max_particles, progress);
+            return import_assembly(spec, cache, threads, max_particles, progress);
         case spec::AssemblyKind::generate:
             break;
     }

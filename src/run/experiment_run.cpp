@@ -140,7 +140,7 @@ ExperimentRun::ExperimentRun(const nlohmann::json& canonical_spec, spec::Experim
           [this, reported = std::string()](const std::string& stage, std::int64_t steps) mutable {
               // Every 2,000 steps, and once as a stage begins: a wait for another job's
               // generation polls at step 0 every 50 ms.
-              if (steps % 2000 == 0 && (steps > 0 || stage != reported)) {
+              if (stage != reported || (steps > 0 && steps % 2000 == 0)) {
                   report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
                   reported = stage;
               }

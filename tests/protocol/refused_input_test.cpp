@@ -10,6 +10,7 @@
 
 #include "assembly/io.hpp"
 #include "spec/codes.hpp"
+#include "store/payload_reader.hpp"
 #include "support/run_support.hpp"
 #include "support/test_assembly.hpp"
 
@@ -142,12 +143,49 @@ TEST(ImportedAssembly, ACancelDuringItsEquilibrationEndsItThere) {
     test::QuietControl control;
     control.cancel = true;
     const auto payload = test::scratch("cancel_in_import");
+    run::Options o;
+    o.payload = payload;  // no assembly cache: an equilibration cached by another test is not read
     try {
-        test::run_spec(test::canonical(import_spec(lattice_xyr({}))), payload, control);
+        run::execute(test::canonical(import_spec(lattice_xyr({}))), o, control);
         FAIL() << "the run was not cancelled";
     } catch (const run::Cancelled&) {
         EXPECT_EQ(control.experiment_reports, 0) << "cancelled only once shearing";
         EXPECT_FALSE(std::filesystem::exists(payload.string() + ".ckpt"))
             << "cancelled only once shearing";
     }
+}
+
+// An imported file is equilibrated at p0 with the spec's material before the test; the result is
+// cached, so the next job on the same file and material (a campaign's) starts from it and makes
+// the same payload, while another material equilibrates again. Every job equilibrated it anew.
+TEST(ImportedAssembly, TheEquilibratedPackingIsCachedForTheNextJobOfTheSameFileAndMaterial) {
+    const auto cache =
+        std::filesystem::path(DEMLAB_TEST_CACHE) / ("import-cache-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(cache);
+    auto run_import = [&](const nlohmann::json& spec, const std::string& name) {
+        test::QuietControl control;
+        run::Options o;
+        o.payload = test::scratch(name);
+        o.assembly_cache = cache;
+        run::execute(test::canonical(spec), o, control);
+        return std::pair{o.payload, control.reports - control.experiment_reports};
+    };
+    const nlohmann::json spec = import_spec(lattice_xyr({}));
+    const auto [first, first_equilibration] = run_import(spec, "import_first");
+    const auto [second, second_equilibration] = run_import(spec, "import_second");
+    EXPECT_GT(first_equilibration, 0);
+    EXPECT_EQ(second_equilibration, 0) << "the second job equilibrated the file again";
+    const auto a = store::PayloadReader::open(first), b = store::PayloadReader::open(second);
+    std::size_t compared = 0;
+    for (const auto& d : a.list()) {
+        EXPECT_EQ(a.read(d.path).data, b.read(d.path).data) << d.path;
+        ++compared;
+    }
+    EXPECT_GT(compared, 20u);
+    EXPECT_EQ(nlohmann::json::parse(a.string_attribute("/", "summary"))["assembly_id"],
+              nlohmann::json::parse(b.string_attribute("/", "summary"))["assembly_id"]);
+    nlohmann::json other = spec;
+    other["material"]["friction"] = 0.3;
+    EXPECT_GT(run_import(other, "import_other_material").second, 0);
+    std::filesystem::remove_all(cache);
 }

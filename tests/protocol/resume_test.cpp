@@ -228,7 +228,7 @@ TEST(Resume, AStopDuringAssemblyGenerationKeepsItsWork) {
 
     const Generated stopped = fresh_generation("gen_stopped");
     test::QuietControl control;
-    control.cancel_after = 2;  // the generation reports every 2,000 steps
+    control.cancel_after = 3;  // the generation reports as it begins, then every 2,000 steps
     run::Options o;
     o.payload = test::scratch("gen_stopped");
     o.assembly_cache = stopped.cache;
