@@ -40,7 +40,16 @@ int flags_of(CatalogFile::Access a) {
 
 }  // namespace
 
-CatalogFile::CatalogFile(const fs::path& file, Access access) {
+template <class F>
+auto CatalogFile::named(F&& f) {
+    try {
+        return f();
+    } catch (const DbError& e) {
+        throw DbError(e.rc(), file_.string() + ": " + e.what());
+    }
+}
+
+CatalogFile::CatalogFile(const fs::path& file, Access access) : file_(file) {
     Connection c(file, flags_of(access));
     raw_ = c.release();
 }
@@ -80,44 +89,60 @@ void CatalogFile::snapshot(const fs::path& from, const fs::path& to) {
 }
 
 int CatalogFile::schema_version() {
-    Stmt s(raw_, "SELECT version FROM schema_version LIMIT 1");
-    return s.step() ? static_cast<int>(s.i64(0)) : 0;
+    return named([&] {
+        Stmt s(raw_, "SELECT version FROM schema_version LIMIT 1");
+        return s.step() ? static_cast<int>(s.i64(0)) : 0;
+    });
 }
 
 std::string CatalogFile::integrity_check() {
-    Stmt s(raw_, "PRAGMA integrity_check");
-    return s.step() ? s.text(0) : "no answer";
+    return named([&] {
+        Stmt s(raw_, "PRAGMA integrity_check");
+        return s.step() ? s.text(0) : "no answer";
+    });
 }
 
 std::vector<FinishedPayload> CatalogFile::finished_payloads(bool skip_flagged) {
-    std::string sql =
-        "SELECT r.job_id, r.payload_path, r.payload_size, r.payload_sha256 FROM results r JOIN "
-        "jobs j ON j.id=r.job_id WHERE j.state='succeeded'";
-    if (schema_version() >= 2) sql += " AND j.purged_at IS NULL";
-    if (skip_flagged) sql += " AND j.integrity_flag=0";
-    sql += " ORDER BY r.job_id";
-    Stmt s(raw_, sql);
-    std::vector<FinishedPayload> out;
-    while (s.step()) out.push_back({s.text(0), s.text(1), s.text(3), s.i64(2)});
-    return out;
+    const int version = schema_version();
+    return named([&] {
+        std::string sql =
+            "SELECT r.job_id, r.payload_path, r.payload_size, r.payload_sha256 FROM results r JOIN "
+            "jobs j ON j.id=r.job_id WHERE j.state='succeeded'";
+        if (version >= 2) sql += " AND j.purged_at IS NULL";
+        if (skip_flagged) sql += " AND j.integrity_flag=0";
+        sql += " ORDER BY r.job_id";
+        Stmt s(raw_, sql);
+        std::vector<FinishedPayload> out;
+        while (s.step()) out.push_back({s.text(0), s.text(1), s.text(3), s.i64(2)});
+        return out;
+    });
 }
 
 bool CatalogFile::is_purged(const std::string& job_id) {
     if (schema_version() < 2) return false;
-    Stmt s(raw_, "SELECT purged_at FROM jobs WHERE id=?");
-    s.bind(1, job_id);
-    return s.step() && !s.is_null(0);
+    return named([&] {
+        Stmt s(raw_, "SELECT purged_at FROM jobs WHERE id=?");
+        s.bind(1, job_id);
+        return s.step() && !s.is_null(0);
+    });
 }
 
 void CatalogFile::mark_purged(const std::string& job_id, std::int64_t at_ms) {
-    Stmt(raw_, "UPDATE jobs SET purged_at=? WHERE id=?").bind(1, at_ms).bind(2, job_id).run();
+    return named([&] {
+        Stmt(raw_, "UPDATE jobs SET purged_at=?, revision=revision+1 WHERE id=?")
+            .bind(1, at_ms)
+            .bind(2, job_id)
+            .run();
+    });
 }
 
 void CatalogFile::flag_integrity(const std::string& job_id, std::int64_t at_ms) {
-    Stmt(raw_, "UPDATE jobs SET integrity_flag=1, updated_at=? WHERE id=?")
-        .bind(1, at_ms)
-        .bind(2, job_id)
-        .run();
+    return named([&] {
+        Stmt(raw_, "UPDATE jobs SET integrity_flag=1, updated_at=?, revision=revision+1 WHERE id=?")
+            .bind(1, at_ms)
+            .bind(2, job_id)
+            .run();
+    });
 }
 
 }  // namespace demlab::server::catalog

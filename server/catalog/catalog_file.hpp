@@ -2,7 +2,7 @@
 // A catalog file opened on its own, outside a daemon's Writer: what backup, verification and
 // restore need (an online copy, its integrity, its finished payloads, and the marks a copy gets
 // for payloads that could not be copied). The SQL stays in catalog/; ops/ sees only this.
-// Errors throw DbError naming the file.
+// Errors throw DbError, its message starting with the file's path.
 
 #include <cstdint>
 #include <filesystem>
@@ -34,7 +34,7 @@ class CatalogFile {
     /// file, no -wal beside it, and it passes SQLite's integrity check.
     static void snapshot(const std::filesystem::path& from, const std::filesystem::path& to);
 
-    /// The schema version the migrations left (0 for a file they never touched).
+    /// The schema version the migrations left (0 when its table is empty).
     int schema_version();
     /// "ok", or SQLite's first complaint.
     std::string integrity_check();
@@ -49,6 +49,11 @@ class CatalogFile {
     void flag_integrity(const std::string& job_id, std::int64_t at_ms);
 
   private:
+    // Runs `f`, naming the file in a DbError it throws.
+    template <class F>
+    auto named(F&& f);
+
+    std::filesystem::path file_;
     sqlite3* raw_ = nullptr;
 };
 

@@ -218,7 +218,7 @@ BackupReport backup(const fs::path& data_dir, const fs::path& backup_dir,
                     const std::string& code_version) {
     try {
         return backup_catalog_and_payloads(data_dir, backup_dir, code_version);
-    } catch (const catalog::DbError& e) {  // the catalog file's own errors name the file
+    } catch (const catalog::DbError& e) {  // CatalogFile names the file in its errors
         throw OpsError(e.what());
     }
 }

@@ -233,12 +233,17 @@ constexpr int kMaxAttempts = 8;
 // in the rate), and each halving doubled the steps until one attempt ran out of max_steps.
 constexpr double kSlowestRateFraction = 1.0 / 8.0;
 // Frictionless packings of few disks are looser than the target (the finite size of a periodic
-// cell: 100 disks reach e ~ 0.183, 10,020 disks 0.172). After each too-loose frictionless
-// attempt the upper side of the accepted band widens by one void_ratio_tolerance, so a small
-// packing ends as dense as its placements allow instead of failing; a large one is accepted at
-// its first attempt as before. The packing's e is in its metadata.
+// cell: 100 disks reach e ~ 0.183, 10,020 disks 0.172). Below kFiniteSizeParticles, each
+// too-loose frictionless attempt widens the upper side of the accepted band by one
+// void_ratio_tolerance, at most kMaxWidening times, so that a small packing ends as dense as its
+// placements allow instead of failing. Larger packings keep the band target +- tolerance. The
+// packing's e is in its metadata.
+constexpr std::int64_t kFiniteSizeParticles = 1000;
+constexpr int kMaxWidening = 2;
 double accepted_upper_void_ratio(const GenerateParams& p, int loose_attempts) {
-    return p.target_void_ratio + p.void_ratio_tolerance * (1 + loose_attempts);
+    const int widening =
+        p.particles < kFiniteSizeParticles ? std::min(loose_attempts, kMaxWidening) : 0;
+    return p.target_void_ratio + p.void_ratio_tolerance * (1 + widening);
 }
 
 // Every parameter that shapes the packing (not the thread count: results do not depend on it).
@@ -620,8 +625,10 @@ Assembly Generation::run() {
         if (cur_.attempt_number == kMaxAttempts)
             throw std::runtime_error(
                 "assembly: void ratio " + std::to_string(e) + " misses target_void_ratio " +
-                std::to_string(p_.target_void_ratio) + " +- " +
-                std::to_string(p_.void_ratio_tolerance) + " after " + std::to_string(kMaxAttempts) +
+                std::to_string(p_.target_void_ratio) + " (accepted " +
+                std::to_string(p_.target_void_ratio - p_.void_ratio_tolerance) + " to " +
+                std::to_string(accepted_upper_void_ratio(p_, cur_.loose_attempts)) + ") after " +
+                std::to_string(kMaxAttempts) +
                 " compactions (frictionless random packings of these sizes reach e ~ 0.17-0.18)");
         next_attempt(e);
     }

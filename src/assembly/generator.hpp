@@ -37,8 +37,10 @@ struct GenerateParams {
     double d_min = 0.45;  ///< D50
     double d_max = 1.40;  ///< D50
     SizeLaw sizes = SizeLaw::power_law;
-    double aspect = 2.5;               ///< l2 / l1
-    double target_void_ratio = 0.172;  ///< reached within void_ratio_tolerance by tuning friction
+    double aspect = 2.5;  ///< l2 / l1
+    /// Reached within void_ratio_tolerance by tuning friction; below 1,000 disks, which pack
+    /// looser, the band's upper side widens by up to two tolerances (generator.cpp).
+    double target_void_ratio = 0.172;
     double void_ratio_tolerance = 0.005;
     double compaction_friction = 0.0;  ///< starting friction during compaction
     /// Cap on the isotropic strain rate while compacting; 0: the relaxation's own (FIRE 5e-2,

@@ -142,10 +142,10 @@ ScaleSettings settings_for(Scale s) {
 
 double nominal_l2(const ScaleSettings& s) {
     // l2² = aspect (1 + e) N π/4 mean d² at the generator's defaults. For the power law (mean d²
-    // 0.717) that is 1.6509 N, planned as 1.65 N since 2026-12-21: the height sets Series
-    // IV's increment sizes, so keeping it keeps the plans, their spec hashes and the payloads
-    // stored under them. Another law scales it by its mean d² (paper_cell_height: 0.779, the
-    // paper's 134 D50 at 10,020 disks).
+    // 0.717) that is 1.6509 N, planned as 1.65 N: the height sets Series IV's increment sizes,
+    // so keeping it keeps the plans, their spec hashes and the payloads stored under them.
+    // Another law scales it by its mean d² (paper_cell_height: 0.779, the paper's 134 D50 at
+    // 10,020 disks).
     const assembly::GenerateParams p;
     const double law_ratio =
         s.paper_cell_height_sizes

@@ -26,9 +26,7 @@ namespace {
 // Raised whenever the generator makes other bits from the same parameters, or the DEM state
 // layout changes: a cache file of another recipe is another packing, so it must miss. The test
 // GeneratedPackings.ThePackingsOfTheseIdsAreStillTheOnesStored fails when the packings change
-// under an unchanged id. Recipe 2: packings at an explicit kn/p0 (no indentation calibration)
-// had changed under recipe 1's ids by 2026-12-24 (a 400-disk one at kn/p0 = 1000 took 296,800
-// steps where the committed test packing of 2026-12-16 took 257,800).
+// under an unchanged id.
 constexpr int kAssemblyRecipe = 2;
 
 nlohmann::json stats_json(const assembly::AssemblyStats& s) {
@@ -293,7 +291,16 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
                            {"particles", sim.size()},
                            {"void_ratio", assembly::void_ratio(sim)},
                            {"kn_over_p0", kn}};
-    if (!cache.empty()) store_in_cache(cache, key, sim, meta);
+    if (!cache.empty()) {
+        // The cache only saves the next job this equilibration: a cache that cannot take it
+        // (full, read-only) must not fail a job whose packing is ready.
+        try {
+            store_in_cache(cache, key, sim, meta);
+        } catch (const std::exception&) {
+            std::error_code ec;
+            std::filesystem::remove(cache / (key + ".h5.partial"), ec);
+        }
+    }
     return {std::move(sim), id, meta, false};
 }
 
@@ -522,7 +529,9 @@ std::vector<std::filesystem::path> remove_idle_packing_leftovers(
         const std::string rest = dot == std::string::npos ? "" : name.substr(dot);
         if (rest != ".lock" && rest.rfind(".h5.partial", 0) != 0) continue;
         const std::string id = name.substr(0, dot);
-        if (id.size() != 64 || id.find_first_not_of("0123456789abcdef") != std::string::npos)
+        // A generated packing's id, or an equilibrated import's key ("import-" and a hash).
+        const std::string hash = id.rfind("import-", 0) == 0 ? id.substr(7) : id;
+        if (hash.size() != 64 || hash.find_first_not_of("0123456789abcdef") != std::string::npos)
             continue;
         const auto idle = store::FileLock::try_acquire(packing_lock_path(cache, id));
         if (!idle) continue;

@@ -45,17 +45,25 @@ def check(root):
         for path in sources(root, top):
             for kind, inc in includes(path):
                 head = inc.split("/")[0]
-                if kind == '"' and "/" in inc and head in SERVER_LAYERS and head:
+                if kind == '"' and (head in ("server", "..") or (head in SERVER_LAYERS and head
+                                                                  and "/" in inc)):
                     bad.append(f"{os.path.relpath(path, root)} includes server's {inc}")
                 if inc == "sqlite3.h":
                     bad.append(f"{os.path.relpath(path, root)} includes <sqlite3.h>")
     for path in sources(root, "server"):
         here = server_dir(root, path)
+        if here not in SERVER_LAYERS:
+            if here not in ("tools",):  # build-time scripts, no C++ layer
+                bad.append(f"server/{here}/ has no layer in layering_check.py's SERVER_LAYERS")
+            continue
         for kind, inc in includes(path):
             if inc == "sqlite3.h" and here != "catalog":
                 bad.append(f"{os.path.relpath(path, root)} includes <sqlite3.h>: only "
                            "server/catalog talks to SQLite")
             head = inc.split("/")[0]
+            if kind == '"' and head in ("server", ".."):
+                bad.append(f"{os.path.relpath(path, root)} includes {inc}: name it from server/")
+                continue
             if kind != '"' or "/" not in inc or head not in SERVER_LAYERS or not head:
                 continue
             edges[(here or "(daemon)", head)] += 1
@@ -70,6 +78,9 @@ def main():
     edges, bad = check(root)
     for (a, b), n in sorted(edges.items()):
         print(f"server/{a} -> {b}: {n}")
+    if sum(edges.values()) < 50:
+        bad.append(f"only {sum(edges.values())} include edges inside server/ found under {root}: "
+                   "is it the repository root?")
     for b in bad:
         print("violation:", b)
     print(f"{len(bad)} violations")

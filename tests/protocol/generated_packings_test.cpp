@@ -20,7 +20,8 @@ namespace {
 
 using nlohmann::json;
 
-// The first 16 hex digits of the SHA-256 of the packing's cell and disks, by particle id.
+// The first 16 hex digits of the SHA-256 of the packing's cell and disks, by particle id, its
+// contact law and time step, and its contact stress (which carries the tangential springs).
 std::string packing_digest(const demlab::dem::Simulation& sim) {
     std::vector<double> v(3 * sim.size());
     for (std::size_t i = 0; i < sim.size(); ++i) {
@@ -31,7 +32,10 @@ std::string packing_digest(const demlab::dem::Simulation& sim) {
     }
     v.push_back(sim.cell().l1());
     v.push_back(sim.cell().l2());
-    v.push_back(sim.contact_law().kn);
+    const demlab::dem::Stress& stress = sim.contact_stress();
+    for (const double x : {sim.contact_law().kn, sim.contact_law().kt, sim.contact_law().friction,
+                           sim.dt(), stress.s11, stress.s12, stress.s21, stress.s22})
+        v.push_back(x);
     return demlab::spec::sha256_hex(
                std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double)))
         .substr(0, 16);
@@ -71,6 +75,7 @@ TEST(GeneratedPackings, ThePackingsOfTheseIdsAreStillTheOnesStored) {
     std::ifstream in(path);
     ASSERT_TRUE(in) << "missing " << path << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
     const json want = json::parse(in);
+    ASSERT_EQ(want.size(), got.size()) << "regenerate " << path << " for the cases added";
     for (const auto& [name, stored] : want.items()) {
         ASSERT_TRUE(got.contains(name)) << name;
         if (got[name]["id"] != stored["id"]) {

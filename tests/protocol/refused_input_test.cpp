@@ -157,7 +157,7 @@ TEST(ImportedAssembly, ACancelDuringItsEquilibrationEndsItThere) {
 
 // An imported file is equilibrated at p0 with the spec's material before the test; the result is
 // cached, so the next job on the same file and material (a campaign's) starts from it and makes
-// the same payload, while another material equilibrates again. Every job equilibrated it anew.
+// the same payload, while another material equilibrates again.
 TEST(ImportedAssembly, TheEquilibratedPackingIsCachedForTheNextJobOfTheSameFileAndMaterial) {
     const auto cache =
         std::filesystem::path(DEMLAB_TEST_CACHE) / ("import-cache-" + std::to_string(::getpid()));

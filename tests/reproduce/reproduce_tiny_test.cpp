@@ -246,10 +246,10 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     EXPECT_EQ(p.settings.particles, 10020);
     EXPECT_EQ(p.settings.seeds.size(), 6u);  // six packings, every series on each
     // The planned cell height follows the size law: 128.6 D50, and the paper's 134 with its law.
-    EXPECT_DOUBLE_EQ(nominal_l2(p.settings), std::sqrt(1.65 * 10020));  // the plans' since 12-21
+    EXPECT_DOUBLE_EQ(nominal_l2(p.settings), std::sqrt(1.65 * 10020));  // what plans were made at
     ScaleSettings paper_cell = p.settings;
     paper_cell.paper_cell_height_sizes = true;
-    EXPECT_NEAR(nominal_l2(paper_cell), 134.0, 0.1);
+    EXPECT_NEAR(nominal_l2(paper_cell), 133.9647, 1e-4);
     EXPECT_EQ(p.count("III"), 8 * 6 * 6);  // n = 1..8, six phases (the paper: 50 tests)
     // Seven γo × (conditions 1±, 2, 3±, 4, 5, the holds of 2 and 3, whose reading levels stop
     // straining, and the uniform controls of 4 and 5, which B1 at ±0.4 is read against).
