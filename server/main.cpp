@@ -6,6 +6,7 @@
 #include "common/log.hpp"
 #include "daemon.hpp"
 #include "ops/retention.hpp"
+#include "store/fault_injection.hpp"
 #include "version/code_version.hpp"
 
 int main(int argc, char** argv) {
@@ -116,6 +117,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_flag("--keep-failed-files", cfg.workers.keep_failed_files,
                  "keep the partial payload and checkpoint of cancelled and failed jobs");
+    // The crash tests' kill points (store/fault_injection.hpp), armed from DEMLAB_FAULT_* only
+    // when asked: an operator's environment never arms them. Not in --help.
+    bool test_faults = false;
+    app.add_flag("--test-faults-from-environment", test_faults)->group("");
     app.add_option("--max-wall-time-s", cfg.workers.max_wall_time_s, "per-job wall time (0 = none)")
         ->envname("DEMLAB_MAX_WALL_TIME_S")
         ->check(CLI::NonNegativeNumber)
@@ -283,6 +288,7 @@ int main(int argc, char** argv) {
     }
     demlab::server::log::configure(*demlab::server::log::parse_level(log_level),
                                    *demlab::server::log::parse_format(log_format));
+    if (test_faults) demlab::store::arm_faults(demlab::store::faults_from_environment());
     try {
         cfg.retention.failed_ms =
             demlab::server::ops::parse_retention_days("--retention-failed-days", retain_failed);

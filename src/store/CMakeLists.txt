@@ -3,6 +3,7 @@
 add_library(demlab_store STATIC
   atomic_file.cpp
   checkpoint_file.cpp
+  fault_injection.cpp
   file_lock.cpp
   hdf5_attributes.cpp
   hdf5_file.cpp

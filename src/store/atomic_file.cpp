@@ -12,6 +12,7 @@
 #include <string>
 
 #include "store/error.hpp"
+#include "store/fault_injection.hpp"
 
 namespace demlab::store {
 namespace {
@@ -123,13 +124,6 @@ void replace_atomically(const std::filesystem::path& path, Fill&& fill) {
     }
 }
 
-// Fault injection for the crash tests: DEMLAB_FAULT_KILL_IN_COPY=TEXT kills the process with
-// SIGKILL half-way through a copy_file_atomically whose target's file name contains TEXT.
-bool kill_in_copy(const std::filesystem::path& to) {
-    const char* env = std::getenv("DEMLAB_FAULT_KILL_IN_COPY");
-    return env != nullptr && *env != '\0' && to.filename().string().find(env) != std::string::npos;
-}
-
 }  // namespace
 
 void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> data) {
@@ -144,7 +138,7 @@ void copy_file_atomically(const std::filesystem::path& from, const std::filesyst
     struct stat st {};
     if (::fstat(in.get(), &st) != 0) throw_errno("stat", from, errno);
     const auto size = static_cast<std::uint64_t>(st.st_size);
-    const bool fault = kill_in_copy(to);
+    const bool fault = fault::kill_in_copy(to.filename().string());  // the crash tests'
     replace_atomically(to, [&](int fd, const std::filesystem::path& tmp) {
         std::vector<std::byte> buf(1 << 20);
         std::uint64_t copied = 0;

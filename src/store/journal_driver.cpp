@@ -19,6 +19,7 @@
 #include "store/atomic_file.hpp"
 #include "store/checkpoint_file.hpp"
 #include "store/error.hpp"
+#include "store/fault_injection.hpp"
 
 namespace demlab::store::detail {
 namespace {
@@ -189,20 +190,6 @@ void write_journal(const std::filesystem::path& path, const std::vector<std::byt
     fsync_directory(directory_of(path));
 }
 
-// Fault injection for the crash tests: DEMLAB_FAULT_KILL_IN_FLUSH=N kills the process with
-// SIGKILL inside the N-th commit that has a journal, half-way through writing the journal's pages
-// into the file (the file is then torn; only the journal can repair it); N:early kills it before
-// the journal is written (the file is untouched). Counted process-wide.
-int kill_point(std::size_t writes) {
-    static std::atomic<int> commits{0};
-    const char* env = std::getenv("DEMLAB_FAULT_KILL_IN_FLUSH");
-    if (env == nullptr || *env == '\0') return -2;
-    const int n = std::atoi(env);
-    if (++commits != n) return -2;
-    if (std::strstr(env, ":early") != nullptr) return -1;
-    return static_cast<int>((writes + 1) / 2);
-}
-
 void commit(Impl& f) {
     if (!f.writable) return;
     if (f.write_failed) {
@@ -221,7 +208,8 @@ void commit(Impl& f) {
     j.eof = f.eof;
     j.writes = std::move(f.pending);
     f.pending.clear();
-    const int kill_after = kill_point(j.writes.size());
+    // The crash tests' kill point (store/fault_injection.hpp); -2 when none is armed.
+    const int kill_after = fault::kill_point_in_commit(j.writes.size());
     if (kill_after == -1) ::raise(SIGKILL);
     const auto journal = journal_path_for(f.name);
     write_journal(journal, encode(j));  // the commit point

@@ -11,6 +11,7 @@
 #include "dem/simulation.hpp"
 #include "run/assembly_source.hpp"
 #include "spec/experiment_spec.hpp"
+#include "store/fault_injection.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
 #include "support/forked_child.hpp"
@@ -65,7 +66,7 @@ TEST(Resume, KillInsideACheckpointFlushResumesFromThePreviousCheckpoint) {
         SCOPED_TRACE(point);
         const auto b = test::scratch(std::string("flush_kill_b") + (point[1] ? "_early" : ""));
         const int status = test::wait_status_of_child([&] {
-            ::setenv("DEMLAB_FAULT_KILL_IN_FLUSH", point, 1);  // the second checkpoint's flush
+            store::arm_faults(store::kill_in_flush(point));  // the second checkpoint's flush
             test::QuietControl doomed;
             test::run_spec(canonical, b, doomed);
         });

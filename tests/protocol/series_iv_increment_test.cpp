@@ -14,6 +14,7 @@
 
 #include "measure/bin_average.hpp"
 #include "protocol/loading.hpp"
+#include "store/fault_injection.hpp"
 #include "store/payload_reader.hpp"
 #include "support/forked_child.hpp"
 #include "support/run_support.hpp"
@@ -346,7 +347,9 @@ TEST(SeriesIVIncrement, AKillWhileStoringThePrefixLeavesNoTornPrefix) {
         return std::pair(run::execute(increment_spec(condition, 1), o, control), o.payload);
     };
     const int status = test::wait_status_of_child([&] {
-        ::setenv("DEMLAB_FAULT_KILL_IN_COPY", "prefix-", 1);
+        store::FaultPlan plan;
+        plan.kill_in_copy_matching = "prefix-";
+        store::arm_faults(plan);
         test::QuietControl doomed;
         run_in_cache(4, "series_IV_store_killed", doomed);
     });

@@ -58,9 +58,15 @@ json storm_campaign() {
 
 std::vector<std::string> storm_args(const std::filesystem::path& cache) {
     // --max-attempts 2: a daemon-wide stop must never count against a job.
-    return {
-        "--workers",      "2", "--progress-interval-ms", "20", "--assembly-cache", cache.string(),
-        "--max-attempts", "2"};
+    return {"--workers",
+            "2",
+            "--progress-interval-ms",
+            "20",
+            "--assembly-cache",
+            cache.string(),
+            "--max-attempts",
+            "2",
+            "--test-faults-from-environment"};
 }
 
 struct Campaign {

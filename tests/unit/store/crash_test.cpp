@@ -4,7 +4,7 @@
 //  - Killed between flushes: reopen must succeed and give back exactly the flushed rows.
 //  - Killed while it also flushes again and again (so the kill may land inside a flush): reopen
 //    must succeed as well (every flush is all-or-nothing) and give back the checkpoint's rows.
-//  - Killed at chosen points inside a flush's commit (DEMLAB_FAULT_KILL_IN_FLUSH): before its
+//  - Killed at chosen points inside a flush's commit (store::kill_in_flush): before its
 //    journal is written and half-way through applying it; both resume.
 // DEMLAB_CRASH_ITERATIONS=N runs N kill points per test instead of the default few (stress runs).
 
@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "store/error.hpp"
+#include "store/fault_injection.hpp"
 #include "store/payload_reader.hpp"
 #include "store/payload_writer.hpp"
 #include "temp_dir.hpp"
@@ -153,12 +154,17 @@ TEST(CrashSafety, SigkillDuringFlushesResumesFromTheLastCheckpoint) {
     EXPECT_GE(resumed, 1);
 }
 
-// A child killed by the fault hook inside its second flush's commit, at `point`.
-void kill_inside_second_flush(const std::filesystem::path& final_path, const char* point) {
+// A child that writes two flushes, its second commit's kill point `point` armed (or, with
+// `armed` false, only named in the environment); returns its wait status.
+int child_with_two_flushes(const std::filesystem::path& final_path, const char* point, bool armed) {
     const pid_t pid = ::fork();
-    ASSERT_GE(pid, 0);
+    if (pid < 0) return -1;
     if (pid == 0) {
-        ::setenv("DEMLAB_FAULT_KILL_IN_FLUSH", point, 1);
+        if (armed) {
+            arm_faults(kill_in_flush(point));
+        } else {
+            ::setenv("DEMLAB_FAULT_KILL_IN_FLUSH", point, 1);
+        }
         try {
             auto w = PayloadWriter::create(final_path, testing::sample_info());
             w.create_table("/profiles/p", kWidth, {"1", "test profile"});
@@ -176,9 +182,23 @@ void kill_inside_second_flush(const std::filesystem::path& final_path, const cha
         ::_exit(0);
     }
     int status = 0;
-    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+    return ::waitpid(pid, &status, 0) == pid ? status : -1;
+}
+
+// A child killed by the fault hook inside its second flush's commit, at `point`.
+void kill_inside_second_flush(const std::filesystem::path& final_path, const char* point) {
+    const int status = child_with_two_flushes(final_path, point, true);
+    ASSERT_TRUE(status != -1 && WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
         << "the child was not killed inside its flush (exit status " << WEXITSTATUS(status) << ")";
+}
+
+// The kill points are armed by the process itself, never by an inherited environment: an
+// inherited DEMLAB_FAULT_KILL_IN_FLUSH=2 killed any process inside its second journalled commit.
+TEST(CrashSafety, TheEnvironmentAloneArmsNoKillPoint) {
+    testing::TempDir dir;
+    const int status = child_with_two_flushes(dir / "unarmed.h5", "2", false);
+    EXPECT_TRUE(status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        << "the child did not finish its flushes (status " << status << ")";
 }
 
 TEST(CrashSafety, KillInsideAFlushResumesFromThePreviousFlush) {
