@@ -6,7 +6,9 @@
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "job/run_files.hpp"
+#include "jobs/cache_hygiene.hpp"
 #include "spec/codes.hpp"
+#include "store/payload_writer.hpp"
 
 namespace demlab::server::jobs {
 
@@ -393,6 +395,26 @@ bool SlurmExecutor::settle(Tracked& t, bool final_phase) {
 
 void SlurmExecutor::finish(Tracked& t, const std::string& state) {
     metrics_.observe_job(state, std::chrono::duration<double>(Clock::now() - t.started).count());
+    if (state != "succeeded") discard_files_if_ended(t);
+}
+
+// As the threads executor does: a job that ended cancelled or failed (not queued again for
+// another attempt) resumes from nothing, so its partial payload, its checkpoint and, unless a
+// job that will still run needs it, its packing's generation checkpoint would only fill the disk.
+// The attempt's script, output and result files stay in slurm/<id>/ for the operator.
+void SlurmExecutor::discard_files_if_ended(const Tracked& t) {
+    if (workers_.keep_failed_files) return;
+    const auto job = catalog_.get_job(t.job_id);
+    if (!job || (job->state != "failed" && job->state != "cancelled")) return;
+    const SlurmJobPaths paths(workers_.data_dir, t.job_id);
+    std::error_code ec;
+    for (const auto& f : store::partial_files_for(paths.payload)) fs::remove(f, ec);
+    fs::remove(paths.checkpoint, ec);
+    try {
+        discard_generation_checkpoint(catalog_, workers_.assembly_cache, t.job_id, job->spec);
+    } catch (const std::exception& e) {
+        log::warn("job.notice", std::string("generation checkpoint kept: ") + e.what(), t.job_id);
+    }
 }
 
 void SlurmExecutor::submit_more() {

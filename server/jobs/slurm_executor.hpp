@@ -92,6 +92,7 @@ class SlurmExecutor final : public JobControl {
     /// interrupted run whose Slurm state is not final yet).
     bool settle(Tracked& t, bool have_phase);
     void finish(Tracked& t, const std::string& state);
+    void discard_files_if_ended(const Tracked& t);
 
     catalog::Catalog& catalog_;
     metrics::Registry& metrics_;

@@ -9,7 +9,8 @@ dirs in a temp dir; NodeName = `hostname -s`), then checks:
   3. restarting demlabd (SIGKILL) mid-campaign loses nothing and runs nothing twice;
   4. a drain (SIGTERM) leaves the cluster's jobs running, the data dir then refuses
      --executor threads, and a cancel sent to the next daemon reaches Slurm (scancel: the
-     Slurm job ends CANCELLED, demlab says cancelled);
+     Slurm job ends CANCELLED, demlab says cancelled, and its partial payload and checkpoint
+     are removed);
   5. killing slurmd (and the job's processes: the node dies) during a job: Slurm ends it
      NODE_FAIL, demlabd reports the failure (demlab.system.010) and resubmits; the new attempt
      resumes from the checkpoint and its payload equals an uninterrupted run's.
@@ -169,6 +170,12 @@ def main():
         check(j["state"] == "cancelled", "the job is cancelled in demlab")
         sj = [s for _, n, s in cl.squeue() if n == f"demlab-{cid}-1"]
         check(sj and sj[0].startswith("CANCELLED"), f"and in Slurm ({sj})")
+        # A cancelled job resumes from nothing: its partial payload and checkpoint go (the
+        # threads executor's rule); they were left on the shared file system before.
+        left = [p for p in (os.path.join(sdata, "payloads", f"{cid}.h5.partial"),
+                            os.path.join(sdata, "checkpoints", f"{cid}.ckpt"))
+                if os.path.exists(p)]
+        check(not left, f"the cancelled job's partial payload and checkpoint are removed ({left})")
 
         # --- 5: node death during a job
         (nid,) = d.submit(nodefail)
