@@ -26,9 +26,7 @@ class FakeRunner final : public JobRunner {
     run::Result execute(const nlohmann::json& spec, const run::Options& options,
                         run::Control& control) override {
         auto t0 = std::chrono::steady_clock::now();
-        std::filesystem::path ckpt = options.checkpoint.empty()
-                                         ? std::filesystem::path(options.payload.string() + ".ckpt")
-                                         : options.checkpoint;
+        const std::filesystem::path ckpt = run::checkpoint_path(options);
         std::string key = spec.dump();
         int start = 0;
         if (options.resume) {

@@ -157,12 +157,7 @@ double law_mean_square_diameter(SizeLaw law, double d_min, double d_max) {
                                                k_paper_void_ratio, k_paper_aspect);
     // p(d) ∝ d^k: mean d² = ∫ d^(k+2) / ∫ d^k over the range.
     const double k = area_median_exponent(d_min, d_max);
-    auto moment = [&](double power) {  // ∫ d^power dd on [d_min, d_max]
-        const double e = power + 1.0;
-        return std::abs(e) < 1e-12 ? std::log(d_max / d_min)
-                                   : (std::pow(d_max, e) - std::pow(d_min, e)) / e;
-    };
-    return moment(k + 2.0) / moment(k);
+    return power_integral(d_min, d_max, k + 2.0) / power_integral(d_min, d_max, k);
 }
 
 std::vector<double> sample_diameters(std::size_t n, double d_min, double d_max, std::uint64_t seed,

@@ -117,11 +117,6 @@ void add_series_iv_summary(nlohmann::json& summary, const Recorder& recorder,
         summary["dsigma21"] = after - baseline;
     }
 }
-
-std::filesystem::path checkpoint_path(const Options& options) {
-    return options.checkpoint.empty() ? std::filesystem::path(options.payload.string() + ".ckpt")
-                                      : options.checkpoint;
-}
 }  // namespace
 
 ExperimentRun::ExperimentRun(const nlohmann::json& canonical_spec, spec::ExperimentSpec spec,

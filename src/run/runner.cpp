@@ -9,6 +9,11 @@
 
 namespace demlab::run {
 
+std::filesystem::path checkpoint_path(const Options& options) {
+    return options.checkpoint.empty() ? std::filesystem::path(options.payload.string() + ".ckpt")
+                                      : options.checkpoint;
+}
+
 double servo_gain_per_step(double servo_gain, double time_step_fraction) {
     return std::min(1.0, servo_gain * time_step_fraction / spec::kServoGainReferenceFraction);
 }

@@ -71,6 +71,10 @@ struct Options {
     std::int64_t generation_checkpoint_steps = 0;
 };
 
+/// The checkpoint file a run of `options` writes and resumes from: options.checkpoint, or the
+/// payload's path + ".ckpt".
+std::filesystem::path checkpoint_path(const Options& options);
+
 struct Result {
     nlohmann::json summary;  ///< key metrics (peak sigma21/p0, strain at peak, ...), provenance
     std::filesystem::path payload;  ///< the final HDF5 file

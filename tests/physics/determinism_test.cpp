@@ -3,12 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "dem/simulation.hpp"
+#include "support/golden.hpp"
 #include "support/test_assembly.hpp"
 
 using namespace demlab::dem;
@@ -125,14 +124,11 @@ TEST(Golden, SeededPackingReproducesStoredForcesAndStress) {
         f[sim.ids()[i]] = {sim.net_force(i).x, u.x, u.y};
     }
     got["particles"] = f;
-    const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/tests/golden/shear_100.json";
-    if (std::getenv("DEMLAB_REGENERATE_GOLDEN")) {
-        std::ofstream(path) << got.dump(1) << '\n';
-        GTEST_SKIP() << "regenerated " << path;
-    }
-    std::ifstream in(path);
-    ASSERT_TRUE(in) << "missing " << path << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
-    const nlohmann::json want = nlohmann::json::parse(in);
+    const auto golden = demlab::test::golden_file("shear_100.json", got);
+    if (golden.regenerated) GTEST_SKIP() << "regenerated " << golden.path;
+    ASSERT_TRUE(golden.stored) << "missing " << golden.path
+                               << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
+    const nlohmann::json& want = *golden.stored;
     for (int k = 0; k < 4; ++k)
         EXPECT_NEAR(got["sigma"][k].get<double>(), want["sigma"][k].get<double>(), 1e-10);
     EXPECT_NEAR(got["l2"].get<double>(), want["l2"].get<double>(), 1e-12);

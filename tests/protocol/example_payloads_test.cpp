@@ -4,13 +4,11 @@
 // that is meant to change results (say why in the commit).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <fstream>
-#include <map>
 #include <string>
 
 #include "spec/sha256.hpp"
 #include "store/payload_reader.hpp"
+#include "support/golden.hpp"
 #include "support/run_support.hpp"
 
 namespace {
@@ -46,7 +44,6 @@ json digest_of_payload(const std::filesystem::path& payload) {
 }
 
 TEST(ExamplePayloads, EveryDatasetOfEveryExampleSpecIsAsStored) {
-    const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/tests/golden/example_payloads.json";
     json got = json::object();
     for (const char* name :
          {"series_I", "series_I_accuracy", "series_II", "series_III_n8",
@@ -57,13 +54,11 @@ TEST(ExamplePayloads, EveryDatasetOfEveryExampleSpecIsAsStored) {
                                control);
         got[name] = digest_of_payload(payload);
     }
-    if (std::getenv("DEMLAB_REGENERATE_GOLDEN")) {
-        std::ofstream(path) << got.dump(1) << '\n';
-        GTEST_SKIP() << "regenerated " << path;
-    }
-    std::ifstream in(path);
-    ASSERT_TRUE(in) << "missing " << path << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
-    const json want = json::parse(in);
+    const auto golden = demlab::test::golden_file("example_payloads.json", got);
+    if (golden.regenerated) GTEST_SKIP() << "regenerated " << golden.path;
+    ASSERT_TRUE(golden.stored) << "missing " << golden.path
+                               << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
+    const json& want = *golden.stored;
     ASSERT_EQ(got.size(), want.size());
     for (const auto& [name, run] : want.items()) {
         const json& mine = got[name];

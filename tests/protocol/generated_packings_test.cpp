@@ -8,12 +8,11 @@
 // regenerate the file with DEMLAB_REGENERATE_GOLDEN=1.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <fstream>
 #include <string>
 
 #include "run/assembly_source.hpp"
 #include "spec/sha256.hpp"
+#include "support/golden.hpp"
 #include "support/run_support.hpp"
 
 namespace {
@@ -66,21 +65,17 @@ TEST(GeneratedPackings, ThePackingsOfTheseIdsAreStillTheOnesStored) {
         const auto made = demlab::run::prepare_assembly(spec, "", 1, nullptr);
         got[name] = {{"id", made.id}, {"packing", packing_digest(made.sim)}};
     }
-    const std::string path =
-        std::string(DEMLAB_SOURCE_DIR) + "/tests/golden/generated_packings.json";
-    if (std::getenv("DEMLAB_REGENERATE_GOLDEN")) {
-        std::ofstream(path) << got.dump(1) << '\n';
-        GTEST_SKIP() << "regenerated " << path;
-    }
-    std::ifstream in(path);
-    ASSERT_TRUE(in) << "missing " << path << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
-    const json want = json::parse(in);
-    ASSERT_EQ(want.size(), got.size()) << "regenerate " << path << " for the cases added";
+    const auto golden = demlab::test::golden_file("generated_packings.json", got);
+    if (golden.regenerated) GTEST_SKIP() << "regenerated " << golden.path;
+    ASSERT_TRUE(golden.stored) << "missing " << golden.path
+                               << " (run with DEMLAB_REGENERATE_GOLDEN=1)";
+    const json& want = *golden.stored;
+    ASSERT_EQ(want.size(), got.size()) << "regenerate " << golden.path << " for the cases added";
     for (const auto& [name, stored] : want.items()) {
         ASSERT_TRUE(got.contains(name)) << name;
         if (got[name]["id"] != stored["id"]) {
             ADD_FAILURE() << name << ": the id changed (" << stored["id"] << " -> "
-                          << got[name]["id"] << "): regenerate " << path
+                          << got[name]["id"] << "): regenerate " << golden.path
                           << " with DEMLAB_REGENERATE_GOLDEN=1";
             continue;
         }
