@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <string>
 
+#include "protocol/series.hpp"
 #include "run/runner.hpp"
 #include "spec/codes.hpp"
 
@@ -52,16 +53,22 @@ std::string number(double v) {
 }  // namespace
 
 const Calibration* calibration_for(spec::Series series) {
-    return series == spec::Series::III ? nullptr : &kUniform;
+    return protocol::series_plan(series).accuracy_scene() == "uniform" ? &kUniform : nullptr;
 }
 
 AccuracyChoice choose_for_accuracy(double sigma21_abs, spec::Series series) {
     const Calibration* found = calibration_for(series);
-    if (found == nullptr)  // validation refuses it first; this keeps the runner safe on its own
+    if (found == nullptr) {  // validation refuses it first; this keeps the runner safe on its own
+        std::string allowed;
+        for (const protocol::SeriesPlan* plan : protocol::series_plans())
+            if (calibration_for(plan->id()) != nullptr)
+                allowed += (allowed.empty() ? "" : ", ") + std::string(plan->name());
         throw RunError(std::string(spec::codes::field_not_for_series),
                        "/accuracy: not calibrated for Series " +
-                           std::string(spec::to_string(series)) + " (allowed: Series I, II, IV)",
+                           std::string(spec::to_string(series)) + " (allowed: Series " + allowed +
+                           ")",
                        ErrorKind::user);
+    }
     const Calibration& cal = *found;
     const CalibratedSetting* best = nullptr;
     double tightest = cal.settings.front().sigma21_error;

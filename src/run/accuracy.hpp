@@ -27,9 +27,8 @@ struct Calibration {
     std::span<const CalibratedSetting> settings;
 };
 
-/// The calibration used for a series: uniform constrained shear for I, II and IV (IV's uniform
-/// stage); none for Series III, whose cell-mean sigma21 is not the measure that matters (its
-/// slice-stress profile is; not calibrated yet).
+/// The calibration of the scene the series' plan names (protocol::SeriesPlan::accuracy_scene):
+/// uniform constrained shear for I, II and IV (IV's uniform stage); none for Series III.
 const Calibration* calibration_for(spec::Series series);
 
 struct AccuracyChoice {

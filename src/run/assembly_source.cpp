@@ -9,7 +9,9 @@
 
 #include "assembly/io.hpp"
 #include "assembly/size_distribution.hpp"
+#include "protocol/series.hpp"
 #include "run/runner.hpp"
+#include "run/test_setup.hpp"
 #include "spec/codes.hpp"
 #include "spec/sha256.hpp"
 #include "store/atomic_file.hpp"
@@ -368,23 +370,10 @@ void refuse_unfit_cell(const spec::ExperimentSpec& spec) {
 }  // namespace
 
 double planned_seam_offset(const spec::ExperimentSpec& spec, double l1, double l2) {
-    double shear = 0.0;
-    switch (spec.series) {
-        case spec::Series::I:
-        case spec::Series::II:
-            shear = spec.loading.gamma_max.value_or(0.0);
-            break;
-        case spec::Series::III:
-            shear = 0.0;
-            break;
-        case spec::Series::IV: {
-            const double k = 2.0 * M_PI * spec.loading.n.value_or(1) / l2;
-            const double size = spec.loading.increment ? spec.loading.increment->size : 0.0;
-            shear = spec.loading.gamma_o.value_or(0.0) + std::max(size, size / (k * k));
-            break;
-        }
-    }
-    return std::min(0.5 * l1, shear * l2);
+    // The rate does not change how far the cell shears.
+    const protocol::LoadingParams p = loading_params(spec, 1.0);
+    const double k = 2.0 * M_PI * p.n / l2;
+    return std::min(0.5 * l1, protocol::series_plan(spec.series).largest_cell_shear(p, k) * l2);
 }
 
 std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double l2, double c) {

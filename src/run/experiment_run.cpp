@@ -232,7 +232,7 @@ void ExperimentRun::install_controller() {
               [&] { controller_->apply(s, loading_->B(), loading_->B_rate()); });
     });
     // Series IV conditions read the response at particular levels (Table 1).
-    if (spec_.series == spec::Series::IV) {
+    if (loading_->plan().has_increment_stage()) {
         recorder_->set_reading_levels(loading_->increment().sin_theta,
                                       loading_->params().condition == 1);
     }
@@ -248,7 +248,8 @@ void ExperimentRun::record_start() {
     // gamma_o = 0: the schedule starts inside the increment, so the loop never sees the uniform
     // stage end and the summary had no baseline (no dsigma21). That stage's end is the reference
     // state: record it as stage 0 and take the baseline from it, as the loop does.
-    if (!start_.resume && spec_.series == spec::Series::IV && loading_->stage() == 1) {
+    if (!start_.resume && loading_->plan().has_increment_stage() &&
+        loading_->stage() == loading_->plan().last_stage()) {
         Instant end0 = instant();
         end0.stage = 0;
         recorder_->write_profile(sim_, end0, controller_or_null());
@@ -397,7 +398,8 @@ Result ExperimentRun::finish() {
     summary["spec_hash"] = hash_;
     summary["warnings"] = warnings_;
     if (numerics_.accuracy) summary["accuracy"] = numerics_.accuracy->to_json();
-    if (spec_.series == spec::Series::IV) add_series_iv_summary(summary, *recorder_, *loading_);
+    if (loading_->plan().has_increment_stage())
+        add_series_iv_summary(summary, *recorder_, *loading_);
     start_.writer->finalize(wall, sim_.steps(), {{"summary", summary.dump()}});
     std::error_code ec;
     std::filesystem::remove(ckpt_path_, ec);

@@ -1,5 +1,6 @@
 #include "run/run_start.hpp"
 
+#include "protocol/series.hpp"
 #include "run/assembly_source.hpp"
 #include "store/error.hpp"
 
@@ -19,7 +20,9 @@ RunStart find_start(const nlohmann::json& canonical_spec, const spec::Experiment
             st.resume.reset();  // torn or corrupt: start again
         }
     }
-    st.prefix = spec.series == spec::Series::IV ? series_iv_prefix_key(canonical_spec) : "";
+    st.prefix = protocol::series_plan(spec.series).has_increment_stage()
+                    ? series_iv_prefix_key(canonical_spec)
+                    : "";
     st.stored_prefix = series_iv_prefix(options.assembly_cache, st.prefix);
     if (!st.resume && !st.prefix.empty() && !options.assembly_cache.empty()) {
         st.resume = reuse_series_iv_prefix(st.stored_prefix, options.payload, kStateVersion);

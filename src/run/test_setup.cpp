@@ -8,22 +8,6 @@
 
 namespace demlab::run {
 
-namespace {
-protocol::Series to_protocol(spec::Series s) {
-    switch (s) {
-        case spec::Series::I:
-            return protocol::Series::I;
-        case spec::Series::II:
-            return protocol::Series::II;
-        case spec::Series::III:
-            return protocol::Series::III;
-        case spec::Series::IV:
-            return protocol::Series::IV;
-    }
-    return protocol::Series::I;
-}
-}  // namespace
-
 TestNumerics choose_test_numerics(const spec::ExperimentSpec& spec, const dem::Simulation& sim) {
     TestNumerics t;
     const double p0 = 1.0;
@@ -71,7 +55,7 @@ void apply_test_numerics(const spec::ExperimentSpec& spec, const TestNumerics& t
 
 protocol::LoadingParams loading_params(const spec::ExperimentSpec& spec, double rate) {
     protocol::LoadingParams p;
-    p.series = to_protocol(spec.series);
+    p.series = spec.series;
     p.rate = rate;
     p.gamma_max = spec.loading.gamma_max.value_or(0.0);
     p.n = spec.loading.n.value_or(1);

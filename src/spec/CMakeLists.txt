@@ -18,6 +18,7 @@ add_library(demlab_spec STATIC
   schemas.cpp
   sha256.cpp
   codes.cpp
+  series.cpp
   problem.cpp
   schema_walk.cpp
   pattern.cpp

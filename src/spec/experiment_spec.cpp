@@ -17,10 +17,7 @@ std::optional<T> optional_member(const json& object, const char* key) {
 }
 
 Series series_from(const std::string& s) {
-    if (s == "I") return Series::I;
-    if (s == "II") return Series::II;
-    if (s == "III") return Series::III;
-    if (s == "IV") return Series::IV;
+    if (const std::optional<Series> named = series_named(s)) return *named;
     throw SpecError(
         {make_problem(codes::value_not_allowed, "/series", "/series: \"" + s + "\" is not a series",
                       s, "one of \"I\", \"II\", \"III\", \"IV\"")});
@@ -130,20 +127,6 @@ ExperimentSpec parse_unchecked(const json& c) {
 }
 
 }  // namespace
-
-std::string_view to_string(Series s) {
-    switch (s) {
-        case Series::I:
-            return "I";
-        case Series::II:
-            return "II";
-        case Series::III:
-            return "III";
-        case Series::IV:
-            return "IV";
-    }
-    return "?";
-}
 
 ExperimentSpec parse_experiment(const json& canonical) {
     try {

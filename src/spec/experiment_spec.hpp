@@ -11,13 +11,9 @@
 #include <vector>
 
 #include "spec/problem.hpp"
+#include "spec/series.hpp"
 
 namespace demlab::spec {
-
-enum class Series { I, II, III, IV };
-
-/// "I", "II", "III", "IV".
-std::string_view to_string(Series s);
 
 /// /assembly/generate: a generated, isotropically compacted assembly.
 struct GenerateParams {

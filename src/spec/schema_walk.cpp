@@ -6,6 +6,7 @@
 
 #include "spec/codes.hpp"
 #include "spec/pattern.hpp"
+#include "spec/series.hpp"
 
 namespace demlab::spec::detail {
 namespace {
@@ -325,7 +326,7 @@ WalkContext experiment_context(const json& root) {
     const auto series = root.find("series");
     if (series != root.end() && series->is_string()) {
         const std::string s = series->get<std::string>();
-        if (s == "I" || s == "II" || s == "III" || s == "IV") ctx.series = s;
+        if (series_named(s)) ctx.series = s;
     }
     if (ctx.series == "IV" && root.contains("loading") && root["loading"].is_object()) {
         const json& loading = root["loading"];
