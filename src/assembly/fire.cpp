@@ -18,8 +18,7 @@ FireScope::FireScope(dem::Simulation& sim, const FireParams& params)
         throw std::logic_error("FireScope: the simulation already has a pre-integration hook");
     double m_min = std::numeric_limits<double>::max();
     for (std::size_t i = 0; i < sim.size(); ++i) m_min = std::min(m_min, sim.mass(i));
-    const double half_critical =
-        0.5 * dem::Simulation::critical_time_step(m_min, sim.contact_law());
+    const double half_critical = 0.5 * sim.contact_law().critical_time_step(m_min);
     dt_max_ = std::max(dt0_, std::min(params.max_step_factor * dt0_, half_critical));
     dt_min_ = params.min_step_factor * dt0_;
     sim.set_local_damping(0.0);

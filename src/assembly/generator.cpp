@@ -362,11 +362,12 @@ std::vector<std::byte> Generation::save() const {
     w.put(cur_.spent);
     w.put(static_cast<std::uint32_t>(cur_.stage));
     w.put(cur_.calibration_round);
-    w.put(cur_.law.kn);
-    w.put(cur_.law.kt);
-    w.put(cur_.law.friction);
-    w.put(cur_.law.normal_damping);
-    w.put(static_cast<std::uint8_t>(cur_.law.lammps_conventions));
+    dem::ContactLaw::for_each_field(cur_.law, [&w](const auto& field) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, bool>)
+            w.put(static_cast<std::uint8_t>(field));
+        else
+            w.put(field);
+    });
     w.put(cur_.stage_start);
     w.put(static_cast<std::uint8_t>(fire_.has_value()));
     if (fire_) {
@@ -398,11 +399,12 @@ void Generation::resume(std::span<const std::byte> state) {
     c.spent = r.get<std::int64_t>();
     const auto stage = r.get<std::uint32_t>();
     c.calibration_round = r.get<std::int32_t>();
-    c.law.kn = r.get<double>();
-    c.law.kt = r.get<double>();
-    c.law.friction = r.get<double>();
-    c.law.normal_damping = r.get<double>();
-    c.law.lammps_conventions = r.get<std::uint8_t>() != 0;
+    dem::ContactLaw::for_each_field(c.law, [&r](auto& field) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, bool>)
+            field = r.get<std::uint8_t>() != 0;
+        else
+            field = r.get<double>();
+    });
     c.stage_start = r.get<std::int64_t>();
     std::optional<FireScope::State> fire;
     if (r.get<std::uint8_t>() != 0) {
@@ -475,7 +477,7 @@ void Generation::start_attempt() {
     const double kn = std::min(kn_target_, kStiffestCompaction);
     cur_.law = {kn, kn * p_.kt_over_kn, cur_.attempt.friction, 0.0, false};
     dem::Numerics num;
-    num.dt = p_.time_step_fraction * std::sqrt(m_min_ / std::max(cur_.law.kn, cur_.law.kt));
+    num.dt = p_.time_step_fraction * cur_.law.contact_time(m_min_);
     num.local_damping = kCompactionDamping;
     num.skin = p_.skin;
     num.threads = p_.threads;
@@ -509,7 +511,7 @@ void Generation::settle(const std::string& stage) {
 // follows the stiffness), and equilibrates it again under the stress servo.
 void Generation::restiffen(const std::string& stage) {
     dem::Numerics n2 = sim_->numerics();
-    n2.dt = p_.time_step_fraction * std::sqrt(m_min_ / std::max(cur_.law.kn, cur_.law.kt));
+    n2.dt = p_.time_step_fraction * cur_.law.contact_time(m_min_);
     std::vector<dem::Disk> now(sim_->size());
     for (std::size_t i = 0; i < sim_->size(); ++i) {
         const dem::Vec2 x = sim_->position(i);

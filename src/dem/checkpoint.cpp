@@ -101,11 +101,12 @@ void checkpoint_fields(IO& io, Sim& s, std::uint32_t version) {
     static_assert(sizeof(VelocityGradient) == 3 * sizeof(double), "lgrad_: layout change");
     static_assert(sizeof(Cell) == 3 * sizeof(double) + sizeof(long), "cell_: layout change");
     io.pod(s.cell_);
-    io.pod(s.law_.kn);
-    io.pod(s.law_.kt);
-    io.pod(s.law_.friction);
-    io.pod(s.law_.normal_damping);
-    io.flag(s.law_.lammps_conventions);
+    ContactLaw::for_each_field(s.law_, [&io](auto& field) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, bool>)
+            io.flag(field);
+        else
+            io.pod(field);
+    });
     io.pod(s.numerics_.dt);
     io.pod(s.numerics_.local_damping);
     io.pod(s.numerics_.skin);

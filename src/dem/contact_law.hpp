@@ -1,7 +1,13 @@
 #pragma once
 // Linear spring–Coulomb contact between disks: the paper's law (kn, kt = kn, mu = 0.5) plus an
 // optional viscous normal dashpot so that runs can be compared like with like against LAMMPS
-// `pair_style gran/hooke/history`.
+// `pair_style gran/hooke/history`. One value type: its parameters, the energy its springs store,
+// the time step it allows, and the fields a checkpoint keeps. Its state per contact is the
+// tangential spring force (Simulation's pair history), which the pair kernel
+// (pair_kernel_impl.hpp) advances; the kernel is the law's force evaluation.
+
+#include <algorithm>
+#include <cmath>
 
 namespace demlab::dem {
 
@@ -18,6 +24,31 @@ struct ContactLaw {
     bool lammps_conventions = false;
 
     bool operator==(const ContactLaw&) const = default;
+
+    /// Energy of the normal spring at this overlap, and of the tangential spring carrying ft.
+    double normal_energy(double overlap) const { return 0.5 * kn * overlap * overlap; }
+    double tangential_energy(double ft) const { return 0.5 * ft * ft / kt; }
+
+    /// The contact time sqrt(m / k) of the stiffer spring on mass m: time steps are fractions of
+    /// it.
+    double contact_time(double m) const { return std::sqrt(m / std::max(kn, kt)); }
+    /// The largest stable central-difference step for the lightest mass m_min: the stiffest mode
+    /// of a contact (normal 2 kn / m, or the tangential-rotational mode 6 kt / m of two disks).
+    double critical_time_step(double m_min) const {
+        const double omega2 = std::max(2.0 * kn, 6.0 * kt) / m_min;
+        return 2.0 / std::sqrt(omega2);
+    }
+
+    /// Calls visit on each parameter, in the order checkpoints store them: a checkpoint writes
+    /// and reads the law through this one list.
+    template <class Law, class Visit>
+    static void for_each_field(Law& law, Visit&& visit) {
+        visit(law.kn);
+        visit(law.kt);
+        visit(law.friction);
+        visit(law.normal_damping);
+        visit(law.lammps_conventions);
+    }
 };
 
 }  // namespace demlab::dem

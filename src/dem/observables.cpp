@@ -69,8 +69,8 @@ double Simulation::elastic_energy() const {
             const double dx = l1 * dsx + off * dsy, dy = l2 * dsy;
             const double overlap = kin_[i].r + kin_[pt.j].r - std::sqrt(dx * dx + dy * dy);
             if (overlap > 0.0) {
-                e += 0.5 * law_.kn * overlap * overlap;
-                e += 0.5 * pair_ft_[p] * pair_ft_[p] / law_.kt;
+                e += law_.normal_energy(overlap);
+                e += law_.tangential_energy(pair_ft_[p]);
             }
         }
     }

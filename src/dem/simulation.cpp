@@ -30,15 +30,10 @@ Simulation::~Simulation() = default;
 Simulation::Simulation(Simulation&&) noexcept = default;
 Simulation& Simulation::operator=(Simulation&&) noexcept = default;
 
-double Simulation::critical_time_step(double m_min, const ContactLaw& law) {
-    const double omega2 = std::max(2.0 * law.kn, 6.0 * law.kt) / m_min;
-    return 2.0 / std::sqrt(omega2);
-}
-
 double Simulation::contact_time() const {
     double m_min = std::numeric_limits<double>::max();
     for (double m : mass_) m_min = std::min(m_min, m);
-    return std::sqrt(m_min / std::max(law_.kn, law_.kt));
+    return law_.contact_time(m_min);
 }
 
 void Simulation::validate_and_init(std::span<const Disk> disks, double density) {
@@ -80,7 +75,7 @@ void Simulation::validate_and_init(std::span<const Disk> disks, double density) 
         m_min = std::min(m_min, m);
         r_max_ = std::max(r_max_, d.r);
     }
-    const double dt_crit = critical_time_step(m_min, law_);
+    const double dt_crit = law_.critical_time_step(m_min);
     if (!(numerics_.dt > 0.0) || numerics_.dt >= dt_crit)
         fail("numerics.dt = " + std::to_string(numerics_.dt) + " is not in (0, critical step " +
              std::to_string(dt_crit) +
@@ -96,7 +91,7 @@ void Simulation::validate_and_init(std::span<const Disk> disks, double density) 
 void Simulation::set_contact_law(const ContactLaw& law) {
     double m_min = std::numeric_limits<double>::max();
     for (double m : mass_) m_min = std::min(m_min, m);
-    if (numerics_.dt >= critical_time_step(m_min, law))
+    if (numerics_.dt >= law.critical_time_step(m_min))
         throw std::invalid_argument("material: new stiffness makes the time step unstable");
     law_ = law;
 }
@@ -104,7 +99,7 @@ void Simulation::set_contact_law(const ContactLaw& law) {
 void Simulation::set_time_step(double dt) {
     double m_min = std::numeric_limits<double>::max();
     for (double m : mass_) m_min = std::min(m_min, m);
-    const double crit = critical_time_step(m_min, law_);
+    const double crit = law_.critical_time_step(m_min);
     if (!(dt > 0.0) || dt >= crit)
         throw std::invalid_argument("numerics: time step " + std::to_string(dt) +
                                     " is not below the critical step " + std::to_string(crit) +

@@ -111,10 +111,8 @@ class Simulation {
     Simulation(Simulation&&) noexcept;
     Simulation& operator=(Simulation&&) noexcept;
 
-    /// Critical time step bound of the stiffest, lightest contact: 2 / sqrt(max(2 kn, 6 kt)/m_min)
-    /// (normal mode of two lightest disks; tangential mode including both rotations).
-    static double critical_time_step(double m_min, const ContactLaw& law);
-    /// sqrt(m_min / max(kn, kt)): the time-step unit the spec's time_step_fraction multiplies.
+    /// The law's contact time on the lightest disk (ContactLaw::contact_time): the time-step unit
+    /// the spec's time_step_fraction multiplies.
     double contact_time() const;
     /// Largest pair cut-off (2 r_max + skin): the cell must exceed twice it at every shear offset.
     double pair_cutoff() const { return max_cutoff_; }

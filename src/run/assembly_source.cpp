@@ -241,8 +241,8 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
         spec.material.kn_over_p0.value_or(0.82 / spec.material.indentation.value_or(0.0011));
     dem::ContactLaw law{kn, kn * spec.material.kt_over_kn, spec.material.friction, 0.0, false};
     dem::Numerics num;
-    num.dt = spec.numerics.time_step_fraction.value_or(0.1) *
-             std::sqrt(M_PI * r_min * r_min / std::max(law.kn, law.kt));
+    num.dt =
+        spec.numerics.time_step_fraction.value_or(0.1) * law.contact_time(M_PI * r_min * r_min);
     num.local_damping = 0.7;
     num.skin = spec.numerics.skin;
     num.threads = threads;

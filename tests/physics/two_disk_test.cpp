@@ -114,7 +114,7 @@ TEST(TwoDisk, RigidRotationOfATouchingPairCreatesNoTangentialForce) {
 TEST(TimeStep, RefusesAStepAtOrAboveTheCriticalStep) {
     ContactLaw law{kKn, kKn, 0.5, 0.0, false};
     const double m = M_PI * 0.25;
-    const double crit = Simulation::critical_time_step(m, law);
+    const double crit = law.critical_time_step(m);
     const Disk disks[2] = {{5.0, 10.0, 0.5}, {6.0, 10.0, 0.5}};
     Numerics num;
     num.dt = crit;

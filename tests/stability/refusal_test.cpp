@@ -42,7 +42,7 @@ TEST(StabilityRefusal, TimeStepFractionAboveTheSchemaLimitIsRefusedAndTheLimitIs
         const dem::ContactLaw law{1.0, kt_over_kn, 0.5, 0.0, false};
         const double m_min = 1.0;
         const double dt = 0.35 * std::sqrt(m_min / std::max(law.kn, law.kt));
-        EXPECT_LT(dt, 0.5 * dem::Simulation::critical_time_step(m_min, law)) << kt_over_kn;
+        EXPECT_LT(dt, 0.5 * law.critical_time_step(m_min)) << kt_over_kn;
     }
 }
 
