@@ -27,8 +27,15 @@ constexpr std::string_view kGenerationSuffix = ".gen.ckpt";
 std::string packing_of(const std::string& canonical_spec) {
     try {
         const auto spec = spec::parse_experiment(nlohmann::json::parse(canonical_spec));
-        if (spec.assembly.kind != spec::AssemblyKind::generate) return "";
-        return run::generated_assembly_id(spec);
+        switch (spec.assembly.kind) {
+            case spec::AssemblyKind::generate:
+                return run::generated_assembly_id(spec);
+            case spec::AssemblyKind::imported:
+                return run::imported_assembly_key(spec);
+            case spec::AssemblyKind::stored:
+                return "";
+        }
+        return "";
     } catch (const std::exception&) {
         return "";  // not a spec this build reads: it generates nothing here
     }

@@ -13,8 +13,9 @@
 
 namespace demlab::server::jobs {
 
-/// The packing a job generates (run::generated_assembly_id), or "" for a stored or imported
-/// packing, or a spec that does not parse.
+/// The packing a job makes: the id of the one it generates (run::generated_assembly_id) or of
+/// the import it equilibrates (run::imported_assembly_key), or "" for a stored packing or a spec
+/// that does not parse.
 std::string packing_of(const std::string& canonical_spec);
 
 /// After job `job_id` (spec `canonical_spec`) ended cancelled or failed: removes the generation

@@ -61,6 +61,12 @@ std::string cell_fit_problem(const spec::ExperimentSpec& spec, double l1, double
 /// Content hash of the parameters that determine a generated assembly.
 std::string generated_assembly_id(const spec::ExperimentSpec& spec);
 
+/// The cache id of an imported assembly equilibrated with the spec's material: "import-" and a
+/// hash of the file's content and everything that shapes the state its equilibration ends in (not
+/// the thread count, which changes no bit). Its equilibration checkpoints under this id as a
+/// generation does (generation_checkpoint_path), and the host's cache hygiene treats both alike.
+std::string imported_assembly_key(const spec::ExperimentSpec& spec);
+
 /// Builds, loads or imports the assembly of `spec`. The cache directory (may be empty: no cache)
 /// holds <id>.h5 (particles and the full DEM state) and <id>.json (metadata), and while a packing
 /// is being made its generation checkpoint (see GenerationCheckpointing): a generation resumes

@@ -7,6 +7,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 
 #include "dem/simulation.hpp"
 #include "run/assembly_source.hpp"
@@ -244,4 +245,72 @@ TEST(Resume, AStopDuringAssemblyGenerationKeepsItsWork) {
     EXPECT_FALSE(std::filesystem::exists(ckpt));
     std::filesystem::remove_all(straight.cache);
     std::filesystem::remove_all(stopped.cache);
+}
+
+namespace {
+// A 10 x 10 grid of disks that do not touch, as xyr text: its equilibration compresses it to p0,
+// some 40 progress calls, in a cache of its own.
+struct Imported {
+    spec::ExperimentSpec spec;
+    std::filesystem::path cache;
+};
+
+Imported loose_import(const std::string& name) {
+    std::ostringstream xyr;
+    xyr.precision(17);
+    xyr << "# demlab xyr 1\nbox 11 11 0\nparticles 100\n";
+    for (int k = 0; k < 100; ++k)
+        xyr << (k % 10) * 1.1 + 0.55 << ' ' << (k / 10) * 1.1 + 0.55 << ' ' << 0.42 + 0.03 * (k % 4)
+            << '\n';
+    nlohmann::json raw = test::example("series_I");
+    raw["assembly"] = {{"import", {{"format", "xyr"}, {"content", xyr.str()}}}};
+    Imported i;
+    i.spec = spec::parse_experiment(test::canonical(raw));
+    i.cache = std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(i.cache);
+    return i;
+}
+}  // namespace
+
+// A kill -9 during an import's equilibration loses at most one checkpoint interval, as in a
+// generation: the next attempt goes on from <cache>/import-<hash>.gen.ckpt and ends in the state
+// of an uninterrupted equilibration, bit for bit, and removes the checkpoint. Before, an
+// equilibration had no checkpoint and every kill started it again from zero.
+TEST(Resume, AKillDuringAnImportsEquilibrationGoesOnFromItsCheckpoint) {
+    const Imported straight = loose_import("import_straight");
+    int calls = 0;
+    const auto reference = run::prepare_assembly(
+        straight.spec, straight.cache, 1, [&](const std::string&, std::int64_t) { ++calls; }, 0,
+        kEvery1000Steps);
+    EXPECT_EQ(reference.generation_steps_resumed, 0);
+    const std::string key = run::imported_assembly_key(straight.spec);
+    EXPECT_FALSE(std::filesystem::exists(run::generation_checkpoint_path(straight.cache, key)));
+    ASSERT_GT(calls, 20);
+
+    const Imported killed = loose_import("import_killed");
+    const int status = test::wait_status_of_child([&] {
+        int mine = 0;
+        run::prepare_assembly(
+            killed.spec, killed.cache, 1,
+            [&](const std::string&, std::int64_t) {
+                if (++mine == calls / 2) ::raise(SIGKILL);
+            },
+            0, kEvery1000Steps);
+    });
+    ASSERT_TRUE(test::killed_by_sigkill(status))
+        << "the equilibration was not killed (exit status " << WEXITSTATUS(status) << ")";
+    const auto ckpt = run::generation_checkpoint_path(killed.cache, key);
+    ASSERT_TRUE(std::filesystem::exists(ckpt));
+
+    const auto resumed =
+        run::prepare_assembly(killed.spec, killed.cache, 1, {}, 0, kEvery1000Steps);
+    expect_same_packing(reference, resumed);
+    EXPECT_GT(resumed.generation_steps_resumed, 0);
+    EXPECT_FALSE(std::filesystem::exists(ckpt));
+    const auto stored = [&](const Imported& i) {
+        return store::PayloadReader::open(i.cache / (key + ".h5")).read_blob("/assembly/dem_state");
+    };
+    EXPECT_EQ(stored(straight), stored(killed));
+    std::filesystem::remove_all(straight.cache);
+    std::filesystem::remove_all(killed.cache);
 }

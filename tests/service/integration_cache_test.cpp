@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "harness.hpp"
@@ -222,4 +223,44 @@ TEST(ServiceCache, StartSweepsWhatKilledWritesLeftAndNothingInUse) {
     for (const auto& p : stale) EXPECT_FALSE(fs::exists(p)) << p << " stayed";
     for (const auto& p : kept) EXPECT_TRUE(fs::exists(p)) << p << " was removed";
     EXPECT_NE(dm.log().find("daemon.swept"), std::string::npos) << dm.log();
+}
+
+namespace {
+// A Series III job on an imported grid of side x side disks that do not touch: its equilibration
+// to p0 runs for seconds, and two such jobs with different n share one equilibrated packing.
+json loose_import_spec(int side, int n) {
+    std::ostringstream xyr;
+    xyr.precision(17);
+    const double pitch = 1.1, box = side * pitch;
+    xyr << "# demlab xyr 1\nbox " << box << ' ' << box << " 0\nparticles " << side * side << '\n';
+    for (int k = 0; k < side * side; ++k)
+        xyr << (k % side) * pitch + 0.55 << ' ' << (k / side) * pitch + 0.55 << ' '
+            << 0.42 + 0.03 * (k % 4) << '\n';
+    json s = tiny_spec(1, "III", n);
+    s["assembly"] = {{"import", {{"format", "xyr"}, {"content", xyr.str()}}}};
+    return s;
+}
+}  // namespace
+
+// An import's equilibration checkpoints as a generation does: a cancel keeps its work for a
+// queued job of the same file and material, and the checkpoint goes when the last job that
+// needed it ends. The cache hygiene knew only generated packings.
+TEST(ServiceCache, AnImportsEquilibrationCheckpointGoesWhenNoJobNeedsItAnyMore) {
+    TempDir d;
+    const fs::path cache = d.path() / "packings";
+    Daemon dm(d.path(), real_args(cache, 1));
+    ASSERT_TRUE(dm.start()) << dm.log();
+    const std::string first = submit(dm.port(), loose_import_spec(40, 2));
+    const std::string second = submit(dm.port(), loose_import_spec(40, 4));  // queued behind it
+    ASSERT_TRUE(wait_stage(dm.port(), first, "assembly: import", 60000)) << dm.log();
+    EXPECT_EQ(http(dm.port(), "DELETE", "/v1/jobs/" + first).status, 202);
+    ASSERT_EQ(wait_state(dm.port(), first, {"cancelled", "failed"}, 20000), "cancelled");
+    const auto kept = files_ending(cache, ".gen.ckpt");
+    ASSERT_EQ(kept.size(), 1u) << "the cancel kept no checkpoint, or the queued job's went";
+    EXPECT_EQ(kept[0].filename().string().rfind("import-", 0), 0u) << kept[0];
+    ASSERT_EQ(wait_state(dm.port(), second, {"running"}, 20000), "running");
+    ASSERT_TRUE(wait_stage(dm.port(), second, "assembly: import", 60000)) << dm.log();
+    EXPECT_EQ(http(dm.port(), "DELETE", "/v1/jobs/" + second).status, 202);
+    ASSERT_EQ(wait_state(dm.port(), second, {"cancelled", "failed"}, 20000), "cancelled");
+    EXPECT_TRUE(files_ending(cache, ".gen.ckpt").empty()) << "no job needs it any more";
 }
