@@ -454,8 +454,26 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             i.softening_after_persistent, runs_i + mean_over);
         drop.note = "the paper's interval; our bands become persistent later (row above)";
         drop_own.note = "the same event at the strain where it happens in our runs";
-        for (Claim* c :
-             {&sp, &th, &normal, &fr, &band, &incremental, &first, &since, &drop, &drop_own})
+        // §6.2.1's in-band moduli; "matters" is a fourth of the paper's value (from_estimate).
+        const std::string in_band =
+            " over the 0.5 % after this run's band became persistent, Series I";
+        Claim G_band = from_estimate("G^ep,+ inside the band (core: large dγ, dγ″ < 0)" + in_band,
+                                     "§6.2.1, Fig. trajectory_200_250b", "≈ −1.2 p0 (band C)", -1.2,
+                                     -1.2, i.band_G_plus, runs_i);
+        Claim B2_minus_band =
+            from_estimate("B2^ep,− inside the band (core)" + in_band + " (D50² p0)",
+                          "§6.2.1, Fig. trajectory_200_250b", "≈ −6 D50² p0 (band C)", -6.0, -6.0,
+                          i.band_B2_minus, runs_i);
+        Claim B2_plus_band = from_estimate(
+            "B2^ep,+ inside the band (flanks: smaller dγ, dγ″ > 0)" + in_band + " (D50² p0)",
+            "§6.2.1, Fig. trajectory_200_250b", "about −30 D50² p0 (band C)", -30.0, -30.0,
+            i.band_B2_plus, runs_i);
+        G_band.note = B2_minus_band.note = B2_plus_band.note =
+            "slices with dγ > 2× the cell's; on each region's least-squares line dγ″ = a + b dγ, "
+            "dσ21 = G dγ + B2 dγ″ (dγ′ ignored, as the paper did) gives B2 = dσ21/a, G = −b B2, "
+            "dσ21 the row 'over the 0.5 % after this run's band became persistent'";
+        for (Claim* c : {&sp, &th, &normal, &fr, &band, &incremental, &first, &since, &drop,
+                         &drop_own, &G_band, &B2_minus_band, &B2_plus_band})
             out.push_back(std::move(*c));
     }
     {

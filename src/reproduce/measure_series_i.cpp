@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "analysis/in_band_moduli.hpp"
 #include "analysis/shear_bands.hpp"
 #include "reproduce/band_data.hpp"
 #include "reproduce/measure_parts.hpp"
@@ -15,6 +16,7 @@ namespace {
 struct Samples {
     std::vector<double> spacing, thickness, f2, f3, band, since, band_cumulative, first_band;
     std::vector<double> softening_paper, softening_persistent;
+    std::vector<double> band_G_plus, band_B2_minus, band_B2_plus;
     std::vector<double> thickness_normal, null_thickness_normal, theta;
 };
 
@@ -25,6 +27,35 @@ constexpr double k_softening_from = 0.020, k_softening_length = 0.005;
 // assembly at γ̄ = 2.5 % (Fig. displacements_250b).
 constexpr double k_band_profile_strain = 0.025;
 constexpr double k_band_search = 10.0;  // D50 about the persistent track's last position
+
+// The row of `p` whose mean strain is nearest `at`.
+std::size_t row_near(const analysis::StrainProfiles& p, double at) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < p.mean_gamma.size(); ++k)
+        if (std::abs(p.mean_gamma[k] - at) < std::abs(p.mean_gamma[best] - at)) best = k;
+    return best;
+}
+
+// §6.2.1's in-band moduli over [from, from + k_softening_length] (the band's first 0.5 % as a
+// persistent band): each slice's dγ and dγ″ over it, against the cell's stress change.
+void measure_in_band_moduli(const std::filesystem::path& path, const analysis::StrainProfiles& p,
+                            double from, double dsigma21, Samples& out) {
+    const double to = from + k_softening_length;
+    if (!std::isfinite(dsigma21) || p.mean_gamma.empty() || p.mean_gamma.back() < to) return;
+    const std::size_t a = row_near(p, from), b = row_near(p, to);
+    if (b <= a) return;
+    const auto gamma_pp = read_profile_rows(path, "/profiles/gamma_pp_measured");
+    if (gamma_pp.size() != p.gamma.size()) return;
+    std::vector<double> dgamma, dgamma_pp;
+    for (std::size_t j = 0; j < p.gamma[a].size(); ++j) {
+        dgamma.push_back(p.gamma[b][j] - p.gamma[a][j]);
+        dgamma_pp.push_back(gamma_pp[b][j] - gamma_pp[a][j]);
+    }
+    const analysis::InBandModuli m = analysis::in_band_moduli(dgamma, dgamma_pp, dsigma21);
+    if (std::isfinite(m.G_core)) out.band_G_plus.push_back(m.G_core);
+    if (std::isfinite(m.B2_core)) out.band_B2_minus.push_back(m.B2_core);
+    if (std::isfinite(m.B2_flanks)) out.band_B2_plus.push_back(m.B2_flanks);
+}
 
 void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samples& out) {
     for (const auto& snap : read_void_cells(path)) {
@@ -65,6 +96,8 @@ void measure_run(const std::filesystem::path& path, const ScaleSettings& s, Samp
         out.band.push_back(best->thicknesses.back());
         out.since.push_back(best->persistent_since);
         out.softening_persistent.push_back(change(best->persistent_since));
+        measure_in_band_moduli(path, p, best->persistent_since, change(best->persistent_since),
+                               out);
         if (p.mean_gamma.back() >= k_band_profile_strain)
             out.band_cumulative.push_back(analysis::cumulative_band(p, k_band_profile_strain,
                                                                     best->positions.back(),
@@ -114,6 +147,9 @@ SeriesI measure_series_i(const std::vector<std::filesystem::path>& runs, const S
     out.first_band_at = estimate_of(x.first_band);
     out.softening_paper_interval = estimate_of(x.softening_paper);
     out.softening_after_persistent = estimate_of(x.softening_persistent);
+    out.band_G_plus = estimate_of(x.band_G_plus);
+    out.band_B2_minus = estimate_of(x.band_B2_minus);
+    out.band_B2_plus = estimate_of(x.band_B2_plus);
     if (runs.empty()) {
         out.why_not_microbands = out.why_not_band = "no Series I run at this scale";
         return out;

@@ -183,6 +183,10 @@ struct SeriesI {
     /// by −0.053 p0": σ21/p0 at 2.5 % less at 2.0 % (each the mean over ±k_stress_window), and
     /// the same change over the 0.5 % after this run's own band became persistent.
     Estimate softening_paper_interval, softening_after_persistent;
+    /// §6.2.1's moduli inside the band over the same 0.5 % after it became persistent, from the
+    /// slices' (dγ, dγ″) (analysis::in_band_moduli): G^ep,+ and B2^ep,− of its core, B2^ep,+ of
+    /// its flanks (the paper: −1.2 p0, −6 and about −30 D50² p0 for band C).
+    Estimate band_G_plus, band_B2_minus, band_B2_plus;
     std::string why_not_microbands, why_not_band;
 };
 
