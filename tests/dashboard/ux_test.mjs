@@ -319,6 +319,33 @@ try {
     assert.deepEqual(posts, [], 'nothing was submitted');
     log(`form: empty import refused ("${await groupErr.textContent()}")`);
 
+    // --- 6b. The form: the paper's symbols as labels (the key as a hint), the numerics folded,
+    // the body-force fields only for the constrained series, and an error inside the fold opens it.
+    await page.goto(`${daemon.base}/#/jobs`);  // a fresh form, not the one left with "import"
+    await page.goto(`${daemon.base}/#/submit`);
+    await page.waitForSelector('select[name="/series"]');
+    const gammaLabel = await page.textContent('label[for="f-loading-gamma_max"]');
+    assert.match(gammaLabel, /γmax/, 'gamma_max labelled with its symbol');
+    assert.match(gammaLabel, /gamma_max/, 'the key stays as a hint');
+    const fold = page.locator('details[data-pointer="/numerics"]');
+    assert.equal(await fold.getAttribute('open'), null, 'numerics start folded');
+    assert.equal(await page.isVisible('input[name="/numerics/skin"]'), false, 'a folded field is not shown');
+    const formHeight = await page.evaluate(() => document.documentElement.scrollHeight);
+    const bodyForce = 'fieldset[data-pointer="/numerics/body_force"]';
+    await page.selectOption('select[name="/series"]', '"I"');
+    assert.equal(await page.$eval(bodyForce, (e) => e.hidden), true, 'no body-force fields for Series I');
+    assert.equal(await page.$eval('[data-pointer="/outputs/body_forces"]', (e) => e.hidden), true);
+    await page.selectOption('select[name="/series"]', '"II"');
+    assert.equal(await page.$eval(bodyForce, (e) => e.hidden), false, 'body-force fields for Series II');
+    await fold.evaluate((d) => { d.open = true; });
+    await page.fill('input[name="/seed"]', '3');
+    await page.fill('input[name="/numerics/skin"]', '-1');
+    await fold.evaluate((d) => { d.open = false; });
+    await page.click('button[type=submit]');
+    await page.waitForSelector('[data-error-for="/numerics/skin"]:not(:empty)');
+    assert.notEqual(await fold.getAttribute('open'), null, 'an error inside the fold opens it');
+    log(`form: symbols as labels, numerics folded (page ${formHeight} px high at 1280), body forces only for II–IV, errors open the fold`);
+
     // --- 9. Accessibility: every form control has a label; axe finds nothing (both sizes). ---
     await page.goto(`${daemon.base}/#/submit`);
     await page.waitForSelector('select[name="/series"]');

@@ -2,8 +2,22 @@
 // time): one input per leaf with its unit, range and default from the schema; objects become
 // fieldsets; a oneOf of single-key objects ("exactly one of") becomes a choice. Empty inputs are
 // left out of the request, so the server fills its defaults. demlab's x-series / x-conditions
-// hide fields that do not apply to the chosen series / condition.
+// hide fields that do not apply to the chosen series / condition; form_labels.js gives the labels
+// (the key stays as a hint), the folded advanced groups and the fields of constrained series only.
 import { h } from './dom.js';
+import { ADVANCED, CONSTRAINED_ONLY, LABELS } from './form_labels.js';
+
+/// A field's label: its symbol and words, then its JSON key as a hint.
+function labelOf(key, ptr, required) {
+    const text = LABELS[ptr];
+    return [text ?? key, required ? ' *' : '', text ? h('code.key', {}, key) : null];
+}
+
+/// The legend of a group, and its key as a hint.
+function legendOf(key, ptr) {
+    const text = LABELS[ptr];
+    return h('legend', {}, text ?? key, text ? h('code.key', {}, key) : null);
+}
 
 /// "in D50", "in p0", "radians", "dimensionless", "(count)" in a description -> a unit label.
 export function unitOf(desc = '') {
@@ -50,11 +64,16 @@ export class SchemaForm {
     node(key, s, ptr, required) {
         if (s.oneOf && s.oneOf.every((b) => b.required && b.required.length === 1)) return this.choice(key, s, ptr);
         if (s.type === 'object' && s.properties) {
-            const fs = h('fieldset', { 'data-pointer': ptr }, h('legend', {}, key), s.description ? h('div.muted', {}, s.description) : null,
+            const fs = h('fieldset', { 'data-pointer': ptr }, legendOf(key, ptr), s.description ? h('div.muted', {}, s.description) : null,
                 h('div.field-error.group-error'), ...this.objectChildren(s, ptr));
             this.groups.set(ptr, fs);
             fs.xs = s;
-            return fs;
+            fs.formSeries = CONSTRAINED_ONLY[ptr];
+            if (!ADVANCED.has(ptr)) return fs;
+            // Folded, but still in the form: value() reads its filled fields, and an error opens it.
+            const fold = h('details.fold.advanced', { 'data-pointer': ptr }, h('summary', {}, LABELS[ptr] ?? key), fs);
+            fs.fold = fold;
+            return fold;
         }
         return this.leaf(key, s, ptr, required);
     }
@@ -75,7 +94,7 @@ export class SchemaForm {
             return body;
         });
         sel.addEventListener('change', () => bodies.forEach((b) => { b.hidden = b.dataset.branch !== sel.value; }));
-        const fs = h('fieldset', { 'data-pointer': ptr }, h('legend', {}, key), h('div.muted', {}, s.description || ''),
+        const fs = h('fieldset', { 'data-pointer': ptr }, legendOf(key, ptr), h('div.muted', {}, s.description || ''),
             h('div.field-error.group-error', { 'data-error-for': ptr }), h('label', { for: sel.id }, `${key}: choose one `), sel, ...bodies);
         fs.xs = s;
         fs.choice = sel;
@@ -101,10 +120,11 @@ export class SchemaForm {
         const range = rangeOf(s);
         const err = h('div.field-error', { 'data-error-for': ptr });
         const wrap = h('div.field', { 'data-pointer': ptr },
-            h('label', { for: input.id }, key, required ? ' *' : ''), h('div', {}, input, err),
+            h('label', { for: input.id }, ...labelOf(key, ptr, required)), h('div', {}, input, err),
             h('div', {}, h('span.unit', {}, [unit, range, s.type === 'array' ? 'comma-separated list' : ''].filter(Boolean).join(' · ')),
                 h('div.help', {}, s.description || '')));
         wrap.xs = s;
+        wrap.formSeries = CONSTRAINED_ONLY[ptr];
         const read = () => {
             const v = input.value.trim();
             if (v === '') return undefined;
@@ -121,9 +141,13 @@ export class SchemaForm {
     applyVisibility() {
         const series = this.fields.get('/series')?.read();
         const cond = this.fields.get('/loading/condition')?.read();
-        const visible = (s) => (!s['x-series'] || !series || s['x-series'].includes(series)) &&
-            (!s['x-conditions'] || cond === undefined || s['x-conditions'].includes(cond));
-        for (const el of this.el.querySelectorAll('.field, fieldset')) el.hidden = el.xs ? !visible(el.xs) : el.hidden;
+        const visible = (el) => {
+            const s = el.xs;
+            return (!s['x-series'] || !series || s['x-series'].includes(series)) &&
+                (!el.formSeries || !series || el.formSeries.includes(series)) &&
+                (!s['x-conditions'] || cond === undefined || s['x-conditions'].includes(cond));
+        };
+        for (const el of this.el.querySelectorAll('.field, fieldset')) el.hidden = el.xs ? !visible(el) : el.hidden;
         // Branches of a choice stay as their select says.
         for (const fs of this.groups.values()) {
             if (!fs.choice) continue;
@@ -199,6 +223,8 @@ export class SchemaForm {
                 const g = this.groups.get(ptr);
                 if (f) { f.err.textContent = p.detail || p.title || p.code; f.wrap.classList.add('invalid'); placed = true; }
                 else if (g) { g.querySelector('.group-error').textContent = p.detail || p.code; placed = true; }
+                // A problem inside a folded group opens it, so the message is seen.
+                if (placed) for (let d = (f?.wrap ?? g).closest('details'); d; d = d.parentElement.closest('details')) d.open = true;
                 else if (!ptr) break;
                 else ptr = ptr.slice(0, ptr.lastIndexOf('/'));
             }
