@@ -118,6 +118,11 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                 double fxi = 0.0, fyi = 0.0, ti = 0.0;
                 for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
                     const auto q = static_cast<std::size_t>(p - pbeg);
+                    // A pair that does not touch adds only zeros (+0 or -0) onto sums that start
+                    // at +0: leaving it out changes no bit, and saves a third of the scatters.
+                    if constexpr (!Keep) {
+                        if (ron[q] == 0.0) continue;
+                    }
                     const double fx = rfx[q], fy = rfy[q], dx = gx[q], dy = gy[q];
                     fxi += fx;
                     fyi += fy;
