@@ -158,9 +158,9 @@ void from_moduli_fit(const analysis::SmallStrainModuli& f, const std::string& sa
     g.samples_text = b.samples_text = samples;
 }
 
-// Every row from one set of measurements (the pooled runs, or one packing's), not yet judged.
-std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
-    std::vector<Claim> out;
+// §5.3.1: the small-strain modulus G0 and the gradient modulus B2.
+void add_small_strain_claims(const Measurements& m, const ScaleSettings& s,
+                             std::vector<Claim>& out) {
     const auto& ss = m.small_strain;
     const std::string fit_samples =
         ss.fit ? std::to_string(ss.fit->fit.n) + " shapes (n = 0 Series II" + ", n ≥ 1 Series III)"
@@ -233,6 +233,11 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         first.note = ss.why_not_first_gradient;
         out.push_back(first);
     }
+}
+
+// Series IV: Table 2 of the incremental moduli.
+void add_series_iv_claims(const Measurements& m, const ScaleSettings& /*s*/,
+                          std::vector<Claim>& out) {
     const auto& t = m.series_iv.rows;
     const std::size_t first_table2_row = out.size();
     out.push_back(
@@ -284,7 +289,11 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
     if (!m.series_iv.why_not.empty())
         for (std::size_t i = first_table2_row; i < out.size(); ++i)
             out[i].note = m.series_iv.why_not;
+}
 
+// Series II and III: the uniform and sinusoidal curves, strengths and dilatancy.
+void add_series_ii_iii_claims(const Measurements& m, const ScaleSettings& s,
+                              std::vector<Claim>& out) {
     const auto& ii = m.series_ii;
     const std::string runs = std::to_string(ii.runs) + " Series II runs (seeds)";
     out.push_back(from_estimate("largest dilation rate dεv/dγ, Series II", "§5.4",
@@ -381,6 +390,10 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         }
         out.push_back(h);
     }
+}
+
+// Series I: microbands and the persistent band.
+void add_series_i_claims(const Measurements& m, const ScaleSettings& s, std::vector<Claim>& out) {
     {
         // Series I (§4.1): microbands from the void cells at small strain, and the persistent
         // shear band from the strain profiles (src/analysis/microbands.hpp, shear_bands.hpp).
@@ -476,6 +489,11 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
                          &drop_own, &G_band, &B2_minus_band, &B2_plus_band})
             out.push_back(std::move(*c));
     }
+}
+
+// Series III: the local responses (rotations, spins, strengths).
+void add_series_iii_local_claims(const Measurements& m, const ScaleSettings& /*s*/,
+                                 std::vector<Claim>& out) {
     {
         // Series III's local responses (§5.4–§5.6, measure_series_iii_local.cpp).
         const SeriesIIILocal& l = m.series_iii_local;
@@ -560,6 +578,11 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
             out.push_back(d);
         }
     }
+}
+
+// §6.2.2: the 1D band model with this campaign's moduli.
+void add_band_model_claims(const Measurements& m, const ScaleSettings& /*s*/,
+                           std::vector<Claim>& out) {
     {
         // §6.2.2's 1D band model driven by this campaign's moduli (measure_band_model.cpp).
         const BandModel& b = m.band_model;
@@ -584,6 +607,17 @@ std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
         weak.note = b.why_not.empty() ? "from the uniform start; " + pooled : b.why_not;
         out.push_back(core), out.push_back(weak);
     }
+}
+
+// Every row from one set of measurements (the pooled runs, or one packing's), not yet judged.
+std::vector<Claim> claims_of(const Measurements& m, const ScaleSettings& s) {
+    std::vector<Claim> out;
+    add_small_strain_claims(m, s, out);
+    add_series_iv_claims(m, s, out);
+    add_series_ii_iii_claims(m, s, out);
+    add_series_i_claims(m, s, out);
+    add_series_iii_local_claims(m, s, out);
+    add_band_model_claims(m, s, out);
     return out;
 }
 

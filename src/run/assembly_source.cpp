@@ -1,28 +1,28 @@
 #include "run/assembly_source.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <optional>
 
-#include "assembly/io.hpp"
 #include "assembly/size_distribution.hpp"
 #include "protocol/series.hpp"
+#include "run/assembly_cache.hpp"
 #include "run/runner.hpp"
 #include "run/test_setup.hpp"
 #include "spec/codes.hpp"
 #include "spec/sha256.hpp"
-#include "store/atomic_file.hpp"
-#include "store/checkpoint_file.hpp"
 #include "store/error.hpp"
 #include "store/file_lock.hpp"
-#include "store/payload_reader.hpp"
-#include "store/payload_writer.hpp"
-#include "version/code_version.hpp"
 
 namespace demlab::run {
+
+using detail::kGenerationCheckpointVersion;
+using detail::load_from_cache;
+using detail::preparation_key;
+using detail::PreparationSaver;
+using detail::store_in_cache;
+using detail::stored_preparation;
 
 namespace {
 // Raised whenever the generator makes other bits from the same parameters, or the DEM state
@@ -73,94 +73,6 @@ assembly::GenerateParams generate_params(const spec::ExperimentSpec& spec, int t
     return p;
 }
 
-void store_in_cache(const std::filesystem::path& cache, const std::string& id,
-                    const dem::Simulation& sim, const nlohmann::json& meta) {
-    std::filesystem::create_directories(cache);
-    const auto h5 = cache / (id + ".h5");
-    store::RootInfo info{
-        meta.dump(),    id,         static_cast<std::int64_t>(meta.value("seed", 0)),
-        code_version(), "assembly", ""};
-    auto w = store::PayloadWriter::create(h5, info);
-    const std::size_t n = sim.size();
-    std::vector<double> x(n), y(n), r(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto id_i = static_cast<std::size_t>(sim.ids()[i]);
-        const dem::Vec2 p = sim.position(i);
-        x[id_i] = p.x;
-        y[id_i] = p.y;
-        r[id_i] = sim.radius(i);
-    }
-    w.write_array("/assembly/x", x, {n}, {"D50", "x1 of each disk centre, by particle id"});
-    w.write_array("/assembly/y", y, {n}, {"D50", "x2 of each disk centre, by particle id"});
-    w.write_array("/assembly/r", r, {n}, {"D50", "disk radius, by particle id"});
-    const auto state = sim.save_state();
-    w.write_blob("/assembly/dem_state", state, {"1", "complete DEM state (demlab checkpoint v1)"});
-    w.finalize(0.0, meta.value("steps", std::int64_t{0}),
-               {{"l1", sim.cell().l1()}, {"l2", sim.cell().l2()}});
-    const std::string text = meta.dump(2);
-    store::write_file_atomically(
-        cache / (id + ".json"),
-        std::span(reinterpret_cast<const std::byte*>(text.data()), text.size()));
-}
-
-// The frame's `version` for a generation state (the state itself carries the generator's own)
-// and for an import's equilibration (a dem::Simulation state).
-constexpr std::uint32_t kGenerationCheckpointVersion = 1;
-constexpr std::uint32_t kEquilibrationCheckpointVersion = 1;
-
-// A preparation checkpoint is resumed by the build that wrote it only: the packing's id names the
-// parameters, not the code that makes it.
-std::string preparation_key(const std::string& id) { return id + "@" + code_version(); }
-
-std::vector<std::byte> stored_preparation(const std::filesystem::path& file, const std::string& key,
-                                          std::uint32_t version) {
-    try {
-        auto f = store::load_checkpoint(file);
-        if (f && f->version == version && f->spec_hash == key) return std::move(f->state);
-    } catch (const store::Error&) {
-        // torn, corrupt or unreadable: prepare from zero
-    }
-    return {};
-}
-
-// Saves a preparation's state (a generation's, an import's equilibration) whenever `policy` says
-// it is due, and always when it is stopping.
-class PreparationSaver {
-  public:
-    PreparationSaver(std::filesystem::path file, std::string key, std::uint32_t version,
-                     GenerationCheckpointing policy, std::int64_t steps_at_start = 0)
-        : file_(std::move(file)),
-          key_(std::move(key)),
-          version_(version),
-          policy_(policy),
-          saved_steps_(steps_at_start) {}
-    void save_if_due(std::int64_t steps_run, bool stopping,
-                     const std::function<std::vector<std::byte>()>& state) {
-        const double since_s = std::chrono::duration<double>(Clock::now() - saved_time_).count();
-        const bool due =
-            stopping ||
-            (policy_.every_steps > 0 && steps_run - saved_steps_ >= policy_.every_steps) ||
-            (policy_.every_s > 0 && since_s >= policy_.every_s);
-        if (!due) return;
-        store::CheckpointFile f;
-        f.version = version_;
-        f.spec_hash = key_;
-        f.state = state();
-        store::save_checkpoint(file_, f);
-        saved_steps_ = steps_run;
-        saved_time_ = Clock::now();
-    }
-
-  private:
-    using Clock = std::chrono::steady_clock;
-    std::filesystem::path file_;
-    std::string key_;
-    std::uint32_t version_;
-    GenerationCheckpointing policy_;
-    std::int64_t saved_steps_;
-    Clock::time_point saved_time_ = Clock::now();
-};
-
 // Generates the packing, from its checkpoint in the cache when this build left one there.
 assembly::Assembly generate_resumably(const assembly::GenerateParams& params,
                                       const std::filesystem::path& cache, const std::string& id,
@@ -183,208 +95,6 @@ assembly::Assembly generate_resumably(const assembly::GenerateParams& params,
         }
     }
     return assembly::generate(params, progress, checkpoint);
-}
-
-std::optional<PreparedAssembly> load_from_cache(const std::filesystem::path& cache,
-                                                const std::string& id, int threads) {
-    const auto h5 = cache / (id + ".h5");
-    if (cache.empty() || !std::filesystem::exists(h5)) return std::nullopt;
-    try {
-        auto reader = store::PayloadReader::open(h5);
-        const auto blob = reader.read_blob("/assembly/dem_state");
-        nlohmann::json meta = nlohmann::json::parse(reader.string_attribute("/", "spec"));
-        return PreparedAssembly{dem::Simulation::restore_state(blob, threads), id, meta, true};
-    } catch (const std::exception&) {
-        return std::nullopt;  // unreadable or older recipe: make it again
-    }
-}
-
-// Raised whenever the equilibration of an import makes other bits from the same file and material
-// (its numerics, its stopping rule, the DEM state layout): a cached one of another recipe misses.
-// 2: the key names the time-step fraction (which, with the file and the law, gives the step), so
-// that it is known from the spec alone.
-constexpr int kImportRecipe = 2;
-
-// The law an import is equilibrated and sheared with: the spec's material.
-dem::ContactLaw import_law(const spec::ExperimentSpec& spec) {
-    const double kn =
-        spec.material.kn_over_p0.value_or(0.82 / spec.material.indentation.value_or(0.0011));
-    return {kn, kn * spec.material.kt_over_kn, spec.material.friction, 0.0, false};
-}
-
-double import_time_step_fraction(const spec::ExperimentSpec& spec) {
-    return spec.numerics.time_step_fraction.value_or(0.1);
-}
-
-// The imported file, read and checked: a file that cannot be read, with coincident centres or
-// over the server's particle limit is refused before its equilibration, the costly part (an
-// import bypassed the limit, which only generated packings were held to).
-assembly::ImportedAssembly read_import(const spec::ExperimentSpec& spec,
-                                       std::int64_t max_particles) {
-    assembly::ImportedAssembly a;
-    try {
-        a = spec.assembly.import_format == spec::ImportFormat::xyr
-                ? assembly::from_xyr(spec.assembly.import_content)
-                : assembly::from_lammps_data(spec.assembly.import_content);
-        assembly::refuse_coincident_centres(a);
-    } catch (const std::invalid_argument& e) {
-        throw RunError(std::string(spec::codes::import_unreadable),
-                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
-    }
-    if (max_particles > 0 && static_cast<std::int64_t>(a.disks.size()) > max_particles)
-        throw RunError(std::string(spec::codes::too_many_particles),
-                       "/assembly/import/content: " + std::to_string(a.disks.size()) +
-                           " disks exceed this server's limit of " + std::to_string(max_particles),
-                       ErrorKind::user);
-    return a;
-}
-
-// An import being equilibrated: from its checkpoint (<cache>/<key>.gen.ckpt, the complete DEM
-// state, saved as a generation's is) when a kill, a drain or a cancel stopped an earlier one, else
-// from the file. It restarted from zero before, and a 10,020-disk import lost minutes to each.
-class ImportEquilibration {
-  public:
-    ImportEquilibration(const std::filesystem::path& cache, const std::string& key, int threads,
-                        const GenerationCheckpointing& checkpointing) {
-        if (cache.empty()) return;
-        ckpt_ = generation_checkpoint_path(cache, key);
-        const std::string stamp = preparation_key(key);
-        const auto state = stored_preparation(ckpt_, stamp, kEquilibrationCheckpointVersion);
-        if (!state.empty()) {
-            try {
-                sim_.emplace(dem::Simulation::restore_state(state, threads));
-                resumed_steps_ = sim_->steps();
-            } catch (const std::exception&) {
-                sim_.reset();  // of another layout: from zero
-            }
-        }
-        saver_.emplace(ckpt_, stamp, kEquilibrationCheckpointVersion, checkpointing,
-                       resumed_steps_);
-    }
-
-    // Equilibrates at p0, reporting to `progress` (which throws Cancelled on a cancel or drain:
-    // the state is saved first) and saving whenever the checkpointing policy says.
-    dem::Simulation run(const assembly::ImportedAssembly& a, const dem::ContactLaw& law,
-                        const dem::Numerics& num, const assembly::GenerateProgress& progress) {
-        if (!sim_) {
-            sim_.emplace(a.disks, a.cell, law, num);
-            dem::CellControl& c = sim_->control();
-            c.mode11 = c.mode22 = dem::AxisMode::stress;
-            c.shear_mode = dem::AxisMode::stress;
-            c.target11 = c.target22 = -1.0;
-            c.target21 = 0.0;
-            c.max_rate = 5e-3;
-        }
-        const assembly::GenerateProgress saving = [&](const std::string& stage,
-                                                      std::int64_t steps) {
-            try {
-                if (progress) progress(stage, steps);
-            } catch (const Cancelled&) {
-                save(true);
-                throw;
-            }
-            save(false);
-        };
-        // The step budget is the whole equilibration's, resumed or not.
-        constexpr std::int64_t kMaxSteps = 5'000'000;
-        assembly::equilibrate(*sim_, 1e-4, std::max<std::int64_t>(0, kMaxSteps - sim_->steps()),
-                              saving, "import");
-        return std::move(*sim_);
-    }
-
-    std::int64_t resumed_steps() const { return resumed_steps_; }
-    // Once the packing is stored (or could not be: the next job equilibrates again).
-    void remove_checkpoint() const {
-        std::error_code ec;
-        if (!ckpt_.empty()) std::filesystem::remove(ckpt_, ec);
-    }
-
-  private:
-    void save(bool stopping) {
-        if (saver_)
-            saver_->save_if_due(sim_->steps(), stopping, [&] { return sim_->save_state(); });
-    }
-
-    std::filesystem::path ckpt_;
-    std::optional<dem::Simulation> sim_;
-    std::optional<PreparationSaver> saver_;
-    std::int64_t resumed_steps_ = 0;
-};
-
-// Imported packings are equilibrated at p0 with the spec's material before the test starts. The
-// equilibration reports to `progress`: it used to run its up to 5e6 steps unseen, deaf to a
-// cancel. Its result is cached under imported_assembly_key, so that the other jobs of a campaign
-// on one imported file, and a job restarted before its first checkpoint, do not equilibrate it
-// again; one equilibration of a key runs at a time.
-PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
-                                 const std::filesystem::path& cache, int threads,
-                                 std::int64_t max_particles,
-                                 const assembly::GenerateProgress& progress,
-                                 const GenerationCheckpointing& checkpointing) {
-    const assembly::ImportedAssembly a = read_import(spec, max_particles);
-    double r_min = 1e300;
-    for (const auto& d : a.disks) r_min = std::min(r_min, d.r);
-    const dem::ContactLaw law = import_law(spec);
-    dem::Numerics num;
-    num.dt = import_time_step_fraction(spec) * law.contact_time(M_PI * r_min * r_min);
-    num.local_damping = 0.7;
-    num.skin = spec.numerics.skin;
-    num.threads = threads;
-    const std::string id = spec::sha256_hex(spec.assembly.import_content);
-    const std::string key = imported_assembly_key(spec);
-    auto from_cache = [&]() -> std::optional<PreparedAssembly> {
-        auto c = load_from_cache(cache, key, threads);
-        if (c) c->id = id;  // the payload names the file it came from
-        return c;
-    };
-    if (auto c = from_cache()) return std::move(*c);
-    std::optional<store::FileLock> equilibrating;
-    if (!cache.empty()) {
-        std::filesystem::create_directories(cache);
-        equilibrating.emplace(store::FileLock::acquire(packing_lock_path(cache, key), [&] {
-            if (progress) progress("waiting for another job's equilibration", 0);
-        }));
-        if (auto c = from_cache()) return std::move(*c);
-    }
-    ImportEquilibration equilibration(cache, key, threads, checkpointing);
-    std::optional<dem::Simulation> made;
-    // An imported packing that cannot be equilibrated is the user's: these escaped as internal
-    // errors (retried by the daemon) before.
-    try {
-        made.emplace(equilibration.run(a, law, num, progress));
-    } catch (const store::Error&) {
-        throw;  // a checkpoint not written: the system's, not an equilibration that failed
-    } catch (const dem::CellTooSmall& e) {
-        throw RunError(std::string(spec::codes::cell_too_small),
-                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
-    } catch (const std::invalid_argument& e) {
-        throw RunError(std::string(spec::codes::import_unreadable),
-                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
-    } catch (const Cancelled&) {
-        throw;  // a cancel, drain or wall-time limit, not a failed equilibration
-    } catch (const std::runtime_error& e) {
-        throw RunError(std::string(spec::codes::compaction_failed),
-                       std::string("/assembly/import/content: ") + e.what(), ErrorKind::user);
-    }
-    dem::Simulation& sim = *made;
-    sim.zero_velocities();
-    sim.set_reference();
-    nlohmann::json meta = {{"source", "import"},
-                           {"particles", sim.size()},
-                           {"void_ratio", assembly::void_ratio(sim)},
-                           {"kn_over_p0", law.kn}};
-    if (!cache.empty()) {
-        // The cache only saves the next job this equilibration: a cache that cannot take it
-        // (full, read-only) must not fail a job whose packing is ready.
-        try {
-            store_in_cache(cache, key, sim, meta);
-        } catch (const std::exception&) {
-            std::error_code ec;
-            std::filesystem::remove(cache / (key + ".h5.partial"), ec);
-        }
-        equilibration.remove_checkpoint();
-    }
-    return {std::move(sim), id, meta, false, equilibration.resumed_steps()};
 }
 
 // A stored packing was made, and is at rest, with its own contact stiffness; the run would shear
@@ -511,7 +221,8 @@ PreparedAssembly prepare_assembly(
             return std::move(*a);
         }
         case spec::AssemblyKind::imported:
-            return import_assembly(spec, cache, threads, max_particles, progress, checkpointing);
+            return detail::import_assembly(spec, cache, threads, max_particles, progress,
+                                           checkpointing);
         case spec::AssemblyKind::generate:
             break;
     }
@@ -568,20 +279,6 @@ PreparedAssembly prepare_assembly(
         std::filesystem::remove(generation_checkpoint_path(cache, id), ec);
     }
     return {std::move(made->sim), id, meta, false, made->stats.steps - made->steps_run};
-}
-
-std::string imported_assembly_key(const spec::ExperimentSpec& spec) {
-    const dem::ContactLaw law = import_law(spec);
-    const nlohmann::json key = {
-        {"recipe", kImportRecipe},
-        {"format", spec.assembly.import_format == spec::ImportFormat::xyr ? "xyr" : "lammps_data"},
-        {"content_sha256", spec::sha256_hex(spec.assembly.import_content)},
-        {"kn", law.kn},
-        {"kt", law.kt},
-        {"friction", law.friction},
-        {"time_step_fraction", import_time_step_fraction(spec)},
-        {"skin", spec.numerics.skin}};
-    return "import-" + spec::sha256_hex(key.dump());
 }
 
 std::filesystem::path generation_checkpoint_path(const std::filesystem::path& cache,
