@@ -1,6 +1,5 @@
 #include "analysis/in_band_moduli.hpp"
 
-#include <numeric>
 #include <stdexcept>
 #include <vector>
 
@@ -34,11 +33,18 @@ InBandModuli in_band_moduli(std::span<const double> dgamma, std::span<const doub
         throw std::invalid_argument("in_band_moduli: dgamma and dgamma_pp differ in length");
     InBandModuli out;
     if (dgamma.empty() || !std::isfinite(dsigma21)) return out;
-    const double mean =
-        std::accumulate(dgamma.begin(), dgamma.end(), 0.0) / static_cast<double>(dgamma.size());
+    // The cell's increment, the mean over the slices (a slice without a value is left out).
+    double sum = 0.0;
+    int finite = 0;
+    for (double g : dgamma)
+        if (std::isfinite(g)) sum += g, ++finite;
+    if (finite == 0) return out;
+    const double mean = sum / finite;
     std::vector<double> core_g, core_pp, flank_g, flank_pp;
     for (std::size_t j = 0; j < dgamma.size(); ++j) {
-        if (!(dgamma[j] > band_factor * mean) || !std::isfinite(dgamma_pp[j])) continue;
+        if (!std::isfinite(dgamma[j]) || !(dgamma[j] > band_factor * mean) ||
+            !std::isfinite(dgamma_pp[j]))
+            continue;
         auto& g = dgamma_pp[j] < 0.0 ? core_g : flank_g;
         auto& pp = dgamma_pp[j] < 0.0 ? core_pp : flank_pp;
         g.push_back(dgamma[j]);

@@ -127,16 +127,6 @@ struct Attempt {
     Relaxation relaxation;
 };
 
-bool at_rest(const dem::Simulation& sim, double max_unbalanced) {
-    const dem::CellControl& c = sim.control();
-    const dem::Stress& s = sim.contact_stress();
-    auto near = [](dem::AxisMode m, double v, double t) {
-        return m != dem::AxisMode::stress || std::abs(v - t) < 1e-3;
-    };
-    return near(c.mode11, s.s11, c.target11) && near(c.mode22, s.s22, c.target22) &&
-           near(c.shear_mode, s.s21, c.target21) && sim.unbalanced_force_ratio() < max_unbalanced;
-}
-
 // equilibrate()'s loop, for a stage that began at step `start`: `going_on` is called after every
 // check that does not end it, `progress` after the one that does.
 void relax(dem::Simulation& sim, double max_unbalanced, std::int64_t max_steps, std::int64_t start,
@@ -645,6 +635,16 @@ double void_ratio(const dem::Simulation& sim) {
     double solid = 0.0;
     for (std::size_t i = 0; i < sim.size(); ++i) solid += M_PI * sim.radius(i) * sim.radius(i);
     return (sim.cell().area() - solid) / solid;
+}
+
+bool at_rest(const dem::Simulation& sim, double max_unbalanced) {
+    const dem::CellControl& c = sim.control();
+    const dem::Stress& s = sim.contact_stress();
+    auto near = [](dem::AxisMode m, double v, double t) {
+        return m != dem::AxisMode::stress || std::abs(v - t) < 1e-3;
+    };
+    return near(c.mode11, s.s11, c.target11) && near(c.mode22, s.s22, c.target22) &&
+           near(c.shear_mode, s.s21, c.target21) && sim.unbalanced_force_ratio() < max_unbalanced;
 }
 
 std::int64_t equilibrate(dem::Simulation& sim, double max_unbalanced, std::int64_t max_steps,

@@ -117,7 +117,12 @@ double void_ratio(const dem::Simulation& sim);
 
 /// Relaxes at constant stress until |sigma - target| < 1e-3 p0 (both axes) and the unbalanced
 /// force ratio is below max_unbalanced; returns steps used. Throws after max_steps.
+/// `progress` is called after every check, also after the one that finds it at rest.
 std::int64_t equilibrate(dem::Simulation& sim, double max_unbalanced, std::int64_t max_steps,
                          const GenerateProgress& progress = {}, const std::string& stage = {});
+
+/// equilibrate's test of the end: at its stress targets and below max_unbalanced. A state saved
+/// from the last check's progress call is already at rest, and must not be relaxed further.
+bool at_rest(const dem::Simulation& sim, double max_unbalanced);
 
 }  // namespace demlab::assembly

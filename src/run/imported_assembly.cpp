@@ -18,7 +18,7 @@ namespace {
 
 // Raised whenever the equilibration of an import makes other bits from the same file and material
 // (its numerics, its stopping rule, the DEM state layout): a cached one of another recipe misses.
-// 2: the key names the time-step fraction (which, with the file and the law, gives the step), so
+// The key names the time-step fraction (which, with the file and the law, gives the step), so
 // that it is known from the spec alone.
 constexpr int kImportRecipe = 2;
 
@@ -34,8 +34,8 @@ double import_time_step_fraction(const spec::ExperimentSpec& spec) {
 }
 
 // The imported file, read and checked: a file that cannot be read, with coincident centres or
-// over the server's particle limit is refused before its equilibration, the costly part (an
-// import bypassed the limit, which only generated packings were held to).
+// over the server's particle limit is refused before its equilibration, the costly part: an
+// import counts against the limit as a generated packing does.
 assembly::ImportedAssembly read_import(const spec::ExperimentSpec& spec,
                                        std::int64_t max_particles) {
     assembly::ImportedAssembly a;
@@ -58,7 +58,7 @@ assembly::ImportedAssembly read_import(const spec::ExperimentSpec& spec,
 
 // An import being equilibrated: from its checkpoint (<cache>/<key>.gen.ckpt, the complete DEM
 // state, saved as a generation's is) when a kill, a drain or a cancel stopped an earlier one, else
-// from the file. It restarted from zero before, and a 10,020-disk import lost minutes to each.
+// from the file, so that a stop loses at most one checkpoint interval (minutes at 10,020 disks).
 class ImportEquilibration {
   public:
     ImportEquilibration(const std::filesystem::path& cache, const std::string& key, int threads,
@@ -97,15 +97,24 @@ class ImportEquilibration {
             try {
                 if (progress) progress(stage, steps);
             } catch (const Cancelled&) {
-                save(true);
+                try {
+                    save(true);
+                } catch (const store::Error&) {
+                    // The stop wins: the next attempt goes on from the last checkpoint written.
+                }
                 throw;
             }
             save(false);
         };
+        // A stop at the check that found it at rest saved a state at rest: relaxing it further
+        // would end in other bits than an uninterrupted equilibration.
+        constexpr double kMaxUnbalanced = 1e-4;
+        if (resumed_steps_ > 0 && assembly::at_rest(*sim_, kMaxUnbalanced)) return std::move(*sim_);
         // The step budget is the whole equilibration's, resumed or not.
         constexpr std::int64_t kMaxSteps = 5'000'000;
-        assembly::equilibrate(*sim_, 1e-4, std::max<std::int64_t>(0, kMaxSteps - sim_->steps()),
-                              saving, "import");
+        assembly::equilibrate(*sim_, kMaxUnbalanced,
+                              std::max<std::int64_t>(0, kMaxSteps - sim_->steps()), saving,
+                              "import");
         return std::move(*sim_);
     }
 
@@ -131,8 +140,8 @@ class ImportEquilibration {
 }  // namespace
 
 // Imported packings are equilibrated at p0 with the spec's material before the test starts. The
-// equilibration reports to `progress`: it used to run its up to 5e6 steps unseen, deaf to a
-// cancel. Its result is cached under imported_assembly_key, so that the other jobs of a campaign
+// equilibration reports to `progress`, so that its up to 5e6 steps are seen and a cancel ends
+// them. Its result is cached under imported_assembly_key, so that the other jobs of a campaign
 // on one imported file, and a job restarted before its first checkpoint, do not equilibrate it
 // again; one equilibration of a key runs at a time.
 PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
@@ -153,7 +162,11 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
     const std::string key = imported_assembly_key(spec);
     auto from_cache = [&]() -> std::optional<PreparedAssembly> {
         auto c = load_from_cache(cache, key, threads);
-        if (c) c->id = id;  // the payload names the file it came from
+        if (!c) return c;
+        c->id = id;  // the payload names the file it came from
+        // Left by an equilibration killed after it stored the packing, before it removed this.
+        std::error_code ec;
+        std::filesystem::remove(generation_checkpoint_path(cache, key), ec);
         return c;
     };
     if (auto c = from_cache()) return std::move(*c);
@@ -167,8 +180,8 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
     }
     ImportEquilibration equilibration(cache, key, threads, checkpointing);
     std::optional<dem::Simulation> made;
-    // An imported packing that cannot be equilibrated is the user's: these escaped as internal
-    // errors (retried by the daemon) before.
+    // An imported packing that cannot be equilibrated is the user's error, not an internal one
+    // for the daemon to retry.
     try {
         made.emplace(equilibration.run(a, law, num, progress));
     } catch (const store::Error&) {

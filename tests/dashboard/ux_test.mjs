@@ -331,6 +331,10 @@ try {
     assert.equal(await fold.getAttribute('open'), null, 'numerics start folded');
     assert.equal(await page.isVisible('input[name="/numerics/skin"]'), false, 'a folded field is not shown');
     const formHeight = await page.evaluate(() => document.documentElement.scrollHeight);
+    await fold.evaluate((d) => { d.open = true; });
+    const unfolded = await page.evaluate(() => document.documentElement.scrollHeight);
+    await fold.evaluate((d) => { d.open = false; });
+    assert.ok(unfolded > formHeight + 300, `the fold hides the numerics (${formHeight} px folded, ${unfolded} px open)`);
     const bodyForce = 'fieldset[data-pointer="/numerics/body_force"]';
     await page.selectOption('select[name="/series"]', '"I"');
     assert.equal(await page.$eval(bodyForce, (e) => e.hidden), true, 'no body-force fields for Series I');
@@ -344,7 +348,7 @@ try {
     await page.click('button[type=submit]');
     await page.waitForSelector('[data-error-for="/numerics/skin"]:not(:empty)');
     assert.notEqual(await fold.getAttribute('open'), null, 'an error inside the fold opens it');
-    log(`form: symbols as labels, numerics folded (page ${formHeight} px high at 1280), body forces only for II–IV, errors open the fold`);
+    log(`form: symbols as labels, numerics folded (page ${formHeight} px high at 1280, ${unfolded} px open), body forces only for II–IV, errors open the fold`);
 
     // --- 9. Accessibility: every form control has a label; axe finds nothing (both sizes). ---
     await page.goto(`${daemon.base}/#/submit`);

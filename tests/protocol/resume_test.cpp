@@ -274,8 +274,7 @@ Imported loose_import(const std::string& name) {
 
 // A kill -9 during an import's equilibration loses at most one checkpoint interval, as in a
 // generation: the next attempt goes on from <cache>/import-<hash>.gen.ckpt and ends in the state
-// of an uninterrupted equilibration, bit for bit, and removes the checkpoint. Before, an
-// equilibration had no checkpoint and every kill started it again from zero.
+// of an uninterrupted equilibration, bit for bit, and removes the checkpoint.
 TEST(Resume, AKillDuringAnImportsEquilibrationGoesOnFromItsCheckpoint) {
     const Imported straight = loose_import("import_straight");
     int calls = 0;
@@ -313,4 +312,34 @@ TEST(Resume, AKillDuringAnImportsEquilibrationGoesOnFromItsCheckpoint) {
     EXPECT_EQ(stored(straight), stored(killed));
     std::filesystem::remove_all(straight.cache);
     std::filesystem::remove_all(killed.cache);
+}
+
+// A cancel or drain at the check that finds the import at rest keeps that state at rest; the next
+// attempt must take it as it is. Relaxed for another check interval, it ended in other bits than
+// an uninterrupted equilibration, under the same cache id.
+TEST(Resume, AStopAtTheLastCheckOfAnImportsEquilibrationKeepsItsBits) {
+    const Imported straight = loose_import("import_last_straight");
+    int calls = 0;
+    const auto reference = run::prepare_assembly(
+        straight.spec, straight.cache, 1, [&](const std::string&, std::int64_t) { ++calls; }, 0,
+        kEvery1000Steps);
+    ASSERT_GT(calls, 2);
+
+    const Imported stopped = loose_import("import_last_stopped");
+    int mine = 0;
+    EXPECT_THROW(run::prepare_assembly(
+                     stopped.spec, stopped.cache, 1,
+                     [&](const std::string&, std::int64_t) {
+                         if (++mine == calls) throw run::Cancelled();
+                     },
+                     0, kEvery1000Steps),
+                 run::Cancelled);
+    const std::string key = run::imported_assembly_key(stopped.spec);
+    ASSERT_TRUE(std::filesystem::exists(run::generation_checkpoint_path(stopped.cache, key)));
+    const auto resumed =
+        run::prepare_assembly(stopped.spec, stopped.cache, 1, {}, 0, kEvery1000Steps);
+    EXPECT_GT(resumed.generation_steps_resumed, 0);
+    expect_same_packing(reference, resumed);
+    std::filesystem::remove_all(straight.cache);
+    std::filesystem::remove_all(stopped.cache);
 }

@@ -47,10 +47,10 @@ export const LABELS = {
     '/outputs/slices': 'slices across x2',
     '/outputs/snapshots': 'λ of the particle snapshots',
     '/outputs/contact_forces': 'contact forces in snapshots',
-    '/outputs/body_forces': 'body forces in profiles',
+    '/outputs/body_forces': 'body forces in snapshots',
     '/outputs/void_cells': 'void cells',
     '/outputs/void_cell_increment': 'Δγ of a void-cell increment',
-    '/numerics': 'Numerics (advanced)',
+    '/numerics': 'Numerics',
     '/numerics/time_step_fraction': 'Δt / contact time',
     '/numerics/local_damping': 'local damping',
     '/numerics/viscous_damping': 'ζ, normal dashpot (of critical)',
@@ -71,8 +71,10 @@ export const LABELS = {
     '/accuracy/sigma21_abs': 'tolerance on σ21 / p0',
 };
 
-/// Groups that open folded: the numerics have defaults that the calibration chose.
-export const ADVANCED = new Set(['/numerics']);
+/// Groups that open folded, with the fold's title: the numerics have defaults that the
+/// calibration chose.
+export const ADVANCED = new Map([['/numerics', 'Numerics (advanced: the defaults are calibrated)']]);
 
-/// Fields that act through the body forces: shown only for the constrained series.
+/// Fields that act through the body forces: shown only for the constrained series (those whose
+/// protocol::SeriesPlan::constrained() is true; a new constrained series is added here too).
 export const CONSTRAINED_ONLY = { '/numerics/body_force': ['II', 'III', 'IV'], '/outputs/body_forces': ['II', 'III', 'IV'] };

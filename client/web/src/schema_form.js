@@ -71,7 +71,7 @@ export class SchemaForm {
             fs.formSeries = CONSTRAINED_ONLY[ptr];
             if (!ADVANCED.has(ptr)) return fs;
             // Folded, but still in the form: value() reads its filled fields, and an error opens it.
-            const fold = h('details.fold.advanced', { 'data-pointer': ptr }, h('summary', {}, LABELS[ptr] ?? key), fs);
+            const fold = h('details.fold.advanced', { 'data-pointer': ptr }, h('summary', {}, ADVANCED.get(ptr)), fs);
             fs.fold = fold;
             return fold;
         }

@@ -58,3 +58,15 @@ TEST(InBandModuli, ARegionOfFewerThanThreeSlicesHasNoModuli) {
     EXPECT_THROW(in_band_moduli(b.dgamma, std::vector<double>(3, 0.0), kDsigma),
                  std::invalid_argument);
 }
+
+TEST(InBandModuli, ASliceWithoutAValueIsLeftOutAndNoStressChangeGivesNothing) {
+    Band b = band(6, 8, -1.2, -6.0, -30.0);
+    b.dgamma[90] = NAN;  // in the quiet rest of the cell
+    const InBandModuli m = in_band_moduli(b.dgamma, b.dgamma_pp, kDsigma);
+    EXPECT_NEAR(m.B2_core, -6.0, 1e-9);
+    EXPECT_NEAR(m.B2_flanks, -30.0, 1e-9);
+    const InBandModuli none = in_band_moduli(b.dgamma, b.dgamma_pp, NAN);
+    EXPECT_EQ(none.core_slices, 0);
+    EXPECT_TRUE(std::isnan(none.G_core));
+    EXPECT_TRUE(std::isnan(in_band_moduli({}, {}, kDsigma).B2_core));
+}
