@@ -274,7 +274,7 @@ void Simulation::update_cell_rates(double& r11, double& r22, double& shear_rate)
                                        : 0.0;
 }
 
-void Simulation::run(std::int64_t n) {
+void Simulation::run(std::int64_t n, bool keep_pair_data) {
     const std::size_t nb = blocks();
     const int threads = team_->size();
     // A cap or gain outside its range would not fail loudly: clamp_abs with a negative cap pins
@@ -297,7 +297,7 @@ void Simulation::run(std::int64_t n) {
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         }
         // The diagnostics (contact forces, sliding) describe the last step of this call.
-        const bool record = s + 1 == n;
+        const bool record = keep_pair_data && s + 1 == n;
         if (scatter) {
             std::fill(fx_.begin(), fx_.end(), 0.0);
             std::fill(fy_.begin(), fy_.end(), 0.0);

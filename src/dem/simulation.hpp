@@ -117,9 +117,14 @@ class Simulation {
     /// Largest pair cut-off (2 r_max + skin): the cell must exceed twice it at every shear offset.
     double pair_cutoff() const { return max_cutoff_; }
 
-    /// Advances n steps. Calls the pre-integration hook every step when one is set.
-    void run(std::int64_t n);
-    void step() { run(1); }
+    /// Advances n steps. Calls the pre-integration hook every step when one is set. The per-pair
+    /// diagnostics (each pair's partner force and slide flag, read by contact_forces(),
+    /// contact_stats().sliding and a checkpoint) describe the last step; with keep_pair_data
+    /// false they are not refreshed, and describe the last step that kept them. Only the pairs
+    /// that touch are then visited after the contact kernel: a loop that reads the diagnostics
+    /// at some steps only (ExperimentRun's) keeps them on those.
+    void run(std::int64_t n, bool keep_pair_data = true);
+    void step(bool keep_pair_data = true) { run(1, keep_pair_data); }
 
     // ---- control -------------------------------------------------------------------------
     CellControl& control() { return control_; }

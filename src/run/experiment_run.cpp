@@ -304,8 +304,9 @@ void ExperimentRun::step_loop() {
     const std::int64_t ckpt_every = spec_.numerics.checkpoint_interval;
     while (!loading_->done()) {
         sim_.control().shear_rate = loading_->shear_rate();
+        const bool keep_pair_data = pair_data_read_after_next_step(ckpt_every);
         try {
-            timed(phases_.stepping, [&] { sim_.step(); });
+            timed(phases_.stepping, [&] { sim_.step(keep_pair_data); });
         } catch (const dem::CellTooSmall& e) {
             // The geometry check leaves a margin; a cell that still closes on its periodic
             // images (a strongly compacting packing) is the user's, not an internal error.
@@ -324,6 +325,21 @@ void ExperimentRun::step_loop() {
             last_ckpt_ = sim_.steps();
         }
     }
+}
+
+// Whether anything reads the per-pair diagnostics (contact forces, slide flags) right after the
+// next step: an output due there, the end of a stage or of the run, a checkpoint or a poll (a
+// drain's checkpoint). The other steps leave them out (dem::Simulation::run), which saves
+// visiting the pairs that do not touch. A copy of the schedule, advanced as the loop will advance
+// it, gives the driving measure the step ends at, bit for bit.
+bool ExperimentRun::pair_data_read_after_next_step(std::int64_t ckpt_every) const {
+    protocol::Loading next = *loading_;
+    next.advance(sim_.dt(), sim_.cell().l2());
+    if (next.done() || next.stage() != loading_->stage()) return true;
+    const std::int64_t step = sim_.steps() + 1;
+    if (step % kPollInterval == 0) return true;
+    if (ckpt_every > 0 && step - last_ckpt_ >= ckpt_every) return true;
+    return recorder_->due_at(next.lambda(), next.stage());
 }
 
 // End of Series IV's uniform stage: the baseline profile, and a prefix for later branches.
@@ -347,7 +363,7 @@ void ExperimentRun::poll() {
     // p0 D50^2: far above any quasi-static state.
     const double ke_limit = 1e3 * static_cast<double>(sim_.size());
     const dem::Stress& s = sim_.contact_stress();
-    if (!std::isfinite(s.s21) || !std::isfinite(s.s22) || sim_.kinetic_energy() > ke_limit)
+    if (!std::isfinite(s.s21) || !std::isfinite(s.s22) || !(sim_.kinetic_energy() <= ke_limit))
         throw RunError(std::string(spec::codes::blow_up),
                        "the packing blew up at step " + std::to_string(sim_.steps()) +
                            " (kinetic energy " + std::to_string(sim_.kinetic_energy()) +

@@ -53,6 +53,7 @@ class ExperimentRun {
     void install_controller();
     void record_start();
     void end_uniform_stage();
+    bool pair_data_read_after_next_step(std::int64_t ckpt_every) const;
     void poll();
     Instant instant() const;
     const protocol::BodyForceController* controller_or_null() const {

@@ -114,30 +114,42 @@ bool Recorder::record_due(const dem::Simulation& sim, const Instant& now,
         next_timeseries_ = next_profile_ = 0.0;
     }
     bool wrote = false;
-    const double eps = 1e-12;
-    if (now.lambda + eps >= next_timeseries_) {
+    if (timeseries_due(now.lambda)) {
         write_timeseries(sim, now, controller);
-        while (next_timeseries_ <= now.lambda + eps)
+        while (next_timeseries_ <= now.lambda + kDueEps)
             next_timeseries_ += spec_.outputs.timeseries_interval;
         wrote = true;
     }
-    if (force_profile || now.lambda + eps >= next_profile_) {
+    if (force_profile || profile_due(now.lambda)) {
         write_profile(sim, now, controller);
-        while (next_profile_ <= now.lambda + eps) next_profile_ += spec_.outputs.profile_interval;
+        while (next_profile_ <= now.lambda + kDueEps)
+            next_profile_ += spec_.outputs.profile_interval;
         wrote = true;
     }
     if (voids_.due(mark(now))) {
         voids_.finish(sim, mark(now), w_);
         wrote = true;
     }
-    const auto& snaps = spec_.outputs.snapshots;
-    while (now.stage == 0 && next_snapshot_ < snaps.size() &&
-           now.lambda + eps >= snaps[next_snapshot_]) {
+    while (snapshot_due(now.lambda, now.stage)) {
         write_snapshot(sim, now, static_cast<int>(next_snapshot_));
         ++next_snapshot_;
         wrote = true;
     }
     return wrote;
+}
+
+// record_due's tests, one place for both.
+bool Recorder::timeseries_due(double lambda) const { return lambda + kDueEps >= next_timeseries_; }
+bool Recorder::profile_due(double lambda) const { return lambda + kDueEps >= next_profile_; }
+bool Recorder::snapshot_due(double lambda, int stage) const {
+    const auto& snaps = spec_.outputs.snapshots;
+    return stage == 0 && next_snapshot_ < snaps.size() && lambda + kDueEps >= snaps[next_snapshot_];
+}
+
+bool Recorder::due_at(double lambda, int stage) const {
+    if (stage != last_stage_) return true;  // the outputs of a new stage start at once
+    return timeseries_due(lambda) || profile_due(lambda) || voids_.due({0, 0.0, lambda, stage}) ||
+           snapshot_due(lambda, stage);
 }
 
 void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,

@@ -40,6 +40,9 @@ class Recorder {
     /// Writes the outputs that are due at this instant; returns true if any was written.
     bool record_due(const dem::Simulation& sim, const Instant& now,
                     const protocol::BodyForceController* controller, bool force_profile = false);
+    /// Whether record_due would write anything at this driving measure and stage (without
+    /// force_profile): the same tests, nothing written.
+    bool due_at(double lambda, int stage) const;
     void write_profile(const dem::Simulation& sim, const Instant& now,
                        const protocol::BodyForceController* controller);
     void write_snapshot(const dem::Simulation& sim, const Instant& now, int index);
@@ -74,6 +77,11 @@ class Recorder {
     void restore(std::span<const double> state);
 
   private:
+    static constexpr double kDueEps = 1e-12;  // an output is due this close before its level
+    bool timeseries_due(double lambda) const;
+    bool profile_due(double lambda) const;
+    bool snapshot_due(double lambda, int stage) const;
+
     double reading_sigma21(const measure::SliceProfiles& p, const Instant& now) const;
     void write_timeseries(const dem::Simulation& sim, const Instant& now,
                           const protocol::BodyForceController* controller);
