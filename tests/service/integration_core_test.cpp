@@ -645,6 +645,15 @@ TEST(ServiceCore, SigtermDrainsRequeuesAndRestartCompletes) {
     ASSERT_TRUE(dm.start()) << dm.log();
     std::string a = submit(dm.port(), tiny_spec(1));
     ASSERT_EQ(wait_state(dm.port(), a, {"running"}, 10000), "running");
+    // Past its first step, so that the drain has work to keep (a drain that reached the runner
+    // before any step requeued it at step 0, and the restart could not show a resume).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    for (;;) {
+        const auto step = http(dm.port(), "GET", "/v1/jobs/" + a).json()["step"];
+        if (step.is_number() && step.get<int>() >= 1) break;
+        ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "no step reported";
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     std::thread t([&] { EXPECT_EQ(dm.terminate(), 0); });
     // While draining, submissions get 503 (the runner is mid-step for up to 200 ms).
     bool saw_503 = false;
