@@ -172,6 +172,21 @@ void expect_same_packing(const run::PreparedAssembly& a, const run::PreparedAsse
     EXPECT_EQ(a.sim.save_state(), b.sim.save_state());
     EXPECT_EQ(a.metadata, b.metadata);
 }
+
+// Prepares the packing of `spec` in a child that kills itself (SIGKILL) at the `at`-th progress
+// call; returns the child's wait status.
+int prepare_killed_at(const spec::ExperimentSpec& spec, const std::filesystem::path& cache,
+                      int at) {
+    return test::wait_status_of_child([&] {
+        int calls = 0;
+        run::prepare_assembly(
+            spec, cache, 1,
+            [&](const std::string&, std::int64_t) {
+                if (++calls == at) ::raise(SIGKILL);
+            },
+            0, kEvery1000Steps);
+    });
+}
 }  // namespace
 
 // A kill -9 during assembly generation (the child kills itself from its progress callback, half-way
@@ -192,15 +207,7 @@ TEST(Resume, AKillDuringAssemblyGenerationResumesItsGeneration) {
     ASSERT_GT(calls, 20);
 
     const Generated killed = fresh_generation("gen_killed");
-    const int status = test::wait_status_of_child([&] {
-        int mine = 0;
-        run::prepare_assembly(
-            killed.spec, killed.cache, 1,
-            [&](const std::string&, std::int64_t) {
-                if (++mine == calls / 2) ::raise(SIGKILL);
-            },
-            0, kEvery1000Steps);
-    });
+    const int status = prepare_killed_at(killed.spec, killed.cache, calls / 2);
     ASSERT_TRUE(test::killed_by_sigkill(status))
         << "the generation was not killed (exit status " << WEXITSTATUS(status) << ")";
     const auto ckpt = run::generation_checkpoint_path(killed.cache, reference.id);
@@ -287,15 +294,7 @@ TEST(Resume, AKillDuringAnImportsEquilibrationGoesOnFromItsCheckpoint) {
     ASSERT_GT(calls, 20);
 
     const Imported killed = loose_import("import_killed");
-    const int status = test::wait_status_of_child([&] {
-        int mine = 0;
-        run::prepare_assembly(
-            killed.spec, killed.cache, 1,
-            [&](const std::string&, std::int64_t) {
-                if (++mine == calls / 2) ::raise(SIGKILL);
-            },
-            0, kEvery1000Steps);
-    });
+    const int status = prepare_killed_at(killed.spec, killed.cache, calls / 2);
     ASSERT_TRUE(test::killed_by_sigkill(status))
         << "the equilibration was not killed (exit status " << WEXITSTATUS(status) << ")";
     const auto ckpt = run::generation_checkpoint_path(killed.cache, key);
