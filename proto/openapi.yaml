@@ -158,7 +158,10 @@ paths:
             deleted them) and `integrity` (the payload failed its SHA-256 check); `: keep-alive`
             comments in between. It closes after the terminal state event; events about the
             files logged after the job ended (a purge, typically) follow that event in the same
-            read, before the close.
+            read, before the close. A `progress` event's data has `progress`, `strain` (the
+            driving measure), `eta_s`, `step`, `planned_steps` and `stage`, and once the packing
+            is made the cell's `gamma` and `sigma21` (p0) at that step: read from event 0, the
+            events draw the stress-strain curve of a running job.
           headers:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content: {text/event-stream: {schema: {type: string}}}
@@ -483,6 +486,7 @@ components:
         spec_hash: {type: string}
         spec: {type: object, description: "GET /v1/jobs/{id} only: the canonical experiment spec (defaults filled in) whose hash is spec_hash"}
         campaign_id: {type: [string, "null"]}
+        campaign_name: {type: [string, "null"], description: "the campaign's name (its request's campaign.name)"}
         label: {type: [string, "null"]}
         progress: {type: number, minimum: 0, maximum: 1}
         strain: {type: [number, "null"]}

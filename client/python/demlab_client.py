@@ -273,6 +273,7 @@ class JobStatus(_RawAccess):
     started_at: Optional[_dt.datetime] = None
     finished_at: Optional[_dt.datetime] = None
     campaign_id: Optional[str] = None
+    campaign_name: Optional[str] = None
     index: Dict[str, Any] = field(default_factory=dict)
     error: Optional[JobError] = None
     pinned: bool = False
@@ -290,6 +291,7 @@ class JobStatus(_RawAccess):
             attempts=d.get("attempts") or 0, priority=d.get("priority") or 0,
             created_at=_time(d.get("created_at")), started_at=_time(d.get("started_at")),
             finished_at=_time(d.get("finished_at")), campaign_id=d.get("campaign_id"),
+            campaign_name=d.get("campaign_name"),
             index=dict(d.get("index") or {}), error=JobError.from_json(d.get("error")),
             pinned=bool(d.get("pinned")), purged_at=_time(d.get("purged_at")),
             spec=d.get("spec"), raw=d)

@@ -17,6 +17,7 @@ nlohmann::json job_to_json(const catalog::JobRow& j) {
               {"updated_at", rfc3339(j.updated_at)},
               {"revision", j.revision}};
     o["campaign_id"] = j.campaign_id ? json(*j.campaign_id) : json(nullptr);
+    o["campaign_name"] = j.campaign_name ? json(*j.campaign_name) : json(nullptr);
     o["started_at"] = j.started_at ? json(rfc3339(*j.started_at)) : json(nullptr);
     o["finished_at"] = j.finished_at ? json(rfc3339(*j.finished_at)) : json(nullptr);
     o["strain"] = j.strain ? json(*j.strain) : json(nullptr);

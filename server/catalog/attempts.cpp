@@ -108,14 +108,14 @@ void Catalog::post_progress(const std::string& id, int attempt, const ProgressRo
             .bind(10, attempt)
             .run();
         if (event && db.changes() > 0) {
-            add_event(db, id, "progress",
-                      {{"job_id", id},
-                       {"progress", std::clamp(p.fraction, 0.0, 1.0)},
-                       {"strain", p.strain},
-                       {"eta_s", p.eta_s},
-                       {"step", p.step},
-                       {"planned_steps", p.planned_steps},
-                       {"stage", p.stage}});
+            nlohmann::json data = {
+                {"job_id", id},       {"progress", std::clamp(p.fraction, 0.0, 1.0)},
+                {"strain", p.strain}, {"eta_s", p.eta_s},
+                {"step", p.step},     {"planned_steps", p.planned_steps},
+                {"stage", p.stage}};
+            if (p.gamma) data["gamma"] = *p.gamma;
+            if (p.sigma21) data["sigma21"] = *p.sigma21;
+            add_event(db, id, "progress", data);
         }
     });
 }

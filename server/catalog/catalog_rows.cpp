@@ -9,7 +9,8 @@ const char* const k_job_cols =
     "id, owner, state, priority, spec, spec_hash, campaign_id, series, n, phi, gamma_o, "
     "condition, seed, created_at, updated_at, started_at, finished_at, progress, strain, eta_s, "
     "particle_steps_per_s, step, planned_steps, stage, attempts, cancel_requested, error_code, "
-    "error_kind, error_message, integrity_flag, revision, pinned_by, pinned_at, purged_at, label";
+    "error_kind, error_message, integrity_flag, revision, pinned_by, pinned_at, purged_at, label, "
+    "(SELECT name FROM campaigns WHERE campaigns.id = jobs.campaign_id)";
 
 JobRow read_job(const Stmt& s) {
     JobRow j;
@@ -48,6 +49,7 @@ JobRow read_job(const Stmt& s) {
     j.pinned_at = s.opt_i64(32);
     j.purged_at = s.opt_i64(33);
     j.index.label = s.opt_text(34);
+    j.campaign_name = s.opt_text(35);
     return j;
 }
 

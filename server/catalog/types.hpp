@@ -39,6 +39,7 @@ struct JobRow {
     int priority = 0;
     std::string spec, spec_hash;
     std::optional<std::string> campaign_id;
+    std::optional<std::string> campaign_name;  ///< the campaign's name, for people
     IndexFields index;
     std::int64_t created_at = 0, updated_at = 0;
     std::optional<std::int64_t> started_at, finished_at;
@@ -120,6 +121,9 @@ struct ProgressRow {
     double fraction = 0, strain = 0, eta_s = 0, particle_steps_per_s = 0;
     std::int64_t step = 0, planned_steps = 0;
     std::string stage;
+    /// γ and σ21 (p0) at the step: the live stress-strain curve, carried by the progress event
+    /// only (the job's row keeps the latest sample's strain, not a curve).
+    std::optional<double> gamma, sigma21;
 };
 
 }  // namespace demlab::server::catalog

@@ -58,6 +58,8 @@ class FakeRunner final : public JobRunner {
             p.eta_s = (o_.steps - step - 1) * o_.step_ms / 1000.0;
             p.particle_steps_per_s = 64.0 * 1000.0 / std::max(1, o_.step_ms);
             p.stage = "shear";
+            p.gamma = p.strain;
+            p.sigma21 = 0.5 * p.fraction;  // a made-up curve the dashboard can draw live
             control.on_progress(p);
             // Periodic checkpoints, like the real runner: a crash resumes from here.
             if ((step + 1) % 5 == 0) save(step + 1);

@@ -7,6 +7,7 @@
 #include "common/sha256.hpp"
 #include "job/run_files.hpp"
 #include "jobs/cache_hygiene.hpp"
+#include "jobs/progress_row.hpp"
 #include "spec/codes.hpp"
 #include "store/payload_writer.hpp"
 
@@ -307,9 +308,7 @@ void SlurmExecutor::report_progress(Tracked& t) {
     auto now = Clock::now();
     bool event = now - t.last_event >= std::chrono::milliseconds(workers_.progress_event_ms);
     if (event) t.last_event = now;
-    catalog::ProgressRow row{p.fraction, p.strain,        p.eta_s, p.particle_steps_per_s,
-                             p.step,     p.planned_steps, p.stage};
-    catalog_.post_progress(t.job_id, t.attempt, row, event);
+    catalog_.post_progress(t.job_id, t.attempt, progress_row(p), event);
 }
 
 bool SlurmExecutor::settle(Tracked& t, bool final_phase) {

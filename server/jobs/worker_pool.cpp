@@ -8,6 +8,7 @@
 #include "common/util.hpp"
 #include "jobs/cache_hygiene.hpp"
 #include "jobs/crash_record.hpp"
+#include "jobs/progress_row.hpp"
 #include "spec/codes.hpp"
 #include "store/payload_writer.hpp"
 
@@ -40,9 +41,7 @@ class WorkerPool::Control final : public run::Control {
             return;
         }
         last_write_ = now;
-        catalog::ProgressRow row{p.fraction, p.strain,        p.eta_s, p.particle_steps_per_s,
-                                 p.step,     p.planned_steps, p.stage};
-        pool_.catalog_.post_progress(r_->job_id, r_->attempt, row, true);
+        pool_.catalog_.post_progress(r_->job_id, r_->attempt, progress_row(p), true);
     }
     bool cancel_requested() const override {
         return r_->cancel.load() || r_->drain.load() || r_->wall_exceeded.load();

@@ -65,10 +65,13 @@ std::optional<nlohmann::json> read_json_file(const std::filesystem::path& path) 
 }
 
 nlohmann::json progress_to_json(const run::Progress& p) {
-    return {{"fraction", p.fraction}, {"strain", p.strain},
-            {"step", p.step},         {"planned_steps", p.planned_steps},
-            {"eta_s", p.eta_s},       {"particle_steps_per_s", p.particle_steps_per_s},
-            {"stage", p.stage}};
+    nlohmann::json j = {{"fraction", p.fraction}, {"strain", p.strain},
+                        {"step", p.step},         {"planned_steps", p.planned_steps},
+                        {"eta_s", p.eta_s},       {"particle_steps_per_s", p.particle_steps_per_s},
+                        {"stage", p.stage}};
+    if (p.gamma) j["gamma"] = *p.gamma;
+    if (p.sigma21) j["sigma21"] = *p.sigma21;
+    return j;
 }
 
 run::Progress progress_from_json(const nlohmann::json& j) {
@@ -80,6 +83,8 @@ run::Progress progress_from_json(const nlohmann::json& j) {
     p.eta_s = j.value("eta_s", 0.0);
     p.particle_steps_per_s = j.value("particle_steps_per_s", 0.0);
     p.stage = j.value("stage", std::string());
+    if (j.contains("gamma") && j["gamma"].is_number()) p.gamma = j["gamma"].get<double>();
+    if (j.contains("sigma21") && j["sigma21"].is_number()) p.sigma21 = j["sigma21"].get<double>();
     return p;
 }
 

@@ -136,7 +136,7 @@ ExperimentRun::ExperimentRun(const nlohmann::json& canonical_spec, spec::Experim
               // Every 2,000 steps, and once as a stage begins: a wait for another job's
               // generation polls at step 0 every 50 ms.
               if (stage != reported || (steps > 0 && steps % 2000 == 0)) {
-                  report("assembly: " + stage, 0.0, 0.0, steps, 0, 0.0);
+                  report_assembly(stage, steps);
                   reported = stage;
               }
               if (control_.cancel_requested()) throw Cancelled();
@@ -165,17 +165,24 @@ ExperimentRun::ExperimentRun(const nlohmann::json& canonical_spec, spec::Experim
     record_start();
 }
 
-void ExperimentRun::report(const std::string& stage, double fraction, double strain,
-                           std::int64_t step, std::int64_t planned, double rate_ps) {
+void ExperimentRun::report_assembly(const std::string& stage, std::int64_t steps) {
     Progress p;
-    p.stage = stage;
-    p.fraction = fraction;
-    p.strain = strain;
-    p.step = step;
-    p.planned_steps = planned;
-    const double elapsed = seconds_since(t0_);
-    p.eta_s = fraction > 1e-6 ? elapsed * (1.0 - fraction) / fraction : 0.0;
+    p.stage = "assembly: " + stage;
+    p.step = steps;
+    control_.on_progress(p);
+}
+
+void ExperimentRun::report_experiment(double rate_ps) {
+    Progress p;
+    p.stage = loading_->stage() == 0 ? "shear" : "increment";
+    p.fraction = loading_->fraction();
+    p.strain = loading_->lambda();
+    p.step = sim_.steps() - experiment_start_;
+    p.planned_steps = planned_;
+    p.eta_s = estimate_eta_s(seconds_since(loop_began_), p.fraction, fraction_at_loop_start_);
     p.particle_steps_per_s = rate_ps;
+    p.gamma = instant().gamma;
+    p.sigma21 = sim_.contact_stress().s21;
     control_.on_progress(p);
 }
 
@@ -301,6 +308,8 @@ void ExperimentRun::step_loop() {
     stage_before_ = loading_->stage();
     last_report_ = Clock::now();
     last_report_step_ = sim_.steps();
+    loop_began_ = last_report_;
+    fraction_at_loop_start_ = loading_->fraction();
     const std::int64_t ckpt_every = spec_.numerics.checkpoint_interval;
     while (!loading_->done()) {
         sim_.control().shear_rate = loading_->shear_rate();
@@ -376,8 +385,7 @@ void ExperimentRun::poll() {
                                : 0.0;
     last_report_ = Clock::now();
     last_report_step_ = sim_.steps();
-    report(loading_->stage() == 0 ? "shear" : "increment", loading_->fraction(), loading_->lambda(),
-           sim_.steps() - experiment_start_, planned_, rate_ps);
+    report_experiment(rate_ps);
     if (control_.cancel_requested()) {
         checkpoint();
         throw Cancelled();

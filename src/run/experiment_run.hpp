@@ -46,8 +46,8 @@ class ExperimentRun {
         double assembly = 0, stepping = 0, controller = 0, measurement = 0, checkpoints = 0;
     };
 
-    void report(const std::string& stage, double fraction, double strain, std::int64_t step,
-                std::int64_t planned, double rate_ps);
+    void report_assembly(const std::string& stage, std::int64_t steps);
+    void report_experiment(double rate_ps);
     void open_payload();
     void restore_or_write_initial_assembly();
     void install_controller();
@@ -97,6 +97,9 @@ class ExperimentRun {
     int stage_before_ = 0;
     Clock::time_point last_report_;
     std::int64_t last_report_step_ = 0;
+    // Where the step loop began, for the ETA: the time making the packing is not the shear's.
+    Clock::time_point loop_began_;
+    double fraction_at_loop_start_ = 0.0;
 };
 
 }  // namespace demlab::run

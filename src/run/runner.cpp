@@ -18,6 +18,12 @@ double servo_gain_per_step(double servo_gain, double time_step_fraction) {
     return std::min(1.0, servo_gain * time_step_fraction / spec::kServoGainReferenceFraction);
 }
 
+double estimate_eta_s(double elapsed_s, double fraction, double fraction_at_start) {
+    const double done = fraction - fraction_at_start;
+    if (!(done > 1e-6) || !(elapsed_s > 0.0)) return 0.0;
+    return elapsed_s * std::max(0.0, 1.0 - fraction) / done;
+}
+
 Result execute(const nlohmann::json& canonical_spec, const Options& options, Control& control) {
     const auto t0 = ExperimentRun::Clock::now();
     spec::ExperimentSpec spec;

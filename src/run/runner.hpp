@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -19,7 +20,15 @@ struct Progress {
     double eta_s = 0.0;              ///< seconds to go, estimated from the recent rate
     double particle_steps_per_s = 0.0;
     std::string stage;  ///< "assembly", "shear", "increment", ...
+    /// The cell's shear strain γ and σ21 (p0) at the reported step, so that a client can draw
+    /// the stress-strain curve while the run goes on. Empty while the packing is made.
+    std::optional<double> gamma, sigma21;
 };
+
+/// Seconds to go at `fraction` done, from the wall time `elapsed_s` spent since the run's first
+/// step at `fraction_at_start` (not 0 after a resume). Only the stepping counts: the time spent
+/// making the packing before it said nothing about the shear's rate. 0 while nothing is known.
+double estimate_eta_s(double elapsed_s, double fraction, double fraction_at_start);
 
 /// Host hooks. Implementations must be thread-safe: the runner calls them from its own thread.
 class Control {

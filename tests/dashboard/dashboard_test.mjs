@@ -103,6 +103,12 @@ try {
     sweep: { 'loading.gamma_max': [0.002, 1] } } });
     assert.equal(camp1.status, 202, JSON.stringify(camp1.body));
     await page.screenshot({ path: join(shots, 'jobs.png'), fullPage: true });
+    // A campaign's jobs name their campaign in the list (the id is the link's target and title).
+    await page.goto(`${daemon.base}/#/jobs?campaign=${camp2.body.id}`);
+    const campRow = await page.waitForSelector(`tr[data-job="${camp2.body.job_ids[0]}"]`);
+    assert.equal(await campRow.$eval('[data-col=campaign]', (td) => td.textContent), 'dashboard test II');
+    assert.equal(await campRow.$eval('[data-col=campaign] a', (a) => a.getAttribute('href')), `#/campaign/${camp2.body.id}`);
+    log('jobs list: a campaign\'s jobs show its name');
 
     // --- Its stress–strain plot holds as many points as the dataset has rows. ---
     await page.goto(`${daemon.base}/#/job/${jobId}`);

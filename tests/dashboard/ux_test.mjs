@@ -397,6 +397,25 @@ try {
     await waitState(gen.body.id, ['cancelled', 'failed']);
     log(`running job: spec shown at once; "${stageText}"`);
 
+    // --- 4c. A running job draws σ21–γ live from its progress events; a page opened later
+    // replays them from the first, so it draws the curve from the start too; a cancelled job
+    // keeps the curve it drew. (Its own job, cancelled when seen: long enough not to end first.) ---
+    const liveJob = await api('POST', '/v1/jobs', spec({ label: 'ux live', gamma_max: 1.0 }));
+    assert.equal(liveJob.status, 202);
+    const livePoints = (p) => p.evaluate(() => Number(document.querySelector('[data-testid=live-stress-strain]')?.dataset.points ?? 0));
+    await page.goto(`${daemon.base}/#/job/${liveJob.body.id}`);
+    await page.waitForFunction(() => Number(document.querySelector('[data-testid=live-stress-strain]')?.dataset.points) >= 3, null, { timeout: 30000 });
+    const liveBefore = await livePoints(page);
+    const late = await newPage(DESKTOP);
+    await late.goto(`${daemon.base}/#/job/${liveJob.body.id}`);
+    await late.waitForFunction((n) => Number(document.querySelector('[data-testid=live-stress-strain]')?.dataset.points) >= n, liveBefore, { timeout: 10000 });
+    assert.equal(await late.getAttribute('[data-testid=live-stress-strain]', 'data-y-name'), 'σ21 (p0)');
+    await late.close();
+    await api('DELETE', `/v1/jobs/${liveJob.body.id}`);
+    await page.waitForSelector('.card .state.cancelled', { timeout: 30000 });
+    assert.ok(await livePoints(page) >= liveBefore, 'a cancelled job keeps its live curve');
+    log(`live σ21–γ: ${liveBefore} points, replayed on a page opened later, kept after the cancel`);
+
     // --- 5. Outage: the daemon stops and comes back on the same port. ---
     const long = await api('POST', '/v1/jobs', spec({ label: 'ux outage', gamma_max: 0.3 }));
     assert.equal(long.status, 202);
@@ -425,6 +444,9 @@ try {
     await page.waitForFunction(([sel, b]) => Number(document.querySelector(sel).getAttribute('aria-valuenow')) > b, [progressBar, before], { timeout: 60000 });
     assert.equal(await page.textContent('[data-testid=job-error]'), '', 'no stale error');
     await page.waitForSelector('.card .state.succeeded', { timeout: 90000 });
+    // The result's own curve, from every recorded row, replaces the live one.
+    await page.waitForSelector('[data-testid=stress-strain][data-points]', { timeout: 20000 });
+    assert.equal(await page.locator('[data-testid=live-stress-strain]').count(), 0, 'the live plot gives way to the result');
     log('daemon back: banner gone, live progress resumed to success');
 
     assert.deepEqual(pageErrors, [], 'no uncaught errors in the pages');

@@ -2,7 +2,7 @@ set(_cache ${CMAKE_BINARY_DIR}/test-cache)
 # rate_convergence runs twenty-one 1,000-disk runs to 2 % (Series I, II and III; ~12 min under
 # the sanitizers on this machine, against ctest's default limit of 15): it gets 30.
 foreach(t series_runs resume series_iv_increment objectivity stress_uniformity accuracy void_cells
-          example_payloads generated_packings series_plans
+          example_payloads generated_packings series_plans progress
           rate_convergence slice_profiles refused_input)
   set(_timeout "")
   set(_labels protocol)

@@ -227,6 +227,7 @@ def check_campaign(c):
     expect([f.state for f in finals] == ["succeeded"] * 3, finals)
     expect(sorted(f.index["n"] for f in finals) == [2, 4, 8], finals)
     expect(all(f.campaign_id == camp.id for f in finals), finals)
+    expect(all(f.campaign_name == "py-" + RUN for f in finals), finals)
     st = camp.status()
     expect(st.done and st.job_count == 3 and st.states.get("succeeded") == 3, st)
     listed = {j.id for j in c.list_jobs(campaign=camp.id)}

@@ -5,6 +5,49 @@ import { get, request, followEvents, token, isOutage, backoff, FINAL_STATES as F
 import { h, clear, fmt, fmtDuration, progressBar, setProgress, saveBlob } from './dom.js';
 import { problemText } from './problem.js';
 import { resultPlots } from './job_plots.js';
+import { plotPanel, lineOption, disposePanel } from './charts.js';
+
+/// A job's campaign as a link named by the campaign's name (its id as the tooltip), or '–'.
+export function campaignLink(j) {
+    if (!j.campaign_id) return '–';
+    return h('a', { href: `#/campaign/${j.campaign_id}`, title: `campaign ${j.campaign_id}` }, j.campaign_name || j.campaign_id);
+}
+
+/// σ21–γ of a running job, drawn from its progress events as they arrive (the stream replays
+/// the job's events from the first, so a page opened late draws the curve from γ = 0). The
+/// result's own plot, from every recorded row, replaces it when the job succeeds.
+function livePlot(box) {
+    let panel = null;
+    let queued = false;
+    let ended = false;
+    const points = [];
+    const draw = () => {
+        queued = false;
+        if (!panel) return;
+        panel.set(lineOption({ x: 'γ', y: 'σ21 (p0)', series: [{ name: 'σ21/p0 (live)', data: points }] }));
+        panel.el.dataset.points = String(points.length);
+    };
+    return {
+        add(gamma, sigma21) {
+            if (ended || gamma == null || sigma21 == null) return;
+            if (!panel) {
+                panel = plotPanel('Shear stress σ21/p0 against γ, live', { name: 'stress_strain_live' });
+                panel.el.dataset.testid = 'live-stress-strain';
+                box.append(h('div.plots', {}, panel.el));
+            }
+            points.push([gamma, sigma21]);
+            // One redraw per frame, however many events a replay delivers at once.
+            if (!queued) { queued = true; requestAnimationFrame(draw); }
+        },
+        /// For good: a succeeded job's events, replayed, do not draw it again.
+        remove() {
+            ended = true;
+            if (panel) disposePanel(panel);
+            panel = null;
+            box.replaceChildren();
+        },
+    };
+}
 
 /// The progress line of a job. Assembly generation ("assembly: compaction", …) has no planned
 /// step count or ETA (the server sends 0 for both), and a final job's step counters are the
@@ -34,7 +77,9 @@ export function jobPage(root, id) {
     const history = h('ol', { 'data-testid': 'history' });
     const spec = h('pre', { 'data-testid': 'spec' }, '…');
     const plots = h('div', { 'data-testid': 'results' });
-    clear(root, title, summary, plots,
+    const liveBox = h('div');
+    const live = livePlot(liveBox);
+    clear(root, title, summary, liveBox, plots,
         h('details.fold', { 'data-testid': 'spec-fold' }, h('summary', {}, 'Canonical spec'), spec),
         h('details.fold', {}, h('summary', {}, 'State history'), history));
 
@@ -58,11 +103,11 @@ export function jobPage(root, id) {
         info.textContent = progressText(j);
         owner.textContent = `owner ${j.owner}`;
         cancelBtn.hidden = FINAL.includes(j.state) || j.state === 'cancelling';
-        clear(times, 'campaign ', j.campaign_id ? h('a', { href: `#/campaign/${j.campaign_id}` }, j.campaign_id) : '–',
+        clear(times, 'campaign ', campaignLink(j),
             ` · created ${j.created_at} · started ${j.started_at || '–'} · finished ${j.finished_at || '–'} · attempts ${j.attempts}`);
         if (j.index?.label) title.textContent = `Job ${id} — ${j.index.label}`;
         if (j.spec && !plotted) spec.textContent = specText(j.spec);
-        if (j.state === 'succeeded' && !plotted) { plotted = true; loadResult(); }
+        if (j.state === 'succeeded' && !plotted) { plotted = true; live.remove(); loadResult(); }
     }
 
     function onEvent(type, d) {
@@ -75,6 +120,7 @@ export function jobPage(root, id) {
         } else if (type === 'progress') {
             show({ ...job, progress: d.progress, strain: d.strain, eta_s: d.eta_s, step: d.step,
                 planned_steps: d.planned_steps, stage: d.stage ?? job.stage });
+            live.add(d.gamma, d.sigma21);
         }
     }
 

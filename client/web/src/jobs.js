@@ -3,6 +3,7 @@
 // While the daemon is away the table keeps its last rows (main.js shows the banner) and the
 // refresh backs off.
 import { get, request, query, followEvents, isOutage, backoff, FINAL_STATES as FINAL } from './api.js';
+import { campaignLink } from './job.js';
 import { h, clear, fmt, fmtDuration, progressBar, setProgress } from './dom.js';
 import { problemText } from './problem.js';
 
@@ -108,7 +109,7 @@ export function jobsPage(root, params) {
             h('td.label', { title: ix.label || '', 'data-col': 'label' }, ix.label || '–'),
             h('td', {}, job.owner), h('td', {}, r.state), h('td', {}, ix.series ?? '–'),
             h('td.num', {}, fmt(ix.n)), h('td.num', {}, fmt(ix.phi)), h('td.num', {}, fmt(ix.gamma_o)),
-            h('td', {}, job.campaign_id ? h('a', { href: `#/campaign/${job.campaign_id}` }, job.campaign_id) : '–'),
+            h('td', { 'data-col': 'campaign' }, campaignLink(job)),
             h('td', {}, r.bar), r.strain, r.eta, h('td', {}, job.created_at.replace('T', ' ').replace('Z', '')),
             h('td', {}, r.cancel, r.msg));
         return r;
