@@ -1,5 +1,5 @@
 # demlab: the command-line client (synchronous Beast; its only Beast TU is cli/http_client.cpp).
-add_executable(demlab cli/main.cpp cli/http_client.cpp cli/fetch.cpp cli/export_command.cpp cli/analyze.cpp cli/analyze_voids.cpp cli/analyze_bands.cpp
+add_executable(demlab cli/main.cpp cli/job_commands.cpp cli/run_command.cpp cli/http_client.cpp cli/fetch.cpp cli/export_command.cpp cli/analyze.cpp cli/analyze_voids.cpp cli/analyze_bands.cpp
                cli/reproduce_command.cpp cli/suggest.cpp)
 target_include_directories(demlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The client depends on src/ only (never on server/): demlab_job (the spec gateway and the run

@@ -52,7 +52,7 @@ add_library(demlab_server_core STATIC
   jobs/slurm_cli.cpp jobs/slurm_job_files.cpp jobs/slurm_executor.cpp
   metrics/metrics.cpp
   api/http_types.cpp api/problem.cpp api/cursor.cpp api/sse.cpp api/router.cpp
-  api/job_json.cpp api/jobs_api.cpp api/results_api.cpp api/misc_api.cpp api/tokens_api.cpp api/payload_access.cpp api/payload_cache.cpp
+  api/job_json.cpp api/jobs_api.cpp api/submit_api.cpp api/query_params.cpp api/results_api.cpp api/misc_api.cpp api/tokens_api.cpp api/payload_access.cpp api/payload_cache.cpp
   api/dashboard_api.cpp api/analysis_api.cpp ${_openapi_cpp} ${_dashboard_cpp})
 target_include_directories(demlab_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            ${DEMLAB_SOURCE_DIR}/src)

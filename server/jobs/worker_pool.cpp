@@ -148,6 +148,71 @@ std::optional<catalog::Claim> WorkerPool::claim_within_caps() {
     return claim;
 }
 
+run::Options WorkerPool::attempt_options(const catalog::Claim& claim) const {
+    run::Options opt;
+    opt.payload = options_.data_dir / "payloads" / (claim.job.id + ".h5");
+    opt.checkpoint = options_.data_dir / "checkpoints" / (claim.job.id + ".ckpt");
+    opt.assembly_cache = options_.assembly_cache;
+    opt.threads = options_.runner_threads;
+    opt.resume = true;
+    opt.max_steps = options_.max_steps;
+    opt.max_particles = options_.max_particles;
+    return opt;
+}
+
+// The payload's size and SHA-256 go into the catalog with the summary; a newer attempt that
+// owns the job by now fences this one out.
+std::string WorkerPool::commit_success(const catalog::Claim& claim, const run::Options& opt,
+                                       const run::Result& res) {
+    catalog::ResultRow row;
+    row.job_id = claim.job.id;
+    row.summary = res.summary;
+    row.payload_path = (std::filesystem::path("payloads") / (claim.job.id + ".h5")).string();
+    row.payload_size = static_cast<std::int64_t>(std::filesystem::file_size(opt.payload));
+    row.payload_sha256 = sha256_file_hex(opt.payload);
+    row.steps = res.steps;
+    row.wall_time_s = res.wall_time_s;
+    row.code_version = options_.code_version;
+    bool ok = catalog_.finish_success(claim.job.id, claim.attempt, row);
+    log::write(ok ? log::Level::info : log::Level::warn, "job.succeeded",
+               ok ? "payload stored" : "finished, but a newer attempt owns the job (fenced)",
+               claim.job.id, {},
+               {{"attempt", claim.attempt},
+                {"steps", res.steps},
+                {"wall_time_s", res.wall_time_s},
+                {"payload_bytes", row.payload_size},
+                {"sha256", row.payload_sha256}});
+    return "succeeded";
+}
+
+// The runner stopped at a checkpoint: for a cancel, for the wall-time limit, or for a drain
+// (then the job queues again and resumes from the checkpoint after the restart).
+std::string WorkerPool::commit_stop(const catalog::Claim& claim, const Running& r,
+                                    const std::function<void()>& discard_files) {
+    if (r.cancel) {
+        discard_files();
+        catalog_.finish_cancelled(claim.job.id, claim.attempt);
+        log::info("job.cancelled", "cancelled at a checkpoint", claim.job.id, {},
+                  {{"attempt", claim.attempt}});
+        return "cancelled";
+    }
+    if (r.wall_exceeded) {
+        discard_files();
+        catalog_.finish_failure(claim.job.id, claim.attempt, spec::codes::wall_time_exceeded,
+                                "user",
+                                "the job ran longer than the per-job wall-time limit of " +
+                                    std::to_string(options_.max_wall_time_s) + " s",
+                                false, options_.max_attempts);
+        log::warn("job.failed", "wall-time limit exceeded", claim.job.id,
+                  spec::codes::wall_time_exceeded, {{"attempt", claim.attempt}, {"kind", "user"}});
+        return "failed";
+    }
+    catalog_.requeue_interrupted(claim.job.id, claim.attempt, "daemon shutdown");
+    log::info("job.requeued", "checkpointed for shutdown; resumes after restart", claim.job.id, {},
+              {{"attempt", claim.attempt}});
+    return "interrupted";
+}
+
 void WorkerPool::run_one(catalog::Claim claim) {
     auto r = std::make_shared<Running>();
     r->job_id = claim.job.id;
@@ -158,14 +223,7 @@ void WorkerPool::run_one(catalog::Claim claim) {
         if (claim.job.cancel_requested) r->cancel = true;
         running_[r->job_id] = r;
     }
-    run::Options opt;
-    opt.payload = options_.data_dir / "payloads" / (claim.job.id + ".h5");
-    opt.checkpoint = options_.data_dir / "checkpoints" / (claim.job.id + ".ckpt");
-    opt.assembly_cache = options_.assembly_cache;
-    opt.threads = options_.runner_threads;
-    opt.resume = true;
-    opt.max_steps = options_.max_steps;
-    opt.max_particles = options_.max_particles;
+    const run::Options opt = attempt_options(claim);
     Control control(*this, r);
     auto t0 = Clock::now();
     log::info("job.started", "attempt started", claim.job.id, {},
@@ -197,50 +255,10 @@ void WorkerPool::run_one(catalog::Claim claim) {
         files_discarded = true;
     };
     try {
-        run::Result res = runner_.execute(spec, opt, control);
-        catalog::ResultRow row;
-        row.job_id = claim.job.id;
-        row.summary = res.summary;
-        row.payload_path = (std::filesystem::path("payloads") / (claim.job.id + ".h5")).string();
-        row.payload_size = static_cast<std::int64_t>(std::filesystem::file_size(opt.payload));
-        row.payload_sha256 = sha256_file_hex(opt.payload);
-        row.steps = res.steps;
-        row.wall_time_s = res.wall_time_s;
-        row.code_version = options_.code_version;
-        bool ok = catalog_.finish_success(claim.job.id, claim.attempt, row);
-        final_state = "succeeded";
-        log::write(ok ? log::Level::info : log::Level::warn, "job.succeeded",
-                   ok ? "payload stored" : "finished, but a newer attempt owns the job (fenced)",
-                   claim.job.id, {},
-                   {{"attempt", claim.attempt},
-                    {"steps", res.steps},
-                    {"wall_time_s", res.wall_time_s},
-                    {"payload_bytes", row.payload_size},
-                    {"sha256", row.payload_sha256}});
+        const run::Result res = runner_.execute(spec, opt, control);
+        final_state = commit_success(claim, opt, res);
     } catch (const run::Cancelled&) {
-        if (r->cancel) {
-            discard_files();
-            catalog_.finish_cancelled(claim.job.id, claim.attempt);
-            final_state = "cancelled";
-            log::info("job.cancelled", "cancelled at a checkpoint", claim.job.id, {},
-                      {{"attempt", claim.attempt}});
-        } else if (r->wall_exceeded) {
-            discard_files();
-            catalog_.finish_failure(claim.job.id, claim.attempt, spec::codes::wall_time_exceeded,
-                                    "user",
-                                    "the job ran longer than the per-job wall-time limit of " +
-                                        std::to_string(options_.max_wall_time_s) + " s",
-                                    false, options_.max_attempts);
-            final_state = "failed";
-            log::warn("job.failed", "wall-time limit exceeded", claim.job.id,
-                      spec::codes::wall_time_exceeded,
-                      {{"attempt", claim.attempt}, {"kind", "user"}});
-        } else {
-            catalog_.requeue_interrupted(claim.job.id, claim.attempt, "daemon shutdown");
-            final_state = "interrupted";
-            log::info("job.requeued", "checkpointed for shutdown; resumes after restart",
-                      claim.job.id, {}, {{"attempt", claim.attempt}});
-        }
+        final_state = commit_stop(claim, *r, discard_files);
     } catch (const run::RunError& e) {
         bool system = e.kind() == run::ErrorKind::system;
         if (!system) discard_files();  // a user error is not retried

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -77,6 +78,13 @@ class WorkerPool final : public JobControl {
     void worker_loop(int index);
     void monitor_loop();
     void run_one(catalog::Claim claim);
+    // The pieces of run_one: where an attempt's files go, and how each ending is committed
+    // (each returns the job's final state for the metrics).
+    run::Options attempt_options(const catalog::Claim& claim) const;
+    std::string commit_success(const catalog::Claim& claim, const run::Options& opt,
+                               const run::Result& res);
+    std::string commit_stop(const catalog::Claim& claim, const Running& r,
+                            const std::function<void()>& discard_files);
 
     catalog::Catalog& catalog_;
     JobRunner& runner_;

@@ -71,9 +71,47 @@ class HistoryById {
 }  // namespace
 
 void Simulation::rebuild_neighbours() {
-    const std::size_t n = size();
+    reduce_and_wrap();
+    SearchGrid grid = search_grid();
+    // Particles by cell: a counting sort.
+    std::vector<std::int32_t> order(size());
+    {
+        std::vector<std::int32_t> fill(grid.cell_start.begin(), grid.cell_start.end() - 1);
+        for (std::size_t i = 0; i < size(); ++i)
+            order[fill[grid.cell_of[i]]++] = static_cast<std::int32_t>(i);
+    }
+    // Contact history keyed by particle ids (orientation-free: the scalar tangential force on
+    // the row particle along its tangent is the same seen from either particle), taken before
+    // the sort and the new list replace what it is read from.
+    const HistoryById history(id_, row_start_, pair_ft_, pair_slide_,
+                              [&](std::int32_t p) { return pair_j_[p].j; });
+    sort_particles(order);
+    for (std::size_t i = 0; i < size(); ++i) grid.cell_of[i] = grid.cell_at(kin_[i].sx, kin_[i].sy);
+    find_candidate_pairs(grid);
 
-    // 1. Keep the basis reduced (|offset| <= l1/2): x = h s is unchanged with s1 += k s2.
+    // The history of the pairs that were in the old list.
+    const std::size_t np = pair_j_.size();
+    pair_ft_.assign(np, 0.0);
+    pair_slide_.assign(np, 0);
+    if (!history.empty()) {
+        for (std::size_t i = 0; i < size(); ++i) {
+            for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+                if (const auto* h = history.find(id_[i], id_[pair_j_[p].j])) {
+                    pair_ft_[p] = h->ft;
+                    pair_slide_[p] = h->slide;
+                }
+            }
+        }
+    }
+    build_partner_lists();
+    reset_rebuild_references();
+    ++rebuilds_;
+}
+
+// Keeps the basis reduced (|offset| <= l1/2: x = h s is unchanged with s1 += k s2), then wraps
+// into [0,1)^2, counting images so that unwrapped positions stay continuous.
+void Simulation::reduce_and_wrap() {
+    const std::size_t n = size();
     if (cell_.needs_reduction()) {
         const long k = cell_.reduce();
         for (std::size_t i = 0; i < n; ++i) {
@@ -81,7 +119,6 @@ void Simulation::rebuild_neighbours() {
             imx_[i] += static_cast<std::int32_t>(k) * imy_[i];
         }
     }
-    // 2. Wrap into [0,1)^2, counting images so that unwrapped positions stay continuous.
     for (std::size_t i = 0; i < n; ++i) {
         const double fx = std::floor(kin_[i].sx), fy = std::floor(kin_[i].sy);
         kin_[i].sx -= fx;
@@ -91,48 +128,43 @@ void Simulation::rebuild_neighbours() {
         imx_[i] += static_cast<std::int32_t>(fx);
         imy_[i] += static_cast<std::int32_t>(fy);
     }
+}
 
-    // 3. Grid in reduced coordinates. A pair within cut-off c has |ds2| <= c/l2 and
-    //    |ds1| <= c (1 + |offset|/l2) / l1, so cells at least that wide need only 3x3 stencils.
+int Simulation::SearchGrid::cell_at(double sx, double sy) const {
+    const int cx = std::min(n1 - 1, static_cast<int>(sx * n1));
+    const int cy = std::min(n2 - 1, static_cast<int>(sy * n2));
+    return cy * n1 + cx;
+}
+
+// A pair within cut-off c has |ds2| <= c/l2 and |ds1| <= c (1 + |offset|/l2) / l1, so cells at
+// least that wide need only 3x3 stencils.
+Simulation::SearchGrid Simulation::search_grid() const {
+    const std::size_t n = size();
     const double c = max_cutoff_;
-    const double off = cell_.offset();
     const double l1 = cell_.l1(), l2 = cell_.l2();
-    const double need1 = c * (1.0 + std::abs(off) / l2);
+    const double need1 = c * (1.0 + std::abs(cell_.offset()) / l2);
     if (l1 < 2.0 * need1 || l2 < 2.0 * c) {
         throw CellTooSmall("cell too small for periodic images: l1 = " + std::to_string(l1) +
                            ", l2 = " + std::to_string(l2) +
                            " must exceed twice the largest pair cut-off " + std::to_string(c) +
                            " (more particles or aspect closer to 1)");
     }
-    const int n1 = std::max(1, static_cast<int>(std::floor(l1 / need1)));
-    const int n2 = std::max(1, static_cast<int>(std::floor(l2 / c)));
-    const bool brute = n1 < 3 || n2 < 3;
-    std::vector<std::int32_t> cell_of(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const int cx = std::min(n1 - 1, static_cast<int>(kin_[i].sx * n1));
-        const int cy = std::min(n2 - 1, static_cast<int>(kin_[i].sy * n2));
-        cell_of[i] = cy * n1 + cx;
-    }
-    const std::size_t ncells = static_cast<std::size_t>(n1) * n2;
-    std::vector<std::int32_t> cell_start(ncells + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++cell_start[cell_of[i] + 1];
-    std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
-    std::vector<std::int32_t> order(n);
-    {
-        std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
-        for (std::size_t i = 0; i < n; ++i)
-            order[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
-    }
+    SearchGrid g;
+    g.n1 = std::max(1, static_cast<int>(std::floor(l1 / need1)));
+    g.n2 = std::max(1, static_cast<int>(std::floor(l2 / c)));
+    g.brute = g.n1 < 3 || g.n2 < 3;
+    g.cell_of.resize(n);
+    for (std::size_t i = 0; i < n; ++i) g.cell_of[i] = g.cell_at(kin_[i].sx, kin_[i].sy);
+    g.cell_start.assign(static_cast<std::size_t>(g.n1) * g.n2 + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++g.cell_start[g.cell_of[i] + 1];
+    std::partial_sum(g.cell_start.begin(), g.cell_start.end(), g.cell_start.begin());
+    return g;
+}
 
-    // 4. Contact history keyed by particle ids (orientation-free: the scalar tangential force on
-    //    the row particle along its tangent is the same seen from either particle).
-    const HistoryById history(id_, row_start_, pair_ft_, pair_slide_,
-                              [&](std::int32_t p) { return pair_j_[p].j; });
-
-    // 5. Spatial sort: every per-particle array follows the new order.
+void Simulation::sort_particles(const std::vector<std::int32_t>& order) {
     permute(kin_, order);
     permute(mass_, order);
-    for (auto* f : {&fx_, &fy_, &tq_}) f->resize(n);  // drop the gather slots
+    for (auto* f : {&fx_, &fy_, &tq_}) f->resize(size());  // drop the gather slots
     permute(fx_, order);
     permute(fy_, order);
     permute(tq_, order);
@@ -146,13 +178,15 @@ void Simulation::rebuild_neighbours() {
     permute(bx_, order);
     permute(by_, order);
     permute(touching_, order);
-    for (std::size_t i = 0; i < n; ++i) {
-        const int cx = std::min(n1 - 1, static_cast<int>(kin_[i].sx * n1));
-        const int cy = std::min(n2 - 1, static_cast<int>(kin_[i].sy * n2));
-        cell_of[i] = cy * n1 + cx;
-    }
+}
 
-    // 6. Candidate pairs: the same cell (j > i) and four forward cells, or all pairs when tiny.
+// The pairs within cut-off + skin: the same cell (j > i) and four forward cells, or all pairs
+// when the grid is too small for stencils.
+void Simulation::find_candidate_pairs(const SearchGrid& grid) {
+    const std::size_t n = size();
+    const double off = cell_.offset();
+    const double l1 = cell_.l1(), l2 = cell_.l2();
+    const int n1 = grid.n1, n2 = grid.n2;
     row_start_.assign(n + 1, 0);
     pair_j_.clear();
     const double skin = numerics_.skin;
@@ -170,43 +204,33 @@ void Simulation::rebuild_neighbours() {
                                static_cast<std::int16_t>(shy)});
     };
     for (std::size_t i = 0; i < n; ++i) {
-        if (brute) {
+        if (grid.brute) {
             for (std::size_t j = i + 1; j < n; ++j) consider(i, j);
         } else {
-            const int cx = cell_of[i] % n1, cy = cell_of[i] / n1;
-            for (std::int32_t j = static_cast<std::int32_t>(i) + 1; j < cell_start[cell_of[i] + 1];
+            const int ci = grid.cell_of[i];
+            const int cx = ci % n1, cy = ci / n1;
+            for (std::int32_t j = static_cast<std::int32_t>(i) + 1; j < grid.cell_start[ci + 1];
                  ++j)
                 consider(i, j);
             static constexpr int kForward[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
             for (const auto& o : kForward) {
                 const int ccx = (cx + o[0] + n1) % n1, ccy = (cy + o[1]) % n2;
                 const int cc = ccy * n1 + ccx;
-                for (std::int32_t j = cell_start[cc]; j < cell_start[cc + 1]; ++j) consider(i, j);
+                for (std::int32_t j = grid.cell_start[cc]; j < grid.cell_start[cc + 1]; ++j)
+                    consider(i, j);
             }
         }
         row_start_[i + 1] = static_cast<std::int32_t>(pair_j_.size());
     }
     if (pair_j_.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
         throw std::runtime_error("neighbour list too large");
+}
 
-    // 7. History lookup for the new pairs.
+// The partner (transposed) lists of the deterministic gather.
+void Simulation::build_partner_lists() {
     const std::size_t np = pair_j_.size();
-    pair_ft_.assign(np, 0.0);
-    pair_slide_.assign(np, 0);
-    if (!history.empty()) {
-        for (std::size_t i = 0; i < n; ++i) {
-            for (std::int32_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
-                if (const auto* h = history.find(id_[i], id_[pair_j_[p].j])) {
-                    pair_ft_[p] = h->ft;
-                    pair_slide_[p] = h->slide;
-                }
-            }
-        }
-    }
-
-    // 8. Partner (transposed) lists for the deterministic gather.
     partner_.assign(np, {0.0, 0.0, 0.0});
-    partner_start_.assign(n + 1, 0);
+    partner_start_.assign(size() + 1, 0);
     for (std::size_t p = 0; p < np; ++p) ++partner_start_[pair_j_[p].j + 1];
     std::partial_sum(partner_start_.begin(), partner_start_.end(), partner_start_.begin());
     partner_pair_.resize(np);
@@ -216,7 +240,11 @@ void Simulation::rebuild_neighbours() {
             partner_pair_[fill[pair_j_[p].j]++] = static_cast<std::int32_t>(p);
     }
     index_partner_rows();
+}
 
+// What needs_rebuild() measures from: the positions and the cell at this rebuild.
+void Simulation::reset_rebuild_references() {
+    const std::size_t n = size();
     s0x_.resize(n);
     s0y_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -228,7 +256,6 @@ void Simulation::rebuild_neighbours() {
     cell_at_rebuild_ = cell_;
     step_max_disp2_ = 0.0;
     step_second_disp2_ = 0.0;
-    ++rebuilds_;
 }
 
 void Simulation::index_partner_rows() {

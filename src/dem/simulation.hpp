@@ -300,7 +300,23 @@ class Simulation {
     };
 
     void validate_and_init(std::span<const Disk> disks, double density);
+    /// The Verlet list, from scratch: the steps below, in this order (neighbours.cpp).
     void rebuild_neighbours();
+    /// The cell-grid the pair search runs on, in reduced coordinates.
+    struct SearchGrid {
+        int n1 = 1, n2 = 1;
+        bool brute = true;                     // too few cells for 3x3 stencils: all pairs
+        std::vector<std::int32_t> cell_of;     // each particle's cell
+        std::vector<std::int32_t> cell_start;  // CSR: particles of cell c, once sorted
+        int cell_at(double sx, double sy) const;
+    };
+    void reduce_and_wrap();
+    SearchGrid search_grid() const;
+    /// Every per-particle array follows `order` (the particles sorted by grid cell).
+    void sort_particles(const std::vector<std::int32_t>& order);
+    void find_candidate_pairs(const SearchGrid& grid);
+    void build_partner_lists();
+    void reset_rebuild_references();
     /// `scatter`: one thread adds each pair's reaction straight onto j (fx_ etc. zeroed first);
     /// otherwise each goes to pair_target_: j itself, or for a particle in gathered_ the pair's
     /// own slot, which particle_pass gathers in the one-thread order.
