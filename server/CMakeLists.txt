@@ -60,9 +60,10 @@ target_link_libraries(demlab_server_core PUBLIC nlohmann_json::nlohmann_json SQL
                       Threads::Threads demlab_spec demlab_job demlab_run demlab_store
                       demlab_reproduce PRIVATE OpenSSL::Crypto demlab_warnings)
 
-# The only Beast translation unit of the daemon.
-add_library(demlab_server_http STATIC http/server.cpp)
-target_link_libraries(demlab_server_http PUBLIC demlab_server_core Boost::headers PRIVATE demlab_warnings)
+# The Beast translation units of the daemon (HTTP, and HTTPS over OpenSSL).
+add_library(demlab_server_http STATIC http/server.cpp http/session.cpp)
+target_link_libraries(demlab_server_http PUBLIC demlab_server_core Boost::headers PRIVATE
+                      OpenSSL::SSL OpenSSL::Crypto demlab_warnings)
 
 add_executable(demlabd main.cpp daemon.cpp)
 target_link_libraries(demlabd PRIVATE demlab_server_http demlab_version CLI11::CLI11 demlab_warnings)

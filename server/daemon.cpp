@@ -172,6 +172,12 @@ int run_daemon(DaemonConfig cfg) {
                       " acts as the one user 'local' and may cancel any job; on a shared "
                       "machine add users first ('demlabd user add NAME --data DIR')");
     }
+    if (!cfg.http.tls() && !is_loopback(cfg.http.address)) {
+        log::warn("daemon.cleartext",
+                  "serving plain HTTP on " + cfg.http.address +
+                      ": bearer tokens and results cross the network unencrypted; give "
+                      "--tls-cert and --tls-key, or put a TLS reverse proxy in front");
+    }
     const bool on_slurm = cfg.executor == "slurm";
     std::set<std::string> active;
     for (const auto& a : cat.active_attempts()) {
@@ -298,14 +304,18 @@ int run_daemon(DaemonConfig cfg) {
         pf << server.port() << "\n";
     }
     std::filesystem::rename(cfg.data_dir / "demlabd.port.tmp", cfg.data_dir / "demlabd.port");
-    std::cout << "demlabd listening on " << cfg.http.address << ":" << server.port() << std::endl;
+    std::cout << "demlabd listening on " << (cfg.http.tls() ? "https://" : "") << cfg.http.address
+              << ":" << server.port() << std::endl;
     auto days = [](const std::optional<std::int64_t>& ms) -> nlohmann::json {
         if (!ms) return "keep";
         return static_cast<double>(*ms) / 86400000.0;
     };
-    log::info("daemon.started", "listening", {}, {},
+    const std::string url = std::string(cfg.http.tls() ? "https://" : "http://") +
+                            cfg.http.address + ":" + std::to_string(server.port());
+    log::info("daemon.started", "listening on " + url, {}, {},
               {{"address", cfg.http.address},
                {"port", server.port()},
+               {"scheme", cfg.http.tls() ? "https" : "http"},
                {"data", cfg.data_dir.string()},
                {"code_version", cfg.service.code_version},
                {"runner", cfg.service.runner_name},

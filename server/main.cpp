@@ -37,6 +37,15 @@ int main(int argc, char** argv) {
                    "TCP port; 0 picks a free one (written to DATA/demlabd.port)")
         ->envname("DEMLAB_PORT")
         ->capture_default_str();
+    auto* tls_cert = app.add_option("--tls-cert", cfg.http.tls_cert_file,
+                                    "PEM certificate (chain) of this server: with --tls-key, "
+                                    "serve HTTPS only")
+                         ->envname("DEMLAB_TLS_CERT");
+    auto* tls_key = app.add_option("--tls-key", cfg.http.tls_key_file,
+                                   "PEM private key (unencrypted) of --tls-cert's certificate")
+                        ->envname("DEMLAB_TLS_KEY");
+    tls_cert->needs(tls_key);
+    tls_key->needs(tls_cert);
     app.add_option("--workers", cfg.workers.workers, "worker threads running jobs")
         ->envname("DEMLAB_WORKERS")
         ->check(CLI::Range(1, 1024))
@@ -337,6 +346,12 @@ int main(int argc, char** argv) {
                 return demlab::server::user_add(cfg.data_dir, uname, admin, expires_in_days);
             if (revoke->parsed()) return demlab::server::user_revoke(cfg.data_dir, uname);
             return demlab::server::user_list(cfg.data_dir);
+        }
+        // A certificate or key that cannot serve is a bad setting (2), found before the data
+        // directory is locked or a worker starts.
+        if (const auto bad = demlab::server::http::tls_problem(cfg.http); !bad.empty()) {
+            std::fprintf(stderr, "demlabd: %s\n", bad.c_str());
+            return 2;
         }
         return demlab::server::run_daemon(std::move(cfg));
     } catch (const std::exception& e) {

@@ -1,6 +1,6 @@
 #pragma once
-// The HTTP/1.1 front end (Boost.Beast). Only http/server.cpp includes Beast: this header is
-// plain C++ so the rest of the daemon compiles quickly.
+// The HTTP/1.1 front end (Boost.Beast), plain or over TLS. Only the sources of http/ include
+// Beast and Asio: this header is plain C++ so the rest of the daemon compiles quickly.
 
 #include <cstdint>
 #include <memory>
@@ -29,7 +29,18 @@ struct HttpOptions {
     /// Request bodies being received at once, in bytes (Content-Length, or max_body_bytes for a
     /// chunked body, reserved when the head has arrived): beyond it a request gets 503.
     std::size_t max_body_bytes_in_flight = 128u << 20;
+    /// PEM files of the certificate (chain, leaf first) and its unencrypted private key. With
+    /// both, the listener speaks only HTTPS (TLS 1.2 or later), and a connection's handshake
+    /// must end within read_timeout_ms.
+    std::string tls_cert_file;
+    std::string tls_key_file;
+    bool tls() const { return !tls_cert_file.empty() || !tls_key_file.empty(); }
 };
+
+/// Why the TLS files of `options` cannot serve (one of the two missing, unreadable, not PEM, a
+/// key that is not the certificate's), or "" when they can or TLS is off. demlabd asks before
+/// it starts anything, so that a bad file is a configuration error and not a failed listen.
+std::string tls_problem(const HttpOptions& options);
 
 class HttpServer {
   public:

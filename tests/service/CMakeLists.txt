@@ -11,7 +11,7 @@ demlab_add_test(service_unit_tests
 demlab_add_test(service_integration_tests
   SOURCES harness.cpp integration_core_test.cpp integration_robustness_test.cpp
           integration_ops_test.cpp integration_storm_test.cpp
-          integration_cache_test.cpp
+          integration_cache_test.cpp integration_tls_test.cpp
   LIBS demlab_server_core
   LABELS service)
 target_compile_definitions(service_integration_tests PRIVATE

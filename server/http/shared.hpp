@@ -1,0 +1,53 @@
+#pragma once
+// What the connections of one HttpServer share: its options, the handler pool and the counters
+// behind its connection and body limits. Internal to http/ (includes Asio).
+
+#include <algorithm>
+#include <atomic>
+#include <boost/asio.hpp>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+
+#include "api/services.hpp"
+#include "http/server.hpp"
+
+namespace demlab::server::http {
+
+struct Shared {
+    HttpOptions opt;
+    api::Services& svc;
+    boost::asio::thread_pool handlers;
+    std::atomic<int> connections{0};
+    std::atomic<bool> stopping{false};
+    std::atomic<std::size_t> body_bytes{0};  ///< reserved by requests being received
+    std::mutex per_address_mu;
+    std::unordered_map<std::string, int> per_address;
+
+    /// Counts a connection from `address`; false (nothing counted) at its cap.
+    bool admit(const std::string& address) {
+        std::lock_guard lk(per_address_mu);
+        int& n = per_address[address];
+        if (n >= opt.max_connections_per_address) return false;
+        ++n;
+        return true;
+    }
+    void leave(const std::string& address) {
+        std::lock_guard lk(per_address_mu);
+        if (auto it = per_address.find(address); it != per_address.end() && --it->second <= 0)
+            per_address.erase(it);
+    }
+    bool reserve_body(std::size_t bytes) {
+        std::size_t now = body_bytes.load();
+        do {
+            if (now + bytes > opt.max_body_bytes_in_flight) return false;
+        } while (!body_bytes.compare_exchange_weak(now, now + bytes));
+        return true;
+    }
+    Shared(HttpOptions o, api::Services& s)
+        : opt(std::move(o)),
+          svc(s),
+          handlers(static_cast<std::size_t>(std::max(1, opt.handler_threads))) {}
+};
+
+}  // namespace demlab::server::http
