@@ -20,6 +20,7 @@
 #include "jobs/crash_record.hpp"
 #include "ops/backup.hpp"
 #include "ops/retention.hpp"
+#include "store/atomic_file.hpp"
 
 namespace demlab::server {
 
@@ -52,7 +53,7 @@ int user_add(const std::filesystem::path& data_dir, const std::string& name, boo
                   << "' (1-64 characters of [A-Za-z0-9_.-], not 'local')\n";
         return 2;
     }
-    std::filesystem::create_directories(data_dir);
+    store::create_directories_durably(data_dir);
     catalog::Catalog cat(catalog_file(data_dir), {});
     std::string token = random_hex(32);  // 256 bits from getrandom(2)
     std::optional<std::int64_t> lifetime;
@@ -145,7 +146,7 @@ int run_daemon(DaemonConfig cfg) {
 
     // Files written before this moment by a process now dead are a kill's leftovers.
     const auto started = std::filesystem::file_time_type::clock::now();
-    std::filesystem::create_directories(cfg.data_dir);
+    store::create_directories_durably(cfg.data_dir);
     // One daemon per data directory: the catalog's single-writer rule and the recovery
     // reasoning (every running attempt of an older boot is dead) depend on it.
     int lock_fd =

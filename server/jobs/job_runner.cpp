@@ -3,8 +3,11 @@
 #include <chrono>
 #include <csignal>
 #include <fstream>
+#include <span>
 #include <stdexcept>
 #include <thread>
+
+#include "store/atomic_file.hpp"
 
 namespace demlab::server::jobs {
 
@@ -64,12 +67,11 @@ class FakeRunner final : public JobRunner {
             // Periodic checkpoints, like the real runner: a crash resumes from here.
             if ((step + 1) % 5 == 0) save(step + 1);
         }
-        std::filesystem::path partial = options.payload.string() + ".partial";
-        {
-            std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-            out << "demlab fake payload\n" << key << '\n' << o_.steps << '\n';
-        }
-        std::filesystem::rename(partial, options.payload);
+        // Durable before it returns, like the real runner's finalize(): the worker then
+        // commits the success, and a power loss after that commit must find the payload.
+        const std::string payload =
+            "demlab fake payload\n" + key + '\n' + std::to_string(o_.steps) + '\n';
+        store::write_file_atomically(options.payload, std::as_bytes(std::span(payload)));
         std::error_code ec;
         std::filesystem::remove(ckpt, ec);
         run::Result r;

@@ -9,6 +9,7 @@
 #include "jobs/cache_hygiene.hpp"
 #include "jobs/progress_row.hpp"
 #include "spec/codes.hpp"
+#include "store/atomic_file.hpp"
 #include "store/payload_writer.hpp"
 
 namespace demlab::server::jobs {
@@ -95,9 +96,9 @@ SlurmExecutor::SlurmExecutor(catalog::Catalog& catalog, metrics::Registry& metri
     if (!workers_.assembly_cache.empty()) {
         workers_.assembly_cache = fs::absolute(workers_.assembly_cache).lexically_normal();
     }
-    fs::create_directories(workers_.data_dir / "payloads");
-    fs::create_directories(workers_.data_dir / "checkpoints");
-    fs::create_directories(workers_.data_dir / "slurm");
+    store::create_directories_durably(workers_.data_dir / "payloads");
+    store::create_directories_durably(workers_.data_dir / "checkpoints");
+    store::create_directories_durably(workers_.data_dir / "slurm");
 }
 
 SlurmExecutor::~SlurmExecutor() { stop(); }
@@ -436,7 +437,7 @@ void SlurmExecutor::submit_more() {
         t.owner = job.owner;
         t.attempt = claim->attempt;
         try {
-            fs::create_directories(paths.dir);
+            store::create_directories_durably(paths.dir);
             auto spec = nlohmann::json::parse(job.spec);
             write_text_atomically(paths.spec, spec.dump(), true);
             BatchScriptOptions bo;

@@ -10,6 +10,7 @@
 #include "jobs/crash_record.hpp"
 #include "jobs/progress_row.hpp"
 #include "spec/codes.hpp"
+#include "store/atomic_file.hpp"
 #include "store/payload_writer.hpp"
 
 namespace demlab::server::jobs {
@@ -59,8 +60,8 @@ class WorkerPool::Control final : public run::Control {
 WorkerPool::WorkerPool(catalog::Catalog& catalog, JobRunner& runner, metrics::Registry& metrics,
                        WorkerOptions options)
     : catalog_(catalog), runner_(runner), metrics_(metrics), options_(std::move(options)) {
-    std::filesystem::create_directories(options_.data_dir / "payloads");
-    std::filesystem::create_directories(options_.data_dir / "checkpoints");
+    store::create_directories_durably(options_.data_dir / "payloads");
+    store::create_directories_durably(options_.data_dir / "checkpoints");
 }
 
 WorkerPool::~WorkerPool() {

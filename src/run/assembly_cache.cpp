@@ -11,7 +11,7 @@ namespace demlab::run::detail {
 
 void store_in_cache(const std::filesystem::path& cache, const std::string& id,
                     const dem::Simulation& sim, const nlohmann::json& meta) {
-    std::filesystem::create_directories(cache);
+    store::create_directories_durably(cache);
     const auto h5 = cache / (id + ".h5");
     store::RootInfo info{
         meta.dump(),    id,         static_cast<std::int64_t>(meta.value("seed", 0)),

@@ -12,6 +12,7 @@
 #include "run/test_setup.hpp"
 #include "spec/codes.hpp"
 #include "spec/sha256.hpp"
+#include "store/atomic_file.hpp"
 #include "store/error.hpp"
 #include "store/file_lock.hpp"
 
@@ -79,7 +80,7 @@ assembly::Assembly generate_resumably(const assembly::GenerateParams& params,
                                       const assembly::GenerateProgress& progress,
                                       const GenerationCheckpointing& policy) {
     if (cache.empty()) return assembly::generate(params, progress);
-    std::filesystem::create_directories(cache);
+    store::create_directories_durably(cache);
     const auto file = generation_checkpoint_path(cache, id);
     const std::string key = preparation_key(id);
     PreparationSaver saver(file, key, kGenerationCheckpointVersion, policy);
@@ -241,7 +242,7 @@ PreparedAssembly prepare_assembly(
     // on from its generation checkpoint when the first stopped before the end.
     std::optional<store::FileLock> making;
     if (!cache.empty()) {
-        std::filesystem::create_directories(cache);
+        store::create_directories_durably(cache);
         making.emplace(store::FileLock::acquire(packing_lock_path(cache, id), [&] {
             if (progress) progress("waiting for another job's generation", 0);
         }));

@@ -9,6 +9,7 @@
 #include "run/runner.hpp"
 #include "spec/codes.hpp"
 #include "spec/sha256.hpp"
+#include "store/atomic_file.hpp"
 #include "store/error.hpp"
 #include "store/file_lock.hpp"
 
@@ -172,7 +173,7 @@ PreparedAssembly import_assembly(const spec::ExperimentSpec& spec,
     if (auto c = from_cache()) return std::move(*c);
     std::optional<store::FileLock> equilibrating;
     if (!cache.empty()) {
-        std::filesystem::create_directories(cache);
+        store::create_directories_durably(cache);
         equilibrating.emplace(store::FileLock::acquire(packing_lock_path(cache, key), [&] {
             if (progress) progress("waiting for another job's equilibration", 0);
         }));

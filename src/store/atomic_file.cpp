@@ -61,6 +61,16 @@ void fsync_directory(const std::filesystem::path& dir) {
     if (::fsync(fd.get()) != 0) throw_errno("fsync directory", dir, errno);
 }
 
+void create_directories_durably(const std::filesystem::path& dir) {
+    const std::filesystem::path leaf = dir.has_filename() ? dir : dir.parent_path();
+    std::vector<std::filesystem::path> synced{leaf};  // whose entries must be made durable
+    for (auto p = leaf.parent_path(); !p.empty() && !std::filesystem::exists(p);
+         p = p.parent_path())
+        synced.push_back(p);
+    std::filesystem::create_directories(leaf);
+    for (const auto& p : synced) fsync_directory(parent_dir(p));
+}
+
 void rename_durably(const std::filesystem::path& from, const std::filesystem::path& to) {
     if (::rename(from.c_str(), to.c_str()) != 0) {
         throw_errno("rename to " + to.string(), from, errno);

@@ -26,6 +26,13 @@ void fsync_file(const std::filesystem::path& path);
 /// fsync of a directory, so that a rename or create inside it is durable. Throws Error(codes::io).
 void fsync_directory(const std::filesystem::path& dir);
 
+/// create_directories(dir), then fsync of the parent of `dir` and of each directory it created,
+/// so that their entries survive a power loss: an fsync inside a new directory (a rename into
+/// it) makes its contents durable, not the directory's own entry. `dir`'s parent is synced even
+/// when `dir` existed, in case its creator (an earlier process) did not sync it.
+/// Throws Error(codes::io) or std::filesystem::filesystem_error.
+void create_directories_durably(const std::filesystem::path& dir);
+
 /// rename(2) `from` to `to` (same file system), then fsync of `to`'s directory.
 void rename_durably(const std::filesystem::path& from, const std::filesystem::path& to);
 

@@ -46,6 +46,19 @@ TEST(AtomicFile, EmptyAndBinaryContent) {
     EXPECT_EQ(read_file(file), all);
 }
 
+// Its durability is what tests/service/powercut checks; here, that it creates like
+// create_directories and accepts what exists.
+TEST(AtomicFile, CreatesDirectoriesDurably) {
+    testing::TempDir dir;
+    create_directories_durably(dir / "a" / "b" / "c");
+    EXPECT_TRUE(std::filesystem::is_directory(dir / "a" / "b" / "c"));
+    create_directories_durably(dir / "a" / "b" / "c");  // exists: only synced
+    create_directories_durably(dir.path() / "a" / "d/");
+    EXPECT_TRUE(std::filesystem::is_directory(dir / "a" / "d"));
+    write_file_atomically(dir / "a" / "f", bytes_of("x"));
+    EXPECT_THROW(create_directories_durably(dir / "a" / "f" / "g"), std::exception);
+}
+
 TEST(AtomicFile, ErrorsNameThePath) {
     testing::TempDir dir;
     const auto missing = dir / "no" / "such" / "dir" / "f.bin";
