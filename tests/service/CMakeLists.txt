@@ -18,3 +18,17 @@ target_compile_definitions(service_integration_tests PRIVATE
   DEMLABD_PATH="$<TARGET_FILE:demlabd>" DEMLAB_CLI_PATH="$<TARGET_FILE:demlab>"
   DEMLAB_TEST_CACHE="${CMAKE_BINARY_DIR}/test-cache/service")
 add_dependencies(service_integration_tests demlabd demlab)
+
+# Power loss (tests/service/powercut): an LD_PRELOAD shim records what each fsync/fdatasync of
+# demlabd makes durable; the test rebuilds the disk at many cut points of a killed run and
+# checks the catalog and the payloads there, and demlabd's recovery on some of them. The shim
+# is plain C without the sanitizers: under ASan it is preloaded after ASan's runtime.
+add_library(powercut_shim SHARED powercut/powercut_shim.c)
+set_target_properties(powercut_shim PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON)
+target_compile_options(powercut_shim PRIVATE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${DEMLAB_WERROR}>:-Werror>)
+target_link_libraries(powercut_shim PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+add_test(NAME service_powercut
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/powercut/powercut_test.py
+                 --demlabd $<TARGET_FILE:demlabd> --shim $<TARGET_FILE:powercut_shim>)
+set_tests_properties(service_powercut PROPERTIES LABELS service TIMEOUT 300)

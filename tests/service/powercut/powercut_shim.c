@@ -1,0 +1,311 @@
+// LD_PRELOAD shim for the power-loss test (powercut_test.py): records what each durability call
+// of the process makes durable, so that the test can rebuild the disk as a power cut would leave
+// it at any point of the run. Strict POSIX model: a file's content is durable only as of its last
+// fsync/fdatasync, a directory's entries only as of the directory's last fsync/fdatasync.
+//
+// With POWERCUT_DIR set, every fsync/fdatasync appends one line to POWERCUT_DIR/log:
+//   <seq> <realtime ns> <pid> F|D <key> <snapshot id> <size> <path>
+// (tab-separated; key = "dev:ino:btime ns" of the inode; path for diagnostics only), and writes
+// POWERCUT_DIR/s/<snapshot id>:
+//   F (regular file): the 4096-byte blocks that differ from the inode's previous snapshot, each as
+//     a u64 block index (native byte order) followed by the block's bytes (the last block may be
+//     short; its length follows from <size>); content = previous snapshot cut or zero-extended to
+//     <size>, then these blocks.
+//   D (directory): one line "<key>\t<f|d|l|o>\t<name>" per entry.
+// The content is read when the call starts (what the call is bound to persist); the sequence
+// number and the time are taken after the real call returned, both under one mutex, so that a
+// record's time precedes anything the process did after the call, and sequence order is time
+// order. syncfs(2) and sync(2) would make everything durable, which the log cannot describe:
+// they are recorded as U lines and the test fails on them. Without POWERCUT_DIR the calls pass
+// through untouched.
+#define _GNU_SOURCE
+#include <dirent.h>
+#include <dlfcn.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <inttypes.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { block_size = 4096, read_chunk = 1 << 20 };
+
+typedef int (*fd_fn)(int);
+typedef int (*syncfs_fn)(int);
+typedef void (*sync_fn)(void);
+
+static fd_fn real_fsync, real_fdatasync;
+static syncfs_fn real_syncfs;
+static sync_fn real_sync;
+
+static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
+static char shadow[4096];
+static int log_fd = -1;
+static uint64_t seq, snap_counter;
+
+// The block hashes of each inode's last snapshot, to write only what changed.
+struct inode_state {
+    char key[96];
+    uint64_t size;
+    uint64_t nblocks;
+    uint64_t* hashes;
+};
+static struct inode_state* inodes;
+static size_t n_inodes, cap_inodes;
+
+// dlsym's object pointer copied into a function pointer (a cast is not ISO C).
+static void lookup(const char* name, void* fn, size_t size) {
+    void* p = dlsym(RTLD_NEXT, name);
+    if (!p) {
+        fprintf(stderr, "powercut_shim: no next %s\n", name);
+        abort();
+    }
+    memcpy(fn, &p, size);
+}
+
+static void resolve(void) {
+    if (real_fsync) return;
+    lookup("fdatasync", &real_fdatasync, sizeof real_fdatasync);
+    lookup("syncfs", &real_syncfs, sizeof real_syncfs);
+    lookup("sync", &real_sync, sizeof real_sync);
+    lookup("fsync", &real_fsync, sizeof real_fsync);
+}
+
+__attribute__((constructor)) static void powercut_init(void) {
+    resolve();
+    const char* dir = getenv("POWERCUT_DIR");
+    if (!dir || !*dir || strlen(dir) + 64 > sizeof shadow) return;
+    snprintf(shadow, sizeof shadow, "%s", dir);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/s", shadow);
+    mkdir(path, 0755);
+    snprintf(path, sizeof path, "%s/log", shadow);
+    log_fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (log_fd < 0) {
+        fprintf(stderr, "powercut_shim: cannot open %s: %s\n", path, strerror(errno));
+        abort();
+    }
+}
+
+static void die(const char* what) {
+    fprintf(stderr, "powercut_shim: %s: %s\n", what, strerror(errno));
+    abort();
+}
+
+static void write_all(int fd, const void* data, size_t size) {
+    const char* p = data;
+    while (size > 0) {
+        ssize_t n = write(fd, p, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) die("write");
+        p += n;
+        size -= (size_t)n;
+    }
+}
+
+static uint64_t fnv1a(const unsigned char* p, size_t n) {
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    return h;
+}
+
+static void key_of(const struct statx* st, char* out, size_t size) {
+    const uint64_t dev = ((uint64_t)st->stx_dev_major << 32) | st->stx_dev_minor;
+    int64_t btime = 0;
+    if (st->stx_mask & STATX_BTIME)
+        btime = (int64_t)st->stx_btime.tv_sec * 1000000000 + st->stx_btime.tv_nsec;
+    snprintf(out, size, "%" PRIu64 ":%" PRIu64 ":%" PRId64, dev, (uint64_t)st->stx_ino, btime);
+}
+
+static struct inode_state* state_for(const char* key) {
+    for (size_t i = 0; i < n_inodes; ++i)
+        if (strcmp(inodes[i].key, key) == 0) return &inodes[i];
+    if (n_inodes == cap_inodes) {
+        cap_inodes = cap_inodes ? 2 * cap_inodes : 64;
+        inodes = realloc(inodes, cap_inodes * sizeof *inodes);
+        if (!inodes) die("realloc");
+    }
+    struct inode_state* s = &inodes[n_inodes++];
+    memset(s, 0, sizeof *s);
+    snprintf(s->key, sizeof s->key, "%s", key);
+    return s;
+}
+
+// Reads up to `size` bytes at `off`, short only at the end of the file.
+static size_t read_full(int fd, unsigned char* buf, size_t size, uint64_t off) {
+    size_t got = 0;
+    while (got < size) {
+        const ssize_t n = pread(fd, buf + got, size - got, (off_t)(off + got));
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) die("pread");
+        if (n == 0) break;
+        got += (size_t)n;
+    }
+    return got;
+}
+
+// Writes the blocks of the regular file open as `fd` that differ from its previous snapshot to
+// `out`; returns the file's size.
+static uint64_t snapshot_file(int fd, const char* key, int out) {
+    int rfd = fd;
+    // A descriptor opened write-only cannot be read: read the same inode through /proc.
+    if ((fcntl(fd, F_GETFL) & O_ACCMODE) == O_WRONLY) {
+        char proc[64];
+        snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+        rfd = open(proc, O_RDONLY | O_CLOEXEC);
+        if (rfd < 0) die("reopen for reading");
+    }
+    struct inode_state* s = state_for(key);
+    static unsigned char buf[read_chunk];
+    uint64_t off = 0, nblocks = 0, cap = 0;
+    uint64_t* hashes = NULL;
+    for (;;) {
+        const size_t n = read_full(rfd, buf, sizeof buf, off);
+        for (size_t at = 0; at < n; at += block_size) {
+            const size_t len = n - at < block_size ? n - at : block_size;
+            const uint64_t h = fnv1a(buf + at, len);
+            if (nblocks == cap) {
+                cap = cap ? 2 * cap : 256;
+                hashes = realloc(hashes, cap * sizeof *hashes);
+                if (!hashes) die("realloc");
+            }
+            const uint64_t index = nblocks++;
+            hashes[index] = h;
+            const uint64_t start = index * block_size;
+            const uint64_t prev_len =
+                start >= s->size ? 0
+                                 : (s->size - start < block_size ? s->size - start : block_size);
+            if (index >= s->nblocks || prev_len != len || s->hashes[index] != h) {
+                write_all(out, &index, sizeof index);
+                write_all(out, buf + at, len);
+            }
+        }
+        off += n;
+        if (n < sizeof buf) break;
+    }
+    if (rfd != fd) close(rfd);
+    free(s->hashes);
+    s->hashes = hashes;
+    s->nblocks = nblocks;
+    s->size = off;
+    return off;
+}
+
+static void snapshot_dir(int fd, int out) {
+    const int dfd = openat(fd, ".", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd < 0) die("open directory");
+    DIR* d = fdopendir(dfd);
+    if (!d) die("fdopendir");
+    struct dirent* e;
+    while ((e = readdir(d)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+        struct statx st;
+        if (statx(dirfd(d), e->d_name, AT_SYMLINK_NOFOLLOW, STATX_TYPE | STATX_INO | STATX_BTIME,
+                  &st) != 0)
+            continue;  // removed meanwhile
+        char key[96], line[4096 + 200];
+        key_of(&st, key, sizeof key);
+        const char type = S_ISREG(st.stx_mode)   ? 'f'
+                          : S_ISDIR(st.stx_mode) ? 'd'
+                          : S_ISLNK(st.stx_mode) ? 'l'
+                                                 : 'o';
+        const int n = snprintf(line, sizeof line, "%s\t%c\t%s\n", key, type, e->d_name);
+        write_all(out, line, (size_t)n);
+    }
+    closedir(d);
+}
+
+static void record_line(const char* kind, const char* key, uint64_t snap, uint64_t size, int fd) {
+    char path[4096] = "?", proc[64], line[4096 + 300];
+    if (fd >= 0) {
+        snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+        const ssize_t n = readlink(proc, path, sizeof path - 1);
+        path[n > 0 ? n : 1] = '\0';
+    }
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    const int64_t ns = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+    const int n = snprintf(line, sizeof line,
+                           "%" PRIu64 "\t%" PRId64 "\t%d\t%s\t%s\t%" PRIu64 "\t%" PRIu64 "\t%s\n",
+                           ++seq, ns, (int)getpid(), kind, key, snap, size, path);
+    write_all(log_fd, line, (size_t)n);
+}
+
+static int durable(int fd, fd_fn real) {
+    resolve();
+    if (log_fd < 0) return real(fd);
+    struct statx st;
+    if (statx(fd, "", AT_EMPTY_PATH, STATX_TYPE | STATX_INO | STATX_BTIME, &st) != 0 ||
+        !(S_ISREG(st.stx_mode) || S_ISDIR(st.stx_mode)))
+        return real(fd);
+    char key[96], path[4200];
+    key_of(&st, key, sizeof key);
+    const int saved = errno;
+    pthread_mutex_lock(&mu);
+    const uint64_t snap = ++snap_counter;
+    snprintf(path, sizeof path, "%s/s/%" PRIu64, shadow, snap);
+    const int out = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (out < 0) die("create snapshot");
+    uint64_t size = 0;
+    if (S_ISREG(st.stx_mode))
+        size = snapshot_file(fd, key, out);
+    else
+        snapshot_dir(fd, out);
+    close(out);
+    pthread_mutex_unlock(&mu);
+    errno = saved;
+    const int rc = real(fd);
+    if (rc != 0) {
+        // Nothing became durable: the next snapshot of the file must not build on this one.
+        const int err = errno;
+        pthread_mutex_lock(&mu);
+        if (S_ISREG(st.stx_mode)) {
+            struct inode_state* s = state_for(key);
+            free(s->hashes);
+            s->hashes = NULL;
+            s->nblocks = s->size = 0;
+        }
+        pthread_mutex_unlock(&mu);
+        errno = err;
+        return rc;
+    }
+    pthread_mutex_lock(&mu);
+    record_line(S_ISREG(st.stx_mode) ? "F" : "D", key, snap, size, fd);
+    pthread_mutex_unlock(&mu);
+    return 0;
+}
+
+int fsync(int fd) {
+    resolve();
+    return durable(fd, real_fsync);
+}
+
+int fdatasync(int fd) {
+    resolve();
+    return durable(fd, real_fdatasync);
+}
+
+int syncfs(int fd) {
+    resolve();
+    if (log_fd >= 0) {
+        pthread_mutex_lock(&mu);
+        record_line("U", "syncfs", 0, 0, fd);
+        pthread_mutex_unlock(&mu);
+    }
+    return real_syncfs(fd);
+}
+
+void sync(void) {
+    resolve();
+    if (log_fd >= 0) {
+        pthread_mutex_lock(&mu);
+        record_line("U", "sync", 0, 0, -1);
+        pthread_mutex_unlock(&mu);
+    }
+    real_sync();
+}
