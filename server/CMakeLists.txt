@@ -65,7 +65,7 @@ add_library(demlab_server_http STATIC http/server.cpp http/session.cpp)
 target_link_libraries(demlab_server_http PUBLIC demlab_server_core Boost::headers PRIVATE
                       OpenSSL::SSL OpenSSL::Crypto demlab_warnings)
 
-add_executable(demlabd main.cpp daemon.cpp)
+add_executable(demlabd main.cpp daemon.cpp daemon_options.cpp)
 target_link_libraries(demlabd PRIVATE demlab_server_http demlab_version CLI11::CLI11 demlab_warnings)
 
 # `cmake --install build --prefix /usr/local` puts demlabd in bin/ (docs/operations.md).

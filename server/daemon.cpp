@@ -135,31 +135,21 @@ int verify_backup_cmd(const std::filesystem::path& dir) {
     return 0;
 }
 
-int run_daemon(DaemonConfig cfg) {
-    // Signals are taken synchronously by the main thread; block them before any thread starts.
+namespace {
+// Signals are taken synchronously by the main thread; block them before any thread starts.
+sigset_t block_stop_signals() {
     sigset_t sigs;
     sigemptyset(&sigs);
     sigaddset(&sigs, SIGTERM);
     sigaddset(&sigs, SIGINT);
     pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
     signal(SIGPIPE, SIG_IGN);
+    return sigs;
+}
 
-    // Files written before this moment by a process now dead are a kill's leftovers.
-    const auto started = std::filesystem::file_time_type::clock::now();
-    store::create_directories_durably(cfg.data_dir);
-    // One daemon per data directory: the catalog's single-writer rule and the recovery
-    // reasoning (every running attempt of an older boot is dead) depend on it.
-    int lock_fd =
-        ::open((cfg.data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
-        log::error("daemon.locked",
-                   "another demlabd is using data directory " + cfg.data_dir.string());
-        return 3;
-    }
-    std::string boot_id = new_id("b");
-    catalog::WriterOptions wo;
-    wo.synchronous = cfg.sqlite_synchronous;
-    catalog::Catalog cat(catalog_file(cfg.data_dir), wo);
+// Who may reach the daemon: no users means quickstart mode, loopback only; and what the log
+// must say about it. 3 when the start is refused.
+std::optional<int> refuse_or_warn_access(catalog::Catalog& cat, const DaemonConfig& cfg) {
     if (cat.active_user_count() == 0 && !is_loopback(cfg.http.address)) {
         log::error("daemon.refused", "refusing to bind " + cfg.http.address +
                                          " with no users configured (quickstart mode is "
@@ -179,8 +169,15 @@ int run_daemon(DaemonConfig cfg) {
                       ": bearer tokens and results cross the network unencrypted; give "
                       "--tls-cert and --tls-key, or put a TLS reverse proxy in front");
     }
+    return std::nullopt;
+}
+
+// The jobs the previous process left running. Under threads every running attempt of an older
+// boot died with it and is requeued (or ended) now; under Slurm they may still run in the
+// cluster, and `active` lists them. 3 when the executor cannot take them over.
+std::optional<int> reconcile_attempts(catalog::Catalog& cat, const DaemonConfig& cfg,
+                                      const std::string& boot_id, std::set<std::string>& active) {
     const bool on_slurm = cfg.executor == "slurm";
-    std::set<std::string> active;
     for (const auto& a : cat.active_attempts()) {
         active.insert(a.job_id);
         // Switching a data directory from Slurm back to threads while its jobs still run in
@@ -192,22 +189,29 @@ int run_daemon(DaemonConfig cfg) {
             return 3;
         }
     }
-    if (!on_slurm) {
-        // Threads: every running attempt of an older boot died with it.
-        auto rep =
-            cat.recover(boot_id, cfg.workers.max_attempts, jobs::read_crash_record(cfg.data_dir));
-        jobs::clear_crash_record(cfg.data_dir);  // charged now
-        if (rep.requeued + rep.cancelled + rep.failed > 0) {
-            log::warn(
-                "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},
-                {{"requeued", rep.requeued}, {"cancelled", rep.cancelled}, {"failed", rep.failed}});
-        }
-        active.clear();
+    if (on_slurm) return std::nullopt;
+    auto rep =
+        cat.recover(boot_id, cfg.workers.max_attempts, jobs::read_crash_record(cfg.data_dir));
+    jobs::clear_crash_record(cfg.data_dir);  // charged now
+    if (rep.requeued + rep.cancelled + rep.failed > 0) {
+        log::warn(
+            "daemon.recovery", "jobs left running by the previous process reconciled", {}, {},
+            {{"requeued", rep.requeued}, {"cancelled", rep.cancelled}, {"failed", rep.failed}});
     }
-    // A partial payload with a checkpoint is the state a requeued job resumes from; one without
-    // belongs to an attempt that cannot resume, and is removed, as are both of a job that has
-    // ended (cancelled or failed while the daemon was down) -- unless its job may still be
-    // writing it on a cluster node, or the operator keeps them.
+    active.clear();
+    return std::nullopt;
+}
+
+// A partial payload with a checkpoint is the state a requeued job resumes from; one without
+// belongs to an attempt that cannot resume, and is removed, as are both of a job that has
+// ended (cancelled or failed while the daemon was down) -- unless its job may still be
+// writing it on a cluster node, or the operator keeps them. Then what kills left half-written,
+// and generation checkpoints no job needs: nothing that a live writer may still be using
+// (jobs/cache_hygiene.hpp). Under Slurm the writers run on other hosts, where a temporary's pid
+// says nothing: only those an hour old go.
+void remove_leftovers(catalog::Catalog& cat, const DaemonConfig& cfg,
+                      const std::set<std::string>& active,
+                      std::filesystem::file_time_type started) {
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(cfg.data_dir / "payloads", ec)) {
         if (e.path().extension() != ".partial") continue;
@@ -221,24 +225,77 @@ int run_daemon(DaemonConfig cfg) {
             std::filesystem::remove(ckpt, ec);
         }
     }
-    // What kills left half-written, and generation checkpoints no job needs: nothing that a
-    // live writer may still be using (jobs/cache_hygiene.hpp). Under Slurm the writers run on
-    // other hosts, where a temporary's pid says nothing: only those an hour old go.
-    {
-        using namespace std::chrono_literals;
-        auto swept = jobs::sweep_stale_temporaries(
-            {cfg.data_dir / "payloads", cfg.data_dir / "checkpoints", cfg.workers.assembly_cache},
-            on_slurm ? started - 1h : started);
-        for (auto& p : jobs::sweep_assembly_cache(cat, cfg.workers.assembly_cache,
-                                                  !cfg.workers.keep_failed_files))
-            swept.push_back(std::move(p));
-        if (!swept.empty()) {
-            nlohmann::json names = nlohmann::json::array();
-            for (const auto& p : swept) names.push_back(p.filename().string());
-            log::info("daemon.swept", "removed files that killed writes left and no job needs", {},
-                      {}, {{"files", names}});
-        }
+    using namespace std::chrono_literals;
+    auto swept = jobs::sweep_stale_temporaries(
+        {cfg.data_dir / "payloads", cfg.data_dir / "checkpoints", cfg.workers.assembly_cache},
+        cfg.executor == "slurm" ? started - 1h : started);
+    for (auto& p : jobs::sweep_assembly_cache(cat, cfg.workers.assembly_cache,
+                                              !cfg.workers.keep_failed_files))
+        swept.push_back(std::move(p));
+    if (!swept.empty()) {
+        nlohmann::json names = nlohmann::json::array();
+        for (const auto& p : swept) names.push_back(p.filename().string());
+        log::info("daemon.swept", "removed files that killed writes left and no job needs", {}, {},
+                  {{"files", names}});
     }
+}
+
+// The port (DATA/demlabd.port, for scripts that asked for port 0), the listening line on
+// standard output, and the settings in the log.
+void announce(const DaemonConfig& cfg, catalog::Catalog& cat, const http::HttpServer& server,
+              const jobs::JobControl& control) {
+    {
+        std::ofstream pf(cfg.data_dir / "demlabd.port.tmp");
+        pf << server.port() << "\n";
+    }
+    std::filesystem::rename(cfg.data_dir / "demlabd.port.tmp", cfg.data_dir / "demlabd.port");
+    std::cout << "demlabd listening on " << (cfg.http.tls() ? "https://" : "") << cfg.http.address
+              << ":" << server.port() << std::endl;
+    auto days = [](const std::optional<std::int64_t>& ms) -> nlohmann::json {
+        if (!ms) return "keep";
+        return static_cast<double>(*ms) / 86400000.0;
+    };
+    const std::string url = std::string(cfg.http.tls() ? "https://" : "http://") +
+                            cfg.http.address + ":" + std::to_string(server.port());
+    log::info("daemon.started", "listening on " + url, {}, {},
+              {{"address", cfg.http.address},
+               {"port", server.port()},
+               {"scheme", cfg.http.tls() ? "https" : "http"},
+               {"data", cfg.data_dir.string()},
+               {"code_version", cfg.service.code_version},
+               {"runner", cfg.service.runner_name},
+               {"executor", cfg.executor},
+               {"workers", control.worker_count()},
+               {"spec", "demlab::spec"},
+               {"auth", cat.active_user_count() == 0 ? "quickstart(local)" : "bearer"},
+               {"retention_failed_days", days(cfg.retention.failed_ms)},
+               {"retention_succeeded_days", days(cfg.retention.succeeded_ms)}});
+}
+}  // namespace
+
+int run_daemon(DaemonConfig cfg) {
+    sigset_t sigs = block_stop_signals();
+    // Files written before this moment by a process now dead are a kill's leftovers.
+    const auto started = std::filesystem::file_time_type::clock::now();
+    store::create_directories_durably(cfg.data_dir);
+    // One daemon per data directory: the catalog's single-writer rule and the recovery
+    // reasoning (every running attempt of an older boot is dead) depend on it.
+    int lock_fd =
+        ::open((cfg.data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+        log::error("daemon.locked",
+                   "another demlabd is using data directory " + cfg.data_dir.string());
+        return 3;
+    }
+    std::string boot_id = new_id("b");
+    catalog::WriterOptions wo;
+    wo.synchronous = cfg.sqlite_synchronous;
+    catalog::Catalog cat(catalog_file(cfg.data_dir), wo);
+    if (auto rc = refuse_or_warn_access(cat, cfg)) return *rc;
+    const bool on_slurm = cfg.executor == "slurm";
+    std::set<std::string> active;
+    if (auto rc = reconcile_attempts(cat, cfg, boot_id, active)) return *rc;
+    remove_leftovers(cat, cfg, active, started);
 
     jobs::install_crash_record(cfg.data_dir);
     std::unique_ptr<jobs::JobRunner> runner;
@@ -300,32 +357,7 @@ int run_daemon(DaemonConfig cfg) {
         stop_jobs();
         return 3;
     }
-    {
-        std::ofstream pf(cfg.data_dir / "demlabd.port.tmp");
-        pf << server.port() << "\n";
-    }
-    std::filesystem::rename(cfg.data_dir / "demlabd.port.tmp", cfg.data_dir / "demlabd.port");
-    std::cout << "demlabd listening on " << (cfg.http.tls() ? "https://" : "") << cfg.http.address
-              << ":" << server.port() << std::endl;
-    auto days = [](const std::optional<std::int64_t>& ms) -> nlohmann::json {
-        if (!ms) return "keep";
-        return static_cast<double>(*ms) / 86400000.0;
-    };
-    const std::string url = std::string(cfg.http.tls() ? "https://" : "http://") +
-                            cfg.http.address + ":" + std::to_string(server.port());
-    log::info("daemon.started", "listening on " + url, {}, {},
-              {{"address", cfg.http.address},
-               {"port", server.port()},
-               {"scheme", cfg.http.tls() ? "https" : "http"},
-               {"data", cfg.data_dir.string()},
-               {"code_version", cfg.service.code_version},
-               {"runner", cfg.service.runner_name},
-               {"executor", cfg.executor},
-               {"workers", control->worker_count()},
-               {"spec", "demlab::spec"},
-               {"auth", cat.active_user_count() == 0 ? "quickstart(local)" : "bearer"},
-               {"retention_failed_days", days(cfg.retention.failed_ms)},
-               {"retention_succeeded_days", days(cfg.retention.succeeded_ms)}});
+    announce(cfg, cat, server, *control);
 
     int sig = 0;
     sigwait(&sigs, &sig);
@@ -339,6 +371,7 @@ int run_daemon(DaemonConfig cfg) {
     retention.stop();
     stop_jobs();
     server.stop();
+    std::error_code ec;
     std::filesystem::remove(cfg.data_dir / "demlabd.port", ec);
     log::info("daemon.stopped", "drained and stopped");
     return 0;
