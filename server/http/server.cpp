@@ -1,17 +1,19 @@
 #include "http/server.hpp"
 
+#include <fcntl.h>
 #include <openssl/err.h>
 #include <openssl/ssl.h>
 #include <openssl/x509.h>
+#include <unistd.h>
 
 #include <boost/asio.hpp>
 #include <boost/asio/ssl.hpp>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <stdexcept>
 #include <thread>
 
+#include "common/log.hpp"
 #include "http/session.hpp"
 #include "http/shared.hpp"
 
@@ -32,8 +34,15 @@ std::string ssl_reason(const boost::system::error_code& ec) {
 }
 
 void must_be_readable(const char* option, const std::string& file) {
-    std::ifstream in(file);
-    if (!in) throw std::invalid_argument(option + (" " + file) + ": " + std::strerror(errno));
+    // open(2) itself, for an errno that is its own (an ifstream's is not guaranteed to be).
+    const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) {
+        ::close(fd);
+        return;
+    }
+    std::string why(option);
+    why.append(" ").append(file).append(": ").append(std::strerror(errno));
+    throw std::invalid_argument(why);
 }
 
 /// The server's TLS settings: TLS 1.2 or later, no compression, no renegotiation, the
@@ -63,8 +72,9 @@ std::unique_ptr<ssl::context> make_tls_context(const HttpOptions& o) {
     ctx->use_private_key_file(o.tls_key_file, ssl::context::pem, ec);
     // OpenSSL finds the mismatch as it loads the key (of the certificate's type) or, for a key
     // of another type, only when asked.
+    const auto code = static_cast<unsigned long>(ec.value());
     const bool mismatch =
-        ec ? ERR_GET_REASON(static_cast<unsigned long>(ec.value())) == X509_R_KEY_VALUES_MISMATCH
+        ec ? ERR_GET_LIB(code) == ERR_LIB_X509 && ERR_GET_REASON(code) == X509_R_KEY_VALUES_MISMATCH
            : SSL_CTX_check_private_key(ctx->native_handle()) != 1;
     if (mismatch) {
         ::ERR_clear_error();
@@ -92,12 +102,13 @@ std::string tls_problem(const HttpOptions& options) {
 
 struct HttpServer::impl {
     Shared shared;
+    /// Set when the listener speaks HTTPS. Declared before the io_context so that it outlives
+    /// the sessions the context's handlers still hold when it is destroyed.
+    std::unique_ptr<ssl::context> tls;
     asio::io_context ioc;
     tcp::acceptor acceptor{ioc};
     std::vector<std::thread> threads;
     std::uint16_t port = 0;
-
-    std::unique_ptr<ssl::context> tls;  ///< set when the listener speaks HTTPS
 
     impl(HttpOptions o, api::Services& s) : shared(std::move(o), s) {}
 
@@ -129,10 +140,17 @@ struct HttpServer::impl {
             const std::string address = aec ? std::string("?") : remote.address().to_string();
             if (shared.connections.load() >= shared.opt.max_connections || !shared.admit(address)) {
                 refuse(std::move(sock));
-            } else if (tls) {
-                start_tls_session(std::move(sock), *tls, shared, address);
             } else {
-                start_session(std::move(sock), shared, address);
+                // A session that cannot be made has given its slot back; the exception must not
+                // leave the accept loop, which would end the daemon.
+                try {
+                    if (tls)
+                        start_tls_session(std::move(sock), *tls, shared, address);
+                    else
+                        start_session(std::move(sock), shared, address);
+                } catch (const std::exception& e) {
+                    log::warn("http.session_failed", e.what(), {}, {}, {{"remote", address}});
+                }
             }
             accept();
         });

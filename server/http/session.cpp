@@ -409,15 +409,30 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
 
 }  // namespace
 
+namespace {
+// The session owns the address's slot from its construction on (its destructor leaves it); a
+// session that cannot be made (SSL_new out of memory) gives the slot back here.
+template <class Stream, class... StreamArgs>
+void make_and_start(Shared& shared, const std::string& address, StreamArgs&&... args) {
+    std::shared_ptr<Session<Stream>> session;
+    try {
+        session =
+            std::make_shared<Session<Stream>>(shared, address, std::forward<StreamArgs>(args)...);
+    } catch (...) {
+        shared.leave(address);
+        throw;
+    }
+    session->start();
+}
+}  // namespace
+
 void start_session(tcp::socket socket, Shared& shared, std::string address) {
-    std::make_shared<Session<beast::tcp_stream>>(shared, std::move(address), std::move(socket))
-        ->start();
+    make_and_start<beast::tcp_stream>(shared, address, std::move(socket));
 }
 
 void start_tls_session(tcp::socket socket, asio::ssl::context& tls, Shared& shared,
                        std::string address) {
-    std::make_shared<Session<TlsStream>>(shared, std::move(address), std::move(socket), tls)
-        ->start();
+    make_and_start<TlsStream>(shared, address, std::move(socket), tls);
 }
 
 }  // namespace demlab::server::http

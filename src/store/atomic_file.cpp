@@ -63,12 +63,20 @@ void fsync_directory(const std::filesystem::path& dir) {
 
 void create_directories_durably(const std::filesystem::path& dir) {
     const std::filesystem::path leaf = dir.has_filename() ? dir : dir.parent_path();
-    std::vector<std::filesystem::path> synced{leaf};  // whose entries must be made durable
-    for (auto p = leaf.parent_path(); !p.empty() && !std::filesystem::exists(p);
-         p = p.parent_path())
-        synced.push_back(p);
+    std::vector<std::filesystem::path> created;  // whose entries must be made durable
+    for (auto p = leaf; !p.empty() && !std::filesystem::exists(p); p = p.parent_path())
+        created.push_back(p);
     std::filesystem::create_directories(leaf);
-    for (const auto& p : synced) fsync_directory(parent_dir(p));
+    for (const auto& p : created) fsync_directory(parent_dir(p));
+    if (!created.empty()) return;
+    // An existing directory may come from an earlier process that did not sync its entry. Its
+    // parent is synced where it can be: one that may be entered but not read (a 0711 home) or a
+    // file system without directory fsync leaves the entry as durable as it already was, which
+    // is no reason to fail a job whose cache lives there.
+    try {
+        fsync_directory(parent_dir(leaf));
+    } catch (const Error&) {
+    }
 }
 
 void rename_durably(const std::filesystem::path& from, const std::filesystem::path& to) {

@@ -29,7 +29,8 @@ void fsync_directory(const std::filesystem::path& dir);
 /// create_directories(dir), then fsync of the parent of `dir` and of each directory it created,
 /// so that their entries survive a power loss: an fsync inside a new directory (a rename into
 /// it) makes its contents durable, not the directory's own entry. `dir`'s parent is synced even
-/// when `dir` existed, in case its creator (an earlier process) did not sync it.
+/// when `dir` existed, in case its creator (an earlier process) did not sync it; that sync is
+/// skipped where the parent cannot be opened or synced (it only repairs another's omission).
 /// Throws Error(codes::io) or std::filesystem::filesystem_error.
 void create_directories_durably(const std::filesystem::path& dir);
 

@@ -16,33 +16,38 @@ export function campaignLink(j) {
 /// σ21–γ of a running job, drawn from its progress events as they arrive (the stream replays
 /// the job's events from the first, so a page opened late draws the curve from γ = 0). The
 /// result's own plot, from every recorded row, replaces it when the job succeeds.
+const LIVE_POINTS_MAX = 4000;  // then every other point goes: a long job's curve stays light
 function livePlot(box) {
     let panel = null;
     let queued = false;
     let ended = false;
-    const points = [];
+    let points = [];  // [γ, σ21, step]
     const draw = () => {
         queued = false;
-        if (!panel) return;
-        panel.set(lineOption({ x: 'γ', y: 'σ21 (p0)', series: [{ name: 'σ21/p0 (live)', data: points }] }));
+        if (!panel || panel.chart.isDisposed()) return;
+        panel.set(lineOption({ x: 'γ', y: 'σ21 (p0)', series: [{ name: 'σ21/p0 (live)', data: points.map(([g, s]) => [g, s]) }] }));
         panel.el.dataset.points = String(points.length);
     };
     return {
-        add(gamma, sigma21) {
+        add(gamma, sigma21, step) {
             if (ended || gamma == null || sigma21 == null) return;
             if (!panel) {
                 panel = plotPanel('Shear stress σ21/p0 against γ, live', { name: 'stress_strain_live' });
                 panel.el.dataset.testid = 'live-stress-strain';
                 box.append(h('div.plots', {}, panel.el));
             }
-            points.push([gamma, sigma21]);
+            // A new attempt resumes from its checkpoint, behind where the last one reported: the
+            // steps it does again replace the old attempt's, not double the curve back.
+            if (step != null) points = points.filter((p) => p[2] == null || p[2] < step);
+            points.push([gamma, sigma21, step]);
+            if (points.length > LIVE_POINTS_MAX) points = points.filter((p, i) => i % 2 === 0 || i === points.length - 1);
             // One redraw per frame, however many events a replay delivers at once.
             if (!queued) { queued = true; requestAnimationFrame(draw); }
         },
         /// For good: a succeeded job's events, replayed, do not draw it again.
         remove() {
             ended = true;
-            if (panel) disposePanel(panel);
+            if (panel && !panel.chart.isDisposed()) disposePanel(panel);
             panel = null;
             box.replaceChildren();
         },
@@ -120,7 +125,7 @@ export function jobPage(root, id) {
         } else if (type === 'progress') {
             show({ ...job, progress: d.progress, strain: d.strain, eta_s: d.eta_s, step: d.step,
                 planned_steps: d.planned_steps, stage: d.stage ?? job.stage });
-            live.add(d.gamma, d.sigma21);
+            live.add(d.gamma, d.sigma21, d.step);
         }
     }
 
@@ -173,7 +178,7 @@ export function jobPage(root, id) {
     }
 
     load();
-    return () => { left = true; stop(); };
+    return () => { left = true; stop(); live.remove(); };
 }
 
 /// The spec as indented JSON. An imported assembly's file text can be megabytes: its start only.

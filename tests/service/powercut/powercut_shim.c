@@ -116,9 +116,17 @@ static uint64_t fnv1a(const unsigned char* p, size_t n) {
 
 static void key_of(const struct statx* st, char* out, size_t size) {
     const uint64_t dev = ((uint64_t)st->stx_dev_major << 32) | st->stx_dev_minor;
-    int64_t btime = 0;
-    if (st->stx_mask & STATX_BTIME)
-        btime = (int64_t)st->stx_btime.tv_sec * 1000000000 + st->stx_btime.tv_nsec;
+    // Without a birth time a new file that reuses a deleted one's inode number would inherit its
+    // content, and an unsynced temporary would look synced: the test would stop seeing the very
+    // bugs it is for. Refuse such a file system rather than pass on it.
+    if (!(st->stx_mask & STATX_BTIME)) {
+        fprintf(stderr,
+                "powercut_shim: this file system reports no birth time (statx "
+                "STATX_BTIME): reused inode numbers cannot be told apart; run the test "
+                "on ext4, xfs or btrfs\n");
+        abort();
+    }
+    const int64_t btime = (int64_t)st->stx_btime.tv_sec * 1000000000 + st->stx_btime.tv_nsec;
     snprintf(out, size, "%" PRIu64 ":%" PRIu64 ":%" PRId64, dev, (uint64_t)st->stx_ino, btime);
 }
 
@@ -257,13 +265,16 @@ static int durable(int fd, fd_fn real) {
     else
         snapshot_dir(fd, out);
     close(out);
-    pthread_mutex_unlock(&mu);
+    // The lock is held through the real call: the records are then in the order of their
+    // snapshots, and a cut after record k holds exactly the snapshots up to k. Released between
+    // them, two threads syncing one directory could record in the other order, and the rebuild
+    // would keep the older listing (a payload "lost" that the daemon had made durable). The
+    // daemon's fsyncs are serialised only under this test.
     errno = saved;
     const int rc = real(fd);
     if (rc != 0) {
         // Nothing became durable: the next snapshot of the file must not build on this one.
         const int err = errno;
-        pthread_mutex_lock(&mu);
         if (S_ISREG(st.stx_mode)) {
             struct inode_state* s = state_for(key);
             free(s->hashes);
@@ -274,7 +285,6 @@ static int durable(int fd, fd_fn real) {
         errno = err;
         return rc;
     }
-    pthread_mutex_lock(&mu);
     record_line(S_ISREG(st.stx_mode) ? "F" : "D", key, snap, size, fd);
     pthread_mutex_unlock(&mu);
     return 0;

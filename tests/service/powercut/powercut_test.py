@@ -393,8 +393,11 @@ def run_real(a, root):
     # Part-way through the second job: a checkpoint or a payload commit behind it.
     wait_for("the second real job to progress",
              lambda: (d.state(jid).get("progress") or 0) > 0.4, 120)
+    state_at_kill = d.state(jid)["state"]
     d.stop(signal.SIGKILL)
-    log(f"real run: {len(acks)} jobs acknowledged, killed")
+    # Running is the case meant (a kill mid-job); a job that raced to its end still leaves a
+    # record of a whole run to cut, so it is said, not failed.
+    log(f"real run: {len(acks)} jobs acknowledged, killed with the second job {state_at_kill}")
     rec = Record(shadow, data)
     return check_run("real", rec, acks, a.demlabd, args, root, a.cuts, 5, 120)
 
