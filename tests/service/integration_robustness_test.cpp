@@ -415,7 +415,9 @@ TEST(ServiceRobustness, SlowClientsAndGreedyAddressesDoNotHoldTheDaemon) {
     ASSERT_TRUE(dm.start()) << dm.log();
     const std::string health = "GET /v1/health HTTP/1.1\r\nHost: x\r\n\r\n";
     {
-        const int fd = connect_from("127.0.0.1", dm.port());
+        // From an address of its own: its session may linger (the drain after the 408, up to
+        // 500 ms) while the block below fills 127.0.0.1's cap, and it must not count there.
+        const int fd = connect_from("127.0.0.3", dm.port());
         ASSERT_GE(fd, 0);
         send_text(fd, health);
         EXPECT_NE(read_some(fd, 3000, true).find("200 OK"), std::string::npos);
