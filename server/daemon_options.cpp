@@ -149,6 +149,11 @@ void add_job_options(CLI::App& app, DaemonConfig& cfg, DaemonCommandLine& cl) {
         ->envname("DEMLAB_PROGRESS_INTERVAL_MS")
         ->check(CLI::Range(10, 600000))
         ->capture_default_str();
+    app.add_option("--sse-poll-ms", cfg.service.sse_poll_ms,
+                   "how often an event stream looks for new events")
+        ->envname("DEMLAB_SSE_POLL_MS")
+        ->check(CLI::Range(1, 60000))
+        ->capture_default_str();
     app.add_option("--sse-keepalive-ms", cfg.service.sse_keepalive_ms,
                    "SSE keep-alive comment period")
         ->envname("DEMLAB_SSE_KEEPALIVE_MS")

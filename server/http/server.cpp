@@ -185,11 +185,17 @@ void HttpServer::stop() {
         boost::system::error_code ec;
         impl_->acceptor.close(ec);
     });
-    impl_->shared.handlers.join();
+    // The routes in progress finish (their replies are posted to the io_context), then the I/O
+    // threads stop. A session may still post to the handler pool after its join, from an I/O
+    // thread, until those threads are joined; that work is never run, and destroying it ends
+    // the sessions it holds, whose timers and sockets need their io_context. So the pool goes
+    // last of the three and before the io_context (a member declared after Shared).
+    impl_->shared.handlers->join();
     impl_->ioc.stop();
     for (auto& t : impl_->threads) {
         if (t.joinable()) t.join();
     }
+    impl_->shared.handlers.reset();
 }
 
 }  // namespace demlab::server::http

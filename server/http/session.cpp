@@ -212,7 +212,7 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
         head_only_ = req->method == "HEAD";
         // The router may block (it waits for group commits), so it runs on the handler pool.
         // The body's reservation ends with the request, when the router is done with it.
-        asio::post(sh_.handlers, [self = self(), req]() mutable {
+        asio::post(*sh_.handlers, [self = self(), req]() mutable {
             auto resp = std::make_shared<api::Response>(api::route(*req, self->sh_.svc));
             req.reset();
             asio::post(self->stream_.get_executor(), [self, resp] {
@@ -360,7 +360,7 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
         sse_first_ = false;
         timer_.async_wait([self = self()](beast::error_code ec) {
             if (ec) return self->close();
-            asio::post(self->sh_.handlers, [self] {
+            asio::post(*self->sh_.handlers, [self] {
                 auto batch = api::next_sse_batch(self->sh_.svc.catalog, self->sse_);
                 asio::post(self->stream_.get_executor(), [self, batch = std::move(batch)] {
                     self->sse_deliver(batch.frames, batch.finished);

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <boost/asio.hpp>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <unordered_map>
 
@@ -17,7 +18,10 @@ namespace demlab::server::http {
 struct Shared {
     HttpOptions opt;
     api::Services& svc;
-    boost::asio::thread_pool handlers;
+    /// Runs the router, which may block. HttpServer::stop() destroys it once the io_context's
+    /// threads are joined: work posted to it after its join is never run, and the sessions that
+    /// work holds must die while their io_context is still alive.
+    std::optional<boost::asio::thread_pool> handlers;
     std::atomic<int> connections{0};
     std::atomic<bool> stopping{false};
     std::atomic<std::size_t> body_bytes{0};  ///< reserved by requests being received
@@ -47,7 +51,7 @@ struct Shared {
     Shared(HttpOptions o, api::Services& s)
         : opt(std::move(o)),
           svc(s),
-          handlers(static_cast<std::size_t>(std::max(1, opt.handler_threads))) {}
+          handlers(std::in_place, static_cast<std::size_t>(std::max(1, opt.handler_threads))) {}
 };
 
 }  // namespace demlab::server::http

@@ -634,3 +634,48 @@ TEST(ServiceRobustness, StoredBytesQuotaCountsWhatASubmissionWillAdd) {
     EXPECT_GT(many.json()["adding"].get<double>(), 12000.0) << many.body;
     EXPECT_EQ(http(dm.port(), "GET", "/v1/jobs").json()["items"].size(), 1u);
 }
+
+// A drain while event streams poll and requests arrive ends with exit status 0, round after
+// round. The streams poll every millisecond, so at the drain the I/O threads are posting their
+// polls to the handler pool. Work posted after the pool's join was never run, and destroying it
+// (with the pool, after the io_context) ended sessions whose timers needed the io_context: a
+// heap-use-after-free at exit under ASan, once in a CI run. The window is microseconds wide, so
+// this test catches the defect only some of the time; a 50 ms pause put between the pool's join
+// and the io_context's stop makes it fail by the second round.
+TEST(ServiceRobustness, DrainWithOpenEventStreamsExitsCleanly) {
+    TempDir d;
+    const std::vector<std::string> args = {"--runner",       "fake", "--fake-steps",      "1000000",
+                                           "--fake-step-ms", "5",    "--workers",         "1",
+                                           "--sse-poll-ms",  "1",    "--handler-threads", "2"};
+    std::string id;
+    for (int round = 0; round < 6; ++round) {
+        Daemon dm(d.path(), args);
+        ASSERT_TRUE(dm.start()) << dm.log();
+        if (id.empty()) {
+            const Reply sub = http(dm.port(), "POST", "/v1/jobs", tiny_spec(1).dump());
+            ASSERT_EQ(sub.status, 202) << sub.body;
+            id = sub.json().value("id", "");
+        }
+        std::vector<int> streams;
+        for (int i = 0; i < 16; ++i) {
+            const int fd = connect_from("127.0.0.1", dm.port());
+            ASSERT_GE(fd, 0);
+            send_text(fd, "GET /v1/jobs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n");
+            streams.push_back(fd);
+        }
+        const std::string head = read_some(streams.front(), 300, false);
+        EXPECT_NE(head.find("text/event-stream"), std::string::npos) << head;
+        std::atomic<bool> drained{false};
+        std::thread requests([&] {
+            while (!drained && http(dm.port(), "GET", "/v1/health", {}, {}, 2000).status != 0) {
+            }
+        });
+        std::this_thread::sleep_for(std::chrono::milliseconds(50 + 37 * round));
+        const int rc = dm.terminate();
+        drained = true;
+        requests.join();
+        for (int fd : streams) ::close(fd);
+        ASSERT_EQ(rc, 0) << "round " << round << ":\n" << dm.log();
+        EXPECT_EQ(dm.log().find("AddressSanitizer"), std::string::npos) << dm.log();
+    }
+}
