@@ -307,6 +307,14 @@ int run_daemon(DaemonConfig cfg) {
         runner = jobs::make_real_runner();
     }
     metrics::Registry reg;
+    cat.writer().on_synced_commit([&reg](const catalog::CommitTiming& t) {
+        reg.observe_commit(t.work_s, t.commit_s, t.waits_s);
+    });
+    // The catalog outlives the registry: the writer stops calling into it before it goes.
+    struct CommitObserverReset {
+        catalog::Writer& writer;
+        ~CommitObserverReset() { writer.on_synced_commit({}); }
+    } commit_observer_reset{cat.writer()};
     auto spec = job::make_spec_gateway();
     std::unique_ptr<api::PayloadAccess> payloads = api::make_payload_access();
     if (payloads && cfg.dataset_cache_bytes > 0)

@@ -32,8 +32,19 @@ for _ in range(1000):
 os.close(fd)
 os.unlink(os.path.join(sys.argv[1], "fsync-probe"))
 t.sort()
+# A request arriving at a random moment lands in an fsync with a probability proportional to its
+# length, so the rare slow ones (the max is often 50x the median) weigh on a request's p99 far
+# more than on the p99 over fsyncs: the "seen by arrivals" p99 is the length at which the longer
+# fsyncs hold 1 % of the time. A synced submission waits for the fsync in progress, then its own.
+total, acc, seen = sum(t), 0.0, t[-1]
+for d in reversed(t):
+    acc += d
+    if acc >= 0.01 * total:
+        seen = d
+        break
 print(f"disk    fsync of a 4 KiB append: p50={t[500]*1e3:.3f}ms p99={t[990]*1e3:.3f}ms "
-      f"max={t[-1]*1e3:.3f}ms (1,000 in the data directory)")
+      f"max={t[-1]*1e3:.3f}ms seen_by_arrivals_p99={seen*1e3:.3f}ms "
+      f"(1,000 in the data directory)")
 PY
 sync_mode=${DEMLAB_SQLITE_SYNCHRONOUS:-FULL}
 "$demlabd" --data "$data" --port 0 "${FAKE_DAEMON_FLAGS[@]}" \
@@ -41,14 +52,23 @@ sync_mode=${DEMLAB_SQLITE_SYNCHRONOUS:-FULL}
 pid=$!
 port=$(daemon_port "$data")
 echo "# demlabd pid $pid port $port, sqlite synchronous=$sync_mode, $(nproc) cores"
+# The daemon's own view of each phase's commits (group commit's share of a submission's latency,
+# beside the disk's fsync above): its catalog histograms, scraped before and after.
+scrape() { curl -s "http://127.0.0.1:$port/v1/metrics" >"$data/metrics.$1"; }
+commits() { /usr/bin/python3 "$here/bench/service/commit_quantiles.py" "$1" "$data/metrics.$2" "$data/metrics.$3"; }
+scrape 0
 "$lg" "$port" submit "$clients" "$per" 1 2>"$data/first"
 id=$(sed -n 's/first_id=//p' "$data/first")
+scrape 1 && commits "submit $clients clients, closed loop" 0 1
 # One client alone: the service time without queueing behind 49 others (closed-loop clients).
 "$lg" "$port" submit 1 500 9000000 2>/dev/null
+scrape 2 && commits "submit 1 client" 1 2
 # Open loop: 50 clients offering 1,000 and then 2,000 submissions/s between them for 3 s; the
 # latency of each is counted from when it was due (what a lab's scripts see at that load).
 "$lg" "$port" submit "$clients" 60 12000000 1000 2>/dev/null
+scrape 3 && commits "submit 1,000/s offered" 2 3
 "$lg" "$port" submit "$clients" 120 15000000 2000 2>/dev/null
+scrape 4 && commits "submit 2,000/s offered" 3 4
 "$lg" "$port" get "$clients" "$per" "/v1/jobs/$id"
 "$lg" "$port" list "$clients" "$((per / 4 > 0 ? per / 4 : 1))"
 # Top up to 10,000 catalogued jobs, then measure RSS with two jobs running.

@@ -90,12 +90,17 @@ void Writer::checkpoint_loop(std::filesystem::path file, WriterOptions options) 
 void Writer::enqueue(std::function<void(Db&)> fn, std::shared_ptr<std::promise<void>> done) {
     {
         std::lock_guard lk(mu_);
-        queue_.push_back(Task{std::move(fn), std::move(done)});
+        queue_.push_back(Task{std::move(fn), std::move(done), std::chrono::steady_clock::now()});
     }
     cv_.notify_one();
 }
 
 void Writer::post(std::function<void(Db&)> fn) { enqueue(std::move(fn), nullptr); }
+
+void Writer::on_synced_commit(std::function<void(const CommitTiming&)> observer) {
+    std::lock_guard lk(observer_mu_);
+    observer_ = std::move(observer);
+}
 
 std::uint64_t Writer::transactions() const {
     std::lock_guard lk(mu_);
@@ -124,12 +129,16 @@ void Writer::loop() {
         }
         std::vector<std::exception_ptr> errors(batch.size());
         std::exception_ptr commit_error;
+        std::chrono::steady_clock::time_point committed;
+        double commit_s = -1;  // stays negative when the transaction failed
+        double work_s = 0;
         // Progress and lease updates alone need no fsync: the next synced commit carries them
         // (the WAL is written in order), and none of them answers a client.
         const bool unsynced = full_sync_ && std::none_of(batch.begin(), batch.end(),
                                                          [](const Task& t) { return t.done; });
         try {
             if (unsynced) db_->exec("PRAGMA synchronous=NORMAL");  // not allowed inside BEGIN
+            const auto begun = std::chrono::steady_clock::now();
             db_->exec("BEGIN IMMEDIATE");
             for (std::size_t i = 0; i < batch.size(); ++i) {
                 db_->exec("SAVEPOINT task");
@@ -142,7 +151,11 @@ void Writer::loop() {
                     db_->exec("RELEASE task");
                 }
             }
+            const auto commit_start = std::chrono::steady_clock::now();
+            work_s = std::chrono::duration<double>(commit_start - begun).count();
             db_->exec("COMMIT");
+            committed = std::chrono::steady_clock::now();
+            commit_s = std::chrono::duration<double>(committed - commit_start).count();
         } catch (...) {
             commit_error = std::current_exception();
             try {
@@ -166,6 +179,7 @@ void Writer::loop() {
             tasks_ += batch.size();
             if (unsynced) ++unsynced_;
         }
+
         for (std::size_t i = 0; i < batch.size(); ++i) {
             std::exception_ptr e = commit_error ? commit_error : errors[i];
             if (batch[i].done) {
@@ -181,6 +195,20 @@ void Writer::loop() {
                     log::error("catalog.write_failed", ex.what(), {}, spec::codes::io_error);
                 }
             }
+        }
+        // After the releases, so that the clients' answers do not wait for the metrics; under
+        // the observer's lock, so that clearing it waits for a call in progress.
+        std::lock_guard observing(observer_mu_);
+        if (observer_ && !unsynced && commit_s >= 0) {
+            CommitTiming timing;
+            timing.commit_s = commit_s;
+            timing.work_s = work_s;
+            for (const Task& t : batch) {
+                if (t.done)
+                    timing.waits_s.push_back(
+                        std::chrono::duration<double>(committed - t.queued).count());
+            }
+            if (!timing.waits_s.empty()) observer_(timing);
         }
     }
 }

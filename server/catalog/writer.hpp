@@ -5,6 +5,7 @@
 // transaction holding it has committed, so "202 after commit" holds for every submission.
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -29,6 +30,13 @@ struct WriterOptions {
     /// WAL length (pages) at which the background checkpointer copies the log into the
     /// database; 0 leaves SQLite's own checkpoint inside the committing transaction.
     int checkpoint_pages = 1000;
+};
+
+/// How long one synced group transaction took, as the writer thread saw it.
+struct CommitTiming {
+    double work_s = 0;            ///< the tasks' statements, BEGIN to before COMMIT
+    double commit_s = 0;          ///< the COMMIT statement: the WAL append and its fsync
+    std::vector<double> waits_s;  ///< per waiting task: from its enqueue to the commit's end
 };
 
 class Writer {
@@ -66,6 +74,11 @@ class Writer {
     std::uint64_t tasks() const;
     /// Transactions of posted tasks only, committed without an fsync of their own.
     std::uint64_t unsynced_transactions() const;
+    /// Called on the writer thread after each synced transaction that released a waiting task
+    /// (the disk's fsync floor and what group commit adds to it: demlabd's metrics). An empty
+    /// function clears it, waiting for a call in progress.
+    void on_synced_commit(std::function<void(const CommitTiming&)> observer);
+
     /// Checkpoints completed by the background checkpointer.
     std::uint64_t checkpoints() const { return checkpoints_.load(); }
 
@@ -73,6 +86,7 @@ class Writer {
     struct Task {
         std::function<void(Db&)> fn;
         std::shared_ptr<std::promise<void>> done;  // null for post()
+        std::chrono::steady_clock::time_point queued;
     };
     void enqueue(std::function<void(Db&)> fn, std::shared_ptr<std::promise<void>> done);
     void loop();
@@ -89,6 +103,8 @@ class Writer {
     std::uint64_t tasks_ = 0;
     std::uint64_t unsynced_ = 0;
     bool full_sync_;  // configured synchronous=FULL
+    std::mutex observer_mu_;
+    std::function<void(const CommitTiming&)> observer_;  // guarded by observer_mu_
     std::thread thread_;
 
     // Checkpoints run on their own connection and thread, so a submission never waits for the

@@ -12,6 +12,10 @@ std::string num(double v) {
 }
 const std::vector<double> k_request_bounds = {0.0005, 0.001, 0.002, 0.005, 0.01, 0.025,
                                               0.05,   0.1,   0.25,  0.5,   1,    2.5};
+// Fine below a millisecond: a local disk's fsync is a few tenths of one.
+const std::vector<double> k_commit_bounds = {0.0001, 0.0002, 0.0003, 0.0005, 0.00075, 0.001,
+                                             0.0015, 0.002,  0.003,  0.005,  0.01,    0.025,
+                                             0.05,   0.1,    0.25,   1};
 const std::vector<double> k_job_bounds = {0.1, 0.5, 1, 5, 10, 30, 60, 300, 900, 3600, 14400, 86400};
 }  // namespace
 
@@ -58,7 +62,14 @@ void Histogram::render(std::string& out, const std::string& name, const std::str
     out += name + "_count" + l + " " + std::to_string(count_) + "\n";
 }
 
-Registry::Registry() = default;
+Registry::Registry()
+    : work_(k_commit_bounds), commit_(k_commit_bounds), commit_wait_(k_commit_bounds) {}
+
+void Registry::observe_commit(double work_s, double commit_s, const std::vector<double>& waits_s) {
+    work_.observe(work_s);
+    commit_.observe(commit_s);
+    for (double w : waits_s) commit_wait_.observe(w);
+}
 
 void Registry::observe_request(const std::string& route, const std::string& method, int status,
                                double seconds) {
@@ -111,6 +122,21 @@ std::string Registry::render(const Snapshot& s) const {
     out += "# TYPE demlab_retention_last_sweep_timestamp_seconds gauge\n";
     out += "demlab_retention_last_sweep_timestamp_seconds " +
            num(static_cast<double>(last_sweep_ms_.load()) / 1000.0) + "\n";
+    out +=
+        "# HELP demlab_catalog_transaction_work_seconds Synced catalog transactions that "
+        "acknowledged a client: their statements, before the COMMIT (the writer's CPU).\n";
+    out += "# TYPE demlab_catalog_transaction_work_seconds histogram\n";
+    work_.render(out, "demlab_catalog_transaction_work_seconds", "");
+    out +=
+        "# HELP demlab_catalog_commit_seconds Synced catalog transactions that acknowledged "
+        "a client: the COMMIT, i.e. the WAL append and its fsync.\n";
+    out += "# TYPE demlab_catalog_commit_seconds histogram\n";
+    commit_.render(out, "demlab_catalog_commit_seconds", "");
+    out +=
+        "# HELP demlab_catalog_commit_wait_seconds Acknowledged catalog writes (submissions, "
+        "cancels, ...): from queueing on the writer to their group transaction's commit.\n";
+    out += "# TYPE demlab_catalog_commit_wait_seconds histogram\n";
+    commit_wait_.render(out, "demlab_catalog_commit_wait_seconds", "");
     std::lock_guard lk(mu_);
     out += "# HELP demlab_jobs_finished_total Jobs that reached a final state since start.\n";
     out += "# TYPE demlab_jobs_finished_total counter\n";

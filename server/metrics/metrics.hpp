@@ -34,6 +34,9 @@ class Registry {
     void observe_request(const std::string& route, const std::string& method, int status,
                          double seconds);
     void observe_job(const std::string& final_state, double seconds);
+    /// A synced catalog transaction that acknowledged clients: its statements' time, its COMMIT
+    /// (the fsync floor) and each acknowledged write's wait from queueing to that commit.
+    void observe_commit(double work_s, double commit_s, const std::vector<double>& waits_s);
     void count_submitted(std::uint64_t n) { submitted_ += n; }
     /// Retention sweeps: jobs and bytes released, time of the last sweep (ms since epoch).
     void count_purged(std::uint64_t jobs, std::uint64_t bytes, std::int64_t sweep_ms) {
@@ -56,6 +59,9 @@ class Registry {
     std::map<std::string, std::uint64_t> requests_;     // "route|method|code"
     std::map<std::string, Histogram> job_duration_;     // by final state
     std::map<std::string, std::uint64_t> finished_;
+    Histogram work_;         // the statements of synced transactions
+    Histogram commit_;       // synced COMMIT statements
+    Histogram commit_wait_;  // acknowledged catalog writes, queueing to commit
     std::atomic<std::uint64_t> submitted_{0};
     std::atomic<double> pss_{0};
     std::atomic<std::uint64_t> purged_jobs_{0}, purged_bytes_{0};

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <future>
 #include <map>
+#include <mutex>
 #include <thread>
+#include <vector>
 
 #include "catalog/catalog.hpp"
 #include "catalog/db.hpp"
@@ -443,6 +446,53 @@ TEST(Writer, PostedOnlyTransactionsSkipTheirFsyncAndSubmissionsKeepIt) {
         return s.step() ? s.i64(0) : -1;
     }),
               1);
+}
+
+// The observer sees each synced transaction that released a waiting caller, with one wait per
+// such caller, each at least the transaction itself; transactions of posted tasks only are not
+// synced and not reported; a cleared observer is not called again. (It is called after the
+// callers are released, so the test waits for the reports.)
+TEST(Writer, ReportsEachSyncedCommitAndTheWaitsItReleased) {
+    TempDir d;
+    catalog::Writer w(d.path() / "c.sqlite", {});
+    std::mutex mu;
+    std::vector<catalog::CommitTiming> seen;
+    auto waits_seen = [&] {
+        std::lock_guard lk(mu);
+        std::size_t n = 0;
+        for (const auto& t : seen) n += t.waits_s.size();
+        return n;
+    };
+    w.on_synced_commit([&](const catalog::CommitTiming& t) {
+        std::lock_guard lk(mu);
+        seen.push_back(t);
+    });
+    w.run([](catalog::Db& db) { db.exec("CREATE TABLE t(x INTEGER)"); });
+    std::promise<void> posted;
+    w.post([](catalog::Db& db) { db.exec("INSERT INTO t VALUES (0)"); });
+    w.post([&](catalog::Db&) { posted.set_value(); });
+    posted.get_future().get();
+    std::vector<std::thread> callers;
+    for (int i = 1; i <= 8; ++i) {
+        callers.emplace_back([&w, i] {
+            w.run(
+                [i](catalog::Db& db) { db.prepare("INSERT INTO t VALUES (?)").bind(1, i).run(); });
+        });
+    }
+    for (auto& c : callers) c.join();
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (waits_seen() < 9 && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    w.on_synced_commit({});
+    w.run([](catalog::Db& db) { db.exec("INSERT INTO t VALUES (9)"); });
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_EQ(waits_seen(), 9u) << "one wait per caller, none for the posts or after the clear";
+    std::lock_guard lk(mu);
+    for (const auto& t : seen) {
+        EXPECT_GT(t.commit_s, 0.0);
+        EXPECT_GT(t.work_s, 0.0);
+        for (double wait : t.waits_s) EXPECT_GE(wait, t.work_s + t.commit_s);
+    }
 }
 
 TEST(Writer, ConcurrentCallersAndPostsEachGetTheirOwnOutcome) {

@@ -62,6 +62,25 @@ TEST(Sse, FramingSplitsMultilineData) {
     EXPECT_EQ(api::sse_retry(2000), "retry: 2000\n\n");
 }
 
+TEST(Metrics, CommitsAndTheirWaitsAreTwoHistograms) {
+    metrics::Registry r;
+    r.observe_commit(0.0001, 0.00025, {0.0004, 0.0009});
+    r.observe_commit(0.002, 0.004, {0.006});
+    const std::string text = r.render({});
+    EXPECT_NE(text.find("# TYPE demlab_catalog_commit_seconds histogram"), std::string::npos);
+    EXPECT_NE(text.find("demlab_catalog_commit_seconds_bucket{le=\"0.0003\"} 1\n"),
+              std::string::npos)
+        << text;
+    EXPECT_NE(text.find("demlab_catalog_commit_seconds_count 2\n"), std::string::npos);
+    EXPECT_NE(text.find("demlab_catalog_commit_wait_seconds_bucket{le=\"0.0005\"} 1\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_catalog_commit_wait_seconds_bucket{le=\"0.001\"} 2\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("demlab_catalog_commit_wait_seconds_count 3\n"), std::string::npos);
+    EXPECT_NE(text.find("demlab_catalog_transaction_work_seconds_bucket{le=\"0.0001\"} 1\n"),
+              std::string::npos);
+}
+
 TEST(Metrics, HistogramIsCumulativeAndCountsMatch) {
     metrics::Registry r;
     r.observe_request("/v1/jobs", "POST", 202, 0.0007);
