@@ -271,6 +271,38 @@ void announce(const DaemonConfig& cfg, catalog::Catalog& cat, const http::HttpSe
                {"retention_failed_days", days(cfg.retention.failed_ms)},
                {"retention_succeeded_days", days(cfg.retention.succeeded_ms)}});
 }
+
+// One daemon per data directory: the catalog's single-writer rule and the recovery reasoning
+// (every running attempt of an older boot is dead) depend on it. The lock is held until exit.
+bool lock_data_dir(const std::filesystem::path& data_dir) {
+    const int fd = ::open((data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd >= 0 && ::flock(fd, LOCK_EX | LOCK_NB) == 0) return true;
+    log::error("daemon.locked", "another demlabd is using data directory " + data_dir.string());
+    return false;
+}
+
+// The threads executor's runner (under Slurm the nodes run the physics, `demlab run`).
+std::unique_ptr<jobs::JobRunner> make_runner(const DaemonConfig& cfg) {
+    if (cfg.runner == "fake") return jobs::make_fake_runner(cfg.fake);
+    return jobs::make_real_runner();
+}
+
+// Feeds the catalog writer's synced commits into the metrics while it lives. The catalog
+// outlives the registry, so the writer stops calling into it before the registry goes.
+class CommitMetrics {
+  public:
+    CommitMetrics(catalog::Writer& writer, metrics::Registry& reg) : writer_(writer) {
+        writer_.on_synced_commit([&reg](const catalog::CommitTiming& t) {
+            reg.observe_commit(t.work_s, t.commit_s, t.waits_s);
+        });
+    }
+    ~CommitMetrics() { writer_.on_synced_commit({}); }
+    CommitMetrics(const CommitMetrics&) = delete;
+    CommitMetrics& operator=(const CommitMetrics&) = delete;
+
+  private:
+    catalog::Writer& writer_;
+};
 }  // namespace
 
 int run_daemon(DaemonConfig cfg) {
@@ -278,15 +310,7 @@ int run_daemon(DaemonConfig cfg) {
     // Files written before this moment by a process now dead are a kill's leftovers.
     const auto started = std::filesystem::file_time_type::clock::now();
     store::create_directories_durably(cfg.data_dir);
-    // One daemon per data directory: the catalog's single-writer rule and the recovery
-    // reasoning (every running attempt of an older boot is dead) depend on it.
-    int lock_fd =
-        ::open((cfg.data_dir / "demlabd.lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
-        log::error("daemon.locked",
-                   "another demlabd is using data directory " + cfg.data_dir.string());
-        return 3;
-    }
+    if (!lock_data_dir(cfg.data_dir)) return 3;
     std::string boot_id = new_id("b");
     catalog::WriterOptions wo;
     wo.synchronous = cfg.sqlite_synchronous;
@@ -298,23 +322,9 @@ int run_daemon(DaemonConfig cfg) {
     remove_leftovers(cat, cfg, active, started);
 
     jobs::install_crash_record(cfg.data_dir);
-    std::unique_ptr<jobs::JobRunner> runner;
-    if (on_slurm) {
-        // The nodes run the physics (`demlab run`); this process only follows them.
-    } else if (cfg.runner == "fake") {
-        runner = jobs::make_fake_runner(cfg.fake);
-    } else {
-        runner = jobs::make_real_runner();
-    }
+    std::unique_ptr<jobs::JobRunner> runner = on_slurm ? nullptr : make_runner(cfg);
     metrics::Registry reg;
-    cat.writer().on_synced_commit([&reg](const catalog::CommitTiming& t) {
-        reg.observe_commit(t.work_s, t.commit_s, t.waits_s);
-    });
-    // The catalog outlives the registry: the writer stops calling into it before it goes.
-    struct CommitObserverReset {
-        catalog::Writer& writer;
-        ~CommitObserverReset() { writer.on_synced_commit({}); }
-    } commit_observer_reset{cat.writer()};
+    CommitMetrics commit_metrics(cat.writer(), reg);
     auto spec = job::make_spec_gateway();
     std::unique_ptr<api::PayloadAccess> payloads = api::make_payload_access();
     if (payloads && cfg.dataset_cache_bytes > 0)
