@@ -18,6 +18,7 @@
 #include "common/util.hpp"
 #include "jobs/cache_hygiene.hpp"
 #include "jobs/crash_record.hpp"
+#include "metrics/commit_metrics.hpp"
 #include "ops/backup.hpp"
 #include "ops/retention.hpp"
 #include "store/atomic_file.hpp"
@@ -287,22 +288,6 @@ std::unique_ptr<jobs::JobRunner> make_runner(const DaemonConfig& cfg) {
     return jobs::make_real_runner();
 }
 
-// Feeds the catalog writer's synced commits into the metrics while it lives. The catalog
-// outlives the registry, so the writer stops calling into it before the registry goes.
-class CommitMetrics {
-  public:
-    CommitMetrics(catalog::Writer& writer, metrics::Registry& reg) : writer_(writer) {
-        writer_.on_synced_commit([&reg](const catalog::CommitTiming& t) {
-            reg.observe_commit(t.work_s, t.commit_s, t.waits_s);
-        });
-    }
-    ~CommitMetrics() { writer_.on_synced_commit({}); }
-    CommitMetrics(const CommitMetrics&) = delete;
-    CommitMetrics& operator=(const CommitMetrics&) = delete;
-
-  private:
-    catalog::Writer& writer_;
-};
 }  // namespace
 
 int run_daemon(DaemonConfig cfg) {
@@ -324,7 +309,7 @@ int run_daemon(DaemonConfig cfg) {
     jobs::install_crash_record(cfg.data_dir);
     std::unique_ptr<jobs::JobRunner> runner = on_slurm ? nullptr : make_runner(cfg);
     metrics::Registry reg;
-    CommitMetrics commit_metrics(cat.writer(), reg);
+    metrics::CommitMetrics commit_metrics(cat.writer(), reg);
     auto spec = job::make_spec_gateway();
     std::unique_ptr<api::PayloadAccess> payloads = api::make_payload_access();
     if (payloads && cfg.dataset_cache_bytes > 0)
@@ -386,6 +371,9 @@ int run_daemon(DaemonConfig cfg) {
                   (on_slurm ? ": refusing submissions; cluster jobs keep running"
                             : ": refusing submissions, checkpointing running jobs"));
     svc.draining = true;
+    // The runners start checkpointing first: stopping retention waits for a sweep in progress,
+    // which may take long on a large catalog, and the service manager's stop timeout runs.
+    if (pool) pool->drain();
     retention.stop();
     stop_jobs();
     server.stop();

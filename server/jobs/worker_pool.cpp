@@ -123,7 +123,17 @@ void WorkerPool::worker_loop(int /*index*/) {
             log::error("job.claim_failed", e.what(), {}, spec::codes::internal_error);
         }
         if (claim) {
-            run_one(std::move(*claim));
+            const std::string job_id = claim->job.id;
+            try {
+                run_one(std::move(*claim));
+            } catch (const std::exception& e) {
+                // The attempt's end could not be committed (a full or failing disk): it stays
+                // running in the catalog, and the next boot requeues it as lost. Escaping this
+                // thread would abort the daemon and charge the job with a worker fault.
+                log::error("job.commit_failed",
+                           std::string("the attempt's end was not recorded: ") + e.what(), job_id,
+                           spec::codes::io_error);
+            }
             continue;
         }
         std::unique_lock lk(mu_);
@@ -224,6 +234,23 @@ void WorkerPool::run_one(catalog::Claim claim) {
         if (claim.job.cancel_requested) r->cancel = true;
         running_[r->job_id] = r;
     }
+    // However the attempt ends, a commit that throws included, its slot is free again: the
+    // monitor's and join()'s "nothing running" depend on it.
+    struct FreeSlot {
+        WorkerPool& pool;
+        const catalog::Claim& claim;
+        ~FreeSlot() {
+            {
+                std::lock_guard lk(pool.mu_);
+                pool.running_.erase(claim.job.id);
+                if (--pool.running_per_owner_[claim.job.owner] <= 0)
+                    pool.running_per_owner_.erase(claim.job.owner);
+                ++pool.wake_;  // a slot of this owner is free: a worker waiting on the cap may
+                               // claim now
+            }
+            pool.cv_.notify_all();
+        }
+    } free_slot{*this, claim};
     const run::Options opt = attempt_options(claim);
     Control control(*this, r);
     auto t0 = Clock::now();
@@ -280,13 +307,6 @@ void WorkerPool::run_one(catalog::Claim claim) {
     if (!files_discarded && (final_state == "cancelled" || final_state == "failed") && !requeued())
         discard_files();
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
-    {
-        std::lock_guard lk(mu_);
-        running_.erase(claim.job.id);
-        if (--running_per_owner_[claim.job.owner] <= 0) running_per_owner_.erase(claim.job.owner);
-        ++wake_;  // a slot of this owner is free: a worker waiting on the cap may claim now
-    }
-    cv_.notify_all();
 }
 
 void WorkerPool::monitor_loop() {

@@ -1,8 +1,12 @@
 // The real demlabd over loopback: submit -> progress -> result -> payload; campaigns; filters;
 // cancel (queued, running, while the daemon is down); crash recovery; drain; SSE resume.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -673,6 +677,36 @@ TEST(ServiceCore, SigtermDrainsRequeuesAndRestartCompletes) {
     ASSERT_EQ(wait_state(dm2.port(), a, {"succeeded"}, 20000), "succeeded");
     auto res = http(dm2.port(), "GET", "/v1/results/" + a).json();
     EXPECT_GT(res["summary"]["resumed_from_step"].get<int>(), 0);
+}
+
+// A drain on a full disk: the catalog cannot commit the running job's requeue, nor anything
+// else. The daemon must still exit by itself (the failed commit escaped the worker thread and
+// aborted it), and the next boot, on a disk with room, requeues the attempt and finishes it.
+// The full disk is RLIMIT_FSIZE lowered on the running daemon: a write past 4 KiB then fails
+// with EFBIG (SIGXFSZ is ignored, a disposition the daemon inherits), so no WAL frame fits.
+TEST(ServiceCore, DrainOnAFullDiskExitsAndTheNextBootFinishesTheJob) {
+    TempDir d;
+    std::string a;
+    {
+        struct IgnoreSigxfsz {
+            void (*old)(int) = std::signal(SIGXFSZ, SIG_IGN);
+            ~IgnoreSigxfsz() { std::signal(SIGXFSZ, old); }
+        } ignore;
+        Daemon dm(d.path(), fake(400, 10, 1));
+        ASSERT_TRUE(dm.start()) << dm.log();
+        a = submit(dm.port(), tiny_spec(1));
+        ASSERT_EQ(wait_state(dm.port(), a, {"running"}, 10000), "running");
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        const rlimit full{4096, 4096};
+        ASSERT_EQ(::prlimit(dm.pid(), RLIMIT_FSIZE, &full, nullptr), 0) << std::strerror(errno);
+        const int rc = dm.terminate();
+        EXPECT_TRUE(rc >= 0 && rc < 128) << "demlabd died of signal " << rc - 128 << ":\n"
+                                         << dm.log();
+    }
+    Daemon dm2(d.path(), fake(400, 1, 1));
+    ASSERT_TRUE(dm2.start()) << dm2.log();
+    EXPECT_EQ(wait_state(dm2.port(), a, {"succeeded", "failed", "cancelled"}, 30000), "succeeded")
+        << http(dm2.port(), "GET", "/v1/jobs/" + a).body;
 }
 
 TEST(ServiceCore, EventsResumeFromLastEventIdAndSurviveRestart) {

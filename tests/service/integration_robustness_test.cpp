@@ -101,6 +101,16 @@ TEST(ServiceRobustness, BadRequestsGetProblemsAndTheDaemonStaysUp) {
     auto m = http(port, "GET", "/v1/metrics");
     EXPECT_EQ(m.status, 200);
     EXPECT_NE(m.body.find("demlab_jobs{state="), std::string::npos);
+    // The submission's commit is in the catalog histograms (reported after its 202, so the
+    // scrape may come first: a later one sees it).
+    bool counted = false;
+    for (int i = 0; i < 100 && !counted; ++i) {
+        const std::string body = http(port, "GET", "/v1/metrics").body;
+        counted = body.find("demlab_catalog_commit_wait_seconds_count 0\n") == std::string::npos &&
+                  body.find("demlab_catalog_commit_wait_seconds_count ") != std::string::npos;
+        if (!counted) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_TRUE(counted) << http(port, "GET", "/v1/metrics").body;
     EXPECT_EQ(dm.terminate(), 0) << dm.log();
 }
 
