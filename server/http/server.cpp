@@ -6,10 +6,13 @@
 #include <openssl/x509.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/asio.hpp>
 #include <boost/asio/ssl.hpp>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -106,6 +109,10 @@ struct HttpServer::impl {
     /// the sessions the context's handlers still hold when it is destroyed.
     std::unique_ptr<ssl::context> tls;
     asio::io_context ioc;
+    /// Keeps the I/O threads running until stop(): once the acceptor is closed, a context whose
+    /// sessions all wait on the handler pool has no operation of its own, and run() would
+    /// return before the replies that the pool then posts were written.
+    std::optional<asio::executor_work_guard<asio::io_context::executor_type>> work;
     tcp::acceptor acceptor{ioc};
     std::vector<std::thread> threads;
     std::uint16_t port = 0;
@@ -172,6 +179,7 @@ void HttpServer::start() {
     impl_->acceptor.listen(asio::socket_base::max_listen_connections);
     impl_->port = impl_->acceptor.local_endpoint().port();
     impl_->accept();
+    impl_->work.emplace(impl_->ioc.get_executor());
     for (int i = 0; i < std::max(1, impl_->shared.opt.io_threads); ++i) {
         impl_->threads.emplace_back([this] { impl_->ioc.run(); });
     }
@@ -185,12 +193,22 @@ void HttpServer::stop() {
         boost::system::error_code ec;
         impl_->acceptor.close(ec);
     });
-    // The routes in progress finish (their replies are posted to the io_context), then the I/O
-    // threads stop. A session may still post to the handler pool after its join, from an I/O
-    // thread, until those threads are joined; that work is never run, and destroying it ends
-    // the sessions it holds, whose timers and sockets need their io_context. So the pool goes
-    // last of the three and before the io_context (a member declared after Shared).
+    // The routes in progress finish (their replies are posted to the io_context) and their
+    // replies are written, then the I/O threads stop. A session may still post to the handler pool
+    // after its join, from an I/O thread, until those threads are joined; that work is never run,
+    // and destroying it ends the sessions it holds, whose timers and sockets need their io_context.
+    // So the pool goes last of the three and before the io_context (a member declared after
+    // Shared).
     impl_->shared.handlers->join();
+    // What the routes answered is on its way to the sockets (a token rotation's new token, a
+    // cancel's confirmation: changes already committed). Let those writes end, for as long as
+    // a write may take and at most 5 s, before the I/O threads stop.
+    const auto deadline =
+        std::chrono::steady_clock::now() +
+        std::chrono::milliseconds(std::min(impl_->shared.opt.write_timeout_ms, 5000));
+    while (impl_->shared.replies_unsent.load() > 0 && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    impl_->work.reset();
     impl_->ioc.stop();
     for (auto& t : impl_->threads) {
         if (t.joinable()) t.join();

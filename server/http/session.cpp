@@ -215,16 +215,20 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
         asio::post(*sh_.handlers, [self = self(), req]() mutable {
             auto resp = std::make_shared<api::Response>(api::route(*req, self->sh_.svc));
             req.reset();
-            asio::post(self->stream_.get_executor(), [self, resp] {
+            // Counted before the pool's join can return: a stop waits for this reply's write.
+            auto unsent = std::make_shared<Shared::UnsentReply>(self->sh_);
+            asio::post(self->stream_.get_executor(), [self, resp, unsent] {
                 self->release_body();
-                self->write(resp);
+                self->write(resp, unsent);
             });
         });
     }
 
-    void write(std::shared_ptr<api::Response> r) {
-        if (r->sse) return start_sse(r);
-        if (r->file) return start_file(r);
+    /// `unsent` (may be null) is released when the reply's head and body are written; for a
+    /// file or an event stream, when its head is.
+    void write(std::shared_ptr<api::Response> r, std::shared_ptr<Shared::UnsentReply> unsent = {}) {
+        if (r->sse) return start_sse(r, std::move(unsent));
+        if (r->file) return start_file(r, std::move(unsent));
         auto res = std::make_shared<bhttp::response<bhttp::string_body>>();
         res->version(11);
         res->result(static_cast<unsigned>(r->status));
@@ -241,7 +245,7 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
         }
         tcp_layer().expires_after(std::chrono::milliseconds(sh_.opt.write_timeout_ms));
         bhttp::async_write(stream_, *res,
-                           [self = self(), res, keep](beast::error_code ec, std::size_t) {
+                           [self = self(), res, keep, unsent](beast::error_code ec, std::size_t) {
                                self->tcp_layer().expires_never();
                                if (ec || !keep) return self->close_after_write();
                                self->do_read(false);
@@ -297,7 +301,7 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
     }
 
     // --- file bodies, streamed a chunk at a time ---
-    void start_file(std::shared_ptr<api::Response> r) {
+    void start_file(std::shared_ptr<api::Response> r, std::shared_ptr<Shared::UnsentReply> unsent) {
         file_ = *r->file;
         file_sent_ = 0;
         file_fd_ = ::open(file_.path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -307,7 +311,7 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
         head += "Content-Length: ";
         head += std::to_string(file_.length);
         head += keep ? "\r\nConnection: keep-alive\r\n\r\n" : "\r\nConnection: close\r\n\r\n";
-        send_raw(std::move(head), [keep](Session& s) { s.send_file_chunk(keep); });
+        send_raw(std::move(head), [keep, unsent](Session& s) { s.send_file_chunk(keep); });
     }
 
     void send_file_chunk(bool keep) {
@@ -333,12 +337,12 @@ class Session : public std::enable_shared_from_this<Session<Stream>> {
     }
 
     // --- server-sent events ---
-    void start_sse(std::shared_ptr<api::Response> r) {
+    void start_sse(std::shared_ptr<api::Response> r, std::shared_ptr<Shared::UnsentReply> unsent) {
         sse_ = *r->sse;
         std::string head = raw_head(*r);
         head += "Connection: close\r\n\r\n" + api::sse_retry(2000);
         last_sent_ = std::chrono::steady_clock::now();
-        send_raw(std::move(head), [](Session& s) { s.sse_poll(); });
+        send_raw(std::move(head), [unsent](Session& s) { s.sse_poll(); });
     }
 
     template <class Next>

@@ -25,6 +25,9 @@ struct Shared {
     std::atomic<int> connections{0};
     std::atomic<bool> stopping{false};
     std::atomic<std::size_t> body_bytes{0};  ///< reserved by requests being received
+    /// Replies that a route has made and no write has finished with yet (UnsentReply tokens);
+    /// stop() lets them reach their sockets before it stops the I/O threads.
+    std::atomic<int> replies_unsent{0};
     std::mutex per_address_mu;
     std::unordered_map<std::string, int> per_address;
 
@@ -48,6 +51,17 @@ struct Shared {
         } while (!body_bytes.compare_exchange_weak(now, now + bytes));
         return true;
     }
+    /// Counts one reply in replies_unsent for as long as it lives: held by the handlers that
+    /// carry the reply to its socket, it goes when the write ends, or when those handlers are
+    /// destroyed without running.
+    struct UnsentReply {
+        Shared& sh;
+        explicit UnsentReply(Shared& s) : sh(s) { ++sh.replies_unsent; }
+        ~UnsentReply() { --sh.replies_unsent; }
+        UnsentReply(const UnsentReply&) = delete;
+        UnsentReply& operator=(const UnsentReply&) = delete;
+    };
+
     Shared(HttpOptions o, api::Services& s)
         : opt(std::move(o)),
           svc(s),

@@ -689,3 +689,56 @@ TEST(ServiceRobustness, DrainWithOpenEventStreamsExitsCleanly) {
         EXPECT_EQ(dm.log().find("AddressSanitizer"), std::string::npos) << dm.log();
     }
 }
+
+// What the routes answered before the drain stops the I/O threads reaches the clients. Cancels
+// (DELETE /v1/jobs/{id}, a change committed before its answer) stream in while the daemon
+// drains; after a restart, every job whose cancel got no answer must still be queued. A cancel
+// committed and then not answered (the answer was on its way when the threads stopped) fails it.
+TEST(ServiceRobustness, ChangesCommittedDuringADrainAreAnswered) {
+    TempDir d;
+    const std::vector<std::string> args = {"--runner",  "fake", "--fake-steps",   "100000",
+                                           "--workers", "1",    "--fake-step-ms", "150"};
+    constexpr int kJobs = 1500, kClients = 8;
+    std::vector<std::string> ids;
+    std::vector<int> status(kJobs, -1);
+    {
+        Daemon dm(d.path(), args);
+        ASSERT_TRUE(dm.start()) << dm.log();
+        for (int i = 0; i < kJobs; ++i) {
+            const Reply r = http(dm.port(), "POST", "/v1/jobs", tiny_spec(i + 1).dump());
+            ASSERT_EQ(r.status, 202) << r.body;
+            ids.push_back(r.json().value("id", ""));
+        }
+        std::atomic<int> next{0};
+        std::vector<std::thread> clients;
+        for (int c = 0; c < kClients; ++c) {
+            clients.emplace_back([&] {
+                for (int i; (i = next++) < kJobs;) {
+                    status[static_cast<std::size_t>(i)] =
+                        http(dm.port(), "DELETE", "/v1/jobs/" + ids[static_cast<std::size_t>(i)],
+                             {}, {}, 3000)
+                            .status;
+                }
+            });
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(30));
+        const int rc = dm.terminate();
+        for (auto& c : clients) c.join();
+        ASSERT_EQ(rc, 0) << dm.log();
+    }
+    Daemon dm(d.path(), args);
+    ASSERT_TRUE(dm.start()) << dm.log();
+    int answered = 0, unanswered = 0;
+    for (int i = 0; i < kJobs; ++i) {
+        if (status[static_cast<std::size_t>(i)] == 200) ++answered;
+        if (status[static_cast<std::size_t>(i)] != 0) continue;
+        ++unanswered;
+        const auto j =
+            http(dm.port(), "GET", "/v1/jobs/" + ids[static_cast<std::size_t>(i)]).json();
+        EXPECT_NE(j.value("state", ""), "cancelled")
+            << "job " << i << " was cancelled, but its cancel got no answer";
+    }
+    EXPECT_GT(answered, 0);
+    EXPECT_GT(unanswered, 0) << "the drain ended after every cancel: nothing was tested";
+    EXPECT_EQ(dm.terminate(), 0) << dm.log();
+}
