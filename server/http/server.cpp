@@ -113,7 +113,9 @@ struct HttpServer::impl {
     /// sessions all wait on the handler pool has no operation of its own, and run() would
     /// return before the replies that the pool then posts were written.
     std::optional<asio::executor_work_guard<asio::io_context::executor_type>> work;
-    tcp::acceptor acceptor{ioc};
+    /// On a strand of its own: the accept handler re-arms the accept on one I/O thread while
+    /// stop()'s close may run on another, and an acceptor is not safe for concurrent use.
+    tcp::acceptor acceptor{asio::make_strand(ioc)};
     std::vector<std::thread> threads;
     std::uint16_t port = 0;
 
@@ -189,7 +191,7 @@ std::uint16_t HttpServer::port() const { return impl_->port; }
 
 void HttpServer::stop() {
     if (!impl_ || impl_->shared.stopping.exchange(true)) return;
-    asio::post(impl_->ioc, [this] {
+    asio::post(impl_->acceptor.get_executor(), [this] {
         boost::system::error_code ec;
         impl_->acceptor.close(ec);
     });
