@@ -211,7 +211,9 @@ void SlurmExecutor::poll_once() {
         by_name[e.name] = e;
     }
     int running = 0;
-    for (auto it = tracked_.begin(); it != tracked_.end();) {
+    // Following a job may cost an scontrol call: a stop leaves the rest to the next boot, which
+    // finds each job by its name.
+    for (auto it = tracked_.begin(); it != tracked_.end() && !stopping();) {
         bool done = false;
         try {
             follow(it->second, by_id, by_name, done);
@@ -228,7 +230,12 @@ void SlurmExecutor::poll_once() {
         }
     }
     running_ = running;
-    submit_more();
+    if (!stopping()) submit_more();
+}
+
+bool SlurmExecutor::stopping() {
+    std::lock_guard lk(mu_);
+    return stop_;
 }
 
 void SlurmExecutor::follow(Tracked& t, const std::map<std::string, QueueEntry>& by_id,
@@ -421,7 +428,9 @@ void SlurmExecutor::submit_more() {
     if (Clock::now() < submit_backoff_until_) return;
     std::map<std::string, int> per_owner;
     for (const auto& [id, t] : tracked_) ++per_owner[t.owner];
-    while (static_cast<int>(tracked_.size()) < options_.max_jobs) {
+    // A stop ends the submissions between two sbatch calls (each may take up to its timeout):
+    // jobs not submitted stay queued for the next boot, and the drain keeps its bound.
+    while (static_cast<int>(tracked_.size()) < options_.max_jobs && !stopping()) {
         std::set<std::string> skip;
         if (options_.max_jobs_per_user > 0) {
             for (const auto& [owner, n] : per_owner) {

@@ -85,6 +85,7 @@ class SlurmExecutor final : public JobControl {
     void loop();
     void poll_once();
     void submit_more();
+    bool stopping();  ///< stop() was called (under mu_)
     void follow(Tracked& t, const std::map<std::string, QueueEntry>& by_id,
                 const std::map<std::string, QueueEntry>& by_name, bool& done);
     void report_progress(Tracked& t);
