@@ -177,6 +177,30 @@ void plan_section(std::ostream& o, const Plan& plan) {
 }
 }  // namespace
 
+namespace {
+// Where the campaign's time went: the job-seconds of each series (a read-back job counts its
+// original run's), then the wall time of the jobs' phase and of the analysis.
+void write_time_table(std::ostringstream& o, const RunInfo& info) {
+    if (info.series_times.empty()) return;
+    double total = 0.0;
+    for (const auto& st : info.series_times) total += st.job_seconds;
+    o << "| series | jobs (read back) | job-seconds | share |\n|---|---|---|---|\n";
+    for (const auto& st : info.series_times) {
+        const std::string name = st.series == "assembly" ? "packing generation"
+                                 : st.series == "moduli" ? "small-strain moduli"
+                                                         : "Series " + st.series;
+        o << "| " << name << " | " << st.jobs << " (" << st.read_back << ") | "
+          << num(st.job_seconds, "%.4g") << " | "
+          << num(total > 0 ? 100.0 * st.job_seconds / total : NAN, "%.1f") << " % |\n";
+    }
+    o << "\nJobs: " << num(info.jobs_wall_s, "%.1f") << " s wall on " << info.workers
+      << " workers (" << num(total, "%.4g")
+      << " job-seconds; read-back jobs count their original run's time). Analysis (reading the "
+         "payloads back, tables, figures, this report): "
+      << num(info.analysis_wall_s, "%.1f") << " s.\n\n";
+}
+}  // namespace
+
 void write_report(const std::filesystem::path& file, const Plan& plan, const Measurements& m,
                   const std::vector<Claim>& claims, const RunInfo& info) {
     std::ostringstream o;
@@ -197,6 +221,7 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
       << " particle-steps/s per worker; " << num(info.steps_per_strain)
       << " steps per unit strain |\n"
       << "| Code version | " << (m.code_version.empty() ? "unknown" : m.code_version) << " |\n\n";
+    write_time_table(o, info);
     if (!m.failed_jobs.empty()) {
         o << "**Failed jobs** (their samples are missing below):\n\n";
         for (const auto& f : m.failed_jobs) o << "- " << f << "\n";

@@ -11,6 +11,13 @@
 
 namespace demlab::reproduce {
 
+/// The jobs of one series of the plan ("assembly" for the packings' generation).
+struct SeriesTime {
+    std::string series;
+    std::size_t jobs = 0, read_back = 0;
+    double job_seconds = 0.0;  ///< Σ wall time as run (a read-back job's from its payload)
+};
+
 struct RunInfo {
     std::string command;
     int workers = 1;
@@ -19,6 +26,9 @@ struct RunInfo {
     double particle_steps = 0.0;                 ///< Σ particles × steps over the jobs
     double job_seconds = 0.0;                    ///< Σ job wall times
     double steps_per_strain = 0.0;               ///< 1/(γ̇ dt) of the runs (scale-independent)
+    std::vector<SeriesTime> series_times;        ///< in the order the plan lists them
+    double jobs_wall_s = 0.0;                    ///< the jobs' phase, start to last job
+    double analysis_wall_s = 0.0;                ///< reading the payloads back, tables and figures
     std::vector<std::filesystem::path> figures;  ///< relative to the report's directory
     std::string figures_error;
 };

@@ -1,5 +1,6 @@
 #include "reproduce/reproduce.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -25,6 +26,17 @@ void require_writable_dir(const std::filesystem::path& dir, const char* option) 
                                     "'" + (ec ? " (" + ec.message() + ")" : ""));
     out.close();
     std::filesystem::remove(probe, ec);
+}
+
+// Adds one job's time to its series' row (rows in the order the series first appear).
+void add_series_time(std::vector<SeriesTime>& rows, const std::string& series,
+                     const JobOutcome& r) {
+    auto it = std::find_if(rows.begin(), rows.end(),
+                           [&](const SeriesTime& st) { return st.series == series; });
+    if (it == rows.end()) it = rows.insert(rows.end(), SeriesTime{series});
+    ++it->jobs;
+    if (r.reused) ++it->read_back;
+    if (r.ok) it->job_seconds += r.wall_time_s;
 }
 
 void print_plan(const Plan& plan, std::ostream& log) {
@@ -78,12 +90,14 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
             << std::flush;
     };
     const auto outcomes = run_jobs(plan, po);
+    const auto jobs_done = std::chrono::steady_clock::now();
 
     RunInfo info;
     info.command = options.command;
     info.workers = options.threads;
     for (std::size_t i = 0; i < outcomes.size(); ++i) {
         const auto& r = outcomes[i];
+        add_series_time(info.series_times, plan.jobs[i].series_name, r);
         if (!r.ok) {
             ++info.jobs_failed;
             continue;
@@ -107,10 +121,19 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
     info.figures_error = figs.error;
     for (const auto& f : figs.files)
         info.figures.push_back(std::filesystem::path("figures") / f.filename());
-    info.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto now = std::chrono::steady_clock::now();
+    info.wall_time_s = std::chrono::duration<double>(now - t0).count();
+    info.jobs_wall_s = std::chrono::duration<double>(jobs_done - t0).count();
+    info.analysis_wall_s = std::chrono::duration<double>(now - jobs_done).count();
     write_report(options.docs_file, plan, m, result.claims, info);
     result.failed = info.jobs_failed;
     result.wall_time_s = info.wall_time_s;
+    for (const auto& st : info.series_times) {
+        log << "demlab reproduce: " << st.series << ": " << st.jobs << " jobs (" << st.read_back
+            << " read back), " << st.job_seconds << " job-seconds\n";
+    }
+    log << "demlab reproduce: jobs " << info.jobs_wall_s << " s wall on " << info.workers
+        << " workers, analysis " << info.analysis_wall_s << " s\n";
     log << "demlab reproduce: wrote " << options.docs_file.string() << " (" << info.wall_time_s
         << " s, " << info.jobs_failed << " failed jobs" << (figs.ok ? "" : ", figures FAILED")
         << ")\n";

@@ -98,6 +98,12 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     const std::string report = slurp(o.docs_file);
     ASSERT_FALSE(report.empty());
     EXPECT_NE(report.find("demlab reproduce --scale tiny"), std::string::npos);
+    // Where the time went: a row per series, the packings' generation first.
+    const auto generation = report.find("| packing generation | ");
+    EXPECT_NE(generation, std::string::npos) << report;
+    EXPECT_LT(generation, report.find("| Series II | ")) << report;
+    EXPECT_NE(report.find("| small-strain moduli | "), std::string::npos) << report;
+    EXPECT_NE(report.find("Analysis (reading the payloads back"), std::string::npos) << report;
     ASSERT_GE(r.claims.size(), 12u);
     for (const auto& c : r.claims) {
         EXPECT_NE(report.find(escaped_for_table(c.quantity)), std::string::npos) << c.quantity;
