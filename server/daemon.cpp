@@ -13,12 +13,12 @@
 #include <set>
 
 #include "api/payload_cache.hpp"
+#include "commit_metrics.hpp"
 #include "common/log.hpp"
 #include "common/sha256.hpp"
 #include "common/util.hpp"
 #include "jobs/cache_hygiene.hpp"
 #include "jobs/crash_record.hpp"
-#include "metrics/commit_metrics.hpp"
 #include "ops/backup.hpp"
 #include "ops/retention.hpp"
 #include "store/atomic_file.hpp"
@@ -309,7 +309,7 @@ int run_daemon(DaemonConfig cfg) {
     jobs::install_crash_record(cfg.data_dir);
     std::unique_ptr<jobs::JobRunner> runner = on_slurm ? nullptr : make_runner(cfg);
     metrics::Registry reg;
-    metrics::CommitMetrics commit_metrics(cat.writer(), reg);
+    CommitMetrics commit_metrics(cat.writer(), reg);
     auto spec = job::make_spec_gateway();
     std::unique_ptr<api::PayloadAccess> payloads = api::make_payload_access();
     if (payloads && cfg.dataset_cache_bytes > 0)
