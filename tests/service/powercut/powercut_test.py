@@ -441,15 +441,11 @@ def _now(rec, key):
     return n
 
 
-class Unsynced:
-    """Directories as synced, files as they are at the cut: what was written since a file's
-    last fsync reached the disk anyway (writeback). Nothing may trust an unsynced file to be
-    absent or short."""
+class Unsynced(Strict):
+    """Directories as synced (strict's listing), files as they are at the cut: what was written
+    since a file's last fsync reached the disk anyway (writeback). Nothing may trust an
+    unsynced file to be absent or short."""
     name = "unsynced"
-
-    @staticmethod
-    def listing(rec):
-        return rec.listing
 
     @staticmethod
     def content(rec, key):
