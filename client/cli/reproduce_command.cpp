@@ -21,8 +21,9 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
                      "interval in the report is over packings")
         ->check(CLI::Range(1, 1000));
     c.app->add_option("--sizes", c.sizes,
-                      "the packings' size law: power_law (the default; a 10,020-disk cell 128.6 "
-                      "D50 high) or paper_cell_height (134 D50, the paper's)");
+                      "the packings' size law: paper_cell_height (the default; a 10,020-disk cell "
+                      "134 D50 high, the paper's) or power_law (128.3 D50, the campaigns before "
+                      "2026-12-25)");
     c.app->add_option("--docs", c.docs,
                       "the Markdown report (default OUT/reproduction.md; figures go to its "
                       "figures/ folder)");

@@ -14,7 +14,7 @@ struct ReproduceCommand {
     std::string python = "/usr/bin/python3";
     int threads = 1;
     int packings = 0;  ///< 0: the scale's own
-    std::string sizes = "power_law";
+    std::string sizes = "paper_cell_height";
     bool plan_only = false;
     bool reuse_payloads = false;
 };

@@ -78,7 +78,7 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
         }
         try {
             PayloadData d = read_payload(outcomes[i].payload);
-            if (m.code_version.empty()) m.code_version = d.summary.value("code_version", "");
+            ++m.code_versions[d.summary.value("code_version", "unknown")];
             const bool moduli = job.series_name == "moduli";
             const std::string series = job.spec["series"].get<std::string>();
             (series == "II"    ? (moduli ? packing.moduli_ii : packing.ii)
@@ -95,7 +95,6 @@ Measurements measure(const Plan& plan, const std::vector<JobOutcome>& outcomes) 
     if (by_packing.size() >= 2)
         for (auto& [seed, runs] : by_packing) {
             Measurements& p = m.per_packing.emplace_back();
-            p.code_version = m.code_version;
             measure_runs(runs, plan.settings, p);
             m.packing_seeds.push_back(seed);
         }

@@ -5,6 +5,7 @@
 // bin; Series IV's Table 2. Every value carries its standard error and sample count.
 
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -225,7 +226,9 @@ struct Measurements {
     SeriesIIILocal series_iii_local;
     SeriesIV series_iv;
     BandModel band_model;
-    std::string code_version;
+    /// The code versions that made the payloads read, with how many each (a campaign resumed
+    /// with --reuse-payloads mixes the versions whose runs it read back).
+    std::map<std::string, int> code_versions;
     std::vector<std::string> failed_jobs;  ///< "name: error"
     /// With two or more packings: the same measurements from each packing's runs alone, in the
     /// order of packing_seeds. The packing is the unit of replication: every interval of the

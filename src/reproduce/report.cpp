@@ -177,6 +177,15 @@ void plan_section(std::ostream& o, const Plan& plan) {
 }
 }  // namespace
 
+std::string describe_code_versions(const std::map<std::string, int>& payloads_by_version) {
+    if (payloads_by_version.empty()) return "unknown";
+    if (payloads_by_version.size() == 1) return payloads_by_version.begin()->first;
+    std::string out;
+    for (const auto& [version, payloads] : payloads_by_version)
+        out += (out.empty() ? "" : ", ") + version + " (" + std::to_string(payloads) + " payloads)";
+    return out;
+}
+
 namespace {
 // Where the campaign's time went: the job-seconds of each series (a read-back job counts its
 // original run's), then the wall time of the jobs' phase and of the analysis.
@@ -220,7 +229,7 @@ void write_report(const std::filesystem::path& file, const Plan& plan, const Mea
       << num(info.job_seconds > 0 ? info.particle_steps / info.job_seconds : NAN)
       << " particle-steps/s per worker; " << num(info.steps_per_strain)
       << " steps per unit strain |\n"
-      << "| Code version | " << (m.code_version.empty() ? "unknown" : m.code_version) << " |\n\n";
+      << "| Code version | " << describe_code_versions(m.code_versions) << " |\n\n";
     write_time_table(o, info);
     if (!m.failed_jobs.empty()) {
         o << "**Failed jobs** (their samples are missing below):\n\n";

@@ -3,6 +3,7 @@
 // with verdicts, the per-shape and per-γo detail, the figures, and what differs from the paper.
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,10 @@ struct RunInfo {
     std::vector<std::filesystem::path> figures;  ///< relative to the report's directory
     std::string figures_error;
 };
+
+/// The report's code-version cell: the one version that made every payload read, or each version
+/// with its payload count when a resumed campaign read back runs that other builds made.
+std::string describe_code_versions(const std::map<std::string, int>& payloads_by_version);
 
 /// Throws std::runtime_error naming the file when it cannot be written.
 void write_report(const std::filesystem::path& file, const Plan& plan, const Measurements& m,

@@ -17,8 +17,9 @@ struct ReproduceOptions {
     std::filesystem::path docs_file;  ///< the Markdown report; figures go to its figures/ folder
     int threads = 1;                  ///< worker threads (one job each)
     int packings = 0;                 ///< seeds 1..packings; 0: the scale's own
-    std::string sizes = "power_law";  ///< assembly.generate.sizes of the packings (with_sizes)
-    std::string command;              ///< as typed, for the report
+    /// assembly.generate.sizes of the packings (with_sizes): the paper's cell height by default
+    std::string sizes = "paper_cell_height";
+    std::string command;  ///< as typed, for the report
     std::string python = "/usr/bin/python3";
     bool plan_only = false;       ///< print the plan and an estimate, run nothing
     bool reuse_payloads = false;  ///< PoolOptions::reuse_payloads

@@ -19,9 +19,10 @@ struct ScaleSettings {
     Scale scale = Scale::tiny;
     int particles = 0;
     std::vector<int> seeds;  ///< one assembly per seed; every series uses all of them
-    /// assembly.generate.sizes of every packing: false "power_law" (the cell of 10,020 disks is
-    /// 128.6 D50 high), true "paper_cell_height" (134 D50, the paper's; its own payloads).
-    bool paper_cell_height_sizes = false;
+    /// assembly.generate.sizes of every packing: true "paper_cell_height" (the default: a cell of
+    /// 10,020 disks 134 D50 high, the paper's, so n = 8 reaches the paper's γ''), false
+    /// "power_law" (128.3 D50; the campaigns before 2026-12-25, docs/power-law/).
+    bool paper_cell_height_sizes = true;
     int slices = 0;  ///< profile slices: one Series II/III sample per slice
     double profile_interval = 0.0;
     double timeseries_interval = 0.0;

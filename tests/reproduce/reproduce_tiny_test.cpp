@@ -16,7 +16,9 @@
 #include "reproduce/claims.hpp"
 #include "reproduce/figures.hpp"
 #include "reproduce/plan.hpp"
+#include "reproduce/report.hpp"
 #include "reproduce/reproduce.hpp"
+#include "version/code_version.hpp"
 
 using namespace demlab::reproduce;
 namespace protocol = demlab::protocol;
@@ -104,6 +106,10 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
     EXPECT_LT(generation, report.find("| Series II | ")) << report;
     EXPECT_NE(report.find("| small-strain moduli | "), std::string::npos) << report;
     EXPECT_NE(report.find("Analysis (reading the payloads back"), std::string::npos) << report;
+    // Every payload was made by this build, so the version cell names it alone.
+    EXPECT_NE(report.find(std::string("| Code version | ") + demlab::code_version() + " |"),
+              std::string::npos)
+        << report;
     ASSERT_GE(r.claims.size(), 12u);
     for (const auto& c : r.claims) {
         EXPECT_NE(report.find(escaped_for_table(c.quantity)), std::string::npos) << c.quantity;
@@ -205,6 +211,14 @@ TEST(ReproduceTiny, RunsEndToEndAndReportsEveryStatement) {
         }
 }
 
+TEST(ReproduceTiny, AResumedCampaignNamesEveryVersionThatMadeItsPayloads) {
+    using demlab::reproduce::describe_code_versions;
+    EXPECT_EQ(describe_code_versions({}), "unknown");
+    EXPECT_EQ(describe_code_versions({{"0.1.0+aaa", 12}}), "0.1.0+aaa");
+    EXPECT_EQ(describe_code_versions({{"0.1.0+bbb", 40}, {"0.1.0+aaa-dirty.f00", 1022}}),
+              "0.1.0+aaa-dirty.f00 (1022 payloads), 0.1.0+bbb (40 payloads)");
+}
+
 TEST(ReproduceTiny, BadOptionsAreNamed) {
     EXPECT_THROW(parse_scale("huge"), std::invalid_argument);
     try {
@@ -251,11 +265,13 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     const Plan p = make_plan(settings_for(Scale::full));
     EXPECT_EQ(p.settings.particles, 10020);
     EXPECT_EQ(p.settings.seeds.size(), 6u);  // six packings, every series on each
-    // The planned cell height follows the size law: 128.6 D50, and the paper's 134 with its law.
-    EXPECT_DOUBLE_EQ(nominal_l2(p.settings), std::sqrt(1.65 * 10020));  // what plans were made at
-    ScaleSettings paper_cell = p.settings;
-    paper_cell.paper_cell_height_sizes = true;
-    EXPECT_NEAR(nominal_l2(paper_cell), 133.9647, 1e-4);
+    // The planned cell height follows the size law: by default the paper's 134 D50, and 128.5
+    // with the power law (what the plans before 2026-12-25 were made at, so their spec hashes
+    // and stored payloads stay valid under --sizes power_law).
+    EXPECT_TRUE(p.settings.paper_cell_height_sizes);
+    EXPECT_NEAR(nominal_l2(p.settings), 133.9647, 1e-4);
+    const ScaleSettings power_law = with_sizes(p.settings, "power_law");
+    EXPECT_DOUBLE_EQ(nominal_l2(power_law), std::sqrt(1.65 * 10020));
     EXPECT_EQ(p.count("III"), 8 * 6 * 6);  // n = 1..8, six phases (the paper: 50 tests)
     // Seven γo × (conditions 1±, 2, 3±, 4, 5, the holds of 2 and 3, whose reading levels stop
     // straining, and the uniform controls of 4 and 5, which B1 at ±0.4 is read against).
