@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The generator's two relaxations side by side: FIRE (the default) and local damping (recipe 1).
+"""The generator's two relaxations side by side: local damping (the default) and FIRE.
 
 For each seed it makes one packing with each (build/bench/assembly_probe: the time, the steps and
 the packing's statistics) and shears it in Series I (build/bench/run_probe, the σ21–γ curve), then
