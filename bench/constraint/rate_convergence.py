@@ -15,6 +15,7 @@ Series I's does (~I^2). Series I runs at the same rates as the reference.
                               sigma21 is zero by symmetry, so the table reads the slice-stress
                               wave instead: its amplitude on the imposed mode, mean over
                               0.1-0.6 gamma-max, "wave")
+      [--relaxation fire]     (the packings relaxed by FIRE instead of local damping)
       [--tracking-times 1000,3,1]  (projection law at these numerics.body_force.tracking_time
                               bounds, in inertial times; 1000 does not bind at I >= 1e-5)
 
@@ -47,6 +48,8 @@ def spec_for(series, seed, rate, law, args, tracking_time=None):
                     "timeseries_interval": args.gamma_max / 200},
         "numerics": {"threads": args.threads},
     }
+    if args.relaxation != "local_damping":  # the default stays out of the spec (and its id)
+        spec["assembly"]["generate"]["relaxation"] = args.relaxation
     if series == "III":
         spec["loading"]["n"] = args.n
     if law:
@@ -114,6 +117,8 @@ def main():
     ap.add_argument("--update-interval", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--no-series-i", action="store_true")
+    ap.add_argument("--relaxation", default="local_damping", choices=["local_damping", "fire"],
+                    help="the generator's relaxation of every packing (docs/physics.md)")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "bench-rate-convergence"))
     ap.add_argument("--probe", default=os.path.join(ROOT, "build", "bench", "run_probe"))
     args = ap.parse_args()
@@ -140,6 +145,8 @@ def main():
                     tag += f"_n{args.n}"
                 if tt is not None:
                     tag += f"_tt{tt:g}"
+                if args.relaxation != "local_damping":
+                    tag += f"_{args.relaxation}"
                 out = os.path.join(args.out, tag + ".h5")
                 run_probe(args.probe, spec, out)
                 per_seed.append(measure(out, args.gamma_max, args.n))
@@ -148,6 +155,7 @@ def main():
 
     print(f"# command: /usr/bin/python3 bench/constraint/rate_convergence.py --particles "
           f"{args.particles} --seeds {args.seeds} --rates {args.rates} --laws {args.laws} "
+          f"{'--relaxation ' + args.relaxation + ' ' if args.relaxation != 'local_damping' else ''}"
           f"--series {args.series}" + (f" --n {args.n}" if args.series == "III" else "") +
           f" --gamma-max {args.gamma_max}" +
           (f" --update-interval {args.update_interval}" if args.update_interval else "") +
