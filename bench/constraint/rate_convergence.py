@@ -33,6 +33,7 @@ from probe_run import run_probe
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+DEFAULT_RELAXATION = "local_damping"  # the generator's (assembly.generate.relaxation)
 
 
 def spec_for(series, seed, rate, law, args, tracking_time=None):
@@ -48,7 +49,7 @@ def spec_for(series, seed, rate, law, args, tracking_time=None):
                     "timeseries_interval": args.gamma_max / 200},
         "numerics": {"threads": args.threads},
     }
-    if args.relaxation != "local_damping":  # the default stays out of the spec (and its id)
+    if args.relaxation != DEFAULT_RELAXATION:  # the default stays out of the spec (and its id)
         spec["assembly"]["generate"]["relaxation"] = args.relaxation
     if series == "III":
         spec["loading"]["n"] = args.n
@@ -117,7 +118,8 @@ def main():
     ap.add_argument("--update-interval", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--no-series-i", action="store_true")
-    ap.add_argument("--relaxation", default="local_damping", choices=["local_damping", "fire"],
+    ap.add_argument("--relaxation", default=DEFAULT_RELAXATION,
+                    choices=[DEFAULT_RELAXATION, "fire"],
                     help="the generator's relaxation of every packing (docs/physics.md)")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "bench-rate-convergence"))
     ap.add_argument("--probe", default=os.path.join(ROOT, "build", "bench", "run_probe"))
@@ -145,7 +147,7 @@ def main():
                     tag += f"_n{args.n}"
                 if tt is not None:
                     tag += f"_tt{tt:g}"
-                if args.relaxation != "local_damping":
+                if args.relaxation != DEFAULT_RELAXATION:
                     tag += f"_{args.relaxation}"
                 out = os.path.join(args.out, tag + ".h5")
                 run_probe(args.probe, spec, out)
@@ -155,7 +157,7 @@ def main():
 
     print(f"# command: /usr/bin/python3 bench/constraint/rate_convergence.py --particles "
           f"{args.particles} --seeds {args.seeds} --rates {args.rates} --laws {args.laws} "
-          f"{'--relaxation ' + args.relaxation + ' ' if args.relaxation != 'local_damping' else ''}"
+          + (f"--relaxation {args.relaxation} " if args.relaxation != DEFAULT_RELAXATION else "") +
           f"--series {args.series}" + (f" --n {args.n}" if args.series == "III" else "") +
           f" --gamma-max {args.gamma_max}" +
           (f" --update-interval {args.update_interval}" if args.update_interval else "") +

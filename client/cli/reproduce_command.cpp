@@ -45,7 +45,7 @@ int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
             c.docs.empty() ? o.out_dir / "reproduction.md" : std::filesystem::path(c.docs);
         o.threads = c.threads;
         o.packings = c.packings;
-        o.sizes = c.sizes;
+        if (!c.sizes.empty()) o.sizes = c.sizes;
         o.python = c.python;
         o.plan_only = c.plan_only;
         o.reuse_payloads = c.reuse_payloads;
