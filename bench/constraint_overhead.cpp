@@ -27,16 +27,17 @@ class Silent : public run::Control {
 
 nlohmann::json spec_of(const std::string& series, std::int64_t particles, double gamma, int threads,
                        int slices) {
-    nlohmann::json s = {{"schema_version", 1},
-                        {"series", series},
-                        {"seed", 1},
-                        {"assembly", {{"generate", {{"particles", particles}}}}},
-                        {"loading", {{"gamma_max", gamma}}},
-                        {"outputs",
-                         {{"slices", slices},
-                          {"profile_interval", gamma / 4},
-                          {"timeseries_interval", gamma / 20}}},
-                        {"numerics", {{"threads", threads}}}};
+    nlohmann::json s = {
+        {"schema_version", 1},
+        {"series", series},
+        {"seed", 1},
+        {"assembly", {{"generate", {{"particles", particles}, {"relaxation", "local_damping"}}}}},
+        {"loading", {{"gamma_max", gamma}}},
+        {"outputs",
+         {{"slices", slices},
+          {"profile_interval", gamma / 4},
+          {"timeseries_interval", gamma / 20}}},
+        {"numerics", {{"threads", threads}}}};
     if (series == "III") s["loading"]["n"] = 8;
     return spec::canonicalize_experiment(s);
 }

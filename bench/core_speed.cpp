@@ -29,23 +29,29 @@ int main(int argc, char** argv) {
     int repeats = 5;
     double inertial = 1e-4;
     std::string cache = "build/assembly-cache";
+    double skin = 0.0;
     app.add_option("--particles", sizes, "assembly sizes")->delimiter(',');
     app.add_option("--threads", threads, "thread counts")->delimiter(',');
     app.add_option("--steps", steps, "timed steps per run");
     app.add_option("--repeats", repeats, "runs per setting (median reported)");
     app.add_option("--inertial", inertial, "inertial number of the shear");
     app.add_option("--cache", cache, "assembly cache directory");
+    app.add_option("--skin", skin, "Verlet skin in D50 (0: the packing's own)");
     CLI11_PARSE(app, argc, argv);
 
     std::printf("# command: core_speed --particles");
     for (auto n : sizes) std::printf(" %lld", static_cast<long long>(n));
     std::printf(" --threads");
     for (int t : threads) std::printf(" %d", t);
-    std::printf(" --steps %lld --repeats %d\n", static_cast<long long>(steps), repeats);
+    std::printf(" --steps %lld --repeats %d", static_cast<long long>(steps), repeats);
+    if (skin > 0.0) std::printf(" --skin %g", skin);
+    std::printf("\n");
     std::printf("%8s %7s %12s %12s %12s %10s %8s\n", "disks", "threads", "ns/p-step", "min",
                 "cpu-ns/p-st", "B/particle", "rebuilds");
     for (std::int64_t n : sizes) {
-        const auto base = demlab::bench::cached_assembly(n, 1, cache, 1).save_state();
+        auto packing = demlab::bench::cached_assembly(n, 1, cache, 1);
+        if (skin > 0.0) packing = demlab::bench::with_skin(packing, skin);
+        const auto base = packing.save_state();
         for (int t : threads) {
             std::vector<double> wall, cpu;
             double bytes = 0.0;

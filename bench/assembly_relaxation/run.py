@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The generator's two relaxations side by side: local damping (the default) and FIRE.
+"""The generator's two relaxations side by side: FIRE (the default) and local damping.
 
 For each seed it makes one packing with each (build/bench/assembly_probe: the time, the steps and
 the packing's statistics) and shears it in Series I (build/bench/run_probe, the σ21–γ curve), then
@@ -10,12 +10,16 @@ the difference). Usage (from the repository root, after scripts/build release):
   /usr/bin/python3 bench/assembly_relaxation/run.py --particles 1000 --seeds 1 2 3 4 5 6 7 8
   /usr/bin/python3 bench/assembly_relaxation/run.py --particles 10020 --seeds 1 2 3 --relaxations fire --no-shear
   /usr/bin/python3 bench/assembly_relaxation/run.py --particles 400 --seeds 7 8 9 --rate-check
+  /usr/bin/python3 bench/assembly_relaxation/run.py --particles 400 --seeds $(seq 1 30) --rate-check --jobs 2
 
 --rate-check instead shears every packing at inertial numbers 1e-4 and 5e-5 and prints, for each
 relaxation, the largest |Δσ21| between the two rates' seed-mean curves on the hardening branch
-(up to 95 % of the peak), as a fraction of the peak: the rate-convergence test's statistic.
+(up to 95 % of the peak), as a fraction of the peak: the rate-convergence test's statistic. With
+six seeds or more it also prints that statistic on consecutive triples of seeds (the test's
+sample) and on each seed alone (mean ± standard error), the spread the test's bound sits in.
 """
 import argparse
+import concurrent.futures
 import json
 import math
 import os
@@ -87,6 +91,7 @@ def main():
     ap.add_argument("--gamma-max", type=float, default=0.03)
     ap.add_argument("--no-shear", action="store_true")
     ap.add_argument("--rate-check", action="store_true")
+    ap.add_argument("--jobs", type=int, default=1, help="--rate-check: runs at a time")
     a = ap.parse_args()
     print("command: /usr/bin/python3 bench/assembly_relaxation/run.py " + " ".join(sys.argv[1:]))
     if a.rate_check:
@@ -125,23 +130,46 @@ def main():
               f"{a.relaxations[1]} {t[1]:.2f} s ({t[1] / t[0]:.1f}x)")
 
 
+def hardening_gap(fast, slow):
+    """The rate-convergence test's statistic for one pair of curves (seed means or one seed's):
+    the largest |fast - slow| up to where `slow` first reaches 95 % of its peak, over the peak."""
+    peak = slow.max()
+    end = int(np.argmax(slow >= 0.95 * peak))
+    return np.abs(fast - slow)[: end + 1].max() / peak, peak, end
+
+
 def rate_check(a):
     grid = np.arange(5e-4, 0.02 + 1e-12, 5e-4)
-    with tempfile.TemporaryDirectory() as work:
-        for r in a.relaxations:
-            mean = {}
-            for inertial in (1e-4, 5e-5):
-                curves = []
-                for seed in a.seeds:
-                    g, s = sigma21_curve(a.particles, seed, r, 0.02, work, inertial)
-                    curves.append(np.interp(grid, g, s))
-                mean[inertial] = np.mean(curves, axis=0)
-            slow, fast = mean[5e-5], mean[1e-4]
-            peak = slow.max()
-            end = int(np.argmax(slow >= 0.95 * peak))
-            worst = np.abs(fast - slow)[: end + 1].max() / peak
-            print(f"{r:14s} peak σ21 {peak:.4f}  hardening branch to γ {grid[end]:.4f}  "
-                  f"max |σ21(I 1e-4) - σ21(I 5e-5)| = {100 * worst:.2f} % of the peak", flush=True)
+    jobs = [(r, inertial, seed) for r in a.relaxations for inertial in (1e-4, 5e-5)
+            for seed in a.seeds]
+    with tempfile.TemporaryDirectory() as work, \
+            concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        def one(job):
+            r, inertial, seed = job
+            sub = os.path.join(work, f"{r}_{inertial:g}_{seed}")
+            os.makedirs(sub)
+            g, s = sigma21_curve(a.particles, seed, r, 0.02, sub, inertial)
+            return np.interp(grid, g, s)
+        curves = dict(zip(jobs, pool.map(one, jobs)))
+    for r in a.relaxations:
+        fast = [curves[(r, 1e-4, seed)] for seed in a.seeds]
+        slow = [curves[(r, 5e-5, seed)] for seed in a.seeds]
+        worst, peak, end = hardening_gap(np.mean(fast, axis=0), np.mean(slow, axis=0))
+        print(f"{r:14s} peak σ21 {peak:.4f}  hardening branch to γ {grid[end]:.4f}  "
+              f"max |σ21(I 1e-4) - σ21(I 5e-5)| = {100 * worst:.2f} % of the peak", flush=True)
+        if len(a.seeds) < 6:
+            continue
+        # The same statistic on consecutive triples of seeds (the test's sample size), and on
+        # each seed alone: how often three seeds pass the test's 1 %, and the spread behind it.
+        triples = [hardening_gap(np.mean(fast[k:k + 3], axis=0), np.mean(slow[k:k + 3], axis=0))[0]
+                   for k in range(0, len(a.seeds) - 2, 3)]
+        single = [hardening_gap(f, s)[0] for f, s in zip(fast, slow)]
+        se = statistics.stdev(single) / math.sqrt(len(single))
+        print(f"{r:14s} triples of seeds: {100 * statistics.fmean(triples):.2f} % mean, "
+              f"{100 * max(triples):.2f} % largest, {sum(t >= 0.01 for t in triples)} of "
+              f"{len(triples)} at or above 1 % [" + " ".join(f"{100 * t:.2f}" for t in triples) +
+              f"]; one seed: {100 * statistics.fmean(single):.2f} ± {100 * se:.2f} % (mean ± SE)",
+              flush=True)
 
 
 if __name__ == "__main__":

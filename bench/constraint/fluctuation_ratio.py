@@ -33,7 +33,8 @@ def spec_for(series, args, snapshots):
         "label": f"fluctuation ratio, Series {series}",
         "series": series,
         "seed": args.seed,
-        "assembly": {"generate": {"particles": args.particles}},
+        "assembly": {"generate": {"particles": args.particles,
+                                  "relaxation": "local_damping"}},  # its results' packings
         "loading": {"gamma_max": args.gamma_max},
         "outputs": {"slices": 32, "profile_interval": args.gamma_max,
                     "timeseries_interval": args.gamma_max / 10, "snapshots": snapshots},

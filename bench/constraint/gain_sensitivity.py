@@ -44,7 +44,8 @@ def spec_for(series, args, body_force, fraction=None):
         "label": f"gain sensitivity, Series {series}",
         "series": series,
         "seed": args.seed,
-        "assembly": {"generate": {"particles": args.particles}},
+        "assembly": {"generate": {"particles": args.particles,
+                                  "relaxation": "local_damping"}},  # its results' packings
         "loading": loading,
         "outputs": {"slices": 32, "profile_interval": args.gamma_max,
                     "timeseries_interval": 1e-4},

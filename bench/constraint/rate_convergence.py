@@ -33,7 +33,8 @@ from probe_run import run_probe
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-DEFAULT_RELAXATION = "local_damping"  # the generator's (assembly.generate.relaxation)
+# The packings of every result in bench/results/ (a spec's default until 2026-12-25, FIRE since).
+DEFAULT_RELAXATION = "local_damping"
 
 
 def spec_for(series, seed, rate, law, args, tracking_time=None):
@@ -49,8 +50,8 @@ def spec_for(series, seed, rate, law, args, tracking_time=None):
                     "timeseries_interval": args.gamma_max / 200},
         "numerics": {"threads": args.threads},
     }
-    if args.relaxation != DEFAULT_RELAXATION:  # the default stays out of the spec (and its id)
-        spec["assembly"]["generate"]["relaxation"] = args.relaxation
+    # Always named: local damping's spec keeps the identity it had while it was the default.
+    spec["assembly"]["generate"]["relaxation"] = args.relaxation
     if series == "III":
         spec["loading"]["n"] = args.n
     if law:

@@ -12,7 +12,7 @@ echo "# $0 $out"
 for run in plus:'"sign":1' minus:'"sign":-1' hold:'"hold":true'; do
   name=${run%%:*}
   cat > "$out/$name.json" <<JSON
-{"schema_version":1,"series":"IV","seed":1,"assembly":{"generate":{"particles":2000}},
+{"schema_version":1,"series":"IV","seed":1,"assembly":{"generate":{"particles":2000,"relaxation":"local_damping"}},
  "loading":{"n":4,"gamma_o":0.01,"condition":3,"increment":{${run#*:},"size":1e-4}},
  "outputs":{"profile_interval":0.05,"timeseries_interval":0.001,"slices":48},"numerics":{"threads":2}}
 JSON

@@ -79,7 +79,8 @@ def spec_for(series, particles, gamma_max, setting, seed=1, accuracy=None):
         "label": f"speed_vs_error {series} {setting}",
         "series": series,
         "seed": seed,
-        "assembly": {"generate": {"particles": particles}},
+        "assembly": {"generate": {"particles": particles,
+                                  "relaxation": "local_damping"}},  # its results' packings
         "loading": loading,
         # Series III's error is read off the slice-stress profiles: twenty rows over the run.
         # At least 200 rows: a short run (moduli, gamma_max 0.002) needs them for G' over 0.1 %.

@@ -58,7 +58,8 @@ def spec_for(particles, gamma_o, setting, seed, condition, run):
         "label": f"series_iv_rates {name(setting)} c{condition} {run}",
         "series": "IV",
         "seed": seed,
-        "assembly": {"generate": {"particles": particles}},
+        "assembly": {"generate": {"particles": particles,
+                                  "relaxation": "local_damping"}},  # its results' packings
         "loading": {"n": 4, "gamma_o": gamma_o, "condition": condition, "increment": increment,
                     "rate": {"inertial_number": s["I"]}},
         "outputs": {"profile_interval": 0.05, "timeseries_interval": 0.001, "slices": 48},

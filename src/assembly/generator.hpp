@@ -19,14 +19,14 @@ namespace demlab::assembly {
 
 /// How the frictionless stages (compaction, equilibrium at p0, stiffening) reach rest.
 enum class Relaxation {
-    /// Cundall local damping 0.7 throughout, compaction_rate 5e-3: the packings of every result so
-    /// far. The long damped creep after reaching p0 (most of the steps) also ages the packing.
+    /// Cundall local damping 0.7 throughout, compaction_rate 5e-3: the packings of every result
+    /// before 2026-12-25 and of the reproduction (docs/reproduction*.md). The long damped creep
+    /// after reaching p0 (most of the steps) also ages the packing.
     local_damping,
-    /// FIRE minimisation (assembly/fire.hpp), compaction_rate 5e-2: about 10 times faster at
-    /// 1,000 and 10,020 disks, the same void ratio, coordination, fabric and Series I curve within
-    /// the seed-to-seed spread; quenched, not aged: on some 400-disk packings (not at 1,000
-    /// disks) halving the shear rate moves the hardening branch by over 1 % of the peak
-    /// (docs/physics.md).
+    /// FIRE minimisation (assembly/fire.hpp), compaction_rate 5e-2, a spec's default since
+    /// 2026-12-25: 7 to 10 times faster at 1,000 and 10,020 disks, the same void ratio,
+    /// coordination, fabric, Series I curve and rate convergence within the seed-to-seed spread
+    /// (docs/physics.md); quenched, not aged.
     fire,
 };
 /// "fire" or "local_damping", as the spec names them.
@@ -46,6 +46,8 @@ struct GenerateParams {
     /// Cap on the isotropic strain rate while compacting; 0: the relaxation's own (FIRE 5e-2,
     /// local damping 5e-3).
     double compaction_rate = 0.0;
+    /// The library's default stays local damping: the core tests' and benchmarks' packings, on
+    /// which their bounds were measured. A spec always sets it (FIRE unless it names another).
     Relaxation relaxation = Relaxation::local_damping;
     double max_unbalanced = 1e-4;  ///< equilibrium criterion at the end of each stage
     double friction = 0.5;         ///< test friction set after compaction

@@ -24,7 +24,7 @@ struct GenerateParams {
     double target_void_ratio = 0.172;      ///< 0.1..0.5
     double compaction_friction = 0.0;      ///< friction while compacting, 0..1
     double max_unbalanced = 1e-4;          ///< compaction stop criterion, 1e-7..0.1
-    bool fire_relaxation = false;          ///< relaxation "fire"; false: "local_damping"
+    bool fire_relaxation = true;           ///< relaxation "fire" (default); false: "local_damping"
     bool paper_cell_height_sizes = false;  ///< sizes "paper_cell_height"; false: "power_law"
 };
 

@@ -426,8 +426,7 @@ void drop_late_defaults(const json& schema, json& value) {
     if (!schema.contains("properties")) return;
     for (const auto& [key, ps] : schema["properties"].items()) {
         if (!value.contains(key)) continue;
-        if (ps.value("x-identity-omits-default", false) && ps.contains("default") &&
-            json(value[key]) == ps["default"]) {
+        if (ps.contains("x-identity-omits") && json(value[key]) == ps["x-identity-omits"]) {
             value.erase(key);
             continue;
         }

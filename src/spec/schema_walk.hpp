@@ -39,9 +39,12 @@ void check(const nlohmann::json& schema, const nlohmann::json& value, const std:
 /// to int64. Precondition: `value` is valid against `schema`.
 void fill_defaults(const nlohmann::json& schema, nlohmann::json& value, const WalkContext& ctx);
 
-/// Removes the fields marked "x-identity-omits-default" whose value is their default: fields
-/// added after jobs were already stored, so that a job's identity (spec_hash) stays what it was
-/// when it ran without them. The canonical spec itself keeps them (it says what ran).
+/// Removes the fields whose value is their "x-identity-omits" value: fields added after jobs were
+/// already stored, which name there the value every earlier job ran with, so that a job's
+/// identity (spec_hash) stays what it was when it ran without them. That value is not always
+/// the default: a default changed later (assembly.generate.relaxation, now "fire") gives the
+/// specs that leave the field out a new identity, while the ones that name the old value keep
+/// theirs. The canonical spec itself keeps every field (it says what ran).
 void drop_late_defaults(const nlohmann::json& schema, nlohmann::json& value);
 
 /// RFC 6901 escaping of one reference token ("~" -> "~0", "/" -> "~1").

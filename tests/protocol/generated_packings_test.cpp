@@ -49,14 +49,23 @@ json packing_spec(const json& generate, const json& material) {
 }
 
 TEST(GeneratedPackings, ThePackingsOfTheseIdsAreStillTheOnesStored) {
+    // Local damping's packings under the ids they had while it was the default (named here, as
+    // the reproduction names it), and FIRE's, the default since, along the same paths.
+    const json damped = {{"particles", 100}, {"relaxation", "local_damping"}};
+    const json fire = {{"particles", 100}};
+    const json stiff = {{"stiffness", {{"kn_over_p0", 1e4}}}};
+    const auto taller = [](json g) {
+        g["sizes"] = "paper_cell_height";
+        return g;
+    };
     const json cases = {
-        {"calibrated", packing_spec({{"particles", 100}}, nullptr)},
-        {"kn_1000", packing_spec({{"particles", 100}}, {{"stiffness", {{"kn_over_p0", 1000}}}})},
-        {"kn_1e4_stiffened",
-         packing_spec({{"particles", 100}}, {{"stiffness", {{"kn_over_p0", 1e4}}}})},
-        {"fire", packing_spec({{"particles", 100}, {"relaxation", "fire"}}, nullptr)},
-        {"paper_cell_height",
-         packing_spec({{"particles", 100}, {"sizes", "paper_cell_height"}}, nullptr)},
+        {"calibrated", packing_spec(damped, nullptr)},
+        {"kn_1000", packing_spec(damped, {{"stiffness", {{"kn_over_p0", 1000}}}})},
+        {"kn_1e4_stiffened", packing_spec(damped, stiff)},
+        {"fire", packing_spec(fire, nullptr)},
+        {"paper_cell_height", packing_spec(taller(damped), nullptr)},
+        {"fire_kn_1e4_stiffened", packing_spec(fire, stiff)},
+        {"fire_paper_cell_height", packing_spec(taller(fire), nullptr)},
     };
     json got = json::object();
     for (const auto& [name, canonical] : cases.items()) {

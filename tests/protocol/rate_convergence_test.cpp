@@ -69,7 +69,13 @@ Reading run_at(const std::string& series, int seed, double rate) {
         {"schema_version", 1},
         {"series", series},
         {"seed", seed},
-        {"assembly", {{"generate", {{"particles", 1000}}}}},
+        // The stored packings, made with local damping (the default until 2026-12-25), on which
+        // the figures above and the bounds below were measured. On FIRE's packings of the same
+        // seeds, the default since, Series II's kinetic energy falls as well (2.4e-4, 1.35e-4,
+        // 6.9e-5 p0 D50^2, below local damping's 1.1e-4 at 1e-5), but their Series I, a quench
+        // that does not creep, is three times quieter (5.5e-6 against 1.5e-5), so the bound of
+        // ten times Series I's reads 12.5 there (docs/physics.md).
+        {"assembly", {{"generate", {{"particles", 1000}, {"relaxation", "local_damping"}}}}},
         {"loading", {{"gamma_max", kGammaMax}, {"rate", {{"inertial_number", rate}}}}},
         {"outputs",
          {{"slices", wave ? 32 : 16},

@@ -248,7 +248,9 @@ TEST(Resume, AStopDuringAssemblyGenerationKeepsItsWork) {
 
     const auto resumed = run::prepare_assembly(stopped.spec, stopped.cache, 1, {});
     expect_same_packing(reference, resumed);
-    EXPECT_GE(resumed.generation_steps_resumed, 4000);
+    // It goes on from where it stopped: at or after the step of the last report it made.
+    ASSERT_GT(control.last.step, 0);
+    EXPECT_GE(resumed.generation_steps_resumed, control.last.step);
     EXPECT_FALSE(std::filesystem::exists(ckpt));
     std::filesystem::remove_all(straight.cache);
     std::filesystem::remove_all(stopped.cache);

@@ -62,18 +62,19 @@ TEST(StabilityPacking, MissedVoidRatioFailsWithTheFieldNamed) {
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
 }
 
-// The relaxation is part of a generated packing's identity, but the default's key is the key of
-// the packings made before the choice existed: their cache files (and the reproduction's
-// packings) stay valid. A FIRE packing is a different packing and must not hit their cache.
-TEST(StabilityPacking, FireRelaxationIsItsOwnPackingAndTheDefaultKeepsItsId) {
+// The relaxation is part of a generated packing's identity. Local damping's key is the key of the
+// packings made before the choice existed (when it was the default), so their cache files and
+// the reproduction's packings stay valid; FIRE, the default since, makes other packings, which
+// must not hit their cache. (GeneratedPackings pins both keys' values.)
+TEST(StabilityPacking, FireRelaxationIsItsOwnPackingAndLocalDampingKeepsItsId) {
     auto spec = test::tiny_spec("I");
     spec["assembly"] = {{"generate", {{"particles", 400}}}};
     const auto id_of = [](nlohmann::json s) {
         return run::generated_assembly_id(spec::parse_experiment(test::canonical(s)));
     };
     const std::string plain = id_of(spec);
-    spec["assembly"]["generate"]["relaxation"] = "local_damping";
-    EXPECT_EQ(id_of(spec), plain);
     spec["assembly"]["generate"]["relaxation"] = "fire";
+    EXPECT_EQ(id_of(spec), plain);
+    spec["assembly"]["generate"]["relaxation"] = "local_damping";
     EXPECT_NE(id_of(spec), plain);
 }

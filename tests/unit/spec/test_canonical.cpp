@@ -153,7 +153,7 @@ TEST(Hash, ChangesWhenAnySingleValueChanges) {
         {"/material/stiffness", json{{"indentation", 0.0012}}},
         {"/numerics/body_force/zeta", 0.9},  // two levels of defaults
         {"/numerics/body_force/tracking_time", 2.0},
-        {"/assembly/generate/relaxation", "fire"},
+        {"/assembly/generate/relaxation", "local_damping"},
         {"/outputs/contact_forces", true},
         {"/outputs/snapshots", json::array({0.01})},
     };
@@ -168,12 +168,11 @@ TEST(Hash, ChangesWhenAnySingleValueChanges) {
     EXPECT_EQ(hashes.size(), changes.size() + 1);
 }
 
-TEST(Hash, IsSha256OfTheCanonicalTextWithoutTheLaterFieldsAtTheirDefaults) {
+TEST(Hash, IsSha256OfTheCanonicalTextWithoutTheLaterFieldsAtTheirEarlierValues) {
     const json c = canonicalize_experiment(minimal("II"));
     const std::string h = spec_hash(c);
     EXPECT_EQ(h.size(), 64u);
-    json identity = c;
-    identity["assembly"]["generate"].erase("relaxation");
+    json identity = c;  // relaxation "fire" (the default) is not its earlier value: kept
     identity["assembly"]["generate"].erase("sizes");
     identity["numerics"]["body_force"].erase("tracking_time");
     EXPECT_EQ(h, sha256_hex(canonical_dump(identity)));
@@ -181,25 +180,28 @@ TEST(Hash, IsSha256OfTheCanonicalTextWithoutTheLaterFieldsAtTheirDefaults) {
 }
 
 // A field added after jobs were stored (assembly.generate.relaxation and sizes,
-// body_force.tracking_time)
-// does not change the identity of a spec that leaves it at its default: a payload written
-// before the field existed is still the result of today's spec (reproduce --reuse-payloads reads
-// it back instead of running it again), while any other value is another job.
-TEST(Hash, AFieldAddedLaterKeepsTheIdentityOfSpecsAtItsDefault) {
+// body_force.tracking_time) does not change the identity of a spec that holds the value every
+// job had before the field existed: a payload written then is still the result of today's spec
+// (reproduce --reuse-payloads reads it back instead of running it again), while any other value
+// is another job. A default changed since (relaxation, local damping's until 2026-12-25, FIRE's
+// now) is such another value: the spec that names local damping keeps the old identity, and the
+// one that leaves it out is a new job on a new packing.
+TEST(Hash, AFieldAddedLaterKeepsTheIdentityOfSpecsAtItsEarlierValue) {
     const json today = canonicalize_experiment(minimal("II"));
-    ASSERT_EQ(today.at("assembly").at("generate").at("relaxation"), "local_damping");
+    ASSERT_EQ(today.at("assembly").at("generate").at("relaxation"), "fire");
     ASSERT_EQ(today.at("numerics").at("body_force").at("tracking_time"), 3.0);
     ASSERT_EQ(today.at("assembly").at("generate").at("sizes"), "power_law");
-    json before = today;  // as the canonical form was before any of them existed
+    json damped = minimal("II");
+    damped["assembly"]["generate"]["relaxation"] = "local_damping";
+    const json then = canonicalize_experiment(damped);
+    json before = then;  // as the canonical form was before any of them existed
     before["assembly"]["generate"].erase("relaxation");
     before["assembly"]["generate"].erase("sizes");
     before["numerics"]["body_force"].erase("tracking_time");
-    EXPECT_EQ(spec_hash(before), spec_hash(today));
-    json fire = minimal("II");
-    fire["assembly"]["generate"]["relaxation"] = "fire";
+    EXPECT_EQ(spec_hash(before), spec_hash(then));
+    EXPECT_NE(spec_hash(today), spec_hash(then));
     json slower = minimal("II");
     slower["numerics"]["body_force"]["tracking_time"] = 1.0;
-    EXPECT_NE(spec_hash(canonicalize_experiment(fire)), spec_hash(today));
     EXPECT_NE(spec_hash(canonicalize_experiment(slower)), spec_hash(today));
     json taller = minimal("II");
     taller["assembly"]["generate"]["sizes"] = "paper_cell_height";

@@ -26,7 +26,7 @@ TEST(ExperimentSpec, SeriesIIIExample) {
     EXPECT_EQ(s.assembly.kind, AssemblyKind::generate);
     EXPECT_EQ(s.assembly.generate.particles, 400);
     EXPECT_EQ(s.assembly.generate.d_max, 1.40);
-    EXPECT_FALSE(s.assembly.generate.fire_relaxation);  // local damping unless asked
+    EXPECT_TRUE(s.assembly.generate.fire_relaxation);  // FIRE unless asked
     EXPECT_EQ(s.loading.n, 8);
     EXPECT_EQ(s.loading.phi, 0.0);
     EXPECT_EQ(s.loading.gamma_max, 0.005);
