@@ -222,6 +222,11 @@ constexpr int kMaxAttempts = 8;
 // ones the placement dominates (100 disks, seed 1: e 0.178-0.190 over seven attempts with no trend
 // in the rate), and each halving doubled the steps until one attempt ran out of max_steps.
 constexpr double kSlowestRateFraction = 1.0 / 8.0;
+// A FIRE attempt too loose at the lowest friction tries new placements by FIRE this many times
+// before the slow way (local damping's creep packs denser). One 1,000-disk FIRE attempt takes
+// about 0.5 s and comes out too loose for 0.172 + 0.005 about one time in six (e 0.1746 +-
+// 0.0026 over 8 seeds), while the damped attempt that replaced it took 5.8 s (seed 2).
+constexpr int kFirePlacements = 2;
 // Frictionless packings of few disks are looser than the target (the finite size of a periodic
 // cell: 100 disks reach e ~ 0.183, 10,020 disks 0.172). Below kFiniteSizeParticles, each
 // too-loose frictionless attempt widens the upper side of the accepted band by one
@@ -589,10 +594,13 @@ void Generation::next_attempt(double e) {
         if (a.relaxation == Relaxation::fire) {
             // FIRE stops at the nearest rest state; the slow creep of local damping packs
             // denser (400 disks, seeds 1-8: e 0.1759 +- 0.0022 against 0.1736 +- 0.0035),
-            // and a slower FIRE compaction hardly does. So a packing too loose for the
-            // target is made again the slow way.
-            a.relaxation = Relaxation::local_damping;
-            a.rate = kDampedCompactionRate;
+            // and a slower FIRE compaction hardly does. So a packing too loose for the target
+            // is placed again and relaxed by FIRE (every loose attempt so far was FIRE's), and
+            // made the slow way only after kFirePlacements of them.
+            if (cur_.loose_attempts >= kFirePlacements) {
+                a.relaxation = Relaxation::local_damping;
+                a.rate = kDampedCompactionRate;
+            }
         } else {
             a.rate = std::max(0.5 * a.rate, slowest_rate());
         }

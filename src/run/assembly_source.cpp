@@ -31,6 +31,10 @@ namespace {
 // GeneratedPackings.ThePackingsOfTheseIdsAreStillTheOnesStored fails when the packings change
 // under an unchanged id.
 constexpr int kAssemblyRecipe = 2;
+// The same for the FIRE path alone, named in FIRE's ids only: its packings changed while local
+// damping's did not (2, 2026-12-25: a too-loose FIRE attempt is placed again by FIRE before the
+// generation falls back to local damping).
+constexpr int kFireRecipe = 2;
 
 nlohmann::json stats_json(const assembly::AssemblyStats& s) {
     return {{"particles", s.particles},
@@ -198,8 +202,10 @@ std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
                           {"seed", p.seed}};
     // Named only when not the default, so that the packings made before the choice existed keep
     // their ids (and their cache files).
-    if (p.relaxation != assembly::Relaxation::local_damping)
+    if (p.relaxation != assembly::Relaxation::local_damping) {
         key["relaxation"] = assembly::relaxation_name(p.relaxation);
+        key["fire_recipe"] = kFireRecipe;
+    }
     if (p.sizes != assembly::SizeLaw::power_law) key["sizes"] = assembly::size_law_name(p.sizes);
     return spec::sha256_hex(key.dump());
 }

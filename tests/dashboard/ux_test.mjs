@@ -23,8 +23,10 @@ const DESKTOP = { width: 1280, height: 800 }, PHONE = { width: 390, height: 844 
 // The cached 200-disk assembly of data/assemblies (seed 3): these jobs start shearing at once.
 // Series II by default: a constrained run has imposed profiles to draw beside the measured ones
 // (Series I's targets are zeros nothing imposed, and the page leaves them out).
+// Local damping's packings (the default until 2026-12-25): the views below were checked on them
+// (the void cells' palette needs a cell at 3x the mean, and the assembly stage a slow generation).
 const spec = ({ label, gamma_max = 0.002, outputs = {}, particles = 200, seed = 3, series = 'II' }) => ({
-    schema_version: 1, series, seed, label, assembly: { generate: { particles } },
+    schema_version: 1, series, seed, label, assembly: { generate: { particles, relaxation: 'local_damping' } },
     loading: { gamma_max }, outputs: { profile_interval: gamma_max / 4, timeseries_interval: gamma_max / 10, slices: 8, ...outputs },
 });
 

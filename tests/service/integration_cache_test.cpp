@@ -169,9 +169,16 @@ TEST(ServiceCache, AGenerationCheckpointGoesWhenNoJobNeedsItAnyMore) {
     const fs::path cache = d.path() / "packings";
     Daemon dm(d.path(), real_args(cache, 1));
     ASSERT_TRUE(dm.start()) << dm.log();
-    // FIRE on 64 disks of seed 4: over 3 million generation steps, far longer than the test.
-    const std::string first = submit(dm.port(), packing_spec(64, 4, 2));
-    const std::string second = submit(dm.port(), packing_spec(64, 4, 4));  // queued behind it
+    // Stiff contacts, slow by design: 1,000 disks at kn/p0 = 1e5 take 7.8 million generation
+    // steps (about 3 minutes in a Release build), far longer than the test.
+    const auto slow = [](int n) {
+        json s = packing_spec(1000, 1, n);
+        s["assembly"]["generate"]["relaxation"] = "local_damping";
+        s["material"] = {{"stiffness", {{"kn_over_p0", 1e5}}}};
+        return s;
+    };
+    const std::string first = submit(dm.port(), slow(2));
+    const std::string second = submit(dm.port(), slow(4));  // queued behind it
     ASSERT_TRUE(wait_for_file(cache, ".gen.ckpt", 60000)) << dm.log();
     EXPECT_EQ(http(dm.port(), "DELETE", "/v1/jobs/" + first).status, 202);
     ASSERT_EQ(wait_state(dm.port(), first, {"cancelled", "failed"}, 20000), "cancelled");
