@@ -1,7 +1,8 @@
 // Makes one assembly and prints its statistics and the time it took.
 // Usage: assembly_probe [particles] [seed] [threads] [compaction_friction tolerance [d_min d_max
 //        [kn_over_p0]]] (kn_over_p0 0: the default indentation target)
-// DEMLAB_RELAXATION=fire selects FIRE relaxation (default: local_damping, as in the spec).
+// DEMLAB_RELAXATION=fire selects FIRE relaxation (default: local_damping, the library's default;
+// a spec's default is FIRE).
 // Prints the steps and seconds of each stage.
 // With a friction and a wide tolerance (e.g. 0.5 1) it reports the void ratio one compaction at
 // that friction reaches: the reachable range of target_void_ratio (docs/physics.md).

@@ -224,8 +224,8 @@ constexpr int kMaxAttempts = 8;
 constexpr double kSlowestRateFraction = 1.0 / 8.0;
 // A FIRE attempt too loose at the lowest friction tries new placements by FIRE this many times
 // before the slow way (local damping's creep packs denser). One 1,000-disk FIRE attempt takes
-// about 0.5 s and comes out too loose for 0.172 + 0.005 about one time in six (e 0.1746 +-
-// 0.0026 over 8 seeds), while the damped attempt that replaced it took 5.8 s (seed 2).
+// about 0.5 s and came out too loose for 0.172 + 0.005 on one seed of 16 (seed 2), where the
+// damped attempt that replaced it took 5.8 s; placed again by FIRE it takes 1.2 s.
 constexpr int kFirePlacements = 2;
 // Frictionless packings of few disks are looser than the target (the finite size of a periodic
 // cell: 100 disks reach e ~ 0.183, 10,020 disks 0.172). Below kFiniteSizeParticles, each

@@ -200,8 +200,8 @@ std::string generated_assembly_id(const spec::ExperimentSpec& spec) {
                           {"indentation", p.indentation},
                           {"skin", p.skin},
                           {"seed", p.seed}};
-    // Named only when not the default, so that the packings made before the choice existed keep
-    // their ids (and their cache files).
+    // Named only when not local damping (the default until 2026-12-25), so that the packings
+    // made before the choice existed keep their ids (and their cache files).
     if (p.relaxation != assembly::Relaxation::local_damping) {
         key["relaxation"] = assembly::relaxation_name(p.relaxation);
         key["fire_recipe"] = kFireRecipe;
