@@ -40,7 +40,7 @@ void Loading::advance(double dt, double /*l2_now*/) {
     state_.A += shear_rate_ * dt;
     state_.B += B_rate_ * dt;
     state_.lambda = plan_->lambda(params_, state_, wave_number());
-    if (state_.lambda >= lambda_end() * (1.0 - 1e-12)) {
+    if (reaches_end(state_.lambda, lambda_end())) {
         if (state_.stage < plan_->last_stage()) {
             enter_stage(state_.stage + 1);
         } else {

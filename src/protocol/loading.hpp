@@ -41,6 +41,11 @@ class Loading {
     double A() const { return state_.A; }
     /// Advances the schedule by dt (after a step); moves to the next stage when one ends.
     void advance(double dt, double l2_now);
+    /// Whether a stage whose driving measure has reached `lambda` is over at `lambda_end`: the
+    /// one test advance() ends a stage by (a last step may fall short by rounding).
+    static bool reaches_end(double lambda, double lambda_end) {
+        return lambda >= lambda_end * (1.0 - 1e-12);
+    }
 
     std::vector<double> save() const;
     void restore(std::span<const double> state);

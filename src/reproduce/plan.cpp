@@ -90,6 +90,14 @@ std::string prefix_key(const json& spec) {
     return c.dump();
 }
 
+// What the runner's key of the uniform stage shared across gamma_o depends on: the prefix's spec
+// without gamma_o.
+std::string uniform_key(const json& spec) {
+    json c = json::parse(prefix_key(spec));
+    c["loading"].erase("gamma_o");
+    return c.dump();
+}
+
 // Strain of the driving schedule: a Series IV increment lasts the time of its peak strain.
 double strain_of(const json& spec, const ScaleSettings& s) {
     const auto& l = spec["loading"];
@@ -238,13 +246,32 @@ Plan make_plan(const ScaleSettings& settings) {
     }
     for (auto& j : plan.jobs) primed.push_back(std::move(j));
     plan.jobs = std::move(primed);
+    // A stage's owner continues the stage of the next smaller gamma_o: each uniform stage is run
+    // once per packing, in pieces, from gamma_o to gamma_o.
+    std::map<std::string, std::map<double, int>> stage_owners;  // uniform key -> gamma_o -> job
     for (int i = 0; i < static_cast<int>(plan.jobs.size()); ++i) {
         auto& j = plan.jobs[static_cast<std::size_t>(i)];
         if (j.series_name == "assembly") continue;
         j.after = assembly_owner.at(assembly_key(j.spec));
         if (j.series_name == "IV") {
             const auto [pit, pfirst] = prefix_owner.emplace(prefix_key(j.spec), i);
-            if (!pfirst) j.after = pit->second;
+            if (!pfirst) {
+                j.after = pit->second;
+                j.strain_work = settings.particles * settings.iv_peak_strain *
+                                rate_factor(j.spec, settings);  // the increment alone
+            } else if (const double g = j.spec["loading"].value("gamma_o", 0.0); g > 0.0)
+                stage_owners[uniform_key(j.spec)].emplace(g, i);
+        }
+    }
+    for (const auto& [key, owners] : stage_owners) {
+        const std::pair<const double, int>* before = nullptr;
+        for (const auto& owner : owners) {
+            if (before) {
+                auto& j = plan.jobs[static_cast<std::size_t>(owner.second)];
+                j.after = before->second;
+                j.strain_work -= settings.particles * before->first * rate_factor(j.spec, settings);
+            }
+            before = &owner;
         }
     }
     return plan;

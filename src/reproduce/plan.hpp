@@ -21,10 +21,13 @@ struct Job {
     nlohmann::json spec;      ///< canonical experiment
     /// A job that must finish first: the one that generates this job's assembly into the cache
     /// (two jobs generating the same assembly at once would race on the cache entry), or, for a
-    /// Series IV branch, the one that stores the uniform stage the branch starts from. -1: none.
+    /// Series IV branch, the one that stores the uniform stage the branch starts from, or, for the
+    /// job that stores a uniform stage, the one that stores the stage of the next smaller gamma_o
+    /// (it continues that stage from its stored point). -1: none.
     int after = -1;
     /// particles × strain to run, in steps of the campaign's rate (ScaleSettings::inertial_number;
-    /// a job loaded three times slower counts three times): a proxy of its cost
+    /// a job loaded three times slower counts three times): a proxy of its cost. A Series IV
+    /// branch runs its increment only, a stage's owner the stage from the next smaller gamma_o.
     double strain_work = 0.0;
 };
 

@@ -62,8 +62,8 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
         double work = 0.0;
         for (const auto& j : plan.jobs) work += j.strain_work;
         log << "demlab reproduce: " << work
-            << " particle-strain units planned at the campaign's rate (before Series IV branches "
-               "share their uniform stages); docs/reproduction-full.md records the full scale's "
+            << " particle-strain units planned at the campaign's rate (each Series IV uniform "
+               "stage run once per packing); docs/reproduction-full.md records the full scale's "
                "wall time\n";
         return result;
     }

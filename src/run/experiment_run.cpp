@@ -186,7 +186,7 @@ void ExperimentRun::report_experiment(double rate_ps) {
     control_.on_progress(p);
 }
 
-// A new payload, or the reopened partial (a stored Series IV prefix is retagged as this run's).
+// A new payload, or the reopened partial (a stored Series IV stage is retagged as this run's).
 void ExperimentRun::open_payload() {
     std::optional<store::PayloadWriter>& writer = start_.writer;
     if (!writer) {
@@ -197,7 +197,7 @@ void ExperimentRun::open_payload() {
                              std::string(spec::to_string(spec_.series)),
                              ""};
         writer.emplace(store::PayloadWriter::create(options_.payload, info));
-    } else if (start_.prefix_reused) {
+    } else if (start_.continues_stored_stage()) {
         writer->set_attribute("/", "spec", canonical_spec_.dump());
         writer->set_attribute("/", "spec_hash", hash_);
     }
@@ -225,6 +225,10 @@ void ExperimentRun::restore_or_write_initial_assembly() {
         start_.assembly_id = start_.assembly_meta.value("id", "");
     }
     experiment_start_ = static_cast<std::int64_t>(state.parts[4][0]);
+    // A point of the uniform stage stored by a request with a smaller gamma_o: its rows so far
+    // are judged against this request's end of the stage.
+    if (start_.uniform_point_step > 0)
+        recorder_->judge_uniform_stage_against(loading_->lambda_end());
     if (start_.prefix_reused) {
         // The stored uniform stage was saved by whichever condition ran first: its increment
         // and its reading levels are that condition's, not this one's.
@@ -333,18 +337,49 @@ void ExperimentRun::step_loop() {
             checkpoint();
             last_ckpt_ = sim_.steps();
         }
+        if (uniform_point_due_at(*loading_)) store_uniform_point();
+    }
+}
+
+// Series IV with a cache: whether the step after `from` ends the uniform stage, so that the state
+// at `from` (at the end of a step's outputs, as a checkpoint's) is the last one that this request
+// shares with every request of a larger gamma_o.
+bool ExperimentRun::uniform_point_due_at(const protocol::Loading& from) const {
+    if (start_.uniform_key.empty() || options_.assembly_cache.empty() || from.stage() != 0 ||
+        from.done())
+        return false;
+    protocol::Loading next = from;
+    next.advance(sim_.dt(), sim_.cell().l2());
+    return next.stage() != from.stage();
+}
+
+// Stores the point (unless a request of the same stage already did). A point that cannot be
+// stored costs a later request time, not this one its result.
+void ExperimentRun::store_uniform_point() {
+    const SeriesIvPrefix point = series_iv_uniform_point(
+        options_.assembly_cache, start_.uniform_key, sim_.steps() - experiment_start_);
+    std::error_code ec;
+    if (std::filesystem::exists(point.checkpoint, ec)) return;
+    try {
+        timed(phases_.checkpoints, [&] {
+            store_series_iv_prefix(point, start_.writer->partial_path(), flushed_checkpoint());
+        });
+    } catch (const std::exception& e) {
+        control_.on_notice(std::string("the uniform stage's point was not stored: ") + e.what());
     }
 }
 
 // Whether anything reads the per-pair diagnostics (contact forces, slide flags) right after the
-// next step: an output due there, the end of a stage or of the run, a checkpoint or a poll (a
-// drain's checkpoint). The other steps leave them out (dem::Simulation::run), which saves
-// visiting the pairs that do not touch. A copy of the schedule, advanced as the loop will advance
-// it, gives the driving measure the step ends at, bit for bit.
+// next step: an output due there, the end of a stage or of the run, a checkpoint (or a point of
+// the uniform stage) or a poll (a drain's checkpoint). The other steps leave them out
+// (dem::Simulation::run), which saves visiting the pairs that do not touch. A copy of the
+// schedule, advanced as the loop will advance it, gives the driving measure the step ends at, bit
+// for bit.
 bool ExperimentRun::pair_data_read_after_next_step(std::int64_t ckpt_every) const {
     protocol::Loading next = *loading_;
     next.advance(sim_.dt(), sim_.cell().l2());
     if (next.done() || next.stage() != loading_->stage()) return true;
+    if (uniform_point_due_at(next)) return true;  // a point of the uniform stage is stored
     const std::int64_t step = sim_.steps() + 1;
     if (step % kPollInterval == 0) return true;
     if (ckpt_every > 0 && step - last_ckpt_ >= ckpt_every) return true;
@@ -417,8 +452,10 @@ Result ExperimentRun::finish() {
     summary["neighbour_rebuilds_this_attempt"] = sim_.neighbour_rebuilds() - rebuilds_at_start_;
     summary["assembly_id"] = start_.assembly_id;
     summary["assembly"] = start_.assembly_meta;
-    summary["resumed"] = start_.resume.has_value() && !start_.prefix_reused;
+    summary["resumed"] = start_.resume.has_value() && !start_.continues_stored_stage();
     summary["series_iv_prefix_reused"] = start_.prefix_reused;
+    // Steps of the uniform stage taken from a request with a smaller gamma_o (0: none).
+    summary["series_iv_uniform_stage_steps_reused"] = start_.uniform_point_step;
     summary["spec_hash"] = hash_;
     summary["warnings"] = warnings_;
     if (numerics_.accuracy) summary["accuracy"] = numerics_.accuracy->to_json();

@@ -53,6 +53,8 @@ class ExperimentRun {
     void install_controller();
     void record_start();
     void end_uniform_stage();
+    bool uniform_point_due_at(const protocol::Loading& from) const;
+    void store_uniform_point();
     bool pair_data_read_after_next_step(std::int64_t ckpt_every) const;
     void poll();
     Instant instant() const;

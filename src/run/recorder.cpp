@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "measure/bin_average.hpp"
 #include "measure/profiles.hpp"
@@ -92,7 +93,10 @@ VoidCellMark mark(const Instant& now) { return {now.step, now.gamma, now.lambda,
 }  // namespace
 
 Recorder::Recorder(const spec::ExperimentSpec& spec, store::PayloadWriter& writer)
-    : spec_(spec), w_(writer), voids_(spec.outputs.void_cell_increment) {}
+    : spec_(spec),
+      w_(writer),
+      keeps_uniform_rows_(protocol::series_plan(spec.series).has_increment_stage()),
+      voids_(spec.outputs.void_cell_increment) {}
 
 void Recorder::create_tables() {
     for (const Column& c : kTimeseries)
@@ -177,12 +181,12 @@ void Recorder::write_timeseries(const dem::Simulation& sim, const Instant& now,
                                                                 p.centre[k] / p.l2, p.slices)));
         tracking = amp > 0.0 ? worst / amp : 0.0;
         nodes = amp > 0.0 ? controller->node_tracking_error(sim, now.B) / amp : 0.0;
-        // Judged once the amplitude has grown beyond the particle-scale noise of an RVE mean
-        // (the last 80% of each stage's driving measure).
-        if (now.lambda >= 0.2 * lambda_end_) {
+        if (judged(now.lambda, lambda_end_)) {
             max_tracking_error_ = std::max(max_tracking_error_, tracking);
             max_node_tracking_error_ = std::max(max_node_tracking_error_, nodes);
         }
+        if (keeps_uniform_rows_ && now.stage == 0)
+            uniform_rows_.insert(uniform_rows_.end(), {now.lambda, tracking, nodes});
         last_tracking_error_ = tracking;
         last_node_tracking_error_ = nodes;
     }
@@ -372,6 +376,17 @@ void Recorder::write_snapshot(const dem::Simulation& sim, const Instant& now, in
     w_.set_attribute(g, "offset", cell.offset());
 }
 
+void Recorder::judge_uniform_stage_against(double lambda_end) {
+    if (last_stage_ != 0)
+        throw std::logic_error("Recorder::judge_uniform_stage_against: the stage is over");
+    max_tracking_error_ = max_node_tracking_error_ = 0.0;
+    for (std::size_t i = 0; i + 2 < uniform_rows_.size(); i += 3) {
+        if (!judged(uniform_rows_[i], lambda_end)) continue;
+        max_tracking_error_ = std::max(max_tracking_error_, uniform_rows_[i + 1]);
+        max_node_tracking_error_ = std::max(max_node_tracking_error_, uniform_rows_[i + 2]);
+    }
+}
+
 std::vector<double> Recorder::save() const {
     std::vector<double> s = {next_timeseries_,
                              next_profile_,
@@ -383,14 +398,16 @@ std::vector<double> Recorder::save() const {
                              max_slab_residual_,
                              last_reading_sigma21_,
                              baseline_sigma21_,
-                             max_node_tracking_error_};
+                             max_node_tracking_error_,
+                             static_cast<double>(uniform_rows_.size())};
+    s.insert(s.end(), uniform_rows_.begin(), uniform_rows_.end());
     const std::vector<double> v = voids_.save();  // empty unless an increment is pending
     s.insert(s.end(), v.begin(), v.end());
     return s;
 }
 
 void Recorder::restore(std::span<const double> s) {
-    if (s.size() < 11) throw std::runtime_error("recorder checkpoint has the wrong size");
+    if (s.size() < 12) throw std::runtime_error("recorder checkpoint has the wrong size");
     next_timeseries_ = s[0];
     next_profile_ = s[1];
     last_stage_ = static_cast<int>(s[2]);
@@ -402,7 +419,11 @@ void Recorder::restore(std::span<const double> s) {
     last_reading_sigma21_ = s[8];
     baseline_sigma21_ = s[9];
     max_node_tracking_error_ = s[10];
-    voids_.restore(s.subspan(11));
+    const auto rows = static_cast<std::size_t>(s[11]);
+    if (rows % 3 != 0 || s.size() < 12 + rows)
+        throw std::runtime_error("recorder checkpoint has the wrong size");
+    uniform_rows_.assign(s.begin() + 12, s.begin() + 12 + static_cast<std::ptrdiff_t>(rows));
+    voids_.restore(s.subspan(12 + rows));
 }
 
 }  // namespace demlab::run

@@ -59,6 +59,10 @@ class Recorder {
     double last_node_tracking_error() const { return last_node_tracking_error_; }
     /// End of the current stage's driving measure (tracking is judged over its last 80%).
     void set_lambda_end(double v) { lambda_end_ = v; }
+    /// Series IV, resuming a uniform stage that a request with a smaller gamma_o stored: judges
+    /// the stage's rows so far against this request's end (`lambda_end`), as a run from scratch
+    /// would have judged them: the worst tracking errors are taken over the last 80 % of it.
+    void judge_uniform_stage_against(double lambda_end);
     double max_slab_residual() const { return max_slab_residual_; }
     /// Series IV: mean sigma21 over the reading levels in the last profile.
     double last_reading_sigma21() const { return last_reading_sigma21_; }
@@ -81,6 +85,9 @@ class Recorder {
     bool timeseries_due(double lambda) const;
     bool profile_due(double lambda) const;
     bool snapshot_due(double lambda, int stage) const;
+    /// Whether a row at `lambda` counts towards the worst tracking errors of a stage ending at
+    /// `lambda_end` (beyond the particle-scale noise of an RVE mean: its last 80 %).
+    static bool judged(double lambda, double lambda_end) { return lambda >= 0.2 * lambda_end; }
 
     double reading_sigma21(const measure::SliceProfiles& p, const Instant& now) const;
     void write_timeseries(const dem::Simulation& sim, const Instant& now,
@@ -100,6 +107,10 @@ class Recorder {
     double baseline_sigma21_ = std::numeric_limits<double>::quiet_NaN();
     double reading_sin_ = 0.0;
     bool reading_all_ = true;
+    // Series IV: (lambda, tracking, node tracking) of each uniform-stage row, so that a request
+    // with a larger gamma_o that continues this stage can judge them against its own end.
+    const bool keeps_uniform_rows_;
+    std::vector<double> uniform_rows_;
     VoidCellRecorder voids_;
 };
 

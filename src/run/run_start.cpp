@@ -1,10 +1,41 @@
 #include "run/run_start.hpp"
 
+#include "protocol/loading.hpp"
 #include "protocol/series.hpp"
 #include "run/assembly_source.hpp"
+#include "run/test_setup.hpp"
 #include "store/error.hpp"
 
 namespace demlab::run {
+
+namespace {
+// Whether a stored point of the uniform stage lies before this request's end of the stage: its
+// schedule, restored into this request's, is still inside the stage (a run of this gamma_o would
+// not have left the stage at or before that step).
+bool precedes_stage_end(const store::CheckpointFile& point, const spec::ExperimentSpec& spec) {
+    const UnpackedState state = unpack_state(point.state);
+    if (state.parts.empty()) return false;
+    // The rate and the cell height do not enter the test; the state restored sets the rest.
+    protocol::Loading loading(loading_params(spec, 1.0), 1.0);
+    loading.restore(state.parts[0]);
+    return loading.stage() == 0 && !loading.done() &&
+           !protocol::Loading::reaches_end(loading.lambda(), loading.lambda_end());
+}
+
+// The latest stored point of the uniform stage that this request has not passed, its partial
+// copied to the payload's; empty when there is none.
+std::optional<store::CheckpointFile> reuse_uniform_point(const spec::ExperimentSpec& spec,
+                                                         const Options& options, RunStart& st) {
+    const auto usable = [&](const store::CheckpointFile& f) { return precedes_stage_end(f, spec); };
+    for (const auto& [step, point] :
+         series_iv_uniform_points(options.assembly_cache, st.uniform_key))
+        if (auto found = reuse_series_iv_prefix(point, options.payload, kStateVersion, usable)) {
+            st.uniform_point_step = step;
+            return found;
+        }
+    return std::nullopt;
+}
+}  // namespace
 
 RunStart find_start(const nlohmann::json& canonical_spec, const spec::ExperimentSpec& spec,
                     const std::string& hash, const Options& options,
@@ -28,6 +59,10 @@ RunStart find_start(const nlohmann::json& canonical_spec, const spec::Experiment
         st.resume = reuse_series_iv_prefix(st.stored_prefix, options.payload, kStateVersion);
         st.prefix_reused = st.resume.has_value();
     }
+    if (!st.prefix.empty() && spec.loading.gamma_o.value_or(0.0) > 0.0)
+        st.uniform_key = series_iv_uniform_key(canonical_spec);
+    if (!st.resume && !st.uniform_key.empty() && !options.assembly_cache.empty())
+        st.resume = reuse_uniform_point(spec, options, st);
     if (st.resume) {
         try {
             st.writer.emplace(store::PayloadWriter::reopen(options.payload, st.resume->row_counts));
@@ -42,6 +77,7 @@ RunStart find_start(const nlohmann::json& canonical_spec, const spec::Experiment
             st.sim.reset();
             st.resume.reset();
             st.prefix_reused = false;
+            st.uniform_point_step = 0;
         }
     }
     if (st.resume) return st;

@@ -1,6 +1,7 @@
 #pragma once
 // Where a run starts: a checkpoint of this spec and build, a stored Series IV uniform stage that
-// another condition of the same prefix made, or a packing (cached, generated or imported).
+// another condition of the same prefix made, a point of that stage that a request with a smaller
+// gamma_o stored, or a packing (cached, generated or imported).
 
 #include <cstdint>
 #include <filesystem>
@@ -22,13 +23,19 @@ namespace demlab::run {
 // Raised whenever the packed state, or what produces it, changes: a checkpoint or a stored Series
 // IV prefix of another version is not resumed (it would not continue as an uninterrupted run of
 // this build). What each version changed: docs/payload-format.md, "Checkpoint state versions".
-inline constexpr std::uint32_t kStateVersion = 7;
+inline constexpr std::uint32_t kStateVersion = 8;
 
 struct RunStart {
     std::optional<store::CheckpointFile> resume;  ///< set when the run continues a saved state
     bool prefix_reused = false;                   ///< resume is a stored Series IV prefix
     std::string prefix;                           ///< the Series IV prefix key ("" otherwise)
     SeriesIvPrefix stored_prefix;
+    /// Series IV with a uniform stage: the key of that stage shared across gamma_o ("" otherwise),
+    /// and the point of it that resume is (its step since the experiment began; 0 for none).
+    std::string uniform_key;
+    std::int64_t uniform_point_step = 0;
+    /// The run continues a stage that another request stored (its prefix or a point of it).
+    bool continues_stored_stage() const { return prefix_reused || uniform_point_step > 0; }
     std::optional<dem::Simulation> sim;
     std::optional<store::PayloadWriter> writer;  ///< reopened partial when resuming
     UnpackedState state;                         ///< of resume

@@ -22,6 +22,7 @@ const char* const kAttemptKeys[] = {"wall_time_s",
                                     "neighbour_rebuilds_this_attempt",
                                     "resumed",
                                     "series_iv_prefix_reused",
+                                    "series_iv_uniform_stage_steps_reused",
                                     "code_version"};
 
 // The first 16 hex digits of the SHA-256 of a dataset's shape and float64 values.

@@ -14,8 +14,12 @@
 
 #include "measure/bin_average.hpp"
 #include "protocol/loading.hpp"
+#include "run/recorder.hpp"
+#include "spec/canonical.hpp"
+#include "spec/experiment_spec.hpp"
 #include "store/fault_injection.hpp"
 #include "store/payload_reader.hpp"
+#include "store/payload_writer.hpp"
 #include "support/forked_child.hpp"
 #include "support/run_support.hpp"
 
@@ -284,7 +288,8 @@ TEST(SeriesIVIncrement, AHoldMovesNoMeasure) {
 }
 
 namespace {
-// A copy of the test cache's finished assemblies, without stored prefixes.
+// A copy of the test cache's finished assemblies, without stored prefixes or points of uniform
+// stages.
 std::filesystem::path cache_without_prefixes(const std::string& name) {
     const auto cache =
         std::filesystem::path(DEMLAB_TEST_CACHE) / (name + "-" + std::to_string(::getpid()));
@@ -295,7 +300,7 @@ std::filesystem::path cache_without_prefixes(const std::string& name) {
         const std::string file = e.path().filename().string();
         std::error_code
             ec;  // files of parallel tests come and go: only the finished assemblies matter
-        if (e.is_regular_file() && !file.starts_with("prefix-") &&
+        if (e.is_regular_file() && !file.starts_with("prefix-") && !file.starts_with("uniform-") &&
             file.find(".tmp") == std::string::npos && file.find(".gen.ckpt") == std::string::npos)
             std::filesystem::copy_file(e.path(), cache / file, ec);
     }
@@ -381,4 +386,94 @@ TEST(SeriesIVIncrement, AKillWhileStoringThePrefixLeavesNoTornPrefix) {
     }
     EXPECT_GT(compared, 30);
     std::filesystem::remove_all(cache);
+}
+
+// Requests that differ only in gamma_o share the uniform stage up to the smaller one: the larger
+// continues from the point the smaller stored one step before its stage ended, and equals a run
+// from scratch bit for bit, its summary's physics included (the worst tracking errors are judged
+// over the last 80 % of its own stage, not of the smaller's). A request whose gamma_o lies before
+// every stored point runs the stage from zero; one between two takes the earlier.
+TEST(SeriesIVIncrement, ALargerGammaOContinuesTheStageOfASmallerOneAndEqualsARunFromScratch) {
+    test::QuietControl control;
+    auto run_in = [&](const std::filesystem::path& cache, double gamma_o, const std::string& name) {
+        nlohmann::json spec = increment_spec(4, 1);
+        spec["loading"]["gamma_o"] = gamma_o;
+        run::Options o;
+        o.payload = test::scratch(name);
+        o.assembly_cache = cache;
+        return std::pair(run::execute(test::canonical(spec), o, control), o.payload);
+    };
+    const auto reused = [](const run::Result& r) {
+        return r.summary["series_iv_uniform_stage_steps_reused"].get<std::int64_t>();
+    };
+    const auto cache = cache_without_prefixes("uniform-stage");
+    const auto [low, low_payload] = run_in(cache, 0.0005, "uniform_stage_low");
+    EXPECT_EQ(reused(low), 0);
+    const auto [high, high_payload] = run_in(cache, 0.004, "uniform_stage_high");
+    EXPECT_GT(reused(high), 0);
+    EXPECT_FALSE(high.summary["resumed"].get<bool>());
+    EXPECT_FALSE(high.summary["series_iv_prefix_reused"].get<bool>());
+
+    const auto fresh_cache = cache_without_prefixes("uniform-stage-scratch");
+    const auto [scratch, scratch_payload] = run_in(fresh_cache, 0.004, "uniform_stage_scratch");
+    EXPECT_EQ(reused(scratch), 0);
+    EXPECT_EQ(high.summary["steps_this_attempt"].get<std::int64_t>() + reused(high),
+              scratch.summary["steps_this_attempt"].get<std::int64_t>());
+    // The point is the step before the one that ended the smaller request's stage (its first
+    // row of the increment).
+    const auto stage_steps = [](const std::filesystem::path& payload) {
+        auto r = store::PayloadReader::open(payload);
+        const auto stage = r.read("/timeseries/stage").data, step = r.read("/timeseries/step").data;
+        for (std::size_t k = 0; k < stage.size(); ++k)
+            if (stage[k] == 1.0) return static_cast<std::int64_t>(step[k] - step[0]);
+        return std::int64_t{-1};
+    };
+    EXPECT_EQ(reused(high), stage_steps(low_payload) - 1);
+    auto a = store::PayloadReader::open(high_payload),
+         b = store::PayloadReader::open(scratch_payload);
+    int compared = 0;
+    for (const auto& d : b.list()) {
+        if (!d.path.starts_with("/timeseries/") && !d.path.starts_with("/profiles/") &&
+            !d.path.starts_with("/assembly/"))
+            continue;
+        EXPECT_EQ(a.read(d.path).data, b.read(d.path).data) << d.path;
+        ++compared;
+    }
+    EXPECT_GT(compared, 30);
+    for (const char* key : {"steps", "peak_sigma21", "sigma21_final", "dsigma21",
+                            "max_tracking_error", "max_node_tracking_error", "final_tracking_error",
+                            "max_slab_residual", "volumetric_strain_final"})
+        EXPECT_EQ(high.summary[key], scratch.summary[key]) << key;
+
+    const auto [lower, lower_payload] = run_in(cache, 0.0004, "uniform_stage_lower");
+    EXPECT_EQ(reused(lower), 0);
+    const auto [middle, middle_payload] = run_in(cache, 0.003, "uniform_stage_middle");
+    EXPECT_EQ(reused(middle), reused(high));  // the point of 0.0005, not the one of 0.004
+    std::filesystem::remove_all(cache);
+    std::filesystem::remove_all(fresh_cache);
+}
+
+// The rule the test above needs, where its runs cannot show it (their worst tracking rows come
+// late in the stage): a continued uniform stage judges its rows against the continuing request's
+// end. A row that a smaller gamma_o judged (past 20 % of its stage) but that lies before 20 % of
+// the larger one's does not count, and the rows travel with the checkpoint.
+TEST(SeriesIVIncrement, AContinuedUniformStageJudgesItsRowsAgainstItsOwnEnd) {
+    const nlohmann::json canonical = increment_spec(4, 1);
+    const auto spec = spec::parse_experiment(canonical);
+    auto writer = store::PayloadWriter::create(
+        test::scratch("uniform_stage_judged"),
+        {canonical.dump(), spec::spec_hash(canonical), 1, "test", "IV", ""});
+    run::Recorder recorder(spec, writer);
+    // Saved in the uniform stage of gamma_o = 5e-4: the scalars (worst tracking 0.5 and 0.4 from
+    // the row at 1e-4), then two rows of (lambda, tracking, node tracking), no void cells.
+    const std::vector<double> saved = {0.0, 0.0, 0.0, 0.0,  0.1, 0.0, 0.5,  0.0, 0.0,
+                                       0.0, 0.4, 6.0, 1e-4, 0.5, 0.4, 1e-3, 0.1, 0.05};
+    recorder.restore(saved);
+    EXPECT_EQ(recorder.save(), saved);
+    recorder.judge_uniform_stage_against(4e-3);  // judged from 8e-4: the row at 1e-4 is not
+    EXPECT_EQ(recorder.max_tracking_error(), 0.1);
+    EXPECT_EQ(recorder.max_node_tracking_error(), 0.05);
+    recorder.judge_uniform_stage_against(5e-4);
+    EXPECT_EQ(recorder.max_tracking_error(), 0.5);
+    EXPECT_EQ(recorder.max_node_tracking_error(), 0.4);
 }

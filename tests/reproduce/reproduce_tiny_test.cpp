@@ -284,6 +284,7 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
                                         [](const auto& j) { return j.series_name == "II"; });
     ASSERT_NE(series_ii, p.jobs.end());
     const auto series_ii_numerics = series_ii->spec["numerics"];
+    int stage_owners = 0;
     for (const auto& j : p.jobs) {
         if (j.series_name == "assembly") continue;
         EXPECT_GE(j.after, 0) << j.name;  // its packing is made first
@@ -304,9 +305,29 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
             // Slower than the rest: the unloading moduli need it (scale.hpp); its cost counts
             // the extra steps.
             EXPECT_EQ(l["rate"]["inertial_number"], p.settings.iv_inertial_number) << j.name;
+            // A branch runs its increment after the stage's owner; an owner continues the stage
+            // of the next smaller γo of its packing, so each packing's stage runs once.
+            const auto& first = p.jobs[static_cast<std::size_t>(j.after)];
+            const double g = l["gamma_o"];
+            const bool branch =
+                first.series_name == "IV" && first.spec["loading"]["gamma_o"] == l["gamma_o"];
+            double strain = 1e-3;
+            if (!branch) {
+                const auto& levels = p.settings.gamma_o;  // ascending
+                const auto at = std::ranges::find(levels, g);
+                ASSERT_NE(at, levels.end()) << j.name;
+                const double before = at == levels.begin() ? 0.0 : *(at - 1);
+                EXPECT_EQ(first.series_name, before > 0.0 ? "IV" : "assembly") << j.name;
+                if (before > 0.0) {
+                    EXPECT_EQ(first.spec["seed"], j.spec["seed"]) << j.name;
+                    EXPECT_EQ(first.spec["loading"]["gamma_o"].get<double>(), before) << j.name;
+                }
+                strain += g - before;
+                ++stage_owners;
+            }
             EXPECT_NEAR(j.strain_work,
-                        p.settings.particles * (l["gamma_o"].get<double>() + 1e-3) *
-                            p.settings.inertial_number / p.settings.iv_inertial_number,
+                        p.settings.particles * strain * p.settings.inertial_number /
+                            p.settings.iv_inertial_number,
                         1e-9 * j.strain_work)
                 << j.name;
         }
@@ -324,6 +345,7 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
                   p.settings.small_strain_limit / 10)
             << j.name;
     }
+    EXPECT_EQ(stage_owners, 7 * 6);  // one per γo and packing
 }
 
 // The packing is the unit of replication: with several packings a row's interval is Student's t
