@@ -24,6 +24,10 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
                       "the packings' size law: paper_cell_height (the default; a 10,020-disk cell "
                       "134 D50 high, the paper's) or power_law (128.3 D50, the campaigns before "
                       "2026-12-25)");
+    c.app->add_option("--relaxation", c.relaxation,
+                      "how the packings are relaxed: local_damping (the default, the campaigns "
+                      "in docs/) or fire (about 8x faster generation, the same packing "
+                      "statistics within their seed-to-seed spread: docs/physics.md)");
     c.app->add_option("--docs", c.docs,
                       "the Markdown report (default OUT/reproduction.md; figures go to its "
                       "figures/ folder)");
@@ -46,6 +50,7 @@ int run_reproduce(const ReproduceCommand& c, int argc, char** argv) {
         o.threads = c.threads;
         o.packings = c.packings;
         if (!c.sizes.empty()) o.sizes = c.sizes;
+        if (!c.relaxation.empty()) o.relaxation = c.relaxation;
         o.python = c.python;
         o.plan_only = c.plan_only;
         o.reuse_payloads = c.reuse_payloads;

@@ -13,8 +13,9 @@ struct ReproduceCommand {
     std::string docs;     ///< default: <out>/reproduction.md (never the checkout's own docs/)
     std::string python = "/usr/bin/python3";
     int threads = 1;
-    int packings = 0;   ///< 0: the scale's own
-    std::string sizes;  ///< empty: the library's default (reproduce::ReproduceOptions::sizes)
+    int packings = 0;        ///< 0: the scale's own
+    std::string sizes;       ///< empty: the library's default (reproduce::ReproduceOptions::sizes)
+    std::string relaxation;  ///< empty: the library's default (ReproduceOptions::relaxation)
     bool plan_only = false;
     bool reuse_payloads = false;
 };

@@ -71,7 +71,7 @@ _demlab() {
         fetch) opts="-o --output --help" ;;
         run) opts="-o --output --threads --checkpoint --no-resume --assembly-cache --progress-file --result-file --max-steps --max-particles --help"; files=json ;;
         export) opts="-f --format -o --output --snapshot --ascii --help"; files=h5 ;;
-        reproduce) opts="--scale --out --threads --docs --python --plan-only --reuse-payloads --packings --sizes --help" ;;
+        reproduce) opts="--scale --out --threads --docs --python --plan-only --reuse-payloads --packings --sizes --relaxation --help" ;;
         analyze)
             local sub="" j
             for ((j = i + 1; j < cword; j++)); do
@@ -113,6 +113,10 @@ _demlab() {
             ;;
         --sizes)
             COMPREPLY=($(compgen -W "power_law paper_cell_height" -- "$cur"))
+            return
+            ;;
+        --relaxation)
+            COMPREPLY=($(compgen -W "local_damping fire" -- "$cur"))
             return
             ;;
         --out)

@@ -16,11 +16,12 @@ using nlohmann::json;
 namespace {
 
 json generate(const ScaleSettings& s) {
-    // The reproduction's packings stay local damping's: the reports in docs/ were measured on
-    // them, and a spec that names it keeps the identity (and the payloads) it had while it was
-    // the default. FIRE's packings agree within the seed-to-seed spread (docs/physics.md), but
-    // switching them would make every published figure a different sample.
-    json g = {{"particles", s.particles}, {"relaxation", "local_damping"}};
+    // The reproduction's packings stay local damping's by default: the reports in docs/ were
+    // measured on them, and a spec that names it keeps the identity (and the payloads) it had
+    // while it was the default. FIRE's packings (--relaxation fire) agree within the
+    // seed-to-seed spread (docs/physics.md), but are another sample of every published figure.
+    json g = {{"particles", s.particles},
+              {"relaxation", s.fire_relaxation ? "fire" : "local_damping"}};
     // Named only when not the default, so that a campaign's specs (and their payloads) from
     // before the choice keep their identity.
     if (s.paper_cell_height_sizes) g["sizes"] = "paper_cell_height";

@@ -140,7 +140,8 @@ void plan_section(std::ostream& o, const Plan& plan) {
     };
     o << "| Series | Jobs | What |\n|---|---|---|\n"
       << "| assembly | " << plan.count("assembly") << " | one packing per seed (" << list(s.seeds)
-      << "), relaxed by local damping, generated into the cache before the jobs that use it |\n"
+      << "), relaxed by " << (s.fire_relaxation ? "FIRE" : "local damping")
+      << ", generated into the cache before the jobs that use it |\n"
       << "| I | " << plan.count("I") << " | unconstrained shear to γ = " << num(s.gamma_max_i)
       << ", void cells at γ = " << list(s.void_strains) << " over dγ = " << num(s.void_increment)
       << "; shear bands in windows of " << num(s.band_window) << " × seeds |\n"

@@ -53,6 +53,7 @@ ReproduceResult reproduce(const ReproduceOptions& options, std::ostream& log) {
     ScaleSettings settings = settings_for(options.scale);
     if (options.packings != 0) settings = with_packings(settings, options.packings);
     settings = with_sizes(settings, options.sizes);
+    settings = with_relaxation(settings, options.relaxation);
     const Plan plan = make_plan(settings);
     print_plan(plan, log);
     ReproduceResult result;

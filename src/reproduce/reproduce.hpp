@@ -19,6 +19,8 @@ struct ReproduceOptions {
     int packings = 0;                 ///< seeds 1..packings; 0: the scale's own
     /// assembly.generate.sizes of the packings (with_sizes): the paper's cell height by default
     std::string sizes = "paper_cell_height";
+    /// assembly.generate.relaxation of the packings (with_relaxation)
+    std::string relaxation = "local_damping";
     std::string command;  ///< as typed, for the report
     std::string python = "/usr/bin/python3";
     bool plan_only = false;       ///< print the plan and an estimate, run nothing

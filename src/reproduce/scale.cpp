@@ -80,6 +80,14 @@ ScaleSettings with_sizes(ScaleSettings s, const std::string& sizes) {
     return s;
 }
 
+ScaleSettings with_relaxation(ScaleSettings s, const std::string& relaxation) {
+    if (relaxation != "local_damping" && relaxation != "fire")
+        throw std::invalid_argument("--relaxation: \"" + relaxation +
+                                    "\" is not a relaxation (allowed: local_damping, fire)");
+    s.fire_relaxation = relaxation == "fire";
+    return s;
+}
+
 ScaleSettings settings_for(Scale s) {
     ScaleSettings c;
     c.scale = s;

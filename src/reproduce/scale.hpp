@@ -23,6 +23,10 @@ struct ScaleSettings {
     /// 10,020 disks 134 D50 high, the paper's, so n = 8 reaches the paper's γ''), false
     /// "power_law" (128.3 D50; the campaigns before 2026-12-25, docs/power-law/).
     bool paper_cell_height_sizes = true;
+    /// assembly.generate.relaxation of every packing: false "local_damping" (the default: the
+    /// campaigns in docs/ were measured on such packings), true "fire" (generated about 8x
+    /// faster at 10,020 disks, with the same packing statistics within the seed-to-seed spread).
+    bool fire_relaxation = false;
     int slices = 0;  ///< profile slices: one Series II/III sample per slice
     double profile_interval = 0.0;
     double timeseries_interval = 0.0;
@@ -95,5 +99,8 @@ ScaleSettings with_packings(ScaleSettings s, int packings);
 /// s with its packings made with the sizes law named (power_law, paper_cell_height); throws
 /// std::invalid_argument naming --sizes and the allowed names.
 ScaleSettings with_sizes(ScaleSettings s, const std::string& sizes);
+/// s with its packings relaxed the way named (local_damping, fire); throws std::invalid_argument
+/// naming --relaxation and the allowed names.
+ScaleSettings with_relaxation(ScaleSettings s, const std::string& relaxation);
 
 }  // namespace demlab::reproduce

@@ -50,6 +50,7 @@ expect "csv lammps-dump vtk xdmf xyz" demlab export p.h5 -f ""
 expect "--snapshot" demlab export p.h5 --sn
 expect "succeeded" demlab list --state su
 expect "cancelled cancelling" demlab list --state canc
+expect "fire local_damping" demlab reproduce --relaxation ""
 # Job ids come from `demlab list --json` of the server the line names: a stand-in CLI answers.
 stub=$(mktemp -d)
 cat >"$stub/demlab" <<'STUB'

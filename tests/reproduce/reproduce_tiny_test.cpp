@@ -348,6 +348,26 @@ TEST(ReproduceTiny, FullPlanIsThePapersCampaign) {
     EXPECT_EQ(stage_owners, 7 * 6);  // one per γo and packing
 }
 
+// --relaxation: every packing relaxed by local damping by default (the campaigns in docs/), by
+// FIRE on request, and any other name refused with the option and the allowed names.
+TEST(ReproduceTiny, PackingsAreRelaxedByLocalDampingUnlessFireIsAsked) {
+    const ScaleSettings s = settings_for(Scale::full);
+    for (const auto& [settings, relaxation] :
+         {std::pair(s, "local_damping"), std::pair(with_relaxation(s, "fire"), "fire")})
+        for (const auto& j : make_plan(settings).jobs)
+            EXPECT_EQ(j.spec["assembly"]["generate"]["relaxation"], relaxation) << j.name;
+    EXPECT_EQ(make_plan(with_relaxation(s, "local_damping")).jobs.front().spec,
+              make_plan(s).jobs.front().spec);
+    try {
+        with_relaxation(s, "damping");
+        ADD_FAILURE() << "an unknown relaxation was accepted";
+    } catch (const std::invalid_argument& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("--relaxation"), std::string::npos) << what;
+        EXPECT_NE(what.find("local_damping, fire"), std::string::npos) << what;
+    }
+}
+
 // The packing is the unit of replication: with several packings a row's interval is Student's t
 // over the packings' own values, however many slices each pooled, and a row whose interval is too
 // wide to have disagreed is inconclusive, not agreeing.
