@@ -12,13 +12,22 @@
 
 namespace demlab::run {
 
-std::string series_iv_prefix_key(const nlohmann::json& canonical) {
+namespace {
+// The spec less what does not shape the uniform stage: the condition, the increment, the label
+// and the thread count (which changes no bit).
+nlohmann::json uniform_stage_spec(const nlohmann::json& canonical) {
     nlohmann::json c = canonical;
     c["loading"].erase("condition");
     c["loading"].erase("increment");
     c.erase("label");
     c["numerics"].erase("threads");
-    return spec::sha256_hex(std::string("series-iv-prefix-1:") + code_version() + ":" + c.dump());
+    return c;
+}
+}  // namespace
+
+std::string series_iv_prefix_key(const nlohmann::json& canonical) {
+    return spec::sha256_hex(std::string("series-iv-prefix-1:") + code_version() + ":" +
+                            uniform_stage_spec(canonical).dump());
 }
 
 SeriesIvPrefix series_iv_prefix(const std::filesystem::path& cache, const std::string& key) {
@@ -53,12 +62,8 @@ constexpr std::string_view kCheckpointSuffix = ".ckpt";
 }  // namespace
 
 std::string series_iv_uniform_key(const nlohmann::json& canonical) {
-    nlohmann::json c = canonical;
-    c["loading"].erase("condition");
-    c["loading"].erase("increment");
+    nlohmann::json c = uniform_stage_spec(canonical);
     c["loading"].erase("gamma_o");
-    c.erase("label");
-    c["numerics"].erase("threads");
     return spec::sha256_hex(std::string("series-iv-uniform-1:") + code_version() + ":" + c.dump());
 }
 
