@@ -26,8 +26,8 @@ ReproduceCommand& add_reproduce_command(CLI::App& app, ReproduceCommand& c) {
                       "2026-12-25)");
     c.app->add_option("--relaxation", c.relaxation,
                       "how the packings are relaxed: local_damping (the default, the campaigns "
-                      "in docs/) or fire (about 8x faster generation, the same packing "
-                      "statistics within their seed-to-seed spread: docs/physics.md)");
+                      "in docs/) or fire (about 10x faster generation and the same e, z and "
+                      "fabric, but about twice the small-strain B2: docs/physics.md)");
     c.app->add_option("--docs", c.docs,
                       "the Markdown report (default OUT/reproduction.md; figures go to its "
                       "figures/ folder)");

@@ -18,8 +18,8 @@ namespace {
 json generate(const ScaleSettings& s) {
     // The reproduction's packings stay local damping's by default: the reports in docs/ were
     // measured on them, and a spec that names it keeps the identity (and the payloads) it had
-    // while it was the default. FIRE's packings (--relaxation fire) agree within the
-    // seed-to-seed spread (docs/physics.md), but are another sample of every published figure.
+    // while it was the default. FIRE's packings (--relaxation fire) have the same e, z and
+    // fabric but about twice the small-strain B2 (docs/physics.md): another campaign.
     json g = {{"particles", s.particles},
               {"relaxation", s.fire_relaxation ? "fire" : "local_damping"}};
     // Named only when not the default, so that a campaign's specs (and their payloads) from

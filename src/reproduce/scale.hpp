@@ -24,8 +24,9 @@ struct ScaleSettings {
     /// "power_law" (128.3 D50; the campaigns before 2026-12-25, docs/power-law/).
     bool paper_cell_height_sizes = true;
     /// assembly.generate.relaxation of every packing: false "local_damping" (the default: the
-    /// campaigns in docs/ were measured on such packings), true "fire" (generated about 8x
-    /// faster at 10,020 disks, with the same packing statistics within the seed-to-seed spread).
+    /// campaigns in docs/ were measured on such packings), true "fire" (generated about 10x
+    /// faster at 10,020 disks with the same e, z and fabric, but about twice the small-strain
+    /// B2: another campaign, not another sample of the same one; docs/physics.md).
     bool fire_relaxation = false;
     int slices = 0;  ///< profile slices: one Series II/III sample per slice
     double profile_interval = 0.0;
