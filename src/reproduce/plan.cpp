@@ -83,18 +83,19 @@ std::string assembly_key(const json& spec) {
 }
 
 // What the runner's Series IV prefix key depends on: the spec without its increment.
-std::string prefix_key(const json& spec) {
+json prefix_spec(const json& spec) {
     json c = spec;
     c["loading"].erase("condition");
     c["loading"].erase("increment");
     c.erase("label");
-    return c.dump();
+    return c;
 }
+std::string prefix_key(const json& spec) { return prefix_spec(spec).dump(); }
 
 // What the runner's key of the uniform stage shared across gamma_o depends on: the prefix's spec
 // without gamma_o.
 std::string uniform_key(const json& spec) {
-    json c = json::parse(prefix_key(spec));
+    json c = prefix_spec(spec);
     c["loading"].erase("gamma_o");
     return c.dump();
 }

@@ -317,7 +317,12 @@ void ExperimentRun::step_loop() {
     const std::int64_t ckpt_every = spec_.numerics.checkpoint_interval;
     while (!loading_->done()) {
         sim_.control().shear_rate = loading_->shear_rate();
-        const bool keep_pair_data = pair_data_read_after_next_step(ckpt_every);
+        // The schedule as this step will leave it: the loop advances it alike, bit for bit.
+        protocol::Loading next = *loading_;
+        next.advance(sim_.dt(), sim_.cell().l2());
+        // The state after this step is a point of the uniform stage when the step after ends it.
+        const bool point_after_step = uniform_point_due_at(next);
+        const bool keep_pair_data = point_after_step || pair_data_read_after(next, ckpt_every);
         try {
             timed(phases_.stepping, [&] { sim_.step(keep_pair_data); });
         } catch (const dem::CellTooSmall& e) {
@@ -337,7 +342,7 @@ void ExperimentRun::step_loop() {
             checkpoint();
             last_ckpt_ = sim_.steps();
         }
-        if (uniform_point_due_at(*loading_)) store_uniform_point();
+        if (point_after_step) store_uniform_point();
     }
 }
 
@@ -370,16 +375,13 @@ void ExperimentRun::store_uniform_point() {
 }
 
 // Whether anything reads the per-pair diagnostics (contact forces, slide flags) right after the
-// next step: an output due there, the end of a stage or of the run, a checkpoint (or a point of
-// the uniform stage) or a poll (a drain's checkpoint). The other steps leave them out
-// (dem::Simulation::run), which saves visiting the pairs that do not touch. A copy of the
-// schedule, advanced as the loop will advance it, gives the driving measure the step ends at, bit
-// for bit.
-bool ExperimentRun::pair_data_read_after_next_step(std::int64_t ckpt_every) const {
-    protocol::Loading next = *loading_;
-    next.advance(sim_.dt(), sim_.cell().l2());
+// next step, which leaves the schedule at `next`: an output due there, the end of a stage or of
+// the run, a checkpoint or a poll (a drain's checkpoint); step_loop adds a point of the uniform
+// stage. The other steps leave them out (dem::Simulation::run), which saves visiting the pairs
+// that do not touch.
+bool ExperimentRun::pair_data_read_after(const protocol::Loading& next,
+                                         std::int64_t ckpt_every) const {
     if (next.done() || next.stage() != loading_->stage()) return true;
-    if (uniform_point_due_at(next)) return true;  // a point of the uniform stage is stored
     const std::int64_t step = sim_.steps() + 1;
     if (step % kPollInterval == 0) return true;
     if (ckpt_every > 0 && step - last_ckpt_ >= ckpt_every) return true;

@@ -55,7 +55,7 @@ class ExperimentRun {
     void end_uniform_stage();
     bool uniform_point_due_at(const protocol::Loading& from) const;
     void store_uniform_point();
-    bool pair_data_read_after_next_step(std::int64_t ckpt_every) const;
+    bool pair_data_read_after(const protocol::Loading& next, std::int64_t ckpt_every) const;
     void poll();
     Instant instant() const;
     const protocol::BodyForceController* controller_or_null() const {
