@@ -8,6 +8,8 @@
 // that friction reaches: the reachable range of target_void_ratio (docs/physics.md).
 #include <chrono>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -65,6 +67,11 @@ int main(int argc, char** argv) {
     }
     const double fabric = 2.0 * std::hypot(0.5 * (f11 - f22), f12) / (f11 + f22);
     std::printf("fabric anisotropy %.4f\n", fabric);
+    // FNV-1a of the whole saved state: two builds that make the same packing print the same.
+    std::uint64_t digest = 1469598103934665603ULL;
+    for (const std::byte b : a.sim.save_state())
+        digest = (digest ^ static_cast<std::uint64_t>(b)) * 1099511628211ULL;
+    std::printf("state digest %016llx\n", static_cast<unsigned long long>(digest));
     std::printf("steps %lld  wall %.2f s  (%.1f ns/particle-step)\n", (long long)s.steps, wall,
                 wall * 1e9 / (double(s.steps) * double(s.particles)));
 }

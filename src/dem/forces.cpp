@@ -47,8 +47,9 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
     const kernel::Gradient L{lgrad_.l11, lgrad_.l12, lgrad_.l22};
     const bool damped = law_.normal_damping > 0.0;
     const bool equal = law_.kt == law_.kn;
+    const bool frictionless = law_.friction == 0.0;  // a packing's compaction
     const kernel::KernelFn contact_kernel = kernel::selected_kernels().fn[static_cast<int>(
-        kernel::law_variant(damped, law_.lammps_conventions))][equal ? 1 : 0];
+        kernel::law_variant(damped, law_.lammps_conventions))][equal ? 1 : 0][frictionless ? 1 : 0];
     // Reactions go straight onto j, except (several threads) onto a particle that rows of
     // another thread also load: those go to the pair's slot (pair_target_) for particle_pass's
     // gather. Every pair's partner_ entry and slide flag, which only the contact diagnostics
@@ -98,8 +99,10 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
             grj[q] = kj.r;
             gdvx[q] = kj.vx - ki.vx;
             gdvy[q] = kj.vy - ki.vy;
-            gwi[q] = ki.w;
-            gwj[q] = kj.w;
+            if (!frictionless) {
+                gwi[q] = ki.w;
+                gwj[q] = kj.w;
+            }
             if (damped) gims[q] = ki.inv_m + kj.inv_m;
         }
 
@@ -113,7 +116,7 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
         const double* __restrict rti = b.ti;
         const double* __restrict rtj = b.tj;
         const double* __restrict ron = b.on;
-        auto accumulate = [&]<bool Scatter, bool Keep, bool Equal>() {
+        auto accumulate = [&]<bool Scatter, bool Keep, bool Equal, bool Frictionless>() {
             for (std::size_t i = ia; i < ib; ++i) {
                 double fxi = 0.0, fyi = 0.0, ti = 0.0;
                 for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
@@ -126,7 +129,7 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                     const double fx = rfx[q], fy = rfy[q], dx = gx[q], dy = gy[q];
                     fxi += fx;
                     fyi += fy;
-                    ti += rti[q];
+                    if constexpr (!Frictionless) ti += rti[q];  // else zeros onto zeros
                     if constexpr (Keep) {
                         partner[p] = {-fx, -fy, rtj[q]};
                         slide_flag[p] = b.slide[q] != 0.0;
@@ -134,7 +137,7 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                     const std::int32_t j = Scatter ? topo[p].j : target[p];
                     fxo[j] += -fx;
                     fyo[j] += -fy;
-                    tqo[j] += rtj[q];
+                    if constexpr (!Frictionless) tqo[j] += rtj[q];
                     s11 += dx * fx;
                     s12 += dx * fy;
                     s21 += dy * fx;
@@ -156,13 +159,19 @@ void Simulation::pair_pass(std::size_t block, bool scatter, bool record) {
                 // apart, and the gather puts it between the reactions of earlier and later rows.)
                 fxo[i] += fxi;
                 fyo[i] += fyi;
-                tqo[i] += ti;
+                if constexpr (!Frictionless) tqo[i] += ti;
             }
         };
-        // One loop per case, so that none carries the tests of another.
+        // One loop per case, so that none carries the tests of another. Frictionless pairs
+        // carry no torque (the diagnostics' last step keeps the general loop).
         auto with_equal = [&]<bool Scatter, bool Keep>() {
-            equal ? accumulate.template operator()<Scatter, Keep, true>()
-                  : accumulate.template operator()<Scatter, Keep, false>();
+            if (equal) {
+                frictionless && !Keep
+                    ? accumulate.template operator()<Scatter, Keep, true, true>()
+                    : accumulate.template operator()<Scatter, Keep, true, false>();
+            } else {
+                accumulate.template operator()<Scatter, Keep, false, false>();
+            }
         };
         if (scatter) {
             keep_pairs ? with_equal.template operator()<true, true>()

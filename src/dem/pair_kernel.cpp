@@ -9,29 +9,30 @@
 namespace demlab::dem::kernel {
 
 namespace generic {
-const KernelFn (&table())[kLawVariants][2];
+const KernelFn (&table())[kLawVariants][2][2];
 const IntegrateFn (&integrate_table())[2][2];
 const HatSumFn (&hat_sum_table())[2][2];
 }  // namespace generic
 #if DEMLAB_X86_KERNELS
 namespace avx2 {
-const KernelFn (&table())[kLawVariants][2];
+const KernelFn (&table())[kLawVariants][2][2];
 const IntegrateFn (&integrate_table())[2][2];
 const HatSumFn (&hat_sum_table())[2][2];
 }  // namespace avx2
 namespace avx512 {
-const KernelFn (&table())[kLawVariants][2];
+const KernelFn (&table())[kLawVariants][2][2];
 const IntegrateFn (&integrate_table())[2][2];
 const HatSumFn (&hat_sum_table())[2][2];
 }  // namespace avx512
 #endif
 
 namespace {
-IsaKernels make(const char* name, const KernelFn (&t)[kLawVariants][2],
+IsaKernels make(const char* name, const KernelFn (&t)[kLawVariants][2][2],
                 const IntegrateFn (&integrate)[2][2], const HatSumFn (&hat)[2][2]) {
     IsaKernels k{name, {}, {}, {}};
     for (int v = 0; v < kLawVariants; ++v)
-        for (int e = 0; e < 2; ++e) k.fn[v][e] = t[v][e];
+        for (int e = 0; e < 2; ++e)
+            for (int f = 0; f < 2; ++f) k.fn[v][e][f] = t[v][e][f];
     for (int d = 0; d < 2; ++d)
         for (int b = 0; b < 2; ++b) k.integrate[d][b] = integrate[d][b];
     for (int t = 0; t < 2; ++t)

@@ -102,10 +102,10 @@ constexpr int kLawVariants = 4;
 
 using KernelFn = void (*)(const LawConstants&, const Gradient&, const PairBatch&);
 
-/// The kernels of one instruction set: [law variant][kt == kn ? 1 : 0].
+/// The kernels of one instruction set: [law variant][kt == kn ? 1 : 0][mu == 0 ? 1 : 0].
 struct IsaKernels {
     const char* isa;
-    KernelFn fn[kLawVariants][2];
+    KernelFn fn[kLawVariants][2][2];
     IntegrateFn integrate[2][2];  ///< [damped][body forces]
     HatSumFn hat_sums[2][2];      ///< [with touching flags][with forces]
 };

@@ -7,7 +7,7 @@ namespace {
 #include "dem/pair_kernel_impl.hpp"
 }  // namespace
 
-const KernelFn (&table())[kLawVariants][2] { return kKernelTable; }
+const KernelFn (&table())[kLawVariants][2][2] { return kKernelTable; }
 const IntegrateFn (&integrate_table())[2][2] { return kIntegrateTable; }
 const HatSumFn (&hat_sum_table())[2][2] { return kHatSumTable; }
 

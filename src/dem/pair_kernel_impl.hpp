@@ -14,7 +14,11 @@ inline Bits max_bits(Bits a, Bits b) { return (a < b) ? b : a; }
 inline Bits bits_of(double x) { return __builtin_bit_cast(Bits, x); }
 inline double double_of(Bits b) { return __builtin_bit_cast(double, b); }
 
-template <bool Damped, bool Lammps, bool EqualStiffness>
+// Frictionless (mu = 0, the packings' compaction): the tangential spring carries no force, so
+// its history, lever arms and torques are not computed; the forces and the contact mask are the
+// bits of the frictional kernel at mu = 0 (which clamps every trial force to a zero of either
+// sign), and every touching contact counts as at its (zero) Coulomb limit.
+template <bool Damped, bool Lammps, bool EqualStiffness, bool Frictionless>
 void contact_kernel(const LawConstants& c, const Gradient& L, const PairBatch& b) {
     const std::size_t n = b.n;
     const double* __restrict dxa = b.dx;
@@ -51,11 +55,8 @@ void contact_kernel(const LawConstants& c, const Gradient& L, const PairBatch& b
         const double on = d2 < rsum * rsum ? 1.0 : 0.0;
         const double nx = dx * inv, ny = dy * inv;
         const double overlap = rsum - dist;
-        // Lever arms to the contact point: li + lj = dist makes rigid rotation slip-free.
-        const double li = ria[q] - 0.5 * overlap, lj = rja[q] - 0.5 * overlap;
         const double dvx = dvxa[q] + L.l11 * dx + L.l12 * dy;
         const double dvy = dvya[q] + L.l22 * dy;
-        const double vt = dvy * nx - dvx * ny - (li * wia[q] + lj * wja[q]);
         const double fn_spring = on * (c.kn * overlap);
         double fn = fn_spring;
         if constexpr (Damped) {
@@ -74,16 +75,28 @@ void contact_kernel(const LawConstants& c, const Gradient& L, const PairBatch& b
             fn = max_of(fn, 0.0);
             cap = c.mu * fn_spring;  // elastic part only: no friction gain from approach speed
         }
-        const double trial = on * (fta[q] + c.kt * vt * c.dt);
-        const double ft = min_of(max_of(trial, -cap), cap);
-        fta[q] = ft;
-        sla[q] = (trial > cap) | (trial < -cap) ? 1.0 : 0.0;
         ona[q] = on;
-        // Force on i: normal push away from j, tangential along t = (-ny, nx).
-        fxa[q] = -fn * nx - ft * ny;
-        fya[q] = -fn * ny + ft * nx;
-        tia[q] = li * ft;
-        tja[q] = lj * ft;
+        if constexpr (Frictionless) {
+            fta[q] = 0.0;
+            sla[q] = on;
+            fxa[q] = -fn * nx;
+            fya[q] = -fn * ny;
+            tia[q] = 0.0;
+            tja[q] = 0.0;
+        } else {
+            // Lever arms to the contact point: li + lj = dist makes rigid rotation slip-free.
+            const double li = ria[q] - 0.5 * overlap, lj = rja[q] - 0.5 * overlap;
+            const double vt = dvy * nx - dvx * ny - (li * wia[q] + lj * wja[q]);
+            const double trial = on * (fta[q] + c.kt * vt * c.dt);
+            const double ft = min_of(max_of(trial, -cap), cap);
+            fta[q] = ft;
+            sla[q] = (trial > cap) | (trial < -cap) ? 1.0 : 0.0;
+            // Force on i: normal push away from j, tangential along t = (-ny, nx).
+            fxa[q] = -fn * nx - ft * ny;
+            fya[q] = -fn * ny + ft * nx;
+            tia[q] = li * ft;
+            tja[q] = lj * ft;
+        }
         if constexpr (!EqualStiffness) {
             const double ny2 = ny * ny, nx2 = nx * nx;
             k11a[q] = on * (dx * dx * (c.kn * nx2 + c.kt * ny2));
@@ -175,9 +188,14 @@ constexpr IntegrateFn kIntegrateTable[2][2] = {
     {&integrate_kernel<true, false>, &integrate_kernel<true, true>},
 };
 
-constexpr KernelFn kKernelTable[kLawVariants][2] = {
-    {&contact_kernel<false, false, false>, &contact_kernel<false, false, true>},
-    {&contact_kernel<true, false, false>, &contact_kernel<true, false, true>},
-    {&contact_kernel<false, true, false>, &contact_kernel<false, true, true>},
-    {&contact_kernel<true, true, false>, &contact_kernel<true, true, true>},
+// [law variant][kt == kn ? 1 : 0][mu == 0 ? 1 : 0]
+constexpr KernelFn kKernelTable[kLawVariants][2][2] = {
+    {{&contact_kernel<false, false, false, false>, &contact_kernel<false, false, false, true>},
+     {&contact_kernel<false, false, true, false>, &contact_kernel<false, false, true, true>}},
+    {{&contact_kernel<true, false, false, false>, &contact_kernel<true, false, false, true>},
+     {&contact_kernel<true, false, true, false>, &contact_kernel<true, false, true, true>}},
+    {{&contact_kernel<false, true, false, false>, &contact_kernel<false, true, false, true>},
+     {&contact_kernel<false, true, true, false>, &contact_kernel<false, true, true, true>}},
+    {{&contact_kernel<true, true, false, false>, &contact_kernel<true, true, false, true>},
+     {&contact_kernel<true, true, true, false>, &contact_kernel<true, true, true, true>}},
 };

@@ -44,6 +44,33 @@ TEST(Determinism, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_GT(one.neighbour_rebuilds() - rebuilds0, 2);
 }
 
+// A packing's compaction runs frictionless, on the kernel that leaves the tangential spring out
+// (and the accumulation of torques with it): the threads must agree on it as well, and no disk
+// turns. The spins start from the sheared packing's, so that a torque left over would show.
+TEST(Determinism, AFrictionlessRunIsThreadIndependentAndTurnsNoDisk) {
+    auto one = demlab::test::small_assembly(600, 5, 1);
+    ContactLaw law = one.contact_law();
+    law.friction = 0.0;
+    one.set_contact_law(law);
+    demlab::test::shear_at_constant_sigma22(one, 1e-2);
+    one.zero_velocities();
+    const auto start = one.save_state();
+    std::vector<double> theta0(one.size());
+    for (std::size_t i = 0; i < one.size(); ++i) theta0[one.ids()[i]] = one.rotation(i);
+    one.run(2000);
+    auto two = Simulation::restore_state(start, 2);
+    two.run(2000);
+    expect_same_state(one, two);
+    double moved = 0.0;
+    for (std::size_t i = 0; i < one.size(); ++i) {
+        ASSERT_EQ(one.spin(i), 0.0) << i;
+        ASSERT_EQ(one.rotation(i), theta0[one.ids()[i]]) << i;  // rebuilds re-sort the disks
+        moved = std::max(moved, std::abs(one.velocity(i).x));
+    }
+    EXPECT_GT(moved, 0.0);  // the disks do move
+    EXPECT_GT(one.contact_stats().contacts, 500);
+}
+
 TEST(Determinism, SmallCellAcrossTheSeamIsThreadIndependent) {
     // 64 disks: the cell is a few diameters wide, so most rows hold pairs across the periodic
     // seams, reaching both earlier and later rows: the ordering that the one-thread scatter and

@@ -63,22 +63,80 @@ TEST(PairKernel, EveryInstructionSetGivesTheGenericBits) {
     const auto all = k::available_kernels();
     ASSERT_FALSE(all.empty());
     EXPECT_STREQ(all.back().isa, "generic");
-    const k::LawConstants c{800.0, 600.0, 0.5, 1e-3, 0.4};
     const k::Gradient L{-1e-4, 2e-3, 3e-4};
     for (int v = 0; v < k::kLawVariants; ++v) {
         for (int eq = 0; eq < 2; ++eq) {
-            Batch ref = random_batch(1003, 11 + v);
-            all.back().fn[v][eq](c, L, ref.view());
-            for (const k::IsaKernels& isa : all) {
-                Batch got = random_batch(1003, 11 + v);
-                isa.fn[v][eq](c, L, got.view());
-                for (std::size_t q = 0; q < got.ft.size(); ++q) {
-                    ASSERT_TRUE(same_bits(got.ft[q], ref.ft[q])) << isa.isa << " ft " << q;
-                    const int outputs = eq ? 6 : 10;  // stiffness terms only for kt != kn
-                    for (int o = 0; o < outputs; ++o)
-                        ASSERT_TRUE(same_bits(got.out[o][q], ref.out[o][q]))
-                            << isa.isa << " law " << v << " output " << o << " pair " << q;
+            for (int fr = 0; fr < 2; ++fr) {
+                const k::LawConstants c{800.0, 600.0, fr ? 0.0 : 0.5, 1e-3, 0.4};
+                Batch ref = random_batch(1003, 11 + v);
+                all.back().fn[v][eq][fr](c, L, ref.view());
+                for (const k::IsaKernels& isa : all) {
+                    Batch got = random_batch(1003, 11 + v);
+                    isa.fn[v][eq][fr](c, L, got.view());
+                    for (std::size_t q = 0; q < got.ft.size(); ++q) {
+                        ASSERT_TRUE(same_bits(got.ft[q], ref.ft[q])) << isa.isa << " ft " << q;
+                        const int outputs = eq ? 6 : 10;  // stiffness terms only for kt != kn
+                        for (int o = 0; o < outputs; ++o)
+                            ASSERT_TRUE(same_bits(got.out[o][q], ref.out[o][q]))
+                                << isa.isa << " law " << v << " frictionless " << fr << " output "
+                                << o << " pair " << q;
+                    }
                 }
+            }
+        }
+    }
+}
+
+// The packings' compaction runs at mu = 0 on a kernel that leaves the tangential spring out. It
+// must give the forces of the frictional kernel at mu = 0, bit for bit (so that a packing does
+// not depend on which kernel made it), on every law variant and instruction set. The frictional
+// kernel clamps each trial force to a zero of either sign; the frictionless one writes +0.
+TEST(PairKernel, TheFrictionlessKernelGivesTheForcesOfTheFrictionalOneAtZeroFriction) {
+    const k::Gradient L{-1e-4, 2e-3, 3e-4};
+    const k::LawConstants c{800.0, 600.0, 0.0, 1e-3, 0.4};
+    for (const k::IsaKernels& isa : k::available_kernels()) {
+        for (int v = 0; v < k::kLawVariants; ++v) {
+            for (int eq = 0; eq < 2; ++eq) {
+                Batch frictional = random_batch(1003, 31 + v);
+                Batch frictionless = random_batch(1003, 31 + v);
+                isa.fn[v][eq][0](c, L, frictional.view());
+                isa.fn[v][eq][1](c, L, frictionless.view());
+                int touching = 0;
+                for (std::size_t q = 0; q < frictional.ft.size(); ++q) {
+                    const std::string at = std::string(isa.isa) + " law " + std::to_string(v) +
+                                           " eq " + std::to_string(eq) + " pair " +
+                                           std::to_string(q);
+                    const double on = frictional.out[4][q];
+                    ASSERT_TRUE(same_bits(frictionless.out[4][q], on)) << at;
+                    EXPECT_EQ(frictional.ft[q], 0.0) << at;
+                    ASSERT_TRUE(same_bits(frictionless.ft[q], 0.0)) << at;
+                    for (int o : {2, 3}) {  // torques
+                        EXPECT_EQ(frictional.out[o][q], 0.0) << at;
+                        ASSERT_TRUE(same_bits(frictionless.out[o][q], 0.0)) << at;
+                    }
+                    EXPECT_EQ(frictionless.out[5][q], on) << at << ": slide";
+                    if (!eq) {
+                        for (int o = 6; o < 10; ++o)
+                            ASSERT_TRUE(same_bits(frictionless.out[o][q], frictional.out[o][q]))
+                                << at << " stiffness " << o;
+                    }
+                    if (on == 0.0) {  // not touching: skipped by the accumulation
+                        EXPECT_EQ(frictionless.out[0][q], 0.0) << at;
+                        EXPECT_EQ(frictionless.out[1][q], 0.0) << at;
+                        continue;
+                    }
+                    ++touching;
+                    for (int o : {0, 1}) {
+                        // A dashpot pulling harder than the spring leaves fn = 0 (default
+                        // conventions): a zero force, of either sign.
+                        if (frictional.out[o][q] == 0.0)
+                            EXPECT_EQ(frictionless.out[o][q], 0.0) << at;
+                        else
+                            ASSERT_TRUE(same_bits(frictionless.out[o][q], frictional.out[o][q]))
+                                << at << " output " << o;
+                    }
+                }
+                EXPECT_GT(touching, 400);
             }
         }
     }
@@ -142,7 +200,7 @@ TEST(PairKernel, GenericKernelIsTheLinearSpringCoulombLaw) {
     const k::Gradient L{0.0, 2e-3, 0.0};
     Batch b = random_batch(517, 5);
     const std::vector<double> ft_old = b.ft;
-    k::available_kernels().back().fn[0][1](c, L, b.view());
+    k::available_kernels().back().fn[0][1][0](c, L, b.view());
     int touching = 0, sliding = 0;
     for (std::size_t q = 0; q < b.ft.size(); ++q) {
         const double dx = b.in[0][q], dy = b.in[1][q], ri = b.in[2][q], rj = b.in[3][q];
