@@ -239,6 +239,9 @@ void remove_leftovers(catalog::Catalog& cat, const DaemonConfig& cfg,
         log::info("daemon.swept", "removed files that killed writes left and no job needs", {}, {},
                   {{"files", names}});
     }
+    // Stages beyond the bound, and stores that a kill cut short (logged as cache.trimmed).
+    jobs::trim_stage_cache(cfg.workers.assembly_cache, cfg.workers.stage_cache_bytes,
+                           cfg.executor == "slurm" ? started - 1h : started);
 }
 
 // The port (DATA/demlabd.port, for scripts that asked for port 0), the listening line on

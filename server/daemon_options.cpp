@@ -132,6 +132,12 @@ void add_job_options(CLI::App& app, DaemonConfig& cfg, DaemonCommandLine& cl) {
     app.add_option("--assembly-cache", cl.assembly_cache,
                    "assembly cache dir (default DATA/assemblies)")
         ->envname("DEMLAB_ASSEMBLY_CACHE");
+    app.add_option("--stage-cache-bytes", cfg.workers.stage_cache_bytes,
+                   "disk the stored Series IV stages may take in the assembly cache, the least "
+                   "recently used removed first (0 = no bound)")
+        ->envname("DEMLAB_STAGE_CACHE_BYTES")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     app.add_option("--visibility", cl.visibility, "lab: users see all jobs; own: only theirs")
         ->envname("DEMLAB_VISIBILITY")
         ->check(CLI::IsMember({"lab", "own"}))

@@ -2,7 +2,9 @@
 
 #include <set>
 
+#include "common/log.hpp"
 #include "run/assembly_source.hpp"
+#include "run/series_iv_prefix.hpp"
 #include "spec/experiment_spec.hpp"
 #include "store/atomic_file.hpp"
 
@@ -75,6 +77,27 @@ std::vector<std::filesystem::path> sweep_assembly_cache(catalog::Catalog& cat,
     }
     for (auto& p : run::remove_idle_packing_leftovers(cache)) removed.push_back(std::move(p));
     return removed;
+}
+
+std::vector<std::filesystem::path> trim_stage_cache(
+    const std::filesystem::path& cache, std::uint64_t max_bytes,
+    std::filesystem::file_time_type orphaned_before) {
+    if (cache.empty() || max_bytes == 0) return {};
+    try {
+        auto removed = run::trim_series_iv_stages(cache, max_bytes, orphaned_before);
+        if (!removed.empty()) {
+            nlohmann::json names = nlohmann::json::array();
+            for (const auto& p : removed) names.push_back(p.filename().string());
+            log::info("cache.trimmed",
+                      "removed the least recently used stored Series IV stages beyond the "
+                      "stage cache's bound",
+                      {}, {}, {{"files", names}, {"max_bytes", max_bytes}});
+        }
+        return removed;
+    } catch (const std::exception& e) {
+        log::warn("cache.trimmed", std::string("stage cache not trimmed: ") + e.what());
+        return {};
+    }
 }
 
 std::vector<std::filesystem::path> sweep_stale_temporaries(

@@ -5,6 +5,7 @@
 // left half-written (an atomic write's temporary, a packing's lock or partial store). Each is
 // removed only when provably nobody is using it: docs/operations.md, "Crash consistency".
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -30,6 +31,13 @@ bool discard_generation_checkpoint(catalog::Catalog& cat, const std::filesystem:
 std::vector<std::filesystem::path> sweep_assembly_cache(catalog::Catalog& cat,
                                                         const std::filesystem::path& cache,
                                                         bool checkpoints);
+
+/// Keeps the stored Series IV stages (run::trim_series_iv_stages) of `cache` within `max_bytes`
+/// (0: no bound), the least recently used going first; logs `cache.trimmed` when it removed
+/// any. Called at start and after each job; never throws. Returns the paths removed.
+std::vector<std::filesystem::path> trim_stage_cache(
+    const std::filesystem::path& cache, std::uint64_t max_bytes,
+    std::filesystem::file_time_type orphaned_before);
 
 /// At start: removes the stray temporaries of atomic writes a kill cut short from `dirs`
 /// (store::remove_stale_temporaries: written by a process no longer alive, before `before`).

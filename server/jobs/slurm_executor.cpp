@@ -403,6 +403,9 @@ bool SlurmExecutor::settle(Tracked& t, bool final_phase) {
 void SlurmExecutor::finish(Tracked& t, const std::string& state) {
     metrics_.observe_job(state, std::chrono::duration<double>(Clock::now() - t.started).count());
     if (state != "succeeded") discard_files_if_ended(t);
+    using namespace std::chrono_literals;
+    trim_stage_cache(workers_.assembly_cache, workers_.stage_cache_bytes,
+                     fs::file_time_type::clock::now() - 1h);
 }
 
 // As the threads executor does: a job that ended cancelled or failed (not queued again for

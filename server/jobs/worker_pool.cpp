@@ -306,6 +306,11 @@ void WorkerPool::run_one(catalog::Claim claim) {
     // A system error may be retried: its files go only once it is known not to be.
     if (!files_discarded && (final_state == "cancelled" || final_state == "failed") && !requeued())
         discard_files();
+    // A Series IV job may have stored stages. A store of another job that a kill cut short is
+    // older than an hour; one in progress is not.
+    using namespace std::chrono_literals;
+    trim_stage_cache(options_.assembly_cache, options_.stage_cache_bytes,
+                     std::filesystem::file_time_type::clock::now() - 1h);
     metrics_.observe_job(final_state, std::chrono::duration<double>(Clock::now() - t0).count());
 }
 

@@ -37,6 +37,11 @@ struct WorkerOptions {
     /// Keep the partial payload and checkpoint of a job that ended cancelled or failed (for an
     /// operator's post-mortem); by default they are deleted.
     bool keep_failed_files = false;
+    /// Disk the stored Series IV stages may take in the assembly cache, the least recently used
+    /// going first (0 = no bound): their keys hold the code version, so without a bound every
+    /// upgrade and every spec no one runs again leaves its stages (about 4 MB each at 10,020
+    /// disks) for good.
+    std::uint64_t stage_cache_bytes = std::uint64_t{2} << 30;
     /// Jobs of one owner running at once (0 = no cap): one user's campaign of hundreds must not
     /// take every worker while others wait (the fair-share order alone only interleaves claims).
     int max_running_per_user = 0;

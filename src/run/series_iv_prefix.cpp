@@ -50,6 +50,10 @@ std::optional<store::CheckpointFile> reuse_series_iv_prefix(
         for (const auto& f : store::partial_files_for(payload)) std::filesystem::remove(f);
         store::copy_file_atomically(store::partial_path_for(prefix.payload),
                                     store::partial_path_for(payload));
+        // Its last use, which trim_series_iv_stages keeps the latest of.
+        std::error_code ec;
+        std::filesystem::last_write_time(prefix.checkpoint,
+                                         std::filesystem::file_time_type::clock::now(), ec);
         return stored;
     } catch (const std::exception&) {
         return std::nullopt;
@@ -57,8 +61,31 @@ std::optional<store::CheckpointFile> reuse_series_iv_prefix(
 }
 
 namespace {
+constexpr std::string_view kPrefixStem = "prefix-";
 constexpr std::string_view kUniformStem = "uniform-";
 constexpr std::string_view kCheckpointSuffix = ".ckpt";
+constexpr std::string_view kPartialSuffix = ".h5.partial";
+
+bool all_digits(std::string_view s) {
+    return std::all_of(s.begin(), s.end(), [](unsigned char ch) { return std::isdigit(ch) != 0; });
+}
+bool all_hex(std::string_view s) {
+    return std::all_of(s.begin(), s.end(), [](unsigned char ch) { return std::isxdigit(ch) != 0; });
+}
+
+// The stem (name less its suffix) of a stored stage: prefix-<key> or uniform-<key>-<12 digits>,
+// the key 64 hex digits. Anything else in the cache (packings, temporaries) is not one.
+bool is_stage_stem(std::string_view stem) {
+    constexpr std::size_t kKey = 64;
+    if (stem.starts_with(kPrefixStem)) {
+        const auto key = stem.substr(kPrefixStem.size());
+        return key.size() == kKey && all_hex(key);
+    }
+    if (!stem.starts_with(kUniformStem)) return false;
+    const auto rest = stem.substr(kUniformStem.size());
+    return rest.size() == kKey + 13 && rest[kKey] == '-' && all_hex(rest.substr(0, kKey)) &&
+           all_digits(rest.substr(kKey + 1));
+}
 }  // namespace
 
 std::string series_iv_uniform_key(const nlohmann::json& canonical) {
@@ -85,9 +112,7 @@ std::vector<std::pair<std::int64_t, SeriesIvPrefix>> series_iv_uniform_points(
         if (!name.starts_with(head) || !name.ends_with(kCheckpointSuffix)) continue;
         const std::string digits =
             name.substr(head.size(), name.size() - head.size() - kCheckpointSuffix.size());
-        if (digits.size() != 12 || !std::all_of(digits.begin(), digits.end(), [](unsigned char ch) {
-                return std::isdigit(ch) != 0;
-            }))
+        if (digits.size() != 12 || !all_digits(digits))
             continue;  // an atomic write's temporary, or not ours
         const std::int64_t step = std::stoll(digits);
         out.emplace_back(step, series_iv_uniform_point(cache, key, step));
@@ -104,6 +129,73 @@ void store_series_iv_prefix(const SeriesIvPrefix& prefix, const std::filesystem:
     // key fixes spec and build), after it the partial it pairs with is already whole.
     store::copy_file_atomically(partial, store::partial_path_for(prefix.payload));
     store::save_checkpoint(prefix.checkpoint, checkpoint);
+}
+
+std::vector<std::filesystem::path> trim_series_iv_stages(
+    const std::filesystem::path& cache, std::uintmax_t max_bytes,
+    std::filesystem::file_time_type orphaned_before) {
+    namespace fs = std::filesystem;
+    struct Stage {
+        fs::file_time_type used;
+        std::uintmax_t bytes = 0;
+        SeriesIvPrefix files;
+    };
+    std::vector<Stage> stages;
+    std::vector<std::string> partials;  // stems: those without a checkpoint were cut short
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(cache, ec)) {
+        const std::string name = e.path().filename().string();
+        std::error_code fec;
+        if (name.ends_with(kCheckpointSuffix)) {
+            const std::string stem = name.substr(0, name.size() - kCheckpointSuffix.size());
+            if (!is_stage_stem(stem)) continue;
+            Stage s{{}, 0, {e.path(), cache / (stem + ".h5")}};
+            s.used = e.last_write_time(fec);
+            if (fec) continue;  // removed meanwhile
+            s.bytes = e.file_size(fec);
+            if (fec) continue;
+            for (const auto& f : store::partial_files_for(s.files.payload)) {
+                const auto size = fs::file_size(f, fec);
+                if (!fec) s.bytes += size;
+            }
+            stages.push_back(std::move(s));
+        } else if (name.ends_with(kPartialSuffix)) {
+            const std::string stem = name.substr(0, name.size() - kPartialSuffix.size());
+            if (is_stage_stem(stem)) partials.push_back(stem);
+        }
+    }
+    std::vector<fs::path> removed;
+    // The checkpoint first: from then on no job finds the stage, and one copying its partial
+    // already holds the file open.
+    auto remove = [&](const fs::path& p) {
+        std::error_code rec;
+        if (fs::remove(p, rec)) removed.push_back(p);
+    };
+    // Latest use first; from the first stage that does not fit, every older one goes.
+    std::sort(stages.begin(), stages.end(),
+              [](const Stage& a, const Stage& b) { return a.used > b.used; });
+    std::uintmax_t kept = 0;
+    bool full = false;
+    for (const Stage& s : stages) {
+        full = full || kept + s.bytes > max_bytes;
+        if (!full) {
+            kept += s.bytes;
+            continue;
+        }
+        remove(s.files.checkpoint);
+        for (const auto& f : store::partial_files_for(s.files.payload)) remove(f);
+    }
+    // A store copies the partial and saves the checkpoint at once: a partial alone since before
+    // `orphaned_before` belongs to a store that a kill cut short.
+    for (const auto& stem : partials) {
+        const fs::path partial = cache / (stem + std::string(kPartialSuffix));
+        std::error_code tec;
+        const auto written = fs::last_write_time(partial, tec);
+        if (!tec && written < orphaned_before &&
+            !fs::exists(cache / (stem + std::string(kCheckpointSuffix)), tec))
+            for (const auto& f : store::partial_files_for(cache / (stem + ".h5"))) remove(f);
+    }
+    return removed;
 }
 
 }  // namespace demlab::run

@@ -57,4 +57,19 @@ std::vector<std::pair<std::int64_t, SeriesIvPrefix>> series_iv_uniform_points(
 void store_series_iv_prefix(const SeriesIvPrefix& prefix, const std::filesystem::path& partial,
                             const store::CheckpointFile& checkpoint);
 
+/// Bounds the disk the stored stages take. Their keys hold the code version, so an upgraded
+/// build never reads the old ones again, and a stage of a spec no one runs again is never read
+/// either: without a bound the cache only grows (about 4 MB a stage at 10,020 disks).
+///
+/// Removes the least recently used stored stages (prefixes and uniform-stage points, each its
+/// checkpoint and partial payload) of `cache` until those left take at most `max_bytes`. Last
+/// use is the checkpoint's modification time, which a reuse refreshes. Also removes the partial
+/// of a store that a kill cut short (no checkpoint beside it) once it predates `orphaned_before`.
+/// Safe beside running jobs: a job copies a stage when it starts and never reads it again, and
+/// one that finds the stage gone, or loses it halfway through the copy, runs the stage itself.
+/// Returns the files removed.
+std::vector<std::filesystem::path> trim_series_iv_stages(
+    const std::filesystem::path& cache, std::uintmax_t max_bytes,
+    std::filesystem::file_time_type orphaned_before);
+
 }  // namespace demlab::run

@@ -9,12 +9,16 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <vector>
 
 #include "measure/bin_average.hpp"
 #include "protocol/loading.hpp"
 #include "run/recorder.hpp"
+#include "run/series_iv_prefix.hpp"
 #include "spec/canonical.hpp"
 #include "spec/experiment_spec.hpp"
 #include "store/fault_injection.hpp"
@@ -476,4 +480,104 @@ TEST(SeriesIVIncrement, AContinuedUniformStageJudgesItsRowsAgainstItsOwnEnd) {
     recorder.judge_uniform_stage_against(5e-4);
     EXPECT_EQ(recorder.max_tracking_error(), 0.5);
     EXPECT_EQ(recorder.max_node_tracking_error(), 0.4);
+}
+
+// The stored stages are bounded on disk (their keys hold the code version: an upgraded build or
+// a spec no one runs again leaves them for good). A trim keeps the most recently used within the
+// bound, a reuse counts as a use, and a request whose stages were trimmed runs them itself. A
+// partial left without its checkpoint (a store that a kill cut short) goes once it is old.
+TEST(SeriesIVIncrement, TheStoredStagesStayWithinTheirBoundTheLatestUsedKept) {
+    namespace fs = std::filesystem;
+    test::QuietControl control;
+    const auto cache = cache_without_prefixes("stage-trim");
+    auto spec_at = [](int condition, double gamma_o) {
+        nlohmann::json spec = increment_spec(condition, 1);
+        spec["loading"]["gamma_o"] = gamma_o;
+        return test::canonical(spec);
+    };
+    auto run_in_cache = [&](const nlohmann::json& spec, const std::string& name) {
+        run::Options o;
+        o.payload = test::scratch(name);
+        o.assembly_cache = cache;
+        return run::execute(spec, o, control);
+    };
+    auto stage_checkpoints = [&] {
+        std::vector<fs::path> out;
+        for (const auto& e : fs::directory_iterator(cache)) {
+            const std::string f = e.path().filename().string();
+            if ((f.starts_with("prefix-") || f.starts_with("uniform-")) && f.ends_with(".ckpt"))
+                out.push_back(e.path());
+        }
+        return out;
+    };
+    auto listing = [&] {  // for a failure's message
+        std::string out = "\ncache " + cache.string() + ":";
+        const auto now = fs::file_time_type::clock::now();
+        for (const auto& e : fs::directory_iterator(cache))
+            out += "\n  " + e.path().filename().string() + " " +
+                   std::to_string(e.is_regular_file() ? e.file_size() : 0) + " B, " +
+                   std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                      now - e.last_write_time())
+                                      .count()) +
+                   " ms old";
+        return out;
+    };
+    run_in_cache(spec_at(4, 0.0005), "stage_trim_low");
+    run_in_cache(spec_at(4, 0.001), "stage_trim_high");
+    const auto stored = stage_checkpoints();
+    ASSERT_EQ(stored.size(), 4u) << listing();  // a prefix and a uniform-stage point a gamma_o
+    const auto earlier = fs::file_time_type::clock::now() - std::chrono::minutes(10);
+    for (const auto& c : stored) fs::last_write_time(c, earlier);
+
+    // A branch of the smaller gamma_o reuses its prefix: the one use since.
+    const auto low = run::series_iv_prefix(cache, run::series_iv_prefix_key(spec_at(4, 0.0005)));
+    const auto branch = run_in_cache(spec_at(5, 0.0005), "stage_trim_branch");
+    ASSERT_TRUE(branch.summary["series_iv_prefix_reused"].get<bool>()) << listing();
+    EXPECT_GT(fs::last_write_time(low.checkpoint), earlier) << listing();
+    const std::uintmax_t low_bytes =
+        fs::file_size(low.checkpoint) + fs::file_size(store::partial_path_for(low.payload));
+
+    // Orphaned partials of stores cut short: one old, one of a store that may be in progress.
+    const std::string old_orphan = "prefix-" + std::string(64, 'c') + ".h5.partial",
+                      new_orphan = "prefix-" + std::string(64, 'd') + ".h5.partial";
+    std::ofstream(cache / old_orphan) << "x";
+    std::ofstream(cache / new_orphan) << "x";
+    fs::last_write_time(cache / old_orphan, earlier);
+    std::size_t others = 0;  // the packings and anything else that is not a stage
+    for (const auto& e : fs::directory_iterator(cache)) {
+        const std::string f = e.path().filename().string();
+        others += !f.starts_with("prefix-") && !f.starts_with("uniform-");
+    }
+
+    const std::string before = listing();
+    const auto removed = run::trim_series_iv_stages(
+        cache, low_bytes, fs::file_time_type::clock::now() - std::chrono::minutes(1));
+    EXPECT_EQ(stage_checkpoints(), std::vector<fs::path>{low.checkpoint}) << before << listing();
+    EXPECT_TRUE(fs::exists(store::partial_path_for(low.payload))) << before << listing();
+    // Three stages' checkpoints and partials, and the old orphan.
+    EXPECT_EQ(removed.size(), 7u) << before << listing();
+    EXPECT_FALSE(fs::exists(cache / old_orphan));
+    EXPECT_TRUE(fs::exists(cache / new_orphan));
+    std::size_t left = 0;
+    for (const auto& e : fs::directory_iterator(cache)) {
+        const std::string f = e.path().filename().string();
+        left += !f.starts_with("prefix-") && !f.starts_with("uniform-");
+        if (f.starts_with("uniform-")) ADD_FAILURE() << f << " stayed";
+    }
+    EXPECT_EQ(left, others) << before << listing();
+
+    // The larger gamma_o's stages are gone: its branch runs the stage itself, and still reuses
+    // nothing it should not.
+    const auto again = run_in_cache(spec_at(5, 0.001), "stage_trim_again");
+    EXPECT_FALSE(again.summary["series_iv_prefix_reused"].get<bool>()) << listing();
+    EXPECT_EQ(again.summary["series_iv_uniform_stage_steps_reused"].get<std::int64_t>(), 0)
+        << listing();
+    // Within a bound that holds them all, nothing goes.
+    const std::string last = listing();
+    EXPECT_EQ(
+        run::trim_series_iv_stages(cache, std::uintmax_t{1} << 40, fs::file_time_type::clock::now())
+            .size(),
+        1u)
+        << last;  // only the orphan, now old enough
+    fs::remove_all(cache);
 }

@@ -232,6 +232,40 @@ TEST(ServiceCache, StartSweepsWhatKilledWritesLeftAndNothingInUse) {
     EXPECT_NE(dm.log().find("daemon.swept"), std::string::npos) << dm.log();
 }
 
+// The stored Series IV stages stay within --stage-cache-bytes: the start removes the least
+// recently used beyond it (and logs cache.trimmed), and keeps them all within the default bound.
+// Nothing bounded them before: their keys hold the code version, so every upgrade left its own.
+TEST(ServiceCache, StartKeepsTheStoredStagesWithinTheirBound) {
+    TempDir d;
+    const fs::path cache = d.path() / "packings";
+    fs::create_directories(cache);
+    const std::string newer = "prefix-" + std::string(64, 'e'),
+                      older = "uniform-" + std::string(64, 'f') + "-000000001234";
+    for (const auto& stem : {newer, older}) {
+        write_file(cache / (stem + ".ckpt"), std::string(600, 'x'));
+        write_file(cache / (stem + ".h5.partial"), std::string(400, 'x'));
+    }
+    const auto now = fs::file_time_type::clock::now();
+    fs::last_write_time(cache / (older + ".ckpt"), now - std::chrono::hours(2));
+    fs::last_write_time(cache / (newer + ".ckpt"), now - std::chrono::hours(1));
+    write_file(cache / (std::string(64, 'a') + ".h5"), std::string(5000, 'x'));  // a packing
+    {
+        Daemon dm(d.path(), {"--runner", "fake", "--assembly-cache", cache.string()});
+        ASSERT_TRUE(dm.start()) << dm.log();
+        EXPECT_EQ(dm.log().find("cache.trimmed"), std::string::npos) << dm.log();
+    }
+    for (const auto& stem : {newer, older}) EXPECT_TRUE(fs::exists(cache / (stem + ".ckpt")));
+    Daemon dm(d.path(), {"--runner", "fake", "--assembly-cache", cache.string(),
+                         "--stage-cache-bytes", "1500"});
+    ASSERT_TRUE(dm.start()) << dm.log();
+    EXPECT_TRUE(fs::exists(cache / (newer + ".ckpt")));
+    EXPECT_TRUE(fs::exists(cache / (newer + ".h5.partial")));
+    EXPECT_FALSE(fs::exists(cache / (older + ".ckpt")));
+    EXPECT_FALSE(fs::exists(cache / (older + ".h5.partial")));
+    EXPECT_TRUE(fs::exists(cache / (std::string(64, 'a') + ".h5")));
+    EXPECT_NE(dm.log().find("cache.trimmed"), std::string::npos) << dm.log();
+}
+
 namespace {
 // A Series III job on an imported grid of side x side disks that do not touch: its equilibration
 // to p0 runs for seconds, and two such jobs with different n share one equilibrated packing.
