@@ -46,7 +46,7 @@ TEST(Determinism, ResultsDoNotDependOnTheThreadCount) {
 
 // A packing's compaction runs frictionless, on the kernel that leaves the tangential spring out
 // (and the accumulation of torques with it): the threads must agree on it as well, and no disk
-// turns. The spins start from the sheared packing's, so that a torque left over would show.
+// turns. The spins start at zero, so any torque left over would turn a disk.
 TEST(Determinism, AFrictionlessRunIsThreadIndependentAndTurnsNoDisk) {
     auto one = demlab::test::small_assembly(600, 5, 1);
     ContactLaw law = one.contact_law();
