@@ -23,6 +23,15 @@ nlohmann::json uniform_stage_spec(const nlohmann::json& canonical) {
     c["numerics"].erase("threads");
     return c;
 }
+
+constexpr std::string_view kPrefixStem = "prefix-";
+constexpr std::string_view kUniformStem = "uniform-";
+constexpr std::string_view kCheckpointSuffix = ".ckpt";
+
+// A stored stage's files from its stem: <stem>.ckpt and the partial of <stem>.h5.
+SeriesIvPrefix stage_files(const std::filesystem::path& cache, const std::string& stem) {
+    return {cache / (stem + std::string(kCheckpointSuffix)), cache / (stem + ".h5")};
+}
 }  // namespace
 
 std::string series_iv_prefix_key(const nlohmann::json& canonical) {
@@ -31,7 +40,7 @@ std::string series_iv_prefix_key(const nlohmann::json& canonical) {
 }
 
 SeriesIvPrefix series_iv_prefix(const std::filesystem::path& cache, const std::string& key) {
-    return {cache / ("prefix-" + key + ".ckpt"), cache / ("prefix-" + key + ".h5")};
+    return stage_files(cache, std::string(kPrefixStem) + key);
 }
 
 std::optional<store::CheckpointFile> reuse_series_iv_prefix(
@@ -61,9 +70,6 @@ std::optional<store::CheckpointFile> reuse_series_iv_prefix(
 }
 
 namespace {
-constexpr std::string_view kPrefixStem = "prefix-";
-constexpr std::string_view kUniformStem = "uniform-";
-constexpr std::string_view kCheckpointSuffix = ".ckpt";
 constexpr std::string_view kPartialSuffix = ".h5.partial";
 
 bool all_digits(std::string_view s) {
@@ -98,8 +104,7 @@ SeriesIvPrefix series_iv_uniform_point(const std::filesystem::path& cache, const
                                        std::int64_t step) {
     char digits[32];
     std::snprintf(digits, sizeof digits, "%012lld", static_cast<long long>(step));
-    const std::string stem = std::string(kUniformStem) + key + "-" + digits;
-    return {cache / (stem + std::string(kCheckpointSuffix)), cache / (stem + ".h5")};
+    return stage_files(cache, std::string(kUniformStem) + key + "-" + digits);
 }
 
 std::vector<std::pair<std::int64_t, SeriesIvPrefix>> series_iv_uniform_points(
@@ -149,7 +154,7 @@ std::vector<std::filesystem::path> trim_series_iv_stages(
         if (name.ends_with(kCheckpointSuffix)) {
             const std::string stem = name.substr(0, name.size() - kCheckpointSuffix.size());
             if (!is_stage_stem(stem)) continue;
-            Stage s{{}, 0, {e.path(), cache / (stem + ".h5")}};
+            Stage s{{}, 0, stage_files(cache, stem)};
             s.used = e.last_write_time(fec);
             if (fec) continue;  // removed meanwhile
             s.bytes = e.file_size(fec);
@@ -188,12 +193,11 @@ std::vector<std::filesystem::path> trim_series_iv_stages(
     // A store copies the partial and saves the checkpoint at once: a partial alone since before
     // `orphaned_before` belongs to a store that a kill cut short.
     for (const auto& stem : partials) {
-        const fs::path partial = cache / (stem + std::string(kPartialSuffix));
+        const SeriesIvPrefix f = stage_files(cache, stem);
         std::error_code tec;
-        const auto written = fs::last_write_time(partial, tec);
-        if (!tec && written < orphaned_before &&
-            !fs::exists(cache / (stem + std::string(kCheckpointSuffix)), tec))
-            for (const auto& f : store::partial_files_for(cache / (stem + ".h5"))) remove(f);
+        const auto written = fs::last_write_time(store::partial_path_for(f.payload), tec);
+        if (!tec && written < orphaned_before && !fs::exists(f.checkpoint, tec))
+            for (const auto& p : store::partial_files_for(f.payload)) remove(p);
     }
     return removed;
 }
