@@ -2,10 +2,12 @@
 // Usage: core_speed [--particles 2000,10020] [--threads 1,2] [--steps 4000] [--repeats 5]
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
 #include <sstream>
+#include <thread>
 
 #include "bench/bench_common.hpp"
 
@@ -18,6 +20,36 @@ double cpu_seconds() {
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// Nanoseconds for a cache line written on one core to be seen on the other: two threads bounce
+// a counter. On a virtual machine this depends on where the host put the two vCPUs (it has
+// changed from hour to hour here), and so does a team's speed-up: the particles near the
+// threads' boundary and the reaction slots move between the caches every step. Quoted beside
+// the speed-ups, it says which placement a figure was measured on.
+double line_transfer_ns() {
+    constexpr int kRounds = 200000;
+    std::vector<double> ns;
+    for (int r = 0; r < 3; ++r) {
+        alignas(64) std::atomic<int> turn{0};
+        auto bounce = [&](int me) {
+            for (int k = 0; k < kRounds; ++k) {
+                // With one free core the other thread must be let in, or each turn waits for
+                // the scheduler's time slice.
+                for (int polls = 0; turn.load(std::memory_order_acquire) != 2 * k + me; ++polls)
+                    if (polls > 4096) std::this_thread::yield();
+                turn.store(2 * k + me + 1, std::memory_order_release);
+            }
+        };
+        const auto t0 = std::chrono::steady_clock::now();
+        std::thread other(bounce, 1);
+        bounce(0);
+        other.join();
+        ns.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0)
+                         .count() /
+                     (2.0 * kRounds));
+    }
+    return median(ns);
 }
 }  // namespace
 
@@ -46,6 +78,9 @@ int main(int argc, char** argv) {
     std::printf(" --steps %lld --repeats %d", static_cast<long long>(steps), repeats);
     if (skin > 0.0) std::printf(" --skin %g", skin);
     std::printf("\n");
+    if (std::any_of(threads.begin(), threads.end(), [](int t) { return t > 1; }))
+        std::printf("# a cache line between two threads: %.0f ns one way (median of 3 x 200000)\n",
+                    line_transfer_ns());
     std::printf("%8s %7s %12s %12s %12s %10s %8s\n", "disks", "threads", "ns/p-step", "min",
                 "cpu-ns/p-st", "B/particle", "rebuilds");
     for (std::int64_t n : sizes) {
