@@ -27,13 +27,13 @@ double median(std::vector<double> v) {
 // changed from hour to hour here), and so does a team's speed-up: the particles near the
 // threads' boundary and the reaction slots move between the caches every step. Quoted beside
 // the speed-ups, it says which placement a figure was measured on.
+constexpr int kTransferRounds = 200000, kTransferRepeats = 3;
 double line_transfer_ns() {
-    constexpr int kRounds = 200000;
     std::vector<double> ns;
-    for (int r = 0; r < 3; ++r) {
+    for (int r = 0; r < kTransferRepeats; ++r) {
         alignas(64) std::atomic<int> turn{0};
         auto bounce = [&](int me) {
-            for (int k = 0; k < kRounds; ++k) {
+            for (int k = 0; k < kTransferRounds; ++k) {
                 // With one free core the other thread must be let in, or each turn waits for
                 // the scheduler's time slice.
                 for (int polls = 0; turn.load(std::memory_order_acquire) != 2 * k + me; ++polls)
@@ -47,7 +47,7 @@ double line_transfer_ns() {
         other.join();
         ns.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0)
                          .count() /
-                     (2.0 * kRounds));
+                     (2.0 * kTransferRounds));
     }
     return median(ns);
 }
@@ -79,8 +79,8 @@ int main(int argc, char** argv) {
     if (skin > 0.0) std::printf(" --skin %g", skin);
     std::printf("\n");
     if (std::any_of(threads.begin(), threads.end(), [](int t) { return t > 1; }))
-        std::printf("# a cache line between two threads: %.0f ns one way (median of 3 x 200000)\n",
-                    line_transfer_ns());
+        std::printf("# a cache line between two threads: %.0f ns one way (median of %d x %d)\n",
+                    line_transfer_ns(), kTransferRepeats, kTransferRounds);
     std::printf("%8s %7s %12s %12s %12s %10s %8s\n", "disks", "threads", "ns/p-step", "min",
                 "cpu-ns/p-st", "B/particle", "rebuilds");
     for (std::int64_t n : sizes) {
